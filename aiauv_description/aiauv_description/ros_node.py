@@ -1,0 +1,144 @@
+"""Shared rclpy helpers for every AIAUV node: the contract's QoS, parameters, diagnostics, main().
+
+This is the only rclpy-facing module of ``aiauv_description``; the cores never import it.
+"""
+from __future__ import annotations
+
+import math
+import sys
+from typing import Any, Callable, Dict, Iterable, Optional
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+MODES = ('lockstep', 'realtime')
+
+#: Keep-last depth in real time (contract, "QoS").
+REALTIME_DEPTH = 50
+
+
+class ParameterError(ValueError):
+    """A parameter (file) value that the node refuses at start-up; the message names the key."""
+
+
+def contract_qos(mode: str) -> QoSProfile:
+    """QoS of every contract topic (INTERFACES.md, "QoS").
+
+    Parameters
+    ----------
+    mode : {'lockstep', 'realtime'}
+        Lockstep: reliable, keep-all (the slowest subscriber paces the run, nothing is
+        overwritten). Real time: reliable, keep-last 50.
+    """
+    if mode == 'lockstep':
+        return QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.VOLATILE)
+    if mode == 'realtime':
+        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=REALTIME_DEPTH,
+                          reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.VOLATILE)
+    raise ParameterError(f"parameter 'mode': expected one of {MODES}, got {mode!r}")
+
+
+def declare(node: Node, name: str, default: Any, description: str) -> Any:
+    """Declare a parameter with a descriptor and return its value.
+
+    A value of the wrong type in a parameter file makes rclpy raise at declaration; the
+    exception is re-raised as :class:`ParameterError` naming the key.
+    """
+    try:
+        return node.declare_parameter(
+            name, default, ParameterDescriptor(description=description)).value
+    except Exception as exc:  # rclpy raises several types; all mean "bad value for this key"
+        raise ParameterError(f"parameter '{name}': {exc}") from exc
+
+
+def check_no_unknown_parameters(node: Node) -> None:
+    """Fail start-up if the parameter file gave a key this node does not declare (a typo)."""
+    overrides = getattr(node, '_parameter_overrides', {}) or {}
+    unknown = sorted(k for k in overrides if not node.has_parameter(k))
+    if unknown:
+        raise ParameterError(
+            f"node '{node.get_name()}': unknown parameter(s) {unknown} in the parameter file")
+
+
+def stamp_to_sec(stamp) -> float:
+    """builtin_interfaces/Time → seconds (float)."""
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def sec_to_stamp(t: float, msg_time_cls=None):
+    """Seconds → builtin_interfaces/Time, rounded to the nanosecond (deterministic)."""
+    from builtin_interfaces.msg import Time
+    ns = int(round(t * 1e9))
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+class Diagnostics:
+    """Counters of one node, published on ``/diagnostics`` once per second of (sim) time.
+
+    Nobody waits for these messages (contract); they are recorded. ``count('rejected')``
+    increments a counter, ``tick(t)`` publishes when ``t`` crosses the next whole second.
+    """
+
+    def __init__(self, node: Node, keys: Iterable[str], qos: Optional[QoSProfile] = None,
+                 hardware_id: str = 'aiauv'):
+        self._node = node
+        self.counters: Dict[str, int] = {k: 0 for k in keys}
+        self._pub = node.create_publisher(
+            DiagnosticArray, '/diagnostics',
+            qos or QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+        self._next = 0.0
+        self._hardware_id = hardware_id
+
+    def count(self, key: str, n: int = 1) -> int:
+        self.counters[key] = self.counters.get(key, 0) + n
+        return self.counters[key]
+
+    def tick(self, t: float, force: bool = False) -> None:
+        """Publish the counters if ``t`` [s] reached the next whole second (or ``force``)."""
+        if not force and t + 1e-9 < self._next:
+            return
+        self._next = math.floor(t + 1e-9) + 1.0
+        status = DiagnosticStatus()
+        status.name = self._node.get_fully_qualified_name()
+        status.hardware_id = self._hardware_id
+        bad = any(v > 0 for k, v in self.counters.items() if k != 'published')
+        status.level = DiagnosticStatus.WARN if bad else DiagnosticStatus.OK
+        status.message = 'counters'
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in sorted(self.counters.items())]
+        msg = DiagnosticArray()
+        msg.header.stamp = sec_to_stamp(t)
+        msg.status = [status]
+        self._pub.publish(msg)
+
+
+def run(node_factory: Callable[[], Node], args: Optional[list] = None) -> int:
+    """The ros2/demos ``main()``: init, spin, clean shutdown on Ctrl-C or external shutdown.
+
+    A :class:`ParameterError` raised while the node is built is printed and gives exit code 2.
+    """
+    rclpy.init(args=args)
+    node = None
+    code = 0
+    try:
+        node = node_factory()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except ParameterError as exc:
+        print(f'error: {exc}', file=sys.stderr)
+        code = 2
+    except SystemExit as exc:  # a node that ends the run on purpose (e.g. a lockstep timeout)
+        code = int(exc.code) if isinstance(exc.code, int) else 1
+        if not isinstance(exc.code, int) and exc.code is not None:
+            print(f'error: {exc.code}', file=sys.stderr)
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code

@@ -1,0 +1,191 @@
+"""Rotations, quaternions, Euler angles and the kinematic Jacobians of Eqs. (6), (7), (13).
+
+Conventions (INTERFACES.md): quaternions are ROS order ``(x, y, z, w)``, which is also the
+paper's ``p = [eps^T, eta]^T`` (vector part first, scalar last). Euler angles are roll-pitch-
+yaw with ``R = Rz(psi) Ry(theta) Rx(phi)``; ``R`` maps body (base_link) vectors to ``world``
+(the paper's ``R_B^I``).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+#: cos(theta) below which the Euler-angle Jacobian of Eq. (13) is treated as singular.
+EULER_SINGULAR_COS = 1e-3
+
+
+def skew(a: np.ndarray) -> np.ndarray:
+    """Cross-product operator ``S(a)`` with ``S(a) b = a x b`` (Fossen, Def. 2.2)."""
+    return np.array([[0.0, -a[2], a[1]],
+                     [a[2], 0.0, -a[0]],
+                     [-a[1], a[0], 0.0]])
+
+
+def quat_normalize(p: np.ndarray) -> np.ndarray:
+    """Unit quaternion ``p / |p|`` (x, y, z, w)."""
+    p = np.asarray(p, dtype=float)
+    return p / np.linalg.norm(p)
+
+
+def quat_conj(p: np.ndarray) -> np.ndarray:
+    """Conjugate ``p*`` of a quaternion (x, y, z, w)."""
+    return np.array([-p[0], -p[1], -p[2], p[3]])
+
+
+def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product ``a ⊗ b`` (x, y, z, w); ``R(a ⊗ b) = R(a) R(b)``."""
+    av, aw = np.asarray(a[:3]), a[3]
+    bv, bw = np.asarray(b[:3]), b[3]
+    v = aw * bv + bw * av + np.cross(av, bv)
+    return np.array([v[0], v[1], v[2], aw * bw - av @ bv])
+
+
+def quat_to_rot(p: np.ndarray) -> np.ndarray:
+    """Rotation matrix ``R(p)`` (body → world) of a unit quaternion (x, y, z, w), Fossen (2.72)."""
+    eps = np.asarray(p[:3], dtype=float)
+    eta = float(p[3])
+    S = skew(eps)
+    return np.eye(3) + 2.0 * eta * S + 2.0 * S @ S
+
+
+def rot_to_quat(R: np.ndarray) -> np.ndarray:
+    """Unit quaternion (x, y, z, w) with ``w >= 0`` of a rotation matrix (Shepperd's method)."""
+    R = np.asarray(R, dtype=float)
+    tr = np.trace(R)
+    if tr > 0.0:
+        s = 2.0 * np.sqrt(tr + 1.0)
+        q = np.array([(R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s,
+                      (R[1, 0] - R[0, 1]) / s, 0.25 * s])
+    elif R[0, 0] > R[1, 1] and R[0, 0] > R[2, 2]:
+        s = 2.0 * np.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
+        q = np.array([0.25 * s, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s,
+                      (R[2, 1] - R[1, 2]) / s])
+    elif R[1, 1] > R[2, 2]:
+        s = 2.0 * np.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2])
+        q = np.array([(R[0, 1] + R[1, 0]) / s, 0.25 * s, (R[1, 2] + R[2, 1]) / s,
+                      (R[0, 2] - R[2, 0]) / s])
+    else:
+        s = 2.0 * np.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
+        q = np.array([(R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s,
+                      (R[1, 0] - R[0, 1]) / s])
+    q = q / np.linalg.norm(q)
+    return q if q[3] >= 0.0 else -q
+
+
+def euler_to_rot(eta2: np.ndarray) -> np.ndarray:
+    """``R = Rz(psi) Ry(theta) Rx(phi)`` for ``eta2 = [phi, theta, psi]`` [rad]."""
+    phi, theta, psi = eta2
+    cf, sf = np.cos(phi), np.sin(phi)
+    ct, st = np.cos(theta), np.sin(theta)
+    cp, sp = np.cos(psi), np.sin(psi)
+    return np.array([
+        [cp * ct, -sp * cf + cp * st * sf, sp * sf + cp * cf * st],
+        [sp * ct, cp * cf + sf * st * sp, -cp * sf + st * sp * cf],
+        [-st, ct * sf, ct * cf]])
+
+
+def rot_to_euler(R: np.ndarray) -> np.ndarray:
+    """Roll, pitch, yaw [rad] of ``R = Rz Ry Rx``; pitch in [-pi/2, pi/2], others in (-pi, pi]."""
+    R = np.asarray(R, dtype=float)
+    theta = -np.arcsin(np.clip(R[2, 0], -1.0, 1.0))
+    phi = np.arctan2(R[2, 1], R[2, 2])
+    psi = np.arctan2(R[1, 0], R[0, 0])
+    return np.array([phi, theta, psi])
+
+
+def quat_to_euler(p: np.ndarray) -> np.ndarray:
+    """Roll, pitch, yaw [rad] of a quaternion (x, y, z, w)."""
+    return rot_to_euler(quat_to_rot(p))
+
+
+def euler_to_quat(eta2: np.ndarray) -> np.ndarray:
+    """Quaternion (x, y, z, w), ``w >= 0``, of roll, pitch, yaw [rad]."""
+    phi, theta, psi = 0.5 * np.asarray(eta2, dtype=float)
+    cf, sf = np.cos(phi), np.sin(phi)
+    ct, st = np.cos(theta), np.sin(theta)
+    cp, sp = np.cos(psi), np.sin(psi)
+    q = np.array([sf * ct * cp - cf * st * sp,
+                  cf * st * cp + sf * ct * sp,
+                  cf * ct * sp - sf * st * cp,
+                  cf * ct * cp + sf * st * sp])
+    return q if q[3] >= 0.0 else -q
+
+
+def wrap_angle(a):
+    """Wrap angle(s) [rad] to (-pi, pi]."""
+    return np.pi - np.mod(np.pi - np.asarray(a, dtype=float), 2.0 * np.pi)
+
+
+def J_k_oq(p: np.ndarray) -> np.ndarray:
+    """Quaternion rate matrix of Eq. (6): ``p_dot = J_k,oq(p) omega`` (4x3, omega in body)."""
+    eps = np.asarray(p[:3], dtype=float)
+    eta = float(p[3])
+    return 0.5 * np.vstack([eta * np.eye(3) + skew(eps), -eps[None, :]])
+
+
+def J_k_o_inv(eta2: np.ndarray) -> np.ndarray:
+    """Euler-angle rate matrix of Eq. (13): ``eta2_dot = J_k,o^{-1}(eta2) omega`` (Fossen 2.41).
+
+    Singular at ``theta = ±pi/2``; callers check :func:`euler_singular` first.
+    """
+    phi, theta, _ = eta2
+    cf, sf = np.cos(phi), np.sin(phi)
+    ct, tt = np.cos(theta), np.tan(theta)
+    return np.array([[1.0, sf * tt, cf * tt],
+                     [0.0, cf, -sf],
+                     [0.0, sf / ct, cf / ct]])
+
+
+def J_k_o(eta2: np.ndarray) -> np.ndarray:
+    """``omega = J_k,o(eta2) eta2_dot``: the inverse of :func:`J_k_o_inv`, defined everywhere."""
+    phi, theta, _ = eta2
+    cf, sf = np.cos(phi), np.sin(phi)
+    ct, st = np.cos(theta), np.sin(theta)
+    return np.array([[1.0, 0.0, -st],
+                     [0.0, cf, ct * sf],
+                     [0.0, -sf, ct * cf]])
+
+
+def J_k_o_inv_dot(eta2: np.ndarray, eta2_dot: np.ndarray) -> np.ndarray:
+    """Time derivative of :func:`J_k_o_inv` along ``eta2_dot`` [rad/s]."""
+    phi, theta, _ = eta2
+    dphi, dtheta, _ = eta2_dot
+    cf, sf = np.cos(phi), np.sin(phi)
+    ct, st, tt = np.cos(theta), np.sin(theta), np.tan(theta)
+    sec2 = 1.0 / ct ** 2
+    return np.array([
+        [0.0, cf * tt * dphi + sf * sec2 * dtheta, -sf * tt * dphi + cf * sec2 * dtheta],
+        [0.0, -sf * dphi, -cf * dphi],
+        [0.0, cf / ct * dphi + sf * st * sec2 * dtheta, -sf / ct * dphi + cf * st * sec2 * dtheta]])
+
+
+def euler_singular(eta2: np.ndarray, cos_min: float = EULER_SINGULAR_COS) -> bool:
+    """True when ``|cos(theta)| < cos_min``: Eq. (13) is (nearly) singular."""
+    return abs(np.cos(eta2[1])) < cos_min
+
+
+def J_euler(eta2: np.ndarray, n_joints: int) -> np.ndarray:
+    """``J(eta2)`` of Eq. (13): ``xi_dot = J zeta`` with ``xi = [eta1, eta2, q]``, square 6+n-1."""
+    nv = 6 + n_joints
+    J = np.eye(nv)
+    J[0:3, 0:3] = euler_to_rot(eta2)
+    J[3:6, 3:6] = J_k_o_inv(eta2)
+    return J
+
+
+def J_euler_inv(eta2: np.ndarray, n_joints: int) -> np.ndarray:
+    """``J^{-1}(eta2)`` of Eq. (13), in closed form (R^T and J_k,o)."""
+    nv = 6 + n_joints
+    Ji = np.eye(nv)
+    Ji[0:3, 0:3] = euler_to_rot(eta2).T
+    Ji[3:6, 3:6] = J_k_o(eta2)
+    return Ji
+
+
+def J_euler_dot(eta2: np.ndarray, eta2_dot: np.ndarray, omega: np.ndarray,
+                n_joints: int) -> np.ndarray:
+    """Time derivative of ``J(eta2)`` of Eq. (13): ``R_dot = R S(omega)``, ``d/dt J_k,o^{-1}``."""
+    nv = 6 + n_joints
+    Jd = np.zeros((nv, nv))
+    Jd[0:3, 0:3] = euler_to_rot(eta2) @ skew(omega)
+    Jd[3:6, 3:6] = J_k_o_inv_dot(eta2, eta2_dot)
+    return Jd

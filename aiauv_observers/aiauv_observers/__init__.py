@@ -1,0 +1,1 @@
+"""aiauv_observers."""

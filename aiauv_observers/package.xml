@@ -1,0 +1,17 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>aiauv_observers</name>
+  <version>0.1.0</version>
+  <description>State estimators: EKF on the kinematic model, third-order HOSMO (Eq. 28), ground-truth relay.</description>
+  <maintainer email="aiauv@example.org">AIAUV maintainers</maintainer>
+  <license>Apache-2.0</license>
+  <exec_depend>aiauv_description</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-filterpy</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <test_depend>python3-pytest</test_depend>
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Source this file (". scripts/bootstrap.sh") from every script: it creates or refreshes
+# .venv from requirements.lock (pinned, from PyPI) and sets the environment the nodes need.
+# Silent and fast (a hash comparison) when the venv is already up to date.
+AIAUV_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+export AIAUV_ROOT
+_aiauv_venv="${AIAUV_VENV:-$AIAUV_ROOT/.venv}"
+_aiauv_py="${AIAUV_PYTHON:-python3.11}"
+_aiauv_hash="$(sha256sum "$AIAUV_ROOT/requirements.lock" | cut -d' ' -f1)"
+if [ ! -x "$_aiauv_venv/bin/python" ] || [ "$(cat "$_aiauv_venv/.lock-hash" 2>/dev/null)" != "$_aiauv_hash" ]; then
+  command -v "$_aiauv_py" >/dev/null 2>&1 || { echo "bootstrap: $_aiauv_py not found (Python 3.11 is required)" >&2; return 1 2>/dev/null || exit 1; }
+  echo "bootstrap: installing pinned dependencies into $_aiauv_venv (about a minute) ..." >&2
+  [ -x "$_aiauv_venv/bin/python" ] || "$_aiauv_py" -m venv "$_aiauv_venv" || { echo "bootstrap: venv creation failed" >&2; return 1 2>/dev/null || exit 1; }
+  "$_aiauv_venv/bin/python" -m pip install -q --disable-pip-version-check -r "$AIAUV_ROOT/requirements.lock" >&2 \
+    || { echo "bootstrap: pip install failed" >&2; return 1 2>/dev/null || exit 1; }
+  echo "$_aiauv_hash" > "$_aiauv_venv/.lock-hash"
+fi
+export AIAUV_PYTHON_BIN="$_aiauv_venv/bin/python"
+# The packages run from the source tree (no install step needed for scripts and tests).
+_aiauv_pp="$AIAUV_ROOT/aiauv_description:$AIAUV_ROOT/aiauv_sim:$AIAUV_ROOT/aiauv_control:$AIAUV_ROOT/aiauv_observers:$AIAUV_ROOT/aiauv_allocation"
+export PYTHONPATH="$_aiauv_pp${PYTHONPATH:+:$PYTHONPATH}"
+# Isolate ROS traffic: localhost only; a domain of its own unless the caller chose one.
+export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( ($$ % 80) + 20 ))}"
+export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
+# Compiled CasADi code is cached here between runs.
+export AIAUV_CACHE="${AIAUV_CACHE:-$AIAUV_ROOT/.cache}"
+unset _aiauv_venv _aiauv_py _aiauv_hash _aiauv_pp
