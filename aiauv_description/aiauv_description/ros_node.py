@@ -142,3 +142,50 @@ def run(node_factory: Callable[[], Node], args: Optional[list] = None) -> int:
             node.destroy_node()
         rclpy.try_shutdown()
     return code
+
+
+class TickSync:
+    """Lockstep input matching (INTERFACES.md, "Lockstep"): the n-th message on each input
+    topic belongs to tick n, so a node keeps one FIFO per input and computes once every input
+    has a message for the next tick.
+
+    Parameters
+    ----------
+    inputs : iterable of str
+        Input keys.
+    callback : callable(dict[str, msg]) -> None
+        Called once per tick with one message per input, in tick order.
+    prefill : dict[str, msg], optional
+        Inputs that belong to the previous tick (the HOSMO's wrench of tick k-1): their
+        message for tick 0 is given here (e.g. a zero wrench).
+
+    In real time, use :meth:`latest` instead: the trigger input computes with the newest
+    message of every other input.
+    """
+
+    def __init__(self, inputs: Iterable[str], callback: Callable[[Dict[str, Any]], None],
+                 prefill: Optional[Dict[str, Any]] = None):
+        from collections import deque
+        self._queues = {k: deque() for k in inputs}
+        self._callback = callback
+        self._latest: Dict[str, Any] = {}
+        for k, msg in (prefill or {}).items():
+            self._queues[k].append(msg)
+            self._latest[k] = msg
+        self.ticks = 0
+
+    def push(self, key: str, msg: Any) -> None:
+        """Queue ``msg`` on input ``key``; run the callback for every complete tick."""
+        self._queues[key].append(msg)
+        self._latest[key] = msg
+        while all(self._queues.values()):
+            batch = {k: q.popleft() for k, q in self._queues.items()}
+            self.ticks += 1
+            self._callback(batch)
+
+    def latest(self, key: str) -> Any:
+        """Newest message received on ``key`` (``None`` before the first)."""
+        return self._latest.get(key)
+
+    def backlog(self) -> Dict[str, int]:
+        return {k: len(q) for k, q in self._queues.items()}
