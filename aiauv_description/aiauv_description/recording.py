@@ -28,8 +28,10 @@ from __future__ import annotations
 import importlib
 import io
 import json
+import operator
 import os
 import re
+import struct
 import subprocess
 import sys
 import time
@@ -222,33 +224,207 @@ def qos_profiles_yaml(mode: str = 'lockstep', depth: Optional[int] = None) -> st
 # --------------------------------------------------------------------------------------------
 # CDR serialization without rclpy
 # --------------------------------------------------------------------------------------------
-def to_plain(value: Any) -> Any:
-    """A rosidl message object → nested dicts/lists that mcap_ros2's encoder accepts.
+# Struct codes and sizes (= CDR alignment) of rosidl basic types.
+_BASIC = {
+    'boolean': ('?', 1), 'octet': ('B', 1), 'char': ('B', 1), 'uint8': ('B', 1),
+    'int8': ('b', 1), 'int16': ('h', 2), 'uint16': ('H', 2), 'short': ('h', 2),
+    'unsigned short': ('H', 2), 'int32': ('i', 4), 'uint32': ('I', 4), 'long': ('i', 4),
+    'unsigned long': ('I', 4), 'int64': ('q', 8), 'uint64': ('Q', 8), 'long long': ('q', 8),
+    'unsigned long long': ('Q', 8), 'float': ('f', 4), 'double': ('d', 8)}
+_ZEROS = [bytes(k) for k in range(9)]
+_U32 = struct.Struct('<I')
 
-    numpy arrays (fixed-size float64 fields such as covariances) become lists; sequences
-    of messages become lists of dicts; ``array.array`` and ``bytes`` pass through.
-    """
-    fields = getattr(value, 'get_fields_and_field_types', None)
-    if fields is not None:
-        return {name: to_plain(getattr(value, name)) for name in fields()}
-    if isinstance(value, list):
-        return [to_plain(v) for v in value]
-    if hasattr(value, 'tolist') and hasattr(value, 'dtype'):  # numpy array or scalar
-        return value.tolist()
-    return value
+
+class _Out:
+    """Output buffer of one serialization; ``pads`` collects alignment byte offsets."""
+    __slots__ = ('buf', 'pads')
+
+    def __init__(self, pads: Optional[list] = None):
+        self.buf = bytearray(b'\x00\x01\x00\x00')  # encapsulation: CDR little endian
+        self.pads = pads
+
+
+def _align(out: _Out, n: int) -> None:
+    # CDR alignment is relative to the end of the 4-byte encapsulation header.
+    r = (len(out.buf) - 4) % n
+    if r:
+        k = n - r
+        if out.pads is not None:
+            out.pads.extend(range(len(out.buf), len(out.buf) + k))
+        out.buf += _ZEROS[k]
+
+
+def _scalar_bytes(v: Any) -> int:
+    # rosidl gives byte fields as bytes of length 1 and char fields as str or int.
+    if isinstance(v, (bytes, bytearray)):
+        return v[0]
+    if isinstance(v, str):
+        return ord(v)
+    return int(v)
+
+
+def _flat_fields(cls: type, prefix: str = '') -> Optional[List[Tuple[str, str, int]]]:
+    """(dotted attribute, struct code, count) of a message made only of fixed-size
+    numeric fields of one size (Vector3, Pose, Time ...), which CDR lays out with no
+    inner padding; None for anything else."""
+    from rosidl_parser import definition as d
+    out: List[Tuple[str, str, int]] = []
+    names = list(cls.get_fields_and_field_types())
+    if not names:
+        return None
+    for name, t in zip(names, cls.SLOT_TYPES):
+        if isinstance(t, d.BasicType) and t.typename in _BASIC and t.typename not in (
+                'boolean', 'octet', 'char'):
+            out.append((prefix + name, _BASIC[t.typename][0], 1))
+        elif isinstance(t, d.NamespacedType):
+            sub = _flat_fields(_nested_class(t), prefix + name + '.')
+            if sub is None:
+                return None
+            out.extend(sub)
+        else:
+            return None
+    if len({struct.calcsize(c) for _, c, _ in out}) != 1:
+        return None
+    return out
+
+
+def _nested_class(t: Any) -> type:
+    return getattr(importlib.import_module('.'.join(t.namespaces)), t.name)
+
+
+def _field_writer(t: Any):
+    """A function ``(out, value)`` that writes one field of rosidl type ``t`` in CDR."""
+    from rosidl_parser import definition as d
+    if isinstance(t, d.BasicType):
+        code, size = _BASIC[t.typename]
+        st = struct.Struct('<' + code)
+        if t.typename in ('octet', 'char'):
+            def w(out, v):
+                out.buf += st.pack(_scalar_bytes(v))
+        elif size == 1:
+            def w(out, v):
+                out.buf += st.pack(v)
+        else:
+            def w(out, v):
+                _align(out, size)
+                out.buf += st.pack(v)
+        return w
+    if isinstance(t, d.AbstractWString):
+        raise RecordingError('CDR: wstring fields are not supported by this encoder')
+    if isinstance(t, d.AbstractString):
+        def w(out, v):
+            data = v.encode('utf-8')
+            _align(out, 4)
+            out.buf += _U32.pack(len(data) + 1)
+            out.buf += data
+            out.buf += b'\x00'
+        return w
+    if isinstance(t, d.NamespacedType):
+        return _message_writer(_nested_class(t))
+    if isinstance(t, d.AbstractNestedType):  # Array (fixed), bounded/unbounded sequences
+        fixed = isinstance(t, d.Array)
+        vt = t.value_type
+        if isinstance(vt, d.BasicType):
+            code, size = _BASIC[vt.typename]
+
+            def w(out, v):
+                n = len(v)
+                if not fixed:
+                    _align(out, 4)
+                    out.buf += _U32.pack(n)
+                if n:  # Fast CDR aligns to the element size only when there are elements
+                    _align(out, size)
+                    if isinstance(v, (bytes, bytearray)):
+                        out.buf += v
+                    elif isinstance(v, list) and vt.typename in ('octet', 'char'):
+                        out.buf += bytes(_scalar_bytes(x) for x in v)
+                    else:
+                        out.buf += struct.pack(f'<{n}{code}', *v) if isinstance(v, (list, tuple)) \
+                            else _np_bytes(v, code)
+            return w
+        elem = _field_writer(vt)
+
+        def w(out, v):
+            if not fixed:
+                _align(out, 4)
+                out.buf += _U32.pack(len(v))
+            for x in v:
+                elem(out, x)
+        return w
+    raise RecordingError(f'CDR: unsupported field type {t!r}')
+
+
+def _np_bytes(v: Any, code: str) -> bytes:
+    """array.array / numpy array → little-endian bytes of struct type ``code``."""
+    import numpy as np
+    return np.asarray(v, dtype=np.dtype(code).newbyteorder('<')).tobytes()
+
+
+_MESSAGE_WRITERS: Dict[type, Any] = {}
+
+
+def _message_writer(cls: type):
+    """A function ``(out, msg)`` that writes a message of class ``cls`` (cached)."""
+    w = _MESSAGE_WRITERS.get(cls)
+    if w is not None:
+        return w
+    flat = _flat_fields(cls)
+    if flat is not None:
+        # All leaves the same size: one alignment, one struct, no inner padding.
+        size = struct.calcsize(flat[0][1])
+        st = struct.Struct('<' + ''.join(c for _, c, _ in flat))
+        get = operator.attrgetter(*[a for a, _, _ in flat])
+        if len(flat) == 1:
+            def w(out, msg):
+                _align(out, size)
+                out.buf += st.pack(get(msg))
+        else:
+            def w(out, msg):
+                _align(out, size)
+                out.buf += st.pack(*get(msg))
+    else:
+        names = list(cls.get_fields_and_field_types())
+        if not names:
+            def w(out, msg):  # empty structure: rosidl adds one uint8 member
+                out.buf += b'\x00'
+        else:
+            writers = [(operator.attrgetter(n), _field_writer(t))
+                       for n, t in zip(names, cls.SLOT_TYPES)]
+
+            def w(out, msg):
+                for get, fw in writers:
+                    fw(out, get(msg))
+    _MESSAGE_WRITERS[cls] = w
+    return w
 
 
 class CdrEncoder:
-    """Serialize message objects of one type to CDR (little endian, XCDR1), as rmw does."""
+    """Serialize message objects of one type to CDR (XCDR1, little endian) the way
+    rmw_fastrtps does, without rclpy.
 
-    def __init__(self, type_name: str, definition: Optional[str] = None):
-        from mcap_ros2._dynamic import serialize_dynamic  # the public writer uses the same
+    Built from the rosidl-generated class's introspection (``SLOT_TYPES``), so it follows
+    the exact field types. Follows Fast CDR where CDR leaves room: an empty primitive
+    sequence adds no alignment. Padding bytes are zero. rclpy's ``serialize_message``
+    (rmw_fastrtps) leaves its padding bytes uninitialised and sizes its buffer by the
+    type's size *estimate*, so its bytes differ from these in padding bytes and in a
+    tail of slack bytes after the message, and nowhere else (tested).
+    """
+
+    def __init__(self, type_name: str):
         self.type_name = normalize_type(type_name)
-        self.definition = definition if definition is not None else full_definition(type_name)
-        self._encode = serialize_dynamic(self.type_name, self.definition)[self.type_name]
+        self.cls = message_class(self.type_name)
+        self._write = _message_writer(self.cls)
 
     def __call__(self, msg: Any) -> bytes:
-        return bytes(self._encode(to_plain(msg)))
+        out = _Out()
+        self._write(out, msg)
+        return bytes(out.buf)
+
+    def encode_with_padding(self, msg: Any) -> Tuple[bytes, List[int]]:
+        """The bytes and the offsets of every alignment (padding) byte in them."""
+        out = _Out(pads=[])
+        self._write(out, msg)
+        return bytes(out.buf), list(out.pads)
 
 
 def serialize(msg: Any) -> bytes:
@@ -395,7 +571,7 @@ class McapRecorder:
             definition = full_definition(type_name)
             self._schemas[type_name] = self._writer.register_schema(
                 name=type_name, encoding='ros2msg', data=definition.encode())
-            self._encoders[type_name] = CdrEncoder(type_name, definition)
+            self._encoders[type_name] = CdrEncoder(type_name)
         meta = {'offered_qos_profiles': qos_yaml if qos_yaml is not None else self._qos_yaml}
         h = type_hash(type_name)
         if h:
@@ -542,6 +718,109 @@ def header_stamp_ns(msg: Any) -> Optional[int]:
 def time_ns(t: float) -> int:
     """Seconds → integer ns, rounded (the tick's time as log time)."""
     return int(round(float(t) * 1e9))
+
+
+# --------------------------------------------------------------------------------------------
+# Lockstep log times
+# --------------------------------------------------------------------------------------------
+class TickAligner:
+    """Log time of each message in a lockstep run: the tick it belongs to.
+
+    The contract's rule (INTERFACES.md, "Lockstep"): the n-th message on a per-tick topic
+    belongs to tick n, whatever its stamp, and the tick's time is that of the n-th
+    ``/clock``. Messages that arrive before their tick's ``/clock`` (the recorder's
+    subscriptions are served in no guaranteed order) wait here until it comes. This is
+    stronger than "the latest /clock received", which a lagging recorder would get wrong
+    when it takes ``/clock`` of tick k+1 before a tick-k message of another topic.
+
+    Re-synchronisation: a per-tick message's stamp never exceeds its tick (tick-computed
+    data is stamped with the tick, measurements with an earlier time). A stamp later than
+    the tick given by the count means the recorder missed messages of that topic (it
+    started late); the topic's count is then moved to the tick whose time equals the stamp
+    and the jump is counted in ``resyncs``.
+
+    Topics in ``free_topics`` (``/diagnostics``, ``/aiauv/setpoint``: not one per tick) get
+    the latest ``/clock`` received (or their stamp before the first one).
+
+    Parameters
+    ----------
+    free_topics : iterable of str
+        Topics that are not published once per tick.
+    max_pending : int
+        A per-tick topic more than this many messages ahead of ``/clock`` is treated as
+        free (and counted in ``overflows``), so memory stays bounded.
+    """
+
+    def __init__(self, free_topics: Iterable[str] = (), max_pending: int = 10000):
+        self.free = set(free_topics)
+        self.clock_ns: List[int] = []          # time of tick i [ns], in arrival order
+        self._index: Dict[str, int] = {}       # ticks each per-tick topic has consumed
+        self._pending: Dict[str, List[Tuple[bytes, int]]] = {}
+        self.max_pending = int(max_pending)
+        self.resyncs = 0
+        self.overflows = 0
+
+    @property
+    def latest_ns(self) -> Optional[int]:
+        return self.clock_ns[-1] if self.clock_ns else None
+
+    def on_clock(self, t_ns: int) -> List[Tuple[str, bytes, int, int]]:
+        """Register the next tick; returns the waiting messages it releases as
+        ``(topic, data, log_time_ns, publish_time_ns)``."""
+        self.clock_ns.append(int(t_ns))
+        out: List[Tuple[str, bytes, int, int]] = []
+        for topic, queue in self._pending.items():
+            while queue:
+                data, stamp = queue[0]
+                log = self._assign(topic, stamp)
+                if log is None:
+                    break
+                queue.pop(0)
+                out.append((topic, data, log, stamp))
+        return out
+
+    def on_message(self, topic: str, data: bytes, stamp_ns: Optional[int]
+                   ) -> List[Tuple[str, bytes, int, int]]:
+        """A message arrived; returns what can be written now (it, or nothing yet)."""
+        latest = self.latest_ns
+        if topic in self.free:
+            log = latest if latest is not None else (stamp_ns or 0)
+            return [(topic, data, log, stamp_ns if stamp_ns is not None else log)]
+        stamp = stamp_ns if stamp_ns is not None else (latest or 0)
+        queue = self._pending.setdefault(topic, [])
+        if not queue:
+            log = self._assign(topic, stamp)
+            if log is not None:
+                return [(topic, data, log, stamp)]
+        if len(queue) >= self.max_pending:
+            self.overflows += 1
+            return [(topic, data, latest if latest is not None else stamp, stamp)]
+        queue.append((data, stamp))
+        return []
+
+    def drain(self) -> List[Tuple[str, bytes, int, int]]:
+        """At shutdown: everything still waiting, with the latest tick as log time."""
+        latest = self.latest_ns
+        out = [(topic, data, latest if latest is not None else stamp, stamp)
+               for topic, queue in self._pending.items() for data, stamp in queue]
+        self._pending.clear()
+        return out
+
+    def _assign(self, topic: str, stamp: int) -> Optional[int]:
+        n = self._index.get(topic, 0)
+        if n >= len(self.clock_ns):
+            return None
+        if stamp > self.clock_ns[n]:
+            # Missed messages of this topic: jump to the tick stamped like the message.
+            import bisect
+            k = bisect.bisect_left(self.clock_ns, stamp, lo=n)
+            if k < len(self.clock_ns) and self.clock_ns[k] == stamp:
+                self.resyncs += 1
+                n = k
+            elif k >= len(self.clock_ns):
+                return None  # its /clock has not come yet
+        self._index[topic] = n + 1
+        return self.clock_ns[n]
 
 
 # --------------------------------------------------------------------------------------------

@@ -1,0 +1,320 @@
+"""Qualisys-like underwater motion capture of the base pose (paper Sec. VI-A), no rclpy.
+
+The paper's lab measured the base-link pose with an underwater Qualisys system (six cameras,
+working area 10 m x 1.35 m x 5.45 m inside a 40 m x 1.5 m x 6.45 m tank, Sec. VI-A) and sent it
+over UDP; only positions and orientations were available, hence the EKF / HOSMO. This module
+turns ground truth into such a measurement, once per control tick:
+
+* frame rate ``rate`` [Hz] (Qualisys runs at 100-200 Hz); in lockstep the tick rate must be a
+  whole multiple of it, so a frame is taken at every ``decimation``-th tick;
+* latency ``latency`` [s], a whole number of control periods (Qualisys: about one frame,
+  5-7 ms, rounded up to one 10 ms tick): a frame taken at tick k is delivered at tick
+  k + latency_ticks, stamped with its measurement time t_k;
+* white Gaussian noise in position (``position_noise_std``, sub-mm to mm) and orientation
+  (``orientation_noise_std``, a small random rotation ``R_meas = R exp(S(dtheta))``,
+  ``dtheta`` ~ N(0, sigma^2 I) in ``base_link``);
+* rare outliers: with probability ``outlier_probability`` per frame the position jumps by a
+  random direction times a magnitude uniform in [``outlier_min``, ``outlier_max``] (a marker
+  swapped for a reflection);
+* dropouts: no frame while the base is outside the working volume (an axis-aligned box in
+  ``world``) or above the water surface (z > ``surface_z``), where the underwater cameras
+  cannot see the markers.
+
+Every frame draws the same random numbers in the same order whether it is dropped or not, so
+a seed gives the same noise sequence regardless of where the vehicle goes.
+"""
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any, Deque, Dict, Optional, Tuple, Union
+
+import numpy as np
+import yaml
+
+from aiauv_description.rotations import quat_mul, quat_normalize
+
+#: Node-only keys of config/mocap.yaml (declared by the node, ignored by the core's loader).
+NODE_KEYS: Tuple[str, ...] = ('mode', 'vehicle_file', 'seed', 'lockstep_timeout')
+
+#: The "no data" quaternion (identity, x, y, z, w).
+IDENTITY_QUAT = np.array([0.0, 0.0, 0.0, 1.0])
+
+
+@dataclass
+class MocapParams:
+    """Parameters of the motion-capture model (config/mocap.yaml, section ``mocap``)."""
+
+    control_period: float = 0.01                  # [s] tick period of the pipeline
+    rate: float = 100.0                           # [Hz] frame rate (Qualisys 100-200 Hz)
+    latency: float = 0.01                         # [s] whole ticks; ~1 frame (5-7 ms) -> 1 tick
+    position_noise_std: float = 0.0005            # [m] per axis
+    orientation_noise_std: float = math.radians(0.1)  # [rad] per body axis
+    outlier_probability: float = 1e-3             # [-] per frame
+    outlier_min: float = 0.1                      # [m] outlier jump, lower bound
+    outlier_max: float = 0.3                      # [m] outlier jump, upper bound
+    volume_enabled: bool = True                   # dropouts outside the working volume
+    volume_min: np.ndarray = field(default_factory=lambda: np.array([-5.0, -2.725, -1.40]))
+    volume_max: np.ndarray = field(default_factory=lambda: np.array([5.0, 2.725, -0.05]))
+    surface_z: float = 0.0                        # [m] water surface (world z); above: dropout
+
+    @property
+    def decimation(self) -> int:
+        """Ticks per frame, ``1 / (rate * control_period)`` (validated to be whole)."""
+        return int(round(1.0 / (self.rate * self.control_period)))
+
+    @property
+    def latency_ticks(self) -> int:
+        """Latency in whole ticks (validated)."""
+        return int(round(self.latency / self.control_period))
+
+    def validate(self) -> None:
+        """Raise ValueError naming the key of the first inconsistent value."""
+        def pos(name):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0.0):
+                raise ValueError(f"mocap parameter '{name}': must be > 0, got {v}")
+        pos('control_period')
+        pos('rate')
+        ratio = 1.0 / (self.rate * self.control_period)
+        if ratio < 1.0 - 1e-9 or abs(ratio - round(ratio)) > 1e-6:
+            raise ValueError(
+                f"mocap parameter 'rate': {self.rate} Hz must divide the tick rate "
+                f"{1.0 / self.control_period:g} Hz (lockstep frames fall on ticks)")
+        lat = self.latency / self.control_period
+        if not math.isfinite(lat) or lat < -1e-9 or abs(lat - round(lat)) > 1e-6:
+            raise ValueError(
+                f"mocap parameter 'latency': {self.latency} s must be a whole number of "
+                f"control periods ({self.control_period} s) >= 0")
+        for name in ('position_noise_std', 'orientation_noise_std', 'outlier_min'):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0.0):
+                raise ValueError(f"mocap parameter '{name}': must be >= 0, got {v}")
+        if not 0.0 <= self.outlier_probability <= 1.0:
+            raise ValueError("mocap parameter 'outlier_probability': must be in [0, 1], "
+                             f"got {self.outlier_probability}")
+        if not (math.isfinite(self.outlier_max) and self.outlier_max >= self.outlier_min):
+            raise ValueError("mocap parameter 'outlier_max': must be >= outlier_min, "
+                             f"got {self.outlier_max}")
+        for name in ('volume_min', 'volume_max'):
+            v = np.asarray(getattr(self, name), dtype=float)
+            if v.shape != (3,) or not np.all(np.isfinite(v)):
+                raise ValueError(f"mocap parameter '{name}': expected 3 finite numbers, got "
+                                 f"{getattr(self, name)}")
+            setattr(self, name, v)
+        if np.any(self.volume_max <= self.volume_min):
+            raise ValueError("mocap parameter 'volume_max': must exceed volume_min on every axis")
+        if not math.isfinite(self.surface_z):
+            raise ValueError("mocap parameter 'surface_z': must be finite")
+
+
+_FIELD_TYPES = {f.name: f.type for f in fields(MocapParams)}
+
+
+def _coerce(key: str, value: Any) -> Any:
+    default = getattr(MocapParams(), key)
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise ValueError(f"mocap parameter '{key}': expected a bool, got {value!r}")
+        return value
+    if isinstance(default, float):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ValueError(f"mocap parameter '{key}': expected a number, got {value!r}")
+        return float(value)
+    if isinstance(default, np.ndarray):
+        try:
+            arr = np.asarray([float(x) for x in value], dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"mocap parameter '{key}': expected a list of numbers, "
+                             f"got {value!r}") from None
+        return arr
+    return value
+
+
+def default_mocap_file() -> Path:
+    """``aiauv_sim/config/mocap.yaml`` (installed share dir or source tree)."""
+    from aiauv_description.vehicle import package_config
+    return package_config('aiauv_sim', 'mocap.yaml')
+
+
+def read_param_section(path: Union[str, Path], node_name: str) -> Dict[str, Any]:
+    """The ``ros__parameters`` dict of a ROS 2 parameter file, section ``node_name`` or ``/**``."""
+    with open(path, 'r', encoding='utf-8') as fh:
+        data = yaml.safe_load(fh) or {}
+    for key in (node_name, '/' + node_name, '/**'):
+        sec = data.get(key) if isinstance(data, dict) else None
+        if isinstance(sec, dict) and isinstance(sec.get('ros__parameters'), dict):
+            return dict(sec['ros__parameters'])
+    raise ValueError(f"{path}: no '{node_name}: ros__parameters:' section")
+
+
+def load_mocap_params(path: Union[str, Path, None] = None,
+                      overrides: Optional[Dict[str, Any]] = None) -> MocapParams:
+    """Mocap parameters from config/mocap.yaml (section ``mocap``) with ``overrides``.
+
+    Parameters
+    ----------
+    path : path-like, optional
+        ROS 2 parameter file; default ``aiauv_sim/config/mocap.yaml``.
+    overrides : dict, optional
+        Values that replace the file's (e.g. the node's declared parameters, a scenario).
+        Node-only keys (:data:`NODE_KEYS`) are accepted and ignored.
+
+    Raises
+    ------
+    ValueError
+        Unknown key, wrong type or inconsistent value; the message names the key.
+    """
+    values = read_param_section(path or default_mocap_file(), 'mocap')
+    values.update(overrides or {})
+    kwargs = {}
+    for key, value in values.items():
+        if key in NODE_KEYS or key == 'use_sim_time':
+            continue
+        if key not in _FIELD_TYPES:
+            raise ValueError(f"mocap parameter '{key}': unknown key")
+        kwargs[key] = _coerce(key, value)
+    params = MocapParams(**kwargs)
+    params.validate()
+    return params
+
+
+def small_rotation_quat(dtheta: np.ndarray) -> np.ndarray:
+    """Unit quaternion (x, y, z, w) of the rotation vector ``dtheta`` [rad] (exponential map)."""
+    angle = float(np.linalg.norm(dtheta))
+    if angle < 1e-12:
+        return quat_normalize(np.array([0.5 * dtheta[0], 0.5 * dtheta[1], 0.5 * dtheta[2], 1.0]))
+    axis = dtheta / angle
+    s = math.sin(0.5 * angle)
+    return np.array([axis[0] * s, axis[1] * s, axis[2] * s, math.cos(0.5 * angle)])
+
+
+@dataclass
+class MocapOutput:
+    """One tick's mocap message content.
+
+    ``fresh``: a new frame arrived this tick (stamp = its measurement time). Otherwise the last
+    frame is repeated with its old stamp (``has_data``) or, before the first frame, the "no data"
+    marker (``has_data`` False: stamp 0, identity pose, published with an empty frame_id).
+    ``dropout``: the frame due at this tick was lost (out of volume / out of water).
+    ``outlier``: the fresh frame is an outlier.
+    """
+
+    fresh: bool
+    stamp: float             # [s] measurement time
+    position: np.ndarray     # [m] world
+    quat: np.ndarray         # (x, y, z, w) world <- base_link
+    has_data: bool
+    outlier: bool
+    dropout: bool
+
+
+class Mocap:
+    """Seeded Qualisys model; :meth:`step` is called once per control tick, in tick order.
+
+    Parameters
+    ----------
+    params : MocapParams
+    seed : int
+        Seed of ``numpy.random.default_rng``; the same seed gives the same frames.
+    """
+
+    def __init__(self, params: MocapParams, seed: int = 0):
+        params.validate()
+        self.params = params
+        self.seed = int(seed)
+        self._rng = np.random.default_rng(self.seed)
+        self._pending: Deque[Tuple[int, Optional[Tuple[float, np.ndarray, np.ndarray, bool]]]] = deque()
+        self._last: Optional[Tuple[float, np.ndarray, np.ndarray]] = None
+        self._k_last: Optional[int] = None
+        self.frames = 0
+        self.outliers = 0
+        self.dropouts = 0
+
+    def in_view(self, position: np.ndarray) -> bool:
+        """True if markers at ``position`` [m, world] are seen: under water and in the volume."""
+        p = self.params
+        if position[2] > p.surface_z:
+            return False
+        if p.volume_enabled and (np.any(position < p.volume_min) or np.any(position > p.volume_max)):
+            return False
+        return True
+
+    def _measure(self, t: float, position: np.ndarray, quat: np.ndarray):
+        """Draw one frame (always the same 11 random numbers) -> (stamp, p, q, outlier) or None."""
+        p = self.params
+        rng = self._rng
+        n_pos = rng.standard_normal(3)
+        n_rot = rng.standard_normal(3)
+        u_out = rng.random()
+        d_out = rng.standard_normal(3)
+        m_out = rng.random()
+        if not self.in_view(position):
+            return None
+        pos = position + p.position_noise_std * n_pos
+        # Body-frame perturbation: R_meas = R exp(S(dtheta)).
+        q = quat_normalize(quat_mul(quat, small_rotation_quat(p.orientation_noise_std * n_rot)))
+        outlier = bool(u_out < p.outlier_probability)
+        if outlier:
+            nd = np.linalg.norm(d_out)
+            direction = d_out / nd if nd > 1e-12 else np.array([1.0, 0.0, 0.0])
+            pos = pos + direction * (p.outlier_min + (p.outlier_max - p.outlier_min) * m_out)
+        return (t, pos, q, outlier)
+
+    def step(self, t_k: float, position, quat) -> MocapOutput:
+        """Advance one control tick with the ground truth of tick k.
+
+        Parameters
+        ----------
+        t_k : float
+            Tick time [s] (``k * control_period``).
+        position : array (3,)
+            True base position [m] in ``world``.
+        quat : array (4,)
+            True base orientation (x, y, z, w), ``world <- base_link``.
+
+        Returns
+        -------
+        MocapOutput
+            What the tick's ``mocap/pose`` carries.
+
+        Raises
+        ------
+        ValueError
+            NaN/inf or wrong-length input, or a tick that does not follow the previous one.
+        """
+        p = self.params
+        position = np.asarray(position, dtype=float)
+        quat = np.asarray(quat, dtype=float)
+        if position.shape != (3,) or quat.shape != (4,):
+            raise ValueError(f'mocap: expected position (3,) and quat (4,), got '
+                             f'{position.shape} and {quat.shape}')
+        if not (math.isfinite(t_k) and np.all(np.isfinite(position)) and np.all(np.isfinite(quat))):
+            raise ValueError('mocap: NaN or inf in the ground truth')
+        k = int(round(t_k / p.control_period))
+        if self._k_last is not None and k <= self._k_last:
+            raise ValueError(f'mocap: tick {k} (t = {t_k} s) does not follow tick {self._k_last}')
+        self._k_last = k
+        quat = quat_normalize(quat)
+        if k % p.decimation == 0:
+            self.frames += 1
+            self._pending.append((k + p.latency_ticks, self._measure(t_k, position, quat)))
+        fresh = outlier = dropout = False
+        while self._pending and self._pending[0][0] <= k:
+            _, frame = self._pending.popleft()
+            if frame is None:
+                dropout = True
+                continue
+            fresh, dropout = True, False
+            outlier = frame[3]
+            self._last = frame[:3]
+        if dropout:
+            self.dropouts += 1
+        if outlier:
+            self.outliers += 1
+        if self._last is None:
+            return MocapOutput(False, 0.0, np.zeros(3), IDENTITY_QUAT.copy(), False, False, dropout)
+        stamp, pos, q = self._last
+        return MocapOutput(fresh, stamp, pos.copy(), q.copy(), True, outlier, dropout)
