@@ -26,7 +26,6 @@ seed, the git commit and the package versions; :func:`collect_provenance` gather
 from __future__ import annotations
 
 import importlib
-import io
 import json
 import operator
 import os
@@ -39,8 +38,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Dict, Iterable, Iterator, List, Mapping, Optional, Sequence, Tuple
 
-from mcap.exceptions import McapError
-from mcap.records import Attachment, Channel, Chunk, DataEnd, Footer, Message, Metadata, Schema
+from mcap.records import Attachment, Channel, Footer, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
@@ -532,7 +530,7 @@ class McapRecorder:
         # The mcap Writer closes chunks by size only; closing one on time needs its private
         # method. Fall back to size-only chunks (and say so) if a future mcap renames it.
         self._finalize_chunk = getattr(self._writer, '_Writer__finalize_chunk', None)
-        self._writer.start(profile='ros2', library=f'aiauv_description.recording (mcap)')
+        self._writer.start(profile='ros2', library='aiauv_description.recording (mcap)')
         self._schemas: Dict[str, int] = {}
         self._channels: Dict[str, int] = {}
         self._topic_types: Dict[str, str] = {}
@@ -877,8 +875,9 @@ def iter_records(path: os.PathLike | str, contents: Optional[StreamContents] = N
                     contents.attachments.append(rec)
                 elif isinstance(rec, Footer):
                     footer = True
-        except (McapError, EOFError, ValueError, OSError, Exception) as exc:  # noqa: B014
-            # mcap raises several types on a cut file (EndOfFile, struct errors, zstd errors)
+        except Exception as exc:  # noqa: BLE001
+            # a cut file ends in one of several errors (mcap's EndOfFile, struct.error,
+            # zstd errors); all mean "no more complete records", none loses what was read
             contents.truncated = True
             contents.error = f'{type(exc).__name__}: {exc}'
             return

@@ -1,0 +1,442 @@
+"""Report of a recording (``scripts/report.sh FILE.mcap [--out DIR]``): metrics and figures.
+
+Reads the recording (pipeline or one-process run; a truncated file up to its last chunk),
+aligns the topics by log time (the tick), computes :func:`aiauv_control.metrics.tracking_metrics`
+and writes ``DIR/metrics.json``, ``DIR/report.md`` and PNG figures in the style of the paper:
+
+- ``pose.png``: x, y, z [m] and roll, pitch, yaw [deg] vs the reference (Fig. 4/5 a, c, e);
+- ``thrusters.png``: thrust produced (and commanded) per thruster with the ±50 N limit
+  (Fig. 4/5 b, d, f);
+- ``allocation_error.png``: desired minus achievable base wrench (Fig. 6);
+- ``estimator_error.png``: estimate minus ground truth (Fig. 13-like);
+- ``joints.png``: joint angles vs their references; ``sliding_surface.png``: σ.
+
+A figure whose topics are absent from the recording is skipped and the report says so.
+Only matplotlib (Agg backend) and numpy besides the project's pure cores.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from aiauv_control import metrics as M
+from aiauv_description import recording
+
+NS = '/aiauv'
+TOPICS = {
+    'gt': 'ground_truth/odom', 'ref': 'reference', 'thr_state': 'thrusters/state',
+    'thr_cmd': 'thrusters/command', 'alloc': 'allocation/error', 'est': 'estimate/odom',
+    'joints': 'joint_states', 'joint_ref': 'joint_reference',
+    'sigma': 'control/sliding_surface',
+}
+
+
+# --------------------------------------------------------------------------------------------
+# Extraction: messages → arrays keyed by tick (log time, integer ns)
+# --------------------------------------------------------------------------------------------
+def _odom(msgs) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    t = np.array([m.log_time_ns for m in msgs], dtype=np.int64)
+    p = np.array([[m.msg.pose.pose.position.x, m.msg.pose.pose.position.y,
+                   m.msg.pose.pose.position.z] for m in msgs], dtype=float).reshape(-1, 3)
+    o = [m.msg.pose.pose.orientation for m in msgs]
+    q = np.array([[a.x, a.y, a.z, a.w] for a in o], dtype=float).reshape(-1, 4)
+    return t, p, q
+
+
+def _reference(msgs) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """transforms[0] of points[0] = desired base pose in world (contract)."""
+    keep = [m for m in msgs if m.msg.points and m.msg.points[0].transforms]
+    t = np.array([m.log_time_ns for m in keep], dtype=np.int64)
+    tr = [m.msg.points[0].transforms[0] for m in keep]
+    p = np.array([[a.translation.x, a.translation.y, a.translation.z] for a in tr],
+                 dtype=float).reshape(-1, 3)
+    q = np.array([[a.rotation.x, a.rotation.y, a.rotation.z, a.rotation.w] for a in tr],
+                 dtype=float).reshape(-1, 4)
+    return t, p, q
+
+
+def _joint_state(msgs, field: str) -> Tuple[np.ndarray, List[str], np.ndarray]:
+    """A JointState field as (t, names, values (N, n)); rows with another length dropped."""
+    if not msgs:
+        return np.zeros(0, dtype=np.int64), [], np.zeros((0, 0))
+    names = list(msgs[-1].msg.name)
+    rows, ts = [], []
+    for m in msgs:
+        v = list(getattr(m.msg, field))
+        if len(v) == len(names) and list(m.msg.name) == names:
+            rows.append(v)
+            ts.append(m.log_time_ns)
+    return np.array(ts, dtype=np.int64), names, np.array(rows, dtype=float).reshape(-1, len(names))
+
+
+def _wrench(msgs) -> Tuple[np.ndarray, np.ndarray]:
+    t = np.array([m.log_time_ns for m in msgs], dtype=np.int64)
+    w = np.array([[m.msg.wrench.force.x, m.msg.wrench.force.y, m.msg.wrench.force.z,
+                   m.msg.wrench.torque.x, m.msg.wrench.torque.y, m.msg.wrench.torque.z]
+                  for m in msgs], dtype=float).reshape(-1, 6)
+    return t, w
+
+
+def _joint_reference(msgs) -> Tuple[np.ndarray, List[str], np.ndarray]:
+    keep = [m for m in msgs if m.msg.points and len(m.msg.points[0].positions)
+            == len(m.msg.joint_names)]
+    if not keep:
+        return np.zeros(0, dtype=np.int64), [], np.zeros((0, 0))
+    names = list(keep[-1].msg.joint_names)
+    keep = [m for m in keep if list(m.msg.joint_names) == names]
+    t = np.array([m.log_time_ns for m in keep], dtype=np.int64)
+    q = np.array([list(m.msg.points[0].positions) for m in keep], dtype=float)
+    return t, names, q.reshape(-1, len(names))
+
+
+def _align(ta: np.ndarray, tb: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Common ticks of two series: (ticks, index into a, index into b); the last sample of
+    a tick wins if a topic has several."""
+    ua, ia = np.unique(ta[::-1], return_index=True)
+    ia = len(ta) - 1 - ia
+    ub, ib = np.unique(tb[::-1], return_index=True)
+    ib = len(tb) - 1 - ib
+    common, ja, jb = np.intersect1d(ua, ub, assume_unique=True, return_indices=True)
+    return common, ia[ja], ib[jb]
+
+
+def _finite_rows(*arrays: np.ndarray) -> np.ndarray:
+    ok = np.ones(arrays[0].shape[0], dtype=bool)
+    for a in arrays:
+        ok &= np.all(np.isfinite(a.reshape(a.shape[0], -1)), axis=1)
+    return ok
+
+
+# --------------------------------------------------------------------------------------------
+# Figures
+# --------------------------------------------------------------------------------------------
+def _plt():
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def _fig_pose(path: Path, t, p, rpy, p_d, rpy_d) -> None:
+    plt = _plt()
+    # unwrap yaw so that a turn through ±180° plots as a continuous line
+    rpy, rpy_d = rpy.copy(), rpy_d.copy()
+    rpy[:, 2], rpy_d[:, 2] = np.unwrap(rpy[:, 2]), np.unwrap(rpy_d[:, 2])
+    fig, ax = plt.subplots(3, 2, figsize=(11, 8), sharex=True)
+    labels = [('x [m]', 'roll [deg]'), ('y [m]', 'pitch [deg]'), ('z [m]', 'yaw [deg]')]
+    for i in range(3):
+        ax[i, 0].plot(t, p[:, i], label='actual')
+        ax[i, 0].plot(t, p_d[:, i], '--', label='reference')
+        ax[i, 0].set_ylabel(labels[i][0])
+        ax[i, 1].plot(t, np.degrees(rpy[:, i]), label='actual')
+        ax[i, 1].plot(t, np.degrees(rpy_d[:, i]), '--', label='reference')
+        ax[i, 1].set_ylabel(labels[i][1])
+    for a in ax.ravel():
+        a.grid(True, alpha=0.3)
+    ax[0, 0].legend(loc='best')
+    ax[2, 0].set_xlabel('time [s]')
+    ax[2, 1].set_xlabel('time [s]')
+    fig.suptitle('Base pose vs reference (cf. Fig. 4/5 a, c, e)')
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _fig_thrusters(path: Path, t, f, names, limit, t_cmd=None, f_cmd=None) -> None:
+    plt = _plt()
+    m = f.shape[1]
+    fig, ax = plt.subplots(m, 1, figsize=(9, 1.6 * m + 1), sharex=True, squeeze=False)
+    for i in range(m):
+        a = ax[i, 0]
+        a.plot(t, f[:, i], label='produced')
+        if f_cmd is not None and f_cmd.shape[1] == m:
+            a.plot(t_cmd, f_cmd[:, i], ':', label='commanded')
+        a.axhline(limit, color='r', lw=0.8)
+        a.axhline(-limit, color='r', lw=0.8)
+        a.set_ylabel(f'{names[i]}\n[N]')
+        a.set_ylim(-1.15 * limit, 1.15 * limit)
+        a.grid(True, alpha=0.3)
+    ax[0, 0].legend(loc='upper right')
+    ax[-1, 0].set_xlabel('time [s]')
+    fig.suptitle(f'Thruster forces, ±{limit:g} N limit (cf. Fig. 4/5 b, d, f)')
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _fig_series(path: Path, t, y, labels, title, ylabel, t_ref=None, y_ref=None) -> None:
+    plt = _plt()
+    n = y.shape[1]
+    fig, ax = plt.subplots(n, 1, figsize=(9, 1.5 * n + 1), sharex=True, squeeze=False)
+    for i in range(n):
+        ax[i, 0].plot(t, y[:, i], label='actual' if y_ref is not None else None)
+        if y_ref is not None:
+            ax[i, 0].plot(t_ref, y_ref[:, i], '--', label='reference')
+        ax[i, 0].set_ylabel(f'{labels[i]}\n{ylabel}')
+        ax[i, 0].grid(True, alpha=0.3)
+    if y_ref is not None:
+        ax[0, 0].legend(loc='best')
+    ax[-1, 0].set_xlabel('time [s]')
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+# --------------------------------------------------------------------------------------------
+# The report
+# --------------------------------------------------------------------------------------------
+def _fmt(v: Optional[float], digits: int = 4) -> str:
+    return '—' if v is None else f'{v:.{digits}g}'
+
+
+def _stats_table(title: str, stats: Dict[str, Dict[str, Optional[float]]], unit: str) -> List[str]:
+    lines = [f'| {title} | RMS [{unit}] | max [{unit}] |', '|---|---|---|']
+    for k, s in stats.items():
+        lines.append(f"| {k} | {_fmt(s['rms'])} | {_fmt(s['max'])} |")
+    return lines + ['']
+
+
+def transient_from_metadata(meta: Dict[str, Dict[str, str]]) -> Optional[float]:
+    """``metrics.transient_s`` of the scenario metadata record, if the recording has it."""
+    scen = meta.get('scenario', {})
+    for key in ('metrics.transient_s', 'transient_s'):
+        if key in scen:
+            try:
+                return float(scen[key])
+            except ValueError:
+                pass
+    if 'metrics' in scen:
+        try:
+            return float(json.loads(scen['metrics']).get('transient_s'))
+        except (ValueError, TypeError, AttributeError):
+            pass
+    return None
+
+
+def make_report(mcap_path: str, out_dir: Optional[str] = None,
+                transient_s: Optional[float] = None, namespace: str = NS,
+                thrust_limit_n: float = M.DEFAULT_THRUST_LIMIT_N) -> Dict[str, Any]:
+    """Write ``report.md``, ``metrics.json`` and the figures; returns the metrics dict.
+
+    Parameters
+    ----------
+    mcap_path : str
+        The recording.
+    out_dir : str, optional
+        Output directory (default: the recording's directory).
+    transient_s : float, optional
+        Transient [s] left out of RMS/max; default the scenario's ``metrics.transient_s``
+        from the file metadata, else 20 s.
+    """
+    src = Path(mcap_path)
+    out = Path(out_dir) if out_dir else src.parent
+    out.mkdir(parents=True, exist_ok=True)
+    ns = '/' + namespace.strip('/')
+    topic = {k: f'{ns}/{v}' for k, v in TOPICS.items()}
+    data = recording.read_topics(src, list(topic.values()))
+    meta = recording.read_metadata(src)
+    if transient_s is None:
+        transient_s = transient_from_metadata(meta)
+    if transient_s is None:
+        transient_s = M.DEFAULT_TRANSIENT_S
+    get = lambda k: data.get(topic[k], [])  # noqa: E731
+    figures: List[Tuple[str, str]] = []
+    notes: List[str] = []
+    result: Dict[str, Any] = {'recording': str(src), 'transient_s': transient_s,
+                              'topics': {t: len(v) for t, v in sorted(data.items())}}
+
+    # Tracking (needs ground truth and reference on common ticks).
+    gt, ref = get('gt'), get('ref')
+    t0_ns = None
+    if gt and ref:
+        tg, pg, qg = _odom(gt)
+        tr, pr, qr = _reference(ref)
+        ticks, ig, ir = _align(tg, tr)
+        ok = _finite_rows(pg[ig], qg[ig], pr[ir], qr[ir])
+        if not np.all(ok):
+            notes.append(f'{int(np.count_nonzero(~ok))} ticks with NaN pose or reference '
+                         'left out of the metrics.')
+        ticks, ig, ir = ticks[ok], ig[ok], ir[ok]
+        if ticks.size:
+            t0_ns = int(ticks[0])
+            t = (ticks - t0_ns) * 1e-9
+            kw: Dict[str, Any] = {}
+            ts, names, f = _joint_state(get('thr_state'), 'effort')
+            if f.size:
+                fin = _finite_rows(f)
+                kw.update(thrust=f[fin], t_thrust=(ts[fin] - t0_ns) * 1e-9, thruster_names=names)
+            ta, wa = _wrench(get('alloc'))
+            if wa.size:
+                fin = _finite_rows(wa)
+                kw.update(alloc_error=wa[fin], t_alloc=(ta[fin] - t0_ns) * 1e-9)
+            result['tracking'] = M.tracking_metrics(
+                t + 0.0, pg[ig], qg[ig], pr[ir], qr[ir], transient_s=transient_s,
+                thrust_limit_n=thrust_limit_n, **kw)
+            # the metrics' time origin is the first common tick
+            result['tracking']['t_start'] = t0_ns * 1e-9
+            result['tracking']['t_end'] = int(ticks[-1]) * 1e-9
+            _fig_pose(out / 'pose.png', t, pg[ig], M.rpy_from_quat(qg[ig]), pr[ir],
+                      M.rpy_from_quat(qr[ir]))
+            figures.append(('Base pose vs reference', 'pose.png'))
+        else:
+            notes.append('ground truth and reference share no tick: no tracking metrics.')
+    else:
+        notes.append('no tracking metrics: '
+                     + ', '.join(f'`{topic[k]}` absent' for k in ('gt', 'ref') if not get(k)))
+    tbase = t0_ns if t0_ns is not None else min(
+        [v[0].log_time_ns for v in data.values() if v] or [0])
+
+    # Thrusters.
+    ts, names, f = _joint_state(get('thr_state'), 'effort')
+    if f.size:
+        tc, names_c, fc = _joint_state(get('thr_cmd'), 'effort')
+        _fig_thrusters(out / 'thrusters.png', (ts - tbase) * 1e-9, f, names, thrust_limit_n,
+                       (tc - tbase) * 1e-9 if fc.size else None,
+                       fc if fc.size and names_c == names else None)
+        figures.append(('Thruster forces', 'thrusters.png'))
+        if 'tracking' not in result:
+            result['thrust'] = {'peak_N': float(np.nanmax(np.abs(f)))}
+    else:
+        notes.append(f'`{topic["thr_state"]}` absent: no thruster figure.')
+
+    # Allocation error (Fig. 6).
+    ta, wa = _wrench(get('alloc'))
+    if wa.size:
+        _fig_series(out / 'allocation_error.png', (ta - tbase) * 1e-9, wa,
+                    ['f_x', 'f_y', 'f_z', 't_x', 't_y', 't_z'],
+                    'Allocation error: desired − achievable wrench (cf. Fig. 6)', '[N, N·m]')
+        figures.append(('Allocation error', 'allocation_error.png'))
+    else:
+        notes.append(f'`{topic["alloc"]}` absent: no allocation-error figure.')
+
+    # Estimator error where ground truth exists (Fig. 13-like).
+    est = get('est')
+    if est and gt:
+        te, pe, qe = _odom(est)
+        tg, pg, qg = _odom(gt)
+        ticks, ie, ig = _align(te, tg)
+        ok = _finite_rows(pe[ie], qe[ie], pg[ig], qg[ig])
+        ticks, ie, ig = ticks[ok], ie[ok], ig[ok]
+        if ticks.size:
+            tt = (ticks - tbase) * 1e-9
+            result['estimation'] = M.estimation_metrics(tt, pg[ig], qg[ig], pe[ie], qe[ie],
+                                                        transient_s=0.0)
+            err = np.hstack([pe[ie] - pg[ig], np.degrees(M.attitude_error_rpy(qe[ie], qg[ig]))])
+            _fig_series(out / 'estimator_error.png', tt, err,
+                        ['x [m]', 'y [m]', 'z [m]', 'roll [deg]', 'pitch [deg]', 'yaw [deg]'],
+                        'Estimator error: estimate − ground truth (cf. Fig. 13)', '')
+            figures.append(('Estimator error', 'estimator_error.png'))
+    else:
+        notes.append('no estimator-error figure: '
+                     + ', '.join(f'`{topic[k]}` absent' for k in ('est', 'gt') if not get(k)))
+
+    # Joints vs reference.
+    tj, jn, qj = _joint_state(get('joints'), 'position')
+    if qj.size:
+        trj, rn, qrj = _joint_reference(get('joint_ref'))
+        yref = None
+        if qrj.size:
+            idx = [rn.index(n) if n in rn else None for n in jn]
+            if all(i is not None for i in idx):
+                yref = qrj[:, idx]
+                ticks, ia, ib = _align(tj, trj)
+                e = np.degrees(qj[ia] - yref[ib])
+                keep = (ticks - tbase) * 1e-9 >= transient_s - 1e-9
+                result['joint_error_deg'] = {n: M.rms_max(e[keep, i]) for i, n in enumerate(jn)}
+        _fig_series(out / 'joints.png', (tj - tbase) * 1e-9, np.degrees(qj), jn,
+                    'Joint angles vs reference', '[deg]',
+                    (trj - tbase) * 1e-9 if yref is not None else None,
+                    np.degrees(yref) if yref is not None else None)
+        figures.append(('Joint angles', 'joints.png'))
+    else:
+        notes.append(f'`{topic["joints"]}` absent: no joint figure.')
+
+    # Sliding surface σ.
+    tsig, sn, sig = _joint_state(get('sigma'), 'position')
+    if sig.size:
+        _fig_series(out / 'sliding_surface.png', (tsig - tbase) * 1e-9, sig, sn,
+                    'Sliding surface σ', '')
+        figures.append(('Sliding surface', 'sliding_surface.png'))
+
+    result['figures'] = [f for _, f in figures]
+    result['notes'] = notes
+    (out / 'metrics.json').write_text(json.dumps(result, indent=2, sort_keys=True))
+    (out / 'report.md').write_text(_markdown(src, meta, result, figures, notes))
+    return result
+
+
+def _markdown(src: Path, meta: Dict[str, Dict[str, str]], result: Dict[str, Any],
+              figures: List[Tuple[str, str]], notes: List[str]) -> str:
+    L = [f'# Report: `{src.name}`', '']
+    scen = meta.get('scenario')
+    L += ['## Scenario', '']
+    if scen:
+        L += ['| key | value |', '|---|---|'] + [f'| {k} | `{v}` |' for k, v in
+                                                  sorted(scen.items())] + ['']
+    else:
+        L += ['(no `scenario` metadata in the recording)', '']
+    for name in ('seed', 'provenance'):
+        if name in meta:
+            items = ', '.join(f'{k}={v}' for k, v in sorted(meta[name].items())
+                              if not k.startswith('version.'))
+            L += [f'- **{name}**: {items}']
+    L += ['', f"Transient left out of RMS/max: {result['transient_s']:g} s.", '']
+    tr = result.get('tracking')
+    if tr:
+        L += ['## Tracking error', '',
+              f"Ticks {tr['t_start']:.3f}–{tr['t_end']:.3f} s, {tr['samples']} samples "
+              'after the transient. Attitude error = roll, pitch, yaw of R_dᵀR.', '']
+        L += _stats_table('position', tr['position_error_m'], 'm')
+        L += _stats_table('attitude', tr['attitude_error_deg'], 'deg')
+        th = tr.get('thrust')
+        if th:
+            L += ['## Thrust', '', f"Peak |thrust| {_fmt(th['peak_N'])} N (after the transient "
+                  f"{_fmt(th['peak_after_transient_N'])} N); at the ±{th['limit_N']:g} N limit "
+                  f"{_fmt(100 * th['saturated_fraction'] if th['saturated_fraction'] is not None else None)}"
+                  ' % of the samples.', '']
+        if tr.get('allocation_error'):
+            L += ['## Allocation error', '']
+            L += _stats_table('component', tr['allocation_error'], 'N or N·m')
+    if result.get('estimation'):
+        es = result['estimation']
+        L += ['## Estimator error (estimate − ground truth)', '']
+        L += _stats_table('position', es['position_error_m'], 'm')
+        L += _stats_table('attitude', es['attitude_error_deg'], 'deg')
+    if result.get('joint_error_deg'):
+        L += ['## Joint tracking error', '']
+        L += _stats_table('joint', result['joint_error_deg'], 'deg')
+    L += ['## Figures', '']
+    L += [f'- [{title}]({f})' for title, f in figures] + ['']
+    L += [f'![{title}]({f})' for title, f in figures] + ['']
+    if notes:
+        L += ['## Notes', ''] + [f'- {n}' for n in notes] + ['']
+    L += ['## Messages per topic', '', '| topic | messages |', '|---|---|']
+    L += [f'| `{t}` | {n} |' for t, n in result['topics'].items()] + ['']
+    return '\n'.join(L)
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    p = argparse.ArgumentParser(prog='report.sh', description='Metrics and plots of a recording.')
+    p.add_argument('file', help='the .mcap recording')
+    p.add_argument('--out', default=None, help='output directory (default: next to FILE)')
+    p.add_argument('--transient', type=float, default=None,
+                   help='transient [s] left out of RMS/max (default: scenario, else 20)')
+    p.add_argument('--namespace', default=NS, help='vehicle namespace (default /aiauv)')
+    a = p.parse_args(argv)
+    if not Path(a.file).is_file():
+        print(f'error: {a.file}: no such file', file=sys.stderr)
+        return 2
+    r = make_report(a.file, a.out, a.transient, a.namespace)
+    out = Path(a.out) if a.out else Path(a.file).parent
+    print(f"wrote {out / 'report.md'}, {out / 'metrics.json'} and {len(r['figures'])} figures")
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

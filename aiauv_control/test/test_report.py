@@ -1,0 +1,137 @@
+"""Report of a synthetic recording written with the project's own writer (write_msg)."""
+import json
+import math
+import os
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from aiauv_control.report import make_report
+from aiauv_description import recording as rec
+
+from geometry_msgs.msg import Transform, Twist, WrenchStamped
+from nav_msgs.msg import Odometry
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import (JointTrajectory, JointTrajectoryPoint, MultiDOFJointTrajectory,
+                                 MultiDOFJointTrajectoryPoint)
+
+ROOT = Path(__file__).resolve().parents[2]
+DT = 0.1
+N = 300                       # 30 s
+YAW_OFFSET = 0.1              # rad, true = reference rotated by Rz(0.1) in the body frame
+X_OFFSET = 0.02               # m
+JOINTS = [f'joint_{i}' for i in range(1, 9)]
+THRUSTERS = [f'thruster_{i}' for i in range(1, 8)]
+
+
+def _stamp(msg, ns):
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+    return msg
+
+
+def _yaw_quat(psi):
+    return 0.0, 0.0, math.sin(psi / 2), math.cos(psi / 2)
+
+
+def _write(path, topics='all'):
+    r = rec.McapRecorder(path, metadata={
+        'scenario': {'shape': 'c_shape', 'law': 'gsta', 'metrics.transient_s': '5'},
+        'seed': {'seed': '1'}, 'provenance': rec.collect_provenance()})
+    for k in range(N):
+        ns = int(round(k * DT * 1e9))
+        t = k * DT
+        c = Clock()
+        c.clock.sec, c.clock.nanosec = divmod(ns, 1_000_000_000)
+        r.write_msg('/clock', c, ns)
+        psi_d = 0.02 * t
+        gt = _stamp(Odometry(), ns)
+        gt.pose.pose.position.x, gt.pose.pose.position.z = 0.05 * t + X_OFFSET, -1.0
+        (gt.pose.pose.orientation.x, gt.pose.pose.orientation.y, gt.pose.pose.orientation.z,
+         gt.pose.pose.orientation.w) = _yaw_quat(psi_d + YAW_OFFSET)
+        r.write_msg('/aiauv/ground_truth/odom', gt, ns)
+        ref = MultiDOFJointTrajectory(joint_names=['base_link'])
+        tr = Transform()
+        tr.translation.x, tr.translation.z = 0.05 * t, -1.0
+        tr.rotation.x, tr.rotation.y, tr.rotation.z, tr.rotation.w = _yaw_quat(psi_d)
+        ref.points = [MultiDOFJointTrajectoryPoint(transforms=[tr], velocities=[Twist()],
+                                                   accelerations=[Twist()])]
+        _stamp(ref, ns)
+        r.write_msg('/aiauv/reference', ref, ns)
+        if topics != 'all':
+            continue
+        f = np.clip(70.0 * np.sin(0.3 * t + np.arange(7)), -50, 50)
+        st = _stamp(JointState(name=THRUSTERS, effort=f.tolist()), ns)
+        r.write_msg('/aiauv/thrusters/state', st, ns)
+        cmd = _stamp(JointState(name=THRUSTERS, effort=(1.1 * f).tolist()), ns)
+        r.write_msg('/aiauv/thrusters/command', cmd, ns)
+        w = _stamp(WrenchStamped(), ns)
+        w.wrench.force.x, w.wrench.torque.z = 0.5, -0.25
+        r.write_msg('/aiauv/allocation/error', w, ns)
+        est = _stamp(Odometry(), ns)
+        est.pose.pose = gt.pose.pose
+        est.pose.pose.position.y = 0.01
+        r.write_msg('/aiauv/estimate/odom', est, ns)
+        qd = [0.3 * math.sin(0.2 * t + i) for i in range(8)]
+        js = _stamp(JointState(name=JOINTS, position=[q + 0.01 for q in qd],
+                               velocity=[0.0] * 8, effort=[0.0] * 8), ns)
+        r.write_msg('/aiauv/joint_states', js, ns)
+        jr = _stamp(JointTrajectory(joint_names=JOINTS,
+                                    points=[JointTrajectoryPoint(positions=qd)]), ns)
+        r.write_msg('/aiauv/joint_reference', jr, ns)
+        names = ['x', 'y', 'z', 'roll', 'pitch', 'yaw'] + JOINTS
+        sig = _stamp(JointState(name=names, position=[0.01 * math.exp(-t)] * 14), ns)
+        r.write_msg('/aiauv/control/sliding_surface', sig, ns)
+    r.close()
+
+
+def test_report_full_recording(tmp_path):
+    path = tmp_path / 'run.mcap'
+    _write(path)
+    out = tmp_path / 'report'
+    m = make_report(str(path), str(out))
+    for f in ('pose.png', 'thrusters.png', 'allocation_error.png', 'estimator_error.png',
+              'joints.png', 'sliding_surface.png'):
+        assert (out / f).stat().st_size > 10_000, f
+        assert (out / f).read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+    tr = m['tracking']
+    assert m['transient_s'] == 5.0                       # from the scenario metadata
+    assert tr['samples'] == N - 50
+    assert tr['attitude_error_deg']['yaw']['rms'] == pytest.approx(5.7296, abs=1e-3)
+    assert tr['attitude_error_deg']['roll']['max'] < 1e-6
+    assert tr['position_error_m']['x']['rms'] == pytest.approx(X_OFFSET, abs=1e-9)
+    assert tr['thrust']['peak_N'] == pytest.approx(50.0)
+    assert tr['allocation_error']['fx']['rms'] == pytest.approx(0.5)
+    assert tr['allocation_error']['tz']['max'] == pytest.approx(0.25)
+    assert m['estimation']['position_error_m']['y']['rms'] == pytest.approx(0.01)
+    assert all(v['rms'] == pytest.approx(math.degrees(0.01)) for v in
+               m['joint_error_deg'].values())
+    assert json.loads((out / 'metrics.json').read_text()) == json.loads(json.dumps(m))
+    md = (out / 'report.md').read_text()
+    assert '| shape | `c_shape` |' in md and '](pose.png)' in md and '](thrusters.png)' in md
+    assert '| yaw | 5.73 |' in md
+
+
+def test_report_with_topics_absent(tmp_path):
+    path = tmp_path / 'partial.mcap'
+    _write(path, topics='pose only')
+    m = make_report(str(path), str(tmp_path / 'r'), transient_s=0.0)
+    assert m['figures'] == ['pose.png']
+    assert m['tracking']['samples'] == N and 'thrust' not in m['tracking']
+    md = (tmp_path / 'r' / 'report.md').read_text()
+    assert '/aiauv/thrusters/state` absent' in md
+
+
+def test_report_script(tmp_path):
+    path = tmp_path / 'run.mcap'
+    _write(path, topics='pose only')
+    p = subprocess.run(['bash', str(ROOT / 'scripts' / 'report.sh'), str(path), '--out',
+                        str(tmp_path / 'o')], capture_output=True, text=True, timeout=120,
+                       env=os.environ.copy())
+    assert p.returncode == 0, p.stderr
+    assert (tmp_path / 'o' / 'report.md').is_file() and (tmp_path / 'o' / 'pose.png').is_file()
+    p = subprocess.run(['bash', str(ROOT / 'scripts' / 'report.sh'), str(tmp_path / 'no.mcap')],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 2 and 'no such file' in p.stderr

@@ -1,0 +1,303 @@
+"""Recorder node (executable ``recorder``): every contract topic into one MCAP file.
+
+Thin wrapper around :mod:`aiauv_description.recording`: raw subscriptions (the CDR bytes
+off the wire are written unchanged, no deserialize/serialize round trip), the contract's
+QoS, and the log-time rule of the mode:
+
+- ``lockstep``: the tick the message belongs to, by the contract's rule "the n-th message
+  on a topic belongs to tick n" (:class:`~aiauv_description.recording.TickAligner`);
+  ``/diagnostics`` and ``/aiauv/setpoint`` (not one per tick) get the latest ``/clock``.
+- ``realtime``: the wall-clock receive time. Drops are counted from the rmw's
+  message-lost events and from gaps in the publication sequence numbers, and published
+  on ``/diagnostics`` (counters ``received``, ``lost_events``, ``sequence_gaps``).
+
+Publish time is the header stamp (the ``/clock`` value for ``/clock``).
+
+Shutdown: SIGINT and SIGTERM (also when Ctrl-C reaches the whole process group) set a
+flag; the spin loop drains what is queued, writes the summary and closes the file. SIGKILL
+cannot be caught: the file is then readable by a streaming reader up to its last chunk
+(chunks close every ``flush_period_s``) and ``scripts/recover.sh`` re-indexes it.
+"""
+from __future__ import annotations
+
+import json
+import signal
+import sys
+import time
+from pathlib import Path
+from typing import Dict, List, Optional
+
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+
+from aiauv_description import recording
+from aiauv_description.ros_node import (Diagnostics, ParameterError, check_no_unknown_parameters,
+                                        contract_qos, declare)
+
+#: Contract topics relative to the vehicle namespace (INTERFACES.md, "Topics").
+NAMESPACED_TOPICS: Dict[str, str] = {
+    'ground_truth/odom': 'nav_msgs/msg/Odometry',
+    'joint_states': 'sensor_msgs/msg/JointState',
+    'thrusters/state': 'sensor_msgs/msg/JointState',
+    'mocap/pose': 'geometry_msgs/msg/PoseStamped',
+    'estimate/odom': 'nav_msgs/msg/Odometry',
+    'estimate/hosmo': 'trajectory_msgs/msg/JointTrajectory',
+    'reference': 'trajectory_msgs/msg/MultiDOFJointTrajectory',
+    'joint_reference': 'trajectory_msgs/msg/JointTrajectory',
+    'control/wrench': 'geometry_msgs/msg/WrenchStamped',
+    'control/sliding_surface': 'sensor_msgs/msg/JointState',
+    'thrusters/command': 'sensor_msgs/msg/JointState',
+    'allocation/error': 'geometry_msgs/msg/WrenchStamped',
+    'setpoint': 'geometry_msgs/msg/PoseStamped',
+}
+#: Global contract topics.
+GLOBAL_TOPICS: Dict[str, str] = {
+    '/clock': 'rosgraph_msgs/msg/Clock',
+    '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
+}
+#: Topics not published once per tick (their lockstep log time is the latest /clock).
+FREE_TOPICS_RELATIVE = ('setpoint',)
+
+
+def contract_topics(namespace: str = '/aiauv') -> Dict[str, str]:
+    """Fully qualified topic → ``pkg/msg/Type`` of every contract topic."""
+    ns = '/' + namespace.strip('/') if namespace.strip('/') else ''
+    topics = dict(GLOBAL_TOPICS)
+    topics.update({f'{ns}/{rel}': t for rel, t in NAMESPACED_TOPICS.items()})
+    return topics
+
+
+def resolve_topics(entries: List[str], namespace: str) -> Dict[str, str]:
+    """The ``topics`` parameter → topic → type.
+
+    Each entry is a topic (absolute, or relative to the namespace) of the contract, or
+    ``topic:pkg/msg/Type`` for any other topic. An empty list means every contract topic.
+    """
+    known = contract_topics(namespace)
+    if not entries:
+        return known
+    ns = '/' + namespace.strip('/') if namespace.strip('/') else ''
+    out: Dict[str, str] = {}
+    for e in entries:
+        name, _, type_name = e.partition(':')
+        name = name.strip()
+        topic = name if name.startswith('/') else f'{ns}/{name}'
+        if type_name:
+            try:
+                recording.split_type(type_name)
+            except recording.RecordingError as exc:
+                raise ParameterError(f"parameter 'topics': entry {e!r}: {exc}") from exc
+            out[topic] = recording.normalize_type(type_name)
+        elif topic in known:
+            out[topic] = known[topic]
+        else:
+            raise ParameterError(f"parameter 'topics': {topic!r} is not a contract topic; "
+                                 "give its type as 'topic:pkg/msg/Type'")
+    return out
+
+
+def load_metadata_files(paths: List[str]) -> Dict[str, Dict[str, str]]:
+    """Metadata files (YAML or JSON) → MCAP metadata records.
+
+    A file whose top level maps names to mappings (``scenario: {...}``, ``parameters:
+    {...}``) gives one record per name; any other file gives one record named after the
+    file, holding its text under ``content``. A missing or unreadable file is an error.
+    """
+    import yaml
+    out: Dict[str, Dict[str, str]] = {}
+    for p in paths:
+        path = Path(p)
+        try:
+            text = path.read_text()
+            data = yaml.safe_load(text)
+        except (OSError, yaml.YAMLError) as exc:
+            raise ParameterError(f"parameter 'metadata_files': {p}: {exc}") from exc
+        if isinstance(data, dict) and data and all(isinstance(v, dict) for v in data.values()):
+            for name, rec in data.items():
+                out[str(name)] = {str(k): v if isinstance(v, str) else json.dumps(v, default=str)
+                                  for k, v in rec.items()}
+        else:
+            out[path.stem] = {'path': str(path), 'content': text}
+    return out
+
+
+class RecorderNode(Node):
+    """Records the contract topics (see the module docstring)."""
+
+    def __init__(self, **kwargs):
+        super().__init__('recorder', **kwargs)
+        output = declare(self, 'output', 'run.mcap',
+                         'MCAP file to write (its directory is created)')
+        self.mode = declare(self, 'mode', 'lockstep', "'lockstep' (log time = tick) or "
+                            "'realtime' (log time = wall-clock receive time)")
+        namespace = declare(self, 'namespace', '/aiauv', 'vehicle namespace of the contract topics')
+        topics = declare(self, 'topics', [''], "topics to record instead of every contract "
+                         "topic: 'name' (contract) or 'name:pkg/msg/Type'; [''] = all")
+        metadata_files = declare(self, 'metadata_files', [''], 'YAML/JSON files embedded as '
+                                 'MCAP metadata (scenario, parameters, seed); [\'\'] = none')
+        flush_period = declare(self, 'flush_period_s', 0.5, 'wall time [s] after which a chunk '
+                               'is closed and flushed (what a SIGKILL can lose)')
+        check_no_unknown_parameters(self)
+        qos = contract_qos(self.mode)  # raises ParameterError naming 'mode'
+        if not isinstance(flush_period, float) or not flush_period > 0.0:
+            raise ParameterError(f"parameter 'flush_period_s': must be > 0, got {flush_period!r}")
+        self.topic_types = resolve_topics([t for t in topics if t], namespace)
+        metadata = load_metadata_files([m for m in metadata_files if m])
+        metadata.setdefault('provenance', recording.collect_provenance())
+        metadata['recorder'] = {'mode': self.mode, 'namespace': namespace,
+                                'log_time': 'tick (n-th message of a topic = tick n)'
+                                if self.mode == 'lockstep' else 'wall-clock receive time'}
+        ns = '/' + namespace.strip('/') if namespace.strip('/') else ''
+        free = {'/diagnostics'} | {f'{ns}/{r}' for r in FREE_TOPICS_RELATIVE}
+        self.aligner = recording.TickAligner(free_topics=free)
+        self.rec = recording.McapRecorder(output, metadata=metadata, flush_period_s=flush_period,
+                                          qos_mode=self.mode)
+        self.diag = Diagnostics(self, ['received', 'written', 'lost_events', 'sequence_gaps',
+                                       'resyncs'])
+        self._last_seq: Dict[str, int] = {}
+        self._t0 = time.monotonic()
+        self._subs = []
+        for topic, type_name in self.topic_types.items():
+            self.rec.add_topic(topic, type_name)
+            cls = recording.message_class(type_name)
+            events = self._event_callbacks(topic)
+            self._subs.append(self.create_subscription(
+                cls, topic, self._callback_for(topic), qos, raw=True, event_callbacks=events))
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._timer = self.create_timer(0.2, self._on_timer, clock=steady)
+        self.get_logger().info(f'recording {len(self.topic_types)} topics to {output} '
+                               f'({self.mode})')
+
+    # -- callbacks ---------------------------------------------------------------------------
+    def _event_callbacks(self, topic: str):
+        try:
+            from rclpy.event_handler import SubscriptionEventCallbacks
+        except ImportError:  # older rclpy
+            return None
+
+        def lost(info, topic=topic):
+            self.diag.count('lost_events', int(getattr(info, 'total_count_change', 1)))
+        return SubscriptionEventCallbacks(message_lost=lost)
+
+    def _callback_for(self, topic: str):
+        is_clock = topic == '/clock'
+
+        def cb(data: bytes, info):
+            self.diag.count('received')
+            if info is not None:
+                self._check_sequence(topic, info)
+            stamp = _stamp_from_cdr(data, clock=is_clock)
+            if self.mode == 'realtime':
+                self._write(topic, data, time.time_ns(), stamp)
+                if is_clock and stamp is not None:
+                    self.diag.tick(stamp * 1e-9)
+                return
+            if is_clock:
+                if stamp is None:
+                    return
+                ready = [(topic, data, stamp, stamp)] + self.aligner.on_clock(stamp)
+                self.diag.tick(stamp * 1e-9)
+            else:
+                ready = self.aligner.on_message(topic, data, stamp)
+            for t, d, log, pub in ready:
+                self._write(t, d, log, pub)
+        return cb
+
+    def _check_sequence(self, topic: str, info) -> None:
+        seq = info.get('publication_sequence_number') if isinstance(info, dict) else None
+        if not seq:  # 0 / None: the rmw does not provide it
+            return
+        last = self._last_seq.get(topic)
+        if last is not None and seq > last + 1:
+            self.diag.count('sequence_gaps', seq - last - 1)
+        self._last_seq[topic] = seq
+
+    def _write(self, topic: str, data: bytes, log_ns: int, pub_ns: Optional[int]) -> None:
+        self.rec.write_raw(topic, data, log_ns, pub_ns if pub_ns is not None else log_ns)
+        self.diag.counters['written'] = self.diag.counters.get('written', 0) + 1
+
+    def _on_timer(self) -> None:
+        self.rec.flush()
+        self.diag.counters['resyncs'] = self.aligner.resyncs
+        if self.mode == 'realtime':
+            self.diag.tick(time.monotonic() - self._t0)
+
+    # -- shutdown ----------------------------------------------------------------------------
+    def finish(self) -> None:
+        """Write what still waits for its tick, the summary, and close the file."""
+        if self.rec.closed:
+            return
+        for t, d, log, pub in self.aligner.drain():
+            self._write(t, d, log, pub)
+        self.rec.add_metadata('recorder_counters', {k: str(v) for k, v in
+                                                    self.diag.counters.items()})
+        self.rec.close()
+        self.get_logger().info(f'closed {self.rec.path}: {sum(self.rec.counts.values())} '
+                               'messages')
+
+
+def _stamp_from_cdr(data: bytes, clock: bool = False) -> Optional[int]:
+    """Header stamp [ns] straight from the CDR bytes.
+
+    Every contract type but ``/clock`` starts with ``std_msgs/Header``, whose stamp
+    (int32 sec, uint32 nanosec) are the first 8 payload bytes after the 4-byte
+    encapsulation header; ``rosgraph_msgs/Clock`` starts with its ``clock`` time the same
+    way. Reading them avoids deserializing every message.
+    """
+    if len(data) < 12 or data[1] != 1:  # only little-endian CDR is written by rmw on x86/arm
+        return None
+    sec = int.from_bytes(data[4:8], 'little', signed=True)
+    nsec = int.from_bytes(data[8:12], 'little', signed=False)
+    if sec < 0 or nsec >= 1_000_000_000:
+        return None
+    return sec * 1_000_000_000 + nsec
+
+
+def main(args: Optional[List[str]] = None) -> int:
+    """ros2/demos-style main, with our own SIGINT/SIGTERM handling so the file is always
+    finished (rclpy's default handler would stop the spin, but not necessarily before a
+    second signal or the end of the process)."""
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = {'flag': False}
+
+    def on_signal(signum, frame):
+        stop['flag'] = True
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    node: Optional[RecorderNode] = None
+    code = 0
+    executor = SingleThreadedExecutor()
+    try:
+        node = RecorderNode()
+        executor.add_node(node)
+        while not stop['flag'] and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+        # Drain what is already queued (a short, bounded wait) before closing.
+        t_end = time.monotonic() + 0.3
+        while rclpy.ok() and time.monotonic() < t_end:
+            executor.spin_once(timeout_sec=0.02)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except ParameterError as exc:
+        print(f'error: {exc}', file=sys.stderr)
+        code = 2
+    finally:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        if node is not None:
+            try:
+                node.finish()
+            finally:
+                executor.remove_node(node)
+                node.destroy_node()
+        executor.shutdown()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,182 @@
+"""Replayer (executable ``replayer``, ``scripts/replay.sh``): republish an MCAP recording.
+
+``replay.sh FILE.mcap [--rate R] [--topics T ...] [--delay S] [--wait-subscribers]``
+
+The recorded CDR bytes are published unchanged (``Publisher.publish(bytes)``), each type
+taken from its channel's schema name (``pkg/msg/Type``, imported as the Python class).
+Timing: the message with log time t goes out at wall time T0 + (t − t_first)/R, so the
+original timing is kept, scaled by R. ``/clock`` comes from the recording's ``/clock`` if
+it has one; otherwise one ``/clock`` is published per distinct log time, before the
+messages of that time (so sim-time subscribers see time advance as in the run).
+
+The file is streamed (a killed, truncated recording replays up to its last chunk); a
+small reorder window sorts messages by log time, since a lockstep recording may hold a
+message slightly after one of a later tick.
+"""
+from __future__ import annotations
+
+import argparse
+import heapq
+import sys
+import time
+from typing import Dict, Iterator, List, Optional, Sequence, Tuple
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+from aiauv_description import recording
+from aiauv_description.ros_node import contract_qos
+
+#: Reorder window [ns of log time]: messages are released in log-time order once the file
+#: has advanced this far past them.
+REORDER_WINDOW_NS = 1_000_000_000
+
+
+def ordered_messages(path: str, topics: Optional[Sequence[str]] = None,
+                     contents: Optional[recording.StreamContents] = None
+                     ) -> Iterator[Tuple[int, str, bytes]]:
+    """``(log_time_ns, topic, cdr_bytes)`` in log-time order (stable within a time)."""
+    contents = contents if contents is not None else recording.StreamContents(
+        {}, {}, [], [], False, '')
+    wanted = set(topics) if topics else None
+    heap: List[Tuple[int, int, str, bytes]] = []
+    seq = 0
+    for rec in recording.iter_records(path, contents):
+        ch = contents.channels.get(rec.channel_id)
+        if ch is None or (wanted is not None and ch.topic not in wanted):
+            continue
+        heapq.heappush(heap, (rec.log_time, seq, ch.topic, rec.data))
+        seq += 1
+        while heap and heap[0][0] < rec.log_time - REORDER_WINDOW_NS:
+            t, _, topic, data = heapq.heappop(heap)
+            yield t, topic, data
+    while heap:
+        t, _, topic, data = heapq.heappop(heap)
+        yield t, topic, data
+
+
+def channel_types(path: str) -> Dict[str, str]:
+    """Topic → ``pkg/msg/Type`` of every channel of a file (streaming pass)."""
+    contents = recording.StreamContents({}, {}, [], [], False, '')
+    for _ in recording.iter_records(path, contents):
+        pass
+    return {ch.topic: contents.schemas[ch.schema_id].name
+            for ch in contents.channels.values() if ch.schema_id in contents.schemas}
+
+
+class Replayer(Node):
+    """Publishers for the replayed topics and the timed publishing loop."""
+
+    def __init__(self, path: str, rate: float, topics: Optional[Sequence[str]], qos_mode: str):
+        super().__init__('replayer')
+        self.path = path
+        self.rate = rate
+        types = channel_types(path)
+        if topics:
+            missing = [t for t in topics if t not in types]
+            if missing:
+                raise SystemExit(f'replay: topics not in {path}: {missing}')
+            types = {t: types[t] for t in topics}
+        self.types = types
+        self.topics = list(types)
+        qos = contract_qos(qos_mode)
+        self.pubs = {t: self.create_publisher(recording.message_class(ty), t, qos)
+                     for t, ty in types.items()}
+        self.synth_clock = '/clock' not in types
+        if self.synth_clock:
+            from rosgraph_msgs.msg import Clock
+            self.pubs['/clock'] = self.create_publisher(Clock, '/clock', qos)
+            self._clock_encoder = recording.CdrEncoder('rosgraph_msgs/msg/Clock')
+        self.published: Dict[str, int] = {t: 0 for t in self.pubs}
+
+    def wait_for_subscribers(self, timeout_s: float) -> bool:
+        """Wait until every replayed topic has a subscriber (bounded by ``timeout_s``)."""
+        t_end = time.monotonic() + timeout_s
+        while time.monotonic() < t_end:
+            if all(p.get_subscription_count() > 0 for t, p in self.pubs.items()
+                   if t in self.types):
+                return True
+            time.sleep(0.05)
+        return False
+
+    def _clock_bytes(self, t_ns: int) -> bytes:
+        from rosgraph_msgs.msg import Clock
+        c = Clock()
+        c.clock.sec, c.clock.nanosec = divmod(int(t_ns), 1_000_000_000)
+        return self._clock_encoder(c)
+
+    def play(self) -> int:
+        """Publish every message at its scaled time; returns the number published."""
+        t0_wall: Optional[float] = None
+        t0_log = 0
+        last_clock: Optional[int] = None
+        n = 0
+        for t_log, topic, data in ordered_messages(self.path, self.topics):
+            if t0_wall is None:
+                t0_wall, t0_log = time.monotonic(), t_log
+            due = t0_wall + (t_log - t0_log) * 1e-9 / self.rate
+            delay = due - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+            if self.synth_clock and t_log != last_clock:
+                self.pubs['/clock'].publish(self._clock_bytes(t_log))
+                self.published['/clock'] += 1
+                last_clock = t_log
+            self.pubs[topic].publish(bytes(data))
+            self.published[topic] += 1
+            n += 1
+        return n
+
+
+def parse_args(argv: Sequence[str]) -> argparse.Namespace:
+    p = argparse.ArgumentParser(prog='replay.sh', description='Republish an MCAP recording '
+                                'with its original timing (scaled by --rate) and /clock.')
+    p.add_argument('file', help='the .mcap recording')
+    p.add_argument('--rate', type=float, default=1.0, help='time scale: 2 = twice as fast')
+    p.add_argument('--topics', nargs='+', default=None, help='replay only these topics')
+    p.add_argument('--delay', type=float, default=1.0,
+                   help='wall time [s] to wait before the first message (discovery)')
+    p.add_argument('--wait-subscribers', action='store_true',
+                   help='wait (up to 10 s) until every replayed topic has a subscriber')
+    p.add_argument('--qos', choices=['realtime', 'lockstep'], default='realtime',
+                   help='contract QoS of the publishers (default realtime: keep-last 50)')
+    a = p.parse_args(list(argv))
+    if not a.rate > 0.0:
+        p.error(f'--rate must be > 0, got {a.rate}')
+    if a.delay < 0.0:
+        p.error(f'--delay must be >= 0, got {a.delay}')
+    return a
+
+
+def main(args: Optional[List[str]] = None) -> int:
+    argv = sys.argv if args is None else args
+    rclpy.init(args=argv)
+    a = parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
+    node = None
+    code = 0
+    try:
+        node = Replayer(a.file, a.rate, a.topics, a.qos)
+        if a.wait_subscribers and not node.wait_for_subscribers(10.0):
+            node.get_logger().warn('not every topic has a subscriber; replaying anyway')
+        time.sleep(a.delay)
+        n = node.play()
+        time.sleep(0.2)  # let reliable writers hand over the last samples
+        node.get_logger().info(f'replayed {n} messages from {a.file} at rate {a.rate}')
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except FileNotFoundError as exc:
+        print(f'error: {exc}', file=sys.stderr)
+        code = 2
+    except SystemExit as exc:
+        print(f'error: {exc.code}', file=sys.stderr)
+        code = 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == '__main__':
+    sys.exit(main())

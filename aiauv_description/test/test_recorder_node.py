@@ -1,0 +1,199 @@
+"""Recorder node as a real subprocess: records a test publisher, finishes its file on SIGINT
+and SIGTERM, leaves a streamable file on SIGKILL."""
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from aiauv_description import recording as rec
+
+DOMAIN_ID = '63'
+
+
+@pytest.fixture(scope='module')
+def ros():
+    os.environ['ROS_DOMAIN_ID'] = DOMAIN_ID
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    import rclpy
+    rclpy.init()
+    yield rclpy
+    rclpy.try_shutdown()
+
+
+def _start_recorder(path, mode='lockstep', extra=()):
+    env = dict(os.environ, ROS_DOMAIN_ID=DOMAIN_ID, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    return subprocess.Popen(
+        [sys.executable, '-m', 'aiauv_description.recorder_node', '--ros-args', *extra,
+         '-p', f'output:={path}', '-p', f'mode:={mode}'],
+        env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+
+class _Publisher:
+    """/clock, ground truth and thruster state, published tick by tick like the plant."""
+
+    def __init__(self, rclpy, mode='lockstep'):
+        from nav_msgs.msg import Odometry
+        from rosgraph_msgs.msg import Clock
+        from sensor_msgs.msg import JointState
+        from aiauv_description.ros_node import contract_qos
+        self.rclpy = rclpy
+        self.node = rclpy.create_node(f'test_pub_{mode}')
+        q = contract_qos(mode)
+        self.clock = self.node.create_publisher(Clock, '/clock', q)
+        self.odom = self.node.create_publisher(Odometry, '/aiauv/ground_truth/odom', q)
+        self.thr = self.node.create_publisher(JointState, '/aiauv/thrusters/state', q)
+        self.types = Clock, Odometry, JointState
+        self.sent = []
+
+    def wait_matched(self, timeout=20.0):
+        t_end = time.monotonic() + timeout
+        pubs = (self.clock, self.odom, self.thr)
+        while time.monotonic() < t_end:
+            if all(p.get_subscription_count() > 0 for p in pubs):
+                time.sleep(0.3)  # let the reader side finish matching too
+                return
+            time.sleep(0.05)
+        raise AssertionError('recorder never subscribed')
+
+    def publish_ticks(self, n, dt_ns=10_000_000, clock_last_every=3):
+        Clock, Odometry, JointState = self.types
+        for k in range(n):
+            ns = k * dt_ns
+            c = Clock()
+            c.clock.sec, c.clock.nanosec = divmod(ns, 1_000_000_000)
+            o = Odometry()
+            o.header.stamp = c.clock
+            o.pose.pose.position.x = 0.5 * k
+            j = JointState()
+            j.header.stamp = c.clock
+            j.name = ['thruster_1', 'thruster_2']
+            j.effort = [float(k), -float(k)]
+            # the tick rule must hold even if /clock is taken after the tick's data
+            if k % clock_last_every == 0:
+                self.odom.publish(o)
+                self.clock.publish(c)
+            else:
+                self.clock.publish(c)
+                self.odom.publish(o)
+            self.thr.publish(j)
+            self.sent.append((ns, o, j))
+            time.sleep(0.002)
+
+    def close(self):
+        self.node.destroy_node()
+
+
+def _stop(proc, sig, timeout=15):
+    proc.send_signal(sig)
+    try:
+        out, _ = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out, _ = proc.communicate()
+        raise AssertionError(f'recorder did not exit on {sig!r}:\n{out}')
+    return out
+
+
+def _summary(path):
+    from mcap.reader import make_reader
+    with open(path, 'rb') as f:
+        return make_reader(f).get_summary()
+
+
+def test_lockstep_records_ticks_and_closes_on_sigint(ros, tmp_path):
+    from rclpy.serialization import deserialize_message
+    path = tmp_path / 'rec.mcap'
+    meta = tmp_path / 'meta.yaml'
+    meta.write_text('scenario: {shape: c_shape, duration: 1.0}\nseed: {seed: 4}\n')
+    proc = _start_recorder(path, extra=('-p', f'metadata_files:=[{meta}]'))
+    pub = _Publisher(ros)
+    try:
+        pub.wait_matched()
+        pub.publish_ticks(60)
+        time.sleep(0.5)
+        out = _stop(proc, signal.SIGINT)
+    finally:
+        pub.close()
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, out
+    summary = _summary(path)
+    assert summary is not None and summary.statistics is not None, out  # finished file
+    got = rec.read_topics(path)
+    assert len(got['/clock']) == 60 and len(got['/aiauv/ground_truth/odom']) == 60
+    # log time = the tick; publish time = the header stamp; bytes unchanged
+    for (ns, o, j), mo, mj in zip(pub.sent, got['/aiauv/ground_truth/odom'],
+                                  got['/aiauv/thrusters/state']):
+        assert mo.log_time_ns == ns and mo.publish_time_ns == ns
+        assert mj.log_time_ns == ns and list(mj.msg.effort) == list(j.effort)
+        assert mo.msg.pose.pose.position.x == o.pose.pose.position.x
+    raw = [m.data for m in rec.iter_records(path)
+           if summary.channels[m.channel_id].topic == '/aiauv/ground_truth/odom']
+    assert deserialize_message(raw[7], pub.types[1]) == pub.sent[7][1]
+    meta_rec = rec.read_metadata(path)
+    assert meta_rec['scenario'] == {'shape': 'c_shape', 'duration': '1.0'}
+    assert meta_rec['seed'] == {'seed': '4'}
+    assert 'git_commit' in meta_rec['provenance']
+    assert int(meta_rec['recorder_counters']['received']) >= 180  # 3 topics x 60 ticks
+
+
+def test_realtime_wall_clock_log_time_and_sigterm(ros, tmp_path):
+    path = tmp_path / 'rt.mcap'
+    params = Path(__file__).resolve().parents[1] / 'config' / 'recorder.yaml'
+    proc = _start_recorder(path, mode='realtime', extra=('--params-file', str(params)))
+    pub = _Publisher(ros, mode='realtime')
+    try:
+        pub.wait_matched()
+        t_before = time.time_ns()
+        pub.publish_ticks(30)
+        t_after = time.time_ns()
+        time.sleep(0.5)
+        out = _stop(proc, signal.SIGTERM)
+    finally:
+        pub.close()
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, out
+    assert _summary(path).statistics.message_count >= 90, out
+    odom = rec.read_topics(path)['/aiauv/ground_truth/odom']
+    assert len(odom) == 30
+    # wall-clock receive time, within the publishing window (+ delivery latency)
+    assert all(t_before <= m.log_time_ns <= t_after + 500_000_000 for m in odom)
+    assert [m.publish_time_ns for m in odom] == [ns for ns, _, _ in pub.sent]
+
+
+def test_sigkill_leaves_streamable_file(ros, tmp_path):
+    path = tmp_path / 'killed.mcap'
+    proc = _start_recorder(path)
+    pub = _Publisher(ros)
+    try:
+        pub.wait_matched()
+        pub.publish_ticks(40)
+        time.sleep(1.2)  # > flush period (0.5 s) + timer period (0.2 s)
+        proc.kill()
+        proc.communicate(timeout=10)
+    finally:
+        pub.close()
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == -signal.SIGKILL
+    contents = rec.StreamContents({}, {}, [], [], False, '')
+    msgs = list(rec.iter_records(path, contents))
+    assert contents.truncated  # no footer: it really was killed
+    topics = {contents.channels[m.channel_id].topic for m in msgs}
+    assert {'/clock', '/aiauv/ground_truth/odom'} <= topics
+    n_odom = sum(contents.channels[m.channel_id].topic == '/aiauv/ground_truth/odom'
+                 for m in msgs)
+    assert n_odom == 40
+    info = rec.recover(path, tmp_path / 'fixed.mcap')
+    assert _summary(tmp_path / 'fixed.mcap').statistics.message_count == info['messages']
+
+
+def test_bad_parameter_fails_at_start_naming_the_key(tmp_path):
+    proc = _start_recorder(tmp_path / 'x.mcap', mode='sometimes')
+    out, _ = proc.communicate(timeout=30)
+    assert proc.returncode == 2 and "'mode'" in out

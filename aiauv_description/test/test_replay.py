@@ -1,0 +1,146 @@
+"""scripts/replay.sh into a real subscriber: same bytes, /clock, timing scaled by --rate."""
+import os
+import subprocess
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from aiauv_description import recording as rec
+
+DOMAIN_ID = '66'
+ROOT = Path(__file__).resolve().parents[2]
+DT = 0.02          # tick of the synthetic recording [s]
+N_TICKS = 40
+
+
+@pytest.fixture(scope='module')
+def ros():
+    os.environ['ROS_DOMAIN_ID'] = DOMAIN_ID
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    import rclpy
+    rclpy.init()
+    yield rclpy
+    rclpy.try_shutdown()
+
+
+def _recording(path, with_clock=True):
+    from nav_msgs.msg import Odometry
+    from rosgraph_msgs.msg import Clock
+    r = rec.McapRecorder(path)
+    for k in range(N_TICKS):
+        ns = int(round(k * DT * 1e9))
+        if with_clock:
+            c = Clock()
+            c.clock.sec, c.clock.nanosec = divmod(ns, 1_000_000_000)
+            r.write_msg('/clock', c, ns)
+        o = Odometry()
+        o.header.stamp.sec, o.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+        o.pose.pose.position.x = float(k)
+        r.write_msg('/aiauv/ground_truth/odom', o, ns)
+    r.close()
+
+
+class _Sink:
+    """Raw subscriber on /clock and the odometry; arrival wall times and bytes."""
+
+    def __init__(self, rclpy, name):
+        from nav_msgs.msg import Odometry
+        from rosgraph_msgs.msg import Clock
+        from rclpy.executors import SingleThreadedExecutor
+        from aiauv_description.ros_node import contract_qos
+        self.node = rclpy.create_node(name)
+        self.got = {'/clock': [], '/aiauv/ground_truth/odom': []}
+        q = contract_qos('lockstep')
+        for topic, cls in (('/clock', Clock), ('/aiauv/ground_truth/odom', Odometry)):
+            self.node.create_subscription(
+                cls, topic, lambda d, t=topic: self.got[t].append((time.monotonic(), d)), q,
+                raw=True)
+        self.ex = SingleThreadedExecutor()
+        self.ex.add_node(self.node)
+        self._stop = False
+        self.th = threading.Thread(target=self._spin, daemon=True)
+        self.th.start()
+
+    def _spin(self):
+        while not self._stop:
+            self.ex.spin_once(timeout_sec=0.05)
+
+    def close(self):
+        self._stop = True
+        self.th.join(5)
+        self.ex.shutdown()
+        self.node.destroy_node()
+
+
+def _replay(path, *args):
+    env = dict(os.environ, ROS_DOMAIN_ID=DOMAIN_ID, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    p = subprocess.run(['bash', str(ROOT / 'scripts' / 'replay.sh'), str(path),
+                        '--wait-subscribers', '--delay', '0.3', *args],
+                       env=env, capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0, p.stdout + p.stderr
+    return p
+
+
+def _span_and_steps(arrivals):
+    t = np.array([a for a, _ in arrivals])
+    return t[-1] - t[0], np.diff(t)
+
+
+def test_replay_same_bytes_clock_and_rate_scaling(ros, tmp_path):
+    path = tmp_path / 'run.mcap'
+    _recording(path)
+    recorded = [m.data for m in rec.iter_records(path)]
+    spans = {}
+    for rate, name in ((1.0, 'sink_r1'), (4.0, 'sink_r4')):
+        sink = _Sink(ros, name)
+        try:
+            _replay(path, '--rate', str(rate))
+            time.sleep(0.3)
+        finally:
+            sink.close()
+        odom = sink.got['/aiauv/ground_truth/odom']
+        clock = sink.got['/clock']
+        assert len(odom) == N_TICKS and len(clock) == N_TICKS
+        # same messages, byte for byte, in order (recorded file order: clock, odom, ...)
+        assert [d for _, d in odom] == recorded[1::2]
+        assert [d for _, d in clock] == recorded[0::2]
+        span, steps = _span_and_steps(odom)
+        expected = (N_TICKS - 1) * DT / rate
+        assert abs(span - expected) < 0.25 * expected + 0.03, (rate, span, expected)
+        assert abs(np.median(steps) - DT / rate) < 0.5 * DT / rate + 0.002
+        spans[rate] = span
+        print(f"rate {rate}: span {span:.3f} s (expected {expected:.3f}), median step {np.median(steps)*1e3:.2f} ms")
+    # timing scales with 1/R
+    assert 2.5 < spans[1.0] / spans[4.0] < 6.0
+
+
+def test_clock_from_log_times_when_recording_has_none(ros, tmp_path):
+    from rclpy.serialization import deserialize_message
+    from rosgraph_msgs.msg import Clock
+    path = tmp_path / 'noclock.mcap'
+    _recording(path, with_clock=False)
+    sink = _Sink(ros, 'sink_noclock')
+    try:
+        _replay(path, '--rate', '4', '--topics', '/aiauv/ground_truth/odom')
+        time.sleep(0.3)
+    finally:
+        sink.close()
+    clocks = [deserialize_message(d, Clock).clock for _, d in sink.got['/clock']]
+    ns = [c.sec * 10**9 + c.nanosec for c in clocks]
+    assert ns == [int(round(k * DT * 1e9)) for k in range(N_TICKS)]
+    assert len(sink.got['/aiauv/ground_truth/odom']) == N_TICKS
+
+
+def test_bad_arguments_are_refused(tmp_path):
+    path = tmp_path / 'run.mcap'
+    _recording(path)
+    env = dict(os.environ, ROS_DOMAIN_ID=DOMAIN_ID)
+    p = subprocess.run(['bash', str(ROOT / 'scripts' / 'replay.sh'), str(path), '--rate', '0'],
+                       env=env, capture_output=True, text=True, timeout=60)
+    assert p.returncode != 0 and '--rate' in p.stderr
+    p = subprocess.run(['bash', str(ROOT / 'scripts' / 'replay.sh'), str(path),
+                        '--topics', '/nope'], env=env, capture_output=True, text=True, timeout=60)
+    assert p.returncode == 2 and '/nope' in p.stderr
