@@ -4,6 +4,7 @@ This is the only rclpy-facing module of ``aiauv_description``; the cores never i
 """
 from __future__ import annotations
 
+import array
 import math
 import sys
 from typing import Any, Callable, Dict, Iterable, Optional
@@ -189,3 +190,70 @@ class TickSync:
 
     def backlog(self) -> Dict[str, int]:
         return {k: len(q) for k, q in self._queues.items()}
+
+
+# --- parameters declared from a package's parameter file (added for aiauv_sim's nodes) ------
+def param_file_section(path, node_name: str):
+    """``(values, descriptions)`` of section ``node_name`` (or ``/**``) of a ROS 2 parameter file.
+
+    ``descriptions`` maps each key to the comment on its line (``key: value  # comment``), so
+    the YAML's comments are the parameters' descriptors (one source of truth).
+    """
+    import re
+
+    import yaml
+    with open(path, 'r', encoding='utf-8') as fh:
+        text = fh.read()
+    data = yaml.safe_load(text) or {}
+    values = None
+    for key in (node_name, '/' + node_name, '/**'):
+        sec = data.get(key) if isinstance(data, dict) else None
+        if isinstance(sec, dict) and isinstance(sec.get('ros__parameters'), dict):
+            values = dict(sec['ros__parameters'])
+            break
+    if values is None:
+        raise ParameterError(f"{path}: no '{node_name}: ros__parameters:' section")
+    descriptions: Dict[str, str] = {}
+    block: list = []  # comment lines right above a key describe it when it has no trailing one
+    previous = ''
+    for line in text.splitlines():
+        stripped = line.strip()
+        if not stripped:
+            block = []
+            continue
+        if stripped.startswith('#'):
+            comment = stripped.lstrip('#').strip()
+            if not comment.startswith('---'):  # section rulers are not descriptions
+                block.append(comment)
+            continue
+        m = re.match(r'^\s+([A-Za-z_][A-Za-z0-9_]*):[^#]*(?:#\s*(.*))?$', line)
+        if m and m.group(1) in values and m.group(1) not in descriptions:
+            # a key right under another one without a comment of its own shares that comment
+            previous = (m.group(2) or ' '.join(block)).strip() or previous
+            descriptions[m.group(1)] = previous
+        block = []
+    return values, descriptions
+
+
+def declare_from_file(node: Node, path, section: str,
+                      extra: Optional[Dict[str, tuple]] = None) -> Dict[str, Any]:
+    """Declare every key of a parameter-file section (plus ``extra``: name -> (default,
+    description)) with its comment as descriptor; return the values after overrides.
+
+    The descriptors allow dynamic typing (an integer where a float is meant, an empty list),
+    so the node's own loader must validate every value and raise :class:`ParameterError`
+    naming the key.
+    """
+    values, descriptions = param_file_section(path, section)
+    items = [(k, v, descriptions.get(k, f'see {path}')) for k, v in values.items()]
+    items += [(k, d, desc) for k, (d, desc) in (extra or {}).items() if k not in values]
+    out: Dict[str, Any] = {}
+    for name, default, desc in items:
+        try:
+            value = node.declare_parameter(
+                name, default, ParameterDescriptor(description=desc, dynamic_typing=True)).value
+        except Exception as exc:
+            raise ParameterError(f"parameter '{name}': {exc}") from exc
+        # arrays come back as array.array / tuples: plain lists for the cores' loaders
+        out[name] = list(value) if isinstance(value, (tuple, array.array)) else value
+    return out

@@ -1,0 +1,308 @@
+"""Thruster allocation: base wrench tau (6) -> thrusts f (m), using T(q) of Eq. (2).
+
+No rclpy import: the ``allocator`` node and the one-process run call the same
+:meth:`Allocator.step` once per control tick.
+
+Methods (parameter ``method``)
+------------------------------
+``pinv``
+    Weighted pseudo-inverse, ``f = W_f^{-1/2} (T W_f^{-1/2})^+ tau`` (Fossen's minimum-norm
+    allocation, the usual choice; the paper only says "as proposed in [27]", and its
+    Sec. VI-C behaviour is that of an unconstrained pseudo-inverse), with numpy's tiny default
+    cut-off (1e-15 of the largest singular value), then clipped to ``±max_thrust``. This is the method whose I-shape failure Sec. VI-C shows: once the
+    joints bend by a fraction of a degree the roll singular value of ``T(q)`` is 1e-3..1e-5
+    of the largest instead of 1e-16, the cut-off keeps it, and a roll demand is distributed
+    over the thrusters with huge gains, saturating them.
+``pinv_rank``
+    The same pseudo-inverse with the unactuated directions removed: singular values below
+    ``rank_rel_tol`` times the largest are dropped (a RELATIVE cut-off, so that a nearly
+    singular, slightly bent I-shape loses its roll direction as the straight one does), so the
+    unactuated part of tau gets nothing; then clipped.
+``qp`` (default)
+    Saturation-aware: ``min ||Sigma_r V_r^T g - U_r^T W tau||^2 + eps ||g||^2`` subject to
+    ``|f_i| <= max_thrust`` (``g = W_f^{1/2} f``), i.e. the weighted wrench error in the
+    actuated subspace only, solved with daqp. When the ``pinv_rank`` solution is inside the
+    limits it is the QP's solution up to ``eps`` and is returned as is (exact reproduction of
+    any achievable wrench); only a saturating demand runs the QP.
+
+Notation: ``A = W T W_f^{-1/2} = U Sigma V^T`` with ``W = diag(wrench_weights)`` (6) and
+``W_f = diag(thruster_weights)`` (m); ``r`` = numerical rank of ``A`` under ``rank_rel_tol``.
+The rank decision is made on ``A``, so the wrench weights also set the units in which "small"
+is judged (N against N m; 1 m is the natural length of a 3.7 m vehicle).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Dict, Optional, Sequence, Union
+
+import numpy as np
+import yaml
+
+from aiauv_description.model import AiauvModel
+from aiauv_description.thrusters import thruster_configuration
+
+METHODS = ('qp', 'pinv', 'pinv_rank')
+
+#: Node-only keys of config/allocator.yaml (declared by the node, ignored by the core loader).
+NODE_KEYS = ('mode', 'vehicle_file', 'lockstep_timeout', 'use_sim_time')
+
+
+@dataclass
+class AllocationOutput:
+    """Result of one allocation.
+
+    Attributes
+    ----------
+    f : (m,) ndarray
+        Thrust commands [N], ``|f_i| <= max_thrust``.
+    tau_achieved : (6,) ndarray
+        ``T(q) f`` [N, N m] in ``base_link``.
+    error : (6,) ndarray
+        ``tau_desired - tau_achieved`` (the paper's Fig. 6 quantity).
+    saturated : bool
+        The unconstrained solution exceeded the limit (clipped, or the QP's bounds active).
+    rank : int
+        Numerical rank of ``W T W_f^{-1/2}`` under the relative cut-off.
+    unactuated : (6, 6 - rank) ndarray
+        Orthonormal wrench directions (columns, in ``W``-scaled wrench space) that the thrusters
+        cannot produce at this ``q``; the I-shape's is roll ``[0, 0, 0, ±1, 0, 0]``.
+    singular_values : (min(6, m),) ndarray
+        Singular values of ``W T W_f^{-1/2}``, descending.
+    held : bool
+        :meth:`Allocator.step` got an invalid input and reused the last good one.
+    """
+
+    f: np.ndarray
+    tau_achieved: np.ndarray
+    error: np.ndarray
+    saturated: bool
+    rank: int
+    unactuated: np.ndarray
+    singular_values: np.ndarray
+    held: bool = False
+
+
+@dataclass
+class AllocatorParams:
+    """Parameters of config/allocator.yaml, section ``allocator``."""
+
+    method: str = 'qp'
+    max_thrust: float = 0.0            # [N]; 0 = the vehicle file's thrusters.max_thrust
+    rank_rel_tol: float = 0.02         # [-] relative singular-value cut-off (pinv_rank, qp)
+    regularization: float = 1e-6       # [-] eps of the QP's ||g||^2 term
+    wrench_weights: Sequence[float] = (1.0, 1.0, 1.0, 1.0, 1.0, 1.0)   # [-] (6,)
+    thruster_weights: Sequence[float] = (1.0,)   # [-] (m,) or (1,) broadcast
+
+    def validate(self) -> None:
+        """Raise ValueError naming the key of the first bad value."""
+        if self.method not in METHODS:
+            raise ValueError(f"allocator parameter 'method': expected one of {METHODS}, "
+                             f"got {self.method!r}")
+        for key in ('max_thrust', 'rank_rel_tol', 'regularization'):
+            v = getattr(self, key)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v) \
+                    or v < 0.0:
+                raise ValueError(f"allocator parameter '{key}': expected a number >= 0, got {v!r}")
+        if not 0.0 < self.rank_rel_tol < 1.0:
+            raise ValueError("allocator parameter 'rank_rel_tol': must be in (0, 1), got "
+                             f"{self.rank_rel_tol}")
+        for key, n in (('wrench_weights', 6), ('thruster_weights', None)):
+            try:
+                a = np.asarray([float(x) for x in getattr(self, key)], dtype=float)
+            except (TypeError, ValueError):
+                raise ValueError(f"allocator parameter '{key}': expected a list of numbers, "
+                                 f"got {getattr(self, key)!r}") from None
+            if (n is not None and a.size != n) or a.size == 0 or not np.all(np.isfinite(a)) \
+                    or np.any(a <= 0.0):
+                raise ValueError(f"allocator parameter '{key}': expected "
+                                 f"{n or 'm or 1'} positive numbers, got {list(a)}")
+
+
+def read_param_section(path: Union[str, Path], node_name: str) -> Dict[str, Any]:
+    """``ros__parameters`` of section ``node_name`` (or ``/**``) of a ROS 2 parameter file."""
+    with open(path, 'r', encoding='utf-8') as fh:
+        data = yaml.safe_load(fh) or {}
+    if isinstance(data, dict):   # 'ekf', '/ekf', '/aiauv/ekf', '/**/ekf', then '/**'
+        keys = [k for k in data if isinstance(k, str) and
+                (k == node_name or k.endswith('/' + node_name))] + ['/**']
+        for key in keys:
+            sec = data.get(key)
+            if isinstance(sec, dict) and isinstance(sec.get('ros__parameters'), dict):
+                return dict(sec['ros__parameters'])
+    raise ValueError(f"{path}: no '{node_name}: ros__parameters:' section")
+
+
+def default_allocator_file() -> Path:
+    """``aiauv_allocation/config/allocator.yaml``."""
+    from aiauv_description.vehicle import package_config
+    return package_config('aiauv_allocation', 'allocator.yaml')
+
+
+def load_allocator_params(path: Union[str, Path, None] = None,
+                          overrides: Optional[Dict[str, Any]] = None) -> AllocatorParams:
+    """Allocator parameters from config/allocator.yaml (section ``allocator``) + ``overrides``.
+
+    Raises
+    ------
+    ValueError
+        Unknown key or bad value; the message names the key.
+    """
+    values = read_param_section(path or default_allocator_file(), 'allocator')
+    values.update(overrides or {})
+    known = set(AllocatorParams.__dataclass_fields__)
+    kwargs = {}
+    for key, value in values.items():
+        if key in NODE_KEYS:
+            continue
+        if key not in known:
+            raise ValueError(f"allocator parameter '{key}': unknown key")
+        if key in ('max_thrust', 'rank_rel_tol', 'regularization') and \
+                isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        kwargs[key] = value
+    params = AllocatorParams(**kwargs)
+    params.validate()
+    return params
+
+
+class Allocator:
+    """Thruster allocation at the current joint angles (see the module docstring).
+
+    Parameters
+    ----------
+    am : AiauvModel
+        Vehicle model (``T(q)`` from :func:`aiauv_description.thrusters.thruster_configuration`).
+    method : {'qp', 'pinv', 'pinv_rank'}
+    max_thrust : float, optional
+        Thrust limit [N]; ``None`` or 0: the vehicle's (50 N, Sec. V-D).
+    wrench_weights : (6,) array_like, optional
+        ``W``; default ones.
+    thruster_weights : (m,) or (1,) array_like, optional
+        ``W_f``; default ones.
+    rank_rel_tol : float
+        Relative singular-value cut-off. 0.02 lies between the Eelume's smallest actuated
+        singular value ratio (0.088 in the C-shape, 0.14 in the I-shape) and its roll ratio
+        in an I-shape bent by up to a degree (< 3e-3), so both are classified right.
+    regularization : float
+        ``eps`` of the QP (keeps its Hessian positive definite with m > rank).
+    """
+
+    def __init__(self, am: AiauvModel, method: str = 'qp', max_thrust: Optional[float] = None,
+                 wrench_weights=None, thruster_weights=None, rank_rel_tol: float = 0.02,
+                 regularization: float = 1e-6):
+        if method not in METHODS:
+            raise ValueError(f"allocator: method must be one of {METHODS}, got {method!r}")
+        self.am = am
+        self.method = method
+        self.m = am.spec.n_thrusters
+        self.n_joints = am.spec.n_joints
+        self.max_thrust = float(max_thrust) if max_thrust else \
+            float(min(t.max_thrust for t in am.spec.thrusters))
+        self.W = np.diag(np.ones(6) if wrench_weights is None
+                         else np.asarray(wrench_weights, dtype=float).reshape(6))
+        wf = np.ones(self.m) if thruster_weights is None else \
+            np.broadcast_to(np.asarray(thruster_weights, dtype=float).reshape(-1), (self.m,))
+        self.wf_isqrt = 1.0 / np.sqrt(wf)          # W_f^{-1/2} (diagonal)
+        self.rank_rel_tol = float(rank_rel_tol)
+        self.eps = float(regularization)
+        self._data = am.model.createData()
+        self._last_tau = np.zeros(6)
+        self._last_q = np.zeros(self.n_joints)
+
+    @classmethod
+    def from_params(cls, am: AiauvModel, params: AllocatorParams) -> 'Allocator':
+        return cls(am, method=params.method, max_thrust=params.max_thrust or None,
+                   wrench_weights=params.wrench_weights, thruster_weights=params.thruster_weights,
+                   rank_rel_tol=params.rank_rel_tol, regularization=params.regularization)
+
+    def configuration(self, joint_angles: np.ndarray) -> np.ndarray:
+        """``T(q)`` (6 x m) of Eq. (2) [N, N m per N]."""
+        return thruster_configuration(self.am, joint_angles, self._data)
+
+    def allocate(self, tau_base: np.ndarray, joint_angles: np.ndarray) -> AllocationOutput:
+        """Thrusts for the desired base wrench ``tau_base`` [N, N m] at joints ``q`` [rad].
+
+        Raises
+        ------
+        ValueError
+            Wrong length or non-finite input.
+        """
+        tau = np.asarray(tau_base, dtype=float).reshape(-1)
+        q = np.asarray(joint_angles, dtype=float).reshape(-1)
+        if tau.size != 6 or not np.all(np.isfinite(tau)):
+            raise ValueError(f'allocator: tau_base must be 6 finite values, got {tau}')
+        if q.size != self.n_joints or not np.all(np.isfinite(q)):
+            raise ValueError(f'allocator: joint_angles must be {self.n_joints} finite values')
+        T = self.configuration(q)
+        A = self.W @ T * self.wf_isqrt[None, :]
+        U, s, Vt = np.linalg.svd(A)               # U 6x6, s (min(6,m),), Vt m x m
+        smax = s[0] if s.size and s[0] > 0.0 else 1.0
+        r = int(np.sum(s > self.rank_rel_tol * smax))
+        b = self.W @ tau
+        c = U[:, :r].T @ b                        # tau in the actuated subspace
+        g_rank = Vt[:r].T @ (c / s[:r])           # truncated pseudo-inverse
+        fmax = self.max_thrust
+        if self.method == 'pinv':
+            g = np.linalg.pinv(A) @ b             # numpy's rcond = 1e-15: the "usual" cut-off
+            f = g * self.wf_isqrt
+            saturated = bool(np.any(np.abs(f) > fmax))
+            f = np.clip(f, -fmax, fmax)
+        elif self.method == 'pinv_rank':
+            f = g_rank * self.wf_isqrt
+            saturated = bool(np.any(np.abs(f) > fmax))
+            f = np.clip(f, -fmax, fmax)
+        else:
+            f = g_rank * self.wf_isqrt
+            saturated = bool(np.any(np.abs(f) > fmax * (1.0 + 1e-12)))
+            if saturated:
+                f = self._qp(s[:r], Vt[:r], c, fmax)
+        f = np.clip(f, -fmax, fmax)               # daqp's primal tolerance is 1e-6 N
+        tau_ach = T @ f
+        return AllocationOutput(f=f, tau_achieved=tau_ach, error=tau - tau_ach,
+                                saturated=saturated, rank=r, unactuated=U[:, r:].copy(),
+                                singular_values=s)
+
+    def _qp(self, s_r: np.ndarray, Vt_r: np.ndarray, c: np.ndarray, fmax: float) -> np.ndarray:
+        """``min ||diag(s_r) V_r^T g - c||^2 + eps ||g||^2``, ``|g_i| <= fmax sqrt(w_f,i)``."""
+        import daqp
+        B = s_r[:, None] * Vt_r                   # r x m
+        H = 2.0 * (B.T @ B + self.eps * np.eye(self.m))
+        lin = -2.0 * B.T @ c
+        gmax = fmax / self.wf_isqrt
+        x, _, exitflag, _ = daqp.solve(H, lin, np.zeros((0, self.m)), gmax, -gmax,
+                                       np.zeros(self.m, dtype=np.int32))
+        if exitflag < 1 or not np.all(np.isfinite(x)):
+            # Not expected for a box-constrained convex QP; fall back to the clipped solution.
+            x = np.clip(np.linalg.lstsq(B, c, rcond=None)[0], -gmax, gmax)
+        return np.asarray(x) * self.wf_isqrt
+
+    def step(self, tau_base: Optional[np.ndarray],
+             joint_angles: Optional[np.ndarray]) -> AllocationOutput:
+        """Per-tick call of the node and the one-process run.
+
+        ``None``, a wrong length or a NaN for an input reuses the last good value,
+        so a tick always has an output (lockstep) and a glitch holds the last command; the
+        output's ``held`` flag says so. Before the first good wrench the held value is zero.
+        """
+        held = False
+        tau = self._valid(tau_base, 6)
+        q = self._valid(joint_angles, self.n_joints)
+        if tau is None:
+            held = True
+        else:
+            self._last_tau = tau
+        if q is None:
+            held = True
+        else:
+            self._last_q = q
+        out = self.allocate(self._last_tau, self._last_q)
+        out.held = held
+        return out
+
+    @staticmethod
+    def _valid(x, n: int) -> Optional[np.ndarray]:
+        if x is None:
+            return None
+        a = np.asarray(x, dtype=float).reshape(-1)
+        return a.copy() if a.size == n and np.all(np.isfinite(a)) else None

@@ -1,0 +1,88 @@
+"""Node test: the allocator as a real subprocess (lockstep: one command and one allocation
+error per tick, equal to the core's; NaN wrench rejected, counted, last good held; |f| <= 50 N;
+bad parameter file fails naming the key)."""
+import math
+
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from aiauv_allocation.allocation import Allocator, load_allocator_params
+from aiauv_description import messages as m
+from aiauv_description.model import build_model
+from aiauv_description.ros_node import contract_qos
+from aiauv_description.vehicle import load_vehicle
+from allocation_ros_harness import NodeProcess, Peer, counters
+
+QOS = contract_qos('lockstep')
+SPEC = load_vehicle()
+
+
+def test_allocator_lockstep_matches_core():
+    h, n = 0.25, 12                  # 0.25 s ticks: /diagnostics (once per sim second) appears
+    proc = NodeProcess('aiauv_allocation.allocator_node', 56)
+    peer = Peer(56)
+    try:
+        peer.publisher('wrench', m.TOPICS['wrench'][1], m.TOPICS['wrench'][0], QOS)
+        peer.publisher('js', m.TOPICS['joint_states'][1], m.TOPICS['joint_states'][0], QOS)
+        peer.subscribe('cmd', m.TOPICS['thruster_command'][1], m.TOPICS['thruster_command'][0],
+                       QOS)
+        peer.subscribe('err', m.TOPICS['allocation_error'][1], m.TOPICS['allocation_error'][0],
+                       QOS)
+        peer.subscribe('diag', DiagnosticArray, '/diagnostics',
+                       QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+        assert peer.wait_matched(proc), proc.output()
+        core = Allocator.from_params(build_model(SPEC), load_allocator_params())
+        rng = np.random.default_rng(0)
+        expected, taus, qs = [], [], []
+        for k in range(n):
+            t = k * h
+            q = np.radians([45, 0, 45, 0, 45, 0, 45, 0]) + rng.normal(0, 0.01, 8)
+            tau = rng.normal(0.0, 40.0 if k % 3 else 150.0, 6)       # every third saturates
+            msg = m.wrench_stamped(t, tau)
+            if k == 5:
+                msg.wrench.torque.y = math.nan
+                tau = None
+            peer.publish('wrench', msg)
+            peer.publish('js', m.joint_state(t, SPEC.joint_names, q, np.zeros(8)))
+            expected.append(core.step(tau, q))
+            taus.append(tau)
+            qs.append(q)
+        assert peer.spin_until(lambda: len(peer.received['cmd']) == n and
+                               len(peer.received['err']) == n, 15.0), proc.output()
+        peer.spin_until(lambda: (counters(peer.received['diag'], '/aiauv/allocator') or {})
+                        .get('rejected_wrench') == 1, 5.0)
+        for k in range(n):
+            cmd, err = peer.received['cmd'][k], peer.received['err'][k]
+            assert m.from_stamp(cmd.header.stamp) == pytest.approx(k * h)
+            assert list(cmd.name) == SPEC.thruster_names
+            f = np.array(cmd.effort)
+            assert np.all(np.isfinite(f)) and np.abs(f).max() <= 50.0
+            np.testing.assert_allclose(f, expected[k].f, atol=1e-12)
+            np.testing.assert_allclose(m.wrench_to_array(err)[1], expected[k].error, atol=1e-12)
+        # The NaN tick re-allocates the last good wrench (tick 4's) at tick 5's joint angles.
+        fresh = Allocator.from_params(build_model(SPEC), load_allocator_params())
+        np.testing.assert_allclose(peer.received['cmd'][5].effort,
+                                   fresh.allocate(taus[4], qs[5]).f, atol=1e-12)
+        assert expected[5].held
+        c = counters(peer.received['diag'], '/aiauv/allocator')
+        assert c['rejected_wrench'] == 1 and c['held'] == 1 and c['saturated'] >= 3
+    finally:
+        proc.stop()
+        peer.close()
+
+
+def test_bad_parameter_files_fail_naming_the_key(tmp_path):
+    cases = [('method: lsq', 'method'), ('max_trust: 40.0', 'max_trust'),
+             ('thruster_weights: [1.0, 2.0]', 'thruster_weights'),
+             ('rank_rel_tol: 2', 'rank_rel_tol')]
+    procs = []
+    for i, (line, key) in enumerate(cases):
+        f = tmp_path / f'bad{i}.yaml'
+        f.write_text(f'/**:\n  ros__parameters:\n    {line}\n')
+        procs.append((NodeProcess('aiauv_allocation.allocator_node', 57,
+                                  ['--params-file', str(f)]), key))
+    for proc, key in procs:
+        rc = proc.wait(30.0)
+        assert rc != 0 and key in proc.output(), proc.output()

@@ -1,0 +1,371 @@
+"""Extended Kalman filter on the kinematic model, from mocap poses (paper Sec. VI-B), no rclpy.
+
+The paper's lab estimated the base velocities for law A with "an extended Kalman filter based
+on the kinematic model" fed by Qualisys poses; the paper gives no design, so this is ours:
+
+State (nominal): position ``p`` in ``world`` [m], attitude quaternion ``p_q`` (x, y, z, w,
+body -> world), body linear velocity ``v`` [m/s] and angular velocity ``w`` [rad/s] in
+``base_link`` (the paper's ``zeta[0:6]``). Attitude is a quaternion with a 3-dof error state
+(a "multiplicative" EKF): the filter's 12-dim error state is ``dx = [dp, dtheta, dv, dw]``
+with the true attitude ``p_q ⊗ Exp(dtheta)`` (``dtheta`` in ``base_link``). No Euler angles,
+so nothing is singular at any attitude (the paper's 10 deg pitch, or 90 deg).
+
+Process model (constant velocity, random-walk acceleration, Eqs. (5)-(6) kinematics):
+``p_dot = R(p_q) v``, ``p_q_dot = J_k,oq(p_q) w`` (Eq. 6), ``v_dot = a_v``, ``w_dot = a_w``
+with ``a_v``, ``a_w`` white in ``base_link``, spectral densities ``linear_accel_psd``
+[m^2/s^3] and ``angular_accel_psd`` [rad^2/s^3]. Discretised over an interval ``dt``:
+``p_q <- p_q ⊗ Exp(w dt)``, ``p <- p + R(p_q ⊗ Exp(w dt/2)) v dt`` (mid-point), and the
+error-state transition ``F`` / noise ``Q`` below (first order in ``dt`` for ``F``; ``Q`` the
+exact white-noise-acceleration blocks ``q dt^3/3, q dt^2/2, q dt``).
+
+Measurement: mocap position and attitude, residual ``[p_m - p, Log(p_q^* ⊗ p_m)]`` (shortest
+rotation), ``H = [I 0 0 0; 0 I 0 0]``, noise ``diag(sigma_p^2 I, sigma_theta^2 I)`` (the
+mocap model's body-frame attitude noise).
+
+Timing (latency): a mocap pose is stamped with its measurement time ``t_m <= t_k``. The filter
+keeps its state at the time of the last processed measurement; a new pose is predicted to
+``t_m``, gated and fused; the tick's output is the filter projected from there to ``t_k``
+(state and covariance), without changing the filter. So latency costs prediction, not bias,
+and a tick without new data ("no new data": dropout, off-rate tick, repeated stamp) outputs a
+longer projection whose covariance grows.
+
+Gating: the innovation's Mahalanobis distance squared ``y^T S^{-1} y`` above
+``chi2.ppf(gate_probability, 6)`` rejects the pose (an outlier) and counts it. After
+``max_consecutive_rejections`` rejections in a row the filter re-initialises on the pose
+(the vehicle really is elsewhere, e.g. after a long dropout) and counts a reset.
+
+filterpy's :class:`~filterpy.kalman.ExtendedKalmanFilter` holds the error-state covariance and
+does the predict (``P = F P F^T + Q``) and the Joseph-form update; the nominal state, the
+injection of ``dx`` and the error-state reset are done here.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Dict, Optional, Tuple, Union
+
+import numpy as np
+import yaml
+from filterpy.kalman import ExtendedKalmanFilter
+from scipy.stats import chi2
+
+from aiauv_description.rotations import quat_conj, quat_mul, quat_normalize, quat_to_rot, skew
+
+#: Node-only keys of config/ekf.yaml (declared by the node, ignored by the core loader).
+NODE_KEYS = ('mode', 'vehicle_file', 'lockstep_timeout', 'use_sim_time')
+
+_H = np.hstack([np.eye(6), np.zeros((6, 6))])
+
+
+def quat_exp(phi: np.ndarray) -> np.ndarray:
+    """Unit quaternion (x, y, z, w) of the rotation vector ``phi`` [rad]."""
+    phi = np.asarray(phi, dtype=float)
+    a = float(np.linalg.norm(phi))
+    if a < 1e-9:
+        return quat_normalize(np.array([0.5 * phi[0], 0.5 * phi[1], 0.5 * phi[2], 1.0]))
+    s = math.sin(0.5 * a) / a
+    return np.array([phi[0] * s, phi[1] * s, phi[2] * s, math.cos(0.5 * a)])
+
+
+def quat_log(p: np.ndarray) -> np.ndarray:
+    """Rotation vector [rad] of a unit quaternion, the shortest one (|angle| <= pi)."""
+    p = np.asarray(p, dtype=float)
+    if p[3] < 0.0:
+        p = -p
+    vn = float(np.linalg.norm(p[:3]))
+    if vn < 1e-12:
+        return 2.0 * p[:3]
+    return 2.0 * math.atan2(vn, p[3]) * p[:3] / vn
+
+
+@dataclass
+class EkfParams:
+    """Parameters of config/ekf.yaml, section ``ekf``."""
+
+    position_noise_std: float = 0.0005               # [m] mocap position noise (per axis)
+    orientation_noise_std: float = math.radians(0.1)  # [rad] mocap attitude noise (per axis)
+    linear_accel_psd: float = 0.01                   # [m^2/s^3] random-walk acceleration
+    angular_accel_psd: float = 0.01                  # [rad^2/s^3]
+    initial_velocity_std: float = 0.1                # [m/s] at the first pose
+    initial_angular_velocity_std: float = 0.1        # [rad/s] at the first pose
+    gate_probability: float = 0.9999                 # [-] chi-square gate, 6 dof
+    max_consecutive_rejections: int = 50             # [-] then re-initialise on the pose
+
+    def validate(self) -> None:
+        """Raise ValueError naming the key of the first bad value."""
+        for key in ('position_noise_std', 'orientation_noise_std', 'linear_accel_psd',
+                    'angular_accel_psd', 'initial_velocity_std', 'initial_angular_velocity_std'):
+            v = getattr(self, key)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
+                    or v <= 0.0:
+                raise ValueError(f"ekf parameter '{key}': expected a number > 0, got {v!r}")
+        g = self.gate_probability
+        if isinstance(g, bool) or not isinstance(g, (int, float)) or not 0.0 < g < 1.0:
+            raise ValueError(f"ekf parameter 'gate_probability': expected a number in (0, 1), "
+                             f"got {g!r}")
+        n = self.max_consecutive_rejections
+        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+            raise ValueError("ekf parameter 'max_consecutive_rejections': expected an integer "
+                             f">= 1, got {n!r}")
+
+
+def _read_section(path: Union[str, Path], node_name: str) -> Dict[str, Any]:
+    with open(path, 'r', encoding='utf-8') as fh:
+        data = yaml.safe_load(fh) or {}
+    if isinstance(data, dict):   # 'ekf', '/ekf', '/aiauv/ekf', '/**/ekf', then '/**'
+        keys = [k for k in data if isinstance(k, str) and
+                (k == node_name or k.endswith('/' + node_name))] + ['/**']
+        for key in keys:
+            sec = data.get(key)
+            if isinstance(sec, dict) and isinstance(sec.get('ros__parameters'), dict):
+                return dict(sec['ros__parameters'])
+    raise ValueError(f"{path}: no '{node_name}: ros__parameters:' section")
+
+
+def default_ekf_file() -> Path:
+    """``aiauv_observers/config/ekf.yaml``."""
+    from aiauv_description.vehicle import package_config
+    return package_config('aiauv_observers', 'ekf.yaml')
+
+
+def load_ekf_params(path: Union[str, Path, None] = None,
+                    overrides: Optional[Dict[str, Any]] = None) -> EkfParams:
+    """EKF parameters from config/ekf.yaml (section ``ekf``) with ``overrides``.
+
+    Raises
+    ------
+    ValueError
+        Unknown key or bad value; the message names the key.
+    """
+    values = _read_section(path or default_ekf_file(), 'ekf')
+    values.update(overrides or {})
+    known = set(EkfParams.__dataclass_fields__)
+    kwargs: Dict[str, Any] = {}
+    for key, value in values.items():
+        if key in NODE_KEYS:
+            continue
+        if key not in known:
+            raise ValueError(f"ekf parameter '{key}': unknown key")
+        if key != 'max_consecutive_rejections' and isinstance(value, int) \
+                and not isinstance(value, bool):
+            value = float(value)
+        kwargs[key] = value
+    params = EkfParams(**kwargs)
+    params.validate()
+    return params
+
+
+@dataclass
+class EkfOutput:
+    """One tick's estimate (``estimate/odom``).
+
+    Attributes
+    ----------
+    has_estimate : bool
+        False before the first pose (the node publishes the "no data" marker).
+    position, quat_xyzw, v_body, w_body : ndarray
+        State projected to the tick time.
+    P_pose : (6, 6) ndarray
+        Covariance of ``[position (world), rotation about the world axes]`` (nav_msgs order).
+    P_twist : (6, 6) ndarray
+        Covariance of ``[v_body, w_body]`` (``base_link``).
+    accepted, rejected : bool
+        A new pose was fused / was gated out this tick (both False: no new data).
+    nis : float
+        Innovation Mahalanobis distance squared of this tick's pose (NaN if none).
+    reset : bool
+        The filter re-initialised on this tick's pose (first pose, or after too many
+        consecutive rejections).
+    """
+
+    has_estimate: bool
+    position: np.ndarray
+    quat_xyzw: np.ndarray
+    v_body: np.ndarray
+    w_body: np.ndarray
+    P_pose: np.ndarray
+    P_twist: np.ndarray
+    accepted: bool = False
+    rejected: bool = False
+    nis: float = float('nan')
+    reset: bool = False
+
+
+class Ekf:
+    """Multiplicative EKF on the kinematic model (see the module docstring).
+
+    Parameters
+    ----------
+    params : EkfParams, optional
+        Default: the dataclass defaults (= config/ekf.yaml).
+
+    Per tick call :meth:`step`; ``self.counters`` counts ``accepted``, ``rejected``
+    (gated out), ``resets`` (re-initialisations after too many rejections in a row).
+    """
+
+    def __init__(self, params: Optional[EkfParams] = None):
+        self.params = params or EkfParams()
+        self.params.validate()
+        pr = self.params
+        self.R_meas = np.diag([pr.position_noise_std ** 2] * 3 + [pr.orientation_noise_std ** 2] * 3)
+        self.gate = float(chi2.ppf(pr.gate_probability, 6))
+        self.kf = ExtendedKalmanFilter(dim_x=12, dim_z=6)
+        self.p = np.zeros(3)
+        self.q = np.array([0.0, 0.0, 0.0, 1.0])
+        self.v = np.zeros(3)
+        self.w = np.zeros(3)
+        self.t_f: Optional[float] = None        # time of the filter state [s]
+        self.last_stamp: Optional[float] = None
+        self.consecutive_rejections = 0
+        self.counters = {'accepted': 0, 'rejected': 0, 'resets': 0}
+
+    # --- model ---------------------------------------------------------------------------
+    def _propagate(self, p, q, v, w, dt: float):
+        """Nominal state after ``dt`` [s] (constant body velocities)."""
+        q_mid = quat_mul(q, quat_exp(0.5 * dt * w))
+        p_new = p + quat_to_rot(q_mid) @ v * dt
+        q_new = quat_normalize(quat_mul(q, quat_exp(dt * w)))
+        return p_new, q_new, v.copy(), w.copy()
+
+    def transition(self, q: np.ndarray, v: np.ndarray, w: np.ndarray,
+                   dt: float) -> Tuple[np.ndarray, np.ndarray]:
+        """Error-state ``F`` and ``Q`` over ``dt`` at the nominal state (first order in F)."""
+        R = quat_to_rot(q)
+        F = np.eye(12)
+        F[0:3, 3:6] = -R @ skew(v) * dt
+        F[0:3, 6:9] = R * dt
+        F[3:6, 3:6] = np.eye(3) - skew(w) * dt
+        F[3:6, 9:12] = np.eye(3) * dt
+        qa, qw = self.params.linear_accel_psd, self.params.angular_accel_psd
+        Q = np.zeros((12, 12))
+        d3, d2 = dt ** 3 / 3.0, dt ** 2 / 2.0
+        Q[0:3, 0:3] = qa * d3 * np.eye(3)
+        Q[0:3, 6:9] = qa * d2 * R
+        Q[6:9, 0:3] = qa * d2 * R.T
+        Q[6:9, 6:9] = qa * dt * np.eye(3)
+        Q[3:6, 3:6] = qw * d3 * np.eye(3)
+        Q[3:6, 9:12] = qw * d2 * np.eye(3)
+        Q[9:12, 3:6] = qw * d2 * np.eye(3)
+        Q[9:12, 9:12] = qw * dt * np.eye(3)
+        return F, Q
+
+    def _predict_to(self, t: float) -> None:
+        dt = t - self.t_f
+        if dt > 0.0:
+            F, Q = self.transition(self.q, self.v, self.w, dt)
+            self.p, self.q, self.v, self.w = self._propagate(self.p, self.q, self.v, self.w, dt)
+            self.kf.F, self.kf.Q = F, Q
+            self.kf.x = np.zeros((12, 1))
+            self.kf.predict()
+            self.t_f = t
+
+    def _initialise(self, t: float, position: np.ndarray, quat: np.ndarray,
+                    count: bool = False) -> None:
+        pr = self.params
+        self.p = np.array(position, dtype=float)
+        self.q = quat_normalize(np.asarray(quat, dtype=float))
+        self.v = np.zeros(3)
+        self.w = np.zeros(3)
+        self.kf.x = np.zeros((12, 1))
+        self.kf.P = np.diag([pr.position_noise_std ** 2] * 3 + [pr.orientation_noise_std ** 2] * 3
+                            + [pr.initial_velocity_std ** 2] * 3
+                            + [pr.initial_angular_velocity_std ** 2] * 3)
+        self.t_f = t
+        self.consecutive_rejections = 0
+        if count:
+            self.counters['resets'] += 1
+
+    def residual(self, position: np.ndarray, quat: np.ndarray) -> np.ndarray:
+        """Innovation ``[p_m - p, Log(p_q^* ⊗ p_m)]`` against the current filter state."""
+        dq = quat_mul(quat_conj(self.q), quat_normalize(np.asarray(quat, dtype=float)))
+        return np.concatenate([np.asarray(position, dtype=float) - self.p, quat_log(dq)])
+
+    # --- per tick -------------------------------------------------------------------------
+    def step(self, t_k: float, measurement: Optional[Tuple[float, np.ndarray, np.ndarray]]
+             ) -> EkfOutput:
+        """One control tick.
+
+        Parameters
+        ----------
+        t_k : float
+            Tick time [s].
+        measurement : (stamp, position, quat_xyzw) or None
+            The tick's mocap pose; ``None`` or a stamp not newer than the last one seen is
+            "no new data". Non-finite values are treated as no data (the node rejects and
+            counts them before).
+        """
+        accepted = rejected = reset = False
+        nis = float('nan')
+        if measurement is not None:
+            stamp, pos, quat = measurement
+            pos = np.asarray(pos, dtype=float).reshape(3)
+            quat = np.asarray(quat, dtype=float).reshape(4)
+            fresh = (np.all(np.isfinite(pos)) and np.all(np.isfinite(quat))
+                     and np.linalg.norm(quat) > 0.5 and math.isfinite(stamp)
+                     and (self.last_stamp is None or stamp > self.last_stamp))
+            if fresh:
+                self.last_stamp = float(stamp)
+                if self.t_f is None:
+                    self._initialise(stamp, pos, quat)
+                    accepted = reset = True
+                else:
+                    self._predict_to(max(stamp, self.t_f))
+                    y = self.residual(pos, quat)
+                    S = _H @ self.kf.P @ _H.T + self.R_meas
+                    nis = float(y @ np.linalg.solve(S, y))
+                    if nis <= self.gate:
+                        self._update(y)
+                        accepted = True
+                        self.consecutive_rejections = 0
+                    else:
+                        rejected = True
+                        self.counters['rejected'] += 1
+                        self.consecutive_rejections += 1
+                        if self.consecutive_rejections >= self.params.max_consecutive_rejections:
+                            self._initialise(stamp, pos, quat, count=True)
+                            reset = True
+                if accepted:
+                    self.counters['accepted'] += 1
+        if self.t_f is None:
+            zero3 = np.zeros(3)
+            return EkfOutput(False, zero3, np.array([0.0, 0.0, 0.0, 1.0]), zero3.copy(),
+                             zero3.copy(), np.zeros((6, 6)), np.zeros((6, 6)), accepted,
+                             rejected, nis, reset)
+        return self._output(t_k, accepted, rejected, nis, reset)
+
+    def _update(self, y: np.ndarray) -> None:
+        self.kf.x = np.zeros((12, 1))
+        self.kf.update(y.reshape(6, 1), HJacobian=lambda x: _H, Hx=lambda x: _H @ x,
+                       R=self.R_meas)
+        dx = self.kf.x.reshape(12)
+        self.p = self.p + dx[0:3]
+        self.q = quat_normalize(quat_mul(self.q, quat_exp(dx[3:6])))
+        self.v = self.v + dx[6:9]
+        self.w = self.w + dx[9:12]
+        G = np.eye(12)                       # error-state reset: dtheta measured from the new q
+        G[3:6, 3:6] -= 0.5 * skew(dx[3:6])
+        self.kf.P = G @ self.kf.P @ G.T
+        self.kf.x = np.zeros((12, 1))
+
+    def _output(self, t_k: float, accepted: bool, rejected: bool, nis: float,
+                reset: bool) -> EkfOutput:
+        dt = max(0.0, t_k - self.t_f)
+        P = self.kf.P
+        p, q, v, w = self.p, self.q, self.v, self.w
+        if dt > 0.0:
+            F, Q = self.transition(q, v, w, dt)
+            p, q, v, w = self._propagate(p, q, v, w, dt)
+            P = F @ P @ F.T + Q
+        P = 0.5 * (P + P.T)
+        Tm = np.eye(6)
+        Tm[3:6, 3:6] = quat_to_rot(q)        # body-frame attitude error -> world axes
+        P_pose = Tm @ P[0:6, 0:6] @ Tm.T
+        return EkfOutput(True, p.copy(), q.copy(), v.copy(), w.copy(), P_pose,
+                         P[6:12, 6:12].copy(), accepted, rejected, nis, reset)
+
+    def covariance_at(self, t_k: float) -> np.ndarray:
+        """The full 12x12 error-state covariance projected to ``t_k`` (tests, NEES)."""
+        dt = max(0.0, t_k - self.t_f)
+        F, Q = self.transition(self.q, self.v, self.w, dt)
+        return F @ self.kf.P @ F.T + Q

@@ -1,0 +1,177 @@
+"""ROS 2 node ``ekf``: mocap/pose (+ joint_states for the tick time) -> estimate/odom.
+
+Thin wrapper around :class:`aiauv_observers.ekf.Ekf`: per tick it converts the messages with
+``aiauv_description.messages`` and makes one ``Ekf.step(t_k, measurement)`` call.
+
+Lockstep: the n-th mocap/pose and the n-th joint_states belong to tick n; the tick time is the
+joint_states stamp (the plant's). A mocap/pose with an empty frame_id (the "no data" marker),
+a repeated stamp or an invalid content (NaN, bad quaternion: rejected and counted) is "no new
+data". Before the first pose the node publishes the "no data" marker: an Odometry stamped t_k
+with an EMPTY header.frame_id, identity pose, zero twist, zero covariance.
+"""
+from __future__ import annotations
+
+import sys
+import time
+from typing import Any, Dict, List
+
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+
+from aiauv_description import messages as m
+from aiauv_description.ros_node import (Diagnostics, ParameterError, TickSync,
+                                        check_no_unknown_parameters, contract_qos, declare, run)
+from aiauv_observers.ekf import Ekf, NODE_KEYS, _read_section, default_ekf_file, load_ekf_params
+
+DESCRIPTIONS = {
+    'mode': "'lockstep' or 'realtime'",
+    'vehicle_file': "vehicle YAML ('' = the paper's Eelume); not used by the kinematic EKF",
+    'lockstep_timeout': '[s] wall-clock wait for a missing lockstep input before exiting',
+    'position_noise_std': '[m] mocap position noise std per axis',
+    'orientation_noise_std': '[rad] mocap attitude noise std per body axis',
+    'linear_accel_psd': '[m^2/s^3] random-walk body acceleration spectral density',
+    'angular_accel_psd': '[rad^2/s^3] random-walk body angular acceleration spectral density',
+    'initial_velocity_std': '[m/s] body velocity std at the first pose',
+    'initial_angular_velocity_std': '[rad/s] body angular velocity std at the first pose',
+    'gate_probability': '[-] chi-square innovation gate probability (6 dof)',
+    'max_consecutive_rejections': '[-] rejections in a row before re-initialising on the pose',
+}
+
+
+def declare_from_file(node: Node, defaults: Dict[str, Any],
+                      descriptions: Dict[str, str]) -> Dict[str, Any]:
+    """Declare every key of the package's config section (its value as the default)."""
+    values = {}
+    for key, default in defaults.items():
+        values[key] = declare(node, key, default, descriptions.get(key, key))
+    return values
+
+
+class LockstepWatchdog:
+    """Steady-clock watchdog: a started lockstep tick whose inputs stay incomplete for longer
+    than ``timeout`` [s] ends the node (SystemExit, non-zero) naming the missing topics."""
+
+    def __init__(self, node: Node, sync: TickSync, topics: Dict[str, str], timeout: float):
+        self.sync, self.topics, self.timeout = sync, topics, float(timeout)
+        self.started = False
+        self.waiting_since = None
+        self._ticks = 0
+        node.create_timer(min(1.0, max(0.05, self.timeout / 10.0)), self._check,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def pushed(self) -> None:
+        """Call after every ``sync.push``."""
+        self.started = True
+        now = time.monotonic()
+        pending = any(self.sync.backlog().values())
+        if self.sync.ticks != self._ticks:
+            self._ticks = self.sync.ticks
+            self.waiting_since = now if pending else None
+        elif pending and self.waiting_since is None:
+            self.waiting_since = now
+
+    def _check(self) -> None:
+        if not self.started or self.waiting_since is None:
+            return
+        if time.monotonic() - self.waiting_since > self.timeout:
+            missing = [self.topics[k] for k, n in self.sync.backlog().items() if n == 0]
+            raise SystemExit(f'lockstep timeout: no message on {missing} for '
+                             f'{self.timeout:g} s (tick {self.sync.ticks})')
+
+
+class EkfNode(Node):
+    """The ``ekf`` node (see the module docstring)."""
+
+    def __init__(self):
+        super().__init__('ekf')
+        defaults = _read_section(default_ekf_file(), 'ekf')
+        values = declare_from_file(self, defaults, DESCRIPTIONS)
+        self.mode = values['mode']
+        qos = contract_qos(self.mode)
+        try:
+            params = load_ekf_params(overrides={k: v for k, v in values.items()
+                                                if k not in NODE_KEYS})
+        except ValueError as exc:
+            raise ParameterError(str(exc)) from exc
+        if not values['lockstep_timeout'] > 0.0:
+            raise ParameterError("parameter 'lockstep_timeout': must be > 0")
+        check_no_unknown_parameters(self)
+        self.core = Ekf(params)
+        self.diag = Diagnostics(self, ['published', 'no_data', 'rejected_invalid',
+                                       'rejected_outlier', 'resets', 'nonfinite_output'])
+        self.pub = self.create_publisher(m.TOPICS['estimate'][1], m.TOPICS['estimate'][0], qos)
+        names = {'mocap': m.TOPICS['mocap'][0], 'joint_states': m.TOPICS['joint_states'][0]}
+        if self.mode == 'lockstep':
+            self.sync = TickSync(['mocap', 'joint_states'], self._on_tick)
+            self.watchdog = LockstepWatchdog(self, self.sync, names, values['lockstep_timeout'])
+            self.create_subscription(m.TOPICS['mocap'][1], names['mocap'],
+                                     lambda msg: self._push('mocap', msg), qos)
+            self.create_subscription(m.TOPICS['joint_states'][1], names['joint_states'],
+                                     lambda msg: self._push('joint_states', msg), qos)
+        else:
+            self._latest_js = None
+            self.create_subscription(m.TOPICS['mocap'][1], names['mocap'], self._on_mocap_rt, qos)
+            self.create_subscription(m.TOPICS['joint_states'][1], names['joint_states'],
+                                     lambda msg: setattr(self, '_latest_js', msg), qos)
+
+    def _push(self, key: str, msg) -> None:
+        self.sync.push(key, msg)
+        self.watchdog.pushed()
+
+    def _on_mocap_rt(self, msg) -> None:
+        if self._latest_js is not None:
+            self._on_tick({'mocap': msg, 'joint_states': self._latest_js})
+
+    def _measurement(self, msg):
+        if msg.header.frame_id == '':
+            self.diag.count('no_data')
+            return None
+        try:
+            return m.pose_stamped_to_arrays(msg)
+        except m.InvalidMessage as exc:
+            self.diag.count('rejected_invalid')
+            self.get_logger().warn(f'mocap/pose rejected: {exc}', throttle_duration_sec=5.0)
+            return None
+
+    def _on_tick(self, batch: Dict[str, Any]) -> None:
+        t_k = m.from_stamp(batch['joint_states'].header.stamp)
+        out = self.core.step(t_k, self._measurement(batch['mocap']))
+        if out.rejected:
+            self.diag.count('rejected_outlier')
+        if out.reset and out.rejected:            # re-initialised after too many rejections
+            self.diag.count('resets')
+        msg = None
+        if out.has_estimate:
+            msg = m.odometry(t_k, out.position, out.quat_xyzw, out.v_body, out.w_body,
+                             out.P_pose, out.P_twist)
+            if not _finite_odometry(msg):
+                self.diag.count('nonfinite_output')
+                msg = None
+        if msg is None:
+            msg = no_data_odometry(t_k)
+        self.pub.publish(msg)
+        self.diag.count('published')
+        self.diag.tick(t_k)
+
+
+def no_data_odometry(t_k: float):
+    """The "no estimate yet" marker: stamp ``t_k``, empty frame_id, identity, zero twist."""
+    return m.odometry(t_k, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0], [0.0] * 3, [0.0] * 3,
+                      frame_id='')
+
+
+def _finite_odometry(msg) -> bool:
+    import math
+    p, o = msg.pose.pose.position, msg.pose.pose.orientation
+    tl, ta = msg.twist.twist.linear, msg.twist.twist.angular
+    vals: List[float] = [p.x, p.y, p.z, o.x, o.y, o.z, o.w, tl.x, tl.y, tl.z, ta.x, ta.y, ta.z]
+    vals += list(msg.pose.covariance) + list(msg.twist.covariance)
+    return all(math.isfinite(v) for v in vals)
+
+
+def main(args=None):
+    sys.exit(run(lambda: EkfNode(), args))
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,464 @@
+"""Third-order higher-order sliding-mode observer (HOSMO) of Eq. (28), no rclpy.
+
+Change of variables of Sec. III-B1: ``x1 = xi = [eta1, eta2, q]`` (Eq. 12; Euler angles with
+``R = Rz Ry Rx``, 6+(n-1) states) and ``x2 = J(eta2) zeta`` (Eq. 13), so that Eq. (27) reads
+``x1_dot = x2``, ``x2_dot = F(.) + J M^{-1} tau``. The observer, Eq. (28), with
+``e1 = x1 - x1_hat``::
+
+    x1_hat_dot = x2_hat + z1,                    z1 = k1 |e1|^(2/3) sgn(e1)
+    x2_hat_dot = x3_hat + z2 + J(eta2) M^{-1}(q) tau,   z2 = k2 |e1|^(1/3) sgn(e1)
+    x3_hat_dot = z3,                             z3 = k3 sgn(e1)
+
+Departures from the print (reference README, "Slips"): Eq. (28) writes ``M^{-1} J tau``;
+``x2 = J zeta`` gives ``x2_dot = J_dot zeta + J zeta_dot = ... + J M^{-1} tau``, so the input
+term here is ``J(eta2) M^{-1}(q) tau`` (:func:`hosmo_input`).
+
+Gains (``gains``): ``'paper'`` = ``k1 = 6 L^(1/3), k2 = 11 L^(1/2), k3 = 6 L`` as printed
+(from the paper's ref. [34]; the exponent 1/2 breaks the homogeneity in ``L``), or
+``'homogeneous'`` = Levant's ``2 L^(1/3), 2.12 L^(2/3), 1.1 L`` (lambda = 2, 1.5, 1.1 of the
+recursive form, converted to the non-recursive form of Eq. (28): ``k2 = 1.5 sqrt(2)``),
+for which Levant's accuracy law ``|e1| ~ L h^3, |e2| ~ L h^2, |e3| ~ L h`` holds with
+sampling step ``h``.
+
+Discretisation (``discretization``): ``'euler'`` (default) is explicit Euler with step ``h``
+(the control period), the form law B's Eq. (35) is designed on. Its ``x2_hat`` is the mean
+slope over the step, i.e. ``f'(t + h/2)`` to O(h^2): a lag ``(h/2) f''`` that makes ``|e2|``
+first order in ``h``. ``'taylor'`` adds the second-order term of Livne & Levant's "proper
+discretization" (Automatica 2014), ``x1_hat += h (x2_hat + z1) + h^2/2 (x3_hat + u)``, which
+restores Levant's ``|e2| ~ h^2``. ``substeps > 1`` splits ``h`` into equal substeps with the
+measurement and the input held over the tick (only the first substep's ``z`` is reported).
+
+Yaw (and any index in ``wrap``): the measured angle lives in (-pi, pi], the estimate
+``x1_hat`` is kept continuous (unwrapped: it may leave (-pi, pi] after turns), and ``e1`` is
+wrapped to (-pi, pi]; this is the same as unwrapping the measurement to the branch nearest
+the estimate. Users comparing ``x1_hat`` with another angle must wrap the difference.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Dict, Iterable, Optional, Sequence, Tuple, Union
+
+import numpy as np
+import pinocchio as pin
+import yaml
+
+from aiauv_description.model import AiauvModel
+from aiauv_description.rotations import (EULER_SINGULAR_COS, J_euler, J_euler_inv,
+                                         euler_to_quat, quat_to_euler, wrap_angle)
+
+GAIN_SETS = ('paper', 'homogeneous')
+DISCRETIZATIONS = ('euler', 'taylor')
+
+#: Node-only keys of config/hosmo.yaml (declared by the node, ignored by the core loader).
+NODE_KEYS = ('mode', 'vehicle_file', 'lockstep_timeout', 'use_sim_time')
+
+
+def hosmo_gains(L, n_states: int, gains: str = 'paper') -> Tuple[np.ndarray, np.ndarray,
+                                                                   np.ndarray]:
+    """``(k1, k2, k3)`` of Eq. (28) for the Lipschitz constant(s) ``L`` (scalar or per state).
+
+    Parameters
+    ----------
+    L : float or (n_states,) array_like
+        Bound on ``|dF/dt|`` per state [unit of x1 / s^3]; Table II: 0.1 in simulation.
+    n_states : int
+        ``6 + (n - 1)``.
+    gains : {'paper', 'homogeneous'}
+        See the module docstring.
+    """
+    Lv = np.broadcast_to(np.asarray(L, dtype=float).reshape(-1), (n_states,)).copy()
+    if not np.all(np.isfinite(Lv)) or np.any(Lv <= 0.0):
+        raise ValueError(f'hosmo: L must be positive, got {L!r}')
+    if gains == 'paper':
+        return 6.0 * Lv ** (1.0 / 3.0), 11.0 * Lv ** 0.5, 6.0 * Lv
+    if gains == 'homogeneous':
+        return 2.0 * Lv ** (1.0 / 3.0), 1.5 * np.sqrt(2.0) * Lv ** (2.0 / 3.0), 1.1 * Lv
+    raise ValueError(f"hosmo: gains must be one of {GAIN_SETS}, got {gains!r}")
+
+
+@dataclass
+class HosmoOutput:
+    """Observer values that the step k -> k+1 uses: the state at tick k and the ``z``'s of
+    Eq. (28) computed from it and the measurement of tick k (``/aiauv/estimate/hosmo``)."""
+
+    x1_hat: np.ndarray
+    x2_hat: np.ndarray
+    x3_hat: np.ndarray
+    z1: np.ndarray
+    z2: np.ndarray
+    z3: np.ndarray
+
+
+class Hosmo:
+    """Eq. (28) on ``n_states`` components, explicit Euler.
+
+    Parameters
+    ----------
+    n_states : int
+        ``6 + (n - 1)``.
+    L : float or array_like
+        Gain scale (Table II's L).
+    gains : {'paper', 'homogeneous'}
+    h : float
+        Step [s] (the control period).
+    wrap : iterable of int
+        Indices whose error ``e1`` is wrapped to (-pi, pi] (yaw = 5).
+    substeps : int
+        Euler substeps per ``h`` with the measurement held.
+    discretization : {'euler', 'taylor'}
+        See the module docstring.
+
+    Use either :meth:`step` (observe then advance with a known input), or :meth:`observe`
+    at tick k and :meth:`advance` once the input of the step k -> k+1 is known (the pipeline,
+    where the controller's wrench of tick k arrives at tick k+1).
+    """
+
+    def __init__(self, n_states: int, L, gains: str = 'paper', h: float = 0.01,
+                 wrap: Iterable[int] = (5,), substeps: int = 1, discretization: str = 'euler'):
+        self.n = int(n_states)
+        if discretization not in DISCRETIZATIONS:
+            raise ValueError(f'hosmo: discretization must be one of {DISCRETIZATIONS}, '
+                             f'got {discretization!r}')
+        self.taylor = discretization == 'taylor'
+        self.k1, self.k2, self.k3 = hosmo_gains(L, self.n, gains)
+        if not (np.isfinite(h) and h > 0.0):
+            raise ValueError(f'hosmo: h must be > 0, got {h}')
+        if int(substeps) < 1:
+            raise ValueError(f'hosmo: substeps must be >= 1, got {substeps}')
+        self.h = float(h)
+        self.substeps = int(substeps)
+        self.wrap = np.array(sorted(set(int(i) for i in wrap)), dtype=int)
+        if self.wrap.size and (self.wrap.min() < 0 or self.wrap.max() >= self.n):
+            raise ValueError(f'hosmo: wrap indices {list(self.wrap)} outside 0..{self.n - 1}')
+        self.x1_hat = np.zeros(self.n)
+        self.x2_hat = np.zeros(self.n)
+        self.x3_hat = np.zeros(self.n)
+        self.initialized = False
+        self._meas: Optional[np.ndarray] = None
+        self._mask = np.ones(self.n, dtype=bool)
+        self._pending = False
+
+    def reset(self, x1, x2=None, x3=None) -> None:
+        """Set the observer state (``x2``, ``x3`` default zero)."""
+        self.x1_hat = np.array(x1, dtype=float).reshape(self.n)
+        self.x2_hat = np.zeros(self.n) if x2 is None else np.array(x2, dtype=float).reshape(self.n)
+        self.x3_hat = np.zeros(self.n) if x3 is None else np.array(x3, dtype=float).reshape(self.n)
+        self.initialized = True
+        self._pending = False
+
+    def error(self, x1_meas: np.ndarray) -> np.ndarray:
+        """``e1 = x1 - x1_hat``, wrapped at the ``wrap`` indices."""
+        e1 = np.asarray(x1_meas, dtype=float) - self.x1_hat
+        if self.wrap.size:
+            e1[self.wrap] = wrap_angle(e1[self.wrap])
+        return e1
+
+    def _z(self, x1_meas: Optional[np.ndarray], mask: np.ndarray):
+        if x1_meas is None:
+            zero = np.zeros(self.n)
+            return zero, zero.copy(), zero.copy()
+        e1 = np.where(mask, self.error(x1_meas), 0.0)
+        a, sg = np.abs(e1), np.sign(e1)
+        return (self.k1 * np.cbrt(a) ** 2 * sg, self.k2 * np.cbrt(a) * sg, self.k3 * sg)
+
+    def observe(self, x1_meas: np.ndarray, valid: Optional[np.ndarray] = None) -> HosmoOutput:
+        """The ``z``'s of tick k from the current state and the measurement ``x1`` of tick k.
+
+        ``valid`` (bool per state, default all): components without a new measurement get
+        ``z = 0`` (the observer predicts them open loop). The first call with every component
+        valid initialises ``x1_hat = x1``, ``x2_hat = x3_hat = 0``; before that, calling with
+        invalid components raises ``RuntimeError``.
+        """
+        x1 = np.asarray(x1_meas, dtype=float).reshape(self.n)
+        mask = np.ones(self.n, dtype=bool) if valid is None else \
+            np.asarray(valid, dtype=bool).reshape(self.n)
+        mask = mask & np.isfinite(x1)
+        if not self.initialized:
+            if not mask.all():
+                raise RuntimeError('hosmo: first measurement must be complete to initialise')
+            self.reset(x1)
+        self._meas = np.where(mask, x1, 0.0)
+        self._mask = mask
+        z1, z2, z3 = self._z(self._meas, mask)
+        self._pending = True
+        return HosmoOutput(self.x1_hat.copy(), self.x2_hat.copy(), self.x3_hat.copy(), z1, z2, z3)
+
+    def advance(self, input_term: np.ndarray) -> None:
+        """Euler step(s) over ``h`` with the measurement of the last :meth:`observe` and
+        ``input_term = J M^{-1} tau`` (:func:`hosmo_input`) held."""
+        if not self._pending:
+            raise RuntimeError('hosmo: advance() without a preceding observe()')
+        u = np.asarray(input_term, dtype=float).reshape(self.n)
+        dt = self.h / self.substeps
+        for _ in range(self.substeps):
+            z1, z2, z3 = self._z(self._meas, self._mask)
+            x2 = self.x2_hat
+            self.x1_hat = self.x1_hat + dt * (x2 + z1)
+            if self.taylor:
+                self.x1_hat = self.x1_hat + 0.5 * dt * dt * (self.x3_hat + u)
+            self.x2_hat = x2 + dt * (self.x3_hat + z2 + u)
+            self.x3_hat = self.x3_hat + dt * z3
+        self._pending = False
+
+    def step(self, x1_meas: np.ndarray, input_term: np.ndarray,
+             valid: Optional[np.ndarray] = None) -> HosmoOutput:
+        """:meth:`observe` then :meth:`advance`: returns the state before the update and the
+        ``z``'s computed from it, then advances by ``h``."""
+        out = self.observe(x1_meas, valid)
+        self.advance(input_term)
+        return out
+
+
+def hosmo_input(am: AiauvModel, eta2: np.ndarray, joint_angles: np.ndarray,
+                tau_base: np.ndarray, tau_joint: Optional[np.ndarray] = None,
+                data: Optional[pin.Data] = None,
+                cos_min: float = EULER_SINGULAR_COS) -> np.ndarray:
+    """Input term ``J(eta2) M(q)^{-1} tau`` of Eq. (28) (corrected order, see module doc).
+
+    Parameters
+    ----------
+    am : AiauvModel
+        ``M(q)`` with added mass from :meth:`AiauvModel.mass_matrix_q`.
+    eta2 : (3,) ndarray
+        Roll, pitch, yaw [rad]; a pitch within ``acos(cos_min)`` of ±pi/2 is clamped there so
+        that ``J`` stays finite (Eq. (13) is singular at ±pi/2).
+    joint_angles : (n-1,) ndarray
+        ``q`` [rad].
+    tau_base : (6,) ndarray
+        Base wrench [N, N m] in ``base_link``.
+    tau_joint : (n-1,) ndarray, optional
+        Joint torques [N m]; ``None`` = zero (they then act as a disturbance in ``x3_hat``).
+
+    Returns
+    -------
+    (6 + n-1,) ndarray
+    """
+    nj = am.spec.n_joints
+    tau = np.zeros(6 + nj)
+    tau[0:6] = tau_base
+    if tau_joint is not None:
+        tau[6:] = tau_joint
+    e = np.array(eta2, dtype=float)
+    lim = np.arccos(cos_min)
+    e[1] = np.clip(e[1], -lim, lim)
+    M = am.mass_matrix_q(np.asarray(joint_angles, dtype=float), data)
+    return J_euler(e, nj) @ np.linalg.solve(M, tau)
+
+
+# --------------------------------------------------------------------------------------------
+# Per-tick estimator used by the `hosmo` node and the one-process run.
+# --------------------------------------------------------------------------------------------
+@dataclass
+class HosmoParams:
+    """Parameters of config/hosmo.yaml, section ``hosmo``."""
+
+    L: Sequence[float] = (0.1,)          # Table II (simulation); 1 value or 6+(n-1)
+    gains: str = 'paper'
+    control_period: float = 0.01         # [s] h
+    substeps: int = 1
+    wrap: Sequence[int] = (5,)
+    use_joint_torques: bool = True
+    discretization: str = 'euler'
+
+    def validate(self, n_states: Optional[int] = None) -> None:
+        """Raise ValueError naming the key of the first bad value."""
+        try:
+            L = np.asarray([float(x) for x in np.atleast_1d(self.L)], dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"hosmo parameter 'L': expected numbers, got {self.L!r}") from None
+        if L.size == 0 or not np.all(np.isfinite(L)) or np.any(L <= 0.0) or \
+                (n_states is not None and L.size not in (1, n_states)):
+            raise ValueError(f"hosmo parameter 'L': expected 1 or {n_states or '6+(n-1)'} "
+                             f"positive numbers, got {list(np.atleast_1d(self.L))}")
+        if self.gains not in GAIN_SETS:
+            raise ValueError(f"hosmo parameter 'gains': expected one of {GAIN_SETS}, got "
+                             f"{self.gains!r}")
+        if isinstance(self.control_period, bool) or not isinstance(self.control_period, (int, float)) \
+                or not (np.isfinite(self.control_period) and self.control_period > 0.0):
+            raise ValueError("hosmo parameter 'control_period': expected a number > 0, got "
+                             f"{self.control_period!r}")
+        if isinstance(self.substeps, bool) or not isinstance(self.substeps, int) or self.substeps < 1:
+            raise ValueError(f"hosmo parameter 'substeps': expected an integer >= 1, got "
+                             f"{self.substeps!r}")
+        if not all(isinstance(i, int) and not isinstance(i, bool) for i in self.wrap) or \
+                (n_states is not None and any(not 0 <= i < n_states for i in self.wrap)):
+            raise ValueError(f"hosmo parameter 'wrap': expected state indices, got {self.wrap!r}")
+        if self.discretization not in DISCRETIZATIONS:
+            raise ValueError(f"hosmo parameter 'discretization': expected one of "
+                             f"{DISCRETIZATIONS}, got {self.discretization!r}")
+        if not isinstance(self.use_joint_torques, bool):
+            raise ValueError("hosmo parameter 'use_joint_torques': expected a bool, got "
+                             f"{self.use_joint_torques!r}")
+
+
+def _read_section(path: Union[str, Path], node_name: str) -> Dict[str, Any]:
+    with open(path, 'r', encoding='utf-8') as fh:
+        data = yaml.safe_load(fh) or {}
+    if isinstance(data, dict):   # 'ekf', '/ekf', '/aiauv/ekf', '/**/ekf', then '/**'
+        keys = [k for k in data if isinstance(k, str) and
+                (k == node_name or k.endswith('/' + node_name))] + ['/**']
+        for key in keys:
+            sec = data.get(key)
+            if isinstance(sec, dict) and isinstance(sec.get('ros__parameters'), dict):
+                return dict(sec['ros__parameters'])
+    raise ValueError(f"{path}: no '{node_name}: ros__parameters:' section")
+
+
+def default_hosmo_file() -> Path:
+    """``aiauv_observers/config/hosmo.yaml``."""
+    from aiauv_description.vehicle import package_config
+    return package_config('aiauv_observers', 'hosmo.yaml')
+
+
+def load_hosmo_params(path: Union[str, Path, None] = None,
+                      overrides: Optional[Dict[str, Any]] = None) -> HosmoParams:
+    """HOSMO parameters from config/hosmo.yaml (section ``hosmo``) with ``overrides``.
+
+    Raises
+    ------
+    ValueError
+        Unknown key or bad value; the message names the key.
+    """
+    values = _read_section(path or default_hosmo_file(), 'hosmo')
+    values.update(overrides or {})
+    known = set(HosmoParams.__dataclass_fields__)
+    kwargs: Dict[str, Any] = {}
+    for key, value in values.items():
+        if key in NODE_KEYS:
+            continue
+        if key not in known:
+            raise ValueError(f"hosmo parameter '{key}': unknown key")
+        if key == 'L':
+            value = list(np.atleast_1d(value)) if not isinstance(value, str) else value
+        if key == 'control_period' and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        if key == 'wrap':
+            value = list(value) if isinstance(value, (list, tuple)) else value
+        kwargs[key] = value
+    params = HosmoParams(**kwargs)
+    params.validate()
+    return params
+
+
+@dataclass
+class HosmoEstimate:
+    """One tick's estimate (``estimate/odom`` and ``estimate/hosmo``).
+
+    ``has_estimate`` is False until the first complete measurement (the node then publishes
+    the "no data" marker). ``singular``: the pitch estimate is within ``acos(1e-3)`` of ±90 deg,
+    where ``J`` of Eq. (13) is singular (the input term used a clamped pitch).
+    """
+
+    has_estimate: bool
+    position: np.ndarray
+    quat_xyzw: np.ndarray
+    v_body: np.ndarray
+    w_body: np.ndarray
+    qdot: np.ndarray
+    hosmo: Optional[HosmoOutput]
+    singular: bool = False
+    measured: bool = False
+
+
+class HosmoEstimator:
+    """Per-tick HOSMO of the pipeline (INTERFACES.md, "Lockstep", step 3).
+
+    At tick k, :meth:`step` first completes the observer's step k-1 -> k with the input term
+    ``J(eta2_hat) M(q_hat)^{-1} [tau_b; tau_q]`` evaluated at the state of tick k-1, with the
+    controller's wrench of tick k-1 (the input listed "of tick k-1") and the joint torques
+    measured at tick k-1; then it computes the ``z``'s of tick k from the measurement of tick k.
+    So the wrench the controller computes from the output of tick k is exactly the ``tau`` of
+    the step k -> k+1, as law B's Eq. (35) assumes.
+
+    The mocap pose is used as the measurement of tick k although it is stamped earlier
+    (latency, one tick by default): the estimate lags by that latency, like the paper's lab
+    set-up, which fed Qualisys poses straight to the observer.
+    """
+
+    def __init__(self, am: AiauvModel, params: Optional[HosmoParams] = None):
+        self.am = am
+        self.params = params or HosmoParams()
+        self.nj = am.spec.n_joints
+        self.n = 6 + self.nj
+        self.params.validate(self.n)
+        self.obs = Hosmo(self.n, np.atleast_1d(self.params.L), self.params.gains,
+                         self.params.control_period, self.params.wrap, self.params.substeps,
+                         self.params.discretization)
+        self._data = am.model.createData()
+        self._tau_joint_prev: Optional[np.ndarray] = None
+        self._tau_base_last = np.zeros(6)
+        self._last_stamp: Optional[float] = None
+
+    def step(self, t_k: float, measurement: Optional[Tuple[float, np.ndarray, np.ndarray]],
+             joint_angles: Optional[np.ndarray], joint_torques: Optional[np.ndarray],
+             tau_base_prev: Optional[np.ndarray]) -> HosmoEstimate:
+        """One control tick.
+
+        Parameters
+        ----------
+        t_k : float
+            Tick time [s] (informational: the observer steps by ``h``).
+        measurement : (stamp, position, quat_xyzw) or None
+            The tick's mocap pose. ``None``, non-finite values or a stamp not newer than the
+            last one seen are "no new data": the base components are predicted open loop
+            (``z = 0``).
+        joint_angles : (n-1,) ndarray or None
+            Measured ``q`` [rad] of this tick (``None``: invalid this tick, ``z = 0`` there).
+        joint_torques : (n-1,) ndarray or None
+            Measured joint torques [N m] of this tick (used in the next tick's step).
+        tau_base_prev : (6,) ndarray or None
+            Controller wrench of tick k-1 [N, N m]; ``None`` or invalid: the last good one
+            (zero before the first).
+        """
+        obs = self.obs
+        if tau_base_prev is not None:
+            tb = np.asarray(tau_base_prev, dtype=float).reshape(-1)
+            if tb.size == 6 and np.all(np.isfinite(tb)):
+                self._tau_base_last = tb.copy()
+        if obs._pending:
+            tau_q = self._tau_joint_prev if self.params.use_joint_torques else None
+            u = hosmo_input(self.am, obs.x1_hat[3:6], obs.x1_hat[6:], self._tau_base_last,
+                            tau_q, self._data)
+            obs.advance(u)
+        if joint_torques is not None:
+            jt = np.asarray(joint_torques, dtype=float).reshape(-1)
+            self._tau_joint_prev = jt.copy() if jt.size == self.nj and np.all(np.isfinite(jt)) \
+                else None
+        else:
+            self._tau_joint_prev = None
+        position = quat_xyzw = None
+        if measurement is not None:
+            stamp, pos, quat = measurement
+            pos = np.asarray(pos, dtype=float).reshape(-1)
+            quat = np.asarray(quat, dtype=float).reshape(-1)
+            if (pos.size == 3 and quat.size == 4 and np.all(np.isfinite(pos))
+                    and np.all(np.isfinite(quat)) and np.linalg.norm(quat) > 0.5
+                    and np.isfinite(stamp)
+                    and (self._last_stamp is None or stamp > self._last_stamp)):
+                self._last_stamp = float(stamp)
+                position, quat_xyzw = pos, quat / np.linalg.norm(quat)
+        if joint_angles is not None:
+            ja = np.asarray(joint_angles, dtype=float).reshape(-1)
+            joint_angles = ja if ja.size == self.nj and np.all(np.isfinite(ja)) else None
+
+        x1 = np.zeros(self.n)
+        valid = np.zeros(self.n, dtype=bool)
+        if position is not None and quat_xyzw is not None:
+            x1[0:3] = position
+            x1[3:6] = quat_to_euler(np.asarray(quat_xyzw, dtype=float))
+            valid[0:6] = True
+        if joint_angles is not None:
+            x1[6:] = joint_angles
+            valid[6:] = True
+        if not obs.initialized and not valid.all():
+            zero3 = np.zeros(3)
+            return HosmoEstimate(False, zero3, np.array([0.0, 0.0, 0.0, 1.0]), zero3.copy(),
+                                 zero3.copy(), np.zeros(self.nj), None)
+        out = obs.observe(x1, valid)
+        eta2 = out.x1_hat[3:6]
+        singular = bool(abs(np.cos(eta2[1])) < EULER_SINGULAR_COS)
+        zeta = J_euler_inv(eta2, self.nj) @ out.x2_hat      # zeta = J^{-1} x2, defined everywhere
+        return HosmoEstimate(True, out.x1_hat[0:3].copy(), euler_to_quat(eta2), zeta[0:3].copy(),
+                             zeta[3:6].copy(), zeta[6:].copy(), out, singular,
+                             measured=bool(valid[0:6].all()))

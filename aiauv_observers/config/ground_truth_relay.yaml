@@ -1,0 +1,10 @@
+# Ground-truth relay node `ground_truth_relay`: ground_truth/odom -> estimate/odom, the
+# paper's simulations "with measured velocities" (Sec. V). ROS 2 parameter file.
+ground_truth_relay:
+  ros__parameters:
+    # 'lockstep' (keep-all QoS, one estimate per ground-truth message) or 'realtime'.
+    mode: lockstep
+    # Vehicle file (common node parameter; the relay needs no vehicle data).
+    vehicle_file: ''
+    # [s] common lockstep parameter; the relay has a single input, so it never waits on another.
+    lockstep_timeout: 30.0

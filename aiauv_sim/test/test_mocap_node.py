@@ -1,0 +1,109 @@
+"""The mocap node as a real process: one mocap/pose per ground-truth tick, the same frames as
+the core, the no-data marker, rejected input, counters on /diagnostics, watchdog, SIGINT."""
+import math
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from aiauv_description import messages as M
+from aiauv_description.ros_node import contract_qos
+from aiauv_sim.mocap import Mocap, load_mocap_params
+from ros_harness import NodeProcess, PeerNode, diagnostics_counters
+
+MODULE = 'aiauv_sim.mocap_node'
+DT = 0.01
+STARTUP = 30.0
+Q0 = np.array([0.0, 0.0, 0.0, 1.0])
+
+
+def peer_for_mocap(domain):
+    peer = PeerNode(domain)
+    qos = contract_qos('lockstep')
+    peer.subscribe('mocap', M.TOPICS['mocap'][1], M.TOPICS['mocap'][0], qos)
+    peer.subscribe('diag', DiagnosticArray, '/diagnostics',
+                   QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+    peer.gt = peer.node.create_publisher(M.TOPICS['ground_truth'][1],
+                                         M.TOPICS['ground_truth'][0], qos)
+    return peer
+
+
+def matched(peer):
+    return peer.spin_until(lambda: peer.gt.get_subscription_count() >= 1 and
+                           peer.node.count_publishers('/aiauv/mocap/pose') >= 1, STARTUP)
+
+
+def path(k):
+    """Inside the volume, out through the x = +5 m wall for ticks 40-59, back inside."""
+    x = 5.5 if 40 <= k < 60 else 4.0 + 0.01 * (k % 40)
+    return np.array([x, 0.2, -0.7])
+
+
+def test_one_pose_per_tick_equal_to_the_core():
+    n = 110  # crosses t = 1 s, so /diagnostics is published after the excursion
+    args = ['-p', 'seed:=4', '-p', 'outlier_probability:=0.05', '-p', 'latency:=0.02']
+    proc = NodeProcess(MODULE, 35, args)
+    peer = peer_for_mocap(35)
+    try:
+        assert matched(peer), proc.output()
+        got = peer.received['mocap']
+        bad_tick = 80
+        for k in range(n):
+            msg = M.odometry(k * DT, path(k), Q0, np.zeros(3), np.zeros(3))
+            if k == bad_tick:
+                msg.pose.pose.position.x = math.nan   # rejected, the tick still served
+            peer.gt.publish(msg)
+            peer.spin_for(0.0)
+        assert peer.spin_until(lambda: len(got) >= n, 10.0), (len(got), proc.output())
+        peer.spin_for(0.3)
+        assert len(got) == n                          # exactly one message per tick
+        # the same frames as the core with the same parameters and seed
+        core = Mocap(load_mocap_params(overrides={'outlier_probability': 0.05,
+                                                  'latency': 0.02}), 4)
+        last = None
+        for k, msg in enumerate(got):
+            if k == bad_tick:  # "no new data": the previous message again
+                assert msg.header == last.header and msg.pose == last.pose
+                continue
+            out = core.step(k * DT, path(k), Q0)
+            if not out.has_data:
+                assert msg.header.frame_id == '' and M.stamp_ns(msg.header.stamp) == 0
+                assert msg.pose.orientation.w == 1.0
+            else:
+                assert msg.header.frame_id == 'world'
+                assert msg.header.stamp == M.to_stamp(out.stamp)
+                p, q = msg.pose.position, msg.pose.orientation
+                assert np.array_equal([p.x, p.y, p.z], out.position)
+                assert np.array_equal([q.x, q.y, q.z, q.w], out.quat)
+            last = msg
+        assert [M.stamp_ns(m.header.stamp) for m in got[:2]] == [0, 0]   # latency 2 ticks
+        # during the excursion the stamp stays at the last frame seen inside
+        assert all(M.from_stamp(got[k].header.stamp) == M.from_stamp(got[41].header.stamp)
+                   for k in range(42, 62))
+        c = diagnostics_counters(peer.received['diag'], '/aiauv/mocap')
+        assert c is not None
+        assert c['rejected'] == 1 and c['dropouts'] == core.dropouts == 20, c
+        assert c['outliers'] == core.outliers and c['published'] >= 100, c
+        assert core.outliers > 0
+        assert proc.sigint() == 0, proc.output()
+    finally:
+        peer.close()
+        proc.stop()
+
+
+def test_watchdog_and_bad_parameter():
+    proc = NodeProcess(MODULE, 36, ['-p', 'lockstep_timeout:=1.0'])
+    bad = NodeProcess(MODULE, 36, ['-p', 'rate:=30.0'])   # does not divide 100 Hz
+    peer = peer_for_mocap(36)
+    try:
+        assert matched(peer), proc.output()
+        peer.gt.publish(M.odometry(0.0, path(0), Q0, np.zeros(3), np.zeros(3)))
+        assert peer.spin_until(lambda: not proc.alive(), 10.0), proc.output()
+        assert proc.wait(1.0) == 1
+        assert 'lockstep timeout: no message on /aiauv/ground_truth/odom' in proc.output()
+        assert len(peer.received['mocap']) == 1
+        assert bad.wait(STARTUP) == 2 and "'rate'" in bad.output(), bad.output()
+    finally:
+        peer.close()
+        proc.stop()
+        bad.stop()

@@ -1,0 +1,285 @@
+"""The workspace builds with colcon (from the venv) and every declared executable is installed
+to ``install/<pkg>/lib/<pkg>/`` and runs from the install space: starts, spins, answers a
+message, exits 0 on SIGINT (issue "Workspace").
+
+The build goes to a pytest tmp dir; the executables run with PYTHONPATH and AMENT_PREFIX_PATH
+from ``install/setup.sh`` only (the source tree is removed from PYTHONPATH), so what is tested
+is the install space. All nodes start at once, each in a namespace of its own (``/t_<exe>``),
+so their contract topics do not mix; three ROS domains (37-39) keep the global ``/clock``
+of the plant, the trajectory's test clock and the replayer's recorded clock apart.
+"""
+from __future__ import annotations
+
+import ast
+import os
+import re
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ('aiauv_description', 'aiauv_sim', 'aiauv_control', 'aiauv_observers',
+            'aiauv_allocation')
+COLCON = ROOT / '.venv' / 'bin' / 'colcon'
+ANSWER_TIMEOUT = 60.0   # [s] wall, for every node to start and answer (2 loaded cores)
+MIN_SPIN = 2.0          # [s] wall a node must stay alive after it started
+
+
+def entry_points():
+    """``[(pkg, executable, module)]`` from the console_scripts of every package's setup.py."""
+    out = []
+    for pkg in PACKAGES:
+        tree = ast.parse((ROOT / pkg / 'setup.py').read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Dict):
+                for k, v in zip(node.keys, node.values):
+                    if isinstance(k, ast.Constant) and k.value == 'console_scripts':
+                        for elt in v.elts:
+                            name, target = (s.strip() for s in elt.value.split('=', 1))
+                            out.append((pkg, name, target.split(':')[0]))
+    return out
+
+
+ENTRY_POINTS = entry_points()
+
+
+# --- what each executable is sent and must answer ------------------------------------------
+def _inputs():
+    from aiauv_description import messages as M
+    from aiauv_description.vehicle import load_vehicle
+    spec = load_vehicle()
+    zj = np.zeros(spec.n_joints)
+    z6 = np.zeros(6)
+    p0, q0 = [0.0, 0.0, -1.0], [0.0, 0.0, 0.0, 1.0]
+    return {
+        'ground_truth': lambda: M.odometry(0.0, p0, q0, z6[:3], z6[3:]),
+        'mocap': lambda: M.pose_stamped(0.0, p0, q0),
+        'joint_states': lambda: M.joint_state(0.0, spec.joint_names, zj, zj, zj),
+        'wrench': lambda: M.wrench_stamped(0.0, z6),
+        'estimate': lambda: M.odometry(0.0, p0, q0, z6[:3], z6[3:]),
+        'reference': lambda: M.base_reference(0.0, p0, q0, z6, z6),
+        'joint_reference': lambda: M.joint_trajectory(0.0, spec.joint_names, [(zj, zj, zj)]),
+        'clock': lambda: M.clock(0.0),
+    }
+
+
+# executable -> (domain, extra ROS args, inputs sent once matched, topic key expected back)
+PLAN = {
+    'plant': (38, ['-p', 'mode:=realtime', '-p', 'compiled:=false'], [], 'ground_truth'),
+    'mocap': (38, [], ['ground_truth'], 'mocap'),
+    'ground_truth_relay': (38, [], ['ground_truth'], 'estimate'),
+    'ekf': (38, [], ['mocap', 'joint_states'], 'estimate'),
+    'hosmo': (38, [], ['mocap', 'joint_states'], 'hosmo'),
+    'gsta_controller': (38, [], ['estimate', 'reference', 'joint_reference', 'joint_states'],
+                        'wrench'),
+    'allocator': (38, [], ['wrench', 'joint_states'], 'thruster_command'),
+    'trajectory': (39, [], ['clock'], 'reference'),
+    'recorder': (38, [], ['joint_states'], None),   # answer: the topic is in its file
+    'replayer': (37, [], [], 'clock'),              # answer: the recording's /clock
+}
+CLI = {'urdf_generator'}
+
+
+def _write_clock_recording(path: Path, seconds: float = 30.0, rate: float = 10.0) -> None:
+    """An MCAP with /clock only (rosbag2 layout), for the replayer."""
+    from mcap_ros2.writer import Writer
+    msgdef = ('builtin_interfaces/Time clock\n' + '=' * 80 +
+              '\nMSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n')
+    with open(path, 'wb') as fh:
+        w = Writer(fh)
+        schema = w.register_msgdef('rosgraph_msgs/msg/Clock', msgdef)
+        for k in range(int(seconds * rate)):
+            ns = int(round(k / rate * 1e9))
+            w.write_message('/clock', schema, {'clock': {'sec': ns // 10**9,
+                                                          'nanosec': ns % 10**9}},
+                            log_time=ns, publish_time=ns)
+        w.finish()
+
+
+def _install_env(domain: int):
+    env = {k: v for k, v in os.environ.items()
+           if k not in ('PYTHONPATH', 'AMENT_PREFIX_PATH', 'COLCON_PREFIX_PATH')}
+    env.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+               PYTHONUNBUFFERED='1')
+    env.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
+    env.setdefault('AIAUV_CACHE', str(ROOT / '.cache'))
+    return env
+
+
+class Started:
+    def __init__(self, install: Path, pkg: str, exe: str, args, domain: int):
+        self.exe, self.domain = exe, domain
+        self.out = tempfile.TemporaryFile()
+        script = f'source "{install}/setup.sh" && exec "{install}/{pkg}/lib/{pkg}/{exe}" "$@"'
+        self.proc = subprocess.Popen(['bash', '-c', script, exe, *args], env=_install_env(domain),
+                                     stdout=self.out, stderr=subprocess.STDOUT, cwd=str(install))
+        self.t0 = time.monotonic()
+        self.sent = 0.0
+        self.answered = False
+        self.alive_after_spin = None
+        self.rc = None
+
+    def output(self) -> str:
+        self.out.seek(0)
+        return self.out.read().decode(errors='replace')[-4000:]
+
+
+@pytest.fixture(scope='module')
+def install(tmp_path_factory):
+    base = tmp_path_factory.mktemp('colcon')
+    cmd = [str(COLCON), '--log-base', str(base / 'log'), 'build',
+           '--base-paths', *[str(ROOT / p) for p in PACKAGES],
+           '--build-base', str(base / 'build'), '--install-base', str(base / 'install')]
+    env = {k: v for k, v in os.environ.items() if k not in ('PYTHONPATH', 'AMENT_PREFIX_PATH')}
+    r = subprocess.run(cmd, cwd=str(base), env=env, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    return base / 'install'
+
+
+@pytest.fixture(scope='module')
+def runs(install, tmp_path_factory):
+    """Start every node executable from the install space at once; send, await, SIGINT."""
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    from aiauv_description import messages as M
+
+    work = tmp_path_factory.mktemp('runs')
+    recording = work / 'clock.mcap'
+    _write_clock_recording(recording)
+    inputs = _inputs()
+    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    started = {}
+    for pkg, exe, _ in ENTRY_POINTS:
+        if exe in CLI or exe not in PLAN:
+            continue
+        domain, extra, _, _ = PLAN[exe]
+        ns = f'/t_{exe}'
+        pre = [str(recording)] if exe == 'replayer' else []
+        if exe == 'recorder':
+            extra = extra + ['-p', f'output:={work / "recorder.mcap"}', '-p', f'namespace:={ns}']
+        started[exe] = Started(install, pkg, exe, pre + ['--ros-args', '-r', f'__ns:={ns}',
+                                                        *extra], domain)
+    peers = {}
+    for d in sorted({s.domain for s in started.values()}):
+        ctx = Context()
+        rclpy.init(context=ctx, domain_id=d)
+        node = Node(f"colcon_test_peer_{d}", context=ctx)
+        ex = SingleThreadedExecutor(context=ctx)
+        ex.add_node(node)
+        peers[d] = (ctx, node, ex)
+    wiring = {}
+    for exe, s in started.items():
+        _, node, _ = peers[s.domain]
+        _, _, send, expect = PLAN[exe]
+
+        def topic(key, ns=f'/t_{exe}'):
+            if key == 'clock':
+                return M.CLOCK_TOPIC
+            name, typ = M.TOPICS[key]
+            return f'{ns}/{name}', typ
+        pubs = [(node.create_publisher(topic(k)[1], topic(k)[0], qos), inputs[k]) for k in send]
+        sub = None
+        if expect is not None:
+            name, typ = topic(expect)
+            sub = node.create_subscription(
+                typ, name, lambda m, s=s: setattr(s, 'answered', True), qos)
+        wiring[exe] = (pubs, sub)
+    deadline = time.monotonic() + ANSWER_TIMEOUT
+    try:
+        while time.monotonic() < deadline:
+            for _, _, ex in peers.values():
+                ex.spin_once(timeout_sec=0.01)
+            now = time.monotonic()
+            for exe, s in started.items():
+                pubs, sub = wiring[exe]
+                if s.proc.poll() is not None:
+                    continue
+                ready = all(p.get_subscription_count() > 0 for p, _ in pubs) and (
+                    sub is None or sub.get_publisher_count() > 0)
+                if ready and not s.answered and now - s.sent > 2.0:  # resend until answered
+                    for p, build in pubs:
+                        p.publish(build())
+                    s.sent = now
+                    if sub is None and pubs:
+                        s.answered = True   # recorder: checked in its file after SIGINT
+            if all(s.answered or s.proc.poll() is not None for s in started.values()) and \
+                    all(now - s.t0 > MIN_SPIN for s in started.values()):
+                break
+        for _ in range(20):  # hand over the last samples
+            for _, _, ex in peers.values():
+                ex.spin_once(timeout_sec=0.01)
+        for s in started.values():
+            s.alive_after_spin = s.proc.poll() is None and time.monotonic() - s.t0 > MIN_SPIN
+            if s.proc.poll() is None:
+                s.proc.send_signal(signal.SIGINT)  # bash exec'd the node: the signal is its own
+        for s in started.values():
+            try:
+                s.rc = s.proc.wait(timeout=15.0)
+            except subprocess.TimeoutExpired:
+                s.proc.kill()
+                s.rc = 'hung after SIGINT'
+    finally:
+        for ctx, node, ex in peers.values():
+            ex.shutdown()
+            node.destroy_node()
+            rclpy.try_shutdown(context=ctx)
+        for s in started.values():
+            if s.proc.poll() is None:
+                s.proc.kill()
+    started['_work'] = work
+    return started
+
+
+def test_every_entry_point_is_installed(install):
+    assert len(ENTRY_POINTS) >= 11, ENTRY_POINTS
+    for pkg, exe, module in ENTRY_POINTS:
+        path = install / pkg / 'lib' / pkg / exe
+        assert path.is_file() and os.access(path, os.X_OK), path
+        first = path.read_text().splitlines()[0]
+        assert first.startswith('#!') and 'python' in first, first
+        # the module the entry point names is in the install space, not only in the source
+        site = list((install / pkg / 'lib').glob('python3*/site-packages'))
+        assert site and (site[0] / (module.replace('.', '/') + '.py')).is_file(), module
+    assert (install / 'aiauv_sim' / 'share' / 'aiauv_sim' / 'config' / 'mocap.yaml').is_file()
+    assert (install / 'aiauv_sim' / 'share' / 'aiauv_sim' / 'config' / 'plant.yaml').is_file()
+
+
+@pytest.mark.parametrize('exe', [e for _, e, _ in ENTRY_POINTS if e in PLAN])
+def test_node_starts_spins_answers_and_exits_on_sigint(runs, exe):
+    s = runs[exe]
+    out = s.output()
+    assert s.alive_after_spin, f'{exe} died (rc {s.proc.returncode}):\n{out}'
+    assert s.answered, f'{exe} did not answer on {PLAN[exe][3]}:\n{out}'
+    assert s.rc == 0, f'{exe}: exit code {s.rc} after SIGINT:\n{out}'
+    if exe == 'recorder':
+        from mcap.reader import make_reader
+        with open(runs['_work'] / 'recorder.mcap', 'rb') as fh:
+            topics = {ch.topic for _, ch, _ in make_reader(fh).iter_messages()}
+        assert '/t_recorder/joint_states' in topics, topics
+
+
+@pytest.mark.parametrize('exe', sorted(CLI))
+def test_cli_tool_runs(install, tmp_path, exe):
+    pkg = next(p for p, e, _ in ENTRY_POINTS if e == exe)
+    out = tmp_path / 'eelume.urdf'
+    script = f'source "{install}/setup.sh" && exec "{install}/{pkg}/lib/{pkg}/{exe}" -o "{out}"'
+    r = subprocess.run(['bash', '-c', script], env=_install_env(37), capture_output=True,
+                       text=True, timeout=60)
+    assert r.returncode == 0, r.stdout + r.stderr
+    text = out.read_text()
+    assert '<robot' in text and 'joint_8' in text and 'base_link' in text
+
+
+def test_every_declared_executable_is_covered():
+    declared = {e for _, e, _ in ENTRY_POINTS}
+    assert declared <= set(PLAN) | CLI, declared - set(PLAN) - CLI
