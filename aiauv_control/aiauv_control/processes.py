@@ -135,10 +135,14 @@ class ProcessGroup:
 
 
 def node_command(python: str, module: str, params_files: Sequence[str], namespace: str = '/aiauv',
-                 extra: Sequence[str] = ()) -> List[str]:
-    """argv that runs a node module with the venv's Python and the contract's ROS arguments."""
-    argv = [python, '-m', module, '--ros-args', '-r', f'__ns:={namespace}',
-            '-p', 'use_sim_time:=true']
+                 extra: Sequence[str] = (), use_sim_time: bool = True) -> List[str]:
+    """argv that runs a node module with the venv's Python and the contract's ROS arguments.
+
+    Every node but the plant (which *is* the clock) runs on simulated time.
+    """
+    argv = [python, '-m', module, '--ros-args', '-r', f'__ns:={namespace}']
+    if use_sim_time:
+        argv += ['-p', 'use_sim_time:=true']
     for f in params_files:
         argv += ['--params-file', str(f)]
     return argv + list(extra)

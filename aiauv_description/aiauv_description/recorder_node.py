@@ -129,6 +129,7 @@ class RecorderNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('recorder', **kwargs)
+        self.last_rx = time.monotonic()   # wall time of the last message (drain on stop)
         output = declare(self, 'output', 'run.mcap',
                          'MCAP file to write (its directory is created)')
         self.mode = declare(self, 'mode', 'lockstep', "'lockstep' (log time = tick) or "
@@ -186,6 +187,7 @@ class RecorderNode(Node):
         is_clock = topic == '/clock'
 
         def cb(data: bytes, info):
+            self.last_rx = time.monotonic()
             self.diag.count('received')
             if info is not None:
                 self._check_sequence(topic, info)
@@ -276,9 +278,12 @@ def main(args: Optional[List[str]] = None) -> int:
         executor.add_node(node)
         while not stop['flag'] and rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
-        # Drain what is already queued (a short, bounded wait) before closing.
-        t_end = time.monotonic() + 0.3
-        while rclpy.ok() and time.monotonic() < t_end:
+        # Drain what is still queued: a lagging recorder may hold a backlog in its DDS reader
+        # when the run ends, so keep reading until the topics have been quiet for 0.5 s
+        # (bounded by 60 s, after which the rest is lost and the file is closed anyway).
+        t_cap = time.monotonic() + 60.0
+        while rclpy.ok() and time.monotonic() < t_cap and \
+                time.monotonic() - max(node.last_rx, 0.0) < 0.5:
             executor.spin_once(timeout_sec=0.02)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

@@ -106,6 +106,10 @@ def _vector(values: Dict[str, Any], key: str, n: Optional[int]) -> np.ndarray:
     return arr
 
 
+#: Simulated time between two progress lines [s].
+PROGRESS_PERIOD = 10.0
+
+
 class PlantNode(Node):
     """ROS wrapper of :class:`aiauv_sim.plant.Plant` with the lockstep / real-time tick."""
 
@@ -255,8 +259,22 @@ class PlantNode(Node):
         self.diag.count('published')
         self.diag.tick(t)
         self._waiting_since = time.monotonic()
+        self._progress(t)
         if self.n_ticks and self.k >= self.n_ticks:
             self._finish(t)
+
+    def _progress(self, t: float) -> None:
+        """Log simulated time and real-time factor every PROGRESS_PERIOD of simulated time
+        (the pipeline script shows these lines while a long run goes on)."""
+        now = time.monotonic()
+        if self.k == 0:
+            self._progress_wall0, self._next_progress = now, PROGRESS_PERIOD
+            return
+        if t + 1e-9 < self._next_progress:
+            return
+        self._next_progress += PROGRESS_PERIOD
+        rtf = t / max(now - self._progress_wall0, 1e-9)
+        self.get_logger().info(f'progress: t = {t:.1f} s, real-time factor {rtf:.1f}x')
 
     def _finish(self, t: float) -> None:
         self.diag.tick(t, force=True)

@@ -1,0 +1,296 @@
+"""``scripts/run_pipeline.sh``: the paper's system as separate ROS 2 processes, recorded to MCAP.
+
+Resolves a scenario (file + command-line flags) into one ROS 2 parameter file per node, starts
+plant, mocap, estimator, trajectory, controller, allocator and recorder as their own processes
+(the venv's Python, the nodes' own modules) in a ROS domain of their own with localhost-only
+discovery, shows progress, stops everything cleanly at the end or on Ctrl-C, and writes
+``DIR/run.mcap``, ``DIR/report.md`` with its figures, ``DIR/scenario.yaml`` (the resolved
+scenario: ``--scenario DIR/scenario.yaml`` reproduces the run) and ``DIR/params/*.yaml``.
+
+Exit codes: 0 success; 1 a node failed (named) or the run did not finish; 2 bad arguments,
+a malformed scenario (named key, before any node starts) or an unwritable ``--out``;
+130 interrupted.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime
+import os
+import re
+import shutil
+import signal
+import sys
+import time
+from pathlib import Path
+from typing import Any, Dict, List, Optional, Tuple
+
+import yaml
+
+from .processes import DomainLease, ProcessGroup, node_command
+from .scenario import ScenarioError, Scenario, load_scenario, scenario_for
+
+NAMESPACE = '/aiauv'
+
+#: estimator name -> (module, node name)
+ESTIMATORS = {
+    'ground_truth': ('aiauv_observers.ground_truth_relay_node', 'ground_truth_relay'),
+    'ekf': ('aiauv_observers.ekf_node', 'ekf'),
+    'hosmo': ('aiauv_observers.hosmo_node', 'hosmo'),
+}
+MODULES = {
+    'plant': 'aiauv_sim.plant_node',
+    'mocap': 'aiauv_sim.mocap_node',
+    'trajectory': 'aiauv_control.trajectory_node',
+    'gsta_controller': 'aiauv_control.gsta_controller_node',
+    'allocator': 'aiauv_allocation.allocator_node',
+    'recorder': 'aiauv_description.recorder_node',
+}
+
+
+def build_parser(prog: str = 'run_pipeline.sh', with_mode: bool = True) -> argparse.ArgumentParser:
+    """The contract's command line (INTERFACES.md, "Scripts")."""
+    ap = argparse.ArgumentParser(prog=prog, description=__doc__.splitlines()[0])
+    ap.add_argument('--shape', choices=['c_shape', 'c_shape_moving_head', 'i_shape'])
+    ap.add_argument('--law', choices=['gsta', 'gsta_hosmo'])
+    ap.add_argument('--estimator', choices=['ekf', 'hosmo', 'ground_truth'])
+    ap.add_argument('--duration', type=float, help='simulated time [s] (default 900)')
+    if with_mode:
+        ap.add_argument('--mode', choices=['lockstep', 'realtime'], default='lockstep')
+    ap.add_argument('--scenario', help='scenario YAML; flags given here override it')
+    ap.add_argument('--seed', type=int)
+    ap.add_argument('--out', help='output directory (default runs/<scenario>-<time>)')
+    return ap
+
+
+def resolve_scenario(ns: argparse.Namespace) -> Scenario:
+    """Scenario file + flags → validated :class:`Scenario` (raises ScenarioError naming the key).
+
+    Without ``--scenario`` the shipped paper case of ``--shape`` × ``--law`` is used (defaults:
+    the Sec. V simulation, C-shape, law ``gsta``, ground-truth velocities, 900 s). ``--law
+    gsta_hosmo`` defaults to ``--estimator hosmo`` and refuses any other.
+    """
+    overrides: Dict[str, Any] = {}
+    if ns.scenario:
+        path = Path(ns.scenario)
+        for key in ('shape', 'law'):
+            if getattr(ns, key) is not None:
+                overrides[key] = getattr(ns, key)
+    else:
+        path = scenario_for(ns.shape or 'c_shape', ns.law or 'gsta', ns.estimator)
+    if ns.estimator is not None:
+        overrides['estimator'] = ns.estimator
+    elif (ns.law or '') == 'gsta_hosmo':
+        overrides['estimator'] = 'hosmo'
+    if ns.duration is not None:
+        overrides['duration'] = float(ns.duration)
+    if ns.seed is not None:
+        overrides['seed'] = int(ns.seed)
+    return load_scenario(path, overrides or None)
+
+
+def resolved_scenario_dict(sc: Scenario) -> Dict[str, Any]:
+    """The scenario as run, self-contained (absolute gains/vehicle paths)."""
+    raw = dict(sc.raw)
+    raw.update(name=sc.name, shape=sc.shape, law=sc.law, estimator=sc.estimator,
+               duration=sc.duration, seed=sc.seed, control_period=sc.control_period,
+               gains_file=str(sc.gains_file))
+    if sc.vehicle_file:
+        raw['vehicle_file'] = str(Path(sc.vehicle_file).resolve())
+    return {'scenario': raw}
+
+
+def pipeline_nodes(sc: Scenario) -> List[str]:
+    """Node names of this run, in start order (the plant last: its barrier waits for all)."""
+    est = ESTIMATORS[sc.estimator][1]
+    return ['recorder', est, 'allocator', 'gsta_controller', 'trajectory', 'mocap', 'plant']
+
+
+def ready_topics(sc: Scenario) -> List[str]:
+    """Topics the plant's ready barrier waits for (each needs a publisher and a subscriber)."""
+    t = ['/clock', 'ground_truth/odom', 'joint_states', 'thrusters/state', 'mocap/pose',
+         'estimate/odom', 'reference', 'joint_reference', 'control/wrench',
+         'control/sliding_surface', 'thrusters/command', 'allocation/error']
+    if sc.estimator == 'hosmo':
+        t.append('estimate/hosmo')
+    return t
+
+
+def node_parameters(sc: Scenario, node: str, mode: str, out: Path,
+                    scenario_file: Path) -> Dict[str, Any]:
+    """Parameters of one node for this run (on top of the node's own config YAML)."""
+    if node == 'recorder':
+        return {'output': str(out / 'run.mcap'), 'mode': mode,
+                'metadata_files': [str(out / 'metadata.yaml')]}
+    p = dict(sc.node_parameters(node))
+    p['mode'] = mode
+    if node != 'trajectory' and sc.vehicle_file:
+        p.setdefault('vehicle_file', str(Path(sc.vehicle_file).resolve()))
+    if node == 'plant':
+        p['duration'] = float(sc.duration)
+        p['ready_topics'] = ready_topics(sc)
+    if node == 'trajectory':
+        p['scenario_file'] = str(scenario_file)
+    if node == 'mocap':
+        p.setdefault('seed', int(sc.seed))
+    if node == 'ekf':
+        p.setdefault('control_period', sc.control_period)
+    return p
+
+
+def _params_yaml(params: Dict[str, Any]) -> str:
+    # '/**' matches the node in any namespace (a bare node name would not match /aiauv/<node>).
+    return yaml.safe_dump({'/**': {'ros__parameters': params}}, sort_keys=True)
+
+
+def prepare_output(out: Path) -> None:
+    """Create ``out`` and check that it is writable (a clear error, not a dead recorder)."""
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / '.write_test'
+        probe.write_text('ok')
+        probe.unlink()
+    except OSError as exc:
+        raise OSError(f'--out {out}: not writable: {exc}') from exc
+    free = shutil.disk_usage(out).free
+    if free < 50 * 1024 * 1024:
+        raise OSError(f'--out {out}: only {free / 1e6:.0f} MB free on its disk')
+
+
+def write_run_files(sc: Scenario, mode: str, out: Path) -> Tuple[Path, Dict[str, Path]]:
+    """Write scenario.yaml, metadata.yaml and params/<node>.yaml; return their paths."""
+    scen = resolved_scenario_dict(sc)
+    scenario_file = out / 'scenario.yaml'
+    scenario_file.write_text('# The scenario of this run, resolved (flags applied).\n'
+                             '# Reproduce: scripts/run_pipeline.sh --scenario ' f'{scenario_file}\n'
+                             + yaml.safe_dump(scen, sort_keys=False))
+    pdir = out / 'params'
+    pdir.mkdir(exist_ok=True)
+    files: Dict[str, Path] = {}
+    resolved: Dict[str, Any] = {}
+    for node in pipeline_nodes(sc):
+        params = node_parameters(sc, node, mode, out, scenario_file)
+        resolved[node] = params
+        files[node] = pdir / f'{node}.yaml'
+        files[node].write_text(_params_yaml(params))
+    meta = {'scenario': scen['scenario'],
+            'run': {'mode': mode, 'seed': sc.seed, 'namespace': NAMESPACE,
+                    'started': datetime.datetime.now().isoformat(timespec='seconds')},
+            'parameters': resolved}
+    (out / 'metadata.yaml').write_text(yaml.safe_dump(meta, sort_keys=False))
+    return scenario_file, files
+
+
+class Pipeline:
+    """One run of the ROS pipeline (see the module docstring)."""
+
+    def __init__(self, sc: Scenario, mode: str, out: Path, python: str = sys.executable,
+                 quiet: bool = False):
+        self.sc, self.mode, self.out, self.python, self.quiet = sc, mode, out, python, quiet
+        self.group: Optional[ProcessGroup] = None
+        self._stop = False
+        self.wall_run = float('nan')
+
+    def _print(self, text: str) -> None:
+        if not self.quiet:
+            print(text, flush=True)
+
+    def _signal(self, signum, frame) -> None:
+        self._stop = True
+
+    def run(self) -> int:
+        sc, out = self.sc, self.out
+        scenario_file, files = write_run_files(sc, self.mode, out)
+        old = {s: signal.signal(s, self._signal) for s in (signal.SIGINT, signal.SIGTERM)}
+        with DomainLease() as lease:
+            env = dict(os.environ, ROS_DOMAIN_ID=str(lease.domain_id),
+                       ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1')
+            env.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
+            self.group = group = ProcessGroup(env, out / 'logs')
+            self._print(f'pipeline: {sc.name} ({sc.shape}, law {sc.law}, estimator '
+                        f'{sc.estimator}), {sc.duration:g} s {self.mode}, seed {sc.seed}, '
+                        f'ROS domain {lease.domain_id}, output {out}')
+            try:
+                for node in pipeline_nodes(sc):
+                    module = MODULES.get(node) or ESTIMATORS[sc.estimator][0]
+                    argv = node_command(self.python, module, [files[node]], NAMESPACE,
+                                        use_sim_time=node != 'plant')
+                    group.start(node, argv)
+                code = self._watch()
+            finally:
+                # the recorder last, so it drains every message the others published
+                group.stop_all(last=['recorder'])
+                for s, h in old.items():
+                    signal.signal(s, h)
+        rec = group.nodes.get('recorder')
+        if rec is not None and rec.returncode not in (0, None) and code == 0:
+            self._print(f'pipeline: recorder exited with code {rec.returncode}:\n{rec.tail()}')
+            code = 1
+        return code
+
+    def _watch(self) -> int:
+        group, plant = self.group, self.group.nodes['plant']
+        t0 = time.monotonic()
+        seen = 0
+        while True:
+            if self._stop:
+                self._print('pipeline: interrupted; stopping every node')
+                return 130
+            bad = group.failed()
+            if bad is not None:
+                self._print(f'pipeline: node {bad.name} failed (exit code {bad.returncode}); '
+                            f'last lines of {bad.log_path}:\n{bad.tail()}')
+                return 1
+            for n in group.nodes.values():
+                if n.name != 'plant' and n.returncode == 0:
+                    self._print(f'pipeline: node {n.name} exited before the plant finished')
+                    return 1
+            seen = self._show_progress(plant, seen)
+            if plant.returncode == 0:
+                self.wall_run = time.monotonic() - t0
+                self._show_progress(plant, seen)
+                self._print(f'pipeline: run over, {self.sc.duration:g} s simulated in '
+                            f'{self.wall_run:.1f} s of wall time')
+                return 0
+            time.sleep(0.2)
+
+    def _show_progress(self, plant, seen: int) -> int:
+        try:
+            lines = plant.log_path.read_text(errors='replace').splitlines()
+        except OSError:
+            return seen
+        for line in lines[seen:]:
+            m = re.search(r'progress: (.*)$', line)
+            if m:
+                self._print(f'pipeline: {m.group(1)}')
+        return len(lines)
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    ns = build_parser().parse_args(argv)
+    try:
+        sc = resolve_scenario(ns)
+    except ScenarioError as exc:
+        print(f'run_pipeline: malformed scenario: {exc}', file=sys.stderr)
+        return 2
+    out = Path(ns.out) if ns.out else Path('runs') / (
+        f'{sc.name}-{datetime.datetime.now():%Y%m%d-%H%M%S}')
+    try:
+        prepare_output(out)
+    except OSError as exc:
+        print(f'run_pipeline: {exc}', file=sys.stderr)
+        return 2
+    code = Pipeline(sc, ns.mode, out).run()
+    mcap = out / 'run.mcap'
+    if mcap.exists() and mcap.stat().st_size > 0:
+        try:
+            from .report import make_report
+            make_report(str(mcap), str(out))
+            print(f'pipeline: report {out / "report.md"}', flush=True)
+        except Exception as exc:  # a report failure must not hide the run's own outcome
+            print(f'pipeline: report failed: {exc}', file=sys.stderr)
+            code = code or 1
+    return code
+
+
+if __name__ == '__main__':
+    sys.exit(main())

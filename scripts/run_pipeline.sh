@@ -1,0 +1,10 @@
+#!/usr/bin/env bash
+# The main job: the paper's system as separate ROS 2 processes (plant, mocap, estimator,
+# trajectory, controller, allocator, recorder), recorded to DIR/run.mcap, reported to
+# DIR/report.md. Usage (INTERFACES.md):
+#   scripts/run_pipeline.sh [--shape c_shape|c_shape_moving_head|i_shape] [--law gsta|gsta_hosmo]
+#     [--estimator ekf|hosmo|ground_truth] [--duration S] [--mode lockstep|realtime]
+#     [--scenario FILE.yaml] [--seed N] [--out DIR]
+set -euo pipefail
+source "$(dirname "$0")/bootstrap.sh"
+exec "$AIAUV_PYTHON_BIN" -m aiauv_control.pipeline "$@"
