@@ -123,7 +123,7 @@ def node_parameters(sc: Scenario, node: str, mode: str, out: Path,
                 'metadata_files': [str(out / 'metadata.yaml')]}
     p = dict(sc.node_parameters(node))
     p['mode'] = mode
-    if node != 'trajectory' and sc.vehicle_file:
+    if sc.vehicle_file:
         p.setdefault('vehicle_file', str(Path(sc.vehicle_file).resolve()))
     if node == 'plant':
         p['duration'] = float(sc.duration)
@@ -132,8 +132,6 @@ def node_parameters(sc: Scenario, node: str, mode: str, out: Path,
         p['scenario_file'] = str(scenario_file)
     if node == 'mocap':
         p.setdefault('seed', int(sc.seed))
-    if node == 'ekf':
-        p.setdefault('control_period', sc.control_period)
     return p
 
 

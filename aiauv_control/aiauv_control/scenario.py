@@ -1,0 +1,423 @@
+"""Scenario files (``aiauv_control/config/scenarios/*.yaml``): one simulated case, fully named.
+
+A scenario names the shape, the law, the estimator, the duration, the seed, the control period,
+the Table II gains file, the reference schedule (already converted to ``world`` ENU / FLU, the
+conversion written in the file), the initial state, a plant perturbation and per-node parameter
+overrides. :func:`load_scenario` validates it and fails naming the key
+(``scenario.reference.changes[2].yaw_deg: expected a number``).
+
+Layout (plain YAML, top key ``scenario``)::
+
+    scenario:
+      name, description, shape, law, estimator, duration [s], seed, control_period [s],
+      vehicle_file ('' = eelume; the controller's and the HOSMO's model; the plant's nominal),
+      gains_file (relative to this file's directory, else to aiauv_control/config/),
+      paper_frame: {d0: m}                     # z_world = -(z_paper + d0), documentation
+      reference:
+        initial: {x, y, z, roll_deg, pitch_deg, yaw_deg}
+        changes: [{t, x?, y?, z?, roll_deg?, pitch_deg?, yaw_deg?}, ...]
+        joint_angles_deg: [n-1 values]
+        moving_head: {joints: [1-based], start, period, setpoints_deg: [[...], ...]}  # optional
+      initial_state: {position, rpy_deg, joint_angles_deg}   # optional, default: reference(0)
+      plant_perturbation: {added_mass_scale, drag_scale}      # optional, default 1.0
+      metrics: {transient_s}                                  # optional, default 20 s
+      overrides: {plant: {}, mocap: {}, ekf: {}, hosmo: {}, ground_truth_relay: {},
+                  allocator: {}, gsta_controller: {}, trajectory: {}}   # ROS parameter values
+
+No rclpy here.
+"""
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Dict, List, Optional, Union
+
+import numpy as np
+import yaml
+
+from aiauv_description.rotations import euler_to_quat
+from aiauv_description.vehicle import load_vehicle, package_config
+
+from .laws import LAWS, ControllerParams, load_controller_params, read_param_section
+from .trajectory import (POSE_DOF, MovingHead, ReferenceSchedule, Trajectory, TrajectoryParams,
+                         load_trajectory_params)
+
+SHAPES = ('c_shape', 'c_shape_moving_head', 'i_shape')
+ESTIMATORS = ('ground_truth', 'ekf', 'hosmo')
+#: Nodes whose parameters a scenario may override.
+NODES = ('plant', 'mocap', 'ekf', 'hosmo', 'ground_truth_relay', 'allocator', 'gsta_controller',
+         'trajectory')
+
+
+class ScenarioError(ValueError):
+    """A malformed scenario; the message names the key."""
+
+
+@dataclass
+class InitialState:
+    """Initial plant state: base pose in ``world`` and joint angles."""
+
+    position: np.ndarray      # (3,) [m]
+    rpy: np.ndarray           # (3,) [rad]
+    joint_angles: np.ndarray  # (n-1,) [rad]
+
+    @property
+    def quat_xyzw(self) -> np.ndarray:
+        return euler_to_quat(self.rpy)
+
+
+@dataclass
+class Scenario:
+    """A validated scenario (see the module docstring for the file layout)."""
+
+    name: str
+    path: Optional[Path]
+    shape: str
+    law: str
+    estimator: str
+    duration: float
+    seed: int
+    control_period: float
+    vehicle_file: str
+    gains_file: Path
+    reference: ReferenceSchedule
+    initial_state: InitialState
+    plant_perturbation: Dict[str, float]
+    overrides: Dict[str, Dict[str, Any]]
+    transient_s: float = 20.0
+    description: str = ''
+    paper_frame: Dict[str, float] = field(default_factory=dict)
+    raw: Dict[str, Any] = field(default_factory=dict)
+
+    def gains(self) -> Dict[str, Dict[str, Any]]:
+        """The ``gsta_controller`` and ``hosmo`` sections of the gains file (absent = {})."""
+        return {node: read_param_section(self.gains_file, node)
+                for node in ('gsta_controller', 'hosmo')}
+
+    def node_parameters(self, node: str) -> Dict[str, Any]:
+        """Parameters this scenario sets for ``node`` (on top of the node's config YAML).
+
+        gsta_controller: law, control_period, vehicle_file, the gains file's section, overrides;
+        hosmo: control_period, vehicle_file, the gains file's section, overrides; plant:
+        control_period, initial_position / initial_rpy / initial_joint_angles, the perturbation
+        (added_mass_scale, drag_scale), overrides; trajectory: scenario_file, overrides; mocap:
+        control_period, overrides; others: overrides.
+        """
+        if node not in NODES:
+            raise ScenarioError(f'node_parameters: unknown node {node!r}; one of {NODES}')
+        out: Dict[str, Any] = {}
+        if node == 'gsta_controller':
+            out.update(law=self.law, control_period=self.control_period,
+                       vehicle_file=self.vehicle_file)
+            out.update(self.gains()['gsta_controller'])
+        elif node == 'hosmo':
+            out.update(control_period=self.control_period, vehicle_file=self.vehicle_file)
+            out.update(self.gains()['hosmo'])
+        elif node == 'plant':
+            s = self.initial_state
+            out.update(control_period=self.control_period,
+                       initial_position=[float(v) for v in s.position],
+                       initial_rpy=[float(v) for v in s.rpy],
+                       initial_joint_angles=[float(v) for v in s.joint_angles])
+            out.update(self.plant_perturbation)
+        elif node == 'trajectory':
+            if self.path is not None:
+                out['scenario_file'] = str(self.path)
+        elif node == 'mocap':
+            out['control_period'] = self.control_period
+        out.update(self.overrides.get(node, {}))
+        return out
+
+    def controller_params(self) -> ControllerParams:
+        """The controller core's parameters (gsta_controller.yaml + gains + overrides)."""
+        ov = dict(law=self.law, control_period=self.control_period,
+                  vehicle_file=self.vehicle_file)
+        ov.update(self.overrides.get('gsta_controller', {}))
+        try:
+            return load_controller_params(overrides=ov, gains_file=self.gains_file)
+        except ValueError as exc:
+            raise ScenarioError(f'{self.path}: {exc}') from exc
+
+    def trajectory_params(self) -> TrajectoryParams:
+        """Filter time constants (trajectory.yaml + overrides)."""
+        try:
+            return load_trajectory_params(overrides=self.overrides.get('trajectory', {}))
+        except ValueError as exc:
+            raise ScenarioError(f'{self.path}: {exc}') from exc
+
+    def trajectory(self) -> Trajectory:
+        return Trajectory(self.reference, self.trajectory_params())
+
+
+# --------------------------------------------------------------------------------------------
+# validation helpers
+# --------------------------------------------------------------------------------------------
+def _num(v: Any, where: str, positive: bool = False, nonneg: bool = False) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise ScenarioError(f'{where}: expected a number, got {v!r}')
+    if positive and v <= 0:
+        raise ScenarioError(f'{where}: must be > 0, got {v!r}')
+    if nonneg and v < 0:
+        raise ScenarioError(f'{where}: must be >= 0, got {v!r}')
+    return float(v)
+
+
+def _nums(v: Any, where: str, n: Optional[int] = None) -> np.ndarray:
+    if not isinstance(v, (list, tuple)):
+        raise ScenarioError(f'{where}: expected a list of numbers, got {v!r}')
+    a = np.array([_num(x, f'{where}[{i}]') for i, x in enumerate(v)], dtype=float)
+    if n is not None and a.size != n:
+        raise ScenarioError(f'{where}: expected {n} values, got {a.size}')
+    return a
+
+
+def _map(v: Any, where: str, allowed: Optional[tuple] = None, required: tuple = ()) -> Dict:
+    if v is None:
+        v = {}
+    if not isinstance(v, dict):
+        raise ScenarioError(f'{where}: expected a mapping, got {v!r}')
+    if allowed is not None:
+        for k in v:
+            if k not in allowed:
+                raise ScenarioError(f'{where}.{k}: unknown key (allowed: {", ".join(allowed)})')
+    for k in required:
+        if k not in v:
+            raise ScenarioError(f'{where}.{k}: missing')
+    return v
+
+
+def _choice(v: Any, where: str, choices: tuple) -> str:
+    if v not in choices:
+        raise ScenarioError(f'{where}: expected one of {choices}, got {v!r}')
+    return v
+
+
+_POSE_KEYS = ('x', 'y', 'z', 'roll_deg', 'pitch_deg', 'yaw_deg')
+
+
+def _pose_values(d: Dict, where: str) -> Dict[int, float]:
+    out: Dict[int, float] = {}
+    for i, key in enumerate(_POSE_KEYS):
+        if key in d:
+            v = _num(d[key], f'{where}.{key}')
+            out[i] = math.radians(v) if key.endswith('_deg') else v
+    return out
+
+
+def _deep_merge(base: Dict, over: Dict) -> Dict:
+    out = copy.deepcopy(base)
+    for k, v in over.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = _deep_merge(out[k], v)
+        else:
+            out[k] = copy.deepcopy(v)
+    return out
+
+
+_TOP = ('name', 'description', 'shape', 'law', 'estimator', 'duration', 'seed',
+        'control_period', 'vehicle_file', 'gains_file', 'paper_frame', 'reference',
+        'initial_state', 'plant_perturbation', 'metrics', 'overrides')
+
+
+def _resolve_gains(value: Any, scenario_dir: Optional[Path], where: str) -> Path:
+    if not isinstance(value, str) or not value:
+        raise ScenarioError(f'{where}: expected a file name, got {value!r}')
+    p = Path(value)
+    candidates = [p] if p.is_absolute() else []
+    if not p.is_absolute():
+        if scenario_dir is not None:
+            candidates += [scenario_dir / p, scenario_dir.parent / p]
+        try:
+            candidates.append(package_config('aiauv_control', value))
+        except FileNotFoundError:
+            pass
+    for c in candidates:
+        if c.is_file():
+            return c.resolve()
+    raise ScenarioError(f'{where}: file {value!r} not found')
+
+
+def load_scenario(path: Union[str, Path, None] = None,
+                  overrides: Optional[Dict[str, Any]] = None) -> Scenario:
+    """Load and validate a scenario file.
+
+    Parameters
+    ----------
+    path : path-like, optional
+        Scenario YAML (default: the paper's Sec. V case ``scenarios/c_shape_gsta.yaml``).
+    overrides : dict, optional
+        Keys of the ``scenario`` mapping that win over the file (deep-merged), e.g.
+        ``{'duration': 60.0, 'seed': 3, 'estimator': 'ekf'}`` from command-line flags.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the key. Law ``gsta_hosmo`` requires estimator ``hosmo``.
+    """
+    path = Path(path) if path is not None else package_config('aiauv_control',
+                                                             'scenarios/c_shape_gsta.yaml')
+    try:
+        data = yaml.safe_load(Path(path).read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        raise ScenarioError(f'{path}: cannot read scenario: {exc}') from exc
+    if not isinstance(data, dict) or not isinstance(data.get('scenario'), dict):
+        raise ScenarioError(f'{path}: scenario: missing (top-level key `scenario:` expected)')
+    s = data['scenario']
+    if overrides:
+        s = _deep_merge(s, overrides)
+    W = 'scenario'
+    _map(s, W, _TOP, required=('shape', 'law', 'estimator', 'duration', 'gains_file',
+                               'reference'))
+    shape = _choice(s['shape'], f'{W}.shape', SHAPES)
+    law = _choice(s['law'], f'{W}.law', LAWS)
+    estimator = _choice(s['estimator'], f'{W}.estimator', ESTIMATORS)
+    if law == 'gsta_hosmo' and estimator != 'hosmo':
+        raise ScenarioError(f"{W}.estimator: law 'gsta_hosmo' needs estimator 'hosmo' "
+                            f"(its sigma_hat uses the observer's z1, z2, x3_hat), got {estimator!r}")
+    duration = _num(s['duration'], f'{W}.duration', positive=True)
+    seed = s.get('seed', 0)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ScenarioError(f'{W}.seed: expected an integer >= 0, got {seed!r}')
+    dt = _num(s.get('control_period', 0.01), f'{W}.control_period', positive=True)
+    vehicle_file = s.get('vehicle_file', '') or ''
+    if not isinstance(vehicle_file, str):
+        raise ScenarioError(f'{W}.vehicle_file: expected a file name, got {vehicle_file!r}')
+    try:
+        spec = load_vehicle(vehicle_file or None)
+    except (OSError, ValueError) as exc:
+        raise ScenarioError(f'{W}.vehicle_file: {exc}') from exc
+    nj = spec.n_joints
+    scen_dir = Path(path).resolve().parent
+    gains_file = _resolve_gains(s['gains_file'], scen_dir, f'{W}.gains_file')
+    try:
+        for node in ('gsta_controller', 'hosmo'):
+            read_param_section(gains_file, node)
+    except ValueError as exc:
+        raise ScenarioError(f'{W}.gains_file: {exc}') from exc
+
+    pf = _map(s.get('paper_frame'), f'{W}.paper_frame', ('d0',))
+    paper_frame = {k: _num(v, f'{W}.paper_frame.{k}') for k, v in pf.items()}
+
+    R = _map(s['reference'], f'{W}.reference',
+             ('initial', 'changes', 'joint_angles_deg', 'moving_head'),
+             required=('initial', 'joint_angles_deg'))
+    ini = _map(R['initial'], f'{W}.reference.initial', _POSE_KEYS, required=_POSE_KEYS)
+    initial_pose = np.zeros(6)
+    for i, v in _pose_values(ini, f'{W}.reference.initial').items():
+        initial_pose[i] = v
+    changes: List = []
+    ch_list = R.get('changes') or []
+    if not isinstance(ch_list, list):
+        raise ScenarioError(f'{W}.reference.changes: expected a list')
+    for k, ch in enumerate(ch_list):
+        w = f'{W}.reference.changes[{k}]'
+        ch = _map(ch, w, ('t',) + _POSE_KEYS, required=('t',))
+        t = _num(ch['t'], f'{w}.t', nonneg=True)
+        vals = _pose_values(ch, w)
+        if not vals:
+            raise ScenarioError(f'{w}: names no setpoint (one of {", ".join(_POSE_KEYS)})')
+        changes.append((t, vals))
+    q_shape = np.radians(_nums(R['joint_angles_deg'], f'{W}.reference.joint_angles_deg', nj))
+    head = None
+    if R.get('moving_head') is not None:
+        w = f'{W}.reference.moving_head'
+        mh = _map(R['moving_head'], w, ('joints', 'start', 'period', 'setpoints_deg'),
+                  required=('joints', 'start', 'period', 'setpoints_deg'))
+        joints = mh['joints']
+        if not isinstance(joints, list) or not joints or any(
+                isinstance(j, bool) or not isinstance(j, int) or not 1 <= j <= nj for j in joints):
+            raise ScenarioError(f'{w}.joints: expected joint numbers 1..{nj}, got {joints!r}')
+        sps = mh['setpoints_deg']
+        if not isinstance(sps, list) or not sps:
+            raise ScenarioError(f'{w}.setpoints_deg: expected a list of setpoints')
+        sp = np.radians(np.array([_nums(r, f'{w}.setpoints_deg[{i}]', len(joints))
+                                  for i, r in enumerate(sps)]))
+        head = MovingHead(joints=[j - 1 for j in joints],
+                          start=_num(mh['start'], f'{w}.start', nonneg=True),
+                          period=_num(mh['period'], f'{w}.period', positive=True), setpoints=sp)
+    schedule = ReferenceSchedule(initial_pose=initial_pose, changes=changes,
+                                 joint_angles=q_shape, moving_head=head)
+
+    ist = _map(s.get('initial_state'), f'{W}.initial_state',
+               ('position', 'rpy_deg', 'joint_angles_deg'))
+    init = InitialState(
+        position=(_nums(ist['position'], f'{W}.initial_state.position', 3)
+                  if 'position' in ist else initial_pose[0:3].copy()),
+        rpy=(np.radians(_nums(ist['rpy_deg'], f'{W}.initial_state.rpy_deg', 3))
+             if 'rpy_deg' in ist else initial_pose[3:6].copy()),
+        joint_angles=(np.radians(_nums(ist['joint_angles_deg'],
+                                       f'{W}.initial_state.joint_angles_deg', nj))
+                      if 'joint_angles_deg' in ist else q_shape.copy()))
+
+    pp = _map(s.get('plant_perturbation'), f'{W}.plant_perturbation',
+              ('added_mass_scale', 'drag_scale'))
+    perturbation = {k: _num(pp.get(k, 1.0), f'{W}.plant_perturbation.{k}', positive=True)
+                    for k in ('added_mass_scale', 'drag_scale')}
+    met = _map(s.get('metrics'), f'{W}.metrics', ('transient_s',))
+    transient = _num(met.get('transient_s', 20.0), f'{W}.metrics.transient_s', nonneg=True)
+    ov = _map(s.get('overrides'), f'{W}.overrides', NODES)
+    overrides_n = {}
+    for node, vals in ov.items():
+        vals = _map(vals, f'{W}.overrides.{node}')
+        for k, v in vals.items():
+            if not isinstance(k, str) or not _is_param_value(v):
+                raise ScenarioError(f'{W}.overrides.{node}.{k}: expected a ROS parameter value '
+                                    f'(number, bool, string or list of one type), got {v!r}')
+        overrides_n[node] = dict(vals)
+    name = s.get('name', Path(path).stem)
+    if not isinstance(name, str):
+        raise ScenarioError(f'{W}.name: expected a string')
+    scen = Scenario(name=name, path=Path(path).resolve(), shape=shape, law=law,
+                    estimator=estimator, duration=duration, seed=seed, control_period=dt,
+                    vehicle_file=vehicle_file, gains_file=gains_file, reference=schedule,
+                    initial_state=init, plant_perturbation=perturbation,
+                    overrides=overrides_n, transient_s=transient,
+                    description=str(s.get('description', '')), paper_frame=paper_frame,
+                    raw=copy.deepcopy(s))
+    # the controller's and the filter's parameters must resolve too (names the key if not)
+    cp = scen.controller_params()
+    for key in ('k1', 'k2', 'beta'):
+        if len(getattr(cp, key)) not in (1, spec.nv):
+            raise ScenarioError(f'{gains_file}: gsta_controller.{key}: expected 1 or {spec.nv} '
+                                f'values, got {len(getattr(cp, key))}')
+    scen.trajectory()
+    return scen
+
+
+def _is_param_value(v: Any) -> bool:
+    if isinstance(v, (bool, int, float, str)):
+        return True
+    if isinstance(v, list) and v:
+        kinds = {bool if isinstance(x, bool) else (float if isinstance(x, (int, float)) else type(x))
+                 for x in v}
+        return len(kinds) == 1 and kinds <= {bool, float, str}
+    return False
+
+
+def scenario_for(shape: str, law: str, estimator: Optional[str] = None) -> Path:
+    """The shipped scenario file of a paper case: ``scenarios/<shape>_<law>.yaml``.
+
+    ``estimator`` is only validated here (law ``gsta_hosmo`` refuses anything but ``hosmo``);
+    pass it to :func:`load_scenario` as ``overrides={'estimator': ...}`` to use it.
+
+    Raises
+    ------
+    ScenarioError
+        Unknown shape / law / estimator, or a refused combination.
+    """
+    _choice(shape, 'shape', SHAPES)
+    _choice(law, 'law', LAWS)
+    if estimator is not None:
+        _choice(estimator, 'estimator', ESTIMATORS)
+        if law == 'gsta_hosmo' and estimator != 'hosmo':
+            raise ScenarioError(f"estimator: law 'gsta_hosmo' needs estimator 'hosmo', "
+                                f"got {estimator!r}")
+    return package_config('aiauv_control', f'scenarios/{shape}_{law}.yaml')
+
+
+def shipped_scenarios() -> List[Path]:
+    """Every scenario file shipped in ``aiauv_control/config/scenarios``."""
+    d = package_config('aiauv_control', 'scenarios/c_shape_gsta.yaml').parent
+    return sorted(d.glob('*.yaml'))

@@ -1,0 +1,309 @@
+"""Reference trajectory: the setpoint schedule of Fig. 1, a reference filter, the joint shapes.
+
+The paper (Sec. V-A) uses "a filter to generate a continuous trajectory between setpoints"
+without saying which. This module uses Fossen's third-order critically damped reference model
+per DOF (Fossen, Handbook of Marine Craft Hydrodynamics and Motion Control, Sec. 12.1)::
+
+    x_d''' + 3 w x_d'' + 3 w^2 x_d' + w^3 x_d = w^3 r,      w = 1 / time_constant
+
+started at rest on the first setpoint. Its response to a piecewise-constant setpoint ``r`` is a
+sum of step responses, evaluated here in closed form, so :meth:`Trajectory.sample` is a PURE
+FUNCTION of ``t`` (any order, any number of calls; no integration state) given the schedule and
+the run-time setpoints received so far. A unit step at ``t_i`` contributes
+``1 - g(a)`` with ``a = w (t - t_i)``, ``g(a) = exp(-a)(1 + a + a^2/2)``; the position, velocity
+and acceleration are continuous everywhere (the jerk jumps at a setpoint change).
+
+Filtered DOF: base position ``eta1_d`` (world), base roll-pitch-yaw ``eta2_d`` (R = Rz Ry Rx,
+yaw unwrapped so it is continuous) and each joint. From them::
+
+    R_d = R(eta2_d),  v_d = R_d^T eta1_d_dot,  v_d_dot = R_d^T eta1_d_ddot - S(w_d) v_d
+    w_d = J_k,o(eta2_d) eta2_d_dot,  w_d_dot = J_k,o_dot eta2_d_dot + J_k,o eta2_d_ddot
+
+so ``zeta_d`` and ``zeta_d_dot`` are in the desired body frame and exactly consistent with the
+pose (``d/dt R_d = R_d S(w_d)``), which law B's ``x_{1,d} dot = x_{2,d}`` relies on.
+
+The moving head of Sec. V-B2: joints q7, q8 step through their setpoint lists every
+``period`` (50 s) from ``start`` (50 s), repeated for ever, filtered like the rest.
+
+No rclpy here.
+"""
+from __future__ import annotations
+
+import bisect
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from aiauv_description.rotations import (J_k_o, euler_to_quat, euler_to_rot, quat_to_euler,
+                                         skew, wrap_angle)
+
+#: State names of the six filtered base DOF (world / roll-pitch-yaw).
+POSE_DOF = ('x', 'y', 'z', 'roll', 'pitch', 'yaw')
+
+#: Steps older than this many time constants are treated as complete (g(60) ~ 1e-23).
+_FORGET = 60.0
+
+
+def J_k_o_dot(eta2: np.ndarray, eta2_dot: np.ndarray) -> np.ndarray:
+    """Time derivative of ``J_k,o(eta2)`` (``w = J_k,o eta2_dot``, Fossen 2.41 inverse)."""
+    phi, theta, _ = eta2
+    dphi, dtheta, _ = eta2_dot
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
+    return np.array([[0.0, 0.0, -ct * dtheta],
+                     [0.0, -sf * dphi, -st * sf * dtheta + ct * cf * dphi],
+                     [0.0, -cf * dphi, -st * cf * dtheta - ct * sf * dphi]])
+
+
+@dataclass
+class MovingHead:
+    """Sec. V-B2: some joints cycle through setpoints every ``period`` from ``start``."""
+
+    joints: List[int]            # 0-based joint indices (q7, q8 -> 6, 7)
+    start: float                 # [s] first change (50 s)
+    period: float                # [s] between changes (50 s)
+    setpoints: np.ndarray        # (K, len(joints)) [rad], repeated
+
+
+@dataclass
+class ReferenceSchedule:
+    """Setpoints of one scenario, already in ``world`` ENU / FLU (scenario files convert).
+
+    Attributes
+    ----------
+    initial_pose : (6,) ndarray
+        ``[x, y, z]`` [m] and ``[roll, pitch, yaw]`` [rad] from t = 0.
+    changes : list of (t, {dof: value})
+        Setpoint changes at ``t`` [s]; ``dof`` indexes :data:`POSE_DOF`; values m / rad.
+    joint_angles : (n-1,) ndarray
+        The shape's joint references [rad].
+    moving_head : MovingHead or None
+    """
+
+    initial_pose: np.ndarray
+    changes: List[Tuple[float, Dict[int, float]]]
+    joint_angles: np.ndarray
+    moving_head: Optional[MovingHead] = None
+
+
+@dataclass
+class TrajectoryParams:
+    """Filter time constants [s] (``trajectory.yaml``, section ``trajectory``)."""
+
+    time_constant_position: float = 5.0
+    time_constant_attitude: float = 5.0
+    time_constant_joints: float = 3.0
+
+
+@dataclass
+class Reference:
+    """One sample of the reference (what ``reference`` and ``joint_reference`` carry)."""
+
+    t: float
+    position: np.ndarray        # (3,) eta1_d [m] world
+    quat_xyzw: np.ndarray       # (4,) of eta2_d
+    zeta_d: np.ndarray          # (6,) [v_d; w_d] desired body frame [m/s, rad/s]
+    zeta_d_dot: np.ndarray      # (6,) [m/s^2, rad/s^2]
+    eta2_d: np.ndarray          # (3,) roll, pitch, yaw [rad] (yaw continuous)
+    eta2_d_dot: np.ndarray      # (3,) [rad/s]
+    q_d: np.ndarray             # (n-1,) [rad]
+    q_d_dot: np.ndarray         # (n-1,) [rad/s]
+    q_d_ddot: np.ndarray        # (n-1,) [rad/s^2]
+    eta1_d_dot: np.ndarray = field(default_factory=lambda: np.zeros(3))    # [m/s] world
+    eta1_d_ddot: np.ndarray = field(default_factory=lambda: np.zeros(3))   # [m/s^2]
+    eta2_d_ddot: np.ndarray = field(default_factory=lambda: np.zeros(3))   # [rad/s^2]
+
+
+def _step_sum(t: float, steps: Sequence[Tuple[float, float]], omega: float):
+    """Filter deficit ``sum_i Delta_i g(a_i)`` and its two derivatives (steps at ``t_i <= t``)."""
+    x = xd = xdd = 0.0
+    for ti, delta in steps:
+        if ti > t:
+            break
+        a = omega * (t - ti)
+        if a > _FORGET:
+            continue
+        e = math.exp(-a)
+        x += delta * e * (1.0 + a + 0.5 * a * a)
+        xd += delta * omega * e * 0.5 * a * a
+        xdd += delta * omega * omega * e * (a - 0.5 * a * a)
+    return x, xd, xdd
+
+
+class _Channel:
+    """One filtered DOF: initial value, sorted setpoint changes, time constant."""
+
+    def __init__(self, initial: float, changes: List[Tuple[float, float]], tc: float):
+        self.initial = float(initial)
+        self.omega = 1.0 / tc
+        self.set(changes)
+
+    def set(self, changes: List[Tuple[float, float]]) -> None:
+        changes = sorted(changes, key=lambda c: c[0])    # stable: a later entry wins at equal t
+        self.times = [c[0] for c in changes]
+        self.values = [c[1] for c in changes]
+        self.steps = []
+        prev = self.initial
+        for ti, v in changes:
+            self.steps.append((ti, v - prev))
+            prev = v
+
+    def target(self, t: float) -> float:
+        i = bisect.bisect_right(self.times, t)
+        return self.initial if i == 0 else self.values[i - 1]
+
+    def sample(self, t: float):
+        """``(r(t) - deficit, -d deficit, ...)``: value, rate, acceleration."""
+        r = self.target(t)
+        # start the sum where the steps are not complete yet
+        i0 = bisect.bisect_left(self.times, t - _FORGET / self.omega)
+        x, xd, xdd = _step_sum(t, self.steps[i0:], self.omega)
+        return r - x, xd, xdd
+
+
+class Trajectory:
+    """The reference of one scenario: schedule + filter + joint shape (+ moving head).
+
+    Parameters
+    ----------
+    source : ReferenceSchedule or Scenario
+        A scenario (from :func:`aiauv_control.scenario.load_scenario`) gives its ``reference``.
+    params : TrajectoryParams, optional
+        Filter time constants (default: :class:`TrajectoryParams` defaults).
+
+    Notes
+    -----
+    :meth:`sample` is a pure function of ``t`` and of the run-time setpoints given so far
+    (:meth:`set_setpoint`), so it may be called in any order and gives the same numbers in the
+    node and in the one-process run.
+    """
+
+    def __init__(self, source: Any, params: Optional[TrajectoryParams] = None):
+        schedule = source.reference if hasattr(source, 'reference') else source
+        if not isinstance(schedule, ReferenceSchedule):
+            raise TypeError('Trajectory: expected a ReferenceSchedule or a Scenario')
+        self.schedule = schedule
+        self.params = params or TrajectoryParams()
+        p = self.params
+        for key in ('time_constant_position', 'time_constant_attitude', 'time_constant_joints'):
+            v = getattr(p, key)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0.0):
+                raise ValueError(f"trajectory.{key}: must be a number > 0, got {v!r}")
+        self.n_joints = len(schedule.joint_angles)
+        self._pose_changes: List[Tuple[float, Dict[int, float]]] = list(schedule.changes)
+        tcs = [p.time_constant_position] * 3 + [p.time_constant_attitude] * 3
+        self._pose = [_Channel(schedule.initial_pose[i], [], tcs[i]) for i in range(6)]
+        self._rebuild()
+        self._head = schedule.moving_head
+        self._joints = [_Channel(schedule.joint_angles[j], [], p.time_constant_joints)
+                        for j in range(self.n_joints)]
+        if self._head is not None:
+            for j in self._head.joints:
+                if not 0 <= j < self.n_joints:
+                    raise ValueError(f'moving_head.joints: joint index {j + 1} out of range')
+
+    def _rebuild(self) -> None:
+        per_dof: List[List[Tuple[float, float]]] = [[] for _ in range(6)]
+        for t, vals in sorted(self._pose_changes, key=lambda c: c[0]):
+            for i, v in vals.items():
+                per_dof[i].append((float(t), float(v)))
+        for i in range(6):
+            self._pose[i].set(per_dof[i])
+
+    def set_setpoint(self, t: float, position: Sequence[float], quat_xyzw: Sequence[float]) -> None:
+        """A run-time setpoint (``/aiauv/setpoint``) taking effect at ``t`` [s], filtered.
+
+        All six pose DOF change at ``t``; the yaw is unwrapped to within pi of the yaw targeted
+        just before ``t``, so the vehicle turns the short way. Later scheduled changes still
+        apply to the DOF they name.
+        """
+        position = np.asarray(position, dtype=float).reshape(-1)
+        quat = np.asarray(quat_xyzw, dtype=float).reshape(-1)
+        if position.size != 3 or quat.size != 4 or not np.all(np.isfinite(position)) \
+                or not np.all(np.isfinite(quat)) or np.linalg.norm(quat) < 1e-9:
+            raise ValueError('setpoint: need a finite position (3) and quaternion (4)')
+        eta2 = quat_to_euler(quat / np.linalg.norm(quat))
+        yaw_prev = self._pose[5].target(t - 1e-12)
+        eta2[2] = yaw_prev + float(wrap_angle(eta2[2] - yaw_prev))
+        vals = {i: float(v) for i, v in enumerate(np.concatenate([position, eta2]))}
+        self._pose_changes.append((float(t), vals))
+        self._rebuild()
+
+    def _joint_sample(self, t: float):
+        q = np.empty(self.n_joints)
+        qd = np.empty(self.n_joints)
+        qdd = np.empty(self.n_joints)
+        for j, ch in enumerate(self._joints):
+            q[j], qd[j], qdd[j] = ch.sample(t)
+        head = self._head
+        if head is None or t < head.start:
+            return q, qd, qdd
+        K = len(head.setpoints)
+        omega = 1.0 / self.params.time_constant_joints
+        k_last = int(math.floor((t - head.start) / head.period + 1e-12))
+        k_first = max(0, int(math.ceil((t - head.start - _FORGET / omega) / head.period)))
+        for col, j in enumerate(head.joints):
+            target = head.setpoints[k_last % K, col]
+            steps = []
+            for k in range(k_first, k_last + 1):
+                prev = self.schedule.joint_angles[j] if k == 0 else head.setpoints[(k - 1) % K, col]
+                steps.append((head.start + k * head.period, head.setpoints[k % K, col] - prev))
+            x, xd, xdd = _step_sum(t, steps, omega)
+            q[j], qd[j], qdd[j] = target - x, xd, xdd
+        return q, qd, qdd
+
+    def sample(self, t: float) -> Reference:
+        """The reference at ``t`` [s] (pure function of ``t``)."""
+        t = float(t)
+        vals = np.array([ch.sample(t) for ch in self._pose])      # (6, 3)
+        eta1, eta1_dot, eta1_ddot = vals[0:3, 0], vals[0:3, 1], vals[0:3, 2]
+        eta2, eta2_dot, eta2_ddot = vals[3:6, 0], vals[3:6, 1], vals[3:6, 2]
+        Rd = euler_to_rot(eta2)
+        Jko = J_k_o(eta2)
+        w_d = Jko @ eta2_dot
+        w_d_dot = J_k_o_dot(eta2, eta2_dot) @ eta2_dot + Jko @ eta2_ddot
+        v_d = Rd.T @ eta1_dot
+        v_d_dot = Rd.T @ eta1_ddot - skew(w_d) @ v_d
+        q, qd, qdd = self._joint_sample(t)
+        return Reference(t=t, position=eta1, quat_xyzw=euler_to_quat(eta2),
+                         zeta_d=np.concatenate([v_d, w_d]),
+                         zeta_d_dot=np.concatenate([v_d_dot, w_d_dot]),
+                         eta2_d=eta2, eta2_d_dot=eta2_dot, q_d=q, q_d_dot=qd, q_d_ddot=qdd,
+                         eta1_d_dot=eta1_dot, eta1_d_ddot=eta1_ddot, eta2_d_ddot=eta2_ddot)
+
+
+# --------------------------------------------------------------------------------------------
+# trajectory.yaml
+# --------------------------------------------------------------------------------------------
+#: Node-only keys of trajectory.yaml (accepted and ignored by the loader).
+NODE_KEYS = ('mode', 'scenario_file', 'vehicle_file', 'lockstep_timeout', 'use_sim_time')
+
+
+def load_trajectory_params(path=None, overrides: Optional[Dict[str, Any]] = None
+                           ) -> TrajectoryParams:
+    """Filter time constants from ``trajectory.yaml`` (section ``trajectory``) + overrides.
+
+    Raises
+    ------
+    ValueError
+        Naming the key (unknown key, not a positive number).
+    """
+    from aiauv_description.vehicle import package_config
+    from .laws import read_param_section
+    path = Path(path) if path else package_config('aiauv_control', 'trajectory.yaml')
+    vals = dict(read_param_section(path, 'trajectory'))
+    vals.update(overrides or {})
+    kw = {}
+    fields = TrajectoryParams.__dataclass_fields__
+    for key, v in vals.items():
+        if key in NODE_KEYS:
+            continue
+        if key not in fields:
+            raise ValueError(f'{path}: trajectory.{key}: unknown parameter')
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+            raise ValueError(f'{path}: trajectory.{key}: expected a number > 0, got {v!r}')
+        kw[key] = float(v)
+    return TrajectoryParams(**kw)

@@ -1,0 +1,27 @@
+# trajectory node (aiauv_control): reference schedule of Fig. 1, reference filter, joint shapes.
+#
+# ROS 2 parameter file; aiauv_control.trajectory.load_trajectory_params() reads the same keys for
+# the one-process run. The setpoints themselves come from the scenario file (scenario_file).
+trajectory:
+  ros__parameters:
+    # 'lockstep' (one reference per /clock tick) or 'realtime' (same; /clock from a wall timer).
+    mode: lockstep
+    # Scenario YAML with the setpoint schedule and joint shape; '' = the paper's Sec. V case,
+    # aiauv_control/config/scenarios/c_shape_gsta.yaml.
+    scenario_file: ''
+    # Vehicle file giving the joint names published in joint_reference; '' = eelume.yaml. Its
+    # joint count must match the scenario's joint_angles_deg.
+    vehicle_file: ''
+    # Time constant 1/w [s] of the third-order critically damped reference filter (Fossen's
+    # reference model) on x, y, z. A 1 m step peaks at 0.27 m/s * (1 m / 5 s) = 0.054 m/s and is
+    # within 1 % after ~42 s: slow enough for the few-newton forces of Table II's gains, done well
+    # before the next change of Fig. 1 (>= 150 s apart).
+    time_constant_position: 5.0
+    # Same filter on roll, pitch, yaw [s]: a 10 deg pitch step peaks at 0.54 deg/s.
+    time_constant_attitude: 5.0
+    # Same filter on the joint references [s]: the moving head's 45 deg steps every 50 s settle
+    # (1 %) in ~25 s, well inside the Eelume joint servos' bandwidth.
+    time_constant_joints: 3.0
+    # Lockstep watchdog [s of wall time]: no /clock for this long after the first one ends the
+    # node with an error (the plant died).
+    lockstep_timeout: 30.0
