@@ -1,0 +1,386 @@
+"""The plant: Eq. (1) + joint servos + thrusters, integrated at a fixed step (paper Sec. V-C).
+
+Pure core (no rclpy). The plant node and the one-process closed loop call, once per control
+tick, ``Plant.advance(f_cmd, q_d, q_d_dot, control_period)`` and read ``Plant.state()``.
+
+Per tick, :meth:`Plant.advance` holds the thruster command and the joint reference for the
+whole period (zero-order hold, as the lab's UDP chain delivers them), runs the thruster chain
+of :mod:`aiauv_sim.actuators` step by step, and integrates ``duration / dt`` RK4 steps on the
+Lie group (:mod:`aiauv_sim.dynamics`), with the compiled CasADi right-hand side when
+``compiled`` is true (:mod:`aiauv_sim.compiled`), else numpy + Pinocchio. Everything is
+deterministic: there is no randomness in the plant.
+"""
+from __future__ import annotations
+
+import array
+import math
+import os
+import warnings
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any, Dict, Optional, Union
+
+import numpy as np
+import yaml
+
+from aiauv_description.model import AiauvModel, build_model
+from aiauv_description.vehicle import VehicleSpec, package_config
+
+from .actuators import ThrusterBank
+from .dynamics import DynamicsOptions, ReferenceDynamics
+from .hydrodynamics import link_hydro, submerged_fractions
+
+#: Keys of ``plant: ros__parameters:`` that only the plant NODE uses; the loader accepts them
+#: (type-checked) and ignores them.
+NODE_KEYS = ('mode', 'control_period', 'vehicle_file', 'initial_position', 'initial_rpy',
+             'initial_joint_angles', 'command_timeout', 'lockstep_timeout', 'ready_settle',
+             'ready_topics', 'use_sim_time')
+
+_NODE_KEY_TYPES = {'mode': str, 'control_period': float, 'vehicle_file': str,
+                   'initial_position': list, 'initial_rpy': list, 'initial_joint_angles': list,
+                   'command_timeout': float, 'lockstep_timeout': float, 'ready_settle': float,
+                   'ready_topics': list, 'use_sim_time': bool}
+
+
+@dataclass
+class PlantParams:
+    """Parameters of the plant core (``aiauv_sim/config/plant.yaml``, section ``plant``)."""
+
+    dt: float = 0.002                       # integration step [s] (paper Sec. V-C)
+    thruster_time_constant: float = 0.1     # first-order lag [s]
+    thruster_rate_limit: float = 1000.0     # [N/s] (inf = off)
+    thruster_delay: float = 0.02            # transport delay [s], rounded to whole steps
+    max_thrust: float = 0.0                 # [N]; <= 0: the vehicle file's (50 N, Sec. V-D)
+    joint_kp: float = 500.0                 # joint servo stiffness [N m/rad]
+    joint_kd: float = 50.0                  # joint servo damping [N m s/rad]
+    joint_torque_limit: float = 100.0       # [N m]
+    current_world: np.ndarray = field(default_factory=lambda: np.zeros(3))  # [m/s], world
+    added_mass_scale: float = 1.0           # "true" plant vs the nominal vehicle
+    drag_scale: float = 1.0
+    compiled: bool = True                   # CasADi JIT path (falls back with a warning)
+    quadrature_points: int = 4              # buoyancy slices per link near the surface
+    batch_steps: int = 5                    # steps per compiled call (0.01 s / 0.002 s)
+    cache_dir: str = ''                     # '' = $AIAUV_CACHE or ~/.cache/aiauv
+    enable_drag: bool = True
+    enable_hydrostatics: bool = True        # gravity and buoyancy
+    enable_emergence: bool = True           # reduced buoyancy/added mass/drag above z = 0
+    enable_added_mass: bool = True
+    enable_joint_servos: bool = True        # False: free joints (energy tests)
+
+    def options(self) -> DynamicsOptions:
+        """The right-hand side's switches and servo gains."""
+        return DynamicsOptions(drag=self.enable_drag, gravity=self.enable_hydrostatics,
+                               emergence=self.enable_emergence, added_mass=self.enable_added_mass,
+                               joint_servos=self.enable_joint_servos, joint_kp=self.joint_kp,
+                               joint_kd=self.joint_kd, joint_torque_limit=self.joint_torque_limit,
+                               current_world=np.asarray(self.current_world, float).copy())
+
+
+def default_plant_file() -> Path:
+    """``aiauv_sim/config/plant.yaml`` (installed share dir or source tree)."""
+    return package_config('aiauv_sim', 'plant.yaml')
+
+
+def _section(data: Any, path) -> Dict[str, Any]:
+    if not isinstance(data, dict):
+        raise ValueError(f'{path}: top level must be a mapping')
+    for name in ('plant', '/**'):
+        node = data.get(name)
+        if isinstance(node, dict) and isinstance(node.get('ros__parameters'), dict):
+            return dict(node['ros__parameters'])
+    raise ValueError(f"{path}: no 'plant: ros__parameters:' section")
+
+
+def _check_value(key: str, value: Any, default: Any) -> Any:
+    """Type-check one parameter against the dataclass default; returns the converted value."""
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise ValueError(f"plant parameter '{key}': expected true/false, got {value!r}")
+        return value
+    if isinstance(default, int):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or value != int(value):
+            raise ValueError(f"plant parameter '{key}': expected an integer, got {value!r}")
+        return int(value)
+    if isinstance(default, float):
+        if isinstance(value, str) and value.strip().lower() in ('inf', '.inf', '+inf'):
+            value = math.inf
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or math.isnan(value):
+            raise ValueError(f"plant parameter '{key}': expected a number, got {value!r}")
+        return float(value)
+    if isinstance(default, str):
+        if not isinstance(value, str):
+            raise ValueError(f"plant parameter '{key}': expected a string, got {value!r}")
+        return value
+    if isinstance(default, np.ndarray):
+        try:
+            a = np.array(value, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise ValueError(f"plant parameter '{key}': expected {default.size} numbers, "
+                             f"got {value!r}") from None
+        if a.size != default.size or not np.all(np.isfinite(a)) or any(
+                isinstance(x, bool) for x in np.atleast_1d(value)):
+            raise ValueError(f"plant parameter '{key}': expected {default.size} finite numbers, "
+                             f"got {value!r}")
+        return a
+    raise ValueError(f"plant parameter '{key}': unsupported type")   # pragma: no cover
+
+
+def _check_node_key(key: str, value: Any) -> None:
+    t = _NODE_KEY_TYPES[key]
+    if t is float:
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+    elif t is list:   # rclpy gives arrays as list, tuple or array.array
+        ok = isinstance(value, (list, tuple, np.ndarray, array.array))
+    else:
+        ok = isinstance(value, t)
+    if not ok:
+        raise ValueError(f"plant parameter '{key}': expected a {t.__name__}, got {value!r}")
+
+
+def load_plant_params(path: Union[str, os.PathLike, None] = None,
+                      overrides: Optional[Dict[str, Any]] = None) -> PlantParams:
+    """Read the plant's parameters from its ROS 2 parameter file (one source of truth).
+
+    Parameters
+    ----------
+    path : path-like, optional
+        Parameter file; default ``aiauv_sim/config/plant.yaml``. Section ``plant:`` (or
+        ``/**:``), ``ros__parameters:``.
+    overrides : dict, optional
+        Values that replace the file's (a scenario's plant overrides), same keys.
+
+    Returns
+    -------
+    PlantParams
+
+    Raises
+    ------
+    ValueError
+        For an unknown or ill-typed key, naming it. Node keys (:data:`NODE_KEYS`) are checked
+        for type and otherwise ignored.
+    """
+    path = Path(path) if path is not None else default_plant_file()
+    try:
+        data = yaml.safe_load(Path(path).read_text())
+    except yaml.YAMLError as exc:
+        raise ValueError(f'{path}: not valid YAML: {exc}') from exc
+    values = _section(data, path)
+    values.update(overrides or {})
+    defaults = PlantParams()
+    known = {f.name for f in fields(PlantParams)}
+    kwargs: Dict[str, Any] = {}
+    for key, value in values.items():
+        if key in NODE_KEYS:
+            _check_node_key(key, value)
+            continue
+        if key not in known:
+            raise ValueError(f"plant parameter '{key}': unknown key (in {path} or the overrides)")
+        kwargs[key] = _check_value(key, value, getattr(defaults, key))
+    p = PlantParams(**kwargs)
+    _validate(p)
+    return p
+
+
+def _validate(p: PlantParams) -> None:
+    checks = [('dt', p.dt > 0), ('thruster_time_constant', p.thruster_time_constant >= 0),
+              ('thruster_rate_limit', p.thruster_rate_limit > 0),
+              ('thruster_delay', p.thruster_delay >= 0),
+              ('max_thrust', np.isfinite(p.max_thrust)),
+              ('joint_kp', p.joint_kp >= 0), ('joint_kd', p.joint_kd >= 0),
+              ('joint_torque_limit', p.joint_torque_limit > 0),
+              ('added_mass_scale', p.added_mass_scale >= 0), ('drag_scale', p.drag_scale >= 0),
+              ('quadrature_points', p.quadrature_points >= 1), ('batch_steps', p.batch_steps >= 1)]
+    for key, ok in checks:
+        if not ok:
+            raise ValueError(f"plant parameter '{key}': value {getattr(p, key)!r} out of range")
+
+
+@dataclass
+class PlantState:
+    """Plant state at time ``t`` (ground truth)."""
+
+    t: float                  # [s]
+    position: np.ndarray      # (3,) base origin in world [m]
+    quat_xyzw: np.ndarray     # (4,) base attitude (x, y, z, w)
+    v_body: np.ndarray        # (3,) base linear velocity, base_link [m/s]
+    w_body: np.ndarray        # (3,) base angular velocity, base_link [rad/s]
+    q: np.ndarray             # (n-1,) joint angles [rad]
+    q_dot: np.ndarray         # (n-1,) joint rates [rad/s]
+    tau_joint: np.ndarray     # (n-1,) servo torque applied [N m]
+    thrust: np.ndarray        # (m,) thrust actually produced [N]
+
+
+def _vector(name: str, x, n: int) -> np.ndarray:
+    """A finite float vector of length n, else ValueError naming the input."""
+    try:
+        a = np.array(x, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f'{name}: expected {n} numbers, got {x!r}') from None
+    if a.shape != (n,):
+        a = a.reshape(-1)
+        if a.size != n:
+            raise ValueError(f'{name}: expected {n} values, got {a.size}')
+    # a NaN/inf makes the sum non-finite (fast path); an overflowing sum of finite values passes
+    if not math.isfinite(a.sum()) and not np.isfinite(a).all():
+        raise ValueError(f'{name}: non-finite value in {a.tolist()}')
+    return a
+
+
+class Plant:
+    """The simulated vehicle: Eq. (1), joint servos and thrusters.
+
+    Parameters
+    ----------
+    spec : VehicleSpec
+        The vehicle (the "true" plant; ``params.added_mass_scale``/``drag_scale`` perturb it).
+    params : PlantParams, optional
+        Default: ``load_plant_params()`` (config/plant.yaml).
+    """
+
+    def __init__(self, spec: VehicleSpec, params: Optional[PlantParams] = None):
+        self.params = params if params is not None else load_plant_params()
+        _validate(self.params)
+        self.spec = spec
+        self.am: AiauvModel = build_model(spec)
+        p = self.params
+        self.lh = link_hydro(self.am, p.quadrature_points, p.added_mass_scale, p.drag_scale)
+        self.options = p.options()
+        self.reference = ReferenceDynamics(self.am, self.lh, self.options)
+        self.nq, self.nv = self.am.model.nq, self.am.model.nv
+        self.nj = self.nv - 6
+        self.m = spec.n_thrusters
+        fmax = p.max_thrust if p.max_thrust > 0 else min(t.max_thrust for t in spec.thrusters)
+        self.max_thrust = float(fmax)
+        self.thrusters = ThrusterBank(self.m, p.dt, p.thruster_time_constant,
+                                      p.thruster_rate_limit, p.thruster_delay, self.max_thrust)
+        self.compiled = None
+        if p.compiled:
+            try:
+                from .dynamics import compiled_dynamics
+                tb = self.thrusters
+                self.compiled = compiled_dynamics(self.am, self.lh, self.options, p.dt,
+                                                  p.batch_steps, p.cache_dir or None,
+                                                  (tb.alpha, tb.max_step, tb.max_thrust))
+            except Exception as exc:   # no C compiler, CasADi failure: keep running, say so
+                warnings.warn(f'aiauv_sim.plant: compiled dynamics unavailable ({exc}); '
+                              f'using the numpy + Pinocchio path (about 1-2x real time)',
+                              RuntimeWarning, stacklevel=2)
+        self.reset(np.array([0.0, 0.0, -1.0]), np.array([0.0, 0.0, 0.0, 1.0]), np.zeros(self.nj))
+
+    # -- state --------------------------------------------------------------------------------
+    def reset(self, position, quat_xyzw, joint_angles, v=None, t: float = 0.0) -> None:
+        """Place the vehicle: base position [m] (world), attitude (x, y, z, w), joint angles [rad].
+
+        ``v`` is zeta (nv: ``[v_body, w_body, q_dot]``), default zero. The joint reference is
+        set to the joint angles (the servos hold the shape) and the thrusters to zero.
+        """
+        pos = _vector('position', position, 3)
+        quat = _vector('quat_xyzw', quat_xyzw, 4)
+        nrm = np.linalg.norm(quat)
+        if nrm < 1e-9:
+            raise ValueError('quat_xyzw: zero quaternion')
+        q = _vector('joint_angles', joint_angles, self.nj)
+        self._q = np.concatenate([pos, quat / nrm, q])
+        self._v = np.zeros(self.nv) if v is None else _vector('v', v, self.nv)
+        if not math.isfinite(t):
+            raise ValueError(f't: non-finite {t!r}')
+        self._t0 = float(t)
+        self._steps = 0
+        self._q_d = q.copy()
+        self._q_d_dot = np.zeros(self.nj)
+        self.thrusters.reset()
+
+    @property
+    def t(self) -> float:
+        """Simulated time [s] (start time + whole steps, no accumulated round-off)."""
+        return self._t0 + self._steps * self.params.dt
+
+    @property
+    def q_pin(self) -> np.ndarray:
+        """Pinocchio configuration ``[x y z qx qy qz qw q_1 ..]`` (copy)."""
+        return self._q.copy()
+
+    @property
+    def v(self) -> np.ndarray:
+        """Pinocchio velocity = zeta ``[v_body w_body q_dot]`` (copy)."""
+        return self._v.copy()
+
+    def joint_torque(self) -> np.ndarray:
+        """Servo torque [N m] at the current state and reference."""
+        return self.reference.joint_torque(self._q, self._v, self._q_d, self._q_d_dot)
+
+    def state(self) -> PlantState:
+        """The current state (copies)."""
+        q, v = self._q, self._v
+        return PlantState(t=self.t, position=q[0:3].copy(), quat_xyzw=q[3:7].copy(),
+                          v_body=v[0:3].copy(), w_body=v[3:6].copy(), q=q[7:].copy(),
+                          q_dot=v[6:].copy(), tau_joint=self.joint_torque(),
+                          thrust=self.thrusters.f.copy())
+
+    def submerged_fractions(self) -> np.ndarray:
+        """(n,) submerged volume fraction of each link (1 = fully under water)."""
+        R, p, _, _ = self.reference.link_states(self._q, self._v)
+        return submerged_fractions(self.lh, R, p, self.options.emergence)[1]
+
+    def energy(self) -> float:
+        """Mechanical energy [J] (kinetic with added mass + hydrostatic potential, submerged)."""
+        return self.reference.energy(self._q, self._v)
+
+    # -- integration --------------------------------------------------------------------------
+    def steps_for(self, duration: float) -> int:
+        """Number of integration steps in ``duration`` [s]; it must be a whole number of dt."""
+        if not isinstance(duration, (int, float)) or not math.isfinite(duration) or duration < 0:
+            raise ValueError(f'duration: expected a finite number >= 0, got {duration!r}')
+        n = int(round(duration / self.params.dt))
+        if abs(n * self.params.dt - duration) > 1e-9 * max(1.0, duration):
+            raise ValueError(f'duration: {duration} s is not a whole number of dt = '
+                             f'{self.params.dt} s steps')
+        return n
+
+    def advance(self, f_cmd: np.ndarray, q_d: np.ndarray, q_d_dot: Optional[np.ndarray],
+                duration: float) -> None:
+        """Hold the thruster command [N] and the joint reference for ``duration`` [s]; integrate.
+
+        Parameters
+        ----------
+        f_cmd : (m,) ndarray
+            Commanded thrust [N] (saturated by the thrusters, not rejected).
+        q_d, q_d_dot : (n-1,) ndarray
+            Joint reference [rad], [rad/s] (``q_d_dot`` None = zero).
+        duration : float
+            A whole number of integration steps [s] (normally the control period).
+
+        Raises
+        ------
+        ValueError
+            NaN/inf or wrong length of any input, or a duration that is not whole steps; the
+            state is left unchanged.
+        """
+        f = _vector('f_cmd', f_cmd, self.m)
+        qd = _vector('q_d', q_d, self.nj)
+        qdd = np.zeros(self.nj) if q_d_dot is None else _vector('q_d_dot', q_d_dot, self.nj)
+        n = self.steps_for(duration)
+        self._q_d, self._q_d_dot = qd, qdd
+        if n == 0:
+            return
+        tb = self.thrusters
+        if self.compiled is not None:
+            nq, nv, m = self.nq, self.nv, self.m
+            x = np.concatenate([self._q, self._v, tb.r, tb.f])
+            x = self.compiled.integrate(x, tb.delayed(f, n), qd, qdd)
+            if not math.isfinite(x.sum()):
+                raise FloatingPointError(f'plant: state became non-finite after t = '
+                                         f'{self.t:.3f} s')
+            self._q, self._v = x[:nq], x[nq:nq + nv]
+            tb.r, tb.f = x[nq + nv:nq + nv + m], x[nq + nv + m:]
+        else:
+            thrust = tb.sequence(f, n)
+            h = self.params.dt
+            q, v = self._q, self._v
+            for k in range(n):
+                q, v = self.reference.step(q, v, thrust[k], qd, qdd, h)
+            if not (np.isfinite(q).all() and np.isfinite(v).all()):
+                raise FloatingPointError(f'plant: state became non-finite after t = '
+                                         f'{self.t:.3f} s')
+            self._q, self._v = q, v
+        self._steps += n

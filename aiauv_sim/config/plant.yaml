@@ -1,0 +1,95 @@
+# Parameters of the hydrodynamic plant (aiauv_sim plant node and aiauv_sim.plant.load_plant_params,
+# one source of truth). ROS 2 parameter-file format; the node is named `plant`.
+# The vehicle itself (links, added mass, drag, thrusters) is in aiauv_description/config/eelume.yaml.
+plant:
+  ros__parameters:
+    # ---- node keys (read by plant_node.py; the core's loader checks their type and ignores them) ----
+    # 'lockstep' (the plant is the clock and waits for each tick's commands) or 'realtime' (wall timer).
+    mode: lockstep
+    # Control tick [s]: /clock, ground truth and joint states are published once per tick; 100 Hz as
+    # the paper's controller (a whole number of integration steps dt).
+    control_period: 0.01
+    # Vehicle file; '' = the paper's Eelume (aiauv_description/config/eelume.yaml).
+    vehicle_file: ''
+    # Initial base position in world [m] (x along the tank, z up, water z < 0); deep enough that the
+    # straight 3.4 m vehicle stays under water, and 1 m as the paper's shallowest setpoint.
+    initial_position: [0.0, 0.0, -1.0]
+    # Initial base roll, pitch, yaw [rad] (R = Rz Ry Rx).
+    initial_rpy: [0.0, 0.0, 0.0]
+    # Initial joint angles [rad]; [] = from the scenario, or zeros (straight I-shape).
+    initial_joint_angles: []
+    # Real time only [s]: a thruster command older than this is stale and the plant falls back to zero
+    # thrust (10 control periods: a dead controller, not a late packet).
+    command_timeout: 0.1
+    # Lockstep only [s, wall clock]: waiting longer than this for a tick's command ends the run with an
+    # error naming the missing topic (generous: a loaded 2-core machine may stall for seconds).
+    lockstep_timeout: 30.0
+    # [s, wall clock] after every ready topic has matched, wait this long before tick 0 (DDS discovery
+    # of the reverse direction settles).
+    ready_settle: 1.0
+    # Topics (relative to the namespace) whose publishers/subscribers must have matched before tick 0;
+    # the lockstep inputs of the plant and its outputs.
+    ready_topics: [thrusters/command, joint_reference, ground_truth/odom, joint_states, thrusters/state]
+
+    # ---- integration ----
+    # Fixed RK4 step [s]: the paper's 0.002 s (Sec. V-C). The stiffest mode (joint servo on the head,
+    # ~56 rad/s) gives omega*dt = 0.11, far inside RK4's stability region.
+    dt: 0.002
+    # true: CasADi right-hand side JIT-compiled with the machine's C compiler (>100x real time);
+    # false (or no compiler): numpy + Pinocchio (about 1-2x). Both give the same numbers to ~1e-10.
+    compiled: true
+    # Steps integrated per compiled call; 5 = one 0.01 s control period (control_period / dt).
+    batch_steps: 5
+    # Directory of the compiled code cache; '' = $AIAUV_CACHE (set by scripts/bootstrap.sh) or ~/.cache/aiauv.
+    cache_dir: ''
+
+    # ---- thrusters (command -> delay -> rate limit -> first-order lag -> saturation) ----
+    # First-order lag [s]: small ROV thrusters reach 63 % of a thrust step in 0.1-0.2 s; 0.1 s, the
+    # fast end, because Eelume's thrusters are small (50 N) and the paper's simulation assumed ideal ones.
+    thruster_time_constant: 0.1
+    # Rate limit [N/s]: a motor controller's ramp; 1000 N/s reverses -50 -> +50 N in 0.1 s, the same
+    # time scale as the lag, so it only bites on chattering commands. .inf = off.
+    thruster_rate_limit: 1000.0
+    # Transport delay [s], rounded to whole steps: the paper's lab chain (Simulink -> UDP -> LabVIEW ->
+    # optical fibre -> robot, Sec. VI) and its remark that "delays in the thrusters" caused
+    # oscillations; two 100 Hz frames (0.02 s) of latency.
+    thruster_delay: 0.02
+    # Saturation [N]; 0 = the vehicle file's max_thrust (50 N, the Eelume thrusters, Sec. V-D).
+    max_thrust: 0.0
+
+    # ---- joints: Eelume's internal position servos (Sec. V-A, VI-A); the controller gives only q_d ----
+    # Stiffness [N m/rad]: a geared joint module; 500 N m/rad keeps the shape under 50 N thrusts (a soft
+    # 50 N m/rad servo let thrust bend the shape and change T(q)).
+    joint_kp: 500.0
+    # Damping [N m s/rad]. Damping ratio zeta = Kd / (2 sqrt(Kp I)) with I the joint's effective
+    # inertia (base free, other joints held, added mass included): I = 0.6 kg m^2 (head joint, straight
+    # shape) -> zeta = 1.4, I = 2 kg m^2 (typical) -> 0.79, I = 13 kg m^2 (mid-body yaw joint in the
+    # C-shape) -> 0.31; natural frequencies 6-56 rad/s.
+    joint_kd: 50.0
+    # Torque limit [N m]: twice the moment of one 50 N thruster at 1 m lever, so thrust cannot bend the
+    # shape, while a 45 deg step still saturates (the servo then slews at its limit).
+    joint_torque_limit: 100.0
+
+    # ---- environment and "true" plant ----
+    # Constant ocean current in world [m/s] (enters the drag only); the basin is still water.
+    current_world: [0.0, 0.0, 0.0]
+    # Factor on the vehicle file's added mass for the simulated ("true") plant; 1.0 = the controller's
+    # nominal model. A scenario changes it to show robustness to model error.
+    added_mass_scale: 1.0
+    # Factor on the vehicle file's linear and quadratic drag for the "true" plant (1.0 = nominal).
+    drag_scale: 1.0
+    # Gauss-Legendre slices per link for buoyancy near the surface; 4 resolves the pitch moment of a
+    # half-emerged 0.8 m link to about 1 %.
+    quadrature_points: 4
+
+    # ---- physics switches (true for every simulation; the tests switch terms off) ----
+    # Linear + quadratic drag.
+    enable_drag: true
+    # Gravity and buoyancy.
+    enable_hydrostatics: true
+    # Buoyancy, added mass and drag reduced for the part of a link above the surface z = 0.
+    enable_emergence: true
+    # Added mass (and its Coriolis term) in the link inertias.
+    enable_added_mass: true
+    # Joint servos; false = free joints (zero joint torque), for the energy test.
+    enable_joint_servos: true
