@@ -228,8 +228,6 @@ class ClosedLoop:
             t_arr[k] = t
             rows['position'][k], rows['quat'][k] = s.position, s.quat_xyzw
             rows['q'][k], rows['thrust'][k] = s.q, s.thrust
-            if k == n_ticks:
-                break   # the plant publishes its last tick and the run is over
             mocap = self._mocap(gt)
             rec(_topic('mocap'), mocap, t)
             est, hosmo = self._estimate(gt, mocap, js, self._prev_wrench)
@@ -259,6 +257,8 @@ class ClosedLoop:
             rows['q_d'][k] = jpts[0][0]
             # the plant keeps the last good q_d (it is always good here)
             self.q_d, self.q_d_dot = jpts[0][0], jpts[0][1]
+            if k == n_ticks:
+                break   # the last tick is computed by every node, but not integrated
             self.plant.advance(f, self.q_d, self.q_d_dot, self.dt)
             if progress is not None and t + self.dt >= next_progress - 1e-9:
                 next_progress += 10.0

@@ -70,7 +70,7 @@ def broadcast_gain(value: ArrayLike, n: int, name: str) -> np.ndarray:
         a = np.full(n, float(a[0]))
     if a.size != n:
         raise ValueError(f"gain '{name}': expected 1 or {n} values, got {a.size}")
-    if not np.all(np.isfinite(a)) or np.any(a < 0.0):
+    if not np.isfinite(a).all() or np.any(a < 0.0):
         raise ValueError(f"gain '{name}': values must be finite and >= 0, got {a.tolist()}")
     return a
 
@@ -159,7 +159,7 @@ class Gsta:
         sigma = np.asarray(sigma, dtype=float).reshape(-1)
         if sigma.size != self.n:
             raise ValueError(f"GSTA: sigma has {sigma.size} values, expected {self.n}")
-        if not np.all(np.isfinite(sigma)):
+        if not np.isfinite(sigma).all():
             raise ValueError("GSTA: sigma is not finite")
         u = self.output(sigma)
         dz = self.dt * self.z_dot(sigma)
@@ -174,6 +174,6 @@ def broadcast_gain_any(value: ArrayLike, n: int) -> np.ndarray:
     a = np.atleast_1d(np.asarray(value, dtype=float)).reshape(-1)
     if a.size == 1:
         a = np.full(n, float(a[0]))
-    if a.size != n or not np.all(np.isfinite(a)):
+    if a.size != n or not np.isfinite(a).all():
         raise ValueError(f"expected 1 or {n} finite values, got {a.tolist()}")
     return a

@@ -123,7 +123,7 @@ def _vec(a, n: int, what: str) -> np.ndarray:
     a = np.asarray(a, dtype=float).reshape(-1)
     if a.size != n:
         raise ValueError(f'{what}: expected {n} values, got {a.size}')
-    if not np.all(np.isfinite(a)):
+    if not np.isfinite(a).all():
         raise ValueError(f'{what}: NaN or inf')
     return a
 
@@ -133,7 +133,7 @@ def _gate(a: np.ndarray, threshold: float) -> Optional[np.ndarray]:
     if a is None:
         return None
     e = np.where(np.abs(a) > threshold, a, 0.0)
-    return e if np.any(e != 0.0) else None
+    return e if (e != 0.0).any() else None
 
 
 # --------------------------------------------------------------------------------------------
@@ -269,7 +269,7 @@ class GstaLaw:
             shortfall[0:3] = R @ e[0:3]
             shortfall[3:6] = 0.5 * G @ e[3:6]
             freeze = windup_mask(shortfall, self.gsta.z_dot(sigma), 0.0)
-            if np.any(freeze):
+            if freeze.any():
                 flags.append('antiwindup')
         z = self.gsta.z.copy()
         u = self.gsta.step(sigma, freeze)                      # Eq. (20)
@@ -418,7 +418,7 @@ class GstaHosmoLaw:
             shortfall = np.zeros(self.nv)                      # d(sigma_dot_b)/d tau_b = J_b S^{-1}
             shortfall[0:6] = Jb @ np.linalg.solve(S, e)
             freeze = windup_mask(shortfall, self.gsta.z_dot(sigma), 0.0)
-            if np.any(freeze):
+            if freeze.any():
                 flags.append('antiwindup')
         z = self.gsta.z.copy()
         u = self.gsta.step(sigma, freeze)                      # Eq. (20)
@@ -506,7 +506,7 @@ def _coerce(key: str, value: Any, kind: type, where: str):
         if not vals or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in vals):
             raise ValueError(f"{where}.{key}: expected a list of numbers, got {value!r}")
         arr = np.asarray(vals, dtype=float)
-        if not np.all(np.isfinite(arr)) or np.any(arr < 0):
+        if not np.isfinite(arr).all() or np.any(arr < 0):
             raise ValueError(f"{where}.{key}: values must be finite and >= 0, got {value!r}")
         return [float(v) for v in arr]
     raise AssertionError(kind)
@@ -683,7 +683,7 @@ class Controller:
             self._t_first = t
         if alloc_error is not None:
             alloc_error = np.asarray(alloc_error, dtype=float).reshape(-1)
-            if alloc_error.size != 6 or not np.all(np.isfinite(alloc_error)):
+            if alloc_error.size != 6 or not np.isfinite(alloc_error).all():
                 alloc_error = None
         problems = self._check(t, estimate, reference, joint_reference, joints, hosmo)
         out: Optional[ControlOutput] = None
@@ -691,7 +691,7 @@ class Controller:
             state = hosmo if self.needs_hosmo else estimate
             z_before = self.law.gsta.z.copy()
             out = self.law.compute(t, state, reference, joint_reference, joints, alloc_error)
-            if not all(np.all(np.isfinite(a)) for a in (out.tau_base, out.sigma, out.u_gsta)):
+            if not all(np.isfinite(a).all() for a in (out.tau_base, out.sigma, out.u_gsta)):
                 self.law.gsta.z = z_before                     # a non-finite tick changes nothing
                 problems = ['non_finite: the law produced NaN/inf']
                 out = None

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import datetime
+import json
 import os
 import re
 import shutil
@@ -30,6 +31,8 @@ from .processes import DomainLease, ProcessGroup, node_command
 from .scenario import ScenarioError, Scenario, load_scenario, scenario_for
 
 NAMESPACE = '/aiauv'
+#: = aiauv_description.ros_node.READY_ENV (not imported: the launcher runs without rclpy)
+READY_ENV = 'AIAUV_READY'
 
 #: estimator name -> (module, node name)
 ESTIMATORS = {
@@ -105,14 +108,46 @@ def pipeline_nodes(sc: Scenario) -> List[str]:
     return ['recorder', est, 'allocator', 'gsta_controller', 'trajectory', 'mocap', 'plant']
 
 
+def _subscribers(sc: Scenario) -> Dict[str, List[str]]:
+    """Contract topic (relative; /clock absolute) -> the nodes of this run subscribing to it."""
+    est = ESTIMATORS[sc.estimator][1]
+    measured = sc.estimator != 'ground_truth'
+    sub = {
+        # every node on simulated time subscribes to /clock
+        '/clock': ['trajectory', 'recorder', 'mocap', est, 'gsta_controller', 'allocator'],
+        'ground_truth/odom': ['mocap', 'recorder'] + ([] if measured else [est]),
+        'joint_states': ['gsta_controller', 'allocator', 'recorder'] + ([est] if measured else []),
+        'thrusters/state': ['recorder'],
+        'mocap/pose': ['recorder'] + ([est] if measured else []),
+        'estimate/odom': ['gsta_controller', 'recorder'],
+        'reference': ['gsta_controller', 'recorder'],
+        'joint_reference': ['plant', 'gsta_controller', 'recorder'],
+        'control/wrench': ['allocator', 'recorder'] + (['hosmo'] if est == 'hosmo' else []),
+        'control/sliding_surface': ['recorder'],
+        'thrusters/command': ['plant', 'recorder'],
+        'allocation/error': ['gsta_controller', 'recorder'],
+    }
+    if est == 'hosmo':
+        sub['estimate/hosmo'] = ['gsta_controller', 'recorder']
+    return sub
+
+
 def ready_topics(sc: Scenario) -> List[str]:
-    """Topics the plant's ready barrier waits for (each needs a publisher and a subscriber)."""
-    t = ['/clock', 'ground_truth/odom', 'joint_states', 'thrusters/state', 'mocap/pose',
-         'estimate/odom', 'reference', 'joint_reference', 'control/wrench',
-         'control/sliding_surface', 'thrusters/command', 'allocation/error']
-    if sc.estimator == 'hosmo':
-        t.append('estimate/hosmo')
-    return t
+    """Topics the plant's ready barrier waits for in the graph, as ``topic:N`` (N subscribers,
+    the recorder counted)."""
+    return [f'{t}:{len(s)}' for t, s in _subscribers(sc).items()]
+
+
+def ready_handshake(sc: Scenario) -> Dict[str, Any]:
+    """The lockstep start-up handshake (aiauv_description.ros_node.READY_ENV): every node
+    reports once each of its publishers has matched all of its subscribers and each of its
+    subscriptions its publisher, and the plant sends tick 0 only when all have."""
+    def absolute(t: str) -> str:
+        return t if t.startswith('/') else f'{NAMESPACE}/{t}'
+    sub = _subscribers(sc)
+    return {'subscribers': {absolute(t): len(s) for t, s in sub.items()},
+            'publishers': {absolute(t): 1 for t in sub},
+            'nodes': [f'{NAMESPACE}/{n}' for n in pipeline_nodes(sc) if n != 'plant']}
 
 
 def node_parameters(sc: Scenario, node: str, mode: str, out: Path,
@@ -203,6 +238,8 @@ class Pipeline:
             env = dict(os.environ, ROS_DOMAIN_ID=str(lease.domain_id),
                        ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1')
             env.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
+            if self.mode == 'lockstep':
+                env[READY_ENV] = json.dumps(ready_handshake(sc))
             self.group = group = ProcessGroup(env, out / 'logs')
             self._print(f'pipeline: {sc.name} ({sc.shape}, law {sc.law}, estimator '
                         f'{sc.estimator}), {sc.duration:g} s {self.mode}, seed {sc.seed}, '

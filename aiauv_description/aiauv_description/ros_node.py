@@ -79,6 +79,29 @@ def sec_to_stamp(t: float, msg_time_cls=None):
     return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
+#: Environment variable with the lockstep ready handshake of a pipeline run (set by the
+#: launcher, JSON): ``{"subscribers": {topic: N}, "publishers": {topic: N}, "nodes": [fqn]}``.
+#: Every node's :class:`Diagnostics` then reports on /diagnostics, until its first tick,
+#: whether each of its publishers has matched N subscribers and each subscription N
+#: publishers (both sides of every pair must match before a VOLATILE first message can be
+#: trusted to arrive); the plant starts tick 0 once every node in ``nodes`` reports ready.
+READY_ENV = 'AIAUV_READY'
+
+
+def ready_spec() -> Optional[dict]:
+    """The parsed :data:`READY_ENV` handshake, or None outside a pipeline run."""
+    import json
+    import os
+    text = os.environ.get(READY_ENV)
+    if not text:
+        return None
+    try:
+        spec = json.loads(text)
+    except ValueError as exc:
+        raise ParameterError(f'environment {READY_ENV}: not JSON: {exc}') from exc
+    return spec if isinstance(spec, dict) else None
+
+
 class Diagnostics:
     """Counters of one node, published on ``/diagnostics`` once per second of (sim) time.
 
@@ -95,6 +118,41 @@ class Diagnostics:
             qos or QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
         self._next = 0.0
         self._hardware_id = hardware_id
+        # Ready report (lockstep start-up; see ready_spec): until the first tick, say every
+        # 0.25 s of wall time whether every endpoint of this node has matched its peers.
+        self._ready_timer = None
+        self._ready_spec = ready_spec()
+        if self._ready_spec is not None:
+            from rclpy.clock import Clock, ClockType
+            self._ready_timer = node.create_timer(
+                0.25, self._report_ready, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def unmatched(self) -> list:
+        """Endpoints of this node that have not yet matched the peers the run expects."""
+        spec = self._ready_spec or {}
+        need_subs = spec.get('subscribers', {})
+        need_pubs = spec.get('publishers', {})
+        missing = []
+        for pub in self._node.publishers:
+            n = need_subs.get(pub.topic_name, 0)
+            if n and pub.get_subscription_count() < n:
+                missing.append(f'{pub.topic_name} ({pub.get_subscription_count()}/{n} subscribers)')
+        for sub in self._node.subscriptions:
+            n = need_pubs.get(sub.topic_name, 0)
+            if n and sub.get_publisher_count() < n:
+                missing.append(f'{sub.topic_name} ({sub.get_publisher_count()}/{n} publishers)')
+        return missing
+
+    def _report_ready(self) -> None:
+        missing = self.unmatched()
+        status = DiagnosticStatus(level=DiagnosticStatus.OK, name=self._node.get_fully_qualified_name(),
+                                  message='ready' if not missing else 'waiting',
+                                  hardware_id=self._hardware_id,
+                                  values=[KeyValue(key='ready', value='false' if missing else 'true'),
+                                          KeyValue(key='unmatched', value='; '.join(missing))])
+        msg = DiagnosticArray()
+        msg.status = [status]
+        self._pub.publish(msg)
 
     def count(self, key: str, n: int = 1) -> int:
         self.counters[key] = self.counters.get(key, 0) + n
@@ -102,6 +160,9 @@ class Diagnostics:
 
     def tick(self, t: float, force: bool = False) -> None:
         """Publish the counters if ``t`` [s] reached the next whole second (or ``force``)."""
+        if self._ready_timer is not None:          # the run has started: no more ready reports
+            self._node.destroy_timer(self._ready_timer)
+            self._ready_timer = None
         if not force and t + 1e-9 < self._next:
             return
         self._next = math.floor(t + 1e-9) + 1.0

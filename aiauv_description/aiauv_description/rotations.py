@@ -35,8 +35,14 @@ def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Hamilton product ``a ⊗ b`` (x, y, z, w); ``R(a ⊗ b) = R(a) R(b)``."""
     av, aw = np.asarray(a[:3]), a[3]
     bv, bw = np.asarray(b[:3]), b[3]
-    v = aw * bv + bw * av + np.cross(av, bv)
-    return np.array([v[0], v[1], v[2], aw * bw - av @ bv])
+    a0, a1, a2 = av.tolist()
+    b0, b1, b2 = bv.tolist()
+    # aw bv + bw av + av x bv, in plain floats (np.cross costs ~10 us on 3-vectors); same
+    # operations in the same order as the numpy expression, so bit-identical to it
+    return np.array([aw * b0 + bw * a0 + (a1 * b2 - a2 * b1),
+                     aw * b1 + bw * a1 + (a2 * b0 - a0 * b2),
+                     aw * b2 + bw * a2 + (a0 * b1 - a1 * b0),
+                     aw * bw - av @ bv])
 
 
 def quat_to_rot(p: np.ndarray) -> np.ndarray:

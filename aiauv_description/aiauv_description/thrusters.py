@@ -14,6 +14,23 @@ import pinocchio as pin
 from .model import AiauvModel
 
 
+def _layout(am: AiauvModel):
+    """Per-model constants of :func:`thruster_configuration`, computed once and kept on ``am``.
+
+    Each thruster frame is rigidly attached to a joint (link) frame: ``oMf = oMi * iMf``. Only
+    the x axis (thrust direction) and the origin of ``iMf`` are needed.
+    """
+    lay = am.__dict__.get('_thruster_layout')
+    if lay is None:
+        frames = [am.model.frames[fid] for fid in am.thruster_frame_ids]
+        parents = sorted({f.parentJoint for f in frames})
+        lay = (parents,
+               [(parents.index(f.parentJoint), tuple(float(x) for x in f.placement.rotation[:, 0]),
+                 tuple(float(x) for x in f.placement.translation)) for f in frames])
+        am.__dict__['_thruster_layout'] = lay
+    return lay
+
+
 def thruster_configuration(am: AiauvModel, joint_angles: np.ndarray,
                            data: Optional[pin.Data] = None) -> np.ndarray:
     """``T(q)`` (6 x m) of Eq. (2) at the joint angles ``q`` [rad].
@@ -30,16 +47,32 @@ def thruster_configuration(am: AiauvModel, joint_angles: np.ndarray,
     -------
     (6, m) ndarray
         Rows ``[Fx, Fy, Fz, Mx, My, Mz]`` in ``base_link`` [N, N m] per newton of thrust.
+
+    Notes
+    -----
+    Called once per control tick (allocation), so it avoids numpy on 3-vectors: joint
+    placements from ``forwardKinematics`` only, then ``oMf = oMi * iMf`` and ``r x d`` in plain
+    floats, in the same operation order as Pinocchio's SE3 product and ``numpy.cross`` (the
+    result is bit-identical to ``framesForwardKinematics`` + ``numpy.cross``).
     """
     data = data or am.model.createData()
+    parents, thrusters = _layout(am)
     q = am.neutral(joint_angles, position=(0.0, 0.0, 0.0))   # base frame = world frame
-    pin.framesForwardKinematics(am.model, data, q)
-    T = np.empty((6, len(am.thruster_frame_ids)))
-    for j, fid in enumerate(am.thruster_frame_ids):
-        oMf = data.oMf[fid]
-        d = oMf.rotation[:, 0]
-        T[0:3, j] = d
-        T[3:6, j] = np.cross(oMf.translation, d)
+    pin.forwardKinematics(am.model, data, q)
+    H = [data.oMi[j].homogeneous.tolist() for j in parents]  # 4x4 [R t; 0 1] per parent link
+    cols = []
+    for i, (a0, a1, a2), (b0, b1, b2) in thrusters:
+        r0, r1, r2 = H[i][0], H[i][1], H[i][2]
+        d0 = r0[0] * a0 + r0[1] * a1 + r0[2] * a2           # d = R a (thrust direction)
+        d1 = r1[0] * a0 + r1[1] * a1 + r1[2] * a2
+        d2 = r2[0] * a0 + r2[1] * a1 + r2[2] * a2
+        p0 = r0[0] * b0 + r0[1] * b1 + r0[2] * b2 + r0[3]   # r = R b + t (position)
+        p1 = r1[0] * b0 + r1[1] * b1 + r1[2] * b2 + r1[3]
+        p2 = r2[0] * b0 + r2[1] * b1 + r2[2] * b2 + r2[3]
+        cols.append((d0, d1, d2, p1 * d2 - p2 * d1, p2 * d0 - p0 * d2, p0 * d1 - p1 * d0))
+    T = np.empty((6, len(cols)))                            # C order, as before
+    if cols:
+        T[:, :] = np.array(cols).T
     return T
 
 

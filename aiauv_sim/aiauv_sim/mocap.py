@@ -100,7 +100,7 @@ class MocapParams:
                              f"got {self.outlier_max}")
         for name in ('volume_min', 'volume_max'):
             v = np.asarray(getattr(self, name), dtype=float)
-            if v.shape != (3,) or not np.all(np.isfinite(v)):
+            if v.shape != (3,) or not np.isfinite(v).all():
                 raise ValueError(f"mocap parameter '{name}': expected 3 finite numbers, got "
                                  f"{getattr(self, name)}")
             setattr(self, name, v)
@@ -238,7 +238,7 @@ class Mocap:
         p = self.params
         if position[2] > p.surface_z:
             return False
-        if p.volume_enabled and (np.any(position < p.volume_min) or np.any(position > p.volume_max)):
+        if p.volume_enabled and ((position < p.volume_min).any() or (position > p.volume_max).any()):
             return False
         return True
 
@@ -291,7 +291,7 @@ class Mocap:
         if position.shape != (3,) or quat.shape != (4,):
             raise ValueError(f'mocap: expected position (3,) and quat (4,), got '
                              f'{position.shape} and {quat.shape}')
-        if not (math.isfinite(t_k) and np.all(np.isfinite(position)) and np.all(np.isfinite(quat))):
+        if not (math.isfinite(t_k) and np.isfinite(position).all() and np.isfinite(quat).all()):
             raise ValueError('mocap: NaN or inf in the ground truth')
         k = int(round(t_k / p.control_period))
         if self._k_last is not None and k <= self._k_last:

@@ -48,9 +48,10 @@ from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.expand_topic_name import expand_topic_name
 from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from aiauv_description import messages as M
-from aiauv_description.ros_node import (MODES, Diagnostics, ParameterError, TickSync,
+from aiauv_description.ros_node import (MODES, Diagnostics, ready_spec, ParameterError, TickSync,
                                         check_no_unknown_parameters, contract_qos,
                                         declare_from_file, run)
 from aiauv_description.rotations import euler_to_quat
@@ -172,6 +173,15 @@ class PlantNode(Node):
         self.diag = Diagnostics(self, ('published', 'rejected', 'rejected_command',
                                        'rejected_joint_reference', 'stale', 'stamp_mismatch',
                                        'overrun'))
+        # Lockstep ready handshake of a pipeline run (ros_node.READY_ENV): tick 0 waits until
+        # every node of the run reports that all of its endpoints have matched their peers.
+        self._ready_spec = ready_spec()
+        self._ready_nodes: Dict[str, bool] = {}
+        if self._ready_spec is not None:
+            self._ready_nodes = {n: False for n in self._ready_spec.get('nodes', [])}
+            self._ready_sub = self.create_subscription(
+                M.DIAGNOSTICS_TOPIC[1], M.DIAGNOSTICS_TOPIC[0], self._on_ready_report,
+                QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
         clock_topic, clock_type = M.CLOCK_TOPIC
         self.pubs = {
             'clock': self.create_publisher(clock_type, clock_topic, qos),
@@ -190,7 +200,15 @@ class PlantNode(Node):
                 M.TOPICS['joint_reference'][1], M.TOPICS['joint_reference'][0],
                 lambda m: self._on_input('joint_reference', m), qos),
         }
-        self._ready_topics = [self._expand(t) for t in (ready or DEFAULT_READY_TOPICS)]
+        # entries 'topic' or 'topic:N' (N = subscribers the barrier waits for, default 1:
+        # the launcher names the recorder among them, so no first message escapes it)
+        self._ready_topics = []
+        for entry in (ready or DEFAULT_READY_TOPICS):
+            name, _, n = entry.partition(':')
+            if n and not n.isdigit():
+                raise ParameterError(f"parameter 'ready_topics': {entry!r}: expected "
+                                     "'topic' or 'topic:N' with N subscribers")
+            self._ready_topics.append((self._expand(name), int(n) if n else 1))
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._last_warn: Dict[str, float] = {}
         self._latest: Dict[str, Any] = {}       # real time: newest good input and its wall time
@@ -260,7 +278,7 @@ class PlantNode(Node):
         self.diag.tick(t)
         self._waiting_since = time.monotonic()
         self._progress(t)
-        if self.n_ticks and self.k >= self.n_ticks:
+        if self.n_ticks and self.k >= self.n_ticks and self.mode == 'realtime':
             self._finish(t)
 
     def _progress(self, t: float) -> None:
@@ -312,13 +330,22 @@ class PlantNode(Node):
         self._timer = self.create_timer(min(1.0, self.lockstep_timeout / 4.0), self._watchdog,
                                         clock=self._steady)
 
+    def _on_ready_report(self, msg) -> None:
+        for st in msg.status:
+            if st.name in self._ready_nodes:
+                vals = {kv.key: kv.value for kv in st.values}
+                if 'ready' in vals:
+                    self._ready_nodes[st.name] = vals['ready'] == 'true'
+
     def _unmatched(self) -> List[str]:
         """Ready-barrier topics that still lack a publisher, a subscriber or a match."""
-        missing = []
+        missing = [f'node {n}' for n, ok in self._ready_nodes.items() if not ok]
+        if self._ready_spec is not None:
+            missing += self.diag.unmatched()
         own_pubs = {p.topic_name: p for p in self.pubs.values()}
         own_subs = {s.topic_name: s for s in self.subs.values()}
-        for topic in self._ready_topics:
-            if self.count_publishers(topic) < 1 or self.count_subscribers(topic) < 1:
+        for topic, n_subs in self._ready_topics:
+            if self.count_publishers(topic) < 1 or self.count_subscribers(topic) < n_subs:
                 missing.append(topic)
             elif topic in own_pubs and own_pubs[topic].get_subscription_count() < 1:
                 missing.append(topic)
@@ -336,6 +363,10 @@ class PlantNode(Node):
 
     def _on_tick(self, batch: Dict[str, Any]) -> None:
         t = self.k * self.control_period
+        if self.n_ticks and self.k >= self.n_ticks:
+            # Lockstep: the run ends once the last tick's command is in, so every node has
+            # computed (and the recorder has seen) the whole last tick, as in the one-process run.
+            self._finish(t)
         f = self._use_input('command', batch['command'], t)
         ref = self._use_input('joint_reference', batch['joint_reference'], t)
         if ref is not None:

@@ -1,0 +1,91 @@
+"""The ROS pipeline in lockstep gives the same result as the one-process run (to 1e-9).
+
+Each case runs ``scripts/run_pipeline.sh`` (seven real node processes, the recorder among them)
+and ``scripts/simulate.sh`` on the same scenario and seed for a few seconds of simulated time,
+then compares the two recordings message by message on every contract topic both write: same
+count per topic, same log times (the tick), and every number equal to 1e-9.
+"""
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from aiauv_description.recording import read_topics
+
+ROOT = Path(__file__).resolve().parents[1]
+
+# (law, estimator, seconds). HOSMO and EKF exercise the mocap (noise, latency, no-data ticks)
+# and the previous-tick inputs (wrench to the HOSMO, allocation error to the controller).
+CASES = [('gsta', 'ground_truth', 3.0), ('gsta', 'ekf', 2.0), ('gsta_hosmo', 'hosmo', 2.0)]
+
+TOPICS = ['ground_truth/odom', 'joint_states', 'thrusters/state', 'mocap/pose',
+          'estimate/odom', 'estimate/hosmo', 'reference', 'joint_reference', 'control/wrench',
+          'control/sliding_surface', 'thrusters/command', 'allocation/error']
+
+
+def _numbers(obj, out: list) -> list:
+    """Every number of a decoded message, in field order (strings compared separately)."""
+    if isinstance(obj, (bool, int, float)):
+        out.append(float(obj))
+    elif isinstance(obj, str):
+        out.append(obj)
+    elif isinstance(obj, (list, tuple)):
+        for x in obj:
+            _numbers(x, out)
+    elif hasattr(obj, '__slots__') or hasattr(obj, '__dict__'):
+        names = getattr(obj, '__slots__', None) or sorted(vars(obj))
+        for n in names:
+            _numbers(getattr(obj, n), out)
+    else:
+        try:
+            for x in obj:
+                _numbers(x, out)
+        except TypeError:
+            out.append(repr(obj))
+    return out
+
+
+def _run(script: str, args: list, out: Path) -> None:
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    r = subprocess.run(['bash', str(ROOT / 'scripts' / script), *args, '--out', str(out)],
+                       cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, f'{script} failed:\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}'
+
+
+@pytest.mark.parametrize('law, estimator, duration', CASES)
+def test_pipeline_equals_one_process(tmp_path, law, estimator, duration):
+    args = ['--law', law, '--estimator', estimator, '--duration', str(duration), '--seed', '7']
+    _run('run_pipeline.sh', args, tmp_path / 'pipeline')
+    _run('simulate.sh', args, tmp_path / 'simulate')
+    topics = [f'/aiauv/{t}' for t in TOPICS] + ['/clock']
+    a = read_topics(tmp_path / 'pipeline' / 'run.mcap', topics)
+    b = read_topics(tmp_path / 'simulate' / 'run.mcap', topics)
+    n_ticks = int(round(duration / 0.01))
+    assert len(a['/aiauv/ground_truth/odom']) == n_ticks + 1
+    compared = 0
+    for topic in topics:
+        ra, rb = a.get(topic, []), b.get(topic, [])
+        if estimator != 'hosmo' and topic.endswith('estimate/hosmo'):
+            assert not ra and not rb
+            continue
+        assert len(ra) == len(rb) > 0, f'{topic}: {len(ra)} vs {len(rb)} messages'
+        for k, (ma, mb) in enumerate(zip(ra, rb)):
+            assert ma.log_time_ns == mb.log_time_ns, f'{topic}[{k}]: log time'
+            na, nb = _numbers(ma.msg, []), _numbers(mb.msg, [])
+            assert len(na) == len(nb), f'{topic}[{k}]: layout differs'
+            for x, y in zip(na, nb):
+                if isinstance(x, str) or isinstance(y, str):
+                    assert x == y, f'{topic}[{k}]: {x!r} != {y!r}'
+                else:
+                    assert math.isclose(x, y, rel_tol=1e-9, abs_tol=1e-9), \
+                        f'{topic}[{k}]: {x!r} != {y!r}'
+            compared += 1
+    # The run did something: the reference moves the vehicle's thrusters.
+    f = np.array([m.msg.effort for m in a['/aiauv/thrusters/command']])
+    assert np.abs(f).max() > 0.0
+    assert compared > 10 * n_ticks
