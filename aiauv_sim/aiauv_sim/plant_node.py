@@ -10,11 +10,15 @@ control_period)``, so the one-process run gives the same numbers.
 
 Lockstep handshake (default, parameter ``mode``):
 
-1. Ready barrier: tick 0 is sent only when every topic of ``ready_topics`` has at least one
-   publisher and one subscriber in the graph and the plant's own endpoints on those topics are
-   matched (``get_subscription_count()`` / ``get_publisher_count()``), then ``ready_settle`` s
-   (wall) more for the remaining discovery. Empty ``ready_topics`` = the plant's own topics
-   but ``thrusters/state`` (only the recorder reads it: list it when a recorder runs).
+1. Ready barrier: tick 0 is sent only when every topic of ``ready_topics`` (``topic`` or
+   ``topic:N``) has a publisher and N subscribers in the graph, the plant's own endpoints on
+   them are matched (``get_subscription_count()`` / ``get_publisher_count()``), and - in a
+   pipeline run, whose launcher sets the ``AIAUV_READY`` handshake (ros_node.READY_ENV) -
+   every other node of the run has reported on ``/diagnostics`` that each of ITS publishers
+   has matched all of its subscribers and each subscription its publisher (the graph can
+   show an endpoint seconds before DDS has matched it, and a VOLATILE first message sent
+   before the match is lost); then ``ready_settle`` s (wall) more. Empty ``ready_topics`` =
+   the plant's own topics but ``thrusters/state``.
 2. After publishing tick k the plant waits for the k-th ``thrusters/command`` AND the k-th
    ``joint_reference`` (TickSync: the n-th message on a topic belongs to tick n, whatever its
    stamp; a differing stamp is only counted as ``stamp_mismatch``), integrates to t_k+1 and
@@ -25,8 +29,10 @@ Lockstep handshake (default, parameter ``mode``):
    way and the servos keep the last good q_d (the initial joint angles before the first).
 4. Watchdog (wall clock): no complete input for ``lockstep_timeout`` s -> exit code 1 with an
    error naming the missing topic(s).
-5. ``duration`` > 0: after publishing the tick at t = duration the plant waits (up to 5 s) for
-   its subscribers to acknowledge and exits with code 0.
+5. ``duration`` > 0: after publishing the tick at t = duration the plant waits for that
+   tick's command too (so every node has computed the whole last tick, as in the one-process
+   run), does not integrate it, waits (up to 5 s) for its subscribers to acknowledge and
+   exits with code 0. In real time it exits right after publishing that tick.
 
 Real time: a wall (steady) timer at ``control_period``; the newest command is used, and one
 older than ``command_timeout`` s of wall time (or none yet) gives zero thrust (counted as
