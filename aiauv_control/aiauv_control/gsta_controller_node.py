@@ -51,6 +51,7 @@ DESCRIPTIONS = {
     'attitude_eta_min': 'law A: error-quaternion scalar part below which T^-1 -> T^T',
     'euler_cos_min': 'law B: |cos theta| below which J(eta2) counts as singular',
     'use_joint_torque': 'law B: use joint_states.effort as the joint torques',
+    'joint_model': "law B: 'rigid' (joints held by their servos) or 'torque' (Schur complement)",
     'lockstep_timeout': '[s wall] waiting longer for a missing input ends the node',
 }
 

@@ -15,6 +15,7 @@ No rclpy here (pure core).
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Tuple
@@ -32,6 +33,11 @@ from .gsta import Gsta, windup_mask
 from .trajectory import J_k_o_dot
 
 LAWS = ('gsta', 'gsta_hosmo')
+
+# Per-tick code runs on 3-vectors, where numpy's call overhead dominates: it uses this constant
+# for np.eye(3) and broadcasting for np.outer (same values, bit for bit).
+_I3 = np.eye(3)
+_I3.flags.writeable = False
 
 
 # --------------------------------------------------------------------------------------------
@@ -149,7 +155,7 @@ def error_quaternion(quat_xyzw: np.ndarray, quat_d_xyzw: np.ndarray) -> Tuple[np
     returned flag is True when the sign was flipped.
     """
     pt = quat_mul(quat_conj(quat_d_xyzw), quat_xyzw)
-    pt = pt / np.linalg.norm(pt)
+    pt = pt / math.sqrt(pt.dot(pt))          # = np.linalg.norm(pt), bit for bit
     if pt[3] < 0.0:
         return -pt, True
     return pt, False
@@ -179,6 +185,14 @@ def law_a_errors(position, quat_xyzw, v_body, w_body, q, q_dot,
     p_tilde : (4,) ndarray
     flipped : bool
     """
+    x1, x2, p_t, flipped, _ = _law_a_errors(position, quat_xyzw, v_body, w_body, q, q_dot,
+                                            position_d, quat_d_xyzw, zeta_d, q_d, q_d_dot)
+    return x1, x2, p_t, flipped
+
+
+def _law_a_errors(position, quat_xyzw, v_body, w_body, q, q_dot,
+                  position_d, quat_d_xyzw, zeta_d, q_d, q_d_dot):
+    """:func:`law_a_errors` plus ``R(p)``, which :meth:`GstaLaw.compute` reuses."""
     p_t, flipped = error_quaternion(quat_xyzw, quat_d_xyzw)
     eps_t, eta_t = p_t[:3], p_t[3]
     R = quat_to_rot(quat_xyzw)
@@ -189,9 +203,9 @@ def law_a_errors(position, quat_xyzw, v_body, w_body, q, q_dot,
     x1 = np.concatenate([np.asarray(position) - np.asarray(position_d), eps_t,
                          np.asarray(q) - np.asarray(q_d)])
     x2 = np.concatenate([R @ np.asarray(v_body) - Rd @ v_d,
-                         0.5 * (eta_t * np.eye(3) + skew(eps_t)) @ w_tilde,
+                         0.5 * (eta_t * _I3 + skew(eps_t)) @ w_tilde,
                          np.asarray(q_dot) - np.asarray(q_d_dot)])
-    return x1, x2, p_t, flipped
+    return x1, x2, p_t, flipped, R
 
 
 class GstaLaw:
@@ -247,17 +261,17 @@ class GstaLaw:
         """
         nj = self.n_joints
         q_dot = joints.q_dot if joints.q_dot is not None else np.zeros(nj)
-        x1, x2, p_t, flipped = law_a_errors(est.position, est.quat_xyzw, est.v_body, est.w_body,
-                                            joints.q, q_dot, ref.position, ref.quat_xyzw,
-                                            ref.zeta_d, jref.q_d, jref.q_d_dot)
+        x1, x2, p_t, flipped, R = _law_a_errors(
+            est.position, est.quat_xyzw, est.v_body, est.w_body, joints.q, q_dot,
+            ref.position, ref.quat_xyzw, ref.zeta_d, jref.q_d, jref.q_d_dot)
         sigma = x1 + x2                                        # Eq. (18)
         eps_t, eta_t = p_t[:3], p_t[3]
-        R = quat_to_rot(est.quat_xyzw)
-        G = eta_t * np.eye(3) + skew(eps_t)
+        S_eps = skew(eps_t)
+        G = eta_t * _I3 + S_eps
         flags: List[str] = ['attitude_flip'] if flipped else []
         if eta_t >= self.eta_min:
-            G_half_inv = 2.0 * (eta_t ** 2 * np.eye(3) - eta_t * skew(eps_t)
-                                + np.outer(eps_t, eps_t)) / eta_t
+            G_half_inv = 2.0 * (eta_t ** 2 * _I3 - eta_t * S_eps
+                                + eps_t[:, None] * eps_t[None, :]) / eta_t
         else:
             G_half_inv = 2.0 * G.T
             if 'attitude_flip' not in flags:
@@ -366,12 +380,24 @@ class GstaHosmoLaw:
     cos_min : float
         ``|cos theta|`` below which the Euler Jacobian counts as singular.
     use_joint_torque : bool
-        Use the measured joint torques in ``tau_q`` (else zero).
+        Use the measured joint torques in ``tau_q`` (else zero); ``joint_model='torque'`` only.
+    joint_model : {'rigid', 'torque'}
+        How the joints enter, the same choice as the HOSMO's (aiauv_observers.hosmo.hosmo_input)
+        so that (35) holds in the observer's model. ``'torque'`` is the derivation above.
+        ``'rigid'`` (default) models the joints as held on their references by the vehicle's
+        stiff servos: ``sigma_hat_dot`` then has ``J_b M_bb^{-1} tau_b`` in its base rows and
+        ``tau_b = M_bb J_b^{-1} w_b`` (``S = M_bb``, no ``tau_q`` term). Why: the servo torque
+        measured at tick k is stale within the tick; cancelling it through the small Schur
+        complement (the base link's articulated inertia) made the observer/controller loop
+        oscillate in yaw (C-shape: 40 deg RMS) while the rigid model tracks (README).
     """
 
     def __init__(self, model: AiauvModel, k1, k2, beta, dt: float, antiwindup: bool = True,
                  windup_threshold: float = 0.01, cos_min: float = EULER_SINGULAR_COS,
-                 use_joint_torque: bool = True):
+                 use_joint_torque: bool = True, joint_model: str = 'rigid'):
+        if joint_model not in JOINT_MODELS:
+            raise ValueError(f'joint_model: expected one of {JOINT_MODELS}, got {joint_model!r}')
+        self.joint_model = joint_model
         self.am = model
         self._data = model.model.createData()
         self.n_joints = model.spec.n_joints
@@ -392,8 +418,12 @@ class GstaHosmoLaw:
         """``J_b``, ``S`` (Schur complement of M_qq in M) and ``M_bq M_qq^{-1}`` at ``(eta2, q)``."""
         M = self.am.mass_matrix_q(q, self._data)
         Mbb, Mbq, Mqq = M[:6, :6], M[:6, 6:], M[6:, 6:]
-        K = np.linalg.solve(Mqq, Mbq.T).T                      # M_bq M_qq^{-1}
-        S = Mbb - K @ Mbq.T
+        if self.joint_model == 'rigid':                        # joints held by the servos
+            K = np.zeros((6, self.n_joints))
+            S = Mbb.copy()
+        else:
+            K = np.linalg.solve(Mqq, Mbq.T).T                  # M_bq M_qq^{-1}
+            S = Mbb - K @ Mbq.T
         eta2_j, singular = _clamp_pitch(eta2_hat, self.cos_min)
         Jb = np.eye(6)
         Jb[0:3, 0:3] = euler_to_rot(eta2_j)
@@ -449,7 +479,11 @@ class ControllerParams:
     attitude_eta_min: float = 0.1
     euler_cos_min: float = EULER_SINGULAR_COS
     use_joint_torque: bool = True
+    joint_model: str = 'rigid'
 
+
+#: How law B's model treats the joints (see :class:`GstaHosmoLaw`).
+JOINT_MODELS = ('rigid', 'torque')
 
 #: Keys of gsta_controller.yaml that only the node uses (accepted and ignored by the loader).
 NODE_KEYS = ('mode', 'lockstep_timeout', 'use_sim_time')
@@ -457,7 +491,7 @@ NODE_KEYS = ('mode', 'lockstep_timeout', 'use_sim_time')
 _TYPES = {'law': str, 'k1': list, 'k2': list, 'beta': list, 'control_period': float,
           'vehicle_file': str, 'antiwindup': bool, 'windup_threshold': float,
           'input_timeout': float, 'max_input_age': float, 'attitude_eta_min': float,
-          'euler_cos_min': float, 'use_joint_torque': bool}
+          'euler_cos_min': float, 'use_joint_torque': bool, 'joint_model': str}
 
 
 def _section(data: Any, node: str, path) -> Dict[str, Any]:
@@ -595,7 +629,7 @@ class Controller:
         else:
             self.law = GstaHosmoLaw(build_model(self.spec), p.k1, p.k2, p.beta, p.control_period,
                                     p.antiwindup, p.windup_threshold, p.euler_cos_min,
-                                    p.use_joint_torque)
+                                    p.use_joint_torque, p.joint_model)
         self._last_good: Optional[ControlOutput] = None
         self._t_last_good: Optional[float] = None
         self._t_first: Optional[float] = None
@@ -612,6 +646,37 @@ class Controller:
         return ControlOutput(np.zeros(6), last.sigma.copy() if last else np.zeros(nv),
                              self.law.gsta.z.copy(), np.zeros(nv), tuple(flags))
 
+    def _arrays_ok(self, estimate, ref, jref, joints, hosmo) -> bool:
+        """True if every array input :meth:`_check` validates has its size and is finite
+        (the common case: one finiteness test on all of them; else :meth:`_check` runs the
+        checks one by one to name the first bad input)."""
+        nj, nv = self.n_joints, self.nv
+        items = []
+        if jref is not None:
+            items += [(jref.q_d, nj), (jref.q_d_dot, nj), (jref.q_d_ddot, nj)]
+        if joints is not None:
+            items.append((joints.q, nj))
+            if joints.q_dot is not None:
+                items.append((joints.q_dot, nj))
+            if joints.tau is not None:
+                items.append((joints.tau, nj))
+        if self.needs_hosmo and hosmo is not None:
+            items += [(hosmo.x1_hat, nv), (hosmo.x2_hat, nv), (hosmo.x3_hat, nv),
+                      (hosmo.z1, nv), (hosmo.z2, nv)]
+        if ref is not None:
+            items += [(ref.position, 3), (ref.zeta_d, 6), (ref.zeta_d_dot, 6)]
+        if not self.needs_hosmo and estimate is not None:
+            items += [(estimate.position, 3), (estimate.v_body, 3), (estimate.w_body, 3)]
+        if not items:
+            return True
+        try:
+            arrs = [np.asarray(a, dtype=float).reshape(-1) for a, _ in items]
+        except (TypeError, ValueError):
+            return False
+        if any(a.size != n for a, (_, n) in zip(arrs, items)):
+            return False
+        return bool(np.isfinite(np.concatenate(arrs)).all())
+
     def _check(self, t: float, estimate, ref, jref, joints, hosmo) -> List[str]:
         """Names of the inputs that are missing, stale or of the wrong size."""
         nj, nv = self.n_joints, self.nv
@@ -626,6 +691,10 @@ class Controller:
                 bad.append(f'{name}: stale ({t - item.t:.3f} s old)')
         if joints is None:
             bad.append('joint_states: missing or invalid')
+        if self._arrays_ok(estimate, ref, jref, joints, hosmo):
+            if joints is not None and joints.q_dot is None and not self.needs_hosmo:
+                bad.append('joint_states: no velocity')
+            return bad
         try:
             if jref is not None:
                 for a in (jref.q_d, jref.q_d_dot, jref.q_d_ddot):

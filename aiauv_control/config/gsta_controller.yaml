@@ -47,6 +47,11 @@ gsta_controller:
     # Law B: use the joint torques measured in joint_states.effort in tau_q of the base-wrench
     # solution (Schur complement); false = zero (their effect is then left to x3_hat).
     use_joint_torque: true
+    # Law B: how the joints enter its model, the same choice as the HOSMO's joint_model:
+    # 'rigid' = held on q_d by the stiff servos (tau_b = M_bb J_b^-1 w_b); 'torque' = driven by
+    # the measured torques (tau_b = S J_b^-1 w_b + M_bq M_qq^-1 tau_q, S the Schur complement).
+    # 'rigid': with 'torque' the loop oscillated in yaw on the stiff Eelume joints (README).
+    joint_model: rigid
     # Lockstep watchdog [s of wall time]: waiting longer than this for a missing input after
     # the run started ends the node with an error naming the topic.
     lockstep_timeout: 30.0

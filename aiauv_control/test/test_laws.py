@@ -143,13 +143,10 @@ def test_law_a_closed_loop_rigid_body_attitude_and_position_converge():
 
 
 # ---- law B ------------------------------------------------------------------------------------
-def _hosmo_input(am, eta2, q, tau_b, tau_q):
-    try:   # the observer's own input term, when it is there
-        from aiauv_observers.hosmo import hosmo_input
-        return hosmo_input(am, eta2, q, tau_b, tau_q)
-    except ImportError:
-        tau = np.concatenate([tau_b, tau_q])
-        return J_euler(eta2, len(q)) @ np.linalg.solve(am.mass_matrix_q(q), tau)
+def _hosmo_input(am, eta2, q, tau_b, tau_q, joint_model='torque'):
+    """The observer's own input term (aiauv_observers is part of the workspace)."""
+    from aiauv_observers.hosmo import hosmo_input
+    return hosmo_input(am, eta2, q, tau_b, tau_q, joint_model=joint_model)
 
 
 def _hosmo_case(am, rng, moving, nj):
@@ -180,8 +177,9 @@ def _ref_at(t, moving, nj):
     return ref, jref
 
 
+@pytest.mark.parametrize('joint_model', ['torque', 'rigid'])
 @pytest.mark.parametrize('vehicle_file', ['eelume.yaml', 'small_5link.yaml'])
-def test_law_b_eq35_base_rows_with_observer_step(vehicle_file):
+def test_law_b_eq35_base_rows_with_observer_step(vehicle_file, joint_model):
     """Eq. (35) on the base rows: one explicit-Euler step of the HOSMO (28) with the law's wrench
     and the measured joint torques gives sigma_hat_{k+1} - sigma_hat_k = h u_gsta exactly for a
     constant reference and for one moving linearly in xi. The naive base rows of M J^-1 w (which
@@ -193,12 +191,12 @@ def test_law_b_eq35_base_rows_with_observer_step(vehicle_file):
     for moving in (False, True):
         errs = []
         for h in (0.01, 0.005):
-            law = GstaHosmoLaw(am, 1.0, 0.0006, 24.0, h)
+            law = GstaHosmoLaw(am, 1.0, 0.0006, 24.0, h, joint_model=joint_model)
             hs, q_meas, tau_q = _hosmo_case(am, np.random.default_rng(11), moving, nj)
             ref0, jref0 = _ref_at(0.0, moving, nj)
             joints = JointMeasurement(0.0, q_meas, None, tau_q)
             out = law.compute(0.0, hs, ref0, jref0, joints)
-            inp = _hosmo_input(am, hs.x1_hat[3:6], q_meas, out.tau_base, tau_q)
+            inp = _hosmo_input(am, hs.x1_hat[3:6], q_meas, out.tau_base, tau_q, joint_model)
             x1n = hs.x1_hat + h * (hs.x2_hat + hs.z1)
             x2n = hs.x2_hat + h * (hs.x3_hat + hs.z2 + inp)
             ref1, jref1 = _ref_at(h, moving, nj)
@@ -207,7 +205,7 @@ def test_law_b_eq35_base_rows_with_observer_step(vehicle_file):
             hs1 = HosmoState(h, x1n, x2n, hs.x3_hat, hs.z1, hs.z2)
             d_sigma = law.sigma_hat(hs1, x1d, x2d) - out.sigma
             errs.append(np.abs(d_sigma[:6] - h * out.u_gsta[:6]).max())
-            if not moving:
+            if not moving and joint_model == 'torque':
                 # naive: tau_b = (M J^-1 w)_b
                 M = am.mass_matrix_q(q_meas)
                 Jinv = np.linalg.inv(J_euler(hs.x1_hat[3:6], nj))

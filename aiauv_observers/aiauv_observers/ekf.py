@@ -56,12 +56,14 @@ from aiauv_description.rotations import quat_conj, quat_mul, quat_normalize, qua
 NODE_KEYS = ('mode', 'vehicle_file', 'lockstep_timeout', 'use_sim_time')
 
 _H = np.hstack([np.eye(6), np.zeros((6, 6))])
+_I3 = np.eye(3)          # per-tick code uses this constant instead of np.eye(3) (same values)
+_I3.flags.writeable = False
 
 
 def quat_exp(phi: np.ndarray) -> np.ndarray:
     """Unit quaternion (x, y, z, w) of the rotation vector ``phi`` [rad]."""
-    phi = np.asarray(phi, dtype=float)
-    a = float(np.linalg.norm(phi))
+    phi = np.asarray(phi, dtype=float).reshape(3)
+    a = math.sqrt(phi.dot(phi))          # = np.linalg.norm(phi), bit for bit
     if a < 1e-9:
         return quat_normalize(np.array([0.5 * phi[0], 0.5 * phi[1], 0.5 * phi[2], 1.0]))
     s = math.sin(0.5 * a) / a
@@ -73,7 +75,8 @@ def quat_log(p: np.ndarray) -> np.ndarray:
     p = np.asarray(p, dtype=float)
     if p[3] < 0.0:
         p = -p
-    vn = float(np.linalg.norm(p[:3]))
+    v = p[:3]
+    vn = math.sqrt(v.dot(v))             # = np.linalg.norm(p[:3]), bit for bit
     if vn < 1e-12:
         return 2.0 * p[:3]
     return 2.0 * math.atan2(vn, p[3]) * p[:3] / vn
@@ -235,19 +238,19 @@ class Ekf:
         F = np.eye(12)
         F[0:3, 3:6] = -R @ skew(v) * dt
         F[0:3, 6:9] = R * dt
-        F[3:6, 3:6] = np.eye(3) - skew(w) * dt
-        F[3:6, 9:12] = np.eye(3) * dt
+        F[3:6, 3:6] = _I3 - skew(w) * dt
+        F[3:6, 9:12] = _I3 * dt
         qa, qw = self.params.linear_accel_psd, self.params.angular_accel_psd
         Q = np.zeros((12, 12))
         d3, d2 = dt ** 3 / 3.0, dt ** 2 / 2.0
-        Q[0:3, 0:3] = qa * d3 * np.eye(3)
+        Q[0:3, 0:3] = qa * d3 * _I3
         Q[0:3, 6:9] = qa * d2 * R
         Q[6:9, 0:3] = qa * d2 * R.T
-        Q[6:9, 6:9] = qa * dt * np.eye(3)
-        Q[3:6, 3:6] = qw * d3 * np.eye(3)
-        Q[3:6, 9:12] = qw * d2 * np.eye(3)
-        Q[9:12, 3:6] = qw * d2 * np.eye(3)
-        Q[9:12, 9:12] = qw * dt * np.eye(3)
+        Q[6:9, 6:9] = qa * dt * _I3
+        Q[3:6, 3:6] = qw * d3 * _I3
+        Q[3:6, 9:12] = qw * d2 * _I3
+        Q[9:12, 3:6] = qw * d2 * _I3
+        Q[9:12, 9:12] = qw * dt * _I3
         return F, Q
 
     def _predict_to(self, t: float) -> None:
@@ -301,7 +304,7 @@ class Ekf:
             stamp, pos, quat = measurement
             pos = np.asarray(pos, dtype=float).reshape(3)
             quat = np.asarray(quat, dtype=float).reshape(4)
-            fresh = (np.all(np.isfinite(pos)) and np.all(np.isfinite(quat))
+            fresh = (np.isfinite(pos).all() and np.isfinite(quat).all()
                      and np.linalg.norm(quat) > 0.5 and math.isfinite(stamp)
                      and (self.last_stamp is None or stamp > self.last_stamp))
             if fresh:

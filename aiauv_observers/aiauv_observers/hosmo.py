@@ -51,6 +51,9 @@ GAIN_SETS = ('paper', 'homogeneous')
 DISCRETIZATIONS = ('euler', 'taylor')
 
 #: Node-only keys of config/hosmo.yaml (declared by the node, ignored by the core loader).
+#: How the joints enter the model: see :func:`hosmo_input`.
+JOINT_MODELS = ('rigid', 'torque')
+
 NODE_KEYS = ('mode', 'vehicle_file', 'lockstep_timeout', 'use_sim_time')
 
 
@@ -68,7 +71,7 @@ def hosmo_gains(L, n_states: int, gains: str = 'paper') -> Tuple[np.ndarray, np.
         See the module docstring.
     """
     Lv = np.broadcast_to(np.asarray(L, dtype=float).reshape(-1), (n_states,)).copy()
-    if not np.all(np.isfinite(Lv)) or np.any(Lv <= 0.0):
+    if not np.isfinite(Lv).all() or np.any(Lv <= 0.0):
         raise ValueError(f'hosmo: L must be positive, got {L!r}')
     if gains == 'paper':
         return 6.0 * Lv ** (1.0 / 3.0), 11.0 * Lv ** 0.5, 6.0 * Lv
@@ -213,8 +216,17 @@ class Hosmo:
 def hosmo_input(am: AiauvModel, eta2: np.ndarray, joint_angles: np.ndarray,
                 tau_base: np.ndarray, tau_joint: Optional[np.ndarray] = None,
                 data: Optional[pin.Data] = None,
-                cos_min: float = EULER_SINGULAR_COS) -> np.ndarray:
+                cos_min: float = EULER_SINGULAR_COS, joint_model: str = 'torque') -> np.ndarray:
     """Input term ``J(eta2) M(q)^{-1} tau`` of Eq. (28) (corrected order, see module doc).
+
+    ``joint_model`` says how the joints enter (JOINT_MODELS): ``'torque'`` treats them as
+    driven by the known torques ``tau_joint`` (the full ``M^{-1}``: a base wrench then also
+    moves the joints); ``'rigid'`` treats them as held on their references by the vehicle's
+    stiff position servos, so the base responds with the base block alone,
+    ``J_b M_bb^{-1} tau_b`` (joint rows zero; what the servos do is left to ``x3_hat``). With
+    Eelume's stiff joint modules the rigid model is the one that matches the vehicle within a
+    control tick: under 'torque' the servo torque measured at tick k is stale within the
+    tick, and the observer/controller pair that cancels it oscillates in yaw (README).
 
     Parameters
     ----------
@@ -243,6 +255,12 @@ def hosmo_input(am: AiauvModel, eta2: np.ndarray, joint_angles: np.ndarray,
     lim = np.arccos(cos_min)
     e[1] = np.clip(e[1], -lim, lim)
     M = am.mass_matrix_q(np.asarray(joint_angles, dtype=float), data)
+    if joint_model == 'rigid':
+        out = np.zeros(6 + nj)
+        out[0:6] = J_euler(e, nj)[0:6, 0:6] @ np.linalg.solve(M[0:6, 0:6], tau[0:6])
+        return out
+    if joint_model != 'torque':
+        raise ValueError(f'joint_model: expected one of {JOINT_MODELS}, got {joint_model!r}')
     return J_euler(e, nj) @ np.linalg.solve(M, tau)
 
 
@@ -260,6 +278,7 @@ class HosmoParams:
     wrap: Sequence[int] = (5,)
     use_joint_torques: bool = True
     discretization: str = 'euler'
+    joint_model: str = 'rigid'
 
     def validate(self, n_states: Optional[int] = None) -> None:
         """Raise ValueError naming the key of the first bad value."""
@@ -267,7 +286,7 @@ class HosmoParams:
             L = np.asarray([float(x) for x in np.atleast_1d(self.L)], dtype=float)
         except (TypeError, ValueError):
             raise ValueError(f"hosmo parameter 'L': expected numbers, got {self.L!r}") from None
-        if L.size == 0 or not np.all(np.isfinite(L)) or np.any(L <= 0.0) or \
+        if L.size == 0 or not np.isfinite(L).all() or np.any(L <= 0.0) or \
                 (n_states is not None and L.size not in (1, n_states)):
             raise ValueError(f"hosmo parameter 'L': expected 1 or {n_states or '6+(n-1)'} "
                              f"positive numbers, got {list(np.atleast_1d(self.L))}")
@@ -287,6 +306,9 @@ class HosmoParams:
         if self.discretization not in DISCRETIZATIONS:
             raise ValueError(f"hosmo parameter 'discretization': expected one of "
                              f"{DISCRETIZATIONS}, got {self.discretization!r}")
+        if self.joint_model not in JOINT_MODELS:
+            raise ValueError(f"hosmo parameter 'joint_model': expected one of {JOINT_MODELS}, "
+                             f"got {self.joint_model!r}")
         if not isinstance(self.use_joint_torques, bool):
             raise ValueError("hosmo parameter 'use_joint_torques': expected a bool, got "
                              f"{self.use_joint_torques!r}")
@@ -414,16 +436,16 @@ class HosmoEstimator:
         obs = self.obs
         if tau_base_prev is not None:
             tb = np.asarray(tau_base_prev, dtype=float).reshape(-1)
-            if tb.size == 6 and np.all(np.isfinite(tb)):
+            if tb.size == 6 and np.isfinite(tb).all():
                 self._tau_base_last = tb.copy()
         if obs._pending:
             tau_q = self._tau_joint_prev if self.params.use_joint_torques else None
             u = hosmo_input(self.am, obs.x1_hat[3:6], obs.x1_hat[6:], self._tau_base_last,
-                            tau_q, self._data)
+                            tau_q, self._data, joint_model=self.params.joint_model)
             obs.advance(u)
         if joint_torques is not None:
             jt = np.asarray(joint_torques, dtype=float).reshape(-1)
-            self._tau_joint_prev = jt.copy() if jt.size == self.nj and np.all(np.isfinite(jt)) \
+            self._tau_joint_prev = jt.copy() if jt.size == self.nj and np.isfinite(jt).all() \
                 else None
         else:
             self._tau_joint_prev = None
@@ -432,15 +454,15 @@ class HosmoEstimator:
             stamp, pos, quat = measurement
             pos = np.asarray(pos, dtype=float).reshape(-1)
             quat = np.asarray(quat, dtype=float).reshape(-1)
-            if (pos.size == 3 and quat.size == 4 and np.all(np.isfinite(pos))
-                    and np.all(np.isfinite(quat)) and np.linalg.norm(quat) > 0.5
+            if (pos.size == 3 and quat.size == 4 and np.isfinite(pos).all()
+                    and np.isfinite(quat).all() and np.linalg.norm(quat) > 0.5
                     and np.isfinite(stamp)
                     and (self._last_stamp is None or stamp > self._last_stamp)):
                 self._last_stamp = float(stamp)
                 position, quat_xyzw = pos, quat / np.linalg.norm(quat)
         if joint_angles is not None:
             ja = np.asarray(joint_angles, dtype=float).reshape(-1)
-            joint_angles = ja if ja.size == self.nj and np.all(np.isfinite(ja)) else None
+            joint_angles = ja if ja.size == self.nj and np.isfinite(ja).all() else None
 
         x1 = np.zeros(self.n)
         valid = np.zeros(self.n, dtype=bool)

@@ -43,6 +43,7 @@ DESCRIPTIONS = {
     'discretization': "'euler' or 'taylor' (Livne-Levant proper discretisation)",
     'wrap': '[-] state indices whose error e1 is wrapped to (-pi, pi] (yaw = 5)',
     'use_joint_torques': 'use joint_states effort as the joint torques in J M^-1 tau',
+    'joint_model': "'rigid' (joints held by their servos) or 'torque' (driven by measured torques)",
 }
 
 

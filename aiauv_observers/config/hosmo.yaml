@@ -32,3 +32,9 @@ hosmo:
     # Use the joint torques of joint_states (effort) in J M^-1 tau where the vehicle reports
     # them; otherwise they act as a disturbance estimated by x3_hat.
     use_joint_torques: true
+    # How the joints enter J M^-1 tau: 'rigid' = held on q_d by the vehicle's stiff position
+    # servos, so a base wrench moves the base with the base block J_b M_bb^-1 (the joints'
+    # own motion is left to x3_hat); 'torque' = driven by the measured torques (full M^-1,
+    # Schur coupling). 'rigid', because Eelume's servos (500 N m/rad) hold the shape within a
+    # tick; 'torque' made the observer/controller loop oscillate in yaw (see README).
+    joint_model: rigid

@@ -153,13 +153,14 @@ def test_input_term_is_J_Minv_tau():
     assert np.all(np.isfinite(u_s))
 
 
-def test_estimator_step_uses_wrench_of_previous_tick_at_previous_state():
+@pytest.mark.parametrize('joint_model', ['rigid', 'torque'])
+def test_estimator_step_uses_wrench_of_previous_tick_at_previous_state(joint_model):
     # Published x2_hat(k) - x2_hat(k-1) = h (x3_hat + z2 + J M^-1 tau_{k-1}) with J, M at
     # x1_hat(k-1): the wrench computed at tick k-1 drives exactly the step k-1 -> k (Eq. 35).
     spec = load_vehicle()
     am = build_model(spec)
     h = 0.01
-    est = HosmoEstimator(am, HosmoParams(L=[0.1], control_period=h))
+    est = HosmoEstimator(am, HosmoParams(L=[0.1], control_period=h, joint_model=joint_model))
     q = np.radians([45, 0, 45, 0, 45, 0, 45, 0])
     tq = np.full(spec.n_joints, 0.3)
     first = est.step(0.0, None, q, tq, np.zeros(6))
@@ -173,7 +174,8 @@ def test_estimator_step_uses_wrench_of_previous_tick_at_previous_state():
         out = est.step(k * h, (k * h - h, pos, quat), q + 1e-3 * k, tq, tau_prev)
         assert out.has_estimate
         if prev is not None:
-            u = hosmo_input(am, prev.x1_hat[3:6], prev.x1_hat[6:], tau_prev, tq)
+            u = hosmo_input(am, prev.x1_hat[3:6], prev.x1_hat[6:], tau_prev, tq,
+                            joint_model=joint_model)
             np.testing.assert_allclose(out.hosmo.x2_hat,
                                        prev.x2_hat + h * (prev.x3_hat + prev.z2 + u), atol=1e-12)
             np.testing.assert_allclose(out.hosmo.x1_hat, prev.x1_hat + h * (prev.x2_hat + prev.z1),
@@ -190,3 +192,23 @@ def test_params_file_and_bad_keys():
         load_hosmo_params(overrides={'gains': 'levant'})
     with pytest.raises(ValueError, match="'L'"):
         load_hosmo_params(overrides={'L': [0.1, -1.0]})
+
+
+def test_rigid_joint_model_moves_only_the_base_with_its_own_inertia():
+    """joint_model 'rigid': a base wrench accelerates the base as the rigid body M_bb (all
+    joints held), e.g. a pure surge force gives F / M_bb[0, 0] along x; the joint rows are
+    zero. 'torque' lets the joints yield, so the same yaw moment turns the base faster."""
+    spec = load_vehicle()
+    am = build_model(spec)
+    q = np.deg2rad([-45, 0, -45, 0, -45, 0, -45, 0])
+    M = am.mass_matrix_q(q)
+    F = np.array([10.0, 0, 0, 0, 0, 0])
+    u = hosmo_input(am, np.zeros(3), q, F, None, joint_model='rigid')
+    np.testing.assert_allclose(u[0:6], np.linalg.solve(M[:6, :6], F), atol=1e-12)
+    assert np.all(u[6:] == 0.0)
+    Mz = np.array([0, 0, 0, 0, 0, 5.0])
+    yaw_rigid = hosmo_input(am, np.zeros(3), q, Mz, None, joint_model='rigid')[5]
+    yaw_free = hosmo_input(am, np.zeros(3), q, Mz, None, joint_model='torque')[5]
+    assert yaw_free > 2.0 * yaw_rigid > 0.0
+    with pytest.raises(ValueError, match='joint_model'):
+        hosmo_input(am, np.zeros(3), q, F, None, joint_model='soft')

@@ -1,0 +1,215 @@
+"""Speed benchmarks of the closed loop (``scripts/bench_closed_loop.sh``) and of the ROS
+pipeline (``scripts/bench_pipeline.sh``). Benchmarks, not tests: they print figures.
+
+``closed-loop``: the one-process loop (:class:`aiauv_control.closed_loop.ClosedLoop`, the same
+cores and message conversions as the nodes) for a scenario resolved exactly as
+``run_pipeline.sh`` resolves it (:func:`aiauv_control.pipeline.resolve_scenario`), without
+recording. Last line: ``closed loop: 120 s simulated in W s, real-time factor Nx``.
+
+``pipeline``: runs ``scripts/run_pipeline.sh`` (every node its own process) and reads
+
+* lockstep: the plant's progress lines (``progress: t = X s, real-time factor Y``, one per
+  10 s simulated, written on the plant's wall clock), so the real-time factor is measured
+  between the first and the last progress line: start-up (imports, discovery, ready barrier)
+  and shutdown are excluded;
+* real time: from the recording, the latency from each fresh ``mocap/pose`` to the first
+  ``thrusters/command`` received after it (log times are wall-clock receive times at the
+  recorder in real time), p50 and p99, and the recorder's drop count (its ``/diagnostics``).
+
+No rclpy import here (the pipeline benchmark only starts the launcher and reads its output).
+"""
+from __future__ import annotations
+
+import argparse
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import List, Optional, Tuple
+
+import numpy as np
+
+
+# --------------------------------------------------------------------------------------------
+# one-process closed loop
+# --------------------------------------------------------------------------------------------
+def closed_loop_main(argv: Optional[List[str]] = None) -> int:
+    from .closed_loop import ClosedLoop
+    from .pipeline import resolve_scenario
+    from .scenario import ScenarioError
+    ap = argparse.ArgumentParser(prog='bench_closed_loop.sh',
+                                 description='one-process closed loop speed (no recording)')
+    ap.add_argument('--shape', choices=['c_shape', 'c_shape_moving_head', 'i_shape'])
+    ap.add_argument('--law', choices=['gsta', 'gsta_hosmo'])
+    ap.add_argument('--estimator', choices=['ekf', 'hosmo', 'ground_truth'])
+    ap.add_argument('--duration', type=float, default=120.0, help='simulated time [s]')
+    ap.add_argument('--scenario', help='scenario YAML (flags override it)')
+    ap.add_argument('--seed', type=int)
+    ap.add_argument('--profile', action='store_true', help='print the 25 costliest functions')
+    ns = ap.parse_args(argv)
+    try:
+        sc = resolve_scenario(ns)
+    except ScenarioError as exc:
+        print(f'bench_closed_loop: malformed scenario: {exc}', file=sys.stderr)
+        return 2
+    loop = ClosedLoop(sc)
+    print(f'closed loop: {sc.name} ({sc.shape}, law {sc.law}, estimator {sc.estimator}, '
+          f'allocation {loop.allocator.method}), {ns.duration:g} s, control period '
+          f'{sc.control_period:g} s', flush=True)
+    if ns.profile:
+        import cProfile
+        import pstats
+        prof = cProfile.Profile()
+        prof.enable()
+    t0 = time.perf_counter()
+    loop.run(duration=ns.duration)
+    wall = time.perf_counter() - t0
+    if ns.profile:
+        prof.disable()
+        pstats.Stats(prof).sort_stats('tottime').print_stats(25)
+    ticks = int(np.ceil(ns.duration / sc.control_period - 1e-9))
+    print(f'closed loop: {1e3 * wall / max(ticks, 1):.3f} ms per {sc.control_period:g} s tick')
+    print(f'closed loop: {ns.duration:g} s simulated in {wall:.2f} s, '
+          f'real-time factor {ns.duration / wall:.1f}x')
+    return 0
+
+
+# --------------------------------------------------------------------------------------------
+# ROS pipeline
+# --------------------------------------------------------------------------------------------
+_PROGRESS = re.compile(r'progress: t = ([0-9.eE+-]+) s, real-time factor ([0-9.eE+-]+)x')
+#: Recorder counters that mean a message was lost (recorder_node.py).
+DROP_KEYS = ('lost_events', 'sequence_gaps')
+
+
+def lockstep_factor(plant_log: Path) -> Tuple[float, float, float]:
+    """``(simulated s, wall s, factor)`` between the first and the last progress line.
+
+    The plant logs ``progress: t = X s, real-time factor Y`` every 10 s simulated with
+    ``Y = X / (wall time since tick 0)``; tick 0 follows the ready barrier, and taking the
+    difference between two lines also leaves out the first 10 s (caches warming up).
+    """
+    pts = []
+    for line in Path(plant_log).read_text(errors='replace').splitlines():
+        m = _PROGRESS.search(line)
+        if m and float(m.group(2)) > 0.0:
+            t = float(m.group(1))
+            pts.append((t, t / float(m.group(2))))
+    if len(pts) < 2:
+        raise RuntimeError(f'{plant_log}: fewer than two progress lines')
+    (t0, w0), (t1, w1) = pts[0], pts[-1]
+    return t1 - t0, w1 - w0, (t1 - t0) / max(w1 - w0, 1e-9)
+
+
+def realtime_latency(mcap: Path) -> dict:
+    """Latency [ms] from each fresh mocap pose to the next thruster command, and the drops.
+
+    In real time the recorder logs each message at its wall-clock receive time, so the
+    difference of the log times of a fresh ``mocap/pose`` and of the first
+    ``thrusters/command`` after it is the time through estimator -> controller -> allocator
+    (the delivery to the recorder adds the same to both). A pose is fresh when its stamp is
+    newer than every earlier one. Drops: the recorder's ``lost_events`` + ``sequence_gaps``
+    (last /diagnostics values).
+    """
+    from aiauv_description.recording import iter_messages
+    poses: List[Tuple[int, int]] = []
+    cmds: List[int] = []
+    drops: dict = {}
+    for rm in iter_messages(str(mcap), topics=['/aiauv/mocap/pose', '/aiauv/thrusters/command',
+                                                '/diagnostics']):
+        msg = rm.msg
+        if rm.topic == '/aiauv/mocap/pose':
+            if msg.header.frame_id:
+                st = msg.header.stamp
+                poses.append((st.sec * 1_000_000_000 + st.nanosec, rm.log_time_ns))
+        elif rm.topic == '/aiauv/thrusters/command':
+            cmds.append(rm.log_time_ns)
+        else:
+            for st in msg.status:
+                if st.name.endswith('recorder'):
+                    for kv in st.values:
+                        if kv.key in DROP_KEYS:
+                            drops[kv.key] = int(kv.value)
+    cmds_a = np.asarray(sorted(cmds), dtype=np.int64)
+    lat = []
+    last_stamp = -1
+    for stamp, log_ns in poses:
+        if stamp <= last_stamp:
+            continue
+        last_stamp = stamp
+        i = int(np.searchsorted(cmds_a, log_ns, side='left'))
+        if i < cmds_a.size:
+            lat.append((int(cmds_a[i]) - log_ns) * 1e-6)
+    lat_a = np.asarray(lat)
+    have = lat_a.size > 0
+    return {'n': int(lat_a.size),
+            'p50_ms': float(np.percentile(lat_a, 50)) if have else float('nan'),
+            'p99_ms': float(np.percentile(lat_a, 99)) if have else float('nan'),
+            'max_ms': float(lat_a.max()) if have else float('nan'),
+            'drops': drops}
+
+
+def _run_pipeline(args: List[str], out: Path, root: Path) -> int:
+    cmd = [str(root / 'scripts' / 'run_pipeline.sh'), '--out', str(out)] + args
+    print('bench_pipeline: ' + ' '.join(cmd), flush=True)
+    return subprocess.call(cmd)
+
+
+def pipeline_main(argv: Optional[List[str]] = None) -> int:
+    ap = argparse.ArgumentParser(prog='bench_pipeline.sh',
+                                 description='ROS pipeline speed: lockstep real-time factor, '
+                                             'real-time latency and drops')
+    ap.add_argument('--duration', type=float, default=120.0,
+                    help='simulated time of the lockstep run [s] (>= 30)')
+    ap.add_argument('--realtime-duration', type=float, default=30.0,
+                    help='duration of the real-time run [s] (0: skip it)')
+    ap.add_argument('--mode', choices=['both', 'lockstep', 'realtime'], default='both')
+    ap.add_argument('--out', default='/tmp/aiauv_bench_pipeline', help='output directory')
+    ap.add_argument('extra', nargs='*', help='more run_pipeline.sh flags (after --)')
+    ns = ap.parse_args(argv)
+    root = Path(__file__).resolve().parents[2]
+    out = Path(ns.out)
+    code = 0
+    lines = []
+    if ns.mode in ('both', 'lockstep'):
+        d = out / 'lockstep'
+        rc = _run_pipeline(['--duration', f'{ns.duration:g}', '--mode', 'lockstep'] + ns.extra,
+                           d, root)
+        if rc != 0:
+            print(f'bench_pipeline: lockstep run failed (exit code {rc})', file=sys.stderr)
+            return rc
+        sim, wall, factor = lockstep_factor(d / 'logs' / 'plant.log')
+        lines.append(f'pipeline lockstep: {sim:g} s simulated in {wall:.1f} s after start-up, '
+                     f'real-time factor {factor:.1f}x ({1e3 * wall / max(sim / 0.01, 1):.2f} ms '
+                     f'per 0.01 s tick)')
+    if ns.mode in ('both', 'realtime') and ns.realtime_duration > 0:
+        d = out / 'realtime'
+        rc = _run_pipeline(['--duration', f'{ns.realtime_duration:g}', '--mode', 'realtime']
+                           + ns.extra, d, root)
+        if rc != 0:
+            print(f'bench_pipeline: real-time run failed (exit code {rc})', file=sys.stderr)
+            code = rc
+        else:
+            r = realtime_latency(d / 'run.mcap')
+            drops = (f"{sum(r['drops'].values())} ({', '.join(f'{k} {v}' for k, v in sorted(r['drops'].items()))})"
+                     if r['drops'] else 'none reported')
+            lines.append(f'pipeline realtime: mocap pose -> thruster command latency p50 '
+                         f'{r["p50_ms"]:.2f} ms, p99 {r["p99_ms"]:.2f} ms, max {r["max_ms"]:.2f} '
+                         f'ms over {r["n"]} poses; recorder drops: {drops}')
+    for line in lines:
+        print(line)
+    return code
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] not in ('closed-loop', 'pipeline'):
+        print('usage: python -m aiauv_control.bench {closed-loop|pipeline} [options]',
+              file=sys.stderr)
+        return 2
+    return closed_loop_main(argv[1:]) if argv[0] == 'closed-loop' else pipeline_main(argv[1:])
+
+
+if __name__ == '__main__':
+    sys.exit(main())
