@@ -54,3 +54,18 @@ scenario:
       start: 50.0
       period: 50.0
       setpoints_deg: [[0.0, -45.0], [-45.0, 0.0], [0.0, 45.0], [45.0, 0.0]]
+  # The paper's Sec. V simulation models neither the thrusters nor the pose measurement: its
+  # thrust is what the allocation asks (saturated at 50 N) and the HOSMO sees the exact pose.
+  # So here: no thruster lag or transport delay, and a noise-free, outlier-free mocap without
+  # latency in open water (no working volume). The Sec. VI lab variant
+  # (lab_c_shape_gsta_ekf.yaml) puts the tank's imperfections back.
+  overrides:
+    plant:
+      thruster_time_constant: 0.0
+      thruster_delay: 0.0
+    mocap:
+      latency: 0.0
+      position_noise_std: 0.0
+      orientation_noise_std: 0.0
+      outlier_probability: 0.0
+      volume_enabled: false
