@@ -40,7 +40,7 @@ TOPICS = {
 # Extraction: messages → arrays keyed by tick (log time, integer ns)
 # --------------------------------------------------------------------------------------------
 def _odom(msgs) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
-    t = np.array([m.log_time_ns for m in msgs], dtype=np.int64)
+    t = np.array([m.publish_time_ns for m in msgs], dtype=np.int64)
     p = np.array([[m.msg.pose.pose.position.x, m.msg.pose.pose.position.y,
                    m.msg.pose.pose.position.z] for m in msgs], dtype=float).reshape(-1, 3)
     o = [m.msg.pose.pose.orientation for m in msgs]
@@ -51,7 +51,7 @@ def _odom(msgs) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
 def _reference(msgs) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """transforms[0] of points[0] = desired base pose in world (contract)."""
     keep = [m for m in msgs if m.msg.points and m.msg.points[0].transforms]
-    t = np.array([m.log_time_ns for m in keep], dtype=np.int64)
+    t = np.array([m.publish_time_ns for m in keep], dtype=np.int64)
     tr = [m.msg.points[0].transforms[0] for m in keep]
     p = np.array([[a.translation.x, a.translation.y, a.translation.z] for a in tr],
                  dtype=float).reshape(-1, 3)
@@ -70,12 +70,12 @@ def _joint_state(msgs, field: str) -> Tuple[np.ndarray, List[str], np.ndarray]:
         v = list(getattr(m.msg, field))
         if len(v) == len(names) and list(m.msg.name) == names:
             rows.append(v)
-            ts.append(m.log_time_ns)
+            ts.append(m.publish_time_ns)
     return np.array(ts, dtype=np.int64), names, np.array(rows, dtype=float).reshape(-1, len(names))
 
 
 def _wrench(msgs) -> Tuple[np.ndarray, np.ndarray]:
-    t = np.array([m.log_time_ns for m in msgs], dtype=np.int64)
+    t = np.array([m.publish_time_ns for m in msgs], dtype=np.int64)
     w = np.array([[m.msg.wrench.force.x, m.msg.wrench.force.y, m.msg.wrench.force.z,
                    m.msg.wrench.torque.x, m.msg.wrench.torque.y, m.msg.wrench.torque.z]
                   for m in msgs], dtype=float).reshape(-1, 6)
@@ -89,7 +89,7 @@ def _joint_reference(msgs) -> Tuple[np.ndarray, List[str], np.ndarray]:
         return np.zeros(0, dtype=np.int64), [], np.zeros((0, 0))
     names = list(keep[-1].msg.joint_names)
     keep = [m for m in keep if list(m.msg.joint_names) == names]
-    t = np.array([m.log_time_ns for m in keep], dtype=np.int64)
+    t = np.array([m.publish_time_ns for m in keep], dtype=np.int64)
     q = np.array([list(m.msg.points[0].positions) for m in keep], dtype=float)
     return t, names, q.reshape(-1, len(names))
 
@@ -290,7 +290,7 @@ def make_report(mcap_path: str, out_dir: Optional[str] = None,
         notes.append('no tracking metrics: '
                      + ', '.join(f'`{topic[k]}` absent' for k in ('gt', 'ref') if not get(k)))
     tbase = t0_ns if t0_ns is not None else min(
-        [v[0].log_time_ns for v in data.values() if v] or [0])
+        [v[0].publish_time_ns for v in data.values() if v] or [0])
 
     # Thrusters.
     ts, names, f = _joint_state(get('thr_state'), 'effort')
