@@ -33,7 +33,11 @@ ATT_TOL = 2.0    # [deg] attitude RMS after the transient
 CASES = [('c_shape', 'gsta'), ('c_shape', 'gsta_hosmo'),
          ('c_shape_moving_head', 'gsta'), ('c_shape_moving_head', 'gsta_hosmo'),
          ('i_shape', 'gsta'), ('i_shape', 'gsta_hosmo')]
-LAB = ['lab_c_shape_gsta_ekf']
+#: Sec. VI lab variants: (scenario file, overrides). The same file gives both laws (its
+#: hosmo section holds the experiments' L = 0.01).
+LAB = [('lab_c_shape_gsta_ekf', {}),
+       ('lab_c_shape_gsta_ekf', {'law': 'gsta_hosmo', 'estimator': 'hosmo',
+                                 'name': 'lab_c_shape_gsta_hosmo'})]
 
 
 def _scenarios(duration: Optional[float], seed: Optional[int]):
@@ -43,10 +47,10 @@ def _scenarios(duration: Optional[float], seed: Optional[int]):
     if seed is not None:
         ov['seed'] = int(seed)
     out = [load_scenario(scenario_for(s, l), ov or None) for s, l in CASES]
-    for name in LAB:
-        from aiauv_description.vehicle import package_config
+    from aiauv_description.vehicle import package_config
+    for name, extra in LAB:
         out.append(load_scenario(package_config('aiauv_control', f'scenarios/{name}.yaml'),
-                                 ov or None))
+                                 {**ov, **extra}))
     return out
 
 
