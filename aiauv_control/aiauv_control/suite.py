@@ -37,7 +37,11 @@ CASES = [('c_shape', 'gsta'), ('c_shape', 'gsta_hosmo'),
 #: hosmo section holds the experiments' L = 0.01).
 LAB = [('lab_c_shape_gsta_ekf', {}),
        ('lab_c_shape_gsta_ekf', {'law': 'gsta_hosmo', 'estimator': 'hosmo',
-                                 'name': 'lab_c_shape_gsta_hosmo'})]
+                                 'name': 'lab_c_shape_gsta_hosmo'}),
+       # robustness: the plant's added mass and drag +20 % against the nominal model
+       ('robust_c_shape_gsta', {}),
+       ('robust_c_shape_gsta', {'law': 'gsta_hosmo', 'estimator': 'hosmo',
+                                'name': 'robust_c_shape_gsta_hosmo'})]
 
 
 def _scenarios(duration: Optional[float], seed: Optional[int]):
@@ -186,7 +190,7 @@ def main(argv: Optional[List[str]] = None) -> int:
             failed.append(sc.name)
             continue
         rows.append(dict(name=sc.name, shape=sc.shape, law=sc.law, estimator=sc.estimator,
-                         lab=sc.name.startswith('lab_'), metrics=metrics))
+                         lab=sc.name.startswith(('lab_', 'robust_')), metrics=metrics))
     text = ['## Cases (RMS after the transient; attitude error = roll, pitch, yaw of R_d^T R)', '',
             table(rows), '', '## The paper\'s claims', '',
             '| claim | holds | measured | likely cause if not |', '|---|---|---|---|']

@@ -50,3 +50,15 @@ scenario:
   # The "true" plant differs from the nominal vehicle file that the controller (and a HOSMO)
   # uses: +20 % added mass and drag on every link (VehicleSpec.scaled / plant.yaml scales).
   plant_perturbation: {added_mass_scale: 1.2, drag_scale: 1.2}
+  # As the Sec. V cases (c_shape_gsta.yaml): ideal thrusters and exact pose measurements, so
+  # the only difference from the nominal case is the plant's +20 % added mass and drag.
+  overrides:
+    plant:
+      thruster_time_constant: 0.0
+      thruster_delay: 0.0
+    mocap:
+      latency: 0.0
+      position_noise_std: 0.0
+      orientation_noise_std: 0.0
+      outlier_probability: 0.0
+      volume_enabled: false
