@@ -48,6 +48,11 @@ METHODS = ('qp', 'pinv', 'pinv_rank')
 NODE_KEYS = ('mode', 'vehicle_file', 'lockstep_timeout', 'use_sim_time')
 
 
+def _clip(f: np.ndarray, fmax: float) -> np.ndarray:
+    """``np.clip(f, -fmax, fmax)`` without its Python wrapper (per tick; same values, NaN kept)."""
+    return np.minimum(np.maximum(f, -fmax), fmax)
+
+
 @dataclass
 class AllocationOutput:
     """Result of one allocation.
@@ -113,7 +118,7 @@ class AllocatorParams:
             except (TypeError, ValueError):
                 raise ValueError(f"allocator parameter '{key}': expected a list of numbers, "
                                  f"got {getattr(self, key)!r}") from None
-            if (n is not None and a.size != n) or a.size == 0 or not np.all(np.isfinite(a)) \
+            if (n is not None and a.size != n) or a.size == 0 or not np.isfinite(a).all() \
                     or np.any(a <= 0.0):
                 raise ValueError(f"allocator parameter '{key}': expected "
                                  f"{n or 'm or 1'} positive numbers, got {list(a)}")
@@ -230,15 +235,15 @@ class Allocator:
         """
         tau = np.asarray(tau_base, dtype=float).reshape(-1)
         q = np.asarray(joint_angles, dtype=float).reshape(-1)
-        if tau.size != 6 or not np.all(np.isfinite(tau)):
+        if tau.size != 6 or not np.isfinite(tau).all():
             raise ValueError(f'allocator: tau_base must be 6 finite values, got {tau}')
-        if q.size != self.n_joints or not np.all(np.isfinite(q)):
+        if q.size != self.n_joints or not np.isfinite(q).all():
             raise ValueError(f'allocator: joint_angles must be {self.n_joints} finite values')
         T = self.configuration(q)
         A = self.W @ T * self.wf_isqrt[None, :]
         U, s, Vt = np.linalg.svd(A)               # U 6x6, s (min(6,m),), Vt m x m
         smax = s[0] if s.size and s[0] > 0.0 else 1.0
-        r = int(np.sum(s > self.rank_rel_tol * smax))
+        r = int((s > self.rank_rel_tol * smax).sum())
         b = self.W @ tau
         c = U[:, :r].T @ b                        # tau in the actuated subspace
         g_rank = Vt[:r].T @ (c / s[:r])           # truncated pseudo-inverse
@@ -246,18 +251,18 @@ class Allocator:
         if self.method == 'pinv':
             g = np.linalg.pinv(A) @ b             # numpy's rcond = 1e-15: the "usual" cut-off
             f = g * self.wf_isqrt
-            saturated = bool(np.any(np.abs(f) > fmax))
-            f = np.clip(f, -fmax, fmax)
+            saturated = bool((np.abs(f) > fmax).any())
+            f = _clip(f, fmax)
         elif self.method == 'pinv_rank':
             f = g_rank * self.wf_isqrt
-            saturated = bool(np.any(np.abs(f) > fmax))
-            f = np.clip(f, -fmax, fmax)
+            saturated = bool((np.abs(f) > fmax).any())
+            f = _clip(f, fmax)
         else:
             f = g_rank * self.wf_isqrt
-            saturated = bool(np.any(np.abs(f) > fmax * (1.0 + 1e-12)))
+            saturated = bool((np.abs(f) > fmax * (1.0 + 1e-12)).any())
             if saturated:
                 f = self._qp(s[:r], Vt[:r], c, fmax)
-        f = np.clip(f, -fmax, fmax)               # daqp's primal tolerance is 1e-6 N
+        f = _clip(f, fmax)                        # daqp's primal tolerance is 1e-6 N
         tau_ach = T @ f
         return AllocationOutput(f=f, tau_achieved=tau_ach, error=tau - tau_ach,
                                 saturated=saturated, rank=r, unactuated=U[:, r:].copy(),
@@ -272,7 +277,7 @@ class Allocator:
         gmax = fmax / self.wf_isqrt
         x, _, exitflag, _ = daqp.solve(H, lin, np.zeros((0, self.m)), gmax, -gmax,
                                        np.zeros(self.m, dtype=np.int32))
-        if exitflag < 1 or not np.all(np.isfinite(x)):
+        if exitflag < 1 or not np.isfinite(x).all():
             # Not expected for a box-constrained convex QP; fall back to the clipped solution.
             x = np.clip(np.linalg.lstsq(B, c, rcond=None)[0], -gmax, gmax)
         return np.asarray(x) * self.wf_isqrt
@@ -305,4 +310,4 @@ class Allocator:
         if x is None:
             return None
         a = np.asarray(x, dtype=float).reshape(-1)
-        return a.copy() if a.size == n and np.all(np.isfinite(a)) else None
+        return a.copy() if a.size == n and np.isfinite(a).all() else None

@@ -12,9 +12,10 @@ recording. Last line: ``closed loop: 120 s simulated in W s, real-time factor Nx
   10 s simulated, written on the plant's wall clock), so the real-time factor is measured
   between the first and the last progress line: start-up (imports, discovery, ready barrier)
   and shutdown are excluded;
-* real time: from the recording, the latency from each fresh ``mocap/pose`` to the first
-  ``thrusters/command`` received after it (log times are wall-clock receive times at the
-  recorder in real time), p50 and p99, and the recorder's drop count (its ``/diagnostics``).
+* real time (estimator ``ekf`` by default, so that the chain consumes the pose): from the
+  recording, the latency from each fresh ``mocap/pose`` to the ``thrusters/command`` computed
+  from it (log times are wall-clock receive times at the recorder in real time), p50 and p99,
+  and the recorder's drop count (its ``/diagnostics``); see :func:`realtime_latency`.
 
 No rclpy import here (the pipeline benchmark only starts the launcher and reads its output).
 """
@@ -103,44 +104,58 @@ def lockstep_factor(plant_log: Path) -> Tuple[float, float, float]:
 
 
 def realtime_latency(mcap: Path) -> dict:
-    """Latency [ms] from each fresh mocap pose to the next thruster command, and the drops.
+    """Latency [ms] from each fresh mocap pose to the thruster command computed from it, and
+    the recorder's drops, from a real-time recording.
 
-    In real time the recorder logs each message at its wall-clock receive time, so the
-    difference of the log times of a fresh ``mocap/pose`` and of the first
-    ``thrusters/command`` after it is the time through estimator -> controller -> allocator
-    (the delivery to the recorder adds the same to both). A pose is fresh when its stamp is
-    newer than every earlier one. Drops: the recorder's ``lost_events`` + ``sequence_gaps``
-    (last /diagnostics values).
+    In real time the recorder logs each message at its wall-clock receive time. For a fresh
+    ``mocap/pose`` (stamp newer than every earlier one) received at ``L``, the command computed
+    from it is the first ``thrusters/command`` received after ``L`` whose stamp (the tick of
+    the joint states the allocator used) is at least that of the newest ``joint_states``
+    received before ``L`` (so a command of an earlier tick that happens to arrive just after
+    the pose is not taken for it). The delivery to the recorder adds about the same to both
+    ends. Poses before the first command (start-up) are left out. Drops: the recorder's
+    ``lost_events`` + ``sequence_gaps`` (last /diagnostics values).
     """
     from aiauv_description.recording import iter_messages
-    poses: List[Tuple[int, int]] = []
-    cmds: List[int] = []
+
+    def ns(stamp) -> int:
+        return stamp.sec * 1_000_000_000 + stamp.nanosec
+    poses: List[Tuple[int, int, int]] = []      # (stamp, log, newest joint_states stamp)
+    cmds: List[Tuple[int, int]] = []            # (log, stamp)
     drops: dict = {}
+    js_stamp = -1
     for rm in iter_messages(str(mcap), topics=['/aiauv/mocap/pose', '/aiauv/thrusters/command',
-                                                '/diagnostics']):
+                                                '/aiauv/joint_states', '/diagnostics']):
         msg = rm.msg
-        if rm.topic == '/aiauv/mocap/pose':
+        if rm.topic == '/aiauv/joint_states':
+            js_stamp = max(js_stamp, ns(msg.header.stamp))
+        elif rm.topic == '/aiauv/mocap/pose':
             if msg.header.frame_id:
-                st = msg.header.stamp
-                poses.append((st.sec * 1_000_000_000 + st.nanosec, rm.log_time_ns))
+                poses.append((ns(msg.header.stamp), rm.log_time_ns, js_stamp))
         elif rm.topic == '/aiauv/thrusters/command':
-            cmds.append(rm.log_time_ns)
+            cmds.append((rm.log_time_ns, ns(msg.header.stamp)))
         else:
             for st in msg.status:
                 if st.name.endswith('recorder'):
                     for kv in st.values:
                         if kv.key in DROP_KEYS:
                             drops[kv.key] = int(kv.value)
-    cmds_a = np.asarray(sorted(cmds), dtype=np.int64)
+    cmds.sort()
+    cmd_log = np.asarray([c[0] for c in cmds], dtype=np.int64)
+    cmd_stamp = [c[1] for c in cmds]
     lat = []
     last_stamp = -1
-    for stamp, log_ns in poses:
+    for stamp, log_ns, js in poses:
         if stamp <= last_stamp:
             continue
         last_stamp = stamp
-        i = int(np.searchsorted(cmds_a, log_ns, side='left'))
-        if i < cmds_a.size:
-            lat.append((int(cmds_a[i]) - log_ns) * 1e-6)
+        if not cmd_log.size or log_ns < cmd_log[0]:
+            continue    # start-up: the chain has not produced its first command yet
+        i = int(np.searchsorted(cmd_log, log_ns, side='left'))
+        while i < len(cmds) and cmd_stamp[i] < js:
+            i += 1
+        if i < len(cmds):
+            lat.append((int(cmd_log[i]) - log_ns) * 1e-6)
     lat_a = np.asarray(lat)
     have = lat_a.size > 0
     return {'n': int(lat_a.size),
@@ -185,8 +200,11 @@ def pipeline_main(argv: Optional[List[str]] = None) -> int:
                      f'per 0.01 s tick)')
     if ns.mode in ('both', 'realtime') and ns.realtime_duration > 0:
         d = out / 'realtime'
+        # the latency needs a chain that consumes the mocap pose: the EKF unless told otherwise
+        est = [] if any(a.startswith('--estimator') or a == '--law' for a in ns.extra) \
+            else ['--estimator', 'ekf']
         rc = _run_pipeline(['--duration', f'{ns.realtime_duration:g}', '--mode', 'realtime']
-                           + ns.extra, d, root)
+                           + est + ns.extra, d, root)
         if rc != 0:
             print(f'bench_pipeline: real-time run failed (exit code {rc})', file=sys.stderr)
             code = rc

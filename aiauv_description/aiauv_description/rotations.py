@@ -7,23 +7,38 @@ yaw with ``R = Rz(psi) Ry(theta) Rx(phi)``; ``R`` maps body (base_link) vectors 
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 #: cos(theta) below which the Euler-angle Jacobian of Eq. (13) is treated as singular.
 EULER_SINGULAR_COS = 1e-3
 
+# These functions run several times per control tick on 3-vectors, where numpy's per-call
+# overhead dominates; they avoid np.cross, np.eye and np.linalg.norm but keep every floating-
+# point operation (and its order) of the plain numpy expressions, so results are bit-identical.
+_I3 = np.eye(3)
+_I3.flags.writeable = False
+
+
+def _norm(p: np.ndarray) -> float:
+    """``np.linalg.norm(p)`` for a float array, bit for bit (it is ``sqrt(x . x)``)."""
+    x = p.ravel()
+    return math.sqrt(x.dot(x))
+
 
 def skew(a: np.ndarray) -> np.ndarray:
     """Cross-product operator ``S(a)`` with ``S(a) b = a x b`` (Fossen, Def. 2.2)."""
-    return np.array([[0.0, -a[2], a[1]],
-                     [a[2], 0.0, -a[0]],
-                     [-a[1], a[0], 0.0]])
+    a0, a1, a2 = float(a[0]), float(a[1]), float(a[2])
+    return np.array([[0.0, -a2, a1],
+                     [a2, 0.0, -a0],
+                     [-a1, a0, 0.0]])
 
 
 def quat_normalize(p: np.ndarray) -> np.ndarray:
     """Unit quaternion ``p / |p|`` (x, y, z, w)."""
     p = np.asarray(p, dtype=float)
-    return p / np.linalg.norm(p)
+    return p / _norm(p)
 
 
 def quat_conj(p: np.ndarray) -> np.ndarray:
@@ -50,7 +65,7 @@ def quat_to_rot(p: np.ndarray) -> np.ndarray:
     eps = np.asarray(p[:3], dtype=float)
     eta = float(p[3])
     S = skew(eps)
-    return np.eye(3) + 2.0 * eta * S + 2.0 * S @ S
+    return _I3 + 2.0 * eta * S + 2.0 * S @ S
 
 
 def rot_to_quat(R: np.ndarray) -> np.ndarray:
@@ -73,7 +88,7 @@ def rot_to_quat(R: np.ndarray) -> np.ndarray:
         s = 2.0 * np.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
         q = np.array([(R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s,
                       (R[1, 0] - R[0, 1]) / s])
-    q = q / np.linalg.norm(q)
+    q = q / _norm(q)
     return q if q[3] >= 0.0 else -q
 
 
@@ -125,7 +140,7 @@ def J_k_oq(p: np.ndarray) -> np.ndarray:
     """Quaternion rate matrix of Eq. (6): ``p_dot = J_k,oq(p) omega`` (4x3, omega in body)."""
     eps = np.asarray(p[:3], dtype=float)
     eta = float(p[3])
-    return 0.5 * np.vstack([eta * np.eye(3) + skew(eps), -eps[None, :]])
+    return 0.5 * np.vstack([eta * _I3 + skew(eps), -eps[None, :]])
 
 
 def J_k_o_inv(eta2: np.ndarray) -> np.ndarray:
