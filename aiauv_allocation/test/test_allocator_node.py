@@ -11,9 +11,9 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from aiauv_allocation.allocation import Allocator, load_allocator_params
 from aiauv_description import messages as m
 from aiauv_description.model import build_model
+from aiauv_description.ros_harness_node import NodeProcess, PeerNode, diagnostics_counters
 from aiauv_description.ros_node import contract_qos
 from aiauv_description.vehicle import load_vehicle
-from allocation_ros_harness import NodeProcess, Peer, counters
 
 QOS = contract_qos('lockstep')
 SPEC = load_vehicle()
@@ -22,7 +22,7 @@ SPEC = load_vehicle()
 def test_allocator_lockstep_matches_core():
     h, n = 0.25, 12                  # 0.25 s ticks: /diagnostics (once per sim second) appears
     proc = NodeProcess('aiauv_allocation.allocator_node', 56)
-    peer = Peer(56)
+    peer = PeerNode(56)
     try:
         peer.publisher('wrench', m.TOPICS['wrench'][1], m.TOPICS['wrench'][0], QOS)
         peer.publisher('js', m.TOPICS['joint_states'][1], m.TOPICS['joint_states'][0], QOS)
@@ -51,8 +51,8 @@ def test_allocator_lockstep_matches_core():
             qs.append(q)
         assert peer.spin_until(lambda: len(peer.received['cmd']) == n and
                                len(peer.received['err']) == n, 15.0), proc.output()
-        peer.spin_until(lambda: (counters(peer.received['diag'], '/aiauv/allocator') or {})
-                        .get('rejected_wrench') == 1, 5.0)
+        peer.spin_until(lambda: (diagnostics_counters(peer.received['diag'], '/aiauv/allocator')
+                                 or {}).get('rejected_wrench') == 1, 5.0)
         for k in range(n):
             cmd, err = peer.received['cmd'][k], peer.received['err'][k]
             assert m.from_stamp(cmd.header.stamp) == pytest.approx(k * h)
@@ -66,7 +66,7 @@ def test_allocator_lockstep_matches_core():
         np.testing.assert_allclose(peer.received['cmd'][5].effort,
                                    fresh.allocate(taus[4], qs[5]).f, atol=1e-12)
         assert expected[5].held
-        c = counters(peer.received['diag'], '/aiauv/allocator')
+        c = diagnostics_counters(peer.received['diag'], '/aiauv/allocator')
         assert c['rejected_wrench'] == 1 and c['held'] == 1 and c['saturated'] >= 3
     finally:
         proc.stop()

@@ -1,89 +1,16 @@
 """gsta_controller node: a real subprocess fed real messages in lockstep (ROS_DOMAIN_ID 41-43)."""
-import os
-import subprocess
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
-import rclpy
 import yaml
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
 
 from aiauv_description import messages as m
+from aiauv_description.ros_harness_node import NodeProcess, PeerNode
 from aiauv_description.rotations import euler_to_quat
-from aiauv_description.ros_node import contract_qos
 from aiauv_description.vehicle import load_vehicle
 from aiauv_control.laws import (BaseReference, Controller, Estimate, JointMeasurement,
                                 JointReference, load_controller_params)
-
-ROOT = Path(__file__).resolve().parents[2]
-PKGS = ('aiauv_description', 'aiauv_sim', 'aiauv_control', 'aiauv_observers', 'aiauv_allocation')
-PY = os.environ.get('AIAUV_PYTHON_BIN', sys.executable)
-
-
-def start_node(module, domain, params_file=None, extra=()):
-    env = dict(os.environ)
-    env['PYTHONPATH'] = os.pathsep.join([str(ROOT / p) for p in PKGS] +
-                                        ([env['PYTHONPATH']] if env.get('PYTHONPATH') else []))
-    env.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
-               PYTHONUNBUFFERED='1')
-    env.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
-    argv = [PY, '-m', module, '--ros-args', '-r', '__ns:=/aiauv']
-    if params_file:
-        argv += ['--params-file', str(params_file)]
-    argv += list(extra)
-    return subprocess.Popen(argv, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            cwd=str(ROOT))
-
-
-def stop(proc):
-    if proc.poll() is None:
-        proc.send_signal(2)
-        try:
-            proc.wait(10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-    return proc.stdout.read().decode(), proc.stderr.read().decode()
-
-
-class Harness:
-    """An in-test rclpy node on its own context/domain."""
-
-    def __init__(self, domain):
-        self.ctx = Context()
-        rclpy.init(context=self.ctx, domain_id=domain)
-        self.node = Node('test_harness', namespace='/aiauv', context=self.ctx)
-        self.ex = SingleThreadedExecutor(context=self.ctx)
-        self.ex.add_node(self.node)
-        self.qos = contract_qos('lockstep')
-        self.got = {}
-
-    def pub(self, key):
-        name, typ = m.TOPICS[key] if key in m.TOPICS else key
-        return self.node.create_publisher(typ, name, self.qos)
-
-    def sub(self, key, qos=None):
-        name, typ = m.TOPICS[key] if key in m.TOPICS else key
-        self.got[key] = []
-        self.node.create_subscription(typ, name, lambda msg: self.got[key].append(msg),
-                                      qos or self.qos)
-
-    def spin_until(self, cond, timeout=15.0):
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            self.ex.spin_once(timeout_sec=0.05)
-            if cond():
-                return True
-        return False
-
-    def close(self):
-        self.node.destroy_node()
-        rclpy.shutdown(context=self.ctx)
 
 
 def write_params(tmp_path, params, name='p.yaml'):
@@ -106,18 +33,19 @@ def tick_inputs(k, t, nj):
 def test_lockstep_one_wrench_per_tick_matches_core_and_holds_on_nan(tmp_path):
     domain = 41
     params = {'law': 'gsta', 'input_timeout': 0.5, 'lockstep_timeout': 10.0}
-    proc = start_node('aiauv_control.gsta_controller_node', domain, write_params(tmp_path, params))
-    h = Harness(domain)
+    proc = NodeProcess('aiauv_control.gsta_controller_node', domain,
+                       params_file=write_params(tmp_path, params))
+    h = PeerNode(domain)
     try:
         spec = load_vehicle()
         nj, names = spec.n_joints, spec.joint_names
-        pubs = {k: h.pub(k) for k in ('estimate', 'reference', 'joint_reference', 'joint_states',
-                                       'allocation_error')}
-        h.sub('wrench'); h.sub('sliding_surface')
-        h.sub(m.DIAGNOSTICS_TOPIC)
+        pubs = {k: h.publisher(k) for k in ('estimate', 'reference', 'joint_reference',
+                                             'joint_states', 'allocation_error')}
+        h.subscribe('wrench'); h.subscribe('sliding_surface')
+        h.subscribe(m.DIAGNOSTICS_TOPIC)
         assert h.spin_until(lambda: all(p.get_subscription_count() > 0 for p in pubs.values())
                             and len(h.node.get_publishers_info_by_topic('/aiauv/control/wrench'))
-                            > 0), stop(proc)
+                            > 0), proc.output()
         time.sleep(0.5)
         h.spin_until(lambda: False, 0.5)
         core = Controller(load_controller_params(overrides=params), spec)
@@ -139,33 +67,34 @@ def test_lockstep_one_wrench_per_tick_matches_core_and_holds_on_nan(tmp_path):
                              JointReference(t, np.zeros(nj), np.zeros(nj), np.zeros(nj)),
                              JointMeasurement(t, q, np.zeros(nj), np.zeros(nj)), None, alloc)
             expected.append(step)
-            assert h.spin_until(lambda: len(h.got['wrench']) == k + 1), (k, stop(proc))
+            assert h.spin_until(lambda: len(h.received['wrench']) == k + 1), (k, proc.output())
             # the allocator's answer of tick k (used by the controller at tick k+1)
             alloc = np.array([0.3, 0.0, 0.0, 0.0, 0.0, 0.0]) if k == 0 else np.zeros(6)
             pubs['allocation_error'].publish(m.wrench_stamped(t, alloc))
-        assert h.spin_until(lambda: len(h.got['sliding_surface']) == len(times))
+        assert h.spin_until(lambda: len(h.received['sliding_surface']) == len(times))
         h.spin_until(lambda: any(
             any(kv.key == 'rejected_estimate' and kv.value == '1' for kv in s.values)
-            for d in h.got[m.DIAGNOSTICS_TOPIC] for s in d.status), 5.0)
-        assert len(h.got['wrench']) == len(times)            # exactly one per tick
-        for k, (msg, exp) in enumerate(zip(h.got['wrench'], expected)):
+            for d in h.received[m.DIAGNOSTICS_TOPIC] for s in d.status), 5.0)
+        assert len(h.received['wrench']) == len(times)       # exactly one per tick
+        for k, (msg, exp) in enumerate(zip(h.received['wrench'], expected)):
             t, tau = m.wrench_to_array(msg)                  # also checks: no NaN
             assert abs(t - times[k]) < 1e-9
             assert np.allclose(tau, exp.output.tau_base, rtol=0, atol=1e-12), (k, tau)
         assert expected[2].status == 'held'
-        assert np.array_equal(m.wrench_to_array(h.got['wrench'][2])[1],
-                              m.wrench_to_array(h.got['wrench'][1])[1])
-        ss = h.got['sliding_surface'][3]
+        assert np.array_equal(m.wrench_to_array(h.received['wrench'][2])[1],
+                              m.wrench_to_array(h.received['wrench'][1])[1])
+        ss = h.received['sliding_surface'][3]
         assert list(ss.name) == spec.state_names
         assert np.allclose(ss.position, expected[3].output.sigma, atol=1e-12)
         assert np.allclose(ss.velocity, expected[3].output.z, atol=1e-15)
         assert np.allclose(ss.effort, expected[3].output.u_gsta, atol=1e-12)
-        diag = {kv.key: kv.value for d in h.got[m.DIAGNOSTICS_TOPIC] for s in d.status
+        diag = {kv.key: kv.value for d in h.received[m.DIAGNOSTICS_TOPIC] for s in d.status
                 for kv in s.values}
         assert diag.get('rejected_estimate') == '1' and diag.get('held') == '1'
     finally:
         h.close()
-        out, err = stop(proc)
+        proc.stop()
+        out, err = proc.streams()
     assert proc.returncode == 0, err
 
 
@@ -173,26 +102,29 @@ def test_lockstep_one_wrench_per_tick_matches_core_and_holds_on_nan(tmp_path):
                                          ({'gains': [1.0]}, 'gains'),
                                          ({'law': 'pid'}, 'law')])
 def test_bad_parameter_file_fails_naming_the_key(tmp_path, params, key):
-    proc = start_node('aiauv_control.gsta_controller_node', 42, write_params(tmp_path, params))
+    proc = NodeProcess('aiauv_control.gsta_controller_node', 42,
+                       params_file=write_params(tmp_path, params))
     try:
         code = proc.wait(30)
     finally:
-        out, err = stop(proc)
+        proc.stop()
+        out, err = proc.streams()
     assert code != 0 and key in err, err
 
 
 def test_lockstep_timeout_names_the_missing_topic(tmp_path):
     domain = 43
-    proc = start_node('aiauv_control.gsta_controller_node', domain,
-                      write_params(tmp_path, {'lockstep_timeout': 1.0}))
-    h = Harness(domain)
+    proc = NodeProcess('aiauv_control.gsta_controller_node', domain,
+                       params_file=write_params(tmp_path, {'lockstep_timeout': 1.0}))
+    h = PeerNode(domain)
     try:
-        pub = h.pub('estimate')
+        pub = h.publisher('estimate')
         assert h.spin_until(lambda: pub.get_subscription_count() > 0)
         time.sleep(0.3)
         pub.publish(m.odometry(0.0, [0, 0, -1.0], [0, 0, 0, 1.0], [0] * 3, [0] * 3))
         code = proc.wait(20)
     finally:
         h.close()
-        out, err = stop(proc)
+        proc.stop()
+        out, err = proc.streams()
     assert code != 0 and 'joint_states' in err and 'reference' in err, err

@@ -5,11 +5,10 @@ import numpy as np
 import yaml
 
 from aiauv_description import messages as m
+from aiauv_description.ros_harness_node import NodeProcess, PeerNode
 from aiauv_description.rotations import euler_to_quat
 from aiauv_description.vehicle import load_vehicle
 from aiauv_control.scenario import load_scenario, scenario_for
-
-from test_controller_node import Harness, start_node, stop
 
 
 def _params(tmp_path, params):
@@ -21,22 +20,23 @@ def _params(tmp_path, params):
 def test_one_reference_per_clock_matching_the_core_and_runtime_setpoint(tmp_path):
     domain = 45
     scen = scenario_for('c_shape_moving_head', 'gsta')
-    proc = start_node('aiauv_control.trajectory_node', domain,
-                      _params(tmp_path, {'scenario_file': str(scen), 'lockstep_timeout': 10.0}))
-    h = Harness(domain)
+    proc = NodeProcess('aiauv_control.trajectory_node', domain,
+                       params_file=_params(tmp_path, {'scenario_file': str(scen),
+                                                      'lockstep_timeout': 10.0}))
+    h = PeerNode(domain)
     try:
         names = load_vehicle().joint_names
-        clock = h.pub(m.CLOCK_TOPIC)
-        setpoint = h.pub('setpoint')
-        h.sub('reference'); h.sub('joint_reference')
+        clock = h.publisher(m.CLOCK_TOPIC)
+        setpoint = h.publisher('setpoint')
+        h.subscribe('reference'); h.subscribe('joint_reference')
         assert h.spin_until(lambda: clock.get_subscription_count() > 0 and
-                            setpoint.get_subscription_count() > 0), stop(proc)
+                            setpoint.get_subscription_count() > 0), proc.output()
         h.spin_until(lambda: False, 0.5)
         local = load_scenario(scen).trajectory()
         times = [0.0, 0.01, 101.0, 125.5]
         for k, t in enumerate(times):
             clock.publish(m.clock(t))
-            assert h.spin_until(lambda: len(h.got['joint_reference']) == k + 1), stop(proc)
+            assert h.spin_until(lambda: len(h.received['joint_reference']) == k + 1), proc.output()
         # run-time setpoint: applied from the next tick
         sp_pos, sp_quat = [0.3, 0.4, -1.1], euler_to_quat([0.0, 0.0, 0.5])
         setpoint.publish(m.pose_stamped(126.0, sp_pos, sp_quat))
@@ -45,9 +45,9 @@ def test_one_reference_per_clock_matching_the_core_and_runtime_setpoint(tmp_path
         times += [130.0, 135.0, 250.0]
         for t in times[4:]:
             clock.publish(m.clock(t))
-        assert h.spin_until(lambda: len(h.got['reference']) == len(times) and
-                            len(h.got['joint_reference']) == len(times)), stop(proc)
-        for msg, jmsg, t in zip(h.got['reference'], h.got['joint_reference'], times):
+        assert h.spin_until(lambda: len(h.received['reference']) == len(times) and
+                            len(h.received['joint_reference']) == len(times)), proc.output()
+        for msg, jmsg, t in zip(h.received['reference'], h.received['joint_reference'], times):
             r = local.sample(t)
             ts, pos, quat, zeta, zeta_dot = m.base_reference_to_arrays(msg)
             assert abs(ts - t) < 1e-9
@@ -59,13 +59,14 @@ def test_one_reference_per_clock_matching_the_core_and_runtime_setpoint(tmp_path
             assert np.allclose(pts[0][0], r.q_d, atol=1e-12)
             assert np.allclose(pts[0][1], r.q_d_dot, atol=1e-12)
         # the setpoint took effect and is filtered: on its way at 135 s, there at 250 s
-        p135 = m.base_reference_to_arrays(h.got['reference'][5])[1]
-        p250 = m.base_reference_to_arrays(h.got['reference'][6])[1]
+        p135 = m.base_reference_to_arrays(h.received['reference'][5])[1]
+        p250 = m.base_reference_to_arrays(h.received['reference'][6])[1]
         assert 0.0 < np.linalg.norm(p135 - sp_pos) < np.linalg.norm(np.array([1.0, -0.5, -1.0]) - sp_pos)
         assert np.allclose(p250, sp_pos, atol=1e-6)
     finally:
         h.close()
-        out, err = stop(proc)
+        proc.stop()
+        out, err = proc.streams()
     assert proc.returncode == 0, err
 
 
@@ -74,10 +75,11 @@ def test_bad_scenario_fails_naming_the_key(tmp_path):
     data['scenario']['reference']['changes'][0]['yaw_dgr'] = 1.0
     bad = tmp_path / 'bad_scenario.yaml'
     bad.write_text(yaml.safe_dump(data))
-    proc = start_node('aiauv_control.trajectory_node', 46,
-                      _params(tmp_path, {'scenario_file': str(bad)}))
+    proc = NodeProcess('aiauv_control.trajectory_node', 46,
+                       params_file=_params(tmp_path, {'scenario_file': str(bad)}))
     try:
         code = proc.wait(30)
     finally:
-        out, err = stop(proc)
+        proc.stop()
+        out, err = proc.streams()
     assert code == 2 and 'yaw_dgr' in err, err

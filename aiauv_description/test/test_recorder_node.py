@@ -1,51 +1,34 @@
 """Recorder node as a real subprocess: records a test publisher, finishes its file on SIGINT
 and SIGTERM, leaves a streamable file on SIGKILL."""
-import os
 import signal
-import subprocess
-import sys
 import time
 from pathlib import Path
 
-import pytest
-
 from aiauv_description import recording as rec
+from aiauv_description.ros_harness_node import NodeProcess, PeerNode
 
-DOMAIN_ID = '63'
-
-
-@pytest.fixture(scope='module')
-def ros():
-    os.environ['ROS_DOMAIN_ID'] = DOMAIN_ID
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    import rclpy
-    rclpy.init()
-    yield rclpy
-    rclpy.try_shutdown()
+DOMAIN_ID = 63
 
 
 def _start_recorder(path, mode='lockstep', extra=()):
-    env = dict(os.environ, ROS_DOMAIN_ID=DOMAIN_ID, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
-    return subprocess.Popen(
-        [sys.executable, '-m', 'aiauv_description.recorder_node', '--ros-args', *extra,
-         '-p', f'output:={path}', '-p', f'mode:={mode}'],
-        env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    # the recorder in its own namespace (no __ns remap): the topics it records are absolute
+    return NodeProcess('aiauv_description.recorder_node', DOMAIN_ID,
+                       [*extra, '-p', f'output:={path}', '-p', f'mode:={mode}'], namespace=None)
 
 
 class _Publisher:
     """/clock, ground truth and thruster state, published tick by tick like the plant."""
 
-    def __init__(self, rclpy, mode='lockstep'):
+    def __init__(self, mode='lockstep'):
         from nav_msgs.msg import Odometry
         from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import JointState
         from aiauv_description.ros_node import contract_qos
-        self.rclpy = rclpy
-        self.node = rclpy.create_node(f'test_pub_{mode}')
+        self.peer = PeerNode(DOMAIN_ID, name=f'test_pub_{mode}', namespace='/')
         q = contract_qos(mode)
-        self.clock = self.node.create_publisher(Clock, '/clock', q)
-        self.odom = self.node.create_publisher(Odometry, '/aiauv/ground_truth/odom', q)
-        self.thr = self.node.create_publisher(JointState, '/aiauv/thrusters/state', q)
+        self.clock = self.peer.publisher('clock', Clock, '/clock', q)
+        self.odom = self.peer.publisher('odom', Odometry, '/aiauv/ground_truth/odom', q)
+        self.thr = self.peer.publisher('thr', JointState, '/aiauv/thrusters/state', q)
         self.types = Clock, Odometry, JointState
         self.sent = []
 
@@ -84,18 +67,7 @@ class _Publisher:
             time.sleep(0.002)
 
     def close(self):
-        self.node.destroy_node()
-
-
-def _stop(proc, sig, timeout=15):
-    proc.send_signal(sig)
-    try:
-        out, _ = proc.communicate(timeout=timeout)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        out, _ = proc.communicate()
-        raise AssertionError(f'recorder did not exit on {sig!r}:\n{out}')
-    return out
+        self.peer.close()
 
 
 def _summary(path):
@@ -104,18 +76,19 @@ def _summary(path):
         return make_reader(f).get_summary()
 
 
-def test_lockstep_records_ticks_and_closes_on_sigint(ros, tmp_path):
+def test_lockstep_records_ticks_and_closes_on_sigint(tmp_path):
     from rclpy.serialization import deserialize_message
     path = tmp_path / 'rec.mcap'
     meta = tmp_path / 'meta.yaml'
     meta.write_text('scenario: {shape: c_shape, duration: 1.0}\nseed: {seed: 4}\n')
     proc = _start_recorder(path, extra=('-p', f'metadata_files:=[{meta}]'))
-    pub = _Publisher(ros)
+    pub = _Publisher()
     try:
         pub.wait_matched()
         pub.publish_ticks(60)
         time.sleep(0.5)
-        out = _stop(proc, signal.SIGINT)
+        proc.send_signal(signal.SIGINT, timeout=15)
+        out = proc.output()
     finally:
         pub.close()
         if proc.poll() is None:
@@ -141,18 +114,19 @@ def test_lockstep_records_ticks_and_closes_on_sigint(ros, tmp_path):
     assert int(meta_rec['recorder_counters']['received']) >= 180  # 3 topics x 60 ticks
 
 
-def test_realtime_wall_clock_log_time_and_sigterm(ros, tmp_path):
+def test_realtime_wall_clock_log_time_and_sigterm(tmp_path):
     path = tmp_path / 'rt.mcap'
     params = Path(__file__).resolve().parents[1] / 'config' / 'recorder.yaml'
     proc = _start_recorder(path, mode='realtime', extra=('--params-file', str(params)))
-    pub = _Publisher(ros, mode='realtime')
+    pub = _Publisher(mode='realtime')
     try:
         pub.wait_matched()
         t_before = time.time_ns()
         pub.publish_ticks(30)
         t_after = time.time_ns()
         time.sleep(0.5)
-        out = _stop(proc, signal.SIGTERM)
+        proc.send_signal(signal.SIGTERM, timeout=15)
+        out = proc.output()
     finally:
         pub.close()
         if proc.poll() is None:
@@ -166,16 +140,15 @@ def test_realtime_wall_clock_log_time_and_sigterm(ros, tmp_path):
     assert [m.publish_time_ns for m in odom] == [ns for ns, _, _ in pub.sent]
 
 
-def test_sigkill_leaves_streamable_file(ros, tmp_path):
+def test_sigkill_leaves_streamable_file(tmp_path):
     path = tmp_path / 'killed.mcap'
     proc = _start_recorder(path)
-    pub = _Publisher(ros)
+    pub = _Publisher()
     try:
         pub.wait_matched()
         pub.publish_ticks(40)
         time.sleep(1.2)  # > flush period (0.5 s) + timer period (0.2 s)
         proc.kill()
-        proc.communicate(timeout=10)
     finally:
         pub.close()
         if proc.poll() is None:
@@ -195,5 +168,6 @@ def test_sigkill_leaves_streamable_file(ros, tmp_path):
 
 def test_bad_parameter_fails_at_start_naming_the_key(tmp_path):
     proc = _start_recorder(tmp_path / 'x.mcap', mode='sometimes')
-    out, _ = proc.communicate(timeout=30)
+    proc.wait(30)
+    out = proc.output()
     assert proc.returncode == 2 and "'mode'" in out

@@ -10,12 +10,12 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from aiauv_description import messages as m
 from aiauv_description.model import build_model
+from aiauv_description.ros_harness_node import NodeProcess, PeerNode, diagnostics_counters
 from aiauv_description.ros_node import contract_qos
 from aiauv_description.rotations import euler_to_quat
 from aiauv_description.vehicle import load_vehicle
 from aiauv_observers.ekf import Ekf, load_ekf_params
 from aiauv_observers.hosmo import HosmoEstimator, load_hosmo_params
-from observers_ros_harness import NodeProcess, Peer, counters
 
 QOS = contract_qos('lockstep')
 DIAG_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
@@ -45,7 +45,7 @@ def peer_factory():
 
     def make(domain, module, params_file=None):
         proc = start(module, domain, params_file)
-        peer = Peer(domain)
+        peer = PeerNode(domain)
         peers.append(peer)
         procs.append(proc)
         return proc, peer
@@ -72,7 +72,8 @@ def test_ground_truth_relay(peer_factory):
         sent.append(msg)
         peer.publish('gt', msg)
     assert peer.spin_until(lambda: len(peer.received['est']) == 8, 15.0), proc.output()
-    peer.spin_until(lambda: (counters(peer.received['diag'], '/aiauv/ground_truth_relay') or {})
+    peer.spin_until(lambda: (diagnostics_counters(peer.received['diag'],
+                                                  '/aiauv/ground_truth_relay') or {})
                     .get('rejected_invalid') == 1, 5.0)
     out = peer.received['est']
     for k, msg in enumerate(out):
@@ -81,7 +82,8 @@ def test_ground_truth_relay(peer_factory):
         ref = sent[3] if k == 4 else sent[k]           # the NaN tick repeats the last good one
         np.testing.assert_allclose(odom_values(msg)[:13], odom_values(ref)[:13], atol=1e-12)
         assert msg.header.frame_id == 'world'
-    assert counters(peer.received['diag'], '/aiauv/ground_truth_relay')['rejected_invalid'] == 1
+    assert diagnostics_counters(peer.received['diag'],
+                                '/aiauv/ground_truth_relay')['rejected_invalid'] == 1
 
 
 def test_ekf_node_lockstep_matches_core(peer_factory):
@@ -111,7 +113,7 @@ def test_ekf_node_lockstep_matches_core(peer_factory):
         peer.publish('js', m.joint_state(t, SPEC.joint_names, np.zeros(8), np.zeros(8)))
         expected.append(core.step(t, meas))
     assert peer.spin_until(lambda: len(peer.received['est']) == n, 15.0), proc.output()
-    peer.spin_until(lambda: (counters(peer.received['diag'], '/aiauv/ekf') or {})
+    peer.spin_until(lambda: (diagnostics_counters(peer.received['diag'], '/aiauv/ekf') or {})
                     .get('rejected_outlier') == 1, 5.0)
     out = peer.received['est']
     assert out[0].header.frame_id == ''                     # no estimate yet: the marker
@@ -123,7 +125,7 @@ def test_ekf_node_lockstep_matches_core(peer_factory):
         e = expected[k]
         ref = m.odometry(k * h, e.position, e.quat_xyzw, e.v_body, e.w_body, e.P_pose, e.P_twist)
         np.testing.assert_allclose(vals, odom_values(ref), rtol=0, atol=1e-12)
-    c = counters(peer.received['diag'], '/aiauv/ekf')
+    c = diagnostics_counters(peer.received['diag'], '/aiauv/ekf')
     assert c['rejected_invalid'] == 1 and c['rejected_outlier'] == 1 and c['no_data'] == 1
 
 
@@ -197,7 +199,7 @@ def test_lockstep_timeout_names_missing_topic(tmp_path):
     f = tmp_path / 'hosmo.yaml'
     f.write_text('/aiauv/hosmo:\n  ros__parameters:\n    lockstep_timeout: 1.0\n')
     proc = NodeProcess('aiauv_observers.hosmo_node', 54, ['--params-file', str(f)])
-    peer = Peer(54)
+    peer = PeerNode(54)
     try:
         peer.publisher('mocap', m.TOPICS['mocap'][1], m.TOPICS['mocap'][0], QOS)
         assert peer.wait_matched(proc), proc.output()
@@ -216,7 +218,7 @@ def test_hosmo_node_realtime_computes_on_mocap(tmp_path):
     f = tmp_path / 'rt.yaml'
     f.write_text("/**:\n  ros__parameters:\n    mode: realtime\n")
     proc = NodeProcess('aiauv_observers.hosmo_node', 55, ['--params-file', str(f)])
-    peer = Peer(55)
+    peer = PeerNode(55)
     qos = contract_qos('realtime')
     try:
         for key, topic in (('mocap', 'mocap'), ('js', 'joint_states')):

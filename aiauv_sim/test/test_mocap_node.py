@@ -7,9 +7,9 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from aiauv_description import messages as M
+from aiauv_description.ros_harness_node import NodeProcess, PeerNode, diagnostics_counters
 from aiauv_description.ros_node import contract_qos
 from aiauv_sim.mocap import Mocap, load_mocap_params
-from ros_harness import NodeProcess, PeerNode, diagnostics_counters
 
 MODULE = 'aiauv_sim.mocap_node'
 DT = 0.01

@@ -1,0 +1,372 @@
+"""Shared helpers of the node tests: a real node as a subprocess, an in-test rclpy peer.
+
+One harness for every package's node tests (it replaces the per-package copies). The module
+imports rclpy, hence its ``_node.py`` name (project rule); it is test support, not a node, and
+has no ``main()``.
+
+* :func:`node_env` -- the environment of a node subprocess: bootstrap's PYTHONPATH (the five
+  source dirs), a ROS domain of its own, localhost discovery, unbuffered output.
+* :class:`NodeProcess` -- ``python -m <module> --ros-args -r __ns:=/aiauv [--params-file f]
+  <ros_args>``, its stdout and stderr captured apart to temporary files (no pipe to fill up
+  and block the node).
+* :class:`PeerNode` -- an rclpy node in a context and domain of its own, spun on demand by the
+  test, with recording subscriptions and keyed publishers.
+* :func:`diagnostics_counters` -- the counters of the last ``/diagnostics`` status of a node.
+
+Each test file keeps ROS domain ids of its own, so node tests of different packages can run
+at the same time without hearing each other.
+"""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
+
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+
+from aiauv_description import messages
+from aiauv_description.ros_node import contract_qos
+
+#: Repository root: ``$AIAUV_ROOT`` (scripts/bootstrap.sh) or the source tree of this file.
+ROOT = Path(os.environ.get('AIAUV_ROOT') or Path(__file__).resolve().parents[2])
+#: The five package source dirs put on a node's PYTHONPATH (as scripts/bootstrap.sh does).
+PACKAGES = ('aiauv_description', 'aiauv_sim', 'aiauv_control', 'aiauv_observers',
+            'aiauv_allocation')
+_VENV_PYTHON = ROOT / '.venv' / 'bin' / 'python'
+#: Interpreter of node subprocesses: ``$AIAUV_PYTHON_BIN`` (bootstrap), else the venv's python
+#: (the ROS wheels re-exec it to set LD_LIBRARY_PATH), else this interpreter.
+PYTHON = os.environ.get('AIAUV_PYTHON_BIN') or (
+    str(_VENV_PYTHON) if _VENV_PYTHON.is_file() else sys.executable)
+#: Namespace of every contract node (INTERFACES.md).
+NS = '/aiauv'
+#: Wall time [s] one spin of :class:`PeerNode` waits for work: short, so that predicates are
+#: re-checked often, long enough not to busy-loop on a shared 2-core machine.
+SPIN_SLICE = 0.02
+
+#: A topic given as a key of :data:`aiauv_description.messages.TOPICS` (``'wrench'``) or as a
+#: ``(topic, message type)`` pair such as :data:`~aiauv_description.messages.CLOCK_TOPIC`.
+TopicKey = Union[str, Tuple[str, type]]
+
+
+def node_env(domain: int, extra: Optional[Dict[str, str]] = None) -> Dict[str, str]:
+    """Environment of a node subprocess.
+
+    Parameters
+    ----------
+    domain : int
+        ``ROS_DOMAIN_ID`` of the node (each test file has its own range).
+    extra : dict of str to str, optional
+        Further variables, set last (e.g. ``AIAUV_READY``).
+
+    Returns
+    -------
+    dict of str to str
+        This process's environment with the package source dirs prepended to PYTHONPATH,
+        ``ROS_DOMAIN_ID=domain``, ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``,
+        ``PYTHONUNBUFFERED=1`` (output reaches the log before a crash), and defaults for
+        ``RMW_IMPLEMENTATION`` (Fast DDS) and ``AIAUV_CACHE`` (the repository's .cache, where
+        compiled CasADi code is kept between runs).
+    """
+    env = dict(os.environ)
+    pp = [str(ROOT / p) for p in PACKAGES]
+    if env.get('PYTHONPATH'):
+        pp.append(env['PYTHONPATH'])
+    env['PYTHONPATH'] = os.pathsep.join(pp)
+    env['ROS_DOMAIN_ID'] = str(domain)
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env['PYTHONUNBUFFERED'] = '1'
+    env.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
+    env.setdefault('AIAUV_CACHE', str(ROOT / '.cache'))
+    env.update(extra or {})
+    return env
+
+
+class NodeProcess:
+    """A node subprocess: ``python -m <module> --ros-args [-r __ns:=<ns>] [--params-file f]
+    <ros_args>``.
+
+    Parameters
+    ----------
+    module_or_argv : str or sequence of str
+        A module name (run with :data:`PYTHON` ``-m``) or a full argv before ``--ros-args``.
+    domain : int
+        ROS domain of the node (:func:`node_env`).
+    ros_args : sequence of str, optional
+        Arguments after ``--ros-args`` (``-p key:=value``, ``--params-file f``).
+    namespace : str or None, optional
+        Node namespace (default ``/aiauv``); None: no ``__ns`` remap (the node's own).
+    params_file : str or path, optional
+        A ROS 2 parameter file, passed as ``--params-file`` before ``ros_args``.
+    env : dict of str to str, optional
+        Extra environment variables (:func:`node_env` ``extra``).
+
+    Attributes
+    ----------
+    proc : subprocess.Popen
+        The process (``proc.poll()``, ``proc.pid``).
+    argv : list of str
+        The command line it was started with.
+    """
+
+    def __init__(self, module_or_argv: Union[str, Sequence[str]], domain: int,
+                 ros_args: Sequence[str] = (), namespace: Optional[str] = NS,
+                 params_file: Optional[Union[str, os.PathLike]] = None,
+                 env: Optional[Dict[str, str]] = None):
+        if isinstance(module_or_argv, str):
+            argv = [PYTHON, '-m', module_or_argv]
+        else:
+            argv = list(module_or_argv)
+        argv.append('--ros-args')
+        if namespace is not None:
+            argv += ['-r', f'__ns:={namespace}']
+        if params_file is not None:
+            argv += ['--params-file', str(params_file)]
+        argv += list(ros_args)
+        self.argv = argv
+        # temporary files, not pipes: a chatty node never blocks on a full pipe
+        self._out = tempfile.TemporaryFile()
+        self._err = tempfile.TemporaryFile()
+        self.proc = subprocess.Popen(argv, env=node_env(domain, env), stdout=self._out,
+                                     stderr=self._err, cwd=str(ROOT))
+
+    @property
+    def returncode(self) -> Optional[int]:
+        """Exit code (negative: killed by that signal); None while it runs."""
+        return self.proc.poll()
+
+    def poll(self) -> Optional[int]:
+        """Exit code, or None while it runs."""
+        return self.proc.poll()
+
+    def alive(self) -> bool:
+        """True while the process runs."""
+        return self.proc.poll() is None
+
+    def wait(self, timeout: float) -> int:
+        """Exit code, waiting up to ``timeout`` s of wall time (``subprocess.TimeoutExpired``)."""
+        return self.proc.wait(timeout=timeout)
+
+    def send_signal(self, sig: int, timeout: float = 10.0) -> int:
+        """Send ``sig`` and return the exit code within ``timeout`` s.
+
+        Raises
+        ------
+        AssertionError
+            The node did not exit in time; it is then killed, and the message has its output.
+        """
+        self.proc.send_signal(sig)
+        try:
+            return self.proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+            raise AssertionError(f'node did not exit on signal {sig!r} within {timeout} s:\n'
+                                 f'{self.output()}') from None
+
+    def sigint(self, timeout: float = 10.0) -> int:
+        """Ctrl-C: send SIGINT and return the exit code (a clean node exits 0)."""
+        return self.send_signal(signal.SIGINT, timeout)
+
+    def kill(self) -> int:
+        """SIGKILL (no clean-up in the node) and return the exit code (``-SIGKILL``)."""
+        self.proc.kill()
+        return self.proc.wait()
+
+    def stdout(self) -> str:
+        """Everything the node wrote to stdout so far."""
+        return self._read(self._out)
+
+    def stderr(self) -> str:
+        """Everything the node wrote to stderr so far (rclpy logging, error messages)."""
+        return self._read(self._err)
+
+    def streams(self) -> Tuple[str, str]:
+        """``(stdout, stderr)`` so far."""
+        return self.stdout(), self.stderr()
+
+    def output(self) -> str:
+        """stdout then stderr so far, for assertion messages."""
+        return self.stdout() + '\n' + self.stderr()
+
+    def stop(self, timeout: float = 10.0) -> Optional[int]:
+        """End the node if it still runs (SIGINT, SIGKILL after ``timeout`` s); idempotent.
+
+        Returns
+        -------
+        int
+            Exit code (negative if it had to be killed).
+        """
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        return self.proc.returncode
+
+    @staticmethod
+    def _read(f) -> str:
+        f.seek(0)
+        return f.read().decode(errors='replace')
+
+
+def resolve_topic(key: TopicKey, msg_type: Optional[type] = None,
+                  topic: Optional[str] = None) -> Tuple[str, type]:
+    """``(topic, message type)`` of a contract key, a ``(topic, type)`` pair, or explicit ones.
+
+    Parameters
+    ----------
+    key : str or (str, type)
+        Key of :data:`aiauv_description.messages.TOPICS` or a ``(topic, type)`` pair; only
+        used when ``msg_type`` and ``topic`` are not both given.
+    msg_type : type, optional
+        Message class.
+    topic : str, optional
+        Topic name (relative names resolve in the peer's namespace, ``/aiauv``).
+    """
+    if msg_type is not None and topic is not None:
+        return topic, msg_type
+    if isinstance(key, tuple):
+        return key
+    if key in messages.TOPICS:
+        return messages.TOPICS[key]
+    raise KeyError(f'topic {key!r}: not a key of messages.TOPICS; give msg_type and topic')
+
+
+class PeerNode:
+    """An in-test rclpy node in a context and domain of its own, spun on demand.
+
+    Parameters
+    ----------
+    domain : int
+        ROS domain (the node under test's).
+    name : str, optional
+        Node name.
+    namespace : str, optional
+        Node namespace (default ``/aiauv``: relative contract topics resolve as for the nodes).
+    qos : QoSProfile, optional
+        Default QoS of :meth:`subscribe` / :meth:`publisher` (default: the lockstep contract
+        QoS, reliable keep-all).
+
+    Attributes
+    ----------
+    node : rclpy.node.Node
+        The node (create further endpoints on it directly if needed).
+    received : dict of key to list
+        Messages of every :meth:`subscribe` key, in arrival order.
+    pubs : dict of key to Publisher
+        Publishers made with :meth:`publisher`.
+    """
+
+    def __init__(self, domain: int, name: str = 'test_peer', namespace: str = NS,
+                 qos: Optional[QoSProfile] = None):
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=domain)
+        self.node = Node(name, namespace=namespace, context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.qos = qos if qos is not None else contract_qos('lockstep')
+        self.received: Dict[Any, List] = {}
+        self.pubs: Dict[Any, Any] = {}
+
+    def subscribe(self, key: TopicKey, msg_type: Optional[type] = None,
+                  topic: Optional[str] = None, qos: Optional[QoSProfile] = None) -> List:
+        """Record every message of a topic into ``received[key]`` (emptied first).
+
+        ``subscribe('wrench')`` and ``subscribe(messages.DIAGNOSTICS_TOPIC)`` take topic and
+        type from the contract; ``subscribe('diag', DiagnosticArray, '/diagnostics', qos)``
+        gives them. Returns the list the messages are appended to.
+        """
+        name, typ = resolve_topic(key, msg_type, topic)
+        self.received[key] = []
+        self.node.create_subscription(typ, name, lambda msg, k=key: self.received[k].append(msg),
+                                      qos if qos is not None else self.qos)
+        return self.received[key]
+
+    def publisher(self, key: TopicKey, msg_type: Optional[type] = None,
+                  topic: Optional[str] = None, qos: Optional[QoSProfile] = None):
+        """Create a publisher, keep it as ``pubs[key]`` and return it (topic as :meth:`subscribe`)."""
+        name, typ = resolve_topic(key, msg_type, topic)
+        self.pubs[key] = self.node.create_publisher(typ, name,
+                                                    qos if qos is not None else self.qos)
+        return self.pubs[key]
+
+    def publish(self, key: TopicKey, msg) -> None:
+        """Publish ``msg`` with the publisher of ``key``."""
+        self.pubs[key].publish(msg)
+
+    def spin_until(self, predicate: Callable[[], bool], timeout: float = 15.0,
+                   proc: Optional[NodeProcess] = None) -> bool:
+        """Spin until ``predicate()`` holds (True) or ``timeout`` s of wall time pass (False).
+
+        The predicate is checked before every spin, and once more at the end. With ``proc``,
+        waiting also ends (with the predicate's value) as soon as that node has exited.
+        """
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if predicate():
+                return True
+            if proc is not None and not proc.alive():
+                break
+            self.executor.spin_once(timeout_sec=SPIN_SLICE)
+        return predicate()
+
+    def spin_for(self, seconds: float) -> None:
+        """Spin (deliver messages) for ``seconds`` of wall time; ``seconds <= 0`` returns at once."""
+        self.spin_until(lambda: False, seconds)
+
+    def wait_matched(self, proc: NodeProcess, timeout: float = 20.0) -> bool:
+        """Spin until every publisher has a subscriber and every subscription a publisher.
+
+        Returns False if ``timeout`` s pass first or ``proc`` exits (then read its output).
+        """
+        def matched() -> bool:
+            if not proc.alive():
+                return True
+            return (all(p.get_subscription_count() > 0 for p in self.pubs.values()) and
+                    all(self.node.count_publishers(s.topic_name) > 0
+                        for s in self.node.subscriptions))
+        return self.spin_until(matched, timeout) and proc.alive()
+
+    def close(self) -> None:
+        """Destroy the node and shut its context down (safe to call twice)."""
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+
+def diagnostics_counters(msgs, node_name: str) -> Optional[Dict[str, int]]:
+    """Counters of the last ``/diagnostics`` status of one node.
+
+    Parameters
+    ----------
+    msgs : iterable of diagnostic_msgs/DiagnosticArray
+        Received messages, in order.
+    node_name : str
+        Fully qualified node name, the status name (e.g. ``'/aiauv/ekf'``).
+
+    Returns
+    -------
+    dict of str to int or None
+        ``{key: int(value)}`` of that node's last status carrying only integer values (its
+        counters, :class:`aiauv_description.ros_node.Diagnostics`); None if there is none yet.
+    """
+    last = None
+    for m in msgs:
+        for st in m.status:
+            if st.name == node_name:
+                try:
+                    last = {kv.key: int(kv.value) for kv in st.values}
+                except ValueError:   # a start-up ready report ('ready': 'true'), not counters
+                    continue
+    return last
