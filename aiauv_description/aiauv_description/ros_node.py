@@ -195,6 +195,13 @@ def run(node_factory: Callable[[], Node], args: Optional[list] = None) -> int:
     except ParameterError as exc:
         print(f'error: {exc}', file=sys.stderr)
         code = 2
+    except Exception:
+        # Ctrl-C / SIGTERM shut the context down while a callback (a wall timer) was
+        # publishing: that callback then fails on the invalid context. That is a clean stop.
+        if node is not None and not node.context.ok():
+            pass
+        else:
+            raise
     except SystemExit as exc:  # a node that ends the run on purpose (e.g. a lockstep timeout)
         code = int(exc.code) if isinstance(exc.code, int) else 1
         if not isinstance(exc.code, int) and exc.code is not None:

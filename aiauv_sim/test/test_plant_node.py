@@ -89,6 +89,12 @@ def test_lockstep_handshake_bad_input_and_same_numbers_as_the_core():
                 assert len(got['ground_truth']) == k + 1, 'advanced without the joint reference'
             peer.ref.publish(refs[k])
             assert peer.spin_until(lambda: len(got['ground_truth']) >= k + 2, 10.0), proc.output()
+        # the last tick (t = duration) is published, but the plant ends the run only once
+        # that tick's inputs are in too (every node has computed it); it does not integrate it
+        peer.spin_for(0.3)
+        assert proc.poll() is None, 'ended before the last tick was computed'
+        peer.cmd.publish(command(n_ticks * DT_CTRL, good[0]))
+        peer.ref.publish(joint_reference(n_ticks * DT_CTRL, q_d[-1]))
         assert proc.wait(10.0) == 0, proc.output()     # duration reached: exit 0
         final = lambda: (diagnostics_counters(got['diag'], '/aiauv/plant')  # noqa: E731
                          or {}).get('published') == n_ticks + 1
