@@ -15,17 +15,15 @@ from __future__ import annotations
 
 import math
 import sys
-import time
 from typing import Any, Dict
 
-from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from aiauv_allocation.allocation import (NODE_KEYS, Allocator, default_allocator_file,
                                          load_allocator_params, read_param_section)
 from aiauv_description import messages as m
 from aiauv_description.model import build_model
-from aiauv_description.ros_node import (Diagnostics, ParameterError, TickSync,
+from aiauv_description.ros_node import (LockstepWatchdog, Diagnostics, ParameterError, TickSync,
                                         check_no_unknown_parameters, contract_qos, declare, run)
 from aiauv_description.vehicle import VehicleFileError, load_vehicle
 
@@ -40,37 +38,6 @@ DESCRIPTIONS = {
     'wrench_weights': '[-] weights of the wrench error [Fx Fy Fz Mx My Mz]',
     'thruster_weights': '[-] thrust cost per thruster (m values or 1)',
 }
-
-
-class LockstepWatchdog:
-    """Steady-clock watchdog: a started lockstep tick whose inputs stay incomplete for longer
-    than ``timeout`` [s] ends the node (SystemExit, non-zero) naming the missing topics."""
-
-    def __init__(self, node: Node, sync: TickSync, topics: Dict[str, str], timeout: float):
-        self.sync, self.topics, self.timeout = sync, topics, float(timeout)
-        self.started = False
-        self.waiting_since = None
-        self._ticks = 0
-        node.create_timer(min(1.0, max(0.05, self.timeout / 10.0)), self._check,
-                          clock=Clock(clock_type=ClockType.STEADY_TIME))
-
-    def pushed(self) -> None:
-        self.started = True
-        now = time.monotonic()
-        pending = any(self.sync.backlog().values())
-        if self.sync.ticks != self._ticks:
-            self._ticks = self.sync.ticks
-            self.waiting_since = now if pending else None
-        elif pending and self.waiting_since is None:
-            self.waiting_since = now
-
-    def _check(self) -> None:
-        if not self.started or self.waiting_since is None:
-            return
-        if time.monotonic() - self.waiting_since > self.timeout:
-            missing = [self.topics[k] for k, n in self.sync.backlog().items() if n == 0]
-            raise SystemExit(f'lockstep timeout: no message on {missing} for '
-                             f'{self.timeout:g} s (tick {self.sync.ticks})')
 
 
 class AllocatorNode(Node):

@@ -7,11 +7,13 @@ from __future__ import annotations
 import array
 import math
 import sys
+import time
 from typing import Any, Callable, Dict, Iterable, Optional
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -325,3 +327,34 @@ def declare_from_file(node: Node, path, section: str,
         # arrays come back as array.array / tuples: plain lists for the cores' loaders
         out[name] = list(value) if isinstance(value, (tuple, array.array)) else value
     return out
+
+
+class LockstepWatchdog:
+    """Steady-clock watchdog: a started lockstep tick whose inputs stay incomplete for longer
+    than ``timeout`` [s] ends the node (SystemExit, non-zero) naming the missing topics."""
+
+    def __init__(self, node: Node, sync: TickSync, topics: Dict[str, str], timeout: float):
+        self.sync, self.topics, self.timeout = sync, topics, float(timeout)
+        self.started = False
+        self.waiting_since = None
+        self._ticks = 0
+        node.create_timer(min(1.0, max(0.05, self.timeout / 10.0)), self._check,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def pushed(self) -> None:
+        self.started = True
+        now = time.monotonic()
+        pending = any(self.sync.backlog().values())
+        if self.sync.ticks != self._ticks:
+            self._ticks = self.sync.ticks
+            self.waiting_since = now if pending else None
+        elif pending and self.waiting_since is None:
+            self.waiting_since = now
+
+    def _check(self) -> None:
+        if not self.started or self.waiting_since is None:
+            return
+        if time.monotonic() - self.waiting_since > self.timeout:
+            missing = [self.topics[k] for k, n in self.sync.backlog().items() if n == 0]
+            raise SystemExit(f'lockstep timeout: no message on {missing} for '
+                             f'{self.timeout:g} s (tick {self.sync.ticks})')

@@ -12,14 +12,12 @@ with an EMPTY header.frame_id, identity pose, zero twist, zero covariance.
 from __future__ import annotations
 
 import sys
-import time
 from typing import Any, Dict, List
 
-from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from aiauv_description import messages as m
-from aiauv_description.ros_node import (Diagnostics, ParameterError, TickSync,
+from aiauv_description.ros_node import (LockstepWatchdog, Diagnostics, ParameterError, TickSync,
                                         check_no_unknown_parameters, contract_qos, declare, run)
 from aiauv_observers.ekf import Ekf, NODE_KEYS, _read_section, default_ekf_file, load_ekf_params
 
@@ -45,38 +43,6 @@ def declare_from_file(node: Node, defaults: Dict[str, Any],
     for key, default in defaults.items():
         values[key] = declare(node, key, default, descriptions.get(key, key))
     return values
-
-
-class LockstepWatchdog:
-    """Steady-clock watchdog: a started lockstep tick whose inputs stay incomplete for longer
-    than ``timeout`` [s] ends the node (SystemExit, non-zero) naming the missing topics."""
-
-    def __init__(self, node: Node, sync: TickSync, topics: Dict[str, str], timeout: float):
-        self.sync, self.topics, self.timeout = sync, topics, float(timeout)
-        self.started = False
-        self.waiting_since = None
-        self._ticks = 0
-        node.create_timer(min(1.0, max(0.05, self.timeout / 10.0)), self._check,
-                          clock=Clock(clock_type=ClockType.STEADY_TIME))
-
-    def pushed(self) -> None:
-        """Call after every ``sync.push``."""
-        self.started = True
-        now = time.monotonic()
-        pending = any(self.sync.backlog().values())
-        if self.sync.ticks != self._ticks:
-            self._ticks = self.sync.ticks
-            self.waiting_since = now if pending else None
-        elif pending and self.waiting_since is None:
-            self.waiting_since = now
-
-    def _check(self) -> None:
-        if not self.started or self.waiting_since is None:
-            return
-        if time.monotonic() - self.waiting_since > self.timeout:
-            missing = [self.topics[k] for k, n in self.sync.backlog().items() if n == 0]
-            raise SystemExit(f'lockstep timeout: no message on {missing} for '
-                             f'{self.timeout:g} s (tick {self.sync.ticks})')
 
 
 class EkfNode(Node):

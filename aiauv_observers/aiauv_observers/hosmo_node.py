@@ -28,7 +28,8 @@ from aiauv_description.model import build_model
 from aiauv_description.ros_node import (Diagnostics, ParameterError, TickSync,
                                         check_no_unknown_parameters, contract_qos, run)
 from aiauv_description.vehicle import VehicleFileError, load_vehicle
-from aiauv_observers.ekf_node import (LockstepWatchdog, _finite_odometry, declare_from_file,
+from aiauv_description.ros_node import LockstepWatchdog
+from aiauv_observers.ekf_node import (_finite_odometry, declare_from_file,
                                       no_data_odometry)
 from aiauv_observers.hosmo import (NODE_KEYS, HosmoEstimator, _read_section, default_hosmo_file,
                                    load_hosmo_params)
