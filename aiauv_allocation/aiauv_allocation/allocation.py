@@ -39,6 +39,7 @@ from typing import Any, Dict, Optional, Sequence, Union
 import numpy as np
 import yaml
 
+from aiauv_description.params import read_section as read_param_section
 from aiauv_description.model import AiauvModel
 from aiauv_description.thrusters import thruster_configuration
 
@@ -122,20 +123,6 @@ class AllocatorParams:
                     or np.any(a <= 0.0):
                 raise ValueError(f"allocator parameter '{key}': expected "
                                  f"{n or 'm or 1'} positive numbers, got {list(a)}")
-
-
-def read_param_section(path: Union[str, Path], node_name: str) -> Dict[str, Any]:
-    """``ros__parameters`` of section ``node_name`` (or ``/**``) of a ROS 2 parameter file."""
-    with open(path, 'r', encoding='utf-8') as fh:
-        data = yaml.safe_load(fh) or {}
-    if isinstance(data, dict):   # 'ekf', '/ekf', '/aiauv/ekf', '/**/ekf', then '/**'
-        keys = [k for k in data if isinstance(k, str) and
-                (k == node_name or k.endswith('/' + node_name))] + ['/**']
-        for key in keys:
-            sec = data.get(key)
-            if isinstance(sec, dict) and isinstance(sec.get('ros__parameters'), dict):
-                return dict(sec['ros__parameters'])
-    raise ValueError(f"{path}: no '{node_name}: ros__parameters:' section")
 
 
 def default_allocator_file() -> Path:

@@ -50,6 +50,7 @@ import yaml
 from filterpy.kalman import ExtendedKalmanFilter
 from scipy.stats import chi2
 
+from aiauv_description.params import read_section as _read_section
 from aiauv_description.rotations import quat_conj, quat_mul, quat_normalize, quat_to_rot, skew
 
 #: Node-only keys of config/ekf.yaml (declared by the node, ignored by the core loader).
@@ -111,19 +112,6 @@ class EkfParams:
         if isinstance(n, bool) or not isinstance(n, int) or n < 1:
             raise ValueError("ekf parameter 'max_consecutive_rejections': expected an integer "
                              f">= 1, got {n!r}")
-
-
-def _read_section(path: Union[str, Path], node_name: str) -> Dict[str, Any]:
-    with open(path, 'r', encoding='utf-8') as fh:
-        data = yaml.safe_load(fh) or {}
-    if isinstance(data, dict):   # 'ekf', '/ekf', '/aiauv/ekf', '/**/ekf', then '/**'
-        keys = [k for k in data if isinstance(k, str) and
-                (k == node_name or k.endswith('/' + node_name))] + ['/**']
-        for key in keys:
-            sec = data.get(key)
-            if isinstance(sec, dict) and isinstance(sec.get('ros__parameters'), dict):
-                return dict(sec['ros__parameters'])
-    raise ValueError(f"{path}: no '{node_name}: ros__parameters:' section")
 
 
 def default_ekf_file() -> Path:

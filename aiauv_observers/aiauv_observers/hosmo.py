@@ -43,6 +43,7 @@ import numpy as np
 import pinocchio as pin
 import yaml
 
+from aiauv_description.params import read_section as _read_section
 from aiauv_description.model import AiauvModel
 from aiauv_description.rotations import (EULER_SINGULAR_COS, J_euler, J_euler_inv,
                                          euler_to_quat, quat_to_euler, wrap_angle)
@@ -312,19 +313,6 @@ class HosmoParams:
         if not isinstance(self.use_joint_torques, bool):
             raise ValueError("hosmo parameter 'use_joint_torques': expected a bool, got "
                              f"{self.use_joint_torques!r}")
-
-
-def _read_section(path: Union[str, Path], node_name: str) -> Dict[str, Any]:
-    with open(path, 'r', encoding='utf-8') as fh:
-        data = yaml.safe_load(fh) or {}
-    if isinstance(data, dict):   # 'ekf', '/ekf', '/aiauv/ekf', '/**/ekf', then '/**'
-        keys = [k for k in data if isinstance(k, str) and
-                (k == node_name or k.endswith('/' + node_name))] + ['/**']
-        for key in keys:
-            sec = data.get(key)
-            if isinstance(sec, dict) and isinstance(sec.get('ros__parameters'), dict):
-                return dict(sec['ros__parameters'])
-    raise ValueError(f"{path}: no '{node_name}: ros__parameters:' section")
 
 
 def default_hosmo_file() -> Path:

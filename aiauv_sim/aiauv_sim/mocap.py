@@ -34,6 +34,7 @@ from typing import Any, Deque, Dict, Optional, Tuple, Union
 import numpy as np
 import yaml
 
+from aiauv_description.params import read_section as read_param_section
 from aiauv_description.rotations import quat_mul, quat_normalize
 
 #: Node-only keys of config/mocap.yaml (declared by the node, ignored by the core's loader).
@@ -137,17 +138,6 @@ def default_mocap_file() -> Path:
     """``aiauv_sim/config/mocap.yaml`` (installed share dir or source tree)."""
     from aiauv_description.vehicle import package_config
     return package_config('aiauv_sim', 'mocap.yaml')
-
-
-def read_param_section(path: Union[str, Path], node_name: str) -> Dict[str, Any]:
-    """The ``ros__parameters`` dict of a ROS 2 parameter file, section ``node_name`` or ``/**``."""
-    with open(path, 'r', encoding='utf-8') as fh:
-        data = yaml.safe_load(fh) or {}
-    for key in (node_name, '/' + node_name, '/**'):
-        sec = data.get(key) if isinstance(data, dict) else None
-        if isinstance(sec, dict) and isinstance(sec.get('ros__parameters'), dict):
-            return dict(sec['ros__parameters'])
-    raise ValueError(f"{path}: no '{node_name}: ros__parameters:' section")
 
 
 def load_mocap_params(path: Union[str, Path, None] = None,
