@@ -63,8 +63,8 @@ scenario:
     plant:
       thruster_time_constant: 0.0
       thruster_delay: 0.0
-      # [N/s] 1e9 = no rate limit: law B's observer assumes the wrench it commanded was applied
-      thruster_rate_limit: 1.0e9
+      # [N/s] 1e+9 = no rate limit: law B's observer assumes the wrench it commanded was applied
+      thruster_rate_limit: 1.0e+9
     mocap:
       latency: 0.0
       position_noise_std: 0.0
