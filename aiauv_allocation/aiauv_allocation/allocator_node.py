@@ -22,6 +22,7 @@ from rclpy.node import Node
 from aiauv_allocation.allocation import (NODE_KEYS, Allocator, default_allocator_file,
                                          load_allocator_params, read_param_section)
 from aiauv_description import messages as m
+from aiauv_description import wire
 from aiauv_description.model import build_model
 from aiauv_description.ros_node import (LockstepWatchdog, Diagnostics, ParameterError, TickSync,
                                         check_no_unknown_parameters, contract_qos, declare, run)
@@ -74,6 +75,8 @@ class AllocatorNode(Node):
                                              m.TOPICS['thruster_command'][0], qos)
         self.pub_err = self.create_publisher(m.TOPICS['allocation_error'][1],
                                              m.TOPICS['allocation_error'][0], qos)
+        self._t_k = 0.0
+        # raw subscriptions, CDR parsed and built by aiauv_description.wire (no message objects)
         keys = ('wrench', 'joint_states')
         names = {k: m.TOPICS[k][0] for k in keys}
         if self.mode == 'lockstep':
@@ -81,13 +84,13 @@ class AllocatorNode(Node):
             self.watchdog = LockstepWatchdog(self, self.sync, names, values['lockstep_timeout'])
             for k in keys:
                 self.create_subscription(m.TOPICS[k][1], names[k],
-                                         lambda msg, k=k: self._push(k, msg), qos)
+                                         lambda msg, k=k: self._push(k, msg), qos, raw=True)
         else:
             self._latest_js = None
             self.create_subscription(m.TOPICS['wrench'][1], names['wrench'], self._on_wrench_rt,
-                                     qos)
+                                     qos, raw=True)
             self.create_subscription(m.TOPICS['joint_states'][1], names['joint_states'],
-                                     lambda msg: setattr(self, '_latest_js', msg), qos)
+                                     lambda msg: setattr(self, '_latest_js', msg), qos, raw=True)
 
     def _push(self, key: str, msg) -> None:
         self.sync.push(key, msg)
@@ -99,15 +102,15 @@ class AllocatorNode(Node):
 
     def _on_tick(self, batch: Dict[str, Any]) -> None:
         js = batch['joint_states']
-        t_k = m.from_stamp(js.header.stamp)
+        t_k = self._t_k = wire.stamp(js, self._t_k)
         tau = q = None
         try:
-            tau = m.wrench_to_array(batch['wrench'])[1]
+            tau = wire.wrench_to_array(batch['wrench'])[1]
         except m.InvalidMessage as exc:
             self.diag.count('rejected_wrench')
             self.get_logger().warn(f'control/wrench rejected: {exc}', throttle_duration_sec=5.0)
         try:
-            q = m.joint_state_to_arrays(js, self.joint_names, fields=('position',),
+            q = wire.joint_state_to_arrays(js, self.joint_names, fields=('position',),
                                         required=('position',))['position']
         except m.InvalidMessage as exc:
             self.diag.count('rejected_joint_states')
@@ -121,8 +124,8 @@ class AllocatorNode(Node):
         if not all(math.isfinite(x) for x in list(f) + list(err)):
             self.diag.count('nonfinite_output')   # never expected; publish a safe zero command
             f, err = [0.0] * len(f), [0.0] * 6
-        self.pub_cmd.publish(m.joint_state(t_k, self.thruster_names, effort=f))
-        self.pub_err.publish(m.wrench_stamped(t_k, err))
+        self.pub_cmd.publish(wire.joint_state(t_k, self.thruster_names, effort=f))
+        self.pub_err.publish(wire.wrench_stamped(t_k, err))
         self.diag.count('published')
         self.diag.tick(t_k)
 

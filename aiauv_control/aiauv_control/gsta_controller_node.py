@@ -29,6 +29,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from aiauv_description import messages as m
+from aiauv_description import wire
 from aiauv_description.ros_node import (Diagnostics, ParameterError, TickSync,
                                         check_no_unknown_parameters, contract_qos, declare, run)
 from aiauv_description.vehicle import package_config
@@ -94,13 +95,15 @@ class GstaControllerNode(Node):
         self.pub_sigma = self.create_publisher(m.TOPICS['sliding_surface'][1],
                                                m.TOPICS['sliding_surface'][0], qos)
         self.sync = TickSync(self.inputs, self._on_tick,
-                             prefill={'allocation_error': m.wrench_stamped(0.0, np.zeros(6))})
+                             prefill={'allocation_error': wire.wrench_stamped(0.0, np.zeros(6))})
         trigger = 'hosmo' if self.law_b else 'estimate'
         for key in self.inputs:
             name, typ = m.TOPICS[key]
-            self.create_subscription(typ, name, lambda msg, k=key: self._on_msg(k, msg), qos)
+            # raw: CDR parsed by aiauv_description.wire, no message objects (speed)
+            self.create_subscription(typ, name, lambda msg, k=key: self._on_msg(k, msg), qos,
+                                     raw=True)
         self._trigger = trigger
-        self._latest: Dict[str, Any] = {'allocation_error': m.wrench_stamped(0.0, np.zeros(6))}
+        self._latest: Dict[str, Any] = {'allocation_error': wire.wrench_stamped(0.0, np.zeros(6))}
         self._waiting_since: Optional[float] = None
         self._ticks_seen = 0
         self._started = False
@@ -140,23 +143,23 @@ class GstaControllerNode(Node):
         """Message -> core input dataclass; None (counted) if rejected."""
         try:
             if key == 'estimate':
-                if msg.header.frame_id == '':
+                if wire.header(msg)[1] == '':
                     return None                     # the "no data yet" marker
-                return Estimate(*m.odometry_to_arrays(msg))
+                return Estimate(*wire.odometry_to_arrays(msg))
             if key == 'reference':
-                return BaseReference(*m.base_reference_to_arrays(msg))
+                return BaseReference(*wire.base_reference_to_arrays(msg))
             if key == 'joint_reference':
-                t, pts = m.joint_trajectory_to_arrays(msg, self.joint_names, 1)
+                t, pts = wire.joint_trajectory_to_arrays(msg, self.joint_names, 1)
                 return JointReference(t, *pts[0])
             if key == 'joint_states':
-                d = m.joint_state_to_arrays(msg, self.joint_names, required=('position',))
-                return JointMeasurement(m.from_stamp(msg.header.stamp), d['position'],
+                d = wire.joint_state_to_arrays(msg, self.joint_names, required=('position',))
+                return JointMeasurement(wire.stamp(msg), d['position'],
                                         d['velocity'], d['effort'])
             if key == 'hosmo':
-                t, pts = m.joint_trajectory_to_arrays(msg, self.state_names, 2)
+                t, pts = wire.joint_trajectory_to_arrays(msg, self.state_names, 2)
                 return HosmoState(t, pts[0][0], pts[0][1], pts[0][2], pts[1][0], pts[1][1])
             if key == 'allocation_error':
-                return m.wrench_to_array(msg)[1]
+                return wire.wrench_to_array(msg)[1]
         except m.InvalidMessage as exc:
             self.diag.count(f'rejected_{key}')
             self.get_logger().warn(f'{m.TOPICS[key][0]} rejected: {exc}',
@@ -187,8 +190,8 @@ class GstaControllerNode(Node):
         if 'euler_singular' in out.flags:
             self.get_logger().warn('law B: J(eta2) near theta = +-90 deg, pitch clamped',
                                    throttle_duration_sec=5.0)
-        self.pub_wrench.publish(m.wrench_stamped(step.t, out.tau_base))
-        self.pub_sigma.publish(m.joint_state(step.t, self.state_names, out.sigma, out.z,
+        self.pub_wrench.publish(wire.wrench_stamped(step.t, out.tau_base))
+        self.pub_sigma.publish(wire.joint_state(step.t, self.state_names, out.sigma, out.z,
                                              out.u_gsta))
         self.diag.count('published')
         self.diag.tick(step.t)

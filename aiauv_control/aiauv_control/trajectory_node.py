@@ -21,6 +21,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from aiauv_description import messages as m
+from aiauv_description import wire
 from aiauv_description.ros_node import (Diagnostics, ParameterError,
                                         check_no_unknown_parameters, contract_qos, declare, run)
 from aiauv_description.vehicle import load_vehicle, package_config
@@ -71,7 +72,8 @@ class TrajectoryNode(Node):
                                              qos)
         self.pub_jref = self.create_publisher(m.TOPICS['joint_reference'][1],
                                               m.TOPICS['joint_reference'][0], qos)
-        self.create_subscription(m.CLOCK_TOPIC[1], m.CLOCK_TOPIC[0], self._on_clock, qos)
+        self.create_subscription(m.CLOCK_TOPIC[1], m.CLOCK_TOPIC[0], self._on_clock, qos,
+                                 raw=True)  # CDR in/out via aiauv_description.wire (speed)
         self.create_subscription(m.TOPICS['setpoint'][1], m.TOPICS['setpoint'][0],
                                  self._on_setpoint, qos)
         self._pending: Optional[Tuple[np.ndarray, np.ndarray]] = None
@@ -88,16 +90,20 @@ class TrajectoryNode(Node):
             return
         self._pending = (pos, quat)
 
-    def _on_clock(self, msg) -> None:
+    def _on_clock(self, data: bytes) -> None:
         self._last_clock = time.monotonic()
-        t = m.from_stamp(msg.clock)
+        try:
+            t = wire.stamp(data)
+        except m.InvalidMessage as exc:
+            self.get_logger().warn(f'/clock rejected: {exc}', throttle_duration_sec=5.0)
+            return
         if self._pending is not None:
             self.traj.set_setpoint(t, *self._pending)
             self._pending = None
             self.diag.count('setpoints')
         r = self.traj.sample(t)
-        self.pub_ref.publish(m.base_reference(t, r.position, r.quat_xyzw, r.zeta_d, r.zeta_d_dot))
-        self.pub_jref.publish(m.joint_trajectory(t, self.joint_names,
+        self.pub_ref.publish(wire.base_reference(t, r.position, r.quat_xyzw, r.zeta_d, r.zeta_d_dot))
+        self.pub_jref.publish(wire.joint_trajectory(t, self.joint_names,
                                                  [(r.q_d, r.q_d_dot, r.q_d_ddot)]))
         self.diag.count('published')
         self.diag.tick(t)

@@ -21,6 +21,7 @@ cannot be caught: the file is then readable by a streaming reader up to its last
 from __future__ import annotations
 
 import json
+import os
 import signal
 import sys
 import time
@@ -29,13 +30,14 @@ from typing import Dict, List, Optional
 
 import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from aiauv_description import recording
-from aiauv_description.ros_node import (Diagnostics, ParameterError, check_no_unknown_parameters,
-                                        contract_qos, declare)
+from aiauv_description.ros_node import (PROFILE_ENV, Diagnostics, ParameterError,
+                                        check_no_unknown_parameters, contract_qos, declare,
+                                        make_executor, report_cpu)
 
 #: Contract topics relative to the vehicle namespace (INTERFACES.md, "Topics").
 NAMESPACED_TOPICS: Dict[str, str] = {
@@ -272,10 +274,17 @@ def main(args: Optional[List[str]] = None) -> int:
     signal.signal(signal.SIGTERM, on_signal)
     node: Optional[RecorderNode] = None
     code = 0
-    executor = SingleThreadedExecutor()
+    executor = make_executor()
+    profiler = None
+    cpu0 = time.process_time()
+    if os.environ.get(PROFILE_ENV):
+        import cProfile
+        profiler = cProfile.Profile(time.process_time)
     try:
         node = RecorderNode()
         executor.add_node(node)
+        if profiler is not None:
+            profiler.enable()
         while not stop['flag'] and rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
         # Drain what is still queued: a lagging recorder may hold a backlog in its DDS reader
@@ -291,6 +300,12 @@ def main(args: Optional[List[str]] = None) -> int:
         print(f'error: {exc}', file=sys.stderr)
         code = 2
     finally:
+        if node is not None:
+            report_cpu(node, cpu0)
+        if profiler is not None:
+            profiler.disable()
+            os.makedirs(os.environ[PROFILE_ENV], exist_ok=True)
+            profiler.dump_stats(os.path.join(os.environ[PROFILE_ENV], 'recorder.prof'))
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
         if node is not None:

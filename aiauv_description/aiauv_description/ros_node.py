@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import array
 import math
+import os
 import sys
 import time
 from typing import Any, Callable, Dict, Iterable, Optional
@@ -181,17 +182,70 @@ class Diagnostics:
         self._pub.publish(msg)
 
 
+#: Environment variable choosing the executor of :func:`run`: ``lean`` (default,
+#: :class:`aiauv_description.ros_executor.LeanExecutor`) or ``single_threaded`` (rclpy's own,
+#: for comparison: scripts/bench_pipeline.sh measures both).
+EXECUTOR_ENV = 'AIAUV_EXECUTOR'
+
+
+#: Environment variable: a directory where :func:`run` writes a cProfile of each node's spin
+#: (``<node name>.prof``); for profiling a pipeline run, off by default.
+PROFILE_ENV = 'AIAUV_PROFILE'
+
+
+#: Environment variable: when set, :func:`run` prints ``cpu: <node> <s>`` on stderr at exit,
+#: the CPU time the node's spin used (start-up excluded); the pipeline benchmark sums these.
+CPU_REPORT_ENV = 'AIAUV_CPU_REPORT'
+
+
+def report_cpu(node: Node, cpu0: float) -> None:
+    """Print the spin's CPU time if :data:`CPU_REPORT_ENV` is set (see there)."""
+    if os.environ.get(CPU_REPORT_ENV):
+        print(f'cpu: {node.get_name()} {time.process_time() - cpu0:.3f} s', file=sys.stderr,
+              flush=True)
+
+
+def make_executor():
+    """The executor :func:`run` spins (see :data:`EXECUTOR_ENV`)."""
+    kind = os.environ.get(EXECUTOR_ENV, 'lean') or 'lean'
+    if kind == 'lean':
+        from aiauv_description.ros_executor import LeanExecutor
+        return LeanExecutor()
+    if kind == 'single_threaded':
+        from rclpy.executors import SingleThreadedExecutor
+        return SingleThreadedExecutor()
+    raise ParameterError(f"environment {EXECUTOR_ENV}: expected 'lean' or 'single_threaded', "
+                         f"got {kind!r}")
+
+
 def run(node_factory: Callable[[], Node], args: Optional[list] = None) -> int:
     """The ros2/demos ``main()``: init, spin, clean shutdown on Ctrl-C or external shutdown.
 
     A :class:`ParameterError` raised while the node is built is printed and gives exit code 2.
+    The node spins on :func:`make_executor` (the lean executor unless told otherwise).
     """
     rclpy.init(args=args)
     node = None
     code = 0
     try:
+        executor = make_executor()
         node = node_factory()
-        rclpy.spin(node)
+        executor.add_node(node)
+        profile_dir = os.environ.get(PROFILE_ENV)
+        if profile_dir:  # a benchmark's per-node profile of the spin (not of start-up)
+            import cProfile
+            profiler = cProfile.Profile(time.process_time)  # CPU, not wall: 2 cores, 8 processes
+            try:
+                profiler.runcall(executor.spin)
+            finally:
+                os.makedirs(profile_dir, exist_ok=True)
+                profiler.dump_stats(os.path.join(profile_dir, f'{node.get_name()}.prof'))
+        else:
+            cpu0 = time.process_time()
+            try:
+                executor.spin()
+            finally:
+                report_cpu(node, cpu0)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ParameterError as exc:

@@ -12,11 +12,14 @@ with an EMPTY header.frame_id, identity pose, zero twist, zero covariance.
 from __future__ import annotations
 
 import sys
-from typing import Any, Dict, List
+from typing import Any, Dict
+
+import numpy as np
 
 from rclpy.node import Node
 
 from aiauv_description import messages as m
+from aiauv_description import wire
 from aiauv_description.ros_node import (LockstepWatchdog, Diagnostics, ParameterError, TickSync,
                                         check_no_unknown_parameters, contract_qos, declare, run)
 from aiauv_observers.ekf import Ekf, NODE_KEYS, _read_section, default_ekf_file, load_ekf_params
@@ -66,19 +69,24 @@ class EkfNode(Node):
         self.diag = Diagnostics(self, ['published', 'no_data', 'rejected_invalid',
                                        'rejected_outlier', 'resets', 'nonfinite_output'])
         self.pub = self.create_publisher(m.TOPICS['estimate'][1], m.TOPICS['estimate'][0], qos)
+        self._t_k = 0.0
+        # raw subscriptions: CDR parsed and built by aiauv_description.wire (speed)
         names = {'mocap': m.TOPICS['mocap'][0], 'joint_states': m.TOPICS['joint_states'][0]}
         if self.mode == 'lockstep':
             self.sync = TickSync(['mocap', 'joint_states'], self._on_tick)
             self.watchdog = LockstepWatchdog(self, self.sync, names, values['lockstep_timeout'])
             self.create_subscription(m.TOPICS['mocap'][1], names['mocap'],
-                                     lambda msg: self._push('mocap', msg), qos)
+                                     lambda msg: self._push('mocap', msg), qos, raw=True)
             self.create_subscription(m.TOPICS['joint_states'][1], names['joint_states'],
-                                     lambda msg: self._push('joint_states', msg), qos)
+                                     lambda msg: self._push('joint_states', msg), qos,
+                                     raw=True)
         else:
             self._latest_js = None
-            self.create_subscription(m.TOPICS['mocap'][1], names['mocap'], self._on_mocap_rt, qos)
+            self.create_subscription(m.TOPICS['mocap'][1], names['mocap'], self._on_mocap_rt, qos,
+                                     raw=True)
             self.create_subscription(m.TOPICS['joint_states'][1], names['joint_states'],
-                                     lambda msg: setattr(self, '_latest_js', msg), qos)
+                                     lambda msg: setattr(self, '_latest_js', msg), qos,
+                                     raw=True)
 
     def _push(self, key: str, msg) -> None:
         self.sync.push(key, msg)
@@ -88,19 +96,19 @@ class EkfNode(Node):
         if self._latest_js is not None:
             self._on_tick({'mocap': msg, 'joint_states': self._latest_js})
 
-    def _measurement(self, msg):
-        if msg.header.frame_id == '':
-            self.diag.count('no_data')
-            return None
+    def _measurement(self, msg: bytes):
         try:
-            return m.pose_stamped_to_arrays(msg)
+            if wire.header(msg)[1] == '':
+                self.diag.count('no_data')
+                return None
+            return wire.pose_stamped_to_arrays(msg)
         except m.InvalidMessage as exc:
             self.diag.count('rejected_invalid')
             self.get_logger().warn(f'mocap/pose rejected: {exc}', throttle_duration_sec=5.0)
             return None
 
     def _on_tick(self, batch: Dict[str, Any]) -> None:
-        t_k = m.from_stamp(batch['joint_states'].header.stamp)
+        t_k = self._t_k = wire.stamp(batch['joint_states'], self._t_k)
         out = self.core.step(t_k, self._measurement(batch['mocap']))
         if out.rejected:
             self.diag.count('rejected_outlier')
@@ -108,11 +116,12 @@ class EkfNode(Node):
             self.diag.count('resets')
         msg = None
         if out.has_estimate:
-            msg = m.odometry(t_k, out.position, out.quat_xyzw, out.v_body, out.w_body,
-                             out.P_pose, out.P_twist)
-            if not _finite_odometry(msg):
+            if _finite(out.position, out.quat_xyzw, out.v_body, out.w_body, out.P_pose,
+                       out.P_twist):
+                msg = wire.odometry(t_k, out.position, out.quat_xyzw, out.v_body, out.w_body,
+                                    out.P_pose, out.P_twist)
+            else:
                 self.diag.count('nonfinite_output')
-                msg = None
         if msg is None:
             msg = no_data_odometry(t_k)
         self.pub.publish(msg)
@@ -120,19 +129,15 @@ class EkfNode(Node):
         self.diag.tick(t_k)
 
 
-def no_data_odometry(t_k: float):
-    """The "no estimate yet" marker: stamp ``t_k``, empty frame_id, identity, zero twist."""
-    return m.odometry(t_k, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0], [0.0] * 3, [0.0] * 3,
-                      frame_id='')
+def no_data_odometry(t_k: float) -> bytes:
+    """The "no estimate yet" marker (CDR): stamp ``t_k``, empty frame_id, identity, zero
+    twist."""
+    return wire.odometry(t_k, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0], [0.0] * 3, [0.0] * 3,
+                         frame_id='')
 
 
-def _finite_odometry(msg) -> bool:
-    import math
-    p, o = msg.pose.pose.position, msg.pose.pose.orientation
-    tl, ta = msg.twist.twist.linear, msg.twist.twist.angular
-    vals: List[float] = [p.x, p.y, p.z, o.x, o.y, o.z, o.w, tl.x, tl.y, tl.z, ta.x, ta.y, ta.z]
-    vals += list(msg.pose.covariance) + list(msg.twist.covariance)
-    return all(math.isfinite(v) for v in vals)
+def _finite(*arrays) -> bool:
+    return all(bool(np.all(np.isfinite(np.asarray(a, dtype=float)))) for a in arrays)
 
 
 def main(args=None):

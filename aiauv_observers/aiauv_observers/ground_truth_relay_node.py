@@ -2,8 +2,9 @@
 
 The paper's simulations "with measured velocities" (Sec. V): the true base pose and body
 twist are the estimate. Each ground-truth message (one per tick in lockstep) gives exactly one
-estimate with the same stamp and content, rebuilt through ``aiauv_description.messages`` (so
-it is validated): an invalid one (NaN, bad quaternion) is rejected and counted, and the last
+estimate with the same stamp and content, parsed and rebuilt through
+``aiauv_description.wire`` (raw CDR in and out, so it is validated without building message
+objects): an invalid one (NaN, bad quaternion) is rejected and counted, and the last
 good estimate is repeated with the new stamp (before the first: the "no data" marker of
 ``ekf_node``). No computation: nothing for a core to hold.
 """
@@ -14,6 +15,7 @@ import sys
 from rclpy.node import Node
 
 from aiauv_description import messages as m
+from aiauv_description import wire
 from aiauv_description.ros_node import (Diagnostics, ParameterError, check_no_unknown_parameters,
                                         contract_qos, run)
 from aiauv_description.vehicle import package_config
@@ -42,21 +44,27 @@ class GroundTruthRelayNode(Node):
         self.diag = Diagnostics(self, ['published', 'rejected_invalid'])
         self.pub = self.create_publisher(m.TOPICS['estimate'][1], m.TOPICS['estimate'][0], qos)
         self.create_subscription(m.TOPICS['ground_truth'][1], m.TOPICS['ground_truth'][0],
-                                 self._on_ground_truth, qos)
+                                 self._on_ground_truth, qos, raw=True)
         self._last = None
+        self._t_k = 0.0
 
-    def _on_ground_truth(self, msg) -> None:
-        t_k = m.from_stamp(msg.header.stamp)
+    def _on_ground_truth(self, data: bytes) -> None:
         try:
-            _, pos, quat, v, w = m.odometry_to_arrays(msg)
+            t_k, pos, quat, v, w = wire.odometry_to_arrays(data)
+            self._t_k = t_k
             self._last = (pos, quat, v, w)
         except m.InvalidMessage as exc:
             self.diag.count('rejected_invalid')
             self.get_logger().warn(f'ground_truth/odom rejected: {exc}', throttle_duration_sec=5.0)
+            try:  # an unreadable stamp: the tick is the previous one's stamp
+                self._t_k = wire.stamp(data)
+            except m.InvalidMessage:
+                pass
+        t_k = self._t_k
         if self._last is None:
             out = no_data_odometry(t_k)
         else:
-            out = m.odometry(t_k, *self._last)
+            out = wire.odometry(t_k, *self._last)
         self.pub.publish(out)
         self.diag.count('published')
         self.diag.tick(t_k)

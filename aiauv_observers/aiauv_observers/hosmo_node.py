@@ -21,15 +21,15 @@ from typing import Any, Dict
 import numpy as np
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
-from trajectory_msgs.msg import JointTrajectory
 
 from aiauv_description import messages as m
+from aiauv_description import wire
 from aiauv_description.model import build_model
 from aiauv_description.ros_node import (Diagnostics, ParameterError, TickSync,
                                         check_no_unknown_parameters, contract_qos, run)
 from aiauv_description.vehicle import VehicleFileError, load_vehicle
 from aiauv_description.ros_node import LockstepWatchdog
-from aiauv_observers.ekf_node import (_finite_odometry, declare_from_file,
+from aiauv_observers.ekf_node import (_finite, declare_from_file,
                                       no_data_odometry)
 from aiauv_observers.hosmo import (NODE_KEYS, HosmoEstimator, _read_section, default_hosmo_file,
                                    load_hosmo_params)
@@ -86,21 +86,25 @@ class HosmoNode(Node):
         self.pub_odom = self.create_publisher(m.TOPICS['estimate'][1], m.TOPICS['estimate'][0],
                                               qos)
         self.pub_hosmo = self.create_publisher(m.TOPICS['hosmo'][1], m.TOPICS['hosmo'][0], qos)
+        self._t_k = 0.0
+        # raw subscriptions: CDR parsed and built by aiauv_description.wire (speed)
         keys = ('mocap', 'joint_states', 'wrench')
         names = {k: m.TOPICS[k][0] for k in keys}
         if self.mode == 'lockstep':
             self.sync = TickSync(list(keys), self._on_tick,
-                                 prefill={'wrench': m.wrench_stamped(0.0, np.zeros(6))})
+                                 prefill={'wrench': wire.wrench_stamped(0.0, np.zeros(6))})
             self.watchdog = LockstepWatchdog(self, self.sync, names, values['lockstep_timeout'])
             for k in keys:
                 self.create_subscription(m.TOPICS[k][1], names[k],
-                                         lambda msg, k=k: self._push(k, msg), qos)
+                                         lambda msg, k=k: self._push(k, msg), qos, raw=True)
         else:
-            self._latest: Dict[str, Any] = {'wrench': m.wrench_stamped(0.0, np.zeros(6))}
-            self.create_subscription(m.TOPICS['mocap'][1], names['mocap'], self._on_mocap_rt, qos)
+            self._latest: Dict[str, Any] = {'wrench': wire.wrench_stamped(0.0, np.zeros(6))}
+            self.create_subscription(m.TOPICS['mocap'][1], names['mocap'], self._on_mocap_rt, qos,
+                                     raw=True)
             for k in ('joint_states', 'wrench'):
                 self.create_subscription(m.TOPICS[k][1], names[k],
-                                         lambda msg, k=k: self._latest.__setitem__(k, msg), qos)
+                                         lambda msg, k=k: self._latest.__setitem__(k, msg), qos,
+                                         raw=True)
 
     def _push(self, key: str, msg) -> None:
         self.sync.push(key, msg)
@@ -112,26 +116,26 @@ class HosmoNode(Node):
 
     def _on_tick(self, batch: Dict[str, Any]) -> None:
         js = batch['joint_states']
-        t_k = m.from_stamp(js.header.stamp)
+        t_k = self._t_k = wire.stamp(js, self._t_k)
         meas = None
-        if batch['mocap'].header.frame_id == '':
-            self.diag.count('no_data')
-        else:
-            try:
-                meas = m.pose_stamped_to_arrays(batch['mocap'])
-            except m.InvalidMessage as exc:
-                self.diag.count('rejected_invalid')
-                self.get_logger().warn(f'mocap/pose rejected: {exc}', throttle_duration_sec=5.0)
+        try:
+            if wire.header(batch['mocap'])[1] == '':
+                self.diag.count('no_data')
+            else:
+                meas = wire.pose_stamped_to_arrays(batch['mocap'])
+        except m.InvalidMessage as exc:
+            self.diag.count('rejected_invalid')
+            self.get_logger().warn(f'mocap/pose rejected: {exc}', throttle_duration_sec=5.0)
         q = tq = None
         try:
-            arr = m.joint_state_to_arrays(js, self.joint_names, required=('position',))
+            arr = wire.joint_state_to_arrays(js, self.joint_names, required=('position',))
             q, tq = arr['position'], arr['effort']
         except m.InvalidMessage as exc:
             self.diag.count('rejected_joint_states')
             self.get_logger().warn(f'joint_states rejected: {exc}', throttle_duration_sec=5.0)
         tau = None
         try:
-            tau = m.wrench_to_array(batch['wrench'])[1]
+            tau = wire.wrench_to_array(batch['wrench'])[1]
         except m.InvalidMessage as exc:
             self.diag.count('rejected_wrench')
             self.get_logger().warn(f'control/wrench rejected: {exc}', throttle_duration_sec=5.0)
@@ -141,19 +145,16 @@ class HosmoNode(Node):
             if est.singular:
                 self.diag.count('singular')
             h = est.hosmo
-            odom = m.odometry(t_k, est.position, est.quat_xyzw, est.v_body, est.w_body)
-            traj = m.joint_trajectory(t_k, self.state_names,
-                                      [(h.x1_hat, h.x2_hat, h.x3_hat), (h.z1, h.z2, h.z3)])
-            if not (_finite_odometry(odom) and all(
-                    np.all(np.isfinite(a)) for a in (h.x1_hat, h.x2_hat, h.x3_hat, h.z1, h.z2,
-                                                     h.z3))):
+            if _finite(est.position, est.quat_xyzw, est.v_body, est.w_body, h.x1_hat, h.x2_hat,
+                       h.x3_hat, h.z1, h.z2, h.z3):
+                odom = wire.odometry(t_k, est.position, est.quat_xyzw, est.v_body, est.w_body)
+                traj = wire.joint_trajectory(
+                    t_k, self.state_names, [(h.x1_hat, h.x2_hat, h.x3_hat), (h.z1, h.z2, h.z3)])
+            else:
                 self.diag.count('nonfinite_output')
-                odom = traj = None
-        if odom is None:
+        if odom is None:  # "no estimate": the odometry marker and a trajectory without points
             odom = no_data_odometry(t_k)
-            traj = JointTrajectory()
-            traj.header.stamp = m.to_stamp(t_k)
-            traj.joint_names = list(self.state_names)
+            traj = wire.joint_trajectory(t_k, self.state_names, [])
         self.pub_odom.publish(odom)
         self.pub_hosmo.publish(traj)
         self.diag.count('published')

@@ -22,6 +22,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from aiauv_description import messages as M
+from aiauv_description import wire
 from aiauv_description.ros_node import (MODES, Diagnostics, ParameterError,
                                         check_no_unknown_parameters, contract_qos,
                                         declare_from_file, run)
@@ -64,10 +65,12 @@ class MocapNode(Node):
         self.diag = Diagnostics(self, ('published', 'fresh', 'outliers', 'dropouts', 'no_data',
                                        'rejected'))
         self.pub = self.create_publisher(pose_type, pose_topic, qos)
-        self.sub = self.create_subscription(gt_type, gt_topic, self._on_ground_truth, qos)
+        self.sub = self.create_subscription(gt_type, gt_topic, self._on_ground_truth, qos,
+                                            raw=True)  # CDR in/out: aiauv_description.wire
         self._gt_topic = self.sub.topic_name
         self._last_out: MocapOutput | None = None
         self._last_rx: float | None = None  # steady clock [s]
+        self._t_k = 0.0
         self._last_warn = -1e9
         if self.mode == 'lockstep':
             period = min(1.0, self.lockstep_timeout / 4.0)
@@ -84,11 +87,15 @@ class MocapNode(Node):
             self._last_warn = now
             self.get_logger().warning(text)
 
-    def _on_ground_truth(self, msg) -> None:
+    def _on_ground_truth(self, data: bytes) -> None:
         self._last_rx = time.monotonic()
-        t_k = M.from_stamp(msg.header.stamp)
         try:
-            _, position, quat, _, _ = M.odometry_to_arrays(msg)
+            t_k = wire.stamp(data)
+        except M.InvalidMessage:
+            t_k = self._t_k  # unreadable: the previous tick's time
+        self._t_k = t_k
+        try:
+            _, position, quat, _, _ = wire.odometry_to_arrays(data)
             out = self.core.step(t_k, position, quat)
         except (M.InvalidMessage, ValueError) as exc:
             self.diag.count('rejected')
@@ -101,10 +108,10 @@ class MocapNode(Node):
 
     def _publish(self, t_k: float, out: MocapOutput | None) -> None:
         if out is None or not out.has_data:
-            msg = M.pose_stamped(0.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0), frame_id='')
+            msg = wire.pose_stamped(0.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0), frame_id='')
             self.diag.count('no_data')
         else:
-            msg = M.pose_stamped(out.stamp, out.position, out.quat)
+            msg = wire.pose_stamped(out.stamp, out.position, out.quat)
             self.diag.count('fresh', int(out.fresh))
             self.diag.count('outliers', int(out.outlier))
         if out is not None:

@@ -5,7 +5,8 @@ Per control tick t_k = k * control_period it publishes, all stamped t_k (INTERFA
 ``joint_states`` (q, q_dot, effort = servo torque) and ``thrusters/state`` (effort = thrust
 produced). It takes ``thrusters/command`` (JointState, effort = thrust [N] per thruster name)
 and ``joint_reference`` (JointTrajectory, one point q_d, q_d_dot, q_d_ddot for the joint
-servos). The per-tick computation is one core call, ``Plant.advance(f, q_d, q_d_dot,
+servos). Inputs are subscribed raw and outputs published as CDR bytes, both through
+``aiauv_description.wire`` (no message objects: speed). The per-tick computation is one core call, ``Plant.advance(f, q_d, q_d_dot,
 control_period)``, so the one-process run gives the same numbers.
 
 Lockstep handshake (default, parameter ``mode``):
@@ -57,6 +58,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from aiauv_description import messages as M
+from aiauv_description import wire
 from aiauv_description.ros_node import (MODES, Diagnostics, ready_spec, ParameterError, TickSync,
                                         check_no_unknown_parameters, contract_qos,
                                         declare_from_file, run)
@@ -201,10 +203,10 @@ class PlantNode(Node):
         self.subs = {
             'command': self.create_subscription(
                 M.TOPICS['thruster_command'][1], M.TOPICS['thruster_command'][0],
-                lambda m: self._on_input('command', m), qos),
+                lambda m: self._on_input('command', m), qos, raw=True),
             'joint_reference': self.create_subscription(
                 M.TOPICS['joint_reference'][1], M.TOPICS['joint_reference'][0],
-                lambda m: self._on_input('joint_reference', m), qos),
+                lambda m: self._on_input('joint_reference', m), qos, raw=True),
         }
         # entries 'topic' or 'topic:N' (N = subscribers the barrier waits for, default 1:
         # the launcher names the recorder among them, so no first message escapes it)
@@ -243,12 +245,12 @@ class PlantNode(Node):
             self.get_logger().warning(text)
 
     def _parse_command(self, msg) -> np.ndarray:
-        f = M.joint_state_to_arrays(msg, self.thruster_names, fields=('effort',),
-                                    required=('effort',))['effort']
+        f = wire.joint_state_to_arrays(msg, self.thruster_names, fields=('effort',),
+                                       required=('effort',))['effort']
         return f
 
     def _parse_joint_reference(self, msg):
-        _, pts = M.joint_trajectory_to_arrays(msg, self.joint_names, 1)
+        _, pts = wire.joint_trajectory_to_arrays(msg, self.joint_names, 1)
         return pts[0][0], pts[0][1]
 
     def _use_input(self, key: str, msg, t_expected: Optional[float]):
@@ -264,22 +266,23 @@ class PlantNode(Node):
             self._warn('rejected_' + key, f'rejected {key} ({self.diag.counters["rejected_" + key]}'
                        f' so far): {exc}')
             return None
-        if t_expected is not None and M.to_stamp(t_expected) != msg.header.stamp:
+        if t_expected is not None and \
+                M.stamp_ns(M.to_stamp(t_expected)) != wire.stamp_ns(msg):
             self.diag.count('stamp_mismatch')
             self._warn('stamp_mismatch', f'{key} for tick {self.k} (t = {t_expected:.3f} s) is '
-                       f'stamped {M.from_stamp(msg.header.stamp):.3f} s')
+                       f'stamped {wire.stamp(msg):.3f} s')
         return value
 
     def _publish_tick(self) -> None:
         s = self.plant.state()
         t = self.k * self.control_period
-        self.pubs['clock'].publish(M.clock(t))
-        self.pubs['ground_truth'].publish(M.odometry(t, s.position, s.quat_xyzw, s.v_body,
-                                                     s.w_body))
-        self.pubs['joint_states'].publish(M.joint_state(t, self.joint_names, s.q, s.q_dot,
-                                                        s.tau_joint))
-        self.pubs['thruster_state'].publish(M.joint_state(t, self.thruster_names,
-                                                          effort=s.thrust))
+        self.pubs['clock'].publish(wire.clock(t))
+        self.pubs['ground_truth'].publish(wire.odometry(t, s.position, s.quat_xyzw, s.v_body,
+                                                        s.w_body))
+        self.pubs['joint_states'].publish(wire.joint_state(t, self.joint_names, s.q, s.q_dot,
+                                                           s.tau_joint))
+        self.pubs['thruster_state'].publish(wire.joint_state(t, self.thruster_names,
+                                                             effort=s.thrust))
         self.diag.count('published')
         self.diag.tick(t)
         self._waiting_since = time.monotonic()

@@ -1,0 +1,214 @@
+"""A lean single-threaded rclpy executor for the pipeline's nodes.
+
+Why: rclpy's :class:`~rclpy.executors.SingleThreadedExecutor` (Jazzy, rclpy 7) rebuilds its wait
+set from every entity of every node, wraps every callback in a :class:`~rclpy.task.Task`
+coroutine and triggers its own guard condition twice per callback, which makes the next
+wait return at once and rebuild everything again. For a node with a dozen entities that is
+some hundreds of microseconds of Python per message; the lockstep pipeline moves about 25
+messages a tick through seven processes on the critical path and into the recorder, so it
+was bounded by that overhead (≈ 8 ms a tick, 1.3x real time on two cores).
+
+:class:`LeanExecutor` keeps the same semantics for what these nodes use - subscriptions
+(typed and raw, with or without ``MessageInfo``), timers (any clock), services (the parameter
+services), clients, guard conditions, waitables (the QoS event handlers), tasks created with
+:meth:`create_task`, SIGINT and context shutdown - but
+
+* builds the wait set once and rebuilds it only when an entity is created or destroyed
+  (rclpy's nodes wake their executor then, through its guard condition);
+* takes every queued message of a ready subscription in one go (up to ``burst``), so a
+  backlog costs one wait, not one per message;
+* calls callbacks directly (a callback that returns a coroutine is driven to completion);
+* polls the waitables (the QoS event handlers: every subscription and publisher has one,
+  the recorder ~50) at most every ``event_period`` seconds instead of at every wake-up:
+  their statuses (lost messages, incompatible QoS, matches) latch in the rmw until read,
+  so nothing is lost, only reported up to ``event_period`` later.
+
+Callback groups are ignored (one thread: nothing runs concurrently anyway).
+"""
+from __future__ import annotations
+
+import inspect
+import math
+import time
+from typing import Any, Dict, List, Optional
+
+from rclpy.executors import Executor, ExternalShutdownException
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.subscription import Subscription
+from rclpy.waitable import NumberOfEntities
+
+
+def _drive(result: Any) -> None:
+    """Run a coroutine returned by a callback to completion (it must not await futures)."""
+    if inspect.iscoroutine(result):
+        try:
+            while True:
+                result.send(None)
+        except StopIteration:
+            pass
+
+
+class LeanExecutor(Executor):
+    """Single-threaded executor with a persistent wait set (see the module docstring).
+
+    Parameters
+    ----------
+    context : rclpy.context.Context, optional
+        Default: the global context.
+    burst : int
+        Most messages taken from one subscription per wake-up (fairness between topics).
+    event_period : float
+        [s] of steady time between two polls of the waitables (QoS events).
+    """
+
+    def __init__(self, *, context=None, burst: int = 64, event_period: float = 0.1) -> None:
+        super().__init__(context=context)
+        self._burst = int(burst)
+        self._event_period = float(event_period)
+        self._next_event_poll = 0.0
+        self._dirty = True
+        self._ws = None
+        self._subs: List[Subscription] = []
+        self._timers: list = []
+        self._services: list = []
+        self._clients: list = []
+        self._guards: list = []
+        self._waitables: list = []
+        self._by_ptr: Dict[str, Dict[int, Any]] = {}
+
+    def wake(self) -> None:
+        """An entity was created or destroyed (or shutdown): rebuild the wait set."""
+        self._dirty = True
+        super().wake()
+
+    def _rebuild(self) -> None:
+        self._dirty = False
+        nodes = self.get_nodes()
+        self._subs = [s for n in nodes for s in n.subscriptions]
+        self._timers = [t for n in nodes for t in n.timers]
+        self._services = [s for n in nodes for s in n.services]
+        self._clients = [c for n in nodes for c in n.clients]
+        self._node_guards = [g for n in nodes for g in n.guards]
+        self._waitables = [w for n in nodes for w in n.waitables]
+        self._guards = self._node_guards + [g for g in (self._guard, self._sigint_gc) if g]
+        count = NumberOfEntities(len(self._subs), len(self._guards), len(self._timers),
+                                 len(self._clients), len(self._services))
+        for w in self._waitables:
+            count += w.get_num_entities()
+        self._ws = _rclpy.WaitSet(count.num_subscriptions, count.num_guard_conditions,
+                                  count.num_timers, count.num_clients, count.num_services,
+                                  count.num_events, self._context.handle)
+        self._by_ptr = {
+            'subscription': {s.handle.pointer: s for s in self._subs},
+            'timer': {t.handle.pointer: t for t in self._timers},
+            'service': {s.handle.pointer: s for s in self._services},
+            'client': {c.handle.pointer: c for c in self._clients},
+            'guard_condition': {g.handle.pointer: g for g in self._guards},
+        }
+
+    def _run_tasks(self) -> None:
+        with self._tasks_lock:
+            tasks = list(self._tasks)
+        if not tasks:
+            return
+        for task, _entity, _node in tasks:
+            if not task.executing() and not task.done():
+                task()
+                if task.exception() is not None:
+                    raise task.exception()
+        with self._tasks_lock:
+            self._tasks = [t for t in self._tasks if not t[0].done() and not t[0].cancelled()]
+
+    def spin_once(self, timeout_sec: Optional[float] = None) -> None:
+        """Wait (at most ``timeout_sec``; forever if None or < 0) and run all ready work."""
+        if self._is_shutdown:
+            return
+        self._run_tasks()
+        if self._dirty or self._ws is None:
+            self._rebuild()
+        ws = self._ws
+        ws.clear_entities()
+        for s in self._subs:
+            ws.add_subscription(s.handle)
+        for t in self._timers:
+            ws.add_timer(t.handle)
+        for s in self._services:
+            ws.add_service(s.handle)
+        for c in self._clients:
+            ws.add_client(c.handle)
+        for g in self._guards:
+            ws.add_guard_condition(g.handle)
+        now = time.monotonic()
+        poll_events = bool(self._waitables) and now >= self._next_event_poll
+        if poll_events:
+            self._next_event_poll = now + self._event_period
+            for w in self._waitables:
+                w.add_to_wait_set(ws)
+        if timeout_sec is None or timeout_sec < 0:
+            timeout_sec = math.inf
+        if self._waitables:  # wake up for the next event poll even when nothing arrives
+            timeout_sec = min(timeout_sec, self._event_period)
+        ws.wait(-1 if math.isinf(timeout_sec) else int(timeout_sec * 1e9))
+        if self._is_shutdown:
+            return
+        if not self._context.ok():
+            raise ExternalShutdownException()
+
+        ready_timers = ws.get_ready_entities('timer')
+        ready_subs = ws.get_ready_entities('subscription')
+        ready_guards = ws.get_ready_entities('guard_condition')
+        ready_services = ws.get_ready_entities('service') if self._services else ()
+        ready_clients = ws.get_ready_entities('client') if self._clients else ()
+        ready_waitables = [w for w in self._waitables if w.is_ready(ws)] if poll_events else ()
+
+        for ptr in ready_timers:
+            tmr = self._by_ptr['timer'].get(ptr)
+            if tmr is not None and tmr.handle.is_timer_ready():
+                tmr.handle.call_timer()
+                _drive(tmr.callback())
+        for ptr in ready_subs:
+            sub = self._by_ptr['subscription'].get(ptr)
+            if sub is None:
+                continue
+            with_info = sub._callback_type is not Subscription.CallbackType.MessageOnly
+            for _ in range(self._burst):
+                msg_info = sub.handle.take_message(sub.msg_type, sub.raw)
+                if msg_info is None:
+                    break
+                _drive(sub.callback(*msg_info) if with_info else sub.callback(msg_info[0]))
+                if self._dirty:  # the callback created or destroyed entities
+                    break
+        for ptr in ready_services:
+            srv = self._by_ptr['service'].get(ptr)
+            if srv is None:
+                continue
+            request, header = srv.handle.service_take_request(srv.srv_type.Request)
+            if header is not None:
+                response = srv.callback(request, srv.srv_type.Response())
+                srv.send_response(response, header)
+        for ptr in ready_clients:
+            cli = self._by_ptr['client'].get(ptr)
+            if cli is None:
+                continue
+            header, response = cli.handle.take_response(cli.srv_type.Response)
+            if header is None:
+                continue
+            try:
+                future = cli.get_pending_request(header.request_id.sequence_number)
+            except KeyError:  # the request was cancelled
+                continue
+            future._set_executor(self)
+            future.set_result(response)
+        for gc in self._node_guards:
+            if gc.handle.pointer in ready_guards and gc.callback is not None:
+                _drive(gc.callback())
+        for w in ready_waitables:
+            data = w.take_data()
+            for future in getattr(w, '_futures', ()):
+                future._set_executor(self)
+            _drive(w.execute(data))
+
+    def spin_once_until_future_complete(self, future, timeout_sec=None) -> None:
+        future.add_done_callback(lambda _f: self.wake())
+        timeout = getattr(timeout_sec, 'timeout', timeout_sec)
+        self.spin_once(timeout)
