@@ -22,6 +22,7 @@ No rclpy import here (the pipeline benchmark only starts the launcher and reads 
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import subprocess
 import sys
@@ -165,10 +166,25 @@ def realtime_latency(mcap: Path) -> dict:
             'drops': drops}
 
 
-def _run_pipeline(args: List[str], out: Path, root: Path) -> int:
+_CPU = re.compile(r'^cpu: (\S+) ([0-9.eE+-]+) s$')
+
+
+def node_cpu(log_dir: Path) -> dict:
+    """Node name → CPU seconds of its spin, from the ``cpu:`` lines the nodes print at exit
+    when ``AIAUV_CPU_REPORT`` is set (aiauv_description.ros_node.report_cpu)."""
+    out = {}
+    for f in sorted(Path(log_dir).glob('*.log')):
+        for line in f.read_text(errors='replace').splitlines():
+            m = _CPU.match(line.strip())
+            if m:
+                out[m.group(1)] = float(m.group(2))
+    return out
+
+
+def _run_pipeline(args: List[str], out: Path, root: Path, env: Optional[dict] = None) -> int:
     cmd = [str(root / 'scripts' / 'run_pipeline.sh'), '--out', str(out)] + args
     print('bench_pipeline: ' + ' '.join(cmd), flush=True)
-    return subprocess.call(cmd)
+    return subprocess.call(cmd, env=None if env is None else dict(os.environ, **env))
 
 
 def pipeline_main(argv: Optional[List[str]] = None) -> int:
@@ -190,7 +206,7 @@ def pipeline_main(argv: Optional[List[str]] = None) -> int:
     if ns.mode in ('both', 'lockstep'):
         d = out / 'lockstep'
         rc = _run_pipeline(['--duration', f'{ns.duration:g}', '--mode', 'lockstep'] + ns.extra,
-                           d, root)
+                           d, root, env={'AIAUV_CPU_REPORT': '1'})
         if rc != 0:
             print(f'bench_pipeline: lockstep run failed (exit code {rc})', file=sys.stderr)
             return rc
@@ -198,6 +214,13 @@ def pipeline_main(argv: Optional[List[str]] = None) -> int:
         lines.append(f'pipeline lockstep: {sim:g} s simulated in {wall:.1f} s after start-up, '
                      f'real-time factor {factor:.1f}x ({1e3 * wall / max(sim / 0.01, 1):.2f} ms '
                      f'per 0.01 s tick)')
+        cpu = node_cpu(d / 'logs')
+        if cpu:
+            ticks = max(ns.duration / 0.01, 1.0)
+            per = ', '.join(f'{k} {1e3 * v / ticks:.2f}' for k, v in
+                            sorted(cpu.items(), key=lambda kv: -kv[1]))
+            lines.append(f'pipeline lockstep: CPU per tick {1e3 * sum(cpu.values()) / ticks:.2f} '
+                         f'ms in all ({per}; ms, whole run)')
     if ns.mode in ('both', 'realtime') and ns.realtime_duration > 0:
         d = out / 'realtime'
         # the latency needs a chain that consumes the mocap pose: the EKF unless told otherwise

@@ -108,13 +108,23 @@ def pipeline_nodes(sc: Scenario) -> List[str]:
     return ['recorder', est, 'allocator', 'gsta_controller', 'trajectory', 'mocap', 'plant']
 
 
+#: The nodes are driven by their inputs and take every time from message stamps, never from
+#: the ROS clock (INTERFACES.md, "Lockstep"), so they run without ``use_sim_time``: with it,
+#: each of seven nodes would also take every ``/clock`` message (one more delivery and
+#: wake-up per node and tick, ~10 % of the pipeline's CPU) only to set a clock nobody reads.
+#: Their log lines are then stamped with wall time. The nodes still accept
+#: ``-p use_sim_time:=true`` (contract) when run by hand.
+USE_SIM_TIME = False
+
+
 def _subscribers(sc: Scenario) -> Dict[str, List[str]]:
     """Contract topic (relative; /clock absolute) -> the nodes of this run subscribing to it."""
     est = ESTIMATORS[sc.estimator][1]
     measured = sc.estimator != 'ground_truth'
     sub = {
-        # every node on simulated time subscribes to /clock
-        '/clock': ['trajectory', 'recorder', 'mocap', est, 'gsta_controller', 'allocator'],
+        # the trajectory is driven by /clock; a node on simulated time subscribes to it too
+        '/clock': ['trajectory', 'recorder'] + (
+            ['mocap', est, 'gsta_controller', 'allocator'] if USE_SIM_TIME else []),
         'ground_truth/odom': ['mocap', 'recorder'] + ([] if measured else [est]),
         'joint_states': ['gsta_controller', 'allocator', 'recorder'] + ([est] if measured else []),
         'thrusters/state': ['recorder'],
@@ -213,6 +223,8 @@ def write_run_files(sc: Scenario, mode: str, out: Path) -> Tuple[Path, Dict[str,
     return scenario_file, files
 
 
+
+
 class Pipeline:
     """One run of the ROS pipeline (see the module docstring)."""
 
@@ -248,7 +260,7 @@ class Pipeline:
                 for node in pipeline_nodes(sc):
                     module = MODULES.get(node) or ESTIMATORS[sc.estimator][0]
                     argv = node_command(self.python, module, [files[node]], NAMESPACE,
-                                        use_sim_time=node != 'plant')
+                                        use_sim_time=USE_SIM_TIME)
                     group.start(node, argv)
                 code = self._watch()
             finally:

@@ -138,7 +138,8 @@ def node_command(python: str, module: str, params_files: Sequence[str], namespac
                  extra: Sequence[str] = (), use_sim_time: bool = True) -> List[str]:
     """argv that runs a node module with the venv's Python and the contract's ROS arguments.
 
-    Every node but the plant (which *is* the clock) runs on simulated time.
+    ``use_sim_time`` adds ``-p use_sim_time:=true`` (never for the plant, which *is* the
+    clock; the pipeline does not use it, see ``pipeline.USE_SIM_TIME``).
     """
     argv = [python, '-m', module, '--ros-args', '-r', f'__ns:={namespace}']
     if use_sim_time:

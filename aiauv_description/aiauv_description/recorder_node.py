@@ -161,6 +161,7 @@ class RecorderNode(Node):
         self.diag = Diagnostics(self, ['received', 'written', 'lost_events', 'sequence_gaps',
                                        'resyncs'])
         self._last_seq: Dict[str, int] = {}
+        self._multi_publisher_topics = free
         self._t0 = time.monotonic()
         self._subs = []
         for topic, type_name in self.topic_types.items():
@@ -187,11 +188,15 @@ class RecorderNode(Node):
 
     def _callback_for(self, topic: str):
         is_clock = topic == '/clock'
+        # publication sequence numbers count per publisher, and rclpy's MessageInfo does not say
+        # which publisher sent a message: gaps are only meaningful on single-publisher topics
+        # (every contract topic but /diagnostics, which all nodes publish, and setpoint).
+        check_seq = topic not in self._multi_publisher_topics
 
         def cb(data: bytes, info):
             self.last_rx = time.monotonic()
             self.diag.count('received')
-            if info is not None:
+            if check_seq and info is not None:
                 self._check_sequence(topic, info)
             stamp = _stamp_from_cdr(data, clock=is_clock)
             if self.mode == 'realtime':

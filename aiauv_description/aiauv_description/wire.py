@@ -468,7 +468,10 @@ def base_reference_to_arrays(b):
         (n_a,) = _U32.unpack_from(b, o)
         if n_a != 1:
             raise InvalidMessage('reference: expected one velocity and one acceleration')
-        a = _D6.unpack_from(b, _al(o + 4, 8))
+        o = _al(o + 4, 8)
+        a = _D6.unpack_from(b, o)
+        if _al(o + 48, 4) + 8 > len(b):  # time_from_start
+            raise InvalidMessage('reference: truncated')
     except (struct.error, UnicodeDecodeError, IndexError) as exc:
         raise _malformed('reference', exc) from exc
     return (_sec(ns), _arr(pq[0:3], 'reference position'),

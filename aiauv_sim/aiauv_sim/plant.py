@@ -34,12 +34,12 @@ from .hydrodynamics import link_hydro, submerged_fractions
 #: (type-checked) and ignores them.
 NODE_KEYS = ('mode', 'control_period', 'vehicle_file', 'initial_position', 'initial_rpy',
              'initial_joint_angles', 'command_timeout', 'lockstep_timeout', 'ready_settle',
-             'ready_topics', 'use_sim_time')
+             'ready_timeout', 'ready_topics', 'use_sim_time')
 
 _NODE_KEY_TYPES = {'mode': str, 'control_period': float, 'vehicle_file': str,
                    'initial_position': list, 'initial_rpy': list, 'initial_joint_angles': list,
                    'command_timeout': float, 'lockstep_timeout': float, 'ready_settle': float,
-                   'ready_topics': list, 'use_sim_time': bool}
+                   'ready_timeout': float, 'ready_topics': list, 'use_sim_time': bool}
 
 
 @dataclass

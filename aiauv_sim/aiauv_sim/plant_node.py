@@ -18,7 +18,8 @@ Lockstep handshake (default, parameter ``mode``):
    every other node of the run has reported on ``/diagnostics`` that each of ITS publishers
    has matched all of its subscribers and each subscription its publisher (the graph can
    show an endpoint seconds before DDS has matched it, and a VOLATILE first message sent
-   before the match is lost); then ``ready_settle`` s (wall) more. Empty ``ready_topics`` =
+   before the match is lost); then ``ready_settle`` s (wall) more. Not passed within
+   ``ready_timeout`` s of start-up: exit code 1 naming what is still unmatched. Empty ``ready_topics`` =
    the plant's own topics but ``thrusters/state``.
 2. After publishing tick k the plant waits for the k-th ``thrusters/command`` AND the k-th
    ``joint_reference`` (TickSync: the n-th message on a topic belongs to tick n, whatever its
@@ -78,6 +79,7 @@ NODE_DEFAULTS: Dict[str, tuple] = {
     'command_timeout': (0.1, '[s] wall time after which a real-time command is stale -> 0 N'),
     'lockstep_timeout': (30.0, '[s] wall time waiting for a tick input before exiting 1'),
     'ready_settle': (1.0, '[s] wall time after the ready barrier before tick 0'),
+    'ready_timeout': (120.0, '[s] wall time after start-up before an unpassed barrier exits 1'),
     'ready_topics': ([], "topics that must be matched before tick 0; [] = the plant's own"),
     'duration': (0.0, '[s] simulated time after which the plant exits 0; 0 = forever'),
 }
@@ -151,6 +153,7 @@ class PlantNode(Node):
         self.command_timeout = _number(values, 'command_timeout')
         self.lockstep_timeout = _number(values, 'lockstep_timeout')
         self.ready_settle = _number(values, 'ready_settle', strict=False)
+        self.ready_timeout = _number(values, 'ready_timeout')
         duration = _number(values, 'duration', strict=False)
         self.n_ticks = int(math.ceil(duration / self.control_period - 1e-9)) if duration else 0
         position = _vector(values, 'initial_position', 3)
@@ -221,6 +224,7 @@ class PlantNode(Node):
         self._last_warn: Dict[str, float] = {}
         self._latest: Dict[str, Any] = {}       # real time: newest good input and its wall time
         self._ready_since: Optional[float] = None
+        self._started_at = time.monotonic()
         self._waiting_since: Optional[float] = None
         self._sync = TickSync(('command', 'joint_reference'), self._on_tick)
         self.get_logger().info(
@@ -276,9 +280,11 @@ class PlantNode(Node):
     def _publish_tick(self) -> None:
         s = self.plant.state()
         t = self.k * self.control_period
-        self.pubs['clock'].publish(wire.clock(t))
+        # critical path first: ground truth (-> estimator -> controller), /clock (-> trajectory
+        # -> controller), joint states (controller, allocator); thruster state feeds the recorder
         self.pubs['ground_truth'].publish(wire.odometry(t, s.position, s.quat_xyzw, s.v_body,
                                                         s.w_body))
+        self.pubs['clock'].publish(wire.clock(t))
         self.pubs['joint_states'].publish(wire.joint_state(t, self.joint_names, s.q, s.q_dot,
                                                            s.tau_joint))
         self.pubs['thruster_state'].publish(wire.joint_state(t, self.thruster_names,
@@ -327,6 +333,11 @@ class PlantNode(Node):
             missing = self._unmatched()
             if missing:
                 self._warn('ready', f'ready barrier: waiting for {missing}')
+                if time.monotonic() - self._started_at > self.ready_timeout:
+                    text = (f'ready barrier not passed after {self.ready_timeout:g} s '
+                            f'(ready_timeout): still unmatched {missing}')
+                    self.get_logger().error(text)
+                    raise SystemExit(text)
                 return
             self._ready_since = time.monotonic()
             return

@@ -27,6 +27,10 @@ plant:
     # [s, wall clock] after every ready topic has matched, wait this long before tick 0 (DDS discovery
     # of the reverse direction settles).
     ready_settle: 1.0
+    # [s, wall clock] give up (exit 1, naming what is still unmatched) when the ready barrier has not
+    # passed this long after start-up: a node that never comes up, or a miscounted topic, must end the
+    # run with an error, not hang it. Start-up of seven Python nodes takes ~5-10 s on two cores.
+    ready_timeout: 120.0
     # Topics (relative to the namespace) whose publishers/subscribers must have matched before tick 0;
     # the lockstep inputs of the plant and its outputs.
     ready_topics: [thrusters/command, joint_reference, ground_truth/odom, joint_states, thrusters/state]
