@@ -19,6 +19,10 @@ TABLE_II = {  # (shape, law): (k1, k2, beta, L or None), reference README readin
     ('i_shape', 'gsta'): (2.0, 0.0006, 12.0, None),
     ('i_shape', 'gsta_hosmo'): (1.0, 0.0006, 3.0, 0.1),
 }
+# The one documented departure from Table II: the HOSMO runs Levant's homogeneous gains with
+# L = 0.01 instead of the printed gains with L = 0.1 (gains/*.yaml give the reason; the
+# thrust property it restores is test_law_b_thrust.py).
+HOSMO_DEPARTURE = {'gains': 'homogeneous', 'L': [0.01]}
 
 
 @pytest.mark.parametrize('case', sorted(TABLE_II))
@@ -32,7 +36,7 @@ def test_paper_cases_ship_with_table2_gains(case):
     cp = s.controller_params()
     assert (cp.k1, cp.k2, cp.beta) == ([k1], [k2], [beta])
     hos = s.gains()['hosmo']
-    assert (hos.get('L') == [L]) if L is not None else ('L' not in hos)
+    assert (hos == HOSMO_DEPARTURE) if L is not None else ('L' not in hos)
     assert s.node_parameters('gsta_controller')['law'] == law
 
 

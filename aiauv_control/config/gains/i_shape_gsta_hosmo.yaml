@@ -11,5 +11,16 @@ gsta_controller:
     beta: [3.0]
 hosmo:
   ros__parameters:
-    # HOSMO gain constant L of Eq. (28), Table II (simulation value).
-    L: [0.1]
+    # HOSMO gain set and constant L of Eq. (28). Paper (Table II, simulation): the printed
+    # gains 6 L^(1/3), 11 L^(1/2), 6 L with L = 0.1. Changed to Levant's homogeneous gains
+    # 2 L^(1/3), 2.12 L^(2/3), 1.1 L with L = 0.01 (Table II's experimental value) because
+    # with the paper's pair the observer and law B, which cancels x3_hat + z2 (Eq. 34), form a
+    # ~3 Hz limit cycle through the compliant joint servos (500 N m/rad) that the 'rigid' model
+    # J_b M_bb^-1 omits: thrust swung between +-50 N all run (RMS 36 N) with ideal thrusters.
+    # Not a discretisation effect (10 substeps or 'taylor': unchanged), not saturation (without
+    # the 50 N limit it grows to 175 N). For a homogeneous observer the chattering that parasitic
+    # dynamics cause scales like L (Levant's accuracy law, the parasitic time constant in place
+    # of h); L = 0.01 still bounds the unmodelled |dF/dt| in these scenarios (x3_hat tracks,
+    # base RMS < 1 mm / 0.1 deg) and gives thrust RMS ~1 N (aiauv_control/test/test_law_b_thrust.py).
+    gains: homogeneous
+    L: [0.01]
