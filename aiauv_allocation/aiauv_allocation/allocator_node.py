@@ -87,10 +87,12 @@ class AllocatorNode(Node):
                                          lambda msg, k=k: self._push(k, msg), qos, raw=True)
         else:
             self._latest_js = None
-            self.create_subscription(m.TOPICS['wrench'][1], names['wrench'], self._on_wrench_rt,
-                                     qos, raw=True)
+            # the trigger (wrench) is created last: an executor serves ready subscriptions in
+            # creation order, so a joint state that arrived with the wrench is taken first
             self.create_subscription(m.TOPICS['joint_states'][1], names['joint_states'],
                                      lambda msg: setattr(self, '_latest_js', msg), qos, raw=True)
+            self.create_subscription(m.TOPICS['wrench'][1], names['wrench'], self._on_wrench_rt,
+                                     qos, raw=True)
 
     def _push(self, key: str, msg) -> None:
         self.sync.push(key, msg)

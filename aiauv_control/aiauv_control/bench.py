@@ -125,8 +125,12 @@ def realtime_latency(mcap: Path) -> dict:
     cmds: List[Tuple[int, int]] = []            # (log, stamp)
     drops: dict = {}
     js_stamp = -1
-    for rm in iter_messages(str(mcap), topics=['/aiauv/mocap/pose', '/aiauv/thrusters/command',
-                                                '/aiauv/joint_states', '/diagnostics']):
+    # in receive (log time) order: the recorder writes in the order it reads, in batches
+    events = sorted(iter_messages(str(mcap), topics=['/aiauv/mocap/pose',
+                                                     '/aiauv/thrusters/command',
+                                                     '/aiauv/joint_states', '/diagnostics']),
+                    key=lambda rm: rm.log_time_ns)
+    for rm in events:
         msg = rm.msg
         if rm.topic == '/aiauv/joint_states':
             js_stamp = max(js_stamp, ns(msg.header.stamp))

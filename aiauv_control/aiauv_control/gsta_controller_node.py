@@ -97,7 +97,9 @@ class GstaControllerNode(Node):
         self.sync = TickSync(self.inputs, self._on_tick,
                              prefill={'allocation_error': wire.wrench_stamped(0.0, np.zeros(6))})
         trigger = 'hosmo' if self.law_b else 'estimate'
-        for key in self.inputs:
+        # the trigger last: an executor serves ready subscriptions in creation order, so in
+        # real time the inputs that arrived with the trigger are taken before it computes
+        for key in sorted(self.inputs, key=lambda k: k == trigger):
             name, typ = m.TOPICS[key]
             # raw: CDR parsed by aiauv_description.wire, no message objects (speed)
             self.create_subscription(typ, name, lambda msg, k=key: self._on_msg(k, msg), qos,

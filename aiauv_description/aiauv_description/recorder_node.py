@@ -7,7 +7,8 @@ QoS, and the log-time rule of the mode:
 - ``lockstep``: the tick the message belongs to, by the contract's rule "the n-th message
   on a topic belongs to tick n" (:class:`~aiauv_description.recording.TickAligner`);
   ``/diagnostics`` and ``/aiauv/setpoint`` (not one per tick) get the latest ``/clock``.
-- ``realtime``: the wall-clock receive time. Drops are counted from the rmw's
+- ``realtime``: the wall-clock receive time (the rmw's reception timestamp of the sample,
+  so reading in batches does not shift it). Drops are counted from the rmw's
   message-lost events and from gaps in the publication sequence numbers, and published
   on ``/diagnostics`` (counters ``received``, ``lost_events``, ``sequence_gaps``).
 
@@ -37,7 +38,8 @@ from rclpy.signals import SignalHandlerOptions
 from aiauv_description import recording
 from aiauv_description.ros_node import (PROFILE_ENV, Diagnostics, ParameterError,
                                         check_no_unknown_parameters, contract_qos, declare,
-                                        make_executor, report_cpu)
+                                        freeze_startup_objects, make_executor,
+                                        report_cpu)
 
 #: Contract topics relative to the vehicle namespace (INTERFACES.md, "Topics").
 NAMESPACED_TOPICS: Dict[str, str] = {
@@ -143,8 +145,13 @@ class RecorderNode(Node):
                                  'MCAP metadata (scenario, parameters, seed); [\'\'] = none')
         flush_period = declare(self, 'flush_period_s', 0.5, 'wall time [s] after which a chunk '
                                'is closed and flushed (what a SIGKILL can lose)')
+        self.batch_period = declare(self, 'batch_period_s', 0.01, 'wall time [s] slept between '
+                                    'two reads, so one wake-up takes every queued message')
         check_no_unknown_parameters(self)
         qos = contract_qos(self.mode)  # raises ParameterError naming 'mode'
+        if not isinstance(self.batch_period, float) or not 0.0 <= self.batch_period <= 0.1:
+            raise ParameterError(f"parameter 'batch_period_s': must be in [0, 0.1] s, got "
+                                 f"{self.batch_period!r}")
         if not isinstance(flush_period, float) or not flush_period > 0.0:
             raise ParameterError(f"parameter 'flush_period_s': must be > 0, got {flush_period!r}")
         self.topic_types = resolve_topics([t for t in topics if t], namespace)
@@ -200,7 +207,10 @@ class RecorderNode(Node):
                 self._check_sequence(topic, info)
             stamp = _stamp_from_cdr(data, clock=is_clock)
             if self.mode == 'realtime':
-                self._write(topic, data, time.time_ns(), stamp)
+                # the rmw's reception time of the sample (wall clock), not the moment this
+                # callback runs: batched reads (batch_period_s) do not shift the log times
+                rx = info.get('received_timestamp') if isinstance(info, dict) else None
+                self._write(topic, data, rx if rx else time.time_ns(), stamp)
                 if is_clock and stamp is not None:
                     self.diag.tick(stamp * 1e-9)
                 return
@@ -288,10 +298,13 @@ def main(args: Optional[List[str]] = None) -> int:
     try:
         node = RecorderNode()
         executor.add_node(node)
+        freeze_startup_objects()
         if profiler is not None:
             profiler.enable()
         while not stop['flag'] and rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
+            if node.batch_period > 0.0:
+                time.sleep(node.batch_period)  # batch what arrives meanwhile (see the YAML)
         # Drain what is still queued: a lagging recorder may hold a backlog in its DDS reader
         # when the run ends, so keep reading until the topics have been quiet for 0.5 s
         # (bounded by 60 s, after which the rest is lost and the file is closed anyway).

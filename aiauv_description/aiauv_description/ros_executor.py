@@ -19,9 +19,10 @@ services), clients, guard conditions, waitables (the QoS event handlers), tasks 
   backlog costs one wait, not one per message;
 * calls callbacks directly (a callback that returns a coroutine is driven to completion);
 * polls the waitables (the QoS event handlers: every subscription and publisher has one,
-  the recorder ~50) at most every ``event_period`` seconds instead of at every wake-up:
-  their statuses (lost messages, incompatible QoS, matches) latch in the rmw until read,
-  so nothing is lost, only reported up to ``event_period`` later.
+  the recorder ~50) and the services (each node's seven parameter and type-description
+  services) at most every ``event_period`` seconds instead of at every wake-up: their
+  statuses and requests wait in the rmw until taken, so nothing is lost; an event is
+  reported, a ``ros2 param`` request answered, up to ``event_period`` later.
 
 Callback groups are ignored (one thread: nothing runs concurrently anyway).
 """
@@ -58,7 +59,7 @@ class LeanExecutor(Executor):
     burst : int
         Most messages taken from one subscription per wake-up (fairness between topics).
     event_period : float
-        [s] of steady time between two polls of the waitables (QoS events).
+        [s] of steady time between two polls of the waitables (QoS events) and services.
     """
 
     def __init__(self, *, context=None, burst: int = 64, event_period: float = 0.1) -> None:
@@ -132,22 +133,23 @@ class LeanExecutor(Executor):
             ws.add_subscription(s.handle)
         for t in self._timers:
             ws.add_timer(t.handle)
-        for s in self._services:
-            ws.add_service(s.handle)
         for c in self._clients:
             ws.add_client(c.handle)
         for g in self._guards:
             ws.add_guard_condition(g.handle)
         now = time.monotonic()
-        poll_events = bool(self._waitables) and now >= self._next_event_poll
+        polled = bool(self._waitables or self._services)
+        poll_events = polled and now >= self._next_event_poll
         if poll_events:
             self._next_event_poll = now + self._event_period
+            for s in self._services:
+                ws.add_service(s.handle)
             for w in self._waitables:
                 w.add_to_wait_set(ws)
         if timeout_sec is None or timeout_sec < 0:
             timeout_sec = math.inf
-        if self._waitables:  # wake up for the next event poll even when nothing arrives
-            timeout_sec = min(timeout_sec, self._event_period)
+        if polled:  # wake up for the next poll even when nothing arrives
+            timeout_sec = min(timeout_sec, max(0.0, self._next_event_poll - now))
         ws.wait(-1 if math.isinf(timeout_sec) else int(timeout_sec * 1e9))
         if self._is_shutdown:
             return
@@ -157,7 +159,8 @@ class LeanExecutor(Executor):
         ready_timers = ws.get_ready_entities('timer')
         ready_subs = ws.get_ready_entities('subscription')
         ready_guards = ws.get_ready_entities('guard_condition')
-        ready_services = ws.get_ready_entities('service') if self._services else ()
+        ready_services = ws.get_ready_entities('service') if poll_events and self._services \
+            else ()
         ready_clients = ws.get_ready_entities('client') if self._clients else ()
         ready_waitables = [w for w in self._waitables if w.is_ready(ws)] if poll_events else ()
 

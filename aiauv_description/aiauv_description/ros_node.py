@@ -205,6 +205,16 @@ def report_cpu(node: Node, cpu0: float) -> None:
               flush=True)
 
 
+def freeze_startup_objects() -> None:
+    """Move everything built at start-up (modules, CasADi/Pinocchio models, the node) out of
+    the garbage collector's reach (:func:`gc.freeze`), so that its full collections, which
+    would otherwise walk those ~10^5 objects every few seconds, stay short: they were the
+    multi-millisecond stalls in the real-time latency tail."""
+    import gc
+    gc.collect()
+    gc.freeze()
+
+
 def make_executor():
     """The executor :func:`run` spins (see :data:`EXECUTOR_ENV`)."""
     kind = os.environ.get(EXECUTOR_ENV, 'lean') or 'lean'
@@ -231,6 +241,7 @@ def run(node_factory: Callable[[], Node], args: Optional[list] = None) -> int:
         executor = make_executor()
         node = node_factory()
         executor.add_node(node)
+        freeze_startup_objects()
         profile_dir = os.environ.get(PROFILE_ENV)
         if profile_dir:  # a benchmark's per-node profile of the spin (not of start-up)
             import cProfile

@@ -21,3 +21,9 @@
     # what a SIGKILL can lose to about half a second while chunks stay large enough to
     # compress well (a lockstep tick writes ~12 messages).
     flush_period_s: 0.5
+    # Wall time [s] the recorder sleeps between two reads of its subscriptions, so that one
+    # wake-up takes every message queued meanwhile (~12 per lockstep tick) instead of waking
+    # for each: the recorder is off the critical path and shares two cores with it. Nothing
+    # is lost: lockstep is keep-all, and in real time a topic at 100 Hz queues 1-2 messages of
+    # its depth of 50 in 0.01 s. 0 = read as soon as anything arrives.
+    batch_period_s: 0.01

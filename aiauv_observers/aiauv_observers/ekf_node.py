@@ -82,10 +82,11 @@ class EkfNode(Node):
                                      raw=True)
         else:
             self._latest_js = None
-            self.create_subscription(m.TOPICS['mocap'][1], names['mocap'], self._on_mocap_rt, qos,
-                                     raw=True)
+            # the trigger (mocap) last: ready subscriptions are served in creation order
             self.create_subscription(m.TOPICS['joint_states'][1], names['joint_states'],
                                      lambda msg: setattr(self, '_latest_js', msg), qos,
+                                     raw=True)
+            self.create_subscription(m.TOPICS['mocap'][1], names['mocap'], self._on_mocap_rt, qos,
                                      raw=True)
 
     def _push(self, key: str, msg) -> None:

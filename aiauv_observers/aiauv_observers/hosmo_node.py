@@ -99,12 +99,13 @@ class HosmoNode(Node):
                                          lambda msg, k=k: self._push(k, msg), qos, raw=True)
         else:
             self._latest: Dict[str, Any] = {'wrench': wire.wrench_stamped(0.0, np.zeros(6))}
-            self.create_subscription(m.TOPICS['mocap'][1], names['mocap'], self._on_mocap_rt, qos,
-                                     raw=True)
+            # the trigger (mocap) last: ready subscriptions are served in creation order
             for k in ('joint_states', 'wrench'):
                 self.create_subscription(m.TOPICS[k][1], names[k],
                                          lambda msg, k=k: self._latest.__setitem__(k, msg), qos,
                                          raw=True)
+            self.create_subscription(m.TOPICS['mocap'][1], names['mocap'], self._on_mocap_rt, qos,
+                                     raw=True)
 
     def _push(self, key: str, msg) -> None:
         self.sync.push(key, msg)
