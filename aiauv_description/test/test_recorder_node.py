@@ -2,6 +2,8 @@
 and SIGTERM, leaves a streamable file on SIGKILL."""
 import signal
 import time
+
+import numpy as np
 from pathlib import Path
 
 from aiauv_description import recording as rec
@@ -31,6 +33,7 @@ class _Publisher:
         self.thr = self.peer.publisher('thr', JointState, '/aiauv/thrusters/state', q)
         self.types = Clock, Odometry, JointState
         self.sent = []
+        self.sent_wall = []
 
     def wait_matched(self, timeout=20.0):
         t_end = time.monotonic() + timeout
@@ -56,6 +59,7 @@ class _Publisher:
             j.name = ['thruster_1', 'thruster_2']
             j.effort = [float(k), -float(k)]
             # the tick rule must hold even if /clock is taken after the tick's data
+            sent_wall = time.time_ns()  # just before the odometry goes out
             if k % clock_last_every == 0:
                 self.odom.publish(o)
                 self.clock.publish(c)
@@ -64,6 +68,7 @@ class _Publisher:
                 self.odom.publish(o)
             self.thr.publish(j)
             self.sent.append((ns, o, j))
+            self.sent_wall.append(sent_wall)
             time.sleep(0.002)
 
     def close(self):
@@ -117,7 +122,9 @@ def test_lockstep_records_ticks_and_closes_on_sigint(tmp_path):
 def test_realtime_wall_clock_log_time_and_sigterm(tmp_path):
     path = tmp_path / 'rt.mcap'
     params = Path(__file__).resolve().parents[1] / 'config' / 'recorder.yaml'
-    proc = _start_recorder(path, mode='realtime', extra=('--params-file', str(params)))
+    # long read batches: log times must still be the reception times, not the read times
+    proc = _start_recorder(path, mode='realtime', extra=('--params-file', str(params),
+                                                         '-p', 'batch_period_s:=0.1'))
     pub = _Publisher(mode='realtime')
     try:
         pub.wait_matched()
@@ -138,6 +145,10 @@ def test_realtime_wall_clock_log_time_and_sigterm(tmp_path):
     # wall-clock receive time, within the publishing window (+ delivery latency)
     assert all(t_before <= m.log_time_ns <= t_after + 500_000_000 for m in odom)
     assert [m.publish_time_ns for m in odom] == [ns for ns, _, _ in pub.sent]
+    # reception time, not the time of a read 0-100 ms later (that would put the median ~50 ms)
+    lag_ms = np.array([m.log_time_ns - w for m, w in zip(odom, pub.sent_wall)]) * 1e-6
+    assert np.all(lag_ms > -1.0), lag_ms
+    assert np.median(lag_ms) < 20.0, lag_ms
 
 
 def test_sigkill_leaves_streamable_file(tmp_path):
