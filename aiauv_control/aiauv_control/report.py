@@ -25,7 +25,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from aiauv_control import metrics as M
-from aiauv_description import recording
+from aiauv_description import recording, wire
 
 NS = '/aiauv'
 TOPICS = {
@@ -37,61 +37,71 @@ TOPICS = {
 
 
 # --------------------------------------------------------------------------------------------
-# Extraction: messages → arrays keyed by tick (log time, integer ns)
+# Extraction: raw CDR messages → arrays keyed by tick (publish time = header stamp, integer ns)
 # --------------------------------------------------------------------------------------------
+# The recording is read undecoded (recording.read_topics(raw=True)) and the few fields needed
+# are unpacked with aiauv_description.wire, unchecked (NaN rows are kept here and counted by
+# the callers): a 900 s recording has ~1.2 million messages, which mcap_ros2's decoder turned
+# into message objects in minutes and gigabytes. Unreadable messages are skipped and counted.
+_UNREADABLE: Dict[str, int] = {}
+
+
+def _rows(msgs, parse, what: str):
+    out = []
+    for m in msgs:
+        try:
+            out.append((m.publish_time_ns, parse(m.msg)))
+        except wire.InvalidMessage:
+            _UNREADABLE[what] = _UNREADABLE.get(what, 0) + 1
+    return out
+
+
 def _odom(msgs) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
-    t = np.array([m.publish_time_ns for m in msgs], dtype=np.int64)
-    p = np.array([[m.msg.pose.pose.position.x, m.msg.pose.pose.position.y,
-                   m.msg.pose.pose.position.z] for m in msgs], dtype=float).reshape(-1, 3)
-    o = [m.msg.pose.pose.orientation for m in msgs]
-    q = np.array([[a.x, a.y, a.z, a.w] for a in o], dtype=float).reshape(-1, 4)
-    return t, p, q
+    rows = _rows(msgs, lambda b: wire.odometry_pose(b)[1], 'odometry')
+    t = np.array([r[0] for r in rows], dtype=np.int64)
+    pq = np.array([r[1] for r in rows], dtype=float).reshape(-1, 7)
+    return t, pq[:, 0:3], pq[:, 3:7]
 
 
 def _reference(msgs) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """transforms[0] of points[0] = desired base pose in world (contract)."""
-    keep = [m for m in msgs if m.msg.points and m.msg.points[0].transforms]
-    t = np.array([m.publish_time_ns for m in keep], dtype=np.int64)
-    tr = [m.msg.points[0].transforms[0] for m in keep]
-    p = np.array([[a.translation.x, a.translation.y, a.translation.z] for a in tr],
-                 dtype=float).reshape(-1, 3)
-    q = np.array([[a.rotation.x, a.rotation.y, a.rotation.z, a.rotation.w] for a in tr],
-                 dtype=float).reshape(-1, 4)
-    return t, p, q
+    rows = [r for r in _rows(msgs, lambda b: wire.base_reference_pose(b)[1], 'reference')
+            if r[1] is not None]
+    t = np.array([r[0] for r in rows], dtype=np.int64)
+    pq = np.array([r[1] for r in rows], dtype=float).reshape(-1, 7)
+    return t, pq[:, 0:3], pq[:, 3:7]
+
+
+_FIELD = {'position': 2, 'velocity': 3, 'effort': 4}
 
 
 def _joint_state(msgs, field: str) -> Tuple[np.ndarray, List[str], np.ndarray]:
     """A JointState field as (t, names, values (N, n)); rows with another length dropped."""
-    if not msgs:
+    rows = _rows(msgs, wire.joint_state_fields, 'joint state')
+    if not rows:
         return np.zeros(0, dtype=np.int64), [], np.zeros((0, 0))
-    names = list(msgs[-1].msg.name)
-    rows, ts = [], []
-    for m in msgs:
-        v = list(getattr(m.msg, field))
-        if len(v) == len(names) and list(m.msg.name) == names:
-            rows.append(v)
-            ts.append(m.publish_time_ns)
-    return np.array(ts, dtype=np.int64), names, np.array(rows, dtype=float).reshape(-1, len(names))
+    names = list(rows[-1][1][1])
+    k = _FIELD[field]
+    keep = [(t, f[k]) for t, f in rows if len(f[k]) == len(names) and f[1] == names]
+    return (np.array([r[0] for r in keep], dtype=np.int64), names,
+            np.array([r[1] for r in keep], dtype=float).reshape(-1, len(names)))
 
 
 def _wrench(msgs) -> Tuple[np.ndarray, np.ndarray]:
-    t = np.array([m.publish_time_ns for m in msgs], dtype=np.int64)
-    w = np.array([[m.msg.wrench.force.x, m.msg.wrench.force.y, m.msg.wrench.force.z,
-                   m.msg.wrench.torque.x, m.msg.wrench.torque.y, m.msg.wrench.torque.z]
-                  for m in msgs], dtype=float).reshape(-1, 6)
-    return t, w
+    rows = _rows(msgs, lambda b: wire.wrench_values(b)[1], 'wrench')
+    return (np.array([r[0] for r in rows], dtype=np.int64),
+            np.array([r[1] for r in rows], dtype=float).reshape(-1, 6))
 
 
 def _joint_reference(msgs) -> Tuple[np.ndarray, List[str], np.ndarray]:
-    keep = [m for m in msgs if m.msg.points and len(m.msg.points[0].positions)
-            == len(m.msg.joint_names)]
-    if not keep:
+    rows = [(t, f) for t, f in _rows(msgs, wire.joint_trajectory_positions, 'joint reference')
+            if f[2] is not None and len(f[2]) == len(f[1])]
+    if not rows:
         return np.zeros(0, dtype=np.int64), [], np.zeros((0, 0))
-    names = list(keep[-1].msg.joint_names)
-    keep = [m for m in keep if list(m.msg.joint_names) == names]
-    t = np.array([m.publish_time_ns for m in keep], dtype=np.int64)
-    q = np.array([list(m.msg.points[0].positions) for m in keep], dtype=float)
-    return t, names, q.reshape(-1, len(names))
+    names = list(rows[-1][1][1])
+    keep = [(t, f[2]) for t, f in rows if f[1] == names]
+    return (np.array([r[0] for r in keep], dtype=np.int64), names,
+            np.array([r[1] for r in keep], dtype=float).reshape(-1, len(names)))
 
 
 def _align(ta: np.ndarray, tb: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -239,7 +249,8 @@ def make_report(mcap_path: str, out_dir: Optional[str] = None,
     out.mkdir(parents=True, exist_ok=True)
     ns = '/' + namespace.strip('/')
     topic = {k: f'{ns}/{v}' for k, v in TOPICS.items()}
-    data = recording.read_topics(src, list(topic.values()))
+    data = recording.read_topics(src, list(topic.values()), raw=True)
+    _UNREADABLE.clear()
     meta = recording.read_metadata(src)
     if transient_s is None:
         transient_s = transient_from_metadata(meta)
@@ -364,6 +375,9 @@ def make_report(mcap_path: str, out_dir: Optional[str] = None,
                     'Sliding surface σ', '')
         figures.append(('Sliding surface', 'sliding_surface.png'))
 
+    if _UNREADABLE:
+        notes.append('messages that are not little-endian CDR of their type, skipped: ' +
+                     ', '.join(f'{k} {v}' for k, v in sorted(_UNREADABLE.items())))
     result['figures'] = [f for _, f in figures]
     result['notes'] = notes
     (out / 'metrics.json').write_text(json.dumps(result, indent=2, sort_keys=True))

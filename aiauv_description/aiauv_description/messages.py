@@ -5,8 +5,10 @@ same messages the nodes publish (and records them with the same writer). Every `
 validates: wrong length, unknown or missing names and NaN/inf raise :class:`InvalidMessage`
 with the reason, so a node can reject and count the message.
 
-Speed: every node and the one-process run build and parse several of these per 0.01 s tick,
-so the builders fill the message slots directly (the generated ``__init__`` eagerly builds a
+The nodes themselves go through :mod:`aiauv_description.wire` (the same conversions, from and
+to CDR bytes, without message objects); this module serves the one-process run, the tests and
+whoever wants message objects. Speed: the one-process run builds several of these per 0.01 s
+tick, so the builders fill the message slots directly (the generated ``__init__`` eagerly builds a
 default for every nested field, about 17 us for an Odometry) and the parsers check finiteness
 on Python floats (``math.isfinite`` of their sum, then element by element only when that sum
 is not finite) instead of numpy calls on 3-vectors. The messages are equal (``==``) to those

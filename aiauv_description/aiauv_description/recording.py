@@ -923,12 +923,28 @@ def iter_messages(path: os.PathLike | str, topics: Optional[Iterable[str]] = Non
                               dec(rec.data))
 
 
-def read_topics(path: os.PathLike | str, topics: Optional[Iterable[str]] = None
-                ) -> Dict[str, List[RecordedMessage]]:
+def iter_raw(path: os.PathLike | str, topics: Optional[Iterable[str]] = None
+             ) -> Iterator[RecordedMessage]:
+    """Like :func:`iter_messages`, but ``msg`` is the message's CDR bytes, undecoded (fast:
+    parse what is needed with :mod:`aiauv_description.wire`)."""
+    wanted = set(topics) if topics is not None else None
+    contents = StreamContents({}, {}, [], [], False, '')
+    for rec in iter_records(path, contents):
+        ch = contents.channels.get(rec.channel_id)
+        if ch is None or (wanted is not None and ch.topic not in wanted):
+            continue
+        schema = contents.schemas.get(ch.schema_id)
+        yield RecordedMessage(ch.topic, schema.name if schema else '', rec.log_time,
+                              rec.publish_time, rec.data)
+
+
+def read_topics(path: os.PathLike | str, topics: Optional[Iterable[str]] = None,
+                raw: bool = False) -> Dict[str, List[RecordedMessage]]:
     """Decoded messages per topic, each list in file order (= log-time order for our
-    writers), with log and publish times. Topics absent from the file are absent here."""
+    writers), with log and publish times. Topics absent from the file are absent here.
+    ``raw``: the messages' CDR bytes instead of decoded messages (:func:`iter_raw`)."""
     out: Dict[str, List[RecordedMessage]] = {}
-    for m in iter_messages(path, topics):
+    for m in (iter_raw if raw else iter_messages)(path, topics):
         out.setdefault(m.topic, []).append(m)
     return out
 

@@ -142,3 +142,24 @@ def test_reordered_names_are_reordered():
                               [(values[shuffled], 2 * values[shuffled], 3 * values[shuffled])])
     _t, pts = W.joint_trajectory_to_arrays(data, JOINTS, 1)
     assert np.array_equal(pts[0][0], values) and np.array_equal(pts[0][2], 3 * values)
+
+
+def test_unchecked_fields_for_reports_pass_nan_through():
+    """The report's accessors return the raw fields (NaN kept: the report counts them)."""
+    rng = np.random.default_rng(11)
+    p, q = rng.normal(size=3), _quat(rng)
+    p[1] = np.nan
+    odo = serialize_message(M.odometry(1.0, p, q, np.zeros(3), np.zeros(3)))
+    ns, pq = W.odometry_pose(odo)
+    assert ns == 1_000_000_000 and np.array_equal(pq, np.r_[p, q], equal_nan=True)
+    w = rng.normal(size=6)
+    assert W.wrench_values(serialize_message(M.wrench_stamped(2.0, w)))[1] == tuple(w)
+    js = serialize_message(M.joint_state(3.0, THRUSTERS, None, None, np.arange(7.0)))
+    assert W.joint_state_fields(js) == (3_000_000_000, THRUSTERS, (), (), tuple(np.arange(7.0)))
+    ref = serialize_message(M.base_reference(4.0, p, q, np.zeros(6), np.zeros(6)))
+    assert np.array_equal(W.base_reference_pose(ref)[1], np.r_[p, q], equal_nan=True)
+    jt = serialize_message(M.joint_trajectory(5.0, JOINTS, [(np.arange(8.0),) * 3]))
+    assert W.joint_trajectory_positions(jt) == (5_000_000_000, JOINTS, tuple(np.arange(8.0)))
+    assert W.joint_trajectory_positions(W.joint_trajectory(5.0, JOINTS, []))[2] is None
+    with pytest.raises(M.InvalidMessage):
+        W.odometry_pose(odo[:40])
