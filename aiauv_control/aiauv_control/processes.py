@@ -16,9 +16,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence
 
-# Linux default ports allow domain ids 0..101 (ROS 2 docs, "The ROS_DOMAIN_ID"); 0 is the
-# everyone-default, so runs take 1..101.
-_DOMAIN_RANGE = range(1, 102)
+# Linux default ports allow domain ids 0..101 (ROS 2 docs, "The ROS_DOMAIN_ID"). The node
+# tests use fixed ids below 70 (each test file its own), so runs lease 70..101: a pipeline or
+# suite started while the tests run never shares a domain with one of them.
+_DOMAIN_RANGE = range(70, 102)
 
 
 class DomainLease:
@@ -40,7 +41,8 @@ class DomainLease:
                 continue
             self._fh, self.domain_id = fh, d
             return
-        raise RuntimeError('no free ROS domain id (1..101): too many runs at once')
+        raise RuntimeError(f'no free ROS domain id ({_DOMAIN_RANGE.start}..{_DOMAIN_RANGE.stop - 1}): '
+                           'too many runs at once')
 
     def release(self) -> None:
         if self._fh is not None:

@@ -261,19 +261,63 @@ def joint_state(t: float, names: Sequence[str], position=None, velocity=None,
 _ORDER_CACHE: Dict[Tuple[Tuple[str, ...], Tuple[str, ...]], Optional[List[int]]] = {}
 
 
-def _cached_order(got: Sequence[str], names: Sequence[str]) -> Optional[Tuple[bool, Optional[List[int]]]]:
-    """``(True, order)`` if this pair of name lists was validated before, else None."""
+def name_order(got: Sequence[str], names: Sequence[str], kind: str) -> Optional[List[int]]:
+    """Indices that reorder fields named ``got`` into ``names`` (None: already in order).
+
+    ``kind`` 'joint state': every name once, none unknown, none missing (each reason said);
+    'joint trajectory': the same set of names. Raises InvalidMessage. Cached per layout, so a
+    publisher that sends the same names every tick pays for one dict lookup.
+    """
     key = (tuple(got), tuple(names))
     if key in _ORDER_CACHE:
-        return True, _ORDER_CACHE[key]
-    return None
-
-
-def _remember_order(got: Sequence[str], names: Sequence[str], order: List[int]) -> None:
+        return _ORDER_CACHE[key]
+    got = list(got)
+    if kind == 'joint state':
+        if len(set(got)) != len(got):
+            raise InvalidMessage(f'joint state: duplicate names {got}')
+        unknown = [n for n in got if n not in names]
+        if unknown:
+            raise InvalidMessage(f'joint state: unknown names {unknown}')
+        missing = [n for n in names if n not in got]
+        if missing:
+            raise InvalidMessage(f'joint state: missing names {missing}')
+    elif sorted(got) != sorted(names) or len(set(got)) != len(got):
+        raise InvalidMessage(f'{kind}: names {got} do not match {list(names)}')
+    order = [got.index(n) for n in names]
     if len(_ORDER_CACHE) > 256:      # many different layouts: a misbehaving publisher
         _ORDER_CACHE.clear()
-    _ORDER_CACHE[(tuple(got), tuple(names))] = \
-        None if order == list(range(len(order))) else order
+    _ORDER_CACHE[key] = None if order == list(range(len(order))) else order
+    return _ORDER_CACHE[key]
+
+
+def joint_fields(values, n_got: int, order: Optional[List[int]], fields: Sequence[str],
+                 required: Sequence[str]) -> Dict[str, Optional[np.ndarray]]:
+    """The JointState ``fields`` (``values[f]``: a float sequence) checked and reordered;
+    empty ones are None (InvalidMessage if listed in ``required``)."""
+    out: Dict[str, Optional[np.ndarray]] = {}
+    for f in fields:
+        vals = values[f]
+        if len(vals) == 0:
+            if f in required:
+                raise InvalidMessage(f'joint state: field {f} is empty')
+            out[f] = None
+            continue
+        if len(vals) != n_got:
+            raise InvalidMessage(f'joint state: {f} has {len(vals)} values for {n_got} names')
+        a = _arr(vals, f'joint state {f}')
+        out[f] = a if order is None else a[order]
+    return out
+
+
+class _Fields:
+    """``values[f]`` = ``getattr(msg, f)`` (for :func:`joint_fields`)."""
+    __slots__ = ('msg',)
+
+    def __init__(self, msg):
+        self.msg = msg
+
+    def __getitem__(self, f):
+        return getattr(self.msg, f)
 
 
 def joint_state_to_arrays(msg: JointState, names: Sequence[str],
@@ -285,36 +329,8 @@ def joint_state_to_arrays(msg: JointState, names: Sequence[str],
     field listed in ``required``.
     """
     got = msg.name
-    cached = _cached_order(got, names)
-    if cached is not None:
-        order = cached[1]
-    else:
-        got = list(got)
-        if len(set(got)) != len(got):
-            raise InvalidMessage(f'joint state: duplicate names {got}')
-        unknown = [n for n in got if n not in names]
-        if unknown:
-            raise InvalidMessage(f'joint state: unknown names {unknown}')
-        missing = [n for n in names if n not in got]
-        if missing:
-            raise InvalidMessage(f'joint state: missing names {missing}')
-        order = [got.index(n) for n in names]
-        _remember_order(got, names, order)
-        order = _ORDER_CACHE[(tuple(got), tuple(names))]
-    n_got = len(got)
-    out: Dict[str, Optional[np.ndarray]] = {}
-    for f in fields:
-        vals = getattr(msg, f)
-        if len(vals) == 0:
-            if f in required:
-                raise InvalidMessage(f'joint state: field {f} is empty')
-            out[f] = None
-            continue
-        if len(vals) != n_got:
-            raise InvalidMessage(f'joint state: {f} has {len(vals)} values for {n_got} names')
-        a = _arr(vals, f'joint state {f}')
-        out[f] = a if order is None else a[order]
-    return out
+    order = name_order(got, names, 'joint state')
+    return joint_fields(_Fields(msg), len(got), order, fields, required)
 
 
 # --- wrench ---------------------------------------------------------------------------------
@@ -404,15 +420,7 @@ def joint_trajectory(t: float, names: Sequence[str], points) -> JointTrajectory:
 def joint_trajectory_to_arrays(msg: JointTrajectory, names: Sequence[str], n_points: int = 1):
     """``(t, [(pos, vel, acc), ...])`` reordered to ``names``; raises InvalidMessage."""
     got = msg.joint_names
-    cached = _cached_order(got, names)
-    if cached is not None:
-        order = cached[1]
-    else:
-        got = list(got)
-        if sorted(got) != sorted(names) or len(set(got)) != len(got):
-            raise InvalidMessage(f'joint trajectory: names {got} do not match {list(names)}')
-        _remember_order(got, names, [got.index(n) for n in names])
-        order = _ORDER_CACHE[(tuple(got), tuple(names))]
+    order = name_order(got, names, 'joint trajectory')
     points = msg.points
     if len(points) != n_points:
         raise InvalidMessage(f'joint trajectory: expected {n_points} point(s), got {len(points)}')

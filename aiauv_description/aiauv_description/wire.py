@@ -28,7 +28,8 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from aiauv_description.messages import BASE_FRAME, WORLD_FRAME, InvalidMessage
+from aiauv_description.messages import (BASE_FRAME, WORLD_FRAME, InvalidMessage, joint_fields,
+                                        name_order)
 
 _ENCAP = b'\x00\x01\x00\x00'
 _U32 = struct.Struct('<I')
@@ -376,31 +377,6 @@ class _Names:
 
 
 _NAMES = _Names()
-#: (received names, wanted names) → index order (None: same order), validated.
-_ORDER: Dict[Tuple[Tuple[str, ...], Tuple[str, ...]], Optional[List[int]]] = {}
-
-
-def _order(got: Sequence[str], names: Sequence[str], what: str, strict_js: bool):
-    key = (tuple(got), tuple(names))
-    if key in _ORDER:
-        return _ORDER[key]
-    got = list(got)
-    if strict_js:
-        if len(set(got)) != len(got):
-            raise InvalidMessage(f'joint state: duplicate names {got}')
-        unknown = [n for n in got if n not in names]
-        if unknown:
-            raise InvalidMessage(f'joint state: unknown names {unknown}')
-        missing = [n for n in names if n not in got]
-        if missing:
-            raise InvalidMessage(f'joint state: missing names {missing}')
-    elif sorted(got) != sorted(names) or len(set(got)) != len(got):
-        raise InvalidMessage(f'{what}: names {got} do not match {list(names)}')
-    order = [got.index(n) for n in names]
-    if len(_ORDER) > 256:
-        _ORDER.clear()
-    _ORDER[key] = None if order == list(range(len(order))) else order
-    return _ORDER[key]
 
 
 def joint_state_to_arrays(b, names: Sequence[str],
@@ -414,36 +390,14 @@ def joint_state_to_arrays(b, names: Sequence[str],
     _ns, _frame, o = header(b)
     try:
         got, o = _NAMES.get(b, o)
-        order = _order(got, names, 'joint state', True)
+        order = name_order(got, names, 'joint state')
         position, o = _get_doubles(b, o)
         velocity, o = _get_doubles(b, o)
         effort, o = _get_doubles(b, o)
     except (struct.error, UnicodeDecodeError, IndexError) as exc:
         raise _malformed('joint state', exc) from exc
-    values = {'position': position, 'velocity': velocity, 'effort': effort}
-    n_got = len(got)
-    out: Dict[str, Optional[np.ndarray]] = {}
-    for f in fields:
-        vals = values[f]
-        if len(vals) == 0:
-            if f in required:
-                raise InvalidMessage(f'joint state: field {f} is empty')
-            out[f] = None
-            continue
-        if len(vals) != n_got:
-            raise InvalidMessage(f'joint state: {f} has {len(vals)} values for {n_got} names')
-        a = _arr(vals, f'joint state {f}')
-        out[f] = a if order is None else a[order]
-    return out
-
-
-def joint_state_names(b) -> List[str]:
-    """The ``name`` field of a JointState."""
-    _ns, _frame, o = header(b)
-    try:
-        return list(_NAMES.get(b, o)[0])
-    except (struct.error, UnicodeDecodeError, IndexError) as exc:
-        raise _malformed('joint state', exc) from exc
+    return joint_fields({'position': position, 'velocity': velocity, 'effort': effort},
+                        len(got), order, fields, required)
 
 
 def base_reference_to_arrays(b):
@@ -484,7 +438,7 @@ def joint_trajectory_to_arrays(b, names: Sequence[str], n_points: int = 1):
     ns, _frame, o = header(b)
     try:
         got, o = _NAMES.get(b, o)
-        order = _order(got, names, 'joint trajectory', False)
+        order = name_order(got, names, 'joint trajectory')
         o = _al(o, 4)
         (n,) = _U32.unpack_from(b, o)
         o += 4

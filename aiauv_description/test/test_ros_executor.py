@@ -1,6 +1,6 @@
 """LeanExecutor: the same delivery semantics as rclpy's executor for what the nodes use.
 
-Two nodes in one process, one executor, real DDS traffic (ROS_DOMAIN_ID 141, localhost).
+Two nodes in one process, one executor, real DDS traffic (ROS_DOMAIN_ID 47, localhost).
 """
 import os
 import time
@@ -23,7 +23,7 @@ from aiauv_description.ros_node import contract_qos  # noqa: E402
 @pytest.fixture
 def ctx():
     context = rclpy.Context()
-    rclpy.init(context=context, domain_id=141)
+    rclpy.init(context=context, domain_id=47)
     yield context
     rclpy.try_shutdown(context=context)
 
