@@ -25,7 +25,8 @@ from aiauv_description import messages as m
 from aiauv_description import wire
 from aiauv_description.model import build_model
 from aiauv_description.ros_node import (LockstepWatchdog, Diagnostics, ParameterError, TickSync,
-                                        check_no_unknown_parameters, contract_qos, declare, run)
+                                        check_no_unknown_parameters, check_tick_stamps,
+                                        contract_qos, declare, run)
 from aiauv_description.vehicle import VehicleFileError, load_vehicle
 
 DESCRIPTIONS = {
@@ -69,7 +70,8 @@ class AllocatorNode(Node):
         self.core = Allocator.from_params(build_model(spec), params)
         self.joint_names = spec.joint_names
         self.thruster_names = spec.thruster_names
-        self.diag = Diagnostics(self, ['published', 'rejected_wrench', 'rejected_joint_states',
+        self.diag = Diagnostics(self, ['published', 'stamp_mismatch', 'rejected_wrench',
+                                       'rejected_joint_states',
                                        'held', 'saturated', 'nonfinite_output'])
         self.pub_cmd = self.create_publisher(m.TOPICS['thruster_command'][1],
                                              m.TOPICS['thruster_command'][0], qos)
@@ -103,6 +105,8 @@ class AllocatorNode(Node):
             self._on_tick({'wrench': msg, 'joint_states': self._latest_js})
 
     def _on_tick(self, batch: Dict[str, Any]) -> None:
+        if self.mode == 'lockstep':
+            check_tick_stamps(self, self.diag, batch, ('wrench', 'joint_states'))
         js = batch['joint_states']
         t_k = self._t_k = wire.stamp(js, self._t_k)
         tau = q = None

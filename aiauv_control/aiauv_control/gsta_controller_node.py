@@ -31,7 +31,8 @@ from rclpy.node import Node
 from aiauv_description import messages as m
 from aiauv_description import wire
 from aiauv_description.ros_node import (Diagnostics, ParameterError, TickSync,
-                                        check_no_unknown_parameters, contract_qos, declare, run)
+                                        check_no_unknown_parameters, check_tick_stamps,
+                                        contract_qos, declare, run)
 from aiauv_description.vehicle import package_config
 
 from .laws import (BaseReference, Controller, Estimate, HosmoState, JointMeasurement,
@@ -89,6 +90,7 @@ class GstaControllerNode(Node):
             self.inputs.append('hosmo')
         self.inputs.append('allocation_error')
         self.diag = Diagnostics(self, ['published', 'held', 'timeout', 'no_data', 'stale',
+                                       'stamp_mismatch',
                                        'antiwindup', 'euler_singular'] +
                                 [f'rejected_{k}' for k in self.inputs])
         self.pub_wrench = self.create_publisher(m.TOPICS['wrench'][1], m.TOPICS['wrench'][0], qos)
@@ -169,6 +171,9 @@ class GstaControllerNode(Node):
         return None
 
     def _on_tick(self, batch: Dict[str, Any]) -> None:
+        if self.mode == 'lockstep':  # the inputs of tick k (allocation error: k-1, not checked)
+            check_tick_stamps(self, self.diag, batch, [k for k in self.inputs
+                                                       if k != 'allocation_error'])
         x = {k: self._parse(k, msg) for k, msg in batch.items()}
         js = x['joint_states']
         t = js.t if js is not None else None

@@ -104,6 +104,32 @@ def _joint_reference(msgs) -> Tuple[np.ndarray, List[str], np.ndarray]:
             np.array([r[1] for r in keep], dtype=float).reshape(-1, len(names)))
 
 
+#: Node counters that mean something went wrong (a warning in the report when > 0).
+PROBLEM_COUNTERS = ('stamp_mismatch', 'lost_events', 'sequence_gaps', 'stale', 'timeout',
+                    'overrun', 'nonfinite_output', 'resyncs')
+
+
+def node_counters(path: Path) -> Dict[str, Dict[str, int]]:
+    """The last counters each node published on ``/diagnostics`` (ready reports skipped)."""
+    out: Dict[str, Dict[str, int]] = {}
+    for m in recording.iter_messages(path, ['/diagnostics']):
+        for st in m.msg.status:
+            vals = {kv.key: kv.value for kv in st.values}
+            if 'ready' in vals:
+                continue
+            try:
+                out[st.name] = {k: int(v) for k, v in vals.items()}
+            except ValueError:
+                continue
+    return out
+
+
+def _problems(counters: Dict[str, Dict[str, int]]) -> List[str]:
+    return [f'{node}: {k} = {v}' for node, c in sorted(counters.items())
+            for k, v in sorted(c.items()) if v > 0 and (k in PROBLEM_COUNTERS
+                                                        or k.startswith('rejected'))]
+
+
 def _align(ta: np.ndarray, tb: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Common ticks of two series: (ticks, index into a, index into b); the last sample of
     a tick wins if a topic has several."""
@@ -375,6 +401,12 @@ def make_report(mcap_path: str, out_dir: Optional[str] = None,
                     'Sliding surface σ', '')
         figures.append(('Sliding surface', 'sliding_surface.png'))
 
+    counters = node_counters(src)
+    result['counters'] = counters
+    problems = _problems(counters)
+    if problems:
+        notes.append('node counters that say something went wrong (last /diagnostics): '
+                     + '; '.join(problems))
     if _UNREADABLE:
         notes.append('messages that are not little-endian CDR of their type, skipped: ' +
                      ', '.join(f'{k} {v}' for k, v in sorted(_UNREADABLE.items())))
@@ -430,6 +462,11 @@ def _markdown(src: Path, meta: Dict[str, Dict[str, str]], result: Dict[str, Any]
     L += [f'![{title}]({f})' for title, f in figures] + ['']
     if notes:
         L += ['## Notes', ''] + [f'- {n}' for n in notes] + ['']
+    if result.get('counters'):
+        L += ['## Node counters (last `/diagnostics` of each node)', '',
+              '| node | counters |', '|---|---|']
+        L += [f"| `{n}` | {', '.join(f'{k} {v}' for k, v in sorted(c.items()))} |"
+              for n, c in sorted(result['counters'].items())] + ['']
     L += ['## Messages per topic', '', '| topic | messages |', '|---|---|']
     L += [f'| `{t}` | {n} |' for t, n in result['topics'].items()] + ['']
     return '\n'.join(L)

@@ -327,6 +327,32 @@ class TickSync:
         return {k: len(q) for k, q in self._queues.items()}
 
 
+def check_tick_stamps(node: Node, diag: 'Diagnostics', batch: Dict[str, Any],
+                      keys: Iterable[str]) -> bool:
+    """Lockstep: the inputs ``keys`` of one tick (raw CDR) must carry the same header stamp.
+
+    The tick rule pairs the n-th messages of the inputs; a stamp that differs means a message
+    was lost, duplicated or came from someone else on the domain, and every later tick is
+    misaligned. That is counted (``stamp_mismatch`` on /diagnostics, which the report lists)
+    and warned about, never silent. Returns True if the stamps agree.
+    """
+    from aiauv_description import wire
+    stamps = {}
+    for k in keys:
+        try:
+            stamps[k] = wire.stamp_ns(batch[k])
+        except Exception:  # unreadable: the parser of that input rejects and counts it
+            continue
+    if len(set(stamps.values())) <= 1:
+        return True
+    diag.count('stamp_mismatch')
+    node.get_logger().warn(
+        'lockstep inputs of one tick carry different stamps (lost, duplicated or foreign '
+        'messages?): ' + ', '.join(f'{k} {v * 1e-9:.3f} s' for k, v in stamps.items()),
+        throttle_duration_sec=5.0)
+    return False
+
+
 # --- parameters declared from a package's parameter file (added for aiauv_sim's nodes) ------
 def param_file_section(path, node_name: str):
     """``(values, descriptions)`` of section ``node_name`` (or ``/**``) of a ROS 2 parameter file.
