@@ -67,7 +67,9 @@ class TrajectoryNode(Node):
             raise ParameterError("parameter 'lockstep_timeout': must be > 0")
         self.mode = values['mode']
         qos = contract_qos(self.mode)
-        self.diag = Diagnostics(self, ['published', 'rejected_setpoint', 'setpoints'])
+        self.diag = Diagnostics(self, ['published', 'rejected_clock', 'rejected_setpoint',
+                                       'setpoints'])
+        self._t: Optional[float] = None
         self.pub_ref = self.create_publisher(m.TOPICS['reference'][1], m.TOPICS['reference'][0],
                                              qos)
         self.pub_jref = self.create_publisher(m.TOPICS['joint_reference'][1],
@@ -94,9 +96,11 @@ class TrajectoryNode(Node):
         self._last_clock = time.monotonic()
         try:
             t = wire.stamp(data)
-        except m.InvalidMessage as exc:
+        except m.InvalidMessage as exc:  # serve the tick anyway (lockstep waits for it)
+            self.diag.count('rejected_clock')
             self.get_logger().warn(f'/clock rejected: {exc}', throttle_duration_sec=5.0)
-            return
+            t = self._t if self._t is not None else 0.0
+        self._t = t
         if self._pending is not None:
             self.traj.set_setpoint(t, *self._pending)
             self._pending = None

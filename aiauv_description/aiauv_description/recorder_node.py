@@ -299,11 +299,15 @@ def main(args: Optional[List[str]] = None) -> int:
         node = RecorderNode()
         executor.add_node(node)
         freeze_startup_objects()
+        # only an executor that drains every queue per wake-up may sleep between them (rclpy's
+        # own runs one callback per spin_once)
+        from aiauv_description.ros_executor import LeanExecutor
+        batched = node.batch_period > 0.0 and isinstance(executor, LeanExecutor)
         if profiler is not None:
             profiler.enable()
         while not stop['flag'] and rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
-            if node.batch_period > 0.0:
+            if batched:
                 time.sleep(node.batch_period)  # batch what arrives meanwhile (see the YAML)
         # Drain what is still queued: a lagging recorder may hold a backlog in its DDS reader
         # when the run ends, so keep reading until the topics have been quiet for 0.5 s

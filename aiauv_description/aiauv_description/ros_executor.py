@@ -17,7 +17,8 @@ services), clients, guard conditions, waitables (the QoS event handlers), tasks 
   (rclpy's nodes wake their executor then, through its guard condition);
 * takes every queued message of a ready subscription in one go (up to ``burst``), so a
   backlog costs one wait, not one per message;
-* calls callbacks directly (a callback that returns a coroutine is driven to completion);
+* calls callbacks directly (a callback that returns a coroutine is run to completion; one
+  that waits on a future is refused with an error);
 * polls the waitables (the QoS event handlers: every subscription and publisher has one,
   the recorder ~50) and the services (each node's seven parameter and type-description
   services) at most every ``event_period`` seconds instead of at every wake-up: their
@@ -34,19 +35,25 @@ import time
 from typing import Any, Dict, List, Optional
 
 from rclpy.executors import Executor, ExternalShutdownException
+from rclpy.exceptions import InvalidHandle
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.subscription import Subscription
 from rclpy.waitable import NumberOfEntities
 
 
-def _drive(result: Any) -> None:
-    """Run a coroutine returned by a callback to completion (it must not await futures)."""
-    if inspect.iscoroutine(result):
-        try:
-            while True:
-                result.send(None)
-        except StopIteration:
-            pass
+def _drive(result: Any) -> Any:
+    """The value of a callback: a returned coroutine is run to completion here. It must not
+    wait (await a pending future): that could only be served by this very thread, so it is
+    refused with an error instead of spinning forever."""
+    if not inspect.iscoroutine(result):
+        return result
+    try:
+        result.send(None)
+    except StopIteration as done:
+        return done.value
+    result.close()
+    raise RuntimeError('LeanExecutor: a coroutine callback awaited a pending future; use '
+                       "rclpy's executors for callbacks that wait (AIAUV_EXECUTOR=single_threaded)")
 
 
 class LeanExecutor(Executor):
@@ -75,12 +82,21 @@ class LeanExecutor(Executor):
         self._clients: list = []
         self._guards: list = []
         self._waitables: list = []
+        self._node_guards: list = []
         self._by_ptr: Dict[str, Dict[int, Any]] = {}
 
     def wake(self) -> None:
         """An entity was created or destroyed (or shutdown): rebuild the wait set."""
         self._dirty = True
         super().wake()
+
+    def add_node(self, node) -> bool:
+        self._dirty = True  # the base class triggers its guard directly, not through wake()
+        return super().add_node(node)
+
+    def remove_node(self, node) -> None:
+        self._dirty = True
+        super().remove_node(node)
 
     def _rebuild(self) -> None:
         self._dirty = False
@@ -104,7 +120,6 @@ class LeanExecutor(Executor):
             'timer': {t.handle.pointer: t for t in self._timers},
             'service': {s.handle.pointer: s for s in self._services},
             'client': {c.handle.pointer: c for c in self._clients},
-            'guard_condition': {g.handle.pointer: g for g in self._guards},
         }
 
     def _run_tasks(self) -> None:
@@ -164,18 +179,31 @@ class LeanExecutor(Executor):
         ready_clients = ws.get_ready_entities('client') if self._clients else ()
         ready_waitables = [w for w in self._waitables if w.is_ready(ws)] if poll_events else ()
 
+        # An entity destroyed by an earlier callback of this pass has an invalid handle: it
+        # is skipped (InvalidHandle), as rclpy's executor does.
         for ptr in ready_timers:
             tmr = self._by_ptr['timer'].get(ptr)
-            if tmr is not None and tmr.handle.is_timer_ready():
-                tmr.handle.call_timer()
-                _drive(tmr.callback())
+            if tmr is None:
+                continue
+            try:
+                with tmr.handle:
+                    if not tmr.handle.is_timer_ready():
+                        continue
+                    tmr.handle.call_timer()
+            except InvalidHandle:
+                continue
+            _drive(tmr.callback())
         for ptr in ready_subs:
             sub = self._by_ptr['subscription'].get(ptr)
             if sub is None:
                 continue
             with_info = sub._callback_type is not Subscription.CallbackType.MessageOnly
             for _ in range(self._burst):
-                msg_info = sub.handle.take_message(sub.msg_type, sub.raw)
+                try:
+                    with sub.handle:
+                        msg_info = sub.handle.take_message(sub.msg_type, sub.raw)
+                except InvalidHandle:
+                    break
                 if msg_info is None:
                     break
                 _drive(sub.callback(*msg_info) if with_info else sub.callback(msg_info[0]))
@@ -185,15 +213,23 @@ class LeanExecutor(Executor):
             srv = self._by_ptr['service'].get(ptr)
             if srv is None:
                 continue
-            request, header = srv.handle.service_take_request(srv.srv_type.Request)
+            try:
+                with srv.handle:
+                    request, header = srv.handle.service_take_request(srv.srv_type.Request)
+            except InvalidHandle:
+                continue
             if header is not None:
-                response = srv.callback(request, srv.srv_type.Response())
+                response = _drive(srv.callback(request, srv.srv_type.Response()))
                 srv.send_response(response, header)
         for ptr in ready_clients:
             cli = self._by_ptr['client'].get(ptr)
             if cli is None:
                 continue
-            header, response = cli.handle.take_response(cli.srv_type.Response)
+            try:
+                with cli.handle:
+                    header, response = cli.handle.take_response(cli.srv_type.Response)
+            except InvalidHandle:
+                continue
             if header is None:
                 continue
             try:
@@ -206,12 +242,15 @@ class LeanExecutor(Executor):
             if gc.handle.pointer in ready_guards and gc.callback is not None:
                 _drive(gc.callback())
         for w in ready_waitables:
-            data = w.take_data()
+            try:
+                data = w.take_data()
+            except InvalidHandle:
+                continue
             for future in getattr(w, '_futures', ()):
                 future._set_executor(self)
             _drive(w.execute(data))
 
     def spin_once_until_future_complete(self, future, timeout_sec=None) -> None:
-        future.add_done_callback(lambda _f: self.wake())
+        # (spin_until_future_complete has already asked the future to wake this executor)
         timeout = getattr(timeout_sec, 'timeout', timeout_sec)
         self.spin_once(timeout)

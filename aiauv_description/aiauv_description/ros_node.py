@@ -184,7 +184,7 @@ class Diagnostics:
 
 #: Environment variable choosing the executor of :func:`run`: ``lean`` (default,
 #: :class:`aiauv_description.ros_executor.LeanExecutor`) or ``single_threaded`` (rclpy's own,
-#: for comparison: scripts/bench_pipeline.sh measures both).
+#: for comparison: ``AIAUV_EXECUTOR=single_threaded scripts/bench_pipeline.sh``).
 EXECUTOR_ENV = 'AIAUV_EXECUTOR'
 
 

@@ -107,3 +107,43 @@ def test_shutdown_of_the_context_ends_spin(ctx):
         pass
     assert time.monotonic() - t0 < 2.0
     node.destroy_node()
+
+
+def test_nodes_added_late_entities_destroyed_mid_pass_and_waiting_coroutines(ctx):
+    a = rclpy.create_node('lean_d', context=ctx)
+    ex = LeanExecutor(context=ctx)
+    ex.add_node(a)
+    ex.spin_once(timeout_sec=0.01)                     # the wait set exists
+    b = rclpy.create_node('lean_e', context=ctx)      # a node added after the first spin
+    ex.add_node(b)
+    qos = contract_qos('lockstep')
+    got = {'first': [], 'second': []}
+    subs = {}
+
+    def first(msg):  # destroys the second subscription, ready in the same pass
+        got['first'].append(msg.data)
+        if 'second' in subs:
+            b.destroy_subscription(subs.pop('second'))
+    b.create_subscription(Int64, 'both', first, qos)
+    subs['second'] = b.create_subscription(Int64, 'both',
+                                           lambda m: got['second'].append(m.data), qos)
+    pub = a.create_publisher(Int64, 'both', qos)
+    assert _spin_until(ex, lambda: pub.get_subscription_count() == 2)
+    time.sleep(0.3)
+    for k in range(3):
+        pub.publish(Int64(data=k))
+    assert _spin_until(ex, lambda: len(got['first']) == 3)
+    assert got['first'] == [0, 1, 2] and len(got['second']) <= 3  # no crash on the stale one
+
+    # a coroutine callback that waits on a future is refused, not spun on forever
+    from rclpy.task import Future
+    pending = Future()
+
+    async def waits():
+        await pending
+    a.create_timer(0.01, waits)
+    with pytest.raises(RuntimeError, match='awaited a pending future'):
+        _spin_until(ex, lambda: False, timeout=1.0)
+    ex.shutdown()
+    a.destroy_node()
+    b.destroy_node()
