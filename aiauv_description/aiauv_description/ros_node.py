@@ -274,9 +274,18 @@ def run(node_factory: Callable[[], Node], args: Optional[list] = None) -> int:
         if not isinstance(exc.code, int) and exc.code is not None:
             print(f'error: {exc.code}', file=sys.stderr)
     finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        # A DDS teardown that hangs (seen once in ~30 SIGINT stops under test) must not leave
+        # the process behind: give destroy + shutdown 5 s, then exit with the code we have.
+        import threading
+        guard = threading.Timer(5.0, os._exit, args=(code if isinstance(code, int) else 1,))
+        guard.daemon = True
+        guard.start()
+        try:
+            if node is not None:
+                node.destroy_node()
+            rclpy.try_shutdown()
+        finally:
+            guard.cancel()
     return code
 
 
