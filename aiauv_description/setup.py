@@ -23,8 +23,8 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-            'recorder = aiauv_description.recorder_node:main',
-            'replayer = aiauv_description.replay_node:main',
+            'recorder = aiauv_description.recording.recorder_node:main',
+            'replayer = aiauv_description.recording.replay_node:main',
             'urdf_generator = aiauv_description.urdf:main',
         ],
     },

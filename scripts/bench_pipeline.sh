@@ -7,4 +7,4 @@
 set -eo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 source scripts/bootstrap.sh
-exec "$AIAUV_PYTHON_BIN" -m aiauv_control.bench pipeline "$@"
+exec "$AIAUV_PYTHON_BIN" -m aiauv_control.tools.bench pipeline "$@"

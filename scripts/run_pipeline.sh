@@ -7,4 +7,4 @@
 #     [--scenario FILE.yaml] [--seed N] [--out DIR]
 set -euo pipefail
 source "$(dirname "$0")/bootstrap.sh"
-exec "$AIAUV_PYTHON_BIN" -m aiauv_control.pipeline "$@"
+exec "$AIAUV_PYTHON_BIN" -m aiauv_control.tools.pipeline "$@"

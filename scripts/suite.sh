@@ -4,4 +4,4 @@
 #   scripts/suite.sh [--duration S] [--seed N] [--out DIR] [--one-process]
 set -euo pipefail
 source "$(dirname "$0")/bootstrap.sh"
-exec "$AIAUV_PYTHON_BIN" -m aiauv_control.suite "$@"
+exec "$AIAUV_PYTHON_BIN" -m aiauv_control.tools.suite "$@"

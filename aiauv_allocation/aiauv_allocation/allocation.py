@@ -39,7 +39,7 @@ from typing import Any, Dict, Optional, Sequence, Union
 import numpy as np
 import yaml
 
-from aiauv_description.params import read_section as read_param_section
+from aiauv_description.ros.params import read_section as read_param_section
 from aiauv_description.model import AiauvModel
 from aiauv_description.thrusters import thruster_configuration
 

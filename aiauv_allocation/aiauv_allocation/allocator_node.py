@@ -21,10 +21,10 @@ from rclpy.node import Node
 
 from aiauv_allocation.allocation import (NODE_KEYS, Allocator, default_allocator_file,
                                          load_allocator_params, read_param_section)
-from aiauv_description import messages as m
-from aiauv_description import wire
+from aiauv_description.ros import messages as m
+from aiauv_description.ros import wire
 from aiauv_description.model import build_model
-from aiauv_description.ros_node import (LockstepWatchdog, Diagnostics, ParameterError, TickSync,
+from aiauv_description.ros.node import (LockstepWatchdog, Diagnostics, ParameterError, TickSync,
                                         check_no_unknown_parameters, check_tick_stamps,
                                         contract_qos, declare, run)
 from aiauv_description.vehicle import VehicleFileError, load_vehicle
@@ -78,7 +78,7 @@ class AllocatorNode(Node):
         self.pub_err = self.create_publisher(m.TOPICS['allocation_error'][1],
                                              m.TOPICS['allocation_error'][0], qos)
         self._t_k = 0.0
-        # raw subscriptions, CDR parsed and built by aiauv_description.wire (no message objects)
+        # raw subscriptions, CDR parsed and built by aiauv_description.ros.wire (no message objects)
         keys = ('wrench', 'joint_states')
         names = {k: m.TOPICS[k][0] for k in keys}
         if self.mode == 'lockstep':

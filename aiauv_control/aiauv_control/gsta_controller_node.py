@@ -9,7 +9,7 @@ Inputs per tick (INTERFACES.md "Lockstep", step 5): ``estimate/odom``, ``referen
 velocity = the GSTA integrator z, effort = u_gsta; with law ``gsta`` the attitude rows are
 quaternion-error components).
 
-Every message is parsed with ``aiauv_description.messages``; a rejected one (NaN, wrong
+Every message is parsed with ``aiauv_description.ros.messages``; a rejected one (NaN, wrong
 length, names) or an estimate with the "no data" marker (empty frame_id) is counted on
 /diagnostics and passed to the core as missing: the core holds its last good output, and past
 ``input_timeout`` (tick time) it outputs a zero wrench (logged as an error once). The per-tick
@@ -28,9 +28,9 @@ import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
-from aiauv_description import messages as m
-from aiauv_description import wire
-from aiauv_description.ros_node import (Diagnostics, ParameterError, TickSync,
+from aiauv_description.ros import messages as m
+from aiauv_description.ros import wire
+from aiauv_description.ros.node import (Diagnostics, ParameterError, TickSync,
                                         check_no_unknown_parameters, check_tick_stamps,
                                         contract_qos, declare, run)
 from aiauv_description.vehicle import package_config
@@ -103,7 +103,7 @@ class GstaControllerNode(Node):
         # real time the inputs that arrived with the trigger are taken before it computes
         for key in sorted(self.inputs, key=lambda k: k == trigger):
             name, typ = m.TOPICS[key]
-            # raw: CDR parsed by aiauv_description.wire, no message objects (speed)
+            # raw: CDR parsed by aiauv_description.ros.wire, no message objects (speed)
             self.create_subscription(typ, name, lambda msg, k=key: self._on_msg(k, msg), qos,
                                      raw=True)
         self._trigger = trigger

@@ -20,9 +20,9 @@ import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
-from aiauv_description import messages as m
-from aiauv_description import wire
-from aiauv_description.ros_node import (Diagnostics, ParameterError,
+from aiauv_description.ros import messages as m
+from aiauv_description.ros import wire
+from aiauv_description.ros.node import (Diagnostics, ParameterError,
                                         check_no_unknown_parameters, contract_qos, declare, run)
 from aiauv_description.vehicle import load_vehicle, package_config
 
@@ -75,7 +75,7 @@ class TrajectoryNode(Node):
         self.pub_jref = self.create_publisher(m.TOPICS['joint_reference'][1],
                                               m.TOPICS['joint_reference'][0], qos)
         self.create_subscription(m.CLOCK_TOPIC[1], m.CLOCK_TOPIC[0], self._on_clock, qos,
-                                 raw=True)  # CDR in/out via aiauv_description.wire (speed)
+                                 raw=True)  # CDR in/out via aiauv_description.ros.wire (speed)
         self.create_subscription(m.TOPICS['setpoint'][1], m.TOPICS['setpoint'][0],
                                  self._on_setpoint, qos)
         self._pending: Optional[Tuple[np.ndarray, np.ndarray]] = None

@@ -25,7 +25,7 @@ Bounds (ideal thrusters, exact mocap, C-shape and I-shape, reference constant ov
 import numpy as np
 import pytest
 
-from aiauv_control.closed_loop import ClosedLoop, summarize
+from aiauv_control.tools.closed_loop import ClosedLoop, summarize
 from aiauv_control.scenario import load_scenario, scenario_for
 
 TRANSIENT_S = 20.0

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from aiauv_control.report import make_report
+from aiauv_control.tools.report import make_report
 from aiauv_description import recording as rec
 
 from geometry_msgs.msg import Transform, Twist, WrenchStamped

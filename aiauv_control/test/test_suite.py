@@ -2,7 +2,7 @@
 cause, and the script runs end to end (one-process mode, short runs)."""
 import json
 
-from aiauv_control import suite
+from aiauv_control.tools import suite
 
 
 def _row(name, shape, law, pos_cm, att_deg, peak=5.0, tx=0.0, lab=False):

@@ -4,8 +4,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from aiauv_description import messages as m
-from aiauv_description.ros_harness_node import NodeProcess, PeerNode
+from aiauv_description.ros import messages as m
+from aiauv_description.ros.testing import NodeProcess, PeerNode
 from aiauv_description.rotations import euler_to_quat
 from aiauv_description.vehicle import load_vehicle
 from aiauv_control.scenario import load_scenario, scenario_for

@@ -15,7 +15,7 @@ from nav_msgs.msg import Odometry
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 
-from aiauv_description import messages as m
+from aiauv_description.ros import messages as m
 from aiauv_description.model import build_model
 from aiauv_description.rotations import quat_mul
 from aiauv_description.thrusters import thruster_configuration

@@ -7,14 +7,14 @@ import numpy as np
 from pathlib import Path
 
 from aiauv_description import recording as rec
-from aiauv_description.ros_harness_node import NodeProcess, PeerNode
+from aiauv_description.ros.testing import NodeProcess, PeerNode
 
 DOMAIN_ID = 63
 
 
 def _start_recorder(path, mode='lockstep', extra=()):
     # the recorder in its own namespace (no __ns remap): the topics it records are absolute
-    return NodeProcess('aiauv_description.recorder_node', DOMAIN_ID,
+    return NodeProcess('aiauv_description.recording.recorder_node', DOMAIN_ID,
                        [*extra, '-p', f'output:={path}', '-p', f'mode:={mode}'], namespace=None)
 
 
@@ -25,7 +25,7 @@ class _Publisher:
         from nav_msgs.msg import Odometry
         from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import JointState
-        from aiauv_description.ros_node import contract_qos
+        from aiauv_description.ros.node import contract_qos
         self.peer = PeerNode(DOMAIN_ID, name=f'test_pub_{mode}', namespace='/')
         q = contract_qos(mode)
         self.clock = self.peer.publisher('clock', Clock, '/clock', q)

@@ -50,7 +50,7 @@ class _Sink:
         from nav_msgs.msg import Odometry
         from rosgraph_msgs.msg import Clock
         from rclpy.executors import SingleThreadedExecutor
-        from aiauv_description.ros_node import contract_qos
+        from aiauv_description.ros.node import contract_qos
         self.node = rclpy.create_node(name)
         self.got = {'/clock': [], '/aiauv/ground_truth/odom': []}
         q = contract_qos('lockstep')

@@ -16,8 +16,8 @@ from rclpy.clock import Clock, ClockType  # noqa: E402
 from rclpy.serialization import serialize_message  # noqa: E402
 from std_msgs.msg import Int64  # noqa: E402
 
-from aiauv_description.ros_executor import LeanExecutor  # noqa: E402
-from aiauv_description.ros_node import contract_qos  # noqa: E402
+from aiauv_description.ros.executor import LeanExecutor  # noqa: E402
+from aiauv_description.ros.node import contract_qos  # noqa: E402
 
 
 @pytest.fixture

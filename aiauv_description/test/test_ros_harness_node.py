@@ -8,7 +8,7 @@ import time
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
-from aiauv_description.ros_harness_node import (NS, PACKAGES, PYTHON, ROOT, NodeProcess,
+from aiauv_description.ros.testing import (NS, PACKAGES, PYTHON, ROOT, NodeProcess,
                                                  diagnostics_counters, node_env)
 
 CHILD_ENV = """

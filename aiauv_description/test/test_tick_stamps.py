@@ -2,8 +2,8 @@
 import numpy as np
 import rclpy
 
-from aiauv_description import wire
-from aiauv_description.ros_node import Diagnostics, check_tick_stamps
+from aiauv_description.ros import wire
+from aiauv_description.ros.node import Diagnostics, check_tick_stamps
 
 
 def test_mismatched_stamps_are_counted():

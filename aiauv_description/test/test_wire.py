@@ -1,8 +1,8 @@
-"""aiauv_description.wire: the nodes' raw CDR path must be the standard serialization.
+"""aiauv_description.ros.wire: the nodes' raw CDR path must be the standard serialization.
 
 Checked against two independent implementations: rclpy's own (de)serialization (rmw_fastrtps)
 and the project's introspection-based CdrEncoder (byte for byte); and against the message-object
-parsers of aiauv_description.messages (same numbers, same rejections).
+parsers of aiauv_description.ros.messages (same numbers, same rejections).
 """
 import math
 
@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from rclpy.serialization import deserialize_message, serialize_message
 
-from aiauv_description import messages as M
+from aiauv_description.ros import messages as M
 from aiauv_description import recording as R
-from aiauv_description import wire as W
+from aiauv_description.ros import wire as W
 
 JOINTS = [f'joint_{i}' for i in range(1, 9)]
 THRUSTERS = [f'thruster_{i}' for i in range(1, 8)]

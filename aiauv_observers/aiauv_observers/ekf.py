@@ -50,7 +50,7 @@ import yaml
 from filterpy.kalman import ExtendedKalmanFilter
 from scipy.stats import chi2
 
-from aiauv_description.params import read_section as _read_section
+from aiauv_description.ros.params import read_section as _read_section
 from aiauv_description.rotations import quat_conj, quat_mul, quat_normalize, quat_to_rot, skew
 
 #: Node-only keys of config/ekf.yaml (declared by the node, ignored by the core loader).

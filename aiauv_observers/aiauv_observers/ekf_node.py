@@ -1,7 +1,7 @@
 """ROS 2 node ``ekf``: mocap/pose (+ joint_states for the tick time) -> estimate/odom.
 
 Thin wrapper around :class:`aiauv_observers.ekf.Ekf`: per tick it converts the messages with
-``aiauv_description.messages`` and makes one ``Ekf.step(t_k, measurement)`` call.
+``aiauv_description.ros.messages`` and makes one ``Ekf.step(t_k, measurement)`` call.
 
 Lockstep: the n-th mocap/pose and the n-th joint_states belong to tick n; the tick time is the
 joint_states stamp (the plant's). A mocap/pose with an empty frame_id (the "no data" marker),
@@ -18,9 +18,9 @@ import numpy as np
 
 from rclpy.node import Node
 
-from aiauv_description import messages as m
-from aiauv_description import wire
-from aiauv_description.ros_node import (LockstepWatchdog, Diagnostics, ParameterError, TickSync,
+from aiauv_description.ros import messages as m
+from aiauv_description.ros import wire
+from aiauv_description.ros.node import (LockstepWatchdog, Diagnostics, ParameterError, TickSync,
                                         check_no_unknown_parameters, contract_qos, declare, run)
 from aiauv_observers.ekf import Ekf, NODE_KEYS, _read_section, default_ekf_file, load_ekf_params
 
@@ -70,7 +70,7 @@ class EkfNode(Node):
                                        'rejected_outlier', 'resets', 'nonfinite_output'])
         self.pub = self.create_publisher(m.TOPICS['estimate'][1], m.TOPICS['estimate'][0], qos)
         self._t_k = 0.0
-        # raw subscriptions: CDR parsed and built by aiauv_description.wire (speed)
+        # raw subscriptions: CDR parsed and built by aiauv_description.ros.wire (speed)
         names = {'mocap': m.TOPICS['mocap'][0], 'joint_states': m.TOPICS['joint_states'][0]}
         if self.mode == 'lockstep':
             self.sync = TickSync(['mocap', 'joint_states'], self._on_tick)

@@ -3,7 +3,7 @@
 The paper's simulations "with measured velocities" (Sec. V): the true base pose and body
 twist are the estimate. Each ground-truth message (one per tick in lockstep) gives exactly one
 estimate with the same stamp and content, parsed and rebuilt through
-``aiauv_description.wire`` (raw CDR in and out, so it is validated without building message
+``aiauv_description.ros.wire`` (raw CDR in and out, so it is validated without building message
 objects): an invalid one (NaN, bad quaternion) is rejected and counted, and the last
 good estimate is repeated with the new stamp (before the first: the "no data" marker of
 ``ekf_node``). No computation: nothing for a core to hold.
@@ -14,9 +14,9 @@ import sys
 
 from rclpy.node import Node
 
-from aiauv_description import messages as m
-from aiauv_description import wire
-from aiauv_description.ros_node import (Diagnostics, ParameterError, check_no_unknown_parameters,
+from aiauv_description.ros import messages as m
+from aiauv_description.ros import wire
+from aiauv_description.ros.node import (Diagnostics, ParameterError, check_no_unknown_parameters,
                                         contract_qos, run)
 from aiauv_description.vehicle import package_config
 from aiauv_observers.ekf import _read_section

@@ -43,7 +43,7 @@ import numpy as np
 import pinocchio as pin
 import yaml
 
-from aiauv_description.params import read_section as _read_section
+from aiauv_description.ros.params import read_section as _read_section
 from aiauv_description.model import AiauvModel
 from aiauv_description.rotations import (EULER_SINGULAR_COS, J_euler, J_euler_inv,
                                          euler_to_quat, quat_to_euler, wrap_angle)

@@ -22,13 +22,13 @@ import numpy as np
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
-from aiauv_description import messages as m
-from aiauv_description import wire
+from aiauv_description.ros import messages as m
+from aiauv_description.ros import wire
 from aiauv_description.model import build_model
-from aiauv_description.ros_node import (Diagnostics, ParameterError, TickSync,
+from aiauv_description.ros.node import (Diagnostics, ParameterError, TickSync,
                                         check_no_unknown_parameters, contract_qos, run)
 from aiauv_description.vehicle import VehicleFileError, load_vehicle
-from aiauv_description.ros_node import LockstepWatchdog
+from aiauv_description.ros.node import LockstepWatchdog
 from aiauv_observers.ekf_node import (_finite, declare_from_file,
                                       no_data_odometry)
 from aiauv_observers.hosmo import (NODE_KEYS, HosmoEstimator, _read_section, default_hosmo_file,
@@ -87,7 +87,7 @@ class HosmoNode(Node):
                                               qos)
         self.pub_hosmo = self.create_publisher(m.TOPICS['hosmo'][1], m.TOPICS['hosmo'][0], qos)
         self._t_k = 0.0
-        # raw subscriptions: CDR parsed and built by aiauv_description.wire (speed)
+        # raw subscriptions: CDR parsed and built by aiauv_description.ros.wire (speed)
         keys = ('mocap', 'joint_states', 'wrench')
         names = {k: m.TOPICS[k][0] for k in keys}
         if self.mode == 'lockstep':

@@ -34,7 +34,7 @@ from typing import Any, Deque, Dict, Optional, Tuple, Union
 import numpy as np
 import yaml
 
-from aiauv_description.params import read_section as read_param_section
+from aiauv_description.ros.params import read_section as read_param_section
 from aiauv_description.rotations import quat_mul, quat_normalize
 
 #: Node-only keys of config/mocap.yaml (declared by the node, ignored by the core's loader).

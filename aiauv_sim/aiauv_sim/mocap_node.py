@@ -21,9 +21,9 @@ import time
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
-from aiauv_description import messages as M
-from aiauv_description import wire
-from aiauv_description.ros_node import (MODES, Diagnostics, ParameterError,
+from aiauv_description.ros import messages as M
+from aiauv_description.ros import wire
+from aiauv_description.ros.node import (MODES, Diagnostics, ParameterError,
                                         check_no_unknown_parameters, contract_qos,
                                         declare_from_file, run)
 from aiauv_sim.mocap import NODE_KEYS, Mocap, MocapOutput, default_mocap_file, load_mocap_params
@@ -66,7 +66,7 @@ class MocapNode(Node):
                                        'rejected'))
         self.pub = self.create_publisher(pose_type, pose_topic, qos)
         self.sub = self.create_subscription(gt_type, gt_topic, self._on_ground_truth, qos,
-                                            raw=True)  # CDR in/out: aiauv_description.wire
+                                            raw=True)  # CDR in/out: aiauv_description.ros.wire
         self._gt_topic = self.sub.topic_name
         self._last_out: MocapOutput | None = None
         self._last_rx: float | None = None  # steady clock [s]

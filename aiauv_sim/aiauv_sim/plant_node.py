@@ -6,7 +6,7 @@ Per control tick t_k = k * control_period it publishes, all stamped t_k (INTERFA
 produced). It takes ``thrusters/command`` (JointState, effort = thrust [N] per thruster name)
 and ``joint_reference`` (JointTrajectory, one point q_d, q_d_dot, q_d_ddot for the joint
 servos). Inputs are subscribed raw and outputs published as CDR bytes, both through
-``aiauv_description.wire`` (no message objects: speed). The per-tick computation is one core call, ``Plant.advance(f, q_d, q_d_dot,
+``aiauv_description.ros.wire`` (no message objects: speed). The per-tick computation is one core call, ``Plant.advance(f, q_d, q_d_dot,
 control_period)``, so the one-process run gives the same numbers.
 
 Lockstep handshake (default, parameter ``mode``):
@@ -58,9 +58,9 @@ from rclpy.expand_topic_name import expand_topic_name
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from aiauv_description import messages as M
-from aiauv_description import wire
-from aiauv_description.ros_node import (MODES, Diagnostics, ready_spec, ParameterError, TickSync,
+from aiauv_description.ros import messages as M
+from aiauv_description.ros import wire
+from aiauv_description.ros.node import (MODES, Diagnostics, ready_spec, ParameterError, TickSync,
                                         check_no_unknown_parameters, contract_qos,
                                         declare_from_file, run)
 from aiauv_description.rotations import euler_to_quat

@@ -6,9 +6,9 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from aiauv_description import messages as M
-from aiauv_description.ros_harness_node import NodeProcess, PeerNode, diagnostics_counters
-from aiauv_description.ros_node import contract_qos
+from aiauv_description.ros import messages as M
+from aiauv_description.ros.testing import NodeProcess, PeerNode, diagnostics_counters
+from aiauv_description.ros.node import contract_qos
 from aiauv_sim.mocap import Mocap, load_mocap_params
 
 MODULE = 'aiauv_sim.mocap_node'

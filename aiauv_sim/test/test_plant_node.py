@@ -8,10 +8,10 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from aiauv_description import messages as M
+from aiauv_description.ros import messages as M
 from aiauv_description.rotations import euler_to_quat
-from aiauv_description.ros_harness_node import NodeProcess, PeerNode, diagnostics_counters
-from aiauv_description.ros_node import contract_qos
+from aiauv_description.ros.testing import NodeProcess, PeerNode, diagnostics_counters
+from aiauv_description.ros.node import contract_qos
 from aiauv_description.vehicle import load_vehicle
 from aiauv_sim.plant import Plant, load_plant_params
 

@@ -1,9 +1,9 @@
 """Speed benchmarks of the closed loop (``scripts/bench_closed_loop.sh``) and of the ROS
 pipeline (``scripts/bench_pipeline.sh``). Benchmarks, not tests: they print figures.
 
-``closed-loop``: the one-process loop (:class:`aiauv_control.closed_loop.ClosedLoop`, the same
+``closed-loop``: the one-process loop (:class:`aiauv_control.tools.closed_loop.ClosedLoop`, the same
 cores and message conversions as the nodes) for a scenario resolved exactly as
-``run_pipeline.sh`` resolves it (:func:`aiauv_control.pipeline.resolve_scenario`), without
+``run_pipeline.sh`` resolves it (:func:`aiauv_control.tools.pipeline.resolve_scenario`), without
 recording. Last line: ``closed loop: 120 s simulated in W s, real-time factor Nx``.
 
 ``pipeline``: runs ``scripts/run_pipeline.sh`` (every node its own process) and reads
@@ -39,7 +39,7 @@ import numpy as np
 def closed_loop_main(argv: Optional[List[str]] = None) -> int:
     from .closed_loop import ClosedLoop
     from .pipeline import resolve_scenario
-    from .scenario import ScenarioError
+    from aiauv_control.scenario import ScenarioError
     ap = argparse.ArgumentParser(prog='bench_closed_loop.sh',
                                  description='one-process closed loop speed (no recording)')
     ap.add_argument('--shape', choices=['c_shape', 'c_shape_moving_head', 'i_shape'])
@@ -175,7 +175,7 @@ _CPU = re.compile(r'^cpu: (\S+) ([0-9.eE+-]+) s$')
 
 def node_cpu(log_dir: Path) -> dict:
     """Node name → CPU seconds of its spin, from the ``cpu:`` lines the nodes print at exit
-    when ``AIAUV_CPU_REPORT`` is set (aiauv_description.ros_node.report_cpu)."""
+    when ``AIAUV_CPU_REPORT`` is set (aiauv_description.ros.node.report_cpu)."""
     out = {}
     for f in sorted(Path(log_dir).glob('*.log')):
         for line in f.read_text(errors='replace').splitlines():
@@ -250,7 +250,7 @@ def pipeline_main(argv: Optional[List[str]] = None) -> int:
 def main(argv: Optional[List[str]] = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] not in ('closed-loop', 'pipeline'):
-        print('usage: python -m aiauv_control.bench {closed-loop|pipeline} [options]',
+        print('usage: python -m aiauv_control.tools.bench {closed-loop|pipeline} [options]',
               file=sys.stderr)
         return 2
     return closed_loop_main(argv[1:]) if argv[0] == 'closed-loop' else pipeline_main(argv[1:])

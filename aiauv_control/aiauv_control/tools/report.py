@@ -1,7 +1,7 @@
 """Report of a recording (``scripts/report.sh FILE.mcap [--out DIR]``): metrics and figures.
 
 Reads the recording (pipeline or one-process run; a truncated file up to its last chunk),
-aligns the topics by log time (the tick), computes :func:`aiauv_control.metrics.tracking_metrics`
+aligns the topics by log time (the tick), computes :func:`aiauv_control.tools.metrics.tracking_metrics`
 and writes ``DIR/metrics.json``, ``DIR/report.md`` and PNG figures in the style of the paper:
 
 - ``pose.png``: x, y, z [m] and roll, pitch, yaw [deg] vs the reference (Fig. 4/5 a, c, e);
@@ -24,8 +24,9 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from aiauv_control import metrics as M
-from aiauv_description import recording, wire
+from aiauv_control.tools import metrics as M
+from aiauv_description import recording
+from aiauv_description.ros import wire
 
 NS = '/aiauv'
 TOPICS = {
@@ -40,7 +41,7 @@ TOPICS = {
 # Extraction: raw CDR messages → arrays keyed by tick (publish time = header stamp, integer ns)
 # --------------------------------------------------------------------------------------------
 # The recording is read undecoded (recording.read_topics(raw=True)) and the few fields needed
-# are unpacked with aiauv_description.wire, unchecked (NaN rows are kept here and counted by
+# are unpacked with aiauv_description.ros.wire, unchecked (NaN rows are kept here and counted by
 # the callers): a 900 s recording has ~1.2 million messages, which mcap_ros2's decoder turned
 # into message objects in minutes and gigabytes. Unreadable messages are skipped and counted.
 _UNREADABLE: Dict[str, int] = {}

@@ -183,7 +183,7 @@ class Diagnostics:
 
 
 #: Environment variable choosing the executor of :func:`run`: ``lean`` (default,
-#: :class:`aiauv_description.ros_executor.LeanExecutor`) or ``single_threaded`` (rclpy's own,
+#: :class:`aiauv_description.ros.executor.LeanExecutor`) or ``single_threaded`` (rclpy's own,
 #: for comparison: ``AIAUV_EXECUTOR=single_threaded scripts/bench_pipeline.sh``).
 EXECUTOR_ENV = 'AIAUV_EXECUTOR'
 
@@ -219,7 +219,7 @@ def make_executor():
     """The executor :func:`run` spins (see :data:`EXECUTOR_ENV`)."""
     kind = os.environ.get(EXECUTOR_ENV, 'lean') or 'lean'
     if kind == 'lean':
-        from aiauv_description.ros_executor import LeanExecutor
+        from aiauv_description.ros.executor import LeanExecutor
         return LeanExecutor()
     if kind == 'single_threaded':
         from rclpy.executors import SingleThreadedExecutor
@@ -345,7 +345,7 @@ def check_tick_stamps(node: Node, diag: 'Diagnostics', batch: Dict[str, Any],
     misaligned. That is counted (``stamp_mismatch`` on /diagnostics, which the report lists)
     and warned about, never silent. Returns True if the stamps agree.
     """
-    from aiauv_description import wire
+    from aiauv_description.ros import wire
     stamps = {}
     for k in keys:
         try:

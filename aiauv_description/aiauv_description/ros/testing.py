@@ -33,8 +33,8 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 
-from aiauv_description import messages
-from aiauv_description.ros_node import contract_qos
+from aiauv_description.ros import messages
+from aiauv_description.ros.node import contract_qos
 
 #: Repository root: ``$AIAUV_ROOT`` (scripts/bootstrap.sh) or the source tree of this file.
 ROOT = Path(os.environ.get('AIAUV_ROOT') or Path(__file__).resolve().parents[2])
@@ -52,8 +52,8 @@ NS = '/aiauv'
 #: re-checked often, long enough not to busy-loop on a shared 2-core machine.
 SPIN_SLICE = 0.02
 
-#: A topic given as a key of :data:`aiauv_description.messages.TOPICS` (``'wrench'``) or as a
-#: ``(topic, message type)`` pair such as :data:`~aiauv_description.messages.CLOCK_TOPIC`.
+#: A topic given as a key of :data:`aiauv_description.ros.messages.TOPICS` (``'wrench'``) or as a
+#: ``(topic, message type)`` pair such as :data:`~aiauv_description.ros.messages.CLOCK_TOPIC`.
 TopicKey = Union[str, Tuple[str, type]]
 
 
@@ -227,7 +227,7 @@ def resolve_topic(key: TopicKey, msg_type: Optional[type] = None,
     Parameters
     ----------
     key : str or (str, type)
-        Key of :data:`aiauv_description.messages.TOPICS` or a ``(topic, type)`` pair; only
+        Key of :data:`aiauv_description.ros.messages.TOPICS` or a ``(topic, type)`` pair; only
         used when ``msg_type`` and ``topic`` are not both given.
     msg_type : type, optional
         Message class.
@@ -359,7 +359,7 @@ def diagnostics_counters(msgs, node_name: str) -> Optional[Dict[str, int]]:
     -------
     dict of str to int or None
         ``{key: int(value)}`` of that node's last status carrying only integer values (its
-        counters, :class:`aiauv_description.ros_node.Diagnostics`); None if there is none yet.
+        counters, :class:`aiauv_description.ros.node.Diagnostics`); None if there is none yet.
     """
     last = None
     for m in msgs:

@@ -8,8 +8,8 @@ bytes off the wire) and publish bytes (:meth:`rclpy.publisher.Publisher.publish`
 message types (XCDR1, little endian, as rmw_fastrtps writes them), so nothing changes on the
 wire and any other ROS tool reads them.
 
-Each function mirrors one of :mod:`aiauv_description.messages` (same arguments, same return
-values, the same validation raising :class:`~aiauv_description.messages.InvalidMessage`);
+Each function mirrors one of :mod:`aiauv_description.ros.messages` (same arguments, same return
+values, the same validation raising :class:`~aiauv_description.ros.messages.InvalidMessage`);
 tests check both directions against rclpy's own (de)serialization and against
 :class:`~aiauv_description.recording.CdrEncoder` byte for byte. Malformed bytes (truncated,
 bad lengths, not UTF-8) raise InvalidMessage too, so a node rejects and counts them.
@@ -28,7 +28,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from aiauv_description.messages import (BASE_FRAME, WORLD_FRAME, InvalidMessage, joint_fields,
+from aiauv_description.ros.messages import (BASE_FRAME, WORLD_FRAME, InvalidMessage, joint_fields,
                                         name_order)
 
 _ENCAP = b'\x00\x01\x00\x00'
@@ -222,7 +222,7 @@ def clock(t: float) -> bytes:
 def odometry(t: float, position, quat_xyzw, v_body, w_body, covariance_pose=None,
              covariance_twist=None, frame_id: str = WORLD_FRAME,
              child_frame_id: str = BASE_FRAME) -> bytes:
-    """``nav_msgs/Odometry`` (see :func:`aiauv_description.messages.odometry`)."""
+    """``nav_msgs/Odometry`` (see :func:`aiauv_description.ros.messages.odometry`)."""
     buf = _header_bytes(t, frame_id)
     _put_string(buf, child_frame_id)
     _pad(buf, 8)

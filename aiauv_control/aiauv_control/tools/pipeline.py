@@ -28,10 +28,10 @@ from typing import Any, Dict, List, Optional, Tuple
 import yaml
 
 from .processes import DomainLease, ProcessGroup, node_command
-from .scenario import ScenarioError, Scenario, load_scenario, scenario_for
+from aiauv_control.scenario import ScenarioError, Scenario, load_scenario, scenario_for
 
 NAMESPACE = '/aiauv'
-#: = aiauv_description.ros_node.READY_ENV (not imported: the launcher runs without rclpy)
+#: = aiauv_description.ros.node.READY_ENV (not imported: the launcher runs without rclpy)
 READY_ENV = 'AIAUV_READY'
 
 #: estimator name -> (module, node name)
@@ -46,7 +46,7 @@ MODULES = {
     'trajectory': 'aiauv_control.trajectory_node',
     'gsta_controller': 'aiauv_control.gsta_controller_node',
     'allocator': 'aiauv_allocation.allocator_node',
-    'recorder': 'aiauv_description.recorder_node',
+    'recorder': 'aiauv_description.recording.recorder_node',
 }
 
 
@@ -149,7 +149,7 @@ def ready_topics(sc: Scenario) -> List[str]:
 
 
 def ready_handshake(sc: Scenario) -> Dict[str, Any]:
-    """The lockstep start-up handshake (aiauv_description.ros_node.READY_ENV): every node
+    """The lockstep start-up handshake (aiauv_description.ros.node.READY_ENV): every node
     reports once each of its publishers has matched all of its subscribers and each of its
     subscriptions its publisher, and the plant sends tick 0 only when all have."""
     def absolute(t: str) -> str:

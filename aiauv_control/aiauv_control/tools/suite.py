@@ -26,7 +26,7 @@ import sys
 from pathlib import Path
 from typing import Any, Dict, List, Optional
 
-from .scenario import load_scenario, scenario_for
+from aiauv_control.scenario import load_scenario, scenario_for
 
 POS_TOL = 0.05   # [m] position RMS after the transient
 ATT_TOL = 2.0    # [deg] attitude RMS after the transient

@@ -5,7 +5,7 @@ same messages the nodes publish (and records them with the same writer). Every `
 validates: wrong length, unknown or missing names and NaN/inf raise :class:`InvalidMessage`
 with the reason, so a node can reject and count the message.
 
-The nodes themselves go through :mod:`aiauv_description.wire` (the same conversions, from and
+The nodes themselves go through :mod:`aiauv_description.ros.wire` (the same conversions, from and
 to CDR bytes, without message objects); this module serves the one-process run, the tests and
 whoever wants message objects. Speed: the one-process run builds several of these per 0.01 s
 tick, so the builders fill the message slots directly (the generated ``__init__`` eagerly builds a

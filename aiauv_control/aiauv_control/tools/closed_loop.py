@@ -2,7 +2,7 @@
 
 Calls the same cores in the same order as the lockstep pipeline (INTERFACES.md, "Lockstep";
 DESIGN.md, "The data, one control tick") and passes every value through the same contract
-messages and the same conversions (:mod:`aiauv_description.messages`) the nodes use, so a run
+messages and the same conversions (:mod:`aiauv_description.ros.messages`) the nodes use, so a run
 here and a lockstep pipeline run of the same scenario and seed give the same numbers (tested
 to 1e-9). One tick k:
 
@@ -30,7 +30,7 @@ from typing import Any, Callable, Dict, List, Optional
 import numpy as np
 
 from aiauv_allocation.allocation import NODE_KEYS as ALLOC_KEYS, Allocator, load_allocator_params
-from aiauv_description import messages as m
+from aiauv_description.ros import messages as m
 from aiauv_description.model import build_model
 from aiauv_description.rotations import euler_to_quat
 from aiauv_description.vehicle import load_vehicle
@@ -39,9 +39,9 @@ from aiauv_observers.hosmo import NODE_KEYS as HOSMO_KEYS, HosmoEstimator, load_
 from aiauv_sim.mocap import NODE_KEYS as MOCAP_KEYS, Mocap, load_mocap_params
 from aiauv_sim.plant import NODE_KEYS as PLANT_KEYS, Plant, load_plant_params
 
-from .laws import (BaseReference, Controller, Estimate, HosmoState, JointMeasurement,
+from aiauv_control.laws import (BaseReference, Controller, Estimate, HosmoState, JointMeasurement,
                    JointReference)
-from .scenario import Scenario
+from aiauv_control.scenario import Scenario
 
 NS = '/aiauv'
 

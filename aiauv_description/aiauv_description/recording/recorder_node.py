@@ -36,7 +36,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from aiauv_description import recording
-from aiauv_description.ros_node import (PROFILE_ENV, Diagnostics, ParameterError,
+from aiauv_description.ros.node import (PROFILE_ENV, Diagnostics, ParameterError,
                                         check_no_unknown_parameters, contract_qos, declare,
                                         freeze_startup_objects, make_executor,
                                         report_cpu)
@@ -301,7 +301,7 @@ def main(args: Optional[List[str]] = None) -> int:
         freeze_startup_objects()
         # only an executor that drains every queue per wake-up may sleep between them (rclpy's
         # own runs one callback per spin_once)
-        from aiauv_description.ros_executor import LeanExecutor
+        from aiauv_description.ros.executor import LeanExecutor
         batched = node.batch_period > 0.0 and isinstance(executor, LeanExecutor)
         if profiler is not None:
             profiler.enable()

@@ -20,7 +20,7 @@ from aiauv_description.recording import McapRecorder, collect_provenance
 
 from .closed_loop import ClosedLoop, summarize
 from .pipeline import build_parser, prepare_output, resolve_scenario, resolved_scenario_dict
-from .scenario import ScenarioError, load_scenario, scenario_for
+from aiauv_control.scenario import ScenarioError, load_scenario, scenario_for
 
 PAPER_CASES = [(shape, law) for shape in ('c_shape', 'c_shape_moving_head', 'i_shape')
                for law in ('gsta', 'gsta_hosmo')]

@@ -26,7 +26,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from aiauv_description import recording
-from aiauv_description.ros_node import contract_qos
+from aiauv_description.ros.node import contract_qos
 
 #: Reorder window [ns of log time]: messages are released in log-time order once the file
 #: has advanced this far past them.

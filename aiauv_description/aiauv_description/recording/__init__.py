@@ -926,7 +926,7 @@ def iter_messages(path: os.PathLike | str, topics: Optional[Iterable[str]] = Non
 def iter_raw(path: os.PathLike | str, topics: Optional[Iterable[str]] = None
              ) -> Iterator[RecordedMessage]:
     """Like :func:`iter_messages`, but ``msg`` is the message's CDR bytes, undecoded (fast:
-    parse what is needed with :mod:`aiauv_description.wire`)."""
+    parse what is needed with :mod:`aiauv_description.ros.wire`)."""
     wanted = set(topics) if topics is not None else None
     contents = StreamContents({}, {}, [], [], False, '')
     for rec in iter_records(path, contents):

@@ -1,0 +1,6 @@
+"""``python -m aiauv_description.recording recover IN.mcap [OUT.mcap]`` (scripts/recover.sh)."""
+import sys
+
+from aiauv_description.recording import main
+
+sys.exit(main())
