@@ -1,0 +1,226 @@
+"""The compiled fast path: C code generation, gcc, the on-disk cache, and the ctypes calls.
+
+One library per vehicle geometry and step (all that :class:`.symbolic_model.SymbolicModel`
+holds), cached on disk under a hash of it and of the source of this package and
+hydrodynamics.py (a code change recompiles, about 2 s). About 8 us per step, > 150x real time
+unloaded.
+"""
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from aiauv_description.model import AiauvModel
+
+from ..hydrodynamics import HALF_HEIGHT_EPS, LinkHydro
+from .reference import DynamicsOptions
+from .symbolic_model import SymbolicModel, parameter_vector
+
+_CODE_VERSION = '1'
+
+
+def default_cache_dir() -> Path:
+    """``$AIAUV_CACHE`` (scripts/bootstrap.sh sets the repo's .cache) or ``~/.cache/aiauv``."""
+    env = os.environ.get('AIAUV_CACHE')
+    return Path(env) if env else Path.home() / '.cache' / 'aiauv'
+
+
+def _compiler() -> str:
+    cc = os.environ.get('CC') or shutil.which('gcc') or shutil.which('cc')
+    if not cc:
+        raise RuntimeError('no C compiler found (gcc/cc, or set CC)')
+    return cc
+
+
+def _cache_key(sym: SymbolicModel) -> str:
+    """Hash of everything folded into the C code, and of the sources that generate it."""
+    h = hashlib.sha256()
+    h.update(_CODE_VERSION.encode())
+    here = Path(__file__).parent
+    for src in sorted(here.glob('*.py')):
+        h.update(src.read_bytes())
+    h.update((here.parent / 'hydrodynamics.py').read_bytes())   # HALF_HEIGHT_EPS
+    h.update(repr(HALF_HEIGHT_EPS).encode())
+    lh = sym.lh
+    for a in (lh.mass, lh.volume, lh.radius, lh.length, lh.centre, lh.cg, lh.nodes,
+              lh.weights, np.array([lh.rho, lh.gravity, sym.dt, sym.batch])):
+        h.update(np.ascontiguousarray(a, dtype=float).tobytes())
+    h.update(repr((sym.parent, sym.axis, sym.current)).encode())
+    for a in sym.MA + sym.Dl + sym.Dq:
+        h.update(a.tobytes())
+    for pl in sym.placement[1:]:
+        h.update(pl[0].tobytes())
+        h.update(pl[1].tobytes())
+    for I in sym.I_rb:
+        h.update(I.tobytes())
+    for li, d, rd in sym.thr:
+        h.update(repr(li).encode())
+        h.update(d.tobytes())
+        h.update(rd.tobytes())
+    return h.hexdigest()[:20]
+
+
+class _CFunction:
+    """Direct ctypes call of a CasADi-generated C function, with preallocated dense buffers."""
+
+    def __init__(self, lib: ctypes.CDLL, name: str, in_sizes, out_sizes):
+        ci = ctypes.c_longlong
+        self._f = getattr(lib, name)
+        self._f.restype = ctypes.c_int
+        self._f.argtypes = [ctypes.c_void_p] * 4 + [ctypes.c_int]
+        work = getattr(lib, name + '_work')
+        sz = [ci(0) for _ in range(4)]
+        work(*[ctypes.byref(s) for s in sz])
+        n_arg, n_res, n_iw, n_w = (max(int(s.value), 1) for s in sz)
+        self.inp = [np.zeros(s) for s in in_sizes]
+        self.out = [np.zeros(s) for s in out_sizes]
+        self._iw = np.zeros(n_iw, dtype=np.int64)
+        self._w = np.zeros(n_w)
+        self._arg = (ctypes.c_void_p * n_arg)(*([a.ctypes.data for a in self.inp]
+                                                + [None] * (n_arg - len(self.inp))))
+        self._res = (ctypes.c_void_p * n_res)(*([a.ctypes.data for a in self.out]
+                                                + [None] * (n_res - len(self.out))))
+        self._ptrs = (ctypes.addressof(self._arg), ctypes.addressof(self._res),
+                      self._iw.ctypes.data, self._w.ctypes.data)
+        self._lib = lib   # keep the library loaded
+
+    def __call__(self) -> int:
+        """Evaluate on the current contents of ``inp``; results in ``out``."""
+        rc = self._f(*self._ptrs, 0)
+        if rc != 0:
+            raise RuntimeError(f'compiled dynamics: evaluation failed (code {rc})')
+        return rc
+
+
+class CompiledDynamics:
+    """The compiled fast path: ``acc`` (Eq. (1)), one RK4 step and a batch of steps.
+
+    Use :func:`compiled_dynamics` to build (or load from the cache) one.
+    """
+
+    def __init__(self, sym: SymbolicModel, lib_path: Path, P: np.ndarray):
+        lib = ctypes.CDLL(str(lib_path))
+        nq, nv, m, nj, N = sym.nq, sym.nv, sym.m, sym.nj, sym.batch
+        self.nq, self.nv, self.m, self.batch, self.lib_path = nq, nv, m, N, lib_path
+        nx = nq + nv + 2 * m
+        self.P = np.asarray(P, float).copy()
+        self._acc = _CFunction(lib, 'aiauv_acc', [nq, nv, m, nj, nj, P.size], [nv])
+        self._step = _CFunction(lib, 'aiauv_step', [nx, m, nj, nj, P.size], [nx])
+        self._batch = _CFunction(lib, 'aiauv_batch', [nx, m * N, nj, nj, P.size], [nx])
+        self._integ = _CFunction(lib, 'aiauv_integrate', [nq, nv], [nq])
+        self.set_parameters(self.P)
+
+    def set_parameters(self, P: np.ndarray) -> None:
+        """Replace the run-time parameter vector (see :func:`parameter_vector`)."""
+        self.P[:] = P
+        for fn in (self._acc, self._step, self._batch):
+            fn.inp[-1][:] = self.P
+
+    def acceleration(self, q, v, thrust, q_d, q_d_dot) -> np.ndarray:
+        """``zeta_dot`` of Eq. (1) with the servo evaluated at (q, v) (as the integrator does)."""
+        a = self._acc
+        a.inp[0][:], a.inp[1][:], a.inp[2][:], a.inp[3][:], a.inp[4][:] = q, v, thrust, q_d, q_d_dot
+        a()
+        return a.out[0].copy()
+
+    def group_integrate(self, q, theta) -> np.ndarray:
+        """The compiled ``integrate(q, theta)`` (tested against ``pin.integrate``)."""
+        g = self._integ
+        g.inp[0][:], g.inp[1][:] = q, theta
+        g()
+        return g.out[0].copy()
+
+    def integrate(self, x: np.ndarray, delayed: np.ndarray, q_d, q_d_dot) -> np.ndarray:
+        """Integrate ``len(delayed)`` steps of the extended state ``x = [q, v, r, f]``.
+
+        ``delayed`` is (n_steps, m): the delayed thruster command of each step (row k = step
+        k, actuators.ThrusterBank.delayed). Returns the new extended state (a new array).
+        """
+        n_steps = delayed.shape[0]
+        N = self.batch
+        b, s = self._batch, self._step
+        bi = b.inp
+        bi[2][:] = q_d
+        bi[3][:] = q_d_dot
+        k = 0
+        if n_steps == N:                                    # one control period: one call
+            bi[0][:] = x
+            bi[1][:] = delayed.reshape(-1)                  # C-order rows = CasADi columns
+            b()
+            return b.out[0].copy()
+        while n_steps - k >= N:
+            bi[0][:] = x
+            bi[1][:] = delayed[k:k + N].reshape(-1)
+            b()
+            x = b.out[0]
+            k += N
+        if k < n_steps:
+            s.inp[2][:] = q_d
+            s.inp[3][:] = q_d_dot
+        while k < n_steps:
+            s.inp[0][:] = x
+            s.inp[1][:] = delayed[k]
+            s()
+            x = s.out[0]
+            k += 1
+        return x.copy()
+
+
+def _build_library(sym: SymbolicModel, path: Path) -> None:
+    import casadi as ca  # only here: a cached library loads without it
+
+    from .integrator import step_functions
+    cc = _compiler()
+    acc, integ, step, batch = step_functions(sym)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=path.parent) as tmp:
+        gen = ca.CodeGenerator('aiauv_dyn.c', {'with_header': False})
+        for fn in (acc, integ, step, batch):
+            gen.add(fn)
+        gen.generate(tmp + os.sep)
+        src = Path(tmp) / 'aiauv_dyn.c'
+        out = Path(tmp) / path.name
+        cmd = [cc, '-O2', '-fPIC', '-shared', '-fno-math-errno', str(src), '-o', str(out), '-lm']
+        res = subprocess.run(cmd, capture_output=True, text=True)
+        if res.returncode != 0:
+            raise RuntimeError(f'C compilation failed ({" ".join(cmd)}): {res.stderr[-2000:]}')
+        os.replace(out, path)            # atomic: concurrent builders cannot see a partial file
+
+
+def compiled_dynamics(am: AiauvModel, lh: LinkHydro, options: DynamicsOptions, dt: float,
+                      batch: int = 5, cache_dir=None,
+                      thruster=(1.0, np.inf, np.inf)) -> CompiledDynamics:
+    """The compiled dynamics of a vehicle, from the disk cache or freshly generated and compiled.
+
+    Parameters
+    ----------
+    am, lh, options
+        Model, per-link hydrodynamics, switches and servo gains (the last two are run-time).
+    dt : float
+        Integration step [s] (compiled in).
+    batch : int
+        Steps per batched call (one control period).
+    thruster : tuple
+        (lag factor, rate limit per step [N], saturation [N]) of actuators.ThrusterBank.
+    cache_dir : path-like, optional
+        Default :func:`default_cache_dir`.
+
+    Raises
+    ------
+    RuntimeError
+        No C compiler, or the compilation failed (the plant then falls back to Pinocchio).
+    """
+    sym = SymbolicModel(am, lh, dt, batch,
+                        current=bool(np.any(np.asarray(options.current_world) != 0.0)))
+    cache = Path(cache_dir) if cache_dir else default_cache_dir()
+    path = cache / f'aiauv_dyn_{_cache_key(sym)}.so'
+    if not path.exists():
+        _build_library(sym, path)
+    return CompiledDynamics(sym, path, parameter_vector(lh, options, thruster))
