@@ -3,7 +3,7 @@
 # simulated, resolved like run_pipeline.sh. Options (--estimator ekf|hosmo|ground_truth,
 # --law gsta|gsta_hosmo, --shape, --duration S, --scenario FILE, --seed N, --profile) go to
 # aiauv_control.tools.bench. Last line: "closed loop: 120 s simulated in W s, real-time factor Nx".
-set -eo pipefail
+set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 source scripts/bootstrap.sh
 exec "$AIAUV_PYTHON_BIN" -m aiauv_control.tools.bench closed-loop "$@"

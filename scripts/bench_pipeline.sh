@@ -4,7 +4,7 @@
 # the latency from a mocap pose to the thruster command computed from it (p50, p99) and the
 # recorder's drop count. Options: --duration S, --realtime-duration S, --mode both|lockstep|
 # realtime, --out DIR, and after "--" more run_pipeline.sh flags (e.g. -- --estimator ekf).
-set -eo pipefail
+set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 source scripts/bootstrap.sh
 exec "$AIAUV_PYTHON_BIN" -m aiauv_control.tools.bench pipeline "$@"

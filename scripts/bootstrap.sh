@@ -1,4 +1,6 @@
 #!/usr/bin/env bash
+# Sourced by every script (which sets -euo pipefail itself): a sourced file must not change
+# the caller's shell options.
 # Source this file (". scripts/bootstrap.sh") from every script: it creates or refreshes
 # .venv from requirements.lock (pinned, from PyPI) and sets the environment the nodes need.
 # Silent and fast (a hash comparison) when the venv is already up to date.

@@ -1,5 +1,24 @@
 #!/usr/bin/env bash
 # Republish a recording with its original timing (scaled by --rate) and /clock.
 # Usage: scripts/replay.sh FILE.mcap [--rate R] [--topics T ...] [--delay S] [--wait-subscribers]
-source "$(dirname "$0")/bootstrap.sh" || exit 1
+#                          [--isolated]
+# Publishes on the caller's ROS_DOMAIN_ID (0 when unset) with the caller's discovery range, for
+# the user's own tools; --isolated keeps bootstrap's localhost-only domain (the caller's
+# ROS_DOMAIN_ID if set, else one of its own). The domain used is printed first.
+set -euo pipefail
+isolated=0
+for arg in "$@"; do [ "$arg" = --isolated ] && isolated=1; done
+# bootstrap isolates by default: remember what the caller had before it does
+caller_domain="${ROS_DOMAIN_ID:-0}"
+caller_range_set="${ROS_AUTOMATIC_DISCOVERY_RANGE+set}"
+caller_range="${ROS_AUTOMATIC_DISCOVERY_RANGE-}"
+source "$(dirname "$0")/bootstrap.sh"
+if [ "$isolated" = 0 ]; then
+  export ROS_DOMAIN_ID="$caller_domain"
+  if [ -n "$caller_range_set" ]; then
+    export ROS_AUTOMATIC_DISCOVERY_RANGE="$caller_range"
+  else
+    unset ROS_AUTOMATIC_DISCOVERY_RANGE
+  fi
+fi
 exec "$AIAUV_PYTHON_BIN" -m aiauv_description.recording.replay_node "$@"

@@ -1,11 +1,21 @@
 #!/usr/bin/env bash
-# The README's test command: sets up .venv from requirements.lock if needed, then runs every
-# package's tests and the cross-package tests. Extra arguments go to pytest.
+# The README's test command: sets up .venv from requirements.lock if needed, lints the
+# repository (ruff, zero findings) and runs every package's tests and the cross-package tests.
+#   scripts/test.sh          everything
+#   scripts/test.sh --fast   lint + the unit tests alone (not marked `ros` or `slow`; < 1 min)
+# Other arguments go to pytest.
 set -euo pipefail
 source "$(dirname "$0")/bootstrap.sh"
 cd "$AIAUV_ROOT"
+select=()
+args=()
+for a in "$@"; do
+  if [ "$a" = --fast ]; then select=(-m 'not ros and not slow'); else args+=("$a"); fi
+done
+"$(dirname "$AIAUV_PYTHON_BIN")/ruff" check --quiet .
+echo "ruff: no findings"
 # ROS tests pick their own domain ids; keep discovery on this machine.
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
-exec "$AIAUV_PYTHON_BIN" -m pytest -q -p no:cacheprovider \
+exec "$AIAUV_PYTHON_BIN" -m pytest -q -p no:cacheprovider "${select[@]}" \
   aiauv_description/test aiauv_sim/test aiauv_observers/test aiauv_allocation/test \
-  aiauv_control/test test "$@"
+  aiauv_control/test test "${args[@]}"

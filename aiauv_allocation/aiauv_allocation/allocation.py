@@ -37,15 +37,14 @@ from pathlib import Path
 from typing import Any, Dict, Optional, Sequence, Union
 
 import numpy as np
-import yaml
 
-from aiauv_description.ros.params import read_section as read_param_section
+from aiauv_description.ros.params import build, load, require
 from aiauv_description.model import AiauvModel
 from aiauv_description.thrusters import thruster_configuration
 
 METHODS = ('qp', 'pinv', 'pinv_rank')
 
-#: Node-only keys of config/allocator.yaml (declared by the node, ignored by the core loader).
+#: Node-only keys (kept until closed_loop takes every key; the loader ignores them anyway).
 NODE_KEYS = ('mode', 'vehicle_file', 'lockstep_timeout', 'use_sim_time')
 
 
@@ -91,38 +90,30 @@ class AllocationOutput:
 
 @dataclass
 class AllocatorParams:
-    """Parameters of config/allocator.yaml, section ``allocator``."""
+    """The core's keys of ``config/allocator.yaml`` (values, units and reasons are there)."""
 
-    method: str = 'qp'
-    max_thrust: float = 0.0            # [N]; 0 = the vehicle file's thrusters.max_thrust
-    rank_rel_tol: float = 0.02         # [-] relative singular-value cut-off (pinv_rank, qp)
-    regularization: float = 1e-6       # [-] eps of the QP's ||g||^2 term
-    wrench_weights: Sequence[float] = (1.0, 1.0, 1.0, 1.0, 1.0, 1.0)   # [-] (6,)
-    thruster_weights: Sequence[float] = (1.0,)   # [-] (m,) or (1,) broadcast
+    method: str                        # 'qp' | 'pinv' | 'pinv_rank'
+    max_thrust: float                  # [N]; 0 = the vehicle file's thrusters.max_thrust
+    rank_rel_tol: float                # [-] relative singular-value cut-off (pinv_rank, qp)
+    regularization: float              # [-] eps of the QP's ||g||^2 term
+    wrench_weights: Sequence[float]    # [-] (6,)
+    thruster_weights: Sequence[float]  # [-] (m,) or (1,) broadcast
 
     def validate(self) -> None:
-        """Raise ValueError naming the key of the first bad value."""
-        if self.method not in METHODS:
-            raise ValueError(f"allocator parameter 'method': expected one of {METHODS}, "
-                             f"got {self.method!r}")
-        for key in ('max_thrust', 'rank_rel_tol', 'regularization'):
-            v = getattr(self, key)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v) \
-                    or v < 0.0:
-                raise ValueError(f"allocator parameter '{key}': expected a number >= 0, got {v!r}")
-        if not 0.0 < self.rank_rel_tol < 1.0:
-            raise ValueError("allocator parameter 'rank_rel_tol': must be in (0, 1), got "
-                             f"{self.rank_rel_tol}")
-        for key, n in (('wrench_weights', 6), ('thruster_weights', None)):
-            try:
-                a = np.asarray([float(x) for x in getattr(self, key)], dtype=float)
-            except (TypeError, ValueError):
-                raise ValueError(f"allocator parameter '{key}': expected a list of numbers, "
-                                 f"got {getattr(self, key)!r}") from None
-            if (n is not None and a.size != n) or a.size == 0 or not np.isfinite(a).all() \
-                    or np.any(a <= 0.0):
-                raise ValueError(f"allocator parameter '{key}': expected "
-                                 f"{n or 'm or 1'} positive numbers, got {list(a)}")
+        """Ranges the file cannot state; ParameterError naming the key."""
+        require(vars(self), {
+            'method': (lambda v: v in METHODS, f'is not one of {METHODS}'),
+            'max_thrust': (lambda v: 0.0 <= v < np.inf, 'must be >= 0 [N]'),
+            'rank_rel_tol': (lambda v: 0.0 < v < 1.0, 'must be in (0, 1)'),
+            'regularization': (lambda v: 0.0 <= v < np.inf, 'must be >= 0'),
+            'wrench_weights': (lambda v: len(v) == 6 and _positive(v), 'must be 6 numbers > 0'),
+            'thruster_weights': (lambda v: len(v) > 0 and _positive(v),
+                                 'must be m or 1 numbers > 0'),
+        })
+
+
+def _positive(v: Sequence[float]) -> bool:
+    return bool(np.all(np.isfinite(v)) and np.all(np.asarray(v) > 0.0))
 
 
 def default_allocator_file() -> Path:
@@ -133,29 +124,17 @@ def default_allocator_file() -> Path:
 
 def load_allocator_params(path: Union[str, Path, None] = None,
                           overrides: Optional[Dict[str, Any]] = None) -> AllocatorParams:
-    """Allocator parameters from config/allocator.yaml (section ``allocator``) + ``overrides``.
+    """Allocator parameters from ``config/allocator.yaml`` + ``overrides`` (any key of the
+    node's file; the node's own keys are checked and left to the node).
 
     Raises
     ------
-    ValueError
-        Unknown key or bad value; the message names the key.
+    ParameterError
+        Unknown key, wrong type or out of range; the message names the key.
     """
-    values = read_param_section(path or default_allocator_file(), 'allocator')
-    values.update(overrides or {})
-    known = set(AllocatorParams.__dataclass_fields__)
-    kwargs = {}
-    for key, value in values.items():
-        if key in NODE_KEYS:
-            continue
-        if key not in known:
-            raise ValueError(f"allocator parameter '{key}': unknown key")
-        if key in ('max_thrust', 'rank_rel_tol', 'regularization') and \
-                isinstance(value, int) and not isinstance(value, bool):
-            value = float(value)
-        kwargs[key] = value
-    params = AllocatorParams(**kwargs)
-    params.validate()
-    return params
+    p = build(AllocatorParams, load(path or default_allocator_file(), '/allocator', overrides))
+    p.validate()
+    return p
 
 
 class Allocator:

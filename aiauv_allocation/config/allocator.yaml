@@ -1,7 +1,7 @@
 # Thruster allocation node `allocator` (aiauv_allocation/allocation.py). ROS 2 parameter file;
 # the same file is read by aiauv_allocation.allocation.load_allocator_params() for the
 # one-process run (one source of truth). Scenarios override keys of this section.
-allocator:
+/**/allocator:
   ros__parameters:
     # 'lockstep' (one output per tick, inputs matched by TickSync) or 'realtime' (compute on
     # every control/wrench with the newest joint_states). Lockstep is the scripts' default.

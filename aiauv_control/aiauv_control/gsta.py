@@ -101,6 +101,14 @@ def windup_mask(shortfall: Optional[np.ndarray], z_dot: np.ndarray,
     return (np.abs(s) > threshold) & (np.sign(z_dot) == np.sign(s)) & (s != 0.0)
 
 
+def saturated_part(a: Optional[np.ndarray], threshold: float) -> Optional[np.ndarray]:
+    """Allocation-error components above ``threshold`` (others zeroed); None if none."""
+    if a is None:
+        return None
+    e = np.where(np.abs(a) > threshold, a, 0.0)
+    return e if (e != 0.0).any() else None
+
+
 class Gsta:
     """Per-DOF GSTA of Eqs. (20)-(21) with an explicit-Euler integrator at period ``dt``.
 

@@ -35,8 +35,8 @@ from aiauv_description.ros.node import (Diagnostics, ParameterError, TickSync,
                                         contract_qos, declare, run)
 from aiauv_description.vehicle import package_config
 
-from .laws import (BaseReference, Controller, Estimate, HosmoState, JointMeasurement,
-                   JointReference, load_controller_params, read_param_section)
+from .controller import Controller, load_controller_params, read_param_section
+from .law_io import BaseReference, Estimate, HosmoState, JointMeasurement, JointReference
 
 DESCRIPTIONS = {
     'mode': "'lockstep' (inputs matched per tick) or 'realtime' (compute on each estimate)",

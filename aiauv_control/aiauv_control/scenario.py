@@ -9,6 +9,7 @@ overrides. :func:`load_scenario` validates it and fails naming the key
 Layout (plain YAML, top key ``scenario``)::
 
     scenario:
+      extends: _base.yaml   # optional: a base file (this file's directory, else the shipped one)
       name, description, shape, law, estimator, duration [s], seed, control_period [s],
       vehicle_file ('' = eelume; the controller's and the HOSMO's model; the plant's nominal),
       gains_file (relative to this file's directory, else to aiauv_control/config/),
@@ -24,6 +25,13 @@ Layout (plain YAML, top key ``scenario``)::
       overrides: {plant: {}, mocap: {}, ekf: {}, hosmo: {}, ground_truth_relay: {},
                   allocator: {}, gsta_controller: {}, trajectory: {}}   # ROS parameter values
 
+``extends`` (chains allowed, a cycle is an error naming the files): the file states what
+differs from its base; mappings merge key by key, anything else (a list, a value; ``null``
+resets an optional key) replaces the base's. The merged mapping, top keys in layout order, is
+validated as a whole, so a key no base knows is still named. Files named ``_*.yaml`` are
+bases, not runnable cases: :func:`load_scenario` refuses them, :func:`shipped_scenarios` skips
+them. The resolved scenario (``Scenario.raw``) has no ``extends``.
+
 No rclpy here.
 """
 from __future__ import annotations
@@ -32,7 +40,7 @@ import copy
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Union
+from typing import Any, Dict, List, Optional, Tuple, Union
 
 import numpy as np
 import yaml
@@ -40,7 +48,7 @@ import yaml
 from aiauv_description.rotations import euler_to_quat
 from aiauv_description.vehicle import load_vehicle, package_config
 
-from .laws import LAWS, ControllerParams, load_controller_params, read_param_section
+from .controller import LAWS, ControllerParams, load_controller_params, read_param_section
 from .trajectory import (POSE_DOF, MovingHead, ReferenceSchedule, Trajectory, TrajectoryParams,
                          load_trajectory_params)
 
@@ -217,8 +225,39 @@ def _deep_merge(base: Dict, over: Dict) -> Dict:
 
 
 _TOP = ('name', 'description', 'shape', 'law', 'estimator', 'duration', 'seed',
-        'control_period', 'vehicle_file', 'gains_file', 'paper_frame', 'reference',
-        'initial_state', 'plant_perturbation', 'metrics', 'overrides')
+        'control_period', 'vehicle_file', 'gains_file', 'paper_frame', 'metrics', 'reference',
+        'initial_state', 'plant_perturbation', 'overrides')
+
+
+def _shipped_dir() -> Path:
+    """``aiauv_control/config/scenarios`` (installed share dir, else the source tree)."""
+    return package_config('aiauv_control', 'scenarios/c_shape_gsta.yaml').parent
+
+
+def _read_mapping(path: Path, chain: Tuple[Path, ...] = ()) -> Dict[str, Any]:
+    """The ``scenario`` mapping of ``path`` merged over its ``extends`` chain (base first)."""
+    try:
+        data = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        raise ScenarioError(f'{path}: cannot read scenario: {exc}') from exc
+    if not isinstance(data, dict) or not isinstance(data.get('scenario'), dict):
+        raise ScenarioError(f'{path}: scenario: missing (top-level key `scenario:` expected)')
+    s = dict(data['scenario'])
+    base = s.pop('extends', None)
+    if base is None:
+        return s
+    if not isinstance(base, str) or not base:
+        raise ScenarioError(f'{path}: scenario.extends: expected a file name, got {base!r}')
+    found = [d / base for d in (path.parent, _shipped_dir()) if (d / base).is_file()]
+    if not found:
+        raise ScenarioError(f'{path}: scenario.extends: file {base!r} not found')
+    chain += (path.resolve(),)
+    if found[0].resolve() in chain:
+        files = ' -> '.join(f.name for f in chain + (found[0].resolve(),))
+        raise ScenarioError(f'{path}: scenario.extends: cycle {files}')
+    s = _deep_merge(_read_mapping(found[0], chain), s)
+    # layout order, so that a resolved file reads like a hand-written one
+    return dict(sorted(s.items(), key=lambda kv: _TOP.index(kv[0]) if kv[0] in _TOP else 99))
 
 
 def _resolve_gains(value: Any, scenario_dir: Optional[Path], where: str) -> Path:
@@ -256,15 +295,10 @@ def load_scenario(path: Union[str, Path, None] = None,
     ScenarioError
         Naming the key. Law ``gsta_hosmo`` requires estimator ``hosmo``.
     """
-    path = Path(path) if path is not None else package_config('aiauv_control',
-                                                             'scenarios/c_shape_gsta.yaml')
-    try:
-        data = yaml.safe_load(Path(path).read_text())
-    except (OSError, yaml.YAMLError) as exc:
-        raise ScenarioError(f'{path}: cannot read scenario: {exc}') from exc
-    if not isinstance(data, dict) or not isinstance(data.get('scenario'), dict):
-        raise ScenarioError(f'{path}: scenario: missing (top-level key `scenario:` expected)')
-    s = data['scenario']
+    path = Path(path) if path is not None else _shipped_dir() / 'c_shape_gsta.yaml'
+    if path.name.startswith('_'):
+        raise ScenarioError(f'{path}: a base scenario (name starts with _), not a runnable case')
+    s = _read_mapping(path)
     if overrides:
         s = _deep_merge(s, overrides)
     W = 'scenario'
@@ -418,6 +452,5 @@ def scenario_for(shape: str, law: str, estimator: Optional[str] = None) -> Path:
 
 
 def shipped_scenarios() -> List[Path]:
-    """Every scenario file shipped in ``aiauv_control/config/scenarios``."""
-    d = package_config('aiauv_control', 'scenarios/c_shape_gsta.yaml').parent
-    return sorted(d.glob('*.yaml'))
+    """Every runnable scenario in ``aiauv_control/config/scenarios`` (not the ``_*`` bases)."""
+    return sorted(f for f in _shipped_dir().glob('*.yaml') if not f.name.startswith('_'))

@@ -37,25 +37,14 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from aiauv_description.rotations import (J_k_o, euler_to_quat, euler_to_rot, quat_to_euler,
-                                         skew, wrap_angle)
+from aiauv_description.rotations import (J_k_o, J_k_o_dot, euler_to_quat, euler_to_rot,
+                                         quat_to_euler, skew, wrap_angle)
 
 #: State names of the six filtered base DOF (world / roll-pitch-yaw).
 POSE_DOF = ('x', 'y', 'z', 'roll', 'pitch', 'yaw')
 
 #: Steps older than this many time constants are treated as complete (g(60) ~ 1e-23).
 _FORGET = 60.0
-
-
-def J_k_o_dot(eta2: np.ndarray, eta2_dot: np.ndarray) -> np.ndarray:
-    """Time derivative of ``J_k,o(eta2)`` (``w = J_k,o eta2_dot``, Fossen 2.41 inverse)."""
-    phi, theta, _ = eta2
-    dphi, dtheta, _ = eta2_dot
-    cf, sf = math.cos(phi), math.sin(phi)
-    ct, st = math.cos(theta), math.sin(theta)
-    return np.array([[0.0, 0.0, -ct * dtheta],
-                     [0.0, -sf * dphi, -st * sf * dtheta + ct * cf * dphi],
-                     [0.0, -cf * dphi, -st * cf * dtheta - ct * sf * dphi]])
 
 
 @dataclass
@@ -292,7 +281,7 @@ def load_trajectory_params(path=None, overrides: Optional[Dict[str, Any]] = None
         Naming the key (unknown key, not a positive number).
     """
     from aiauv_description.vehicle import package_config
-    from .laws import read_param_section
+    from .controller import read_param_section
     path = Path(path) if path else package_config('aiauv_control', 'trajectory.yaml')
     vals = dict(read_param_section(path, 'trajectory'))
     vals.update(overrides or {})

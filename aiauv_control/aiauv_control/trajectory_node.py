@@ -26,7 +26,7 @@ from aiauv_description.ros.node import (Diagnostics, ParameterError,
                                         check_no_unknown_parameters, contract_qos, declare, run)
 from aiauv_description.vehicle import load_vehicle, package_config
 
-from .laws import read_param_section
+from .controller import read_param_section
 from .scenario import load_scenario
 from .trajectory import Trajectory, load_trajectory_params
 

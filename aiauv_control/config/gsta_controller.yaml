@@ -1,9 +1,9 @@
 # gsta_controller node (aiauv_control): the GSTA tracking laws of Sec. III.
 #
-# ROS 2 parameter file; the same file is read by aiauv_control.laws.load_controller_params()
+# ROS 2 parameter file; the same file is read by aiauv_control.controller.load_controller_params()
 # for the one-process run (one source of truth). The Table II gains of a scenario come from a
 # config/gains/*.yaml file layered on top of this one (its `gsta_controller:` section).
-gsta_controller:
+/**/gsta_controller:
   ros__parameters:
     # 'lockstep' (inputs matched tick by tick, INTERFACES.md "Lockstep") or 'realtime'
     # (compute on each estimate with the newest other inputs).

@@ -2,7 +2,7 @@
 #
 # ROS 2 parameter file; aiauv_control.trajectory.load_trajectory_params() reads the same keys for
 # the one-process run. The setpoints themselves come from the scenario file (scenario_file).
-trajectory:
+/**/trajectory:
   ros__parameters:
     # 'lockstep' (one reference per /clock tick) or 'realtime' (same; /clock from a wall timer).
     mode: lockstep

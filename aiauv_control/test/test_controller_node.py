@@ -9,8 +9,8 @@ from aiauv_description.ros import messages as m
 from aiauv_description.ros.testing import NodeProcess, PeerNode
 from aiauv_description.rotations import euler_to_quat
 from aiauv_description.vehicle import load_vehicle
-from aiauv_control.laws import (BaseReference, Controller, Estimate, JointMeasurement,
-                                JointReference, load_controller_params)
+from aiauv_control.controller import Controller, load_controller_params
+from aiauv_control.law_io import BaseReference, Estimate, JointMeasurement, JointReference
 
 
 def write_params(tmp_path, params, name='p.yaml'):

@@ -6,9 +6,11 @@ from aiauv_description.model import build_model
 from aiauv_description.rotations import (J_euler, J_k_o, euler_to_quat, euler_to_rot,
                                          quat_conj, quat_mul, quat_to_rot, skew)
 from aiauv_description.vehicle import load_vehicle, package_config
-from aiauv_control.laws import (BaseReference, Controller, Estimate, GstaHosmoLaw, GstaLaw,
-                                HosmoState, JointMeasurement, JointReference,
-                                error_quaternion, law_a_errors, load_controller_params)
+from aiauv_control.controller import Controller, load_controller_params
+from aiauv_control.law_a import GstaLaw, error_quaternion, law_a_errors
+from aiauv_control.law_b import GstaHosmoLaw, desired_x
+from aiauv_control.law_io import (BaseReference, Estimate, HosmoState, JointMeasurement,
+                                  JointReference)
 
 NJ = 8
 
@@ -200,7 +202,6 @@ def test_law_b_eq35_base_rows_with_observer_step(vehicle_file, joint_model):
             x1n = hs.x1_hat + h * (hs.x2_hat + hs.z1)
             x2n = hs.x2_hat + h * (hs.x3_hat + hs.z2 + inp)
             ref1, jref1 = _ref_at(h, moving, nj)
-            from aiauv_control.laws import desired_x
             x1d, x2d, _, _ = desired_x(ref1, jref1)
             hs1 = HosmoState(h, x1n, x2n, hs.x3_hat, hs.z1, hs.z2)
             d_sigma = law.sigma_hat(hs1, x1d, x2d) - out.sigma

@@ -109,8 +109,7 @@ def test_lab_and_robustness_variants():
     (lambda s: s['reference']['moving_head'].update(joints=[7, 12]), 'moving_head.joints'),
 ])
 def test_malformed_scenario_names_the_key(tmp_path, edit, key):
-    src = Path(scenario_for('c_shape_moving_head', 'gsta'))
-    data = yaml.safe_load(src.read_text())
+    data = {'scenario': load_scenario(scenario_for('c_shape_moving_head', 'gsta')).raw}
     edit(data['scenario'])
     f = tmp_path / 'bad.yaml'
     f.write_text(yaml.safe_dump(data))
@@ -127,3 +126,88 @@ def test_bad_gain_in_gains_file_names_the_key(tmp_path):
     f.write_text(yaml.safe_dump(data))
     with pytest.raises(ScenarioError, match='kk2'):
         load_scenario(f)
+
+
+# --------------------------------------------------------------------------------------------
+# extends: bases and the cases that state only what differs
+# --------------------------------------------------------------------------------------------
+def _write(path: Path, scenario: dict) -> Path:
+    path.write_text(yaml.safe_dump({'scenario': scenario}, sort_keys=False))
+    return path
+
+
+def test_extends_merges_mappings_and_replaces_lists(tmp_path):
+    """A chain of three files (one of them shipped): nested keys override one by one, a list is
+    replaced whole, and the resolved scenario has no `extends`."""
+    _write(tmp_path / '_mine.yaml', {
+        'extends': '_sec_v.yaml',                       # not here: the shipped base
+        'reference': {'initial': {'z': -0.8}, 'changes': [{'t': 50.0, 'x': 0.3}]},
+        'overrides': {'mocap': {'latency': 0.02}}})
+    f = _write(tmp_path / 'case.yaml', {'extends': '_mine.yaml', 'name': 'case', 'seed': 7})
+    s = load_scenario(f)
+    base = load_scenario(scenario_for('c_shape', 'gsta'))
+    assert 'extends' not in s.raw and s.name == 'case' and s.seed == 7
+    assert s.reference.initial_pose[2] == -0.8
+    assert np.array_equal(s.reference.initial_pose[[0, 1, 3, 4, 5]],
+                          base.reference.initial_pose[[0, 1, 3, 4, 5]])
+    assert s.reference.changes == [(50.0, {0: 0.3})]
+    assert s.overrides['mocap'] == {**base.overrides['mocap'], 'latency': 0.02}
+    assert s.overrides['plant'] == base.overrides['plant']
+    assert s.gains_file == base.gains_file          # relative in the shipped base, still found
+
+
+def test_extends_cycle_is_an_error_naming_the_files(tmp_path):
+    _write(tmp_path / 'a.yaml', {'extends': 'b.yaml', 'name': 'a'})
+    _write(tmp_path / 'b.yaml', {'extends': 'a.yaml'})
+    with pytest.raises(ScenarioError, match=r'cycle a\.yaml -> b\.yaml -> a\.yaml'):
+        load_scenario(tmp_path / 'a.yaml')
+    _write(tmp_path / 'c.yaml', {'extends': 'c.yaml'})
+    with pytest.raises(ScenarioError, match=r'cycle c\.yaml -> c\.yaml'):
+        load_scenario(tmp_path / 'c.yaml')
+    _write(tmp_path / 'd.yaml', {'extends': 'nope.yaml'})
+    with pytest.raises(ScenarioError, match=r'd\.yaml: scenario\.extends: .*nope\.yaml'):
+        load_scenario(tmp_path / 'd.yaml')
+
+
+@pytest.mark.parametrize('child, key', [
+    ({'durration': 60.0}, 'scenario.durration'),
+    ({'reference': {'initial': {'yaw_dg': 3.0}}}, 'reference.initial.yaw_dg'),
+    ({'reference': {'changes': [{'t': 1.0, 'yaw_dg': 3.0}]}}, r'changes\[0\].yaw_dg'),
+    ({'overrides': {'mocapp': {'latency': 0.0}}}, 'overrides.mocapp'),
+    ({'metrics': {'transient_s': 'long'}}, 'metrics.transient_s'),
+])
+def test_key_unknown_to_the_base_is_still_rejected(tmp_path, child, key):
+    f = _write(tmp_path / 'bad.yaml', {'extends': str(scenario_for('c_shape', 'gsta')), **child})
+    with pytest.raises(ScenarioError, match=key):
+        load_scenario(f)
+
+
+def test_bases_are_neither_listed_nor_loadable():
+    shipped_dir = Path(scenario_for('c_shape', 'gsta')).parent
+    bases = sorted(shipped_dir.glob('_*.yaml'))
+    assert bases and not set(bases) & set(shipped_scenarios())
+    assert set(shipped_scenarios()) == set(shipped_dir.glob('*.yaml')) - set(bases)
+    from aiauv_control.tools import suite
+    assert not any(n.startswith('_') for n, _ in suite.LAB)
+    for b in bases:
+        with pytest.raises(ScenarioError, match='base scenario'):
+            load_scenario(b)
+
+
+@pytest.mark.parametrize('path', shipped_scenarios(), ids=lambda p: p.stem)
+def test_resolved_scenario_is_complete_and_reproduces_the_case(tmp_path, path):
+    """DIR/scenario.yaml (no `extends`) loaded back gives every node the same parameters."""
+    from aiauv_control.tools.pipeline import resolved_scenario_dict
+    sc = load_scenario(path, {'duration': 60.0})
+    f = tmp_path / 'scenario.yaml'
+    f.write_text(yaml.safe_dump(resolved_scenario_dict(sc), sort_keys=False))
+    assert 'extends' not in f.read_text()
+    again = load_scenario(f)
+    assert resolved_scenario_dict(again) == resolved_scenario_dict(sc)
+    for node in ('plant', 'mocap', 'ekf', 'hosmo', 'allocator', 'gsta_controller'):
+        assert again.node_parameters(node) == sc.node_parameters(node), node
+    t = np.arange(0.0, 60.0, 7.3)
+    a, b = sc.trajectory(), again.trajectory()
+    for ti in t:
+        ra, rb = a.sample(ti), b.sample(ti)
+        assert np.array_equal(ra.position, rb.position) and np.array_equal(ra.q_d, rb.q_d)

@@ -1,5 +1,4 @@
 """trajectory node: a real subprocess driven by /clock (ROS_DOMAIN_ID 45-46)."""
-from pathlib import Path
 
 import numpy as np
 import yaml
@@ -71,7 +70,7 @@ def test_one_reference_per_clock_matching_the_core_and_runtime_setpoint(tmp_path
 
 
 def test_bad_scenario_fails_naming_the_key(tmp_path):
-    data = yaml.safe_load(Path(scenario_for('c_shape', 'gsta')).read_text())
+    data = {'scenario': load_scenario(scenario_for('c_shape', 'gsta')).raw}   # resolved
     data['scenario']['reference']['changes'][0]['yaw_dgr'] = 1.0
     bad = tmp_path / 'bad_scenario.yaml'
     bad.write_text(yaml.safe_dump(data))

@@ -166,6 +166,17 @@ def J_k_o(eta2: np.ndarray) -> np.ndarray:
                      [0.0, -sf, ct * cf]])
 
 
+def J_k_o_dot(eta2: np.ndarray, eta2_dot: np.ndarray) -> np.ndarray:
+    """Time derivative of :func:`J_k_o` along ``eta2_dot`` [rad/s] (Eq. 13, Fossen 2.41)."""
+    phi, theta, _ = eta2
+    dphi, dtheta, _ = eta2_dot
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
+    return np.array([[0.0, 0.0, -ct * dtheta],
+                     [0.0, -sf * dphi, -st * sf * dtheta + ct * cf * dphi],
+                     [0.0, -cf * dphi, -st * cf * dtheta - ct * sf * dphi]])
+
+
 def J_k_o_inv_dot(eta2: np.ndarray, eta2_dot: np.ndarray) -> np.ndarray:
     """Time derivative of :func:`J_k_o_inv` along ``eta2_dot`` [rad/s]."""
     phi, theta, _ = eta2

@@ -1,4 +1,5 @@
-"""scripts/replay.sh into a real subscriber: same bytes, /clock, timing scaled by --rate."""
+"""scripts/replay.sh into a real subscriber: same bytes, /clock, timing scaled by --rate, on the
+caller's ROS domain (these tests set their own, never the machine's domain 0 traffic)."""
 import os
 import subprocess
 import threading
@@ -81,6 +82,7 @@ def _replay(path, *args):
                         '--wait-subscribers', '--delay', '0.3', *args],
                        env=env, capture_output=True, text=True, timeout=60)
     assert p.returncode == 0, p.stdout + p.stderr
+    assert f'ROS domain {DOMAIN_ID}, discovery range LOCALHOST\n' in p.stdout  # the caller's
     return p
 
 
@@ -137,10 +139,34 @@ def test_clock_from_log_times_when_recording_has_none(ros, tmp_path):
 def test_bad_arguments_are_refused(tmp_path):
     path = tmp_path / 'run.mcap'
     _recording(path)
-    env = dict(os.environ, ROS_DOMAIN_ID=DOMAIN_ID)
+    env = dict(os.environ, ROS_DOMAIN_ID=DOMAIN_ID, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     p = subprocess.run(['bash', str(ROOT / 'scripts' / 'replay.sh'), str(path), '--rate', '0'],
                        env=env, capture_output=True, text=True, timeout=60)
     assert p.returncode != 0 and '--rate' in p.stderr
     p = subprocess.run(['bash', str(ROOT / 'scripts' / 'replay.sh'), str(path),
                         '--topics', '/nope'], env=env, capture_output=True, text=True, timeout=60)
     assert p.returncode == 2 and '/nope' in p.stderr
+
+
+@pytest.mark.parametrize('domain, isolated, expected', [
+    (DOMAIN_ID, False, f'ROS domain {DOMAIN_ID}, discovery range default\n'),
+    (DOMAIN_ID, True, f'ROS domain {DOMAIN_ID}, discovery range LOCALHOST (isolated)\n'),
+    (None, False, 'ROS domain 0, discovery range default\n'),
+    (None, True, 'discovery range LOCALHOST (isolated)\n')])
+def test_domain_is_the_callers_unless_isolated(tmp_path, domain, isolated, expected):
+    """Without --isolated the caller's domain (0 when unset) and discovery range, not
+    bootstrap's isolation; with it, bootstrap's. A topic the file lacks ends the replay before
+    it joins the ROS graph, so no case here sends any traffic (domain 0 included)."""
+    path = tmp_path / 'run.mcap'
+    _recording(path)
+    env = {k: v for k, v in os.environ.items()
+           if k not in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')}
+    if domain is not None:
+        env['ROS_DOMAIN_ID'] = domain
+    p = subprocess.run(['bash', str(ROOT / 'scripts' / 'replay.sh'), str(path),
+                        '--topics', '/nope'] + (['--isolated'] if isolated else []),
+                       env=env, capture_output=True, text=True, timeout=60)
+    assert p.returncode == 2 and '/nope' in p.stderr, p.stdout + p.stderr
+    assert expected in p.stdout, p.stdout
+    if domain is None and isolated:     # a domain of its own, never the machine's default
+        assert int(p.stdout.split('ROS domain ')[1].split(',')[0]) != 0

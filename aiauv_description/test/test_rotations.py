@@ -68,6 +68,15 @@ def test_J_dot_by_finite_differences():
     assert np.allclose(r.J_k_o_inv_dot(e, ed), num, atol=1e-7)
 
 
+def test_J_k_o_dot_by_finite_differences_and_inverse_rule():
+    """d/dt J_k,o by central differences, and d/dt (J_k,o J_k,o^{-1}) = 0 (its inverse's rule)."""
+    e, ed, h = np.array([0.3, -0.4, 2.0]), np.array([0.2, -0.1, 0.5]), 1e-6
+    num = (r.J_k_o(e + h * ed) - r.J_k_o(e - h * ed)) / (2 * h)
+    assert np.allclose(r.J_k_o_dot(e, ed), num, atol=1e-7)
+    J = r.J_k_o(e)
+    assert np.allclose(r.J_k_o_dot(e, ed), -J @ r.J_k_o_inv_dot(e, ed) @ J, atol=1e-12)
+
+
 def test_singularity_detected():
     assert r.euler_singular([0, np.pi / 2 - 1e-5, 0])
     assert not r.euler_singular([0, np.deg2rad(80), 0])

@@ -46,14 +46,13 @@ from pathlib import Path
 from typing import Any, Dict, Optional, Tuple, Union
 
 import numpy as np
-import yaml
 from filterpy.kalman import ExtendedKalmanFilter
 from scipy.stats import chi2
 
-from aiauv_description.ros.params import read_section as _read_section
+from aiauv_description.ros.params import build, load, require
 from aiauv_description.rotations import quat_conj, quat_mul, quat_normalize, quat_to_rot, skew
 
-#: Node-only keys of config/ekf.yaml (declared by the node, ignored by the core loader).
+# kept for tools/closed_loop.py until it passes every key
 NODE_KEYS = ('mode', 'vehicle_file', 'lockstep_timeout', 'use_sim_time')
 
 _H = np.hstack([np.eye(6), np.zeros((6, 6))])
@@ -85,33 +84,27 @@ def quat_log(p: np.ndarray) -> np.ndarray:
 
 @dataclass
 class EkfParams:
-    """Parameters of config/ekf.yaml, section ``ekf``."""
+    """The core's keys of ``config/ekf.yaml`` (values, units and reasons are there)."""
 
-    position_noise_std: float = 0.0005               # [m] mocap position noise (per axis)
-    orientation_noise_std: float = math.radians(0.1)  # [rad] mocap attitude noise (per axis)
-    linear_accel_psd: float = 0.01                   # [m^2/s^3] random-walk acceleration
-    angular_accel_psd: float = 0.01                  # [rad^2/s^3]
-    initial_velocity_std: float = 0.1                # [m/s] at the first pose
-    initial_angular_velocity_std: float = 0.1        # [rad/s] at the first pose
-    gate_probability: float = 0.9999                 # [-] chi-square gate, 6 dof
-    max_consecutive_rejections: int = 50             # [-] then re-initialise on the pose
+    position_noise_std: float            # [m] mocap position noise (per axis)
+    orientation_noise_std: float         # [rad] mocap attitude noise (per body axis)
+    linear_accel_psd: float              # [m^2/s^3] random-walk body acceleration
+    angular_accel_psd: float             # [rad^2/s^3] random-walk body angular acceleration
+    initial_velocity_std: float          # [m/s] at the first pose
+    initial_angular_velocity_std: float  # [rad/s] at the first pose
+    gate_probability: float              # [-] chi-square gate, 6 dof
+    max_consecutive_rejections: int      # [-] then re-initialise on the pose
 
     def validate(self) -> None:
-        """Raise ValueError naming the key of the first bad value."""
-        for key in ('position_noise_std', 'orientation_noise_std', 'linear_accel_psd',
-                    'angular_accel_psd', 'initial_velocity_std', 'initial_angular_velocity_std'):
-            v = getattr(self, key)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
-                    or v <= 0.0:
-                raise ValueError(f"ekf parameter '{key}': expected a number > 0, got {v!r}")
-        g = self.gate_probability
-        if isinstance(g, bool) or not isinstance(g, (int, float)) or not 0.0 < g < 1.0:
-            raise ValueError(f"ekf parameter 'gate_probability': expected a number in (0, 1), "
-                             f"got {g!r}")
-        n = self.max_consecutive_rejections
-        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-            raise ValueError("ekf parameter 'max_consecutive_rejections': expected an integer "
-                             f">= 1, got {n!r}")
+        """Ranges the file cannot state; ParameterError naming the key."""
+        positive = (lambda v: 0.0 < v < math.inf, 'must be > 0 and finite')
+        require(vars(self), {
+            **{k: positive for k in ('position_noise_std', 'orientation_noise_std',
+                                     'linear_accel_psd', 'angular_accel_psd',
+                                     'initial_velocity_std', 'initial_angular_velocity_std')},
+            'gate_probability': (lambda v: 0.0 < v < 1.0, 'must be in (0, 1)'),
+            'max_consecutive_rejections': (lambda v: v >= 1, 'must be >= 1'),
+        })
 
 
 def default_ekf_file() -> Path:
@@ -122,29 +115,17 @@ def default_ekf_file() -> Path:
 
 def load_ekf_params(path: Union[str, Path, None] = None,
                     overrides: Optional[Dict[str, Any]] = None) -> EkfParams:
-    """EKF parameters from config/ekf.yaml (section ``ekf``) with ``overrides``.
+    """EKF parameters from ``config/ekf.yaml`` + ``overrides`` (any key of the node's file;
+    the node's own keys are checked and left to the node).
 
     Raises
     ------
-    ValueError
-        Unknown key or bad value; the message names the key.
+    ParameterError
+        Unknown key, wrong type or out of range; the message names the key.
     """
-    values = _read_section(path or default_ekf_file(), 'ekf')
-    values.update(overrides or {})
-    known = set(EkfParams.__dataclass_fields__)
-    kwargs: Dict[str, Any] = {}
-    for key, value in values.items():
-        if key in NODE_KEYS:
-            continue
-        if key not in known:
-            raise ValueError(f"ekf parameter '{key}': unknown key")
-        if key != 'max_consecutive_rejections' and isinstance(value, int) \
-                and not isinstance(value, bool):
-            value = float(value)
-        kwargs[key] = value
-    params = EkfParams(**kwargs)
-    params.validate()
-    return params
+    p = build(EkfParams, load(path or default_ekf_file(), '/ekf', overrides))
+    p.validate()
+    return p
 
 
 @dataclass
@@ -189,14 +170,14 @@ class Ekf:
     Parameters
     ----------
     params : EkfParams, optional
-        Default: the dataclass defaults (= config/ekf.yaml).
+        Default: ``config/ekf.yaml`` (:func:`load_ekf_params`).
 
     Per tick call :meth:`step`; ``self.counters`` counts ``accepted``, ``rejected``
     (gated out), ``resets`` (re-initialisations after too many rejections in a row).
     """
 
     def __init__(self, params: Optional[EkfParams] = None):
-        self.params = params or EkfParams()
+        self.params = params or load_ekf_params()
         self.params.validate()
         pr = self.params
         self.R_meas = np.diag([pr.position_noise_std ** 2] * 3 + [pr.orientation_noise_std ** 2] * 3)

@@ -41,20 +41,22 @@ from typing import Any, Dict, Iterable, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import pinocchio as pin
-import yaml
 
-from aiauv_description.ros.params import read_section as _read_section
 from aiauv_description.model import AiauvModel
+from aiauv_description.ros.params import build, load, require
 from aiauv_description.rotations import (EULER_SINGULAR_COS, J_euler, J_euler_inv,
                                          euler_to_quat, quat_to_euler, wrap_angle)
 
 GAIN_SETS = ('paper', 'homogeneous')
 DISCRETIZATIONS = ('euler', 'taylor')
-
-#: Node-only keys of config/hosmo.yaml (declared by the node, ignored by the core loader).
 #: How the joints enter the model: see :func:`hosmo_input`.
 JOINT_MODELS = ('rigid', 'torque')
 
+#: Types of ``config/hosmo.yaml`` keys that the file's value cannot say: ``L`` is one number
+#: for all states or one per state; a gain file may write ``L: 0.01`` for ``L: [0.01]``.
+PARAM_KINDS = {'L': 'double_or_array'}
+
+# kept for tools/closed_loop.py until it passes every key
 NODE_KEYS = ('mode', 'vehicle_file', 'lockstep_timeout', 'use_sim_time')
 
 
@@ -270,49 +272,34 @@ def hosmo_input(am: AiauvModel, eta2: np.ndarray, joint_angles: np.ndarray,
 # --------------------------------------------------------------------------------------------
 @dataclass
 class HosmoParams:
-    """Parameters of config/hosmo.yaml, section ``hosmo``."""
+    """The core's keys of ``config/hosmo.yaml`` (values, units and reasons are there)."""
 
-    L: Sequence[float] = (0.1,)          # Table II (simulation); 1 value or 6+(n-1)
-    gains: str = 'paper'
-    control_period: float = 0.01         # [s] h
-    substeps: int = 1
-    wrap: Sequence[int] = (5,)
-    use_joint_torques: bool = True
-    discretization: str = 'euler'
-    joint_model: str = 'rigid'
+    L: Sequence[float]           # [x1 unit / s^3] Table II's L; 1 value or 6+(n-1)
+    gains: str                   # GAIN_SETS
+    control_period: float        # [s] h
+    substeps: int                # [-] Euler substeps per h
+    wrap: Sequence[int]          # [-] state indices whose e1 is wrapped (yaw = 5)
+    use_joint_torques: bool
+    discretization: str          # DISCRETIZATIONS
+    joint_model: str             # JOINT_MODELS
 
     def validate(self, n_states: Optional[int] = None) -> None:
-        """Raise ValueError naming the key of the first bad value."""
-        try:
-            L = np.asarray([float(x) for x in np.atleast_1d(self.L)], dtype=float)
-        except (TypeError, ValueError):
-            raise ValueError(f"hosmo parameter 'L': expected numbers, got {self.L!r}") from None
-        if L.size == 0 or not np.isfinite(L).all() or np.any(L <= 0.0) or \
-                (n_states is not None and L.size not in (1, n_states)):
-            raise ValueError(f"hosmo parameter 'L': expected 1 or {n_states or '6+(n-1)'} "
-                             f"positive numbers, got {list(np.atleast_1d(self.L))}")
-        if self.gains not in GAIN_SETS:
-            raise ValueError(f"hosmo parameter 'gains': expected one of {GAIN_SETS}, got "
-                             f"{self.gains!r}")
-        if isinstance(self.control_period, bool) or not isinstance(self.control_period, (int, float)) \
-                or not (np.isfinite(self.control_period) and self.control_period > 0.0):
-            raise ValueError("hosmo parameter 'control_period': expected a number > 0, got "
-                             f"{self.control_period!r}")
-        if isinstance(self.substeps, bool) or not isinstance(self.substeps, int) or self.substeps < 1:
-            raise ValueError(f"hosmo parameter 'substeps': expected an integer >= 1, got "
-                             f"{self.substeps!r}")
-        if not all(isinstance(i, int) and not isinstance(i, bool) for i in self.wrap) or \
-                (n_states is not None and any(not 0 <= i < n_states for i in self.wrap)):
-            raise ValueError(f"hosmo parameter 'wrap': expected state indices, got {self.wrap!r}")
-        if self.discretization not in DISCRETIZATIONS:
-            raise ValueError(f"hosmo parameter 'discretization': expected one of "
-                             f"{DISCRETIZATIONS}, got {self.discretization!r}")
-        if self.joint_model not in JOINT_MODELS:
-            raise ValueError(f"hosmo parameter 'joint_model': expected one of {JOINT_MODELS}, "
-                             f"got {self.joint_model!r}")
-        if not isinstance(self.use_joint_torques, bool):
-            raise ValueError("hosmo parameter 'use_joint_torques': expected a bool, got "
-                             f"{self.use_joint_torques!r}")
+        """Ranges the file cannot state (with ``n_states = 6+(n-1)`` once the vehicle is
+        known); ParameterError naming the key."""
+        n = n_states
+        require(vars(self), {
+            'L': (lambda v: 0 < len(v) and len(v) in (1, n or len(v))
+                  and all(0.0 < x < np.inf for x in v), f"must be 1 or {n or '6+(n-1)'} "
+                  'numbers > 0'),
+            'gains': (lambda v: v in GAIN_SETS, f'is not one of {GAIN_SETS}'),
+            'control_period': (lambda v: 0.0 < v < np.inf, 'must be > 0 [s]'),
+            'substeps': (lambda v: v >= 1, 'must be >= 1'),
+            'wrap': (lambda v: all(0 <= i < (n or np.inf) for i in v),
+                     f"must be state indices in [0, {n or '6+(n-1)'})"),
+            'discretization': (lambda v: v in DISCRETIZATIONS,
+                               f'is not one of {DISCRETIZATIONS}'),
+            'joint_model': (lambda v: v in JOINT_MODELS, f'is not one of {JOINT_MODELS}'),
+        })
 
 
 def default_hosmo_file() -> Path:
@@ -323,32 +310,19 @@ def default_hosmo_file() -> Path:
 
 def load_hosmo_params(path: Union[str, Path, None] = None,
                       overrides: Optional[Dict[str, Any]] = None) -> HosmoParams:
-    """HOSMO parameters from config/hosmo.yaml (section ``hosmo``) with ``overrides``.
+    """HOSMO parameters from ``config/hosmo.yaml`` + ``overrides`` (any key of the node's
+    file; the node's own keys are checked and left to the node). The number of states is
+    checked by :meth:`HosmoParams.validate` once the vehicle is known.
 
     Raises
     ------
-    ValueError
-        Unknown key or bad value; the message names the key.
+    ParameterError
+        Unknown key, wrong type or out of range; the message names the key.
     """
-    values = _read_section(path or default_hosmo_file(), 'hosmo')
-    values.update(overrides or {})
-    known = set(HosmoParams.__dataclass_fields__)
-    kwargs: Dict[str, Any] = {}
-    for key, value in values.items():
-        if key in NODE_KEYS:
-            continue
-        if key not in known:
-            raise ValueError(f"hosmo parameter '{key}': unknown key")
-        if key == 'L':
-            value = list(np.atleast_1d(value)) if not isinstance(value, str) else value
-        if key == 'control_period' and isinstance(value, int) and not isinstance(value, bool):
-            value = float(value)
-        if key == 'wrap':
-            value = list(value) if isinstance(value, (list, tuple)) else value
-        kwargs[key] = value
-    params = HosmoParams(**kwargs)
-    params.validate()
-    return params
+    p = build(HosmoParams, load(path or default_hosmo_file(), '/hosmo', overrides,
+                                kinds=PARAM_KINDS))
+    p.validate()
+    return p
 
 
 @dataclass
@@ -388,7 +362,7 @@ class HosmoEstimator:
 
     def __init__(self, am: AiauvModel, params: Optional[HosmoParams] = None):
         self.am = am
-        self.params = params or HosmoParams()
+        self.params = params or load_hosmo_params()
         self.nj = am.spec.n_joints
         self.n = 6 + self.nj
         self.params.validate(self.n)

@@ -1,15 +1,16 @@
 # EKF node `ekf` (aiauv_observers/ekf.py): kinematic-model EKF on mocap poses (paper Sec. VI-B,
 # "an extended Kalman filter based on the kinematic model"). ROS 2 parameter file; the same
 # file is read by aiauv_observers.ekf.load_ekf_params() for the one-process run.
-ekf:
+/**/ekf:
   ros__parameters:
     # 'lockstep' (one estimate per tick; inputs mocap/pose + joint_states, whose stamp is the
     # tick time) or 'realtime' (estimate on every mocap/pose, newest joint_states for the time).
     mode: lockstep
-    # Vehicle file (common node parameter; the kinematic EKF needs no vehicle data).
+    # Vehicle file (common node parameter, accepted so that every node takes the same ones;
+    # the kinematic EKF needs no vehicle data).
     vehicle_file: ''
     # [s] wall-clock wait for a missing input of a started lockstep tick before the node
-    # exits non-zero naming the topic.
+    # exits non-zero naming the topic (30 s: far above a tick's compute time on a busy machine).
     lockstep_timeout: 30.0
     # [m] mocap position noise std per axis: Qualisys underwater, sub-millimetre to millimetre
     # (reference README); equals aiauv_sim/config/mocap.yaml's default so the filter is consistent.
@@ -24,7 +25,7 @@ ekf:
     angular_accel_psd: 0.01
     # [m/s] std of the body velocity at the first pose (vehicle at rest, within 0.1 m/s).
     initial_velocity_std: 0.1
-    # [rad/s] std of the body angular velocity at the first pose.
+    # [rad/s] std of the body angular velocity at the first pose (at rest, within ~6 deg/s).
     initial_angular_velocity_std: 0.1
     # [-] chi-square gate on the 6-dof innovation: 0.9999 (threshold 27.9) rejects mocap
     # outliers (0.1-0.3 m jumps = hundreds of sigmas) but only 1e-4 of the good poses.

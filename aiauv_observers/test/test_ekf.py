@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 from scipy.stats import chi2
 
+from aiauv_description.ros.params import ParameterError
 from aiauv_description.rotations import euler_to_quat, quat_conj, quat_mul, quat_normalize, \
     quat_to_rot
-from aiauv_observers.ekf import Ekf, EkfParams, load_ekf_params, quat_exp, quat_log
+from aiauv_observers.ekf import Ekf, load_ekf_params, quat_exp, quat_log
 
 H = 0.01      # [s] control period
 
@@ -48,7 +49,7 @@ class Truth:
 def test_nees_inside_95_percent_bounds():
     # Consistency: with the truth moving as the process model and the mocap noise as
     # configured, NEES ~ chi2(12); at least 90 % of the samples inside the two-sided 95 % bounds.
-    pr = EkfParams()
+    pr = load_ekf_params()
     rng = np.random.default_rng(7)
     truth, ekf = Truth(rng, pr), Ekf(pr)
     lo, hi = chi2.ppf([0.025, 0.975], 12)
@@ -70,7 +71,7 @@ def test_nees_inside_95_percent_bounds():
 
 
 def test_outlier_rejected_and_counted():
-    pr = EkfParams()
+    pr = load_ekf_params()
     rng = np.random.default_rng(1)
     truth, ekf = Truth(rng, pr, noise=False), Ekf(pr)
     rejected_at = []
@@ -90,7 +91,7 @@ def test_outlier_rejected_and_counted():
 
 
 def test_dropout_predicts_and_covariance_grows():
-    pr = EkfParams()
+    pr = load_ekf_params()
     rng = np.random.default_rng(2)
     truth, ekf = Truth(rng, pr, noise=False), Ekf(pr)
     traces, positions = [], []
@@ -119,7 +120,7 @@ def test_dropout_predicts_and_covariance_grows():
 
 def test_latency_compensated():
     # Poses 5 ticks old: projecting to the tick removes the lag v * 5 h = 5 mm.
-    pr = EkfParams()
+    pr = load_ekf_params()
     rng = np.random.default_rng(4)
     truth, ekf = Truth(rng, pr, noise=False, w=(0.0, 0.0, 0.0)), Ekf(pr)
     frames, err = [], []
@@ -136,7 +137,7 @@ def test_latency_compensated():
 
 def test_no_singularity_through_vertical_pitch():
     # Pitching at 0.5 rad/s through +-90 deg: a quaternion filter has no Euler singularity.
-    pr = EkfParams()
+    pr = load_ekf_params()
     rng = np.random.default_rng(5)
     truth = Truth(rng, pr, eta2=(0.0, 1.2, 0.0), v=(0.0, 0.0, 0.0), w=(0.0, 0.5, 0.0),
                   noise=False)
@@ -152,7 +153,7 @@ def test_no_singularity_through_vertical_pitch():
 
 
 def test_reinitialises_after_a_real_jump():
-    pr = EkfParams()
+    pr = load_ekf_params()
     rng = np.random.default_rng(6)
     truth, ekf = Truth(rng, pr, noise=False), Ekf(pr)
     for k in range(300):
@@ -170,5 +171,9 @@ def test_params_file_and_bad_keys():
     assert p.position_noise_std == 0.0005 and p.max_consecutive_rejections == 50
     with pytest.raises(ValueError, match="'gate_probabilty'"):
         load_ekf_params(overrides={'gate_probabilty': 0.99})
-    with pytest.raises(ValueError, match="'linear_accel_psd'"):
+    with pytest.raises(ParameterError, match="'linear_accel_psd'"):
         load_ekf_params(overrides={'linear_accel_psd': -1.0})
+    with pytest.raises(ParameterError, match="'max_consecutive_rejections': expected an int"):
+        load_ekf_params(overrides={'max_consecutive_rejections': 2.5})
+    with pytest.raises(ParameterError, match="'gate_probability'"):
+        load_ekf_params(overrides={'gate_probability': 1.0})

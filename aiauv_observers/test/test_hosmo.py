@@ -5,10 +5,12 @@ import pytest
 import yaml
 
 from aiauv_description.model import build_model
+from aiauv_description.ros import params as P
+from aiauv_description.ros.params import ParameterError
 from aiauv_description.rotations import euler_to_quat, wrap_angle
-from aiauv_description.vehicle import default_vehicle_file, load_vehicle
-from aiauv_observers.hosmo import (Hosmo, HosmoEstimator, HosmoParams, hosmo_gains, hosmo_input,
-                                   load_hosmo_params)
+from aiauv_description.vehicle import default_vehicle_file, load_vehicle, package_config
+from aiauv_observers.hosmo import (PARAM_KINDS, Hosmo, HosmoEstimator, default_hosmo_file,
+                                   hosmo_gains, hosmo_input, load_hosmo_params)
 
 # Known signal f = A sin(w t) with |f'''| = A w^3 = 1 <= L: Levant's condition.
 A, W, L = 1.0, 1.0, 2.0
@@ -160,7 +162,8 @@ def test_estimator_step_uses_wrench_of_previous_tick_at_previous_state(joint_mod
     spec = load_vehicle()
     am = build_model(spec)
     h = 0.01
-    est = HosmoEstimator(am, HosmoParams(L=[0.1], control_period=h, joint_model=joint_model))
+    est = HosmoEstimator(am, load_hosmo_params(overrides={'L': [0.1], 'control_period': h,
+                                                          'joint_model': joint_model}))
     q = np.radians([45, 0, 45, 0, 45, 0, 45, 0])
     tq = np.full(spec.n_joints, 0.3)
     first = est.step(0.0, None, q, tq, np.zeros(6))
@@ -192,6 +195,32 @@ def test_params_file_and_bad_keys():
         load_hosmo_params(overrides={'gains': 'levant'})
     with pytest.raises(ValueError, match="'L'"):
         load_hosmo_params(overrides={'L': [0.1, -1.0]})
+    with pytest.raises(ParameterError, match="'substeps': expected an integer"):
+        load_hosmo_params(overrides={'substeps': 1.5})
+    with pytest.raises(ParameterError, match="'L'"):       # 2 values for 6+(n-1) = 14 states
+        HosmoEstimator(build_model(load_vehicle()), load_hosmo_params(overrides={'L': [0.1, 0.2]}))
+
+
+def test_L_is_one_number_or_a_list(tmp_path):
+    # A gain file may write `L: 0.01` or `L: [0.01]` (or one value per state): the core and
+    # the node get a list either way (params kind 'double_or_array').
+    gains = tmp_path / 'gains.yaml'
+    for text, want in (('0.01', [0.01]), ('[0.01]', [0.01]), ('2', [2.0]),
+                       (str([0.1] * 14), [0.1] * 14)):
+        gains.write_text(f'/**/hosmo:\n  ros__parameters:\n    L: {text}\n')
+        values = P.load(default_hosmo_file(), '/hosmo', files=[gains], kinds=PARAM_KINDS)
+        assert values['L'] == want and all(isinstance(x, float) for x in values['L'])
+    assert load_hosmo_params(overrides={'L': 0.02}).L == [0.02]
+    for bad in ('fast', 'true', '[0.1, fast]'):
+        gains.write_text(f'/**/hosmo:\n  ros__parameters:\n    L: {bad}\n')
+        with pytest.raises(ParameterError, match="'L'"):
+            P.load(default_hosmo_file(), '/hosmo', files=[gains], kinds=PARAM_KINDS)
+    spec = P.node_specs(default_hosmo_file(), '/aiauv/hosmo', PARAM_KINDS)['L']
+    assert spec.kind == 'double_array' and spec.scalar_ok       # declared as a ROS double array
+    # The scenarios' Table II gain files load (the I-shape law A file has no hosmo section).
+    for name in ('c_shape.yaml', 'i_shape_gsta_hosmo.yaml'):
+        f = package_config('aiauv_control', 'gains/' + name)
+        assert P.load(default_hosmo_file(), '/hosmo', files=[f], kinds=PARAM_KINDS)['L'] == [0.01]
 
 
 def test_rigid_joint_model_moves_only_the_base_with_its_own_inertia():

@@ -1,6 +1,7 @@
 """Node tests: ekf, hosmo and ground_truth_relay as real subprocesses exchanging real messages
 (lockstep: one output per tick, equal to the core's; invalid input rejected and counted on
-/diagnostics, no NaN published; bad parameter file fails naming the key; lockstep timeout)."""
+/diagnostics, no NaN published; bad parameter file fails naming the key; lockstep timeout;
+real time: a rejected pose publishes nothing). ROS_DOMAIN_ID 50-55 and 58."""
 import math
 
 import numpy as np
@@ -178,21 +179,24 @@ def test_hosmo_node_lockstep_layout_and_core(peer_factory):
 
 
 def test_bad_parameter_files_fail_naming_the_key(tmp_path):
-    cases = [('aiauv_observers.ekf_node', 'ekf', 'gate_probabilty: 0.99', 'gate_probabilty'),
-             ('aiauv_observers.ekf_node', 'ekf', 'position_noise_std: fine', 'position_noise_std'),
-             ('aiauv_observers.hosmo_node', 'hosmo', 'gains: levant', 'gains'),
-             ('aiauv_observers.hosmo_node', 'hosmo', 'L: [0.1, 0.2]', "'L'"),
-             ('aiauv_observers.ground_truth_relay_node', 'ground_truth_relay', 'rate: 5.0',
-              'rate')]
+    # A typo'd key or a wrongly typed value: exit 2 at start-up, the key named.
+    ekf, hosmo = 'aiauv_observers.ekf_node', 'aiauv_observers.hosmo_node'
+    cases = [(ekf, 'gate_probabilty: 0.99', 'gate_probabilty'),             # typo
+             (ekf, 'position_noise_std: fine', 'position_noise_std'),       # type
+             (hosmo, 'substep: 2', 'substep'),                              # typo
+             (hosmo, 'L: fast', "'L'"),                                     # type
+             (hosmo, 'L: [0.1, 0.2]', "'L'"),                               # not 1 or 14
+             ('aiauv_observers.ground_truth_relay_node', 'lockstep_timeout: soon',
+              'lockstep_timeout')]
     procs = []
-    for i, (module, node, line, key) in enumerate(cases):
+    for i, (module, line, key) in enumerate(cases):
         f = tmp_path / f'bad{i}.yaml'
         # rcl matches '/**' (or '/aiauv/<node>'), not a bare '<node>:', to /aiauv/<node>.
         f.write_text(f'/**:\n  ros__parameters:\n    {line}\n')
         procs.append((NodeProcess(module, 53, ['--params-file', str(f)]), key))
     for proc, key in procs:
         rc = proc.wait(30.0)
-        assert rc != 0 and key in proc.output(), proc.output()
+        assert rc == 2 and key in proc.stderr(), proc.output()
 
 
 def test_lockstep_timeout_names_missing_topic(tmp_path):
@@ -216,7 +220,8 @@ def test_lockstep_timeout_names_missing_topic(tmp_path):
 def test_hosmo_node_realtime_computes_on_mocap(tmp_path):
     # Real time: every mocap/pose triggers a step with the newest joint_states and wrench.
     f = tmp_path / 'rt.yaml'
-    f.write_text("/**:\n  ros__parameters:\n    mode: realtime\n")
+    # L as one number, as a gain file may write it (declared as the double array [0.01])
+    f.write_text("/**:\n  ros__parameters:\n    mode: realtime\n    L: 0.01\n")
     proc = NodeProcess('aiauv_observers.hosmo_node', 55, ['--params-file', str(f)])
     peer = PeerNode(55)
     qos = contract_qos('realtime')
@@ -232,6 +237,45 @@ def test_hosmo_node_realtime_computes_on_mocap(tmp_path):
             peer.publish('mocap', m.pose_stamped(0.01 * k, pos, quat))
         assert peer.spin_until(lambda: len(peer.received['hosmo']) == 5, 10.0), proc.output()
         assert all(len(t.points) == 2 for t in peer.received['hosmo'])
+    finally:
+        proc.stop()
+        peer.close()
+
+
+def test_ekf_node_realtime_rejected_pose_publishes_nothing():
+    # Real time: a rejected (NaN) pose starts nothing; the "no data" marker and a valid pose
+    # each give one estimate (no estimate yet / the first fused pose).
+    proc = NodeProcess('aiauv_observers.ekf_node', 58, ['-p', 'mode:=realtime'])
+    peer = PeerNode(58)
+    qos = contract_qos('realtime')
+    try:
+        for key, topic in (('mocap', 'mocap'), ('js', 'joint_states')):
+            peer.publisher(key, m.TOPICS[topic][1], m.TOPICS[topic][0], qos)
+        peer.subscribe('est', m.TOPICS['estimate'][1], m.TOPICS['estimate'][0], qos)
+        peer.subscribe('diag', DiagnosticArray, '/diagnostics', DIAG_QOS)
+        assert peer.wait_matched(proc), proc.output()
+        peer.publish('js', m.joint_state(1.0, SPEC.joint_names, np.zeros(8), np.zeros(8)))
+        peer.spin_for(0.3)
+        pos, quat = pose_at(0, 0.01)
+        bad = m.pose_stamped(1.0, pos, quat)
+        bad.pose.orientation.w = math.nan
+        peer.publish('mocap', bad)
+        peer.spin_for(0.5)
+        assert peer.received['est'] == [], proc.output()
+        peer.publish('mocap', m.pose_stamped(0.0, [0, 0, 0], [0, 0, 0, 1], frame_id=''))
+        assert peer.spin_until(lambda: len(peer.received['est']) == 1, 10.0), proc.output()
+        # the counters go out once per (stamp) second: the next tick at 2 s publishes them
+        peer.publish('js', m.joint_state(2.0, SPEC.joint_names, np.zeros(8), np.zeros(8)))
+        peer.spin_for(0.3)
+        peer.publish('mocap', m.pose_stamped(1.5, pos, quat))
+        assert peer.spin_until(lambda: len(peer.received['est']) == 2, 10.0), proc.output()
+        marker, est = peer.received['est']
+        assert marker.header.frame_id == '' and est.header.frame_id == 'world'
+        assert m.from_stamp(est.header.stamp) == pytest.approx(2.0)   # the tick time
+        counters = lambda: diagnostics_counters(peer.received['diag'], '/aiauv/ekf') or {}
+        assert peer.spin_until(lambda: counters().get('published') == 2, 5.0), proc.output()
+        c = counters()
+        assert c['rejected_invalid'] == 1 and c['no_data'] == 1, c
     finally:
         proc.stop()
         peer.close()

@@ -27,17 +27,17 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Deque, Dict, Optional, Tuple, Union
 
 import numpy as np
-import yaml
 
-from aiauv_description.ros.params import read_section as read_param_section
+from aiauv_description.ros.params import build, load, require
 from aiauv_description.rotations import quat_mul, quat_normalize
 
-#: Node-only keys of config/mocap.yaml (declared by the node, ignored by the core's loader).
+#: Node-only keys of config/mocap.yaml (the loader takes every key of the file anyway).
+# kept for tools/closed_loop.py until it passes every key
 NODE_KEYS: Tuple[str, ...] = ('mode', 'vehicle_file', 'seed', 'lockstep_timeout')
 
 #: The "no data" quaternion (identity, x, y, z, w).
@@ -46,20 +46,20 @@ IDENTITY_QUAT = np.array([0.0, 0.0, 0.0, 1.0])
 
 @dataclass
 class MocapParams:
-    """Parameters of the motion-capture model (config/mocap.yaml, section ``mocap``)."""
+    """The core's keys of ``config/mocap.yaml`` (values, units and reasons are there)."""
 
-    control_period: float = 0.01                  # [s] tick period of the pipeline
-    rate: float = 100.0                           # [Hz] frame rate (Qualisys 100-200 Hz)
-    latency: float = 0.01                         # [s] whole ticks; ~1 frame (5-7 ms) -> 1 tick
-    position_noise_std: float = 0.0005            # [m] per axis
-    orientation_noise_std: float = math.radians(0.1)  # [rad] per body axis
-    outlier_probability: float = 1e-3             # [-] per frame
-    outlier_min: float = 0.1                      # [m] outlier jump, lower bound
-    outlier_max: float = 0.3                      # [m] outlier jump, upper bound
-    volume_enabled: bool = True                   # dropouts outside the working volume
-    volume_min: np.ndarray = field(default_factory=lambda: np.array([-5.0, -2.725, -1.40]))
-    volume_max: np.ndarray = field(default_factory=lambda: np.array([5.0, 2.725, -0.05]))
-    surface_z: float = 0.0                        # [m] water surface (world z); above: dropout
+    control_period: float           # [s] tick period of the pipeline
+    rate: float                     # [Hz] frame rate (Qualisys 100-200 Hz)
+    latency: float                  # [s] whole ticks
+    position_noise_std: float       # [m] per axis
+    orientation_noise_std: float    # [rad] per body axis
+    outlier_probability: float      # [-] per frame
+    outlier_min: float              # [m] outlier jump, lower bound
+    outlier_max: float              # [m] outlier jump, upper bound
+    volume_enabled: bool            # dropouts outside the working volume
+    volume_min: np.ndarray          # [m] (3,) lower corner in world
+    volume_max: np.ndarray          # [m] (3,) upper corner in world
+    surface_z: float                # [m] water surface (world z); above: dropout
 
     @property
     def decimation(self) -> int:
@@ -72,66 +72,34 @@ class MocapParams:
         return int(round(self.latency / self.control_period))
 
     def validate(self) -> None:
-        """Raise ValueError naming the key of the first inconsistent value."""
-        def pos(name):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0.0):
-                raise ValueError(f"mocap parameter '{name}': must be > 0, got {v}")
-        pos('control_period')
-        pos('rate')
-        ratio = 1.0 / (self.rate * self.control_period)
-        if ratio < 1.0 - 1e-9 or abs(ratio - round(ratio)) > 1e-6:
-            raise ValueError(
-                f"mocap parameter 'rate': {self.rate} Hz must divide the tick rate "
-                f"{1.0 / self.control_period:g} Hz (lockstep frames fall on ticks)")
-        lat = self.latency / self.control_period
-        if not math.isfinite(lat) or lat < -1e-9 or abs(lat - round(lat)) > 1e-6:
-            raise ValueError(
-                f"mocap parameter 'latency': {self.latency} s must be a whole number of "
-                f"control periods ({self.control_period} s) >= 0")
-        for name in ('position_noise_std', 'orientation_noise_std', 'outlier_min'):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v >= 0.0):
-                raise ValueError(f"mocap parameter '{name}': must be >= 0, got {v}")
-        if not 0.0 <= self.outlier_probability <= 1.0:
-            raise ValueError("mocap parameter 'outlier_probability': must be in [0, 1], "
-                             f"got {self.outlier_probability}")
-        if not (math.isfinite(self.outlier_max) and self.outlier_max >= self.outlier_min):
-            raise ValueError("mocap parameter 'outlier_max': must be >= outlier_min, "
-                             f"got {self.outlier_max}")
-        for name in ('volume_min', 'volume_max'):
-            v = np.asarray(getattr(self, name), dtype=float)
-            if v.shape != (3,) or not np.isfinite(v).all():
-                raise ValueError(f"mocap parameter '{name}': expected 3 finite numbers, got "
-                                 f"{getattr(self, name)}")
-            setattr(self, name, v)
-        if np.any(self.volume_max <= self.volume_min):
-            raise ValueError("mocap parameter 'volume_max': must exceed volume_min on every axis")
-        if not math.isfinite(self.surface_z):
-            raise ValueError("mocap parameter 'surface_z': must be finite")
+        """Ranges the file cannot state (ParameterError naming the key); the volume corners
+        become arrays (compared with the position every tick)."""
+        def whole(x: float) -> bool:
+            return math.isfinite(x) and abs(x - round(x)) <= 1e-6
 
+        def corner(v) -> bool:
+            return len(v) == 3 and all(map(math.isfinite, v))
 
-_FIELD_TYPES = {f.name: f.type for f in fields(MocapParams)}
-
-
-def _coerce(key: str, value: Any) -> Any:
-    default = getattr(MocapParams(), key)
-    if isinstance(default, bool):
-        if not isinstance(value, bool):
-            raise ValueError(f"mocap parameter '{key}': expected a bool, got {value!r}")
-        return value
-    if isinstance(default, float):
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ValueError(f"mocap parameter '{key}': expected a number, got {value!r}")
-        return float(value)
-    if isinstance(default, np.ndarray):
-        try:
-            arr = np.asarray([float(x) for x in value], dtype=float)
-        except (TypeError, ValueError):
-            raise ValueError(f"mocap parameter '{key}': expected a list of numbers, "
-                             f"got {value!r}") from None
-        return arr
-    return value
+        positive = (lambda v: 0.0 < v < math.inf, 'must be > 0')
+        nonneg = (lambda v: 0.0 <= v < math.inf, 'must be >= 0')
+        require(vars(self), {'control_period': positive, 'rate': positive})
+        hz = 1.0 / self.control_period
+        require(vars(self), {
+            'rate': (lambda v: hz / v >= 1.0 - 1e-9 and whole(hz / v),
+                     f'[Hz] must divide the tick rate {hz:g} Hz (lockstep frames fall on ticks)'),
+            'latency': (lambda v: v >= 0.0 and whole(v * hz),
+                        f'[s] must be a whole number >= 0 of control periods '
+                        f'({self.control_period} s)'),
+            'position_noise_std': nonneg, 'orientation_noise_std': nonneg, 'outlier_min': nonneg,
+            'outlier_probability': (lambda v: 0.0 <= v <= 1.0, 'must be in [0, 1]'),
+            'outlier_max': (lambda v: self.outlier_min <= v < math.inf, 'must be >= outlier_min'),
+            'volume_min': (corner, 'must be 3 finite numbers [m]'),
+            'volume_max': (lambda v: corner(v) and all(a > b for a, b in zip(v, self.volume_min)),
+                           'must be 3 finite numbers [m] above volume_min on every axis'),
+            'surface_z': (math.isfinite, 'must be finite [m]'),
+        })
+        self.volume_min = np.asarray(self.volume_min, dtype=float)
+        self.volume_max = np.asarray(self.volume_max, dtype=float)
 
 
 def default_mocap_file() -> Path:
@@ -142,33 +110,24 @@ def default_mocap_file() -> Path:
 
 def load_mocap_params(path: Union[str, Path, None] = None,
                       overrides: Optional[Dict[str, Any]] = None) -> MocapParams:
-    """Mocap parameters from config/mocap.yaml (section ``mocap``) with ``overrides``.
+    """The mocap core's parameters: ``config/mocap.yaml``, then ``path``, then ``overrides``.
 
     Parameters
     ----------
     path : path-like, optional
-        ROS 2 parameter file; default ``aiauv_sim/config/mocap.yaml``.
+        A ROS 2 parameter file over the defaults (its sections matching ``/mocap``).
     overrides : dict, optional
-        Values that replace the file's (e.g. the node's declared parameters, a scenario).
-        Node-only keys (:data:`NODE_KEYS`) are accepted and ignored.
+        Any keys of the node's file (node keys are type-checked and left to the node).
 
     Raises
     ------
-    ValueError
+    ParameterError
         Unknown key, wrong type or inconsistent value; the message names the key.
     """
-    values = read_param_section(path or default_mocap_file(), 'mocap')
-    values.update(overrides or {})
-    kwargs = {}
-    for key, value in values.items():
-        if key in NODE_KEYS or key == 'use_sim_time':
-            continue
-        if key not in _FIELD_TYPES:
-            raise ValueError(f"mocap parameter '{key}': unknown key")
-        kwargs[key] = _coerce(key, value)
-    params = MocapParams(**kwargs)
-    params.validate()
-    return params
+    p = build(MocapParams, load(default_mocap_file(), '/mocap', overrides,
+                                files=() if path is None else (path,)))
+    p.validate()
+    return p
 
 
 def small_rotation_quat(dtheta: np.ndarray) -> np.ndarray:

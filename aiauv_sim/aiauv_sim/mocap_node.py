@@ -1,114 +1,72 @@
 """``aiauv_sim mocap``: Qualisys-like base pose from ground truth (thin wrapper of aiauv_sim.mocap).
 
-Subscribes ``ground_truth/odom``; for every ground-truth message (one per control tick)
-publishes exactly one ``mocap/pose`` (INTERFACES.md, "Lockstep"):
+Subscribes ``ground_truth/odom`` (its only input, the trigger and the clock); for every ground
+truth message (one per control tick) it publishes exactly one ``mocap/pose`` (INTERFACES.md,
+"Lockstep"), from one :meth:`aiauv_sim.mocap.Mocap.step`:
 
 * a fresh frame, stamped with its measurement time (t_k - latency);
 * nothing new (dropout, off-rate tick): the last pose again with its OLD stamp;
 * no frame yet: the "no data" marker, ``header.frame_id`` '' (empty), stamp 0, identity pose.
 
-A ground-truth message that breaks the contract (NaN, non-unit quaternion) is rejected and
-counted; the tick is still served (the previous output again), so the pipeline never waits.
-Counters on ``/diagnostics``: published, fresh, outliers, dropouts, no_data, rejected.
-Lockstep watchdog: no ground truth for ``lockstep_timeout`` s of wall time after the first one
-ends the node with exit code 1 and an error naming the topic.
+A ground-truth message that breaks the contract (NaN, non-unit quaternion, a tick that does not
+follow the last) is rejected and counted. In lockstep the tick is still served with the "no
+new data" form (the previous output again, not fresh), so the pipeline never waits; in real
+time nothing is published. Counters on ``/diagnostics``: published, fresh, outliers, dropouts,
+no_data, rejected (+ the base's stamp_mismatch, foreign_publishers). The lockstep watchdog is
+the base's (:class:`~aiauv_description.ros.node.TickNode`): with a single input no tick is
+ever half complete, so a stalled run is named by the plant's watchdog, not here.
 """
 from __future__ import annotations
 
 import sys
-import time
+from typing import Any, Dict, Optional
 
-from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
-
-from aiauv_description.ros import messages as M
 from aiauv_description.ros import wire
-from aiauv_description.ros.node import (MODES, Diagnostics, ParameterError,
-                                        check_no_unknown_parameters, contract_qos,
-                                        declare_from_file, run)
-from aiauv_sim.mocap import NODE_KEYS, Mocap, MocapOutput, default_mocap_file, load_mocap_params
+from aiauv_description.ros.node import Input, TickNode, as_parameter_error, run
+from aiauv_description.ros.params import require
+from aiauv_sim.mocap import Mocap, MocapOutput, load_mocap_params
 
-NODE_NAME = 'mocap'
+#: "No data" message: stamp 0, identity pose, empty frame_id (CDR, built once).
+NO_DATA = wire.pose_stamped(0.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0), frame_id='')
 
 
-class MocapNode(Node):
+class MocapNode(TickNode):
     """ROS wrapper: one :meth:`aiauv_sim.mocap.Mocap.step` per ground-truth message."""
 
     def __init__(self):
-        super().__init__(NODE_NAME)
-        path = default_mocap_file()
-        values = declare_from_file(self, path, NODE_NAME)
-        self.mode = values['mode']
-        if self.mode not in MODES:
-            raise ParameterError(f"parameter 'mode': expected one of {MODES}, got {self.mode!r}")
-        seed = values['seed']
-        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-            raise ParameterError(f"parameter 'seed': expected an integer >= 0, got {seed!r}")
-        self.lockstep_timeout = values['lockstep_timeout']
-        if isinstance(self.lockstep_timeout, bool) or not isinstance(
-                self.lockstep_timeout, (int, float)) or not self.lockstep_timeout > 0:
-            raise ParameterError("parameter 'lockstep_timeout': expected a number > 0 [s], "
-                                 f"got {self.lockstep_timeout!r}")
-        if not isinstance(values['vehicle_file'], str):
-            raise ParameterError("parameter 'vehicle_file': expected a string")
-        try:
-            params = load_mocap_params(path, {k: v for k, v in values.items()
-                                              if k not in NODE_KEYS})
-        except ValueError as exc:
-            raise ParameterError(str(exc)) from exc
-        check_no_unknown_parameters(self)
-        self.core = Mocap(params, seed)
-
-        qos = contract_qos(self.mode)
-        gt_topic, gt_type = M.TOPICS['ground_truth']
-        pose_topic, pose_type = M.TOPICS['mocap']
-        self.diag = Diagnostics(self, ('published', 'fresh', 'outliers', 'dropouts', 'no_data',
-                                       'rejected'))
-        self.pub = self.create_publisher(pose_type, pose_topic, qos)
-        self.sub = self.create_subscription(gt_type, gt_topic, self._on_ground_truth, qos,
-                                            raw=True)  # CDR in/out: aiauv_description.ros.wire
-        self._gt_topic = self.sub.topic_name
-        self._last_out: MocapOutput | None = None
-        self._last_rx: float | None = None  # steady clock [s]
-        self._t_k = 0.0
-        self._last_warn = -1e9
-        if self.mode == 'lockstep':
-            period = min(1.0, self.lockstep_timeout / 4.0)
-            self._watchdog = self.create_timer(period, self._check_watchdog,
-                                               clock=Clock(clock_type=ClockType.STEADY_TIME))
+        super().__init__('mocap', 'aiauv_sim', counters=('fresh', 'outliers', 'dropouts',
+                                                         'no_data', 'rejected'))
+        require(self.params, {'seed': (lambda s: s >= 0, 'must be an integer >= 0')})
+        p = as_parameter_error(lambda: load_mocap_params(overrides=self.params))
+        self.core = Mocap(p, self.params['seed'])
+        self.pub = self.publisher('mocap')
+        self._last: Optional[MocapOutput] = None
+        self.add_inputs([Input('ground_truth', lambda b: wire.odometry_to_arrays(b)[1:3],
+                               trigger=True, counter='rejected')], self.on_tick,
+                        clock='ground_truth')
         self.get_logger().info(
-            f'mocap: {params.rate:g} Hz, latency {params.latency_ticks} tick(s), '
-            f'sigma_p {params.position_noise_std:g} m, sigma_o {params.orientation_noise_std:g} '
-            f'rad, outliers {params.outlier_probability:g}/frame, seed {seed}, mode {self.mode}')
+            f'mocap: {p.rate:g} Hz, latency {p.latency_ticks} tick(s), sigma_p '
+            f'{p.position_noise_std:g} m, sigma_o {p.orientation_noise_std:g} rad, outliers '
+            f"{p.outlier_probability:g}/frame, seed {self.params['seed']}, mode {self.mode}")
 
-    def _warn(self, text: str) -> None:
-        now = time.monotonic()
-        if now - self._last_warn > 1.0:  # throttled (wall clock: works with sim time too)
-            self._last_warn = now
-            self.get_logger().warning(text)
-
-    def _on_ground_truth(self, data: bytes) -> None:
-        self._last_rx = time.monotonic()
-        try:
-            t_k = wire.stamp(data)
-        except M.InvalidMessage:
-            t_k = self._t_k  # unreadable: the previous tick's time
-        self._t_k = t_k
-        try:
-            _, position, quat, _, _ = wire.odometry_to_arrays(data)
-            out = self.core.step(t_k, position, quat)
-        except (M.InvalidMessage, ValueError) as exc:
-            self.diag.count('rejected')
-            self._warn(f'rejected ground truth at t = {t_k:.3f} s: {exc}')
-            out = self._last_out  # serve the tick anyway: "no new data"
+    def on_tick(self, t_k: float, x: Dict[str, Any]) -> None:
+        """One tick: ground truth (None = rejected; lockstep only) -> one mocap/pose."""
+        out = None
+        if x['ground_truth'] is not None:
+            try:
+                out = self.core.step(t_k, *x['ground_truth'])
+            except ValueError as exc:   # e.g. a tick that does not follow the last
+                self.diag.count('rejected')
+                self.warn('ground_truth', f'ground truth at t = {t_k:.3f} s rejected: {exc}')
+        if out is None:
+            if self.mode == 'realtime':
+                return                  # real time: a rejected input publishes nothing
+            out = self._last            # lockstep: serve the tick, "no new data"
             if out is not None:
                 out = MocapOutput(False, out.stamp, out.position, out.quat, out.has_data,
                                   False, False)
-        self._publish(t_k, out)
-
-    def _publish(self, t_k: float, out: MocapOutput | None) -> None:
         if out is None or not out.has_data:
-            msg = wire.pose_stamped(0.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0), frame_id='')
+            msg = NO_DATA
             self.diag.count('no_data')
         else:
             msg = wire.pose_stamped(out.stamp, out.position, out.quat)
@@ -116,20 +74,9 @@ class MocapNode(Node):
             self.diag.count('outliers', int(out.outlier))
         if out is not None:
             self.diag.count('dropouts', int(out.dropout))
-            self._last_out = out
+            self._last = out
         self.pub.publish(msg)
-        self.diag.count('published')
-        self.diag.tick(t_k)
-
-    def _check_watchdog(self) -> None:
-        if self._last_rx is None:
-            return  # the run has not started
-        waited = time.monotonic() - self._last_rx
-        if waited > self.lockstep_timeout:
-            text = (f'lockstep timeout: no message on {self._gt_topic} for {waited:.1f} s '
-                    f'(lockstep_timeout = {self.lockstep_timeout:g} s)')
-            self.get_logger().error(text)
-            raise SystemExit(text)
+        self.done(t_k)
 
 
 def main(args=None):

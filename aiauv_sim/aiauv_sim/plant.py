@@ -12,60 +12,57 @@ deterministic: there is no randomness in the plant.
 """
 from __future__ import annotations
 
-import array
 import math
 import os
 import warnings
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Dict, Optional, Union
+from typing import Any, Dict, Optional, Sequence, Union
 
 import numpy as np
-import yaml
 
 from aiauv_description.model import AiauvModel, build_model
+from aiauv_description.ros.params import build, load, require
 from aiauv_description.vehicle import VehicleSpec, package_config
 
 from .actuators import ThrusterBank
 from .dynamics import DynamicsOptions, ReferenceDynamics
 from .hydrodynamics import link_hydro, submerged_fractions
 
-#: Keys of ``plant: ros__parameters:`` that only the plant NODE uses; the loader accepts them
-#: (type-checked) and ignores them.
+#: Node-only keys of config/plant.yaml (the loader takes every key of the file anyway).
+# kept for tools/closed_loop.py until it passes every key
 NODE_KEYS = ('mode', 'control_period', 'vehicle_file', 'initial_position', 'initial_rpy',
              'initial_joint_angles', 'command_timeout', 'lockstep_timeout', 'ready_settle',
-             'ready_timeout', 'ready_topics', 'use_sim_time')
+             'ready_timeout', 'ready_topics', 'duration', 'use_sim_time')
 
-_NODE_KEY_TYPES = {'mode': str, 'control_period': float, 'vehicle_file': str,
-                   'initial_position': list, 'initial_rpy': list, 'initial_joint_angles': list,
-                   'command_timeout': float, 'lockstep_timeout': float, 'ready_settle': float,
-                   'ready_timeout': float, 'ready_topics': list, 'use_sim_time': bool}
+#: ROS 2 types the file's values cannot state (an empty list), see ``params.node_specs``.
+KINDS = {'initial_joint_angles': 'double_array'}
 
 
 @dataclass
 class PlantParams:
-    """Parameters of the plant core (``aiauv_sim/config/plant.yaml``, section ``plant``)."""
+    """The core's keys of ``config/plant.yaml`` (values, units and reasons are there)."""
 
-    dt: float = 0.002                       # integration step [s] (paper Sec. V-C)
-    thruster_time_constant: float = 0.1     # first-order lag [s]
-    thruster_rate_limit: float = 1000.0     # [N/s] (inf = off)
-    thruster_delay: float = 0.02            # transport delay [s], rounded to whole steps
-    max_thrust: float = 0.0                 # [N]; <= 0: the vehicle file's (50 N, Sec. V-D)
-    joint_kp: float = 500.0                 # joint servo stiffness [N m/rad]
-    joint_kd: float = 50.0                  # joint servo damping [N m s/rad]
-    joint_torque_limit: float = 100.0       # [N m]
-    current_world: np.ndarray = field(default_factory=lambda: np.zeros(3))  # [m/s], world
-    added_mass_scale: float = 1.0           # "true" plant vs the nominal vehicle
-    drag_scale: float = 1.0
-    compiled: bool = True                   # CasADi JIT path (falls back with a warning)
-    quadrature_points: int = 4              # buoyancy slices per link near the surface
-    batch_steps: int = 5                    # steps per compiled call (0.01 s / 0.002 s)
-    cache_dir: str = ''                     # '' = $AIAUV_CACHE or ~/.cache/aiauv
-    enable_drag: bool = True
-    enable_hydrostatics: bool = True        # gravity and buoyancy
-    enable_emergence: bool = True           # reduced buoyancy/added mass/drag above z = 0
-    enable_added_mass: bool = True
-    enable_joint_servos: bool = True        # False: free joints (energy tests)
+    dt: float                         # [s] RK4 step (paper Sec. V-C)
+    thruster_time_constant: float     # [s] first-order lag
+    thruster_rate_limit: float        # [N/s] (inf = off)
+    thruster_delay: float             # [s] transport delay, rounded to whole steps
+    max_thrust: float                 # [N]; <= 0: the vehicle file's (50 N, Sec. V-D)
+    joint_kp: float                   # [N m/rad] joint servo stiffness
+    joint_kd: float                   # [N m s/rad] joint servo damping
+    joint_torque_limit: float         # [N m]
+    current_world: Sequence[float]    # [m/s] (3,) ocean current in world
+    added_mass_scale: float           # [-] "true" plant vs the nominal vehicle
+    drag_scale: float                 # [-]
+    compiled: bool                    # CasADi JIT path (falls back with a warning)
+    quadrature_points: int            # buoyancy slices per link near the surface
+    batch_steps: int                  # steps per compiled call
+    cache_dir: str                    # '' = $AIAUV_CACHE or ~/.cache/aiauv
+    enable_drag: bool
+    enable_hydrostatics: bool         # gravity and buoyancy
+    enable_emergence: bool            # reduced buoyancy/added mass/drag above z = 0
+    enable_added_mass: bool
+    enable_joint_servos: bool         # False: free joints (energy tests)
 
     def options(self) -> DynamicsOptions:
         """The right-hand side's switches and servo gains."""
@@ -75,124 +72,51 @@ class PlantParams:
                                joint_kd=self.joint_kd, joint_torque_limit=self.joint_torque_limit,
                                current_world=np.asarray(self.current_world, float).copy())
 
+    def validate(self) -> None:
+        """Ranges the file cannot state; ParameterError naming the key."""
+        nonneg = (lambda v: v >= 0.0, 'must be >= 0')
+        require(vars(self), {
+            'dt': (lambda v: 0.0 < v < math.inf, 'must be > 0 [s]'),
+            'thruster_time_constant': nonneg, 'thruster_delay': nonneg,
+            'thruster_rate_limit': (lambda v: v > 0.0, 'must be > 0 [N/s] (.inf = off)'),
+            'max_thrust': (math.isfinite, 'must be finite [N]'),
+            'joint_kp': nonneg, 'joint_kd': nonneg,
+            'joint_torque_limit': (lambda v: v > 0.0, 'must be > 0 [N m]'),
+            'current_world': (lambda v: len(v) == 3 and all(map(math.isfinite, v)),
+                              'must be 3 finite numbers [m/s]'),
+            'added_mass_scale': nonneg, 'drag_scale': nonneg,
+            'quadrature_points': (lambda v: v >= 1, 'must be >= 1'),
+            'batch_steps': (lambda v: v >= 1, 'must be >= 1'),
+        })
+
 
 def default_plant_file() -> Path:
     """``aiauv_sim/config/plant.yaml`` (installed share dir or source tree)."""
     return package_config('aiauv_sim', 'plant.yaml')
 
 
-def _section(data: Any, path) -> Dict[str, Any]:
-    if not isinstance(data, dict):
-        raise ValueError(f'{path}: top level must be a mapping')
-    for name in ('plant', '/**'):
-        node = data.get(name)
-        if isinstance(node, dict) and isinstance(node.get('ros__parameters'), dict):
-            return dict(node['ros__parameters'])
-    raise ValueError(f"{path}: no 'plant: ros__parameters:' section")
-
-
-def _check_value(key: str, value: Any, default: Any) -> Any:
-    """Type-check one parameter against the dataclass default; returns the converted value."""
-    if isinstance(default, bool):
-        if not isinstance(value, bool):
-            raise ValueError(f"plant parameter '{key}': expected true/false, got {value!r}")
-        return value
-    if isinstance(default, int):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or value != int(value):
-            raise ValueError(f"plant parameter '{key}': expected an integer, got {value!r}")
-        return int(value)
-    if isinstance(default, float):
-        if isinstance(value, str) and value.strip().lower() in ('inf', '.inf', '+inf'):
-            value = math.inf
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or math.isnan(value):
-            raise ValueError(f"plant parameter '{key}': expected a number, got {value!r}")
-        return float(value)
-    if isinstance(default, str):
-        if not isinstance(value, str):
-            raise ValueError(f"plant parameter '{key}': expected a string, got {value!r}")
-        return value
-    if isinstance(default, np.ndarray):
-        try:
-            a = np.array(value, dtype=float).reshape(-1)
-        except (TypeError, ValueError):
-            raise ValueError(f"plant parameter '{key}': expected {default.size} numbers, "
-                             f"got {value!r}") from None
-        if a.size != default.size or not np.all(np.isfinite(a)) or any(
-                isinstance(x, bool) for x in np.atleast_1d(value)):
-            raise ValueError(f"plant parameter '{key}': expected {default.size} finite numbers, "
-                             f"got {value!r}")
-        return a
-    raise ValueError(f"plant parameter '{key}': unsupported type")   # pragma: no cover
-
-
-def _check_node_key(key: str, value: Any) -> None:
-    t = _NODE_KEY_TYPES[key]
-    if t is float:
-        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
-    elif t is list:   # rclpy gives arrays as list, tuple or array.array
-        ok = isinstance(value, (list, tuple, np.ndarray, array.array))
-    else:
-        ok = isinstance(value, t)
-    if not ok:
-        raise ValueError(f"plant parameter '{key}': expected a {t.__name__}, got {value!r}")
-
-
 def load_plant_params(path: Union[str, os.PathLike, None] = None,
                       overrides: Optional[Dict[str, Any]] = None) -> PlantParams:
-    """Read the plant's parameters from its ROS 2 parameter file (one source of truth).
+    """The plant core's parameters: ``config/plant.yaml``, then ``path``, then ``overrides``.
 
     Parameters
     ----------
     path : path-like, optional
-        Parameter file; default ``aiauv_sim/config/plant.yaml``. Section ``plant:`` (or
-        ``/**:``), ``ros__parameters:``.
+        A ROS 2 parameter file over the defaults (its sections matching ``/plant``), as
+        ``--params-file`` is for the node.
     overrides : dict, optional
-        Values that replace the file's (a scenario's plant overrides), same keys.
-
-    Returns
-    -------
-    PlantParams
+        Any keys of the node's file (a scenario's plant values; node keys are type-checked
+        and left to the node).
 
     Raises
     ------
-    ValueError
-        For an unknown or ill-typed key, naming it. Node keys (:data:`NODE_KEYS`) are checked
-        for type and otherwise ignored.
+    ParameterError
+        Unknown key, wrong type or out of range; the message names the key.
     """
-    path = Path(path) if path is not None else default_plant_file()
-    try:
-        data = yaml.safe_load(Path(path).read_text())
-    except yaml.YAMLError as exc:
-        raise ValueError(f'{path}: not valid YAML: {exc}') from exc
-    values = _section(data, path)
-    values.update(overrides or {})
-    defaults = PlantParams()
-    known = {f.name for f in fields(PlantParams)}
-    kwargs: Dict[str, Any] = {}
-    for key, value in values.items():
-        if key in NODE_KEYS:
-            _check_node_key(key, value)
-            continue
-        if key not in known:
-            raise ValueError(f"plant parameter '{key}': unknown key (in {path} or the overrides)")
-        kwargs[key] = _check_value(key, value, getattr(defaults, key))
-    p = PlantParams(**kwargs)
-    _validate(p)
+    p = build(PlantParams, load(default_plant_file(), '/plant', overrides,
+                                files=() if path is None else (path,), kinds=KINDS))
+    p.validate()
     return p
-
-
-def _validate(p: PlantParams) -> None:
-    checks = [('dt', p.dt > 0), ('thruster_time_constant', p.thruster_time_constant >= 0),
-              ('thruster_rate_limit', p.thruster_rate_limit > 0),
-              ('thruster_delay', p.thruster_delay >= 0),
-              ('max_thrust', np.isfinite(p.max_thrust)),
-              ('joint_kp', p.joint_kp >= 0), ('joint_kd', p.joint_kd >= 0),
-              ('joint_torque_limit', p.joint_torque_limit > 0),
-              ('added_mass_scale', p.added_mass_scale >= 0), ('drag_scale', p.drag_scale >= 0),
-              ('quadrature_points', p.quadrature_points >= 1), ('batch_steps', p.batch_steps >= 1)]
-    for key, ok in checks:
-        if not ok:
-            raise ValueError(f"plant parameter '{key}': value {getattr(p, key)!r} out of range")
 
 
 @dataclass
@@ -239,7 +163,7 @@ class Plant:
 
     def __init__(self, spec: VehicleSpec, params: Optional[PlantParams] = None):
         self.params = params if params is not None else load_plant_params()
-        _validate(self.params)
+        self.params.validate()
         self.spec = spec
         self.am: AiauvModel = build_model(spec)
         p = self.params

@@ -6,13 +6,13 @@
 # (length x height x width); Qualisys runs at 100-200 Hz with about one frame (5-7 ms) of
 # latency and sub-millimetre to millimetre noise; markers are lost outside the volume or out of
 # the water.
-mocap:
+/**/mocap:
   ros__parameters:
     # --- node keys (common to all nodes) ---
     mode: lockstep            # 'lockstep' (tick-driven, keep-all QoS) | 'realtime' (keep-last 50)
     vehicle_file: ''          # vehicle YAML; unused by mocap, declared so one launcher file fits all nodes
     seed: 0                   # [-] numpy default_rng seed of the noise/outlier draws (scenario sets it)
-    lockstep_timeout: 30.0    # [s] wall time without ground truth after the first one -> exit 1 naming the topic
+    lockstep_timeout: 30.0    # [s] wall; common lockstep key: one input, so never half a tick to wait for (the plant names a stall)
     # --- core keys (MocapParams) ---
     control_period: 0.01      # [s] tick period of the pipeline (must equal the plant's); frames fall on ticks
     rate: 100.0               # [Hz] frame rate; Qualisys 100-200 Hz, 100 = the tick rate; must divide 1/control_period

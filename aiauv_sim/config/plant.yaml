@@ -1,9 +1,9 @@
 # Parameters of the hydrodynamic plant (aiauv_sim plant node and aiauv_sim.plant.load_plant_params,
 # one source of truth). ROS 2 parameter-file format; the node is named `plant`.
 # The vehicle itself (links, added mass, drag, thrusters) is in aiauv_description/config/eelume.yaml.
-plant:
+/**/plant:
   ros__parameters:
-    # ---- node keys (read by plant_node.py; the core's loader checks their type and ignores them) ----
+    # ---- node keys (read by plant_node.py; the core's loader type-checks them and leaves them) ----
     # 'lockstep' (the plant is the clock and waits for each tick's commands) or 'realtime' (wall timer).
     mode: lockstep
     # Control tick [s]: /clock, ground truth and joint states are published once per tick; 100 Hz as
@@ -32,8 +32,13 @@ plant:
     # run with an error, not hang it. Start-up of seven Python nodes takes ~5-10 s on two cores.
     ready_timeout: 120.0
     # Topics (relative to the namespace) whose publishers/subscribers must have matched before tick 0;
-    # the lockstep inputs of the plant and its outputs.
+    # the lockstep inputs of the plant and its outputs. 'topic:N' waits for N subscribers (the
+    # launcher counts the recorder among them); [] = /clock and the plant's topics but thrusters/state.
     ready_topics: [thrusters/command, joint_reference, ground_truth/odom, joint_states, thrusters/state]
+    # Simulated time [s] after which the plant ends the run with exit 0 (lockstep: once the command of
+    # that last tick is in, so every node has computed it); 0.0 = run forever (a node started by hand).
+    # The launcher sets the scenario's duration.
+    duration: 0.0
 
     # ---- integration ----
     # Fixed RK4 step [s]: the paper's 0.002 s (Sec. V-C). The stiffest mode (joint servo on the head,

@@ -4,8 +4,8 @@ from dataclasses import fields, replace
 
 import numpy as np
 import pytest
-import yaml
 
+from aiauv_description.ros.params import node_specs
 from aiauv_description.rotations import euler_to_quat, quat_conj, quat_mul, quat_to_rot
 from aiauv_sim.mocap import (NODE_KEYS, Mocap, MocapParams, default_mocap_file,
                              load_mocap_params)
@@ -40,8 +40,7 @@ def chi2_bounds(dof):
 
 
 def test_config_is_the_single_source_of_truth():
-    with open(default_mocap_file()) as fh:
-        keys = set(yaml.safe_load(fh)['mocap']['ros__parameters'])
+    keys = set(node_specs(default_mocap_file(), '/aiauv/mocap'))
     core = {f.name for f in fields(MocapParams)}
     assert keys == core | set(NODE_KEYS), keys ^ (core | set(NODE_KEYS))
     p = load_mocap_params()

@@ -91,19 +91,48 @@ def test_one_pose_per_tick_equal_to_the_core():
         proc.stop()
 
 
-def test_watchdog_and_bad_parameter():
-    proc = NodeProcess(MODULE, 36, ['-p', 'lockstep_timeout:=1.0'])
-    bad = NodeProcess(MODULE, 36, ['-p', 'rate:=30.0'])   # does not divide 100 Hz
+def test_single_input_has_no_watchdog_and_bad_parameters_exit_2(tmp_path):
+    """One input: a tick is never half complete, so no timeout (the plant names a stall)."""
+    proc = NodeProcess(MODULE, 36, ['-p', 'lockstep_timeout:=0.5'])
+    typo = tmp_path / 'typo.yaml'
+    typo.write_text('/**/mocap:\n  ros__parameters:\n    ratee: 100.0\n')
+    bad = [(NodeProcess(MODULE, 36, ['-p', 'rate:=30.0']), 'rate'),   # does not divide 100 Hz
+           (NodeProcess(MODULE, 36, ['-p', 'seed:=-1']), 'seed'),
+           (NodeProcess(MODULE, 36, ['--params-file', str(typo)]), 'ratee')]
     peer = peer_for_mocap(36)
     try:
         assert matched(peer), proc.output()
         peer.gt.publish(M.odometry(0.0, path(0), Q0, np.zeros(3), np.zeros(3)))
-        assert peer.spin_until(lambda: not proc.alive(), 10.0), proc.output()
-        assert proc.wait(1.0) == 1
-        assert 'lockstep timeout: no message on /aiauv/ground_truth/odom' in proc.output()
-        assert len(peer.received['mocap']) == 1
-        assert bad.wait(STARTUP) == 2 and "'rate'" in bad.output(), bad.output()
+        assert peer.spin_until(lambda: len(peer.received['mocap']) == 1, 10.0), proc.output()
+        peer.spin_for(1.5)
+        assert proc.alive() and len(peer.received['mocap']) == 1, proc.output()
+        for b, key in bad:
+            assert b.wait(STARTUP) == 2 and f"'{key}'" in b.stderr(), b.output()
+        assert proc.sigint() == 0, proc.output()
     finally:
         peer.close()
         proc.stop()
-        bad.stop()
+        for b, _ in bad:
+            b.stop()
+
+
+def test_realtime_rejected_ground_truth_publishes_nothing():
+    proc = NodeProcess(MODULE, 35, ['-p', 'mode:=realtime'])
+    peer = peer_for_mocap(35)
+    try:
+        assert matched(peer), proc.output()
+        got = peer.received['mocap']
+        for k in range(5):                   # 0.4 s ticks: /diagnostics once t passes 1 s
+            msg = M.odometry(0.4 * k, path(k), Q0, np.zeros(3), np.zeros(3))
+            if k == 2:
+                msg.pose.pose.orientation.w = 3.0   # not a unit quaternion: rejected
+            peer.gt.publish(msg)
+            assert peer.spin_until(lambda: len(got) == k + (k < 2), 5.0), proc.output()
+        peer.spin_for(0.3)
+        assert len(got) == 4                 # nothing for the rejected one
+        c = diagnostics_counters(peer.received['diag'], '/aiauv/mocap')
+        assert c is not None and c['rejected'] == 1 and c['published'] == 3, c
+        assert proc.sigint() == 0, proc.output()
+    finally:
+        peer.close()
+        proc.stop()

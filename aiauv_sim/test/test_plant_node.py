@@ -4,7 +4,6 @@ import math
 import time
 
 import numpy as np
-import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
@@ -79,6 +78,7 @@ def test_lockstep_handshake_bad_input_and_same_numbers_as_the_core():
         q_used = list(q_d)
         refs[5] = joint_reference(5 * DT_CTRL, np.full(len(JOINTS), math.inf))
         q_used[5] = q_d[4]                       # bad joint reference: keep the last good q_d
+        refs[6] = joint_reference(0.123, q_d[6])  # not tick 6's stamp: counted, still used
         for k in range(n_ticks):
             # the plant waits: nothing of tick k+1 before both inputs of tick k
             peer.spin_for(0.15 if k < 2 else 0.0)
@@ -126,6 +126,7 @@ def test_lockstep_handshake_bad_input_and_same_numbers_as_the_core():
         assert c is not None, 'no /diagnostics from the plant'
         assert c['rejected_command'] == 4 and c['rejected_joint_reference'] == 1, c
         assert c['rejected'] == 5 and c['published'] == n_ticks + 1, c
+        assert c['stamp_mismatch'] == 1 and c['foreign_publishers'] == 0, c
     finally:
         peer.close()
         proc.stop()
@@ -163,22 +164,53 @@ def test_realtime_stale_command_falls_back_to_zero_thrust_and_sigint_exits_0():
         proc.stop()
 
 
-@pytest.mark.parametrize('key,text', [
-    ('control_period', 'control_period: fast'),         # node key, wrong type
-    ('contol_period', 'contol_period: 0.01'),           # unknown key (a typo)
-    ('joint_kp', 'joint_kp: stiff'),                    # core key, wrong type
-    ('initial_joint_angles', 'initial_joint_angles: [0.1, 0.2]'),  # wrong length
-    ('mode', 'mode: fast'),
-])
-def test_malformed_parameter_file_fails_start_up_naming_the_key(tmp_path, key, text):
-    f = tmp_path / 'bad.yaml'
-    # a bare 'plant:' key would not match the node /aiauv/plant: '/**/plant' does
-    f.write_text('/**/plant:\n  ros__parameters:\n    ' + text + '\n')
-    proc = NodeProcess(MODULE, 32, ['--params-file', str(f)] + FAST)
+BAD_FILES = [                              # (section, line, key named in the error)
+    ('/**/plant', 'control_period: fast', 'control_period'),        # node key, wrong type
+    ('/**/plant', 'contol_period: 0.01', 'contol_period'),          # unknown key (a typo)
+    ('/aiauv/plant', 'joint_kp: stiff', 'joint_kp'),                # core key, wrong type
+    ('/**', 'duration: 10', None),                                  # an integer for a double: ok
+    ('/**/plant', 'duration: -1.0', 'duration'),                    # out of range
+    ('/**/plant', 'initial_joint_angles: [0.1, 0.2]', 'initial_joint_angles'),  # wrong length
+    ('/**/plant', 'mode: fast', 'mode'),
+    ('/**/plant', "ready_topics: ['clock:x']", 'ready_topics'),     # not 'topic:N'
+]
+
+
+def test_malformed_parameter_files_fail_start_up_naming_the_key(tmp_path):
+    """Started together (each exits before it talks to anyone): exit 2 naming the key."""
+    procs = []
+    for i, (section, line, key) in enumerate(BAD_FILES):
+        f = tmp_path / f'bad{i}.yaml'
+        f.write_text(f'{section}:\n  ros__parameters:\n    {line}\n')
+        extra = ['-p', 'ready_timeout:=0.5'] if key is None else []   # the good one: exit 1
+        procs.append((NodeProcess(MODULE, 32, ['--params-file', str(f)] + FAST + extra), key))
     try:
-        rc = proc.wait(STARTUP)
-        assert rc == 2 and f"'{key}'" in proc.output(), proc.output()
+        for proc, key in procs:
+            rc = proc.wait(STARTUP + 30.0)
+            if key is None:
+                assert rc == 1 and 'ready barrier not passed' in proc.output(), proc.output()
+            else:
+                assert rc == 2 and f"'{key}'" in proc.stderr(), proc.output()
     finally:
+        for proc, _ in procs:
+            proc.stop()
+
+
+def test_a_bare_plant_section_does_not_apply_to_the_node(tmp_path):
+    """rcl reads ``plant:`` as ``/plant``: rclpy gives /aiauv/plant nothing of it, so the node
+    runs with config/plant.yaml's values (README "Running one node"), typo included."""
+    f = tmp_path / 'bare.yaml'
+    f.write_text('plant:\n  ros__parameters:\n    control_period: 0.02\n    joint_kpp: 1.0\n')
+    proc = NodeProcess(MODULE, 32, ['--params-file', str(f), '-p', 'mode:=realtime'] + FAST)
+    peer = peer_for_plant(32, 'realtime')
+    try:
+        got = peer.received['ground_truth']
+        assert peer.spin_until(lambda: len(got) >= 3, STARTUP, proc), proc.output()
+        stamps = [M.stamp_ns(m.header.stamp) for m in got[:3]]
+        assert stamps == [stamps[0] + 10_000_000 * k for k in range(3)], stamps  # 0.01 s
+        assert proc.sigint() == 0, proc.output()
+    finally:
+        peer.close()
         proc.stop()
 
 
@@ -192,7 +224,8 @@ def test_lockstep_timeout_names_the_missing_topic():
         assert peer.spin_until(lambda: not proc.alive(), 10.0)
         rc, out = proc.wait(1.0), proc.output()
         assert rc == 1, out
-        assert 'lockstep timeout: no message on /aiauv/thrusters/command for tick 0' in out, out
+        assert "lockstep timeout: no message on ['/aiauv/thrusters/command']" in out, out
+        assert '(tick 0)' in out, out
         assert len(got['ground_truth']) == 1
     finally:
         peer.close()

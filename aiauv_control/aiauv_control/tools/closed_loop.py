@@ -2,9 +2,11 @@
 
 Calls the same cores in the same order as the lockstep pipeline (INTERFACES.md, "Lockstep";
 DESIGN.md, "The data, one control tick") and passes every value through the same contract
-messages and the same conversions (:mod:`aiauv_description.ros.messages`) the nodes use, so a run
-here and a lockstep pipeline run of the same scenario and seed give the same numbers (tested
-to 1e-9). One tick k:
+messages and the same conversions the nodes use: each message is built as CDR bytes by
+:mod:`aiauv_description.ros.wire` (what its node publishes) and read back by wire's parsers
+(what its subscribers do), and a recorder writes those bytes unchanged. So a run here and a
+lockstep pipeline run of the same scenario and seed give the same numbers (tested to 1e-9) and
+the same recording. One tick k:
 
 1. plant state → ``/clock``, ``ground_truth/odom``, ``joint_states``, ``thrusters/state``
 2. mocap core → ``mocap/pose`` (fresh, repeated with its old stamp, or the no-data marker)
@@ -16,6 +18,9 @@ to 1e-9). One tick k:
 6. allocation core → ``thrusters/command``, ``allocation/error``
 7. plant core integrates t_k → t_k+1 with the command and q_d.
 
+A message several nodes parse alike (joint states: estimator, controller, allocator) is parsed
+once: the same bytes through the same function give the same numbers. Messages only the
+recorder reads (``thrusters/state``, ``control/sliding_surface``) are built only when recording.
 Only the 6 base components of τ go to allocation; the joints follow q_d through the plant's
 own servos (paper Sec. V-A).
 """
@@ -25,12 +30,12 @@ import json
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Dict, List, Optional
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
 from aiauv_allocation.allocation import NODE_KEYS as ALLOC_KEYS, Allocator, load_allocator_params
-from aiauv_description.ros import messages as m
+from aiauv_description.ros import messages as m, wire
 from aiauv_description.model import build_model
 from aiauv_description.rotations import euler_to_quat
 from aiauv_description.vehicle import load_vehicle
@@ -39,8 +44,9 @@ from aiauv_observers.hosmo import NODE_KEYS as HOSMO_KEYS, HosmoEstimator, load_
 from aiauv_sim.mocap import NODE_KEYS as MOCAP_KEYS, Mocap, load_mocap_params
 from aiauv_sim.plant import NODE_KEYS as PLANT_KEYS, Plant, load_plant_params
 
-from aiauv_control.laws import (BaseReference, Controller, Estimate, HosmoState, JointMeasurement,
-                   JointReference)
+from aiauv_control.controller import Controller
+from aiauv_control.law_io import (BaseReference, Estimate, HosmoState, JointMeasurement,
+                                  JointReference)
 from aiauv_control.scenario import Scenario
 
 NS = '/aiauv'
@@ -54,10 +60,14 @@ def _core_overrides(values: Dict[str, Any], node_keys) -> Dict[str, Any]:
     return {k: v for k, v in values.items() if k not in node_keys and k != 'duration'}
 
 
-def _no_data_odometry(t: float):
+def _no_data_odometry(t: float) -> bytes:
     """The estimators' "no estimate yet" marker (stamp t, empty frame_id)."""
-    return m.odometry(t, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0], [0.0] * 3, [0.0] * 3,
-                      frame_id='')
+    return wire.odometry(t, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0], [0.0] * 3, [0.0] * 3,
+                         frame_id='')
+
+
+#: The mocap's "no data" marker (stamp 0, empty frame_id).
+_NO_POSE = wire.pose_stamped(0.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0), frame_id='')
 
 
 @dataclass
@@ -103,7 +113,6 @@ class ClosedLoop:
         mv = sc.node_parameters('mocap')
         self.mocap = Mocap(load_mocap_params(None, _core_overrides(mv, MOCAP_KEYS)),
                            int(mv.get('seed', sc.seed)))
-        self._last_mocap = None
 
         self.estimator = sc.estimator
         if sc.estimator == 'ekf':
@@ -114,89 +123,85 @@ class ClosedLoop:
             hp = load_hosmo_params(overrides=_core_overrides(hv, HOSMO_KEYS))
             hp.validate(self.spec.nv)
             self.hosmo = HosmoEstimator(self.am, hp)
-        self._relay_last = None
 
         self.traj = sc.trajectory()
         self.controller = Controller(sc.controller_params(), self.spec)
         av = sc.node_parameters('allocator')
         self.allocator = Allocator.from_params(
             self.am, load_allocator_params(overrides=_core_overrides(av, ALLOC_KEYS)))
-        self._prev_wrench = m.wrench_stamped(0.0, np.zeros(6))      # tick -1: zero (HOSMO)
-        self._prev_alloc_err = m.wrench_stamped(0.0, np.zeros(6))   # tick -1: zero (anti-windup)
+        # tick -1's wrench (HOSMO input) and allocation error (anti-windup): zero, as the
+        # nodes' prefilled messages
+        self._prev_tau, self._prev_alloc_err = np.zeros(6), np.zeros(6)
 
-    # --- one node each -------------------------------------------------------------------
-    def _mocap(self, gt) -> Any:
-        t_k = m.from_stamp(gt.header.stamp)
-        _, position, quat, _, _ = m.odometry_to_arrays(gt)
+    def _topics(self) -> List[Tuple[str, str]]:
+        """(topic, type) of every message of a tick, in the order :meth:`run` records them."""
+        keys = ['ground_truth', 'joint_states', 'thruster_state', 'mocap', 'estimate'] + \
+            (['hosmo'] if self.estimator == 'hosmo' else []) + \
+            ['reference', 'joint_reference', 'wrench', 'sliding_surface', 'thruster_command',
+             'allocation_error']
+        return [(m.CLOCK_TOPIC[0], m.type_name(m.CLOCK_TOPIC[1]))] + \
+            [(_topic(k), m.type_name(m.TOPICS[k][1])) for k in keys]
+
+    # --- one node each (bytes in, bytes out, as the node's callbacks) ------------------------
+    def _mocap(self, gt: tuple) -> bytes:
+        t_k, position, quat, _, _ = gt
         out = self.mocap.step(t_k, position, quat)
-        self._last_mocap = out
         if not out.has_data:
-            return m.pose_stamped(0.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0), frame_id='')
-        return m.pose_stamped(out.stamp, out.position, out.quat)
+            return _NO_POSE
+        return wire.pose_stamped(out.stamp, out.position, out.quat)
 
-    def _estimate(self, gt, mocap, js, wrench_prev):
-        t_k = m.from_stamp(js.header.stamp)
+    def _estimate(self, t_k: float, gt: tuple, mocap: bytes, joints: Dict[str, Any]
+                  ) -> Tuple[bytes, Optional[bytes]]:
         if self.estimator == 'ground_truth':
-            _, pos, quat, v, w = m.odometry_to_arrays(gt)
-            return m.odometry(m.from_stamp(gt.header.stamp), pos, quat, v, w), None
-        meas = None if mocap.header.frame_id == '' else m.pose_stamped_to_arrays(mocap)
+            return wire.odometry(*gt), None
+        meas = None if wire.header(mocap)[1] == '' else wire.pose_stamped_to_arrays(mocap)
         if self.estimator == 'ekf':
             out = self.ekf.step(t_k, meas)
             if not out.has_estimate:
                 return _no_data_odometry(t_k), None
-            return m.odometry(t_k, out.position, out.quat_xyzw, out.v_body, out.w_body,
-                              out.P_pose, out.P_twist), None
-        arr = m.joint_state_to_arrays(js, self.joint_names, required=('position',))
-        tau = m.wrench_to_array(wrench_prev)[1]
-        est = self.hosmo.step(t_k, meas, arr['position'], arr['effort'], tau)
+            return wire.odometry(t_k, out.position, out.quat_xyzw, out.v_body, out.w_body,
+                                 out.P_pose, out.P_twist), None
+        est = self.hosmo.step(t_k, meas, joints['position'], joints['effort'], self._prev_tau)
         if not est.has_estimate:
-            traj = m.joint_trajectory(t_k, self.state_names, [])
-            return _no_data_odometry(t_k), traj
+            return _no_data_odometry(t_k), wire.joint_trajectory(t_k, self.state_names, [])
         h = est.hosmo
-        return (m.odometry(t_k, est.position, est.quat_xyzw, est.v_body, est.w_body),
-                m.joint_trajectory(t_k, self.state_names,
-                                   [(h.x1_hat, h.x2_hat, h.x3_hat), (h.z1, h.z2, h.z3)]))
+        return (wire.odometry(t_k, est.position, est.quat_xyzw, est.v_body, est.w_body),
+                wire.joint_trajectory(t_k, self.state_names,
+                                      [(h.x1_hat, h.x2_hat, h.x3_hat), (h.z1, h.z2, h.z3)]))
 
-    def _reference(self, clock):
-        t = m.from_stamp(clock.clock)
+    def _reference(self, clock: bytes) -> Tuple[bytes, bytes]:
+        t = wire.stamp(clock)
         r = self.traj.sample(t)
-        return (m.base_reference(t, r.position, r.quat_xyzw, r.zeta_d, r.zeta_d_dot),
-                m.joint_trajectory(t, self.joint_names, [(r.q_d, r.q_d_dot, r.q_d_ddot)]))
+        return (wire.base_reference(t, r.position, r.quat_xyzw, r.zeta_d, r.zeta_d_dot),
+                wire.joint_trajectory(t, self.joint_names, [(r.q_d, r.q_d_dot, r.q_d_ddot)]))
 
-    def _control(self, est, hosmo, ref, jref, js, alloc_err):
-        estimate = None if est.header.frame_id == '' else Estimate(*m.odometry_to_arrays(est))
-        reference = BaseReference(*m.base_reference_to_arrays(ref))
-        t_j, pts = m.joint_trajectory_to_arrays(jref, self.joint_names, 1)
+    def _control(self, t_k: float, est: bytes, hosmo: Optional[bytes], ref: bytes, jref: bytes,
+                 joints: Dict[str, Any]):
+        """The controller's step and the inputs it parsed (the loop reuses them)."""
+        estimate = None if wire.header(est)[1] == '' else Estimate(*wire.odometry_to_arrays(est))
+        reference = BaseReference(*wire.base_reference_to_arrays(ref))
+        t_j, pts = wire.joint_trajectory_to_arrays(jref, self.joint_names, 1)
         joint_reference = JointReference(t_j, *pts[0])
-        d = m.joint_state_to_arrays(js, self.joint_names, required=('position',))
-        joints = JointMeasurement(m.from_stamp(js.header.stamp), d['position'], d['velocity'],
-                                  d['effort'])
+        jm = JointMeasurement(t_k, joints['position'], joints['velocity'], joints['effort'])
         hs = None
-        if hosmo is not None and len(hosmo.points) == 2:
-            t_h, hp = m.joint_trajectory_to_arrays(hosmo, self.state_names, 2)
-            hs = HosmoState(t_h, hp[0][0], hp[0][1], hp[0][2], hp[1][0], hp[1][1])
-        step = self.controller.step(joints.t, estimate, reference, joint_reference, joints, hs,
-                                    m.wrench_to_array(alloc_err)[1])
-        out = step.output
-        return (m.wrench_stamped(step.t, out.tau_base),
-                m.joint_state(step.t, self.state_names, out.sigma, out.z, out.u_gsta), step)
-
-    def _allocate(self, wrench, js):
-        t_k = m.from_stamp(js.header.stamp)
-        tau = m.wrench_to_array(wrench)[1]
-        q = m.joint_state_to_arrays(js, self.joint_names, fields=('position',),
-                                    required=('position',))['position']
-        out = self.allocator.step(tau, q)
-        return (m.joint_state(t_k, self.thruster_names, effort=out.f),
-                m.wrench_stamped(t_k, out.error))
+        if hosmo is not None:
+            try:
+                t_h, hp = wire.joint_trajectory_to_arrays(hosmo, self.state_names, 2)
+                hs = HosmoState(t_h, hp[0][0], hp[0][1], hp[0][2], hp[1][0], hp[1][1])
+            except m.InvalidMessage:
+                pass                    # no estimate yet: a trajectory without points
+        step = self.controller.step(t_k, estimate, reference, joint_reference, jm, hs,
+                                    self._prev_alloc_err)
+        return step, estimate, reference, joint_reference
 
     # --- the loop ----------------------------------------------------------------------------
     def run(self, duration: Optional[float] = None, recorder=None,
             progress: Optional[Callable[[float, float], None]] = None) -> RunResult:
         """Run ``duration`` [s] (default: the scenario's) and return the time series.
 
-        ``recorder``: an :class:`aiauv_description.recording.McapRecorder`; every message is
-        written with the tick as log time, as the lockstep recorder does.
+        ``recorder``: an :class:`aiauv_description.recording.McapRecorder`; every message's
+        bytes are written with the tick as log time and the header stamp as publish time, as
+        the lockstep recorder does.
         """
         duration = self.sc.duration if duration is None else duration
         n_ticks = int(np.ceil(duration / self.dt - 1e-9))
@@ -209,54 +214,55 @@ class ClosedLoop:
         t_arr = np.zeros(N)
         wall0 = time.monotonic()
         next_progress = 10.0
-
-        def rec(topic: str, msg, t_k: float):
-            if recorder is not None:
-                recorder.write_msg(topic, msg, m.stamp_ns(m.to_stamp(t_k)))
+        topics: Sequence[str] = [t for t, _ in self._topics()]
+        if recorder is not None:
+            for topic, type_name in self._topics():
+                recorder.add_topic(topic, type_name)
+        state_names, thruster_names = self.state_names, self.thruster_names
 
         for k in range(N):
             t = k * self.dt
             s = self.plant.state()
-            clock = m.clock(t)
-            gt = m.odometry(t, s.position, s.quat_xyzw, s.v_body, s.w_body)
-            js = m.joint_state(t, self.joint_names, s.q, s.q_dot, s.tau_joint)
-            ts = m.joint_state(t, self.thruster_names, effort=s.thrust)
-            rec('/clock', clock, t)
-            rec(_topic('ground_truth'), gt, t)
-            rec(_topic('joint_states'), js, t)
-            rec(_topic('thruster_state'), ts, t)
+            clock = wire.clock(t)
+            gt = wire.odometry(t, s.position, s.quat_xyzw, s.v_body, s.w_body)
+            js = wire.joint_state(t, self.joint_names, s.q, s.q_dot, s.tau_joint)
+            t_k = wire.stamp(js)                      # the tick, as every node reads it
+            gt_arrays = wire.odometry_to_arrays(gt)   # mocap, ground-truth relay
+            joints = wire.joint_state_to_arrays(js, self.joint_names, required=('position',))
+            mocap = self._mocap(gt_arrays)
+            est, hosmo = self._estimate(t_k, gt_arrays, mocap, joints)
+            ref, jref = self._reference(clock)
+            step, estimate, reference, joint_reference = self._control(t_k, est, hosmo, ref,
+                                                                       jref, joints)
+            wrench = wire.wrench_stamped(step.t, step.output.tau_base)
+            tau = wire.wrench_to_array(wrench)[1]
+            alloc = self.allocator.step(tau, joints['position'])
+            cmd = wire.joint_state(t_k, thruster_names, effort=alloc.f)
+            err = wire.wrench_stamped(t_k, alloc.error)
+            f = wire.joint_state_to_arrays(cmd, thruster_names, fields=('effort',),
+                                           required=('effort',))['effort']     # the plant's
+            self._prev_tau, self._prev_alloc_err = tau, wire.wrench_to_array(err)[1]
+            if recorder is not None:
+                out = step.output
+                msgs = [clock, gt, js, wire.joint_state(t, thruster_names, effort=s.thrust),
+                        mocap, est] + ([hosmo] if hosmo is not None else []) + \
+                    [ref, jref, wrench,
+                     wire.joint_state(step.t, state_names, out.sigma, out.z, out.u_gsta), cmd,
+                     err]
+                log_ns = wire.stamp_ns(clock)
+                for topic, data in zip(topics, msgs):
+                    recorder.write_raw(topic, data, log_ns, wire.stamp_ns(data))
+
             t_arr[k] = t
             rows['position'][k], rows['quat'][k] = s.position, s.quat_xyzw
             rows['q'][k], rows['thrust'][k] = s.q, s.thrust
-            mocap = self._mocap(gt)
-            rec(_topic('mocap'), mocap, t)
-            est, hosmo = self._estimate(gt, mocap, js, self._prev_wrench)
-            rec(_topic('estimate'), est, t)
-            if hosmo is not None:
-                rec(_topic('hosmo'), hosmo, t)
-            ref, jref = self._reference(clock)
-            rec(_topic('reference'), ref, t)
-            rec(_topic('joint_reference'), jref, t)
-            wrench, sigma, step = self._control(est, hosmo, ref, jref, js, self._prev_alloc_err)
-            rec(_topic('wrench'), wrench, t)
-            rec(_topic('sliding_surface'), sigma, t)
-            cmd, err = self._allocate(wrench, js)
-            rec(_topic('thruster_command'), cmd, t)
-            rec(_topic('allocation_error'), err, t)
-            self._prev_wrench, self._prev_alloc_err = wrench, err
-
-            _, p_d, q_d_att, _, _ = m.base_reference_to_arrays(ref)
-            rows['position_d'][k], rows['quat_d'][k] = p_d, q_d_att
-            f = m.joint_state_to_arrays(cmd, self.thruster_names, fields=('effort',),
-                                        required=('effort',))['effort']
-            rows['command'][k], rows['alloc_error'][k] = f, m.wrench_to_array(err)[1]
-            rows['tau'][k] = m.wrench_to_array(wrench)[1]
-            if est.header.frame_id != '':
-                rows['est_position'][k] = m.odometry_to_arrays(est)[1]
-            _, jpts = m.joint_trajectory_to_arrays(jref, self.joint_names, 1)
-            rows['q_d'][k] = jpts[0][0]
+            rows['position_d'][k], rows['quat_d'][k] = reference.position, reference.quat_xyzw
+            rows['command'][k], rows['alloc_error'][k] = f, self._prev_alloc_err
+            rows['tau'][k], rows['q_d'][k] = tau, joint_reference.q_d
+            if estimate is not None:
+                rows['est_position'][k] = estimate.position
             # the plant keeps the last good q_d (it is always good here)
-            self.q_d, self.q_d_dot = jpts[0][0], jpts[0][1]
+            self.q_d, self.q_d_dot = joint_reference.q_d, joint_reference.q_d_dot
             if k == n_ticks:
                 break   # the last tick is computed by every node, but not integrated
             self.plant.advance(f, self.q_d, self.q_d_dot, self.dt)

@@ -7,7 +7,7 @@
 # ROS 2 parameter file layered over gsta_controller.yaml and hosmo.yaml. Gain arrays have one
 # value per state component (x, y, z, roll, pitch, yaw, joint_1..) or ONE value broadcast to all
 # (Table II gives one value per case).
-gsta_controller:
+/**/gsta_controller:
   ros__parameters:
     # k1 of Eq. (20), Table II.
     k1: [1.0]
@@ -15,7 +15,7 @@ gsta_controller:
     k2: [0.0006]
     # beta_GSTA of Eq. (21), Table II.
     beta: [24.0]
-hosmo:
+/**/hosmo:
   ros__parameters:
     # HOSMO gain set and constant L of Eq. (28). Paper (Table II, simulation): the printed
     # gains 6 L^(1/3), 11 L^(1/2), 6 L with L = 0.1. Changed to Levant's homogeneous gains

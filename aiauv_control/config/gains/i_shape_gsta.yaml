@@ -1,7 +1,7 @@
 # Table II gains, column "I-shape" with law A (GSTA alone: "HOSMO not used", so no hosmo
 # section). ROS 2 parameter file layered over gsta_controller.yaml; one value broadcast to all
 # state components.
-gsta_controller:
+/**/gsta_controller:
   ros__parameters:
     # k1 of Eq. (20), Table II.
     k1: [2.0]

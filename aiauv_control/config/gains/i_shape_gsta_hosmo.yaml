@@ -1,7 +1,7 @@
 # Table II gains, column "I-shape" with law B (GSTA + HOSMO): lower gains than law A because the
 # HOSMO law was more aggressive and oscillated in the tank (Sec. V-C). ROS 2 parameter file
 # layered over gsta_controller.yaml and hosmo.yaml; one value broadcast to all components.
-gsta_controller:
+/**/gsta_controller:
   ros__parameters:
     # k1 of Eq. (20), Table II.
     k1: [1.0]
@@ -9,7 +9,7 @@ gsta_controller:
     k2: [0.0006]
     # beta_GSTA of Eq. (21), Table II.
     beta: [3.0]
-hosmo:
+/**/hosmo:
   ros__parameters:
     # HOSMO gain set and constant L of Eq. (28). Paper (Table II, simulation): the printed
     # gains 6 L^(1/3), 11 L^(1/2), 6 L with L = 0.1. Changed to Levant's homogeneous gains

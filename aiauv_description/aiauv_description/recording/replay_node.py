@@ -1,6 +1,11 @@
 """Replayer (executable ``replayer``, ``scripts/replay.sh``): republish an MCAP recording.
 
-``replay.sh FILE.mcap [--rate R] [--topics T ...] [--delay S] [--wait-subscribers]``
+``replay.sh FILE.mcap [--rate R] [--topics T ...] [--delay S] [--wait-subscribers] [--isolated]``
+
+The replay is for the user's own tools (rviz, Foxglove, ``ros2 topic echo``), so it publishes
+on the caller's ``ROS_DOMAIN_ID`` (0 when unset) with the caller's discovery range;
+``--isolated`` (handled by ``replay.sh``) keeps the scripts' own localhost-only domain instead.
+The domain used is printed first.
 
 The recorded CDR bytes are published unchanged (``Publisher.publish(bytes)``), each type
 taken from its channel's schema name (``pkg/msg/Type``, imported as the Python class).
@@ -17,13 +22,16 @@ from __future__ import annotations
 
 import argparse
 import heapq
+import os
 import sys
 import time
 from typing import Dict, Iterator, List, Optional, Sequence, Tuple
 
 import rclpy
+from builtin_interfaces.msg import Time
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
 
 from aiauv_description import recording
 from aiauv_description.ros.node import contract_qos
@@ -68,16 +76,10 @@ def channel_types(path: str) -> Dict[str, str]:
 class Replayer(Node):
     """Publishers for the replayed topics and the timed publishing loop."""
 
-    def __init__(self, path: str, rate: float, topics: Optional[Sequence[str]], qos_mode: str):
+    def __init__(self, path: str, rate: float, types: Dict[str, str], qos_mode: str):
         super().__init__('replayer')
         self.path = path
         self.rate = rate
-        types = channel_types(path)
-        if topics:
-            missing = [t for t in topics if t not in types]
-            if missing:
-                raise SystemExit(f'replay: topics not in {path}: {missing}')
-            types = {t: types[t] for t in topics}
         self.types = types
         self.topics = list(types)
         qos = contract_qos(qos_mode)
@@ -85,9 +87,7 @@ class Replayer(Node):
                      for t, ty in types.items()}
         self.synth_clock = '/clock' not in types
         if self.synth_clock:
-            from rosgraph_msgs.msg import Clock
             self.pubs['/clock'] = self.create_publisher(Clock, '/clock', qos)
-            self._clock_encoder = recording.CdrEncoder('rosgraph_msgs/msg/Clock')
         self.published: Dict[str, int] = {t: 0 for t in self.pubs}
 
     def wait_for_subscribers(self, timeout_s: float) -> bool:
@@ -99,12 +99,6 @@ class Replayer(Node):
                 return True
             time.sleep(0.05)
         return False
-
-    def _clock_bytes(self, t_ns: int) -> bytes:
-        from rosgraph_msgs.msg import Clock
-        c = Clock()
-        c.clock.sec, c.clock.nanosec = divmod(int(t_ns), 1_000_000_000)
-        return self._clock_encoder(c)
 
     def play(self) -> int:
         """Publish every message at its scaled time; returns the number published."""
@@ -120,7 +114,8 @@ class Replayer(Node):
             if delay > 0:
                 time.sleep(delay)
             if self.synth_clock and t_log != last_clock:
-                self.pubs['/clock'].publish(self._clock_bytes(t_log))
+                sec, nsec = divmod(int(t_log), 1_000_000_000)   # exact ns (not float s)
+                self.pubs['/clock'].publish(Clock(clock=Time(sec=sec, nanosec=nsec)))
                 self.published['/clock'] += 1
                 last_clock = t_log
             self.pubs[topic].publish(bytes(data))
@@ -141,6 +136,10 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
                    help='wait (up to 10 s) until every replayed topic has a subscriber')
     p.add_argument('--qos', choices=['realtime', 'lockstep'], default='realtime',
                    help='contract QoS of the publishers (default realtime: keep-last 50)')
+    p.add_argument('--isolated', action='store_true',
+                   help="publish in the scripts' localhost-only domain (the caller's "
+                   "ROS_DOMAIN_ID if set, else one of their own) instead of the caller's domain "
+                   "and discovery range (replay.sh sets the environment)")
     a = p.parse_args(list(argv))
     if not a.rate > 0.0:
         p.error(f'--rate must be > 0, got {a.rate}')
@@ -149,14 +148,36 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
     return a
 
 
+def replayed_types(path: str, topics: Optional[Sequence[str]]) -> Dict[str, str]:
+    """Topic → type of the topics to replay (all, or ``topics``); SystemExit naming any
+    topic the file does not have."""
+    types = channel_types(path)
+    if not topics:
+        return types
+    missing = [t for t in topics if t not in types]
+    if missing:
+        raise SystemExit(f'replay: topics not in {path}: {missing}')
+    return {t: types[t] for t in topics}
+
+
 def main(args: Optional[List[str]] = None) -> int:
     argv = sys.argv if args is None else args
-    rclpy.init(args=argv)
     a = parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
+    print(f"replay: ROS domain {os.environ.get('ROS_DOMAIN_ID') or '0'}, discovery range "
+          f"{os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE') or 'default'}"
+          f"{' (isolated)' if a.isolated else ''}", flush=True)
+    try:   # the file and topics are checked before joining the ROS graph
+        types = replayed_types(a.file, a.topics)
+    except FileNotFoundError as exc:
+        print(f'error: {exc}', file=sys.stderr)
+        return 2
+    except SystemExit as exc:
+        print(f'error: {exc.code}', file=sys.stderr)
+        return 2
+    rclpy.init(args=argv)
     node = None
-    code = 0
     try:
-        node = Replayer(a.file, a.rate, a.topics, a.qos)
+        node = Replayer(a.file, a.rate, types, a.qos)
         if a.wait_subscribers and not node.wait_for_subscribers(10.0):
             node.get_logger().warn('not every topic has a subscriber; replaying anyway')
         time.sleep(a.delay)
@@ -165,17 +186,11 @@ def main(args: Optional[List[str]] = None) -> int:
         node.get_logger().info(f'replayed {n} messages from {a.file} at rate {a.rate}')
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except FileNotFoundError as exc:
-        print(f'error: {exc}', file=sys.stderr)
-        code = 2
-    except SystemExit as exc:
-        print(f'error: {exc.code}', file=sys.stderr)
-        code = 2
     finally:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
-    return code
+    return 0
 
 
 if __name__ == '__main__':

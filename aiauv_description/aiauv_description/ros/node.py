@@ -1,32 +1,65 @@
-"""Shared rclpy helpers for every AIAUV node: the contract's QoS, parameters, diagnostics, main().
+"""The one node base: parameters, tick pairing, stamp checks, watchdog, graph watch, main().
 
-This is the only rclpy-facing module of ``aiauv_description``; the cores never import it.
+Every AIAUV node is a :class:`TickNode`. It declares its parameters from its package's
+parameter file (:mod:`aiauv_description.ros.params`), names its inputs (:class:`Input`) and
+gets, once per tick, the parsed inputs in one call of its ``on_tick(t_k, values)``:
+
+* **Lockstep** (INTERFACES.md "Lockstep"): the n-th message on each input belongs to tick n
+  (:class:`TickSync`); when every input has one, their stamps are compared (a difference is a
+  lost, duplicated or foreign message: ``stamp_mismatch``), each is parsed, and ``on_tick`` runs
+  with ``None`` for a rejected one (counted), so every tick still gets exactly one output (the
+  node's "no new data" form). An input missing for ``lockstep_timeout`` s of wall time ends the
+  node naming the topic.
+* **Real time**: a valid message of the *trigger* input runs ``on_tick`` with the newest valid
+  value of every other input (a *side* input only updates that value); a rejected message, on
+  either, starts nothing and changes no state. The trigger is subscribed last, so an executor
+  that finds a side input and the trigger ready together takes the side input first.
+* **Graph watch**: a second publisher on an input topic (rclpy 7.1's message info carries no
+  publisher id, so the graph is the way) is counted (``foreign_publishers``) and warned about;
+  in lockstep, where it would shift the tick pairing, it ends the run naming the topic.
+
+The tick time ``t_k`` is the stamp of the node's clock input (unreadable: the previous tick's).
 """
 from __future__ import annotations
 
 import array
-import math
 import os
 import sys
+import threading
 import time
-from typing import Any, Callable, Dict, Iterable, Optional
+from collections import deque
+from dataclasses import dataclass
+from typing import Any, Callable, Dict, Mapping, Optional, Sequence
 
 import rclpy
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from aiauv_description.ros import wire
+from aiauv_description.ros.diagnostics import Diagnostics
+from aiauv_description.ros.messages import TOPICS, InvalidMessage
+from aiauv_description.ros.params import (ROS_BUILTIN, ParameterError, ParamSpec, node_specs,
+                                          require)
+from aiauv_description.vehicle import package_config
 
 MODES = ('lockstep', 'realtime')
 
 #: Keep-last depth in real time (contract, "QoS").
 REALTIME_DEPTH = 50
 
+_WARN_PERIOD = 5.0   # [s] wall, throttle of repeated warnings
+_GRAPH_PERIOD = 1.0  # [s] wall, period of the graph watch
 
-class ParameterError(ValueError):
-    """A parameter (file) value that the node refuses at start-up; the message names the key."""
+_ROS_TYPE = {'bool': Parameter.Type.BOOL, 'integer': Parameter.Type.INTEGER,
+             'double': Parameter.Type.DOUBLE, 'string': Parameter.Type.STRING,
+             'bool_array': Parameter.Type.BOOL_ARRAY,
+             'integer_array': Parameter.Type.INTEGER_ARRAY,
+             'double_array': Parameter.Type.DOUBLE_ARRAY,
+             'string_array': Parameter.Type.STRING_ARRAY}
 
 
 def contract_qos(mode: str) -> QoSProfile:
@@ -48,171 +81,300 @@ def contract_qos(mode: str) -> QoSProfile:
     raise ParameterError(f"parameter 'mode': expected one of {MODES}, got {mode!r}")
 
 
-def declare(node: Node, name: str, default: Any, description: str) -> Any:
-    """Declare a parameter with a descriptor and return its value.
+def declare_parameters(node: Node, specs: Mapping[str, ParamSpec]) -> Dict[str, Any]:
+    """Declare ``specs`` on ``node`` (type, description, read-only) and return the values.
 
-    A value of the wrong type in a parameter file makes rclpy raise at declaration; the
-    exception is re-raised as :class:`ParameterError` naming the key.
+    The node's parameter overrides (``--params-file``, ``-p``) are checked first: a key the
+    node does not have, or a value of the wrong type, raises :class:`ParameterError` naming
+    it (exit 2). An integer given for a double is taken as that double. Parameters are read
+    once at start-up, so they are read-only: a ``set_parameters`` from elsewhere is refused
+    instead of being silently ignored. An empty-list default is declared with dynamic typing
+    (rclpy types ``[]`` as a byte array), its value checked by its spec.
     """
-    try:
-        return node.declare_parameter(
-            name, default, ParameterDescriptor(description=description)).value
-    except Exception as exc:  # rclpy raises several types; all mean "bad value for this key"
-        raise ParameterError(f"parameter '{name}': {exc}") from exc
-
-
-def check_no_unknown_parameters(node: Node) -> None:
-    """Fail start-up if the parameter file gave a key this node does not declare (a typo)."""
-    overrides = getattr(node, '_parameter_overrides', {}) or {}
-    unknown = sorted(k for k in overrides if not node.has_parameter(k))
+    overrides = node._parameter_overrides       # rclpy 7.1: name -> Parameter, from rcl
+    unknown = sorted(k for k in overrides if k not in specs and k not in ROS_BUILTIN)
     if unknown:
-        raise ParameterError(
-            f"node '{node.get_name()}': unknown parameter(s) {unknown} in the parameter file")
+        raise ParameterError(f"node '{node.get_fully_qualified_name()}': unknown parameter(s) "
+                             f"{unknown}; known: {', '.join(sorted(specs))}")
+    values: Dict[str, Any] = {}
+    for name, spec in specs.items():
+        value = spec.default
+        if name in overrides:
+            given = overrides[name].value
+            value = spec.coerce(list(given) if isinstance(given, array.array) else given)
+        dynamic = isinstance(spec.default, list) and not spec.default
+        if not dynamic:
+            overrides[name] = Parameter(name, _ROS_TYPE[spec.kind], value)
+        node.declare_parameter(name, value, ParameterDescriptor(
+            description=spec.description, read_only=True, dynamic_typing=dynamic))
+        values[name] = value
+    return values
 
 
-def stamp_to_sec(stamp) -> float:
-    """builtin_interfaces/Time → seconds (float)."""
-    return stamp.sec + stamp.nanosec * 1e-9
+class TickSync:
+    """Lockstep input matching: the n-th message on each input topic belongs to tick n.
 
-
-def sec_to_stamp(t: float, msg_time_cls=None):
-    """Seconds → builtin_interfaces/Time, rounded to the nanosecond (deterministic)."""
-    from builtin_interfaces.msg import Time
-    ns = int(round(t * 1e9))
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
-
-
-#: Environment variable with the lockstep ready handshake of a pipeline run (set by the
-#: launcher, JSON): ``{"subscribers": {topic: N}, "publishers": {topic: N}, "nodes": [fqn]}``.
-#: Every node's :class:`Diagnostics` then reports on /diagnostics, until its first tick,
-#: whether each of its publishers has matched N subscribers and each subscription N
-#: publishers (both sides of every pair must match before a VOLATILE first message can be
-#: trusted to arrive); the plant starts tick 0 once every node in ``nodes`` reports ready.
-READY_ENV = 'AIAUV_READY'
-
-
-def ready_spec() -> Optional[dict]:
-    """The parsed :data:`READY_ENV` handshake, or None outside a pipeline run."""
-    import json
-    import os
-    text = os.environ.get(READY_ENV)
-    if not text:
-        return None
-    try:
-        spec = json.loads(text)
-    except ValueError as exc:
-        raise ParameterError(f'environment {READY_ENV}: not JSON: {exc}') from exc
-    return spec if isinstance(spec, dict) else None
-
-
-class Diagnostics:
-    """Counters of one node, published on ``/diagnostics`` once per second of (sim) time.
-
-    Nobody waits for these messages (contract); they are recorded. ``count('rejected')``
-    increments a counter, ``tick(t)`` publishes when ``t`` crosses the next whole second.
+    Parameters
+    ----------
+    inputs : iterable of str
+        Input keys.
+    callback : callable(dict[str, msg]) -> None
+        Called once per tick with one message per input, in tick order.
+    prefill : dict[str, msg], optional
+        Inputs that belong to the previous tick (the HOSMO's wrench of tick k-1): their
+        message for tick 0.
     """
 
-    def __init__(self, node: Node, keys: Iterable[str], qos: Optional[QoSProfile] = None,
-                 hardware_id: str = 'aiauv'):
-        self._node = node
-        self.counters: Dict[str, int] = {k: 0 for k in keys}
-        self._pub = node.create_publisher(
-            DiagnosticArray, '/diagnostics',
-            qos or QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
-        self._next = 0.0
-        self._hardware_id = hardware_id
-        # Ready report (lockstep start-up; see ready_spec): until the first tick, say every
-        # 0.25 s of wall time whether every endpoint of this node has matched its peers.
-        self._ready_timer = None
-        self._ready_spec = ready_spec()
-        if self._ready_spec is not None:
-            from rclpy.clock import Clock, ClockType
-            self._ready_timer = node.create_timer(
-                0.25, self._report_ready, clock=Clock(clock_type=ClockType.STEADY_TIME))
+    def __init__(self, inputs: Sequence[str], callback: Callable[[Dict[str, Any]], None],
+                 prefill: Optional[Dict[str, Any]] = None):
+        self._queues = {k: deque() for k in inputs}
+        self._callback = callback
+        for k, msg in (prefill or {}).items():
+            self._queues[k].append(msg)
+        self.ticks = 0
 
-    def unmatched(self) -> list:
-        """Endpoints of this node that have not yet matched the peers the run expects."""
-        spec = self._ready_spec or {}
-        need_subs = spec.get('subscribers', {})
-        need_pubs = spec.get('publishers', {})
-        missing = []
-        for pub in self._node.publishers:
-            n = need_subs.get(pub.topic_name, 0)
-            if n and pub.get_subscription_count() < n:
-                missing.append(f'{pub.topic_name} ({pub.get_subscription_count()}/{n} subscribers)')
-        for sub in self._node.subscriptions:
-            n = need_pubs.get(sub.topic_name, 0)
-            if n and sub.get_publisher_count() < n:
-                missing.append(f'{sub.topic_name} ({sub.get_publisher_count()}/{n} publishers)')
-        return missing
+    def push(self, key: str, msg: Any) -> None:
+        """Queue ``msg`` on input ``key``; run the callback for every complete tick."""
+        self._queues[key].append(msg)
+        while all(self._queues.values()):
+            batch = {k: q.popleft() for k, q in self._queues.items()}
+            self.ticks += 1
+            self._callback(batch)
 
-    def _report_ready(self) -> None:
-        missing = self.unmatched()
-        status = DiagnosticStatus(level=DiagnosticStatus.OK, name=self._node.get_fully_qualified_name(),
-                                  message='ready' if not missing else 'waiting',
-                                  hardware_id=self._hardware_id,
-                                  values=[KeyValue(key='ready', value='false' if missing else 'true'),
-                                          KeyValue(key='unmatched', value='; '.join(missing))])
-        msg = DiagnosticArray()
-        msg.status = [status]
-        self._pub.publish(msg)
+    def backlog(self) -> Dict[str, int]:
+        """Queued messages per input."""
+        return {k: len(q) for k, q in self._queues.items()}
 
-    def count(self, key: str, n: int = 1) -> int:
-        self.counters[key] = self.counters.get(key, 0) + n
-        return self.counters[key]
 
-    def tick(self, t: float, force: bool = False) -> None:
-        """Publish the counters if ``t`` [s] reached the next whole second (or ``force``)."""
-        if self._ready_timer is not None:          # the run has started: no more ready reports
-            self._node.destroy_timer(self._ready_timer)
-            self._ready_timer = None
-        if not force and t + 1e-9 < self._next:
+@dataclass
+class Input:
+    """One input of a :class:`TickNode`.
+
+    Attributes
+    ----------
+    key : str
+        Key of :data:`aiauv_description.ros.messages.TOPICS` (or any name, with ``topic``).
+    parse : callable(bytes) -> value
+        CDR bytes -> the core's input; raises :class:`InvalidMessage` to reject.
+    trigger : bool
+        Real time: a valid message steps the node.
+    prefill : bytes, optional
+        Lockstep: an input of tick k-1; this is its message for tick 0 (and the real-time
+        value before the first message).
+    stamped : bool
+        Lockstep: its stamp must equal the tick's (False for the k-1 inputs).
+    counter : str, optional
+        Diagnostics counter of a rejection (default ``rejected_<key>``).
+    topic : (name, type), optional
+        Default ``TOPICS[key]``.
+    """
+
+    key: str
+    parse: Callable[[bytes], Any]
+    trigger: bool = False
+    prefill: Optional[bytes] = None
+    stamped: bool = True
+    counter: Optional[str] = None
+    topic: Optional[tuple] = None
+
+
+class TickNode(Node):
+    """Base of every AIAUV node (see the module docstring).
+
+    Parameters
+    ----------
+    name : str
+        Node name; its parameters come from ``<package>/config/<name>.yaml``.
+    package : str
+        Package whose ``config/`` holds the node's parameter file.
+    counters : sequence of str
+        Diagnostics counters of the node (``published``, ``stamp_mismatch`` and
+        ``foreign_publishers`` are added).
+    kinds : mapping, optional
+        Element types of the file's empty-list parameters (see ``params.node_specs``).
+    """
+
+    def __init__(self, name: str, package: str, counters: Sequence[str] = (),
+                 kinds: Optional[Mapping[str, str]] = None):
+        super().__init__(name)
+        self.param_file = package_config(package, name + '.yaml')
+        self.params = declare_parameters(
+            self, node_specs(self.param_file, self.get_fully_qualified_name(), kinds))
+        self.mode = self.params.get('mode', 'lockstep')
+        self.qos = contract_qos(self.mode)
+        if 'lockstep_timeout' in self.params:
+            require(self.params, {'lockstep_timeout': (lambda v: v > 0, 'must be > 0 [s]')})
+        self.diag = Diagnostics(self, ['published', 'stamp_mismatch', 'foreign_publishers',
+                                       *counters])
+        self.t_k = 0.0                 # [s] time of the current tick (stamp of the clock input)
+        self._inputs: Dict[str, Input] = {}
+        self._latest: Dict[str, tuple] = {}   # real time: key -> (value, monotonic rx time)
+        self._last_warn: Dict[str, float] = {}
+        self._foreign: Dict[str, int] = {}
+        self.sync: Optional[TickSync] = None
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+
+    # --- helpers ------------------------------------------------------------------------------
+    def warn(self, key: str, text: str, period: float = _WARN_PERIOD) -> None:
+        """Warn, at most once per ``period`` s of wall time per ``key``."""
+        now = time.monotonic()
+        if now - self._last_warn.get(key, -1e9) > period:
+            self._last_warn[key] = now
+            self.get_logger().warning(text)
+
+    def publisher(self, key: str):
+        """Publisher of contract topic ``key`` with the run's QoS."""
+        name, typ = TOPICS[key]
+        return self.create_publisher(typ, name, self.qos)
+
+    def done(self, t: float) -> None:
+        """End of a tick: count it and publish the counters when a second is complete."""
+        self.diag.count('published')
+        self.diag.tick(t)
+
+    def steady_timer(self, period: float, callback: Callable[[], None]):
+        """A timer on the wall (steady) clock."""
+        return self.create_timer(period, callback, clock=self._steady)
+
+    def expect_inputs(self) -> None:
+        """Lockstep: a tick was published and its inputs are now due (arms the watchdog even
+        before the first input arrives; the plant calls it after each tick it sends)."""
+        self._started = self._is_clock = True
+        if self._waiting_since is None:
+            self._waiting_since = time.monotonic()
+
+    def latest(self, key: str) -> Optional[tuple]:
+        """Real time: ``(value, monotonic reception time)`` of the newest valid message."""
+        return self._latest.get(key)
+
+    # --- inputs ------------------------------------------------------------------------------
+    def add_inputs(self, inputs: Sequence[Input], on_tick: Callable[[float, Dict[str, Any]], None],
+                   clock: str) -> None:
+        """Subscribe ``inputs`` (raw CDR; the trigger last) and run ``on_tick(t_k, values)``
+        once per tick; ``clock`` names the input whose stamp is the tick time."""
+        self._on_tick, self._clock_key = on_tick, clock
+        self._inputs = {i.key: i for i in inputs}
+        for i in inputs:
+            if i.prefill is not None:
+                self._latest[i.key] = (i.parse(i.prefill), time.monotonic())
+        if self.mode == 'lockstep':
+            self.sync = TickSync([i.key for i in inputs], self._lockstep_tick,
+                                 {i.key: i.prefill for i in inputs if i.prefill is not None})
+            self._waiting_since: Optional[float] = None
+            self._ticks_seen = 0
+            self._started = self._is_clock = False
+            timeout = self.params['lockstep_timeout']
+            self.steady_timer(min(1.0, max(0.05, timeout / 10.0)), self._watchdog)
+        for i in sorted(inputs, key=lambda i: i.trigger):
+            name, typ = i.topic or TOPICS[i.key]
+            sub = self.create_subscription(typ, name, lambda b, k=i.key: self._on_message(k, b),
+                                           self.qos, raw=True)
+            i.topic = (sub.topic_name, typ)
+        self.steady_timer(_GRAPH_PERIOD, self._watch_graph)
+
+    def _parse(self, key: str, data: bytes) -> Any:
+        """Parse one message; a rejection is counted, warned about and returns ``_REJECTED``."""
+        inp = self._inputs[key]
+        try:
+            return inp.parse(data)
+        except InvalidMessage as exc:
+            n = self.diag.count(inp.counter or f'rejected_{key}')
+            self.warn(key, f'{inp.topic[0]} rejected ({n} so far): {exc}')
+            return _REJECTED
+
+    def _on_message(self, key: str, data: bytes) -> None:
+        if self.sync is not None:
+            self._started = True
+            self.sync.push(key, data)
+            pending = any(self.sync.backlog().values())
+            if self.sync.ticks != self._ticks_seen:
+                self._ticks_seen = self.sync.ticks
+                self._waiting_since = time.monotonic() if pending or self._is_clock else None
+            elif pending and self._waiting_since is None:
+                self._waiting_since = time.monotonic()
             return
-        self._next = math.floor(t + 1e-9) + 1.0
-        status = DiagnosticStatus()
-        status.name = self._node.get_fully_qualified_name()
-        status.hardware_id = self._hardware_id
-        bad = any(v > 0 for k, v in self.counters.items() if k != 'published')
-        status.level = DiagnosticStatus.WARN if bad else DiagnosticStatus.OK
-        status.message = 'counters'
-        status.values = [KeyValue(key=k, value=str(v)) for k, v in sorted(self.counters.items())]
-        msg = DiagnosticArray()
-        msg.header.stamp = sec_to_stamp(t)
-        msg.status = [status]
-        self._pub.publish(msg)
+        value = self._parse(key, data)
+        if value is _REJECTED:
+            return                              # real time: starts nothing, changes nothing
+        self._latest[key] = (value, time.monotonic())
+        if key == self._clock_key:
+            self.t_k = wire.stamp(data, self.t_k)
+        if self._inputs[key].trigger and all(k in self._latest for k in self._inputs):
+            self._on_tick(self.t_k, {k: v[0] for k, v in self._latest.items()})
+
+    def expected_stamp_ns(self) -> Optional[int]:
+        """Lockstep: the stamp every input of this tick must carry; None = the inputs must
+        agree with each other (the plant, which is the clock, overrides this)."""
+        return None
+
+    def _lockstep_tick(self, batch: Dict[str, bytes]) -> None:
+        self._check_stamps(batch)
+        self.t_k = wire.stamp(batch[self._clock_key], self.t_k)
+        values = {}
+        for k, data in batch.items():
+            v = self._parse(k, data)
+            values[k] = None if v is _REJECTED else v
+        self._on_tick(self.t_k, values)
+
+    def _check_stamps(self, batch: Dict[str, bytes]) -> None:
+        stamps = {}
+        for k, data in batch.items():
+            if self._inputs[k].stamped:
+                try:
+                    stamps[k] = wire.stamp_ns(data)
+                except InvalidMessage:   # unreadable: its parser rejects and counts it
+                    pass
+        expected = self.expected_stamp_ns()
+        values = set(stamps.values()) | ({expected} if expected is not None else set())
+        if len(values) > 1:
+            self.diag.count('stamp_mismatch')
+            self.warn('stamp_mismatch', 'lockstep inputs of one tick carry different stamps '
+                      '(lost, duplicated or foreign messages?): '
+                      + ', '.join(f'{k} {v * 1e-9:.3f} s' for k, v in stamps.items())
+                      + (f' (tick {expected * 1e-9:.3f} s)' if expected is not None else ''))
+
+    def _watchdog(self) -> None:
+        timeout = self.params['lockstep_timeout']
+        if not self._started or self._waiting_since is None \
+                or time.monotonic() - self._waiting_since <= timeout:
+            return
+        missing = [self._inputs[k].topic[0] for k, n in self.sync.backlog().items() if n == 0]
+        text = (f'lockstep timeout: no message on {missing} for {timeout:g} s '
+                f'(tick {self.sync.ticks})')
+        self.get_logger().error(text)
+        raise SystemExit(text)
+
+    def _watch_graph(self) -> None:
+        inputs = {i.topic[0] for i in self._inputs.values()}
+        for sub in self.subscriptions:
+            if sub.topic_name not in inputs:
+                continue
+            expected = self.diag.expected_publishers(sub.topic_name)
+            n = sub.get_publisher_count()
+            if n <= expected or self._foreign.get(sub.topic_name, 0) >= n:
+                continue
+            self._foreign[sub.topic_name] = n
+            self.diag.count('foreign_publishers')
+            text = (f'{n} publishers on input {sub.topic_name}, expected {expected}: another '
+                    'process on this ROS domain publishes it')
+            if self.sync is not None:
+                text += '; in lockstep it would shift the tick pairing, so the run ends'
+                self.get_logger().error(text)
+                raise SystemExit(text)
+            self.get_logger().warning(text)
 
 
-#: Environment variable choosing the executor of :func:`run`: ``lean`` (default,
-#: :class:`aiauv_description.ros.executor.LeanExecutor`) or ``single_threaded`` (rclpy's own,
-#: for comparison: ``AIAUV_EXECUTOR=single_threaded scripts/bench_pipeline.sh``).
+_REJECTED = object()
+
+
+# --- main() -----------------------------------------------------------------------------------
+#: ``lean`` (default, :class:`aiauv_description.ros.executor.LeanExecutor`) or
+#: ``single_threaded`` (rclpy's own, for comparison: ``AIAUV_EXECUTOR=single_threaded``).
 EXECUTOR_ENV = 'AIAUV_EXECUTOR'
-
-
-#: Environment variable: a directory where :func:`run` writes a cProfile of each node's spin
-#: (``<node name>.prof``); for profiling a pipeline run, off by default.
+#: A directory where :func:`run` writes a cProfile of each node's spin (``<node>.prof``).
 PROFILE_ENV = 'AIAUV_PROFILE'
-
-
-#: Environment variable: when set, :func:`run` prints ``cpu: <node> <s>`` on stderr at exit,
-#: the CPU time the node's spin used (start-up excluded); the pipeline benchmark sums these.
+#: When set, :func:`run` prints ``cpu: <node> <s>`` on stderr at exit (the spin's CPU time).
 CPU_REPORT_ENV = 'AIAUV_CPU_REPORT'
-
-
-def report_cpu(node: Node, cpu0: float) -> None:
-    """Print the spin's CPU time if :data:`CPU_REPORT_ENV` is set (see there)."""
-    if os.environ.get(CPU_REPORT_ENV):
-        print(f'cpu: {node.get_name()} {time.process_time() - cpu0:.3f} s', file=sys.stderr,
-              flush=True)
-
-
-def freeze_startup_objects() -> None:
-    """Move everything built at start-up (modules, CasADi/Pinocchio models, the node) out of
-    the garbage collector's reach (:func:`gc.freeze`), so that its full collections, which
-    would otherwise walk those ~10^5 objects every few seconds, stay short: they were the
-    multi-millisecond stalls in the real-time latency tail."""
-    import gc
-    gc.collect()
-    gc.freeze()
 
 
 def make_executor():
@@ -228,12 +390,35 @@ def make_executor():
                          f"got {kind!r}")
 
 
+def _spin(executor, node: Node) -> None:
+    profile_dir = os.environ.get(PROFILE_ENV)
+    if profile_dir:  # a benchmark's per-node profile of the spin (not of start-up)
+        import cProfile
+        profiler = cProfile.Profile(time.process_time)  # CPU, not wall: 2 cores, 8 processes
+        try:
+            profiler.runcall(executor.spin)
+        finally:
+            os.makedirs(profile_dir, exist_ok=True)
+            profiler.dump_stats(os.path.join(profile_dir, f'{node.get_name()}.prof'))
+        return
+    cpu0 = time.process_time()
+    try:
+        executor.spin()
+    finally:
+        if os.environ.get(CPU_REPORT_ENV):
+            print(f'cpu: {node.get_name()} {time.process_time() - cpu0:.3f} s', file=sys.stderr,
+                  flush=True)
+
+
 def run(node_factory: Callable[[], Node], args: Optional[list] = None) -> int:
     """The ros2/demos ``main()``: init, spin, clean shutdown on Ctrl-C or external shutdown.
 
-    A :class:`ParameterError` raised while the node is built is printed and gives exit code 2.
-    The node spins on :func:`make_executor` (the lean executor unless told otherwise).
+    A :class:`ParameterError` while the node is built is printed and gives exit code 2; a
+    ``SystemExit`` (a node ending the run on purpose) gives its code. Start-up objects are
+    moved out of the garbage collector's reach (:func:`gc.freeze`): its full collections
+    walking ~10^5 CasADi/Pinocchio objects were multi-millisecond stalls in the latency tail.
     """
+    import gc
     rclpy.init(args=args)
     node = None
     code = 0
@@ -241,43 +426,27 @@ def run(node_factory: Callable[[], Node], args: Optional[list] = None) -> int:
         executor = make_executor()
         node = node_factory()
         executor.add_node(node)
-        freeze_startup_objects()
-        profile_dir = os.environ.get(PROFILE_ENV)
-        if profile_dir:  # a benchmark's per-node profile of the spin (not of start-up)
-            import cProfile
-            profiler = cProfile.Profile(time.process_time)  # CPU, not wall: 2 cores, 8 processes
-            try:
-                profiler.runcall(executor.spin)
-            finally:
-                os.makedirs(profile_dir, exist_ok=True)
-                profiler.dump_stats(os.path.join(profile_dir, f'{node.get_name()}.prof'))
-        else:
-            cpu0 = time.process_time()
-            try:
-                executor.spin()
-            finally:
-                report_cpu(node, cpu0)
+        gc.collect()
+        gc.freeze()
+        _spin(executor, node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ParameterError as exc:
         print(f'error: {exc}', file=sys.stderr)
         code = 2
-    except Exception:
-        # Ctrl-C / SIGTERM shut the context down while a callback (a wall timer) was
-        # publishing: that callback then fails on the invalid context. That is a clean stop.
-        if node is not None and not node.context.ok():
-            pass
-        else:
-            raise
-    except SystemExit as exc:  # a node that ends the run on purpose (e.g. a lockstep timeout)
+    except SystemExit as exc:
         code = int(exc.code) if isinstance(exc.code, int) else 1
         if not isinstance(exc.code, int) and exc.code is not None:
             print(f'error: {exc.code}', file=sys.stderr)
+    except Exception:
+        # Ctrl-C / SIGTERM shut the context down while a callback (a wall timer) was
+        # publishing: that callback then fails on the invalid context. That is a clean stop.
+        if node is None or node.context.ok():
+            raise
     finally:
         # A DDS teardown that hangs (seen once in ~30 SIGINT stops under test) must not leave
         # the process behind: give destroy + shutdown 5 s, then exit with the code we have.
-        import threading
-        guard = threading.Timer(5.0, os._exit, args=(code if isinstance(code, int) else 1,))
+        guard = threading.Timer(5.0, os._exit, args=(code,))
         guard.daemon = True
         guard.start()
         try:
@@ -289,172 +458,28 @@ def run(node_factory: Callable[[], Node], args: Optional[list] = None) -> int:
     return code
 
 
-class TickSync:
-    """Lockstep input matching (INTERFACES.md, "Lockstep"): the n-th message on each input
-    topic belongs to tick n, so a node keeps one FIFO per input and computes once every input
-    has a message for the next tick.
-
-    Parameters
-    ----------
-    inputs : iterable of str
-        Input keys.
-    callback : callable(dict[str, msg]) -> None
-        Called once per tick with one message per input, in tick order.
-    prefill : dict[str, msg], optional
-        Inputs that belong to the previous tick (the HOSMO's wrench of tick k-1): their
-        message for tick 0 is given here (e.g. a zero wrench).
-
-    In real time, use :meth:`latest` instead: the trigger input computes with the newest
-    message of every other input.
-    """
-
-    def __init__(self, inputs: Iterable[str], callback: Callable[[Dict[str, Any]], None],
-                 prefill: Optional[Dict[str, Any]] = None):
-        from collections import deque
-        self._queues = {k: deque() for k in inputs}
-        self._callback = callback
-        self._latest: Dict[str, Any] = {}
-        for k, msg in (prefill or {}).items():
-            self._queues[k].append(msg)
-            self._latest[k] = msg
-        self.ticks = 0
-
-    def push(self, key: str, msg: Any) -> None:
-        """Queue ``msg`` on input ``key``; run the callback for every complete tick."""
-        self._queues[key].append(msg)
-        self._latest[key] = msg
-        while all(self._queues.values()):
-            batch = {k: q.popleft() for k, q in self._queues.items()}
-            self.ticks += 1
-            self._callback(batch)
-
-    def latest(self, key: str) -> Any:
-        """Newest message received on ``key`` (``None`` before the first)."""
-        return self._latest.get(key)
-
-    def backlog(self) -> Dict[str, int]:
-        return {k: len(q) for k, q in self._queues.items()}
+def vehicle_or_error(path: str):
+    """The vehicle spec of parameter ``vehicle_file`` ('' = the paper's), or ParameterError."""
+    from aiauv_description.vehicle import load_vehicle
+    try:
+        return load_vehicle(path or None)
+    except Exception as exc:  # VehicleFileError, OSError, YAML errors: all "bad file"
+        raise ParameterError(f"parameter 'vehicle_file': {exc}") from exc
 
 
-def check_tick_stamps(node: Node, diag: 'Diagnostics', batch: Dict[str, Any],
-                      keys: Iterable[str]) -> bool:
-    """Lockstep: the inputs ``keys`` of one tick (raw CDR) must carry the same header stamp.
-
-    The tick rule pairs the n-th messages of the inputs; a stamp that differs means a message
-    was lost, duplicated or came from someone else on the domain, and every later tick is
-    misaligned. That is counted (``stamp_mismatch`` on /diagnostics, which the report lists)
-    and warned about, never silent. Returns True if the stamps agree.
-    """
-    from aiauv_description.ros import wire
-    stamps = {}
-    for k in keys:
-        try:
-            stamps[k] = wire.stamp_ns(batch[k])
-        except Exception:  # unreadable: the parser of that input rejects and counts it
-            continue
-    if len(set(stamps.values())) <= 1:
-        return True
-    diag.count('stamp_mismatch')
-    node.get_logger().warn(
-        'lockstep inputs of one tick carry different stamps (lost, duplicated or foreign '
-        'messages?): ' + ', '.join(f'{k} {v * 1e-9:.3f} s' for k, v in stamps.items()),
-        throttle_duration_sec=5.0)
-    return False
+def as_parameter_error(fn: Callable[[], Any]) -> Any:
+    """Run a core's loader; its ``ValueError`` becomes a :class:`ParameterError` (exit 2)."""
+    try:
+        return fn()
+    except ParameterError:
+        raise
+    except (ValueError, TypeError, KeyError, OSError) as exc:
+        raise ParameterError(str(exc)) from exc
 
 
-# --- parameters declared from a package's parameter file (added for aiauv_sim's nodes) ------
-def param_file_section(path, node_name: str):
-    """``(values, descriptions)`` of section ``node_name`` (or ``/**``) of a ROS 2 parameter file.
-
-    ``descriptions`` maps each key to the comment on its line (``key: value  # comment``), so
-    the YAML's comments are the parameters' descriptors (one source of truth).
-    """
-    import re
-
-    import yaml
-    with open(path, 'r', encoding='utf-8') as fh:
-        text = fh.read()
-    data = yaml.safe_load(text) or {}
-    values = None
-    for key in (node_name, '/' + node_name, '/**'):
-        sec = data.get(key) if isinstance(data, dict) else None
-        if isinstance(sec, dict) and isinstance(sec.get('ros__parameters'), dict):
-            values = dict(sec['ros__parameters'])
-            break
-    if values is None:
-        raise ParameterError(f"{path}: no '{node_name}: ros__parameters:' section")
-    descriptions: Dict[str, str] = {}
-    block: list = []  # comment lines right above a key describe it when it has no trailing one
-    previous = ''
-    for line in text.splitlines():
-        stripped = line.strip()
-        if not stripped:
-            block = []
-            continue
-        if stripped.startswith('#'):
-            comment = stripped.lstrip('#').strip()
-            if not comment.startswith('---'):  # section rulers are not descriptions
-                block.append(comment)
-            continue
-        m = re.match(r'^\s+([A-Za-z_][A-Za-z0-9_]*):[^#]*(?:#\s*(.*))?$', line)
-        if m and m.group(1) in values and m.group(1) not in descriptions:
-            # a key right under another one without a comment of its own shares that comment
-            previous = (m.group(2) or ' '.join(block)).strip() or previous
-            descriptions[m.group(1)] = previous
-        block = []
-    return values, descriptions
+def no_data_odometry(t_k: float) -> bytes:
+    """The "no estimate yet" form (CDR): stamp ``t_k``, EMPTY frame_id, identity, zero twist."""
+    return wire.odometry(t_k, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0], [0.0] * 3, [0.0] * 3,
+                         frame_id='')
 
 
-def declare_from_file(node: Node, path, section: str,
-                      extra: Optional[Dict[str, tuple]] = None) -> Dict[str, Any]:
-    """Declare every key of a parameter-file section (plus ``extra``: name -> (default,
-    description)) with its comment as descriptor; return the values after overrides.
-
-    The descriptors allow dynamic typing (an integer where a float is meant, an empty list),
-    so the node's own loader must validate every value and raise :class:`ParameterError`
-    naming the key.
-    """
-    values, descriptions = param_file_section(path, section)
-    items = [(k, v, descriptions.get(k, f'see {path}')) for k, v in values.items()]
-    items += [(k, d, desc) for k, (d, desc) in (extra or {}).items() if k not in values]
-    out: Dict[str, Any] = {}
-    for name, default, desc in items:
-        try:
-            value = node.declare_parameter(
-                name, default, ParameterDescriptor(description=desc, dynamic_typing=True)).value
-        except Exception as exc:
-            raise ParameterError(f"parameter '{name}': {exc}") from exc
-        # arrays come back as array.array / tuples: plain lists for the cores' loaders
-        out[name] = list(value) if isinstance(value, (tuple, array.array)) else value
-    return out
-
-
-class LockstepWatchdog:
-    """Steady-clock watchdog: a started lockstep tick whose inputs stay incomplete for longer
-    than ``timeout`` [s] ends the node (SystemExit, non-zero) naming the missing topics."""
-
-    def __init__(self, node: Node, sync: TickSync, topics: Dict[str, str], timeout: float):
-        self.sync, self.topics, self.timeout = sync, topics, float(timeout)
-        self.started = False
-        self.waiting_since = None
-        self._ticks = 0
-        node.create_timer(min(1.0, max(0.05, self.timeout / 10.0)), self._check,
-                          clock=Clock(clock_type=ClockType.STEADY_TIME))
-
-    def pushed(self) -> None:
-        self.started = True
-        now = time.monotonic()
-        pending = any(self.sync.backlog().values())
-        if self.sync.ticks != self._ticks:
-            self._ticks = self.sync.ticks
-            self.waiting_since = now if pending else None
-        elif pending and self.waiting_since is None:
-            self.waiting_since = now
-
-    def _check(self) -> None:
-        if not self.started or self.waiting_since is None:
-            return
-        if time.monotonic() - self.waiting_since > self.timeout:
-            missing = [self.topics[k] for k, n in self.sync.backlog().items() if n == 0]
-            raise SystemExit(f'lockstep timeout: no message on {missing} for '
-                             f'{self.timeout:g} s (tick {self.sync.ticks})')

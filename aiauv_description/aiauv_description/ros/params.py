@@ -1,30 +1,311 @@
-"""Reading ROS 2 parameter files without rclpy (the cores' loaders and the nodes share them)."""
+"""The one parameter layer: ROS 2 parameter files, read the way rcl reads them, without rclpy.
+
+Each package's ``config/<node>.yaml`` is the single source of a node's parameters: every key
+there is a parameter (name, type and default from its value; description and unit from its
+comment), declared by the node (:func:`aiauv_description.ros.node.declare_parameters`) and
+validated by the core's loader through the same :class:`ParamSpec`. Nothing is restated in
+Python but what a file cannot say (allowed ranges; the element type of an empty list).
+
+Section matching follows rcl (``rcl_yaml_param_parser`` as applied by rclpy, checked against
+rclpy in ``test_params.py``): a section name is a fully qualified node name, relative names
+are taken from the root (``plant`` is ``/plant``), ``*`` stands for one name token and ``/**``
+for any number of them (``/**`` matches every node, ``/**/plant`` a ``plant`` in any
+namespace); all matching sections apply, later ones in the file over earlier ones.
+"""
 from __future__ import annotations
 
+import math
+import re
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Dict, Union
+from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple, Union
 
 import yaml
 
+PathLike = Union[str, Path]
 
-def read_section(path: Union[str, Path], node_name: str) -> Dict[str, Any]:
-    """``ros__parameters`` of the section of ``node_name`` in a ROS 2 parameter file.
+#: Parameters every rclpy node declares itself; accepted in any file, never validated here.
+ROS_BUILTIN = ('use_sim_time',)
 
-    Tried in order: ``node_name``, any key ending in ``/node_name`` (``/aiauv/ekf``,
-    ``/**/ekf``), then the wildcard ``/**``.
+#: ROS 2 parameter types of the values a parameter file can hold (rcl_interfaces/ParameterType).
+KINDS = ('bool', 'integer', 'double', 'string',
+         'bool_array', 'integer_array', 'double_array', 'string_array')
+#: A kind hint of :func:`node_specs` (not a ROS type): a ``double_array`` that a file or an
+#: override may also give as one number, taken as a one-element list (``L: 0.01`` = ``[0.01]``).
+DOUBLE_OR_ARRAY = 'double_or_array'
+
+
+class ParameterError(ValueError):
+    """A parameter (file) that a node or a core refuses at start-up; the message names the key.
+
+    Nodes exit with code 2 on it (:func:`aiauv_description.ros.node.run`).
+    """
+
+
+def _kind_of(value: Any) -> Optional[str]:
+    """ROS 2 type of a YAML value (``None`` for an empty list: its element type is unknown)."""
+    if isinstance(value, bool):
+        return 'bool'
+    if isinstance(value, int):
+        return 'integer'
+    if isinstance(value, float):
+        return 'double'
+    if isinstance(value, str):
+        return 'string'
+    if isinstance(value, (list, tuple)):
+        if not value:
+            return None
+        kinds = {_kind_of(v) for v in value}
+        if kinds == {'integer', 'double'}:      # [1, 2.5]: a double array, as rcl reads it
+            return 'double_array'
+        if len(kinds) == 1 and next(iter(kinds)) in ('bool', 'integer', 'double', 'string'):
+            return next(iter(kinds)) + '_array'
+    raise ParameterError(f'unsupported parameter value {value!r} (scalars or flat lists only)')
+
+
+def _scalar(kind: str, value: Any, name: str) -> Any:
+    if kind == 'bool':
+        if isinstance(value, bool):
+            return value
+    elif kind == 'integer':
+        if isinstance(value, int) and not isinstance(value, bool):
+            return int(value)
+    elif kind == 'double':
+        if isinstance(value, str) and value.strip().lower() in ('inf', '.inf', '+inf', '+.inf'):
+            return math.inf
+        if isinstance(value, (int, float)) and not isinstance(value, bool) \
+                and not math.isnan(value):
+            return float(value)     # an integer where a double is meant: 30 for 30.0
+    elif kind == 'string':
+        if isinstance(value, str):
+            return value
+    want = {'bool': 'true/false', 'integer': 'an integer', 'double': 'a number',
+            'string': 'a string'}[kind]
+    raise ParameterError(f"parameter '{name}': expected {want}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """One parameter of a node: its name, ROS 2 type, default and description.
+
+    Built from the node's parameter file by :func:`node_specs`; ``kind`` is one of
+    :data:`KINDS`; ``scalar_ok``: an array that also takes one number (:data:`DOUBLE_OR_ARRAY`).
+    """
+
+    name: str
+    kind: str
+    default: Any
+    description: str = ''
+    scalar_ok: bool = False
+
+    def coerce(self, value: Any) -> Any:
+        """``value`` converted to this parameter's type (lists as lists, ints for doubles as
+        floats, ``'.inf'`` as inf), or :class:`ParameterError` naming the key."""
+        if self.kind.endswith('_array'):
+            if value is None:      # rcl reads a file's `[]` as a parameter without a value
+                return []
+            if self.scalar_ok and isinstance(value, (int, float)) and not isinstance(value, bool):
+                value = [value]
+            if not isinstance(value, (list, tuple)) and not hasattr(value, 'tolist'):
+                raise ParameterError(f"parameter '{self.name}': expected a list, got {value!r}")
+            items = value.tolist() if hasattr(value, 'tolist') else list(value)
+            return [_scalar(self.kind[:-6], v, self.name) for v in items]
+        return _scalar(self.kind, value, self.name)
+
+
+def match_section(pattern: str, fqn: str) -> bool:
+    """Does the parameter-file section ``pattern`` apply to the node ``fqn`` (rcl's rules)?
+
+    Parameters
+    ----------
+    pattern : str
+        Section name: ``/**``, ``/aiauv/plant``, ``plant`` (= ``/plant``), ``/aiauv/*``,
+        ``/**/plant``.
+    fqn : str
+        The node's fully qualified name, e.g. ``/aiauv/plant``.
+    """
+    if not pattern.startswith('/'):
+        pattern = '/' + pattern
+    regex = ''
+    for token in pattern[1:].split('/'):
+        if token == '**':
+            regex += r'(/[^/]+)*'
+        elif token == '*':
+            regex += r'/[^/]+'
+        elif re.fullmatch(r'[A-Za-z0-9_~]+', token):
+            regex += '/' + re.escape(token)
+        else:   # rcl refuses the whole file ("node name must not contain ...")
+            raise ParameterError(f'parameter-file section {pattern!r}: {token!r} is neither a '
+                                 "name token nor '*' / '**'")
+    return re.fullmatch(regex, fqn) is not None
+
+
+def read_sections(path: PathLike) -> List[Tuple[str, Dict[str, Any]]]:
+    """``[(section name, ros__parameters), ...]`` of a ROS 2 parameter file, in file order.
 
     Raises
     ------
-    ValueError
-        No such section (the message names the file and the node).
+    ParameterError
+        Not YAML, or not a mapping of ``<node>: {ros__parameters: {...}}``.
     """
-    with open(path, 'r', encoding='utf-8') as fh:
-        data = yaml.safe_load(fh) or {}
-    if isinstance(data, dict):
-        keys = [k for k in data if isinstance(k, str) and
-                (k == node_name or k.endswith('/' + node_name))] + ['/**']
-        for key in keys:
-            sec = data.get(key)
-            if isinstance(sec, dict) and isinstance(sec.get('ros__parameters'), dict):
-                return dict(sec['ros__parameters'])
-    raise ValueError(f"{path}: no '{node_name}: ros__parameters:' section")
+    try:
+        data = yaml.safe_load(Path(path).read_text(encoding='utf-8'))
+    except (OSError, yaml.YAMLError) as exc:
+        raise ParameterError(f'parameter file {path}: {exc}') from exc
+    if not isinstance(data, dict):
+        raise ParameterError(f'parameter file {path}: expected a mapping of node sections')
+    out = []
+    for name, sec in data.items():
+        match_section(str(name), '/')    # a malformed section name fails here, as in rcl
+        if not isinstance(name, str) or not isinstance(sec, dict) \
+                or not isinstance(sec.get('ros__parameters'), dict) or len(sec) != 1:
+            raise ParameterError(f"parameter file {path}: section {name!r} must hold only "
+                                 "'ros__parameters:' with a mapping")
+        out.append((name, dict(sec['ros__parameters'])))
+    return out
+
+
+def node_values(path: PathLike, fqn: str) -> Dict[str, Any]:
+    """The values a parameter file gives the node ``fqn`` (all matching sections, in order).
+
+    Raises
+    ------
+    ParameterError
+        No section of the file matches the node (never a silent fall-back to defaults).
+    """
+    values: Dict[str, Any] = {}
+    found = False
+    for name, params in read_sections(path):
+        if match_section(name, fqn):
+            found = True
+            values.update(params)
+    if not found:
+        raise ParameterError(f"parameter file {path}: no section matches node {fqn!r} "
+                             "(e.g. '/**/<node>:' or '/**:')")
+    return values
+
+
+def check_sections(path: PathLike, fqns: Iterable[str]) -> None:
+    """Every section of ``path`` must match at least one of the nodes ``fqns`` (a typo'd
+    section name would otherwise be silently ignored)."""
+    fqns = list(fqns)
+    for name, _ in read_sections(path):
+        if not any(match_section(name, f) for f in fqns):
+            raise ParameterError(f"parameter file {path}: section {name!r} matches none of the "
+                                 f"nodes {sorted(fqns)}")
+
+
+_KEY = re.compile(r'^\s+([A-Za-z_][A-Za-z0-9_]*)\s*:[^#]*(?:#\s*(.*))?$')
+
+
+def _descriptions(text: str) -> Dict[str, str]:
+    """Key -> its comment: the trailing ``# ...`` of its line, else the comment lines right
+    above it; a key right under another without a comment of its own shares that comment.
+    Section rulers (``# ---- ... ----``) describe nothing."""
+    out: Dict[str, str] = {}
+    block: List[str] = []
+    previous = ''
+    for line in text.splitlines():
+        stripped = line.strip()
+        if not stripped:
+            block, previous = [], ''
+            continue
+        if stripped.startswith('#'):
+            comment = stripped.lstrip('#').strip()
+            if not comment.startswith('---'):
+                block.append(comment)
+            continue
+        m = _KEY.match(line)
+        if m and m.group(1) != 'ros__parameters':
+            previous = ((m.group(2) or '').strip() or ' '.join(block)) or previous
+            out.setdefault(m.group(1), previous)
+        block = []
+    return out
+
+
+def node_specs(path: PathLike, fqn: str,
+               kinds: Optional[Mapping[str, str]] = None) -> Dict[str, ParamSpec]:
+    """The parameter declarations of node ``fqn`` from its parameter file.
+
+    Parameters
+    ----------
+    path : path-like
+        The node's own ``config/<node>.yaml``.
+    fqn : str
+        Fully qualified node name (the cores use ``/<node>``).
+    kinds : mapping, optional
+        ROS 2 type of a key whose file value cannot say it (an empty list), from
+        :data:`KINDS`, or :data:`DOUBLE_OR_ARRAY`.
+    """
+    kinds = dict(kinds or {})
+    text = Path(path).read_text(encoding='utf-8')
+    desc = _descriptions(text)
+    specs: Dict[str, ParamSpec] = {}
+    for name, value in node_values(path, fqn).items():
+        kind = kinds.pop(name, None) or _kind_of(value)
+        if kind is None:
+            raise ParameterError(f"{path}: parameter '{name}' is an empty list; its element "
+                                 "type must be given (kinds=)")
+        scalar_ok = kind == DOUBLE_OR_ARRAY
+        kind = 'double_array' if scalar_ok else kind
+        spec = ParamSpec(name, kind, None, desc.get(name, f'see {Path(path).name}'), scalar_ok)
+        specs[name] = ParamSpec(name, kind, spec.coerce(value), spec.description, scalar_ok)
+    if kinds:
+        raise ParameterError(f'{path}: kinds given for keys the file does not have: '
+                             f'{sorted(kinds)}')
+    return specs
+
+
+def resolve(specs: Mapping[str, ParamSpec], overrides: Optional[Mapping[str, Any]] = None,
+            where: str = '', base: Optional[Mapping[str, Any]] = None) -> Dict[str, Any]:
+    """``base`` (default: the defaults of ``specs``) with ``overrides`` applied, every value
+    type-checked.
+
+    Raises
+    ------
+    ParameterError
+        An override for a key the node does not have (a typo), or of the wrong type;
+        the message names the key (and ``where`` it came from).
+    """
+    values = dict(base) if base is not None else {name: s.default for name, s in specs.items()}
+    for name, value in (overrides or {}).items():
+        if name in ROS_BUILTIN:
+            continue
+        if name not in specs:
+            raise ParameterError(f"unknown parameter '{name}'" + (f' in {where}' if where else '')
+                                 + f'; known: {", ".join(sorted(specs))}')
+        values[name] = specs[name].coerce(value)
+    return values
+
+
+def load(path: PathLike, fqn: str, overrides: Optional[Mapping[str, Any]] = None,
+         files: Sequence[PathLike] = (), kinds: Optional[Mapping[str, str]] = None
+         ) -> Dict[str, Any]:
+    """A core's parameters: the node file's defaults, then each of ``files`` (sections that
+    match ``fqn``), then ``overrides``; typed and checked as the node would (see
+    :func:`resolve`)."""
+    specs = node_specs(path, fqn, kinds)
+    values = resolve(specs, None)
+    for f in files:
+        values = resolve(specs, node_values(f, fqn), str(f), values)
+    return resolve(specs, overrides, 'the overrides', values)
+
+
+def require(values: Mapping[str, Any], checks: Mapping[str, Tuple[Any, str]]) -> None:
+    """Range checks a file cannot state: ``{key: (predicate(value) -> bool, 'must be > 0')}``.
+
+    Raises
+    ------
+    ParameterError
+        Naming the first key whose value fails its predicate.
+    """
+    for key, (ok, rule) in checks.items():
+        if not ok(values[key]):
+            raise ParameterError(f"parameter '{key}': {values[key]!r} {rule}")
+
+
+def build(cls: type, values: Mapping[str, Any]):
+    """The dataclass ``cls`` from the resolved ``values`` of its node (its fields only: the
+    node's own keys stay with the node)."""
+    from dataclasses import fields
+    return cls(**{f.name: values[f.name] for f in fields(cls)})

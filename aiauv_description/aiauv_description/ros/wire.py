@@ -1,18 +1,21 @@
-"""CDR bytes ↔ numpy for the contract's hot topics, without building message objects.
+"""CDR bytes ↔ numpy for the contract's hot topics, without building message objects: the one
+implementation of the contract's message conversions.
 
 Why: in rclpy every typed ``take`` builds the Python message tree (an Odometry is a dozen
 objects) and every typed ``publish`` walks it again; for the pipeline's nodes that conversion
 cost more than their algorithms. The nodes therefore subscribe raw (``raw=True``: the CDR
 bytes off the wire) and publish bytes (:meth:`rclpy.publisher.Publisher.publish` accepts
-``bytes``), through the functions here. The bytes are the standard serialization of the same
+``bytes``), through the functions here; the one-process run builds, records and parses the
+same bytes with the same functions. The bytes are the standard serialization of the same
 message types (XCDR1, little endian, as rmw_fastrtps writes them), so nothing changes on the
 wire and any other ROS tool reads them.
 
-Each function mirrors one of :mod:`aiauv_description.ros.messages` (same arguments, same return
-values, the same validation raising :class:`~aiauv_description.ros.messages.InvalidMessage`);
-tests check both directions against rclpy's own (de)serialization and against
-:class:`~aiauv_description.recording.CdrEncoder` byte for byte. Malformed bytes (truncated,
-bad lengths, not UTF-8) raise InvalidMessage too, so a node rejects and counts them.
+Every parser validates: wrong length, unknown or missing names and NaN/inf raise
+:class:`~aiauv_description.ros.messages.InvalidMessage` with the reason, so a node can reject
+and count the message; malformed bytes (truncated, bad lengths, not UTF-8) raise it too. Tests
+check both directions against rclpy's own (de)serialization (rmw_fastrtps) and against
+mcap_ros2's encoder, byte for byte. :mod:`aiauv_description.ros.messages` wraps these functions
+for message objects.
 
 Layout rules used (CDR, Fast CDR flavour): a 4-byte encapsulation header ``00 01 00 00``;
 alignment of each primitive to its size, relative to the end of that header; strings are a
@@ -28,8 +31,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from aiauv_description.ros.messages import (BASE_FRAME, WORLD_FRAME, InvalidMessage, joint_fields,
-                                        name_order)
+from aiauv_description.ros.messages import BASE_FRAME, WORLD_FRAME, InvalidMessage
 
 _ENCAP = b'\x00\x01\x00\x00'
 _U32 = struct.Struct('<I')
@@ -177,8 +179,8 @@ def stamp_ns(b) -> int:
 
 
 def _sec(ns: int) -> float:
-    # sec + nanosec * 1e-9, exactly as messages.from_stamp computes it (the cores see the
-    # same float as in the one-process run, bit for bit)
+    # sec + nanosec * 1e-9, as messages.from_stamp computes it (the same float for a stamp
+    # read from bytes or from an object)
     return ns // 1_000_000_000 + (ns % 1_000_000_000) * 1e-9
 
 
@@ -194,6 +196,8 @@ def stamp(b, default: Optional[float] = None) -> float:
 
 
 def _arr(vals, what: str) -> np.ndarray:
+    """float64 array of a short float sequence; InvalidMessage on NaN/inf (one sum on Python
+    floats is cheaper than numpy on 3-vectors; an overflowing sum is checked element-wise)."""
     if not (math.isfinite(sum(vals)) or all(map(math.isfinite, vals))):
         raise InvalidMessage(f'{what}: NaN or inf')
     return np.array(vals, dtype=float)
@@ -222,7 +226,8 @@ def clock(t: float) -> bytes:
 def odometry(t: float, position, quat_xyzw, v_body, w_body, covariance_pose=None,
              covariance_twist=None, frame_id: str = WORLD_FRAME,
              child_frame_id: str = BASE_FRAME) -> bytes:
-    """``nav_msgs/Odometry`` (see :func:`aiauv_description.ros.messages.odometry`)."""
+    """``nav_msgs/Odometry``: base pose in ``world``, body twist in ``base_link``; covariances
+    (36 values, row-major) zero when None."""
     buf = _header_bytes(t, frame_id)
     _put_string(buf, child_frame_id)
     _pad(buf, 8)
@@ -354,6 +359,58 @@ def wrench_to_array(b) -> Tuple[float, np.ndarray]:
     except struct.error as exc:
         raise _malformed('wrench', exc) from exc
     return _sec(ns), _arr(w, 'wrench')
+
+
+#: (received names, wanted names) -> index order (None: same order), for names already checked.
+_ORDER_CACHE: Dict[Tuple[Tuple[str, ...], Tuple[str, ...]], Optional[List[int]]] = {}
+
+
+def name_order(got: Sequence[str], names: Sequence[str], kind: str) -> Optional[List[int]]:
+    """Indices that reorder fields named ``got`` into ``names`` (None: already in order).
+
+    ``kind`` 'joint state': every name once, none unknown, none missing (each reason said);
+    'joint trajectory': the same set of names. Raises InvalidMessage. Cached per layout, so a
+    publisher that sends the same names every tick pays for one dict lookup.
+    """
+    key = (tuple(got), tuple(names))
+    if key in _ORDER_CACHE:
+        return _ORDER_CACHE[key]
+    got = list(got)
+    if kind == 'joint state':
+        if len(set(got)) != len(got):
+            raise InvalidMessage(f'joint state: duplicate names {got}')
+        unknown = [n for n in got if n not in names]
+        if unknown:
+            raise InvalidMessage(f'joint state: unknown names {unknown}')
+        missing = [n for n in names if n not in got]
+        if missing:
+            raise InvalidMessage(f'joint state: missing names {missing}')
+    elif sorted(got) != sorted(names) or len(set(got)) != len(got):
+        raise InvalidMessage(f'{kind}: names {got} do not match {list(names)}')
+    order = [got.index(n) for n in names]
+    if len(_ORDER_CACHE) > 256:      # many different layouts: a misbehaving publisher
+        _ORDER_CACHE.clear()
+    _ORDER_CACHE[key] = None if order == list(range(len(order))) else order
+    return _ORDER_CACHE[key]
+
+
+def joint_fields(values, n_got: int, order: Optional[List[int]], fields: Sequence[str],
+                 required: Sequence[str]) -> Dict[str, Optional[np.ndarray]]:
+    """The JointState ``fields`` (``values[f]``: a float sequence) checked and reordered;
+    empty ones are None (InvalidMessage if listed in ``required``)."""
+    out: Dict[str, Optional[np.ndarray]] = {}
+    for f in fields:
+        vals = values[f]
+        if len(vals) == 0:
+            if f in required:
+                raise InvalidMessage(f'joint state: field {f} is empty')
+            out[f] = None
+            continue
+        if len(vals) != n_got:
+            raise InvalidMessage(f'joint state: {f} has {len(vals)} values for {n_got} names')
+        a = _arr(vals, f'joint state {f}')
+        out[f] = a if order is None else a[order]
+    return out
 
 
 class _Names:

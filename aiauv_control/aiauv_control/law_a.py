@@ -1,0 +1,170 @@
+"""Law A, Sec. III-A: GSTA tracking with a quaternion attitude and measured (or EKF) velocities.
+
+Errors ``x1_tilde`` (Eq. 11), ``x2_tilde`` (Eq. 15) from the error quaternion of Eq. (9),
+``sigma = x1_tilde + x2_tilde`` (Eq. 18) and ``tau = T^{-1} u_gsta`` (Eq. 25). Where the code
+departs from the printed Eqs. (10), (15), (25) and why: :func:`error_quaternion`,
+:func:`law_a_errors`, :class:`GstaLaw`. Only the 6 base rows of ``tau`` are computed: the joints
+follow ``q_d`` through the vehicle's own servos (Sec. V-A). No rclpy here (pure core).
+"""
+from __future__ import annotations
+
+import math
+from typing import List, Optional, Tuple
+
+import numpy as np
+
+from aiauv_description.rotations import quat_conj, quat_mul, quat_to_rot, skew
+
+from .gsta import Gsta, saturated_part, windup_mask
+from .law_io import BaseReference, ControlOutput, Estimate, JointMeasurement, JointReference
+
+# Per-tick code runs on 3-vectors, where numpy's call overhead dominates: it uses this constant
+# for np.eye(3) and broadcasting for np.outer (same values, bit for bit).
+_I3 = np.eye(3)
+_I3.flags.writeable = False
+
+
+def error_quaternion(quat_xyzw: np.ndarray, quat_d_xyzw: np.ndarray) -> Tuple[np.ndarray, bool]:
+    """``p_tilde = p_d* ⊗ p`` with ``R(p_tilde) = R_d^T R`` (Eq. 9), scalar part made >= 0.
+
+    Departure from Eq. (10): its printed vector part ``eta eps_d - eta_d eps + S(eps_d) eps`` is
+    the NEGATIVE of the vector part of ``p_d* ⊗ p`` (reference README); with Eq. (15) it gives
+    positive attitude feedback. This returns the product itself. ``p`` and ``-p`` are the same
+    attitude, so the hemisphere with ``eta_tilde >= 0`` (the shorter rotation) is taken; the
+    returned flag is True when the sign was flipped.
+    """
+    pt = quat_mul(quat_conj(quat_d_xyzw), quat_xyzw)
+    pt = pt / math.sqrt(pt.dot(pt))          # = np.linalg.norm(pt), bit for bit
+    if pt[3] < 0.0:
+        return -pt, True
+    return pt, False
+
+
+def law_a_errors(position, quat_xyzw, v_body, w_body, q, q_dot,
+                 position_d, quat_d_xyzw, zeta_d, q_d, q_d_dot):
+    """Tracking errors of law A: ``x1_tilde`` (Eq. 11 corrected), ``x2_tilde`` (Eq. 15 corrected).
+
+    ``x1_tilde = [eta1 - eta1_d, eps_tilde, q - q_d]`` with ``eps_tilde`` the vector part of
+    ``p_d* ⊗ p`` (see :func:`error_quaternion`).
+
+    ``x2_tilde`` is built so that ``d x1_tilde / dt = x2_tilde`` holds exactly (the paper's own
+    reason for Eq. (15)); this departs from the printed Eq. (15) in two places:
+
+    * position: ``R(p) v - R(p_d) v_d`` (world), the derivative of ``eta1 - eta1_d``; the printed
+      ``R(p_tilde)(v - v_d)`` is not;
+    * attitude: ``1/2 (eta_tilde I + S(eps_tilde)) w_tilde`` with the relative angular velocity
+      ``w_tilde = w - R(p_tilde)^T w_d`` (both in base_link); from ``p_dot = 1/2 p ⊗ [w; 0]``,
+      ``d/dt (p_d* ⊗ p) = 1/2 p_tilde ⊗ [w - R_tilde^T w_d; 0]``, Eq. (6). The printed
+      ``w - w_d`` is only right when the two frames coincide.
+    * joints: ``q_dot - q_d_dot`` as printed.
+
+    Returns
+    -------
+    x1_tilde, x2_tilde : (nv,) ndarray
+    p_tilde : (4,) ndarray
+    flipped : bool
+    """
+    x1, x2, p_t, flipped, _ = _law_a_errors(position, quat_xyzw, v_body, w_body, q, q_dot,
+                                            position_d, quat_d_xyzw, zeta_d, q_d, q_d_dot)
+    return x1, x2, p_t, flipped
+
+
+def _law_a_errors(position, quat_xyzw, v_body, w_body, q, q_dot,
+                  position_d, quat_d_xyzw, zeta_d, q_d, q_d_dot):
+    """:func:`law_a_errors` plus ``R(p)``, which :meth:`GstaLaw.compute` reuses."""
+    p_t, flipped = error_quaternion(quat_xyzw, quat_d_xyzw)
+    eps_t, eta_t = p_t[:3], p_t[3]
+    R = quat_to_rot(quat_xyzw)
+    Rd = quat_to_rot(quat_d_xyzw)
+    Rt = quat_to_rot(p_t)
+    v_d, w_d = np.asarray(zeta_d[0:3]), np.asarray(zeta_d[3:6])
+    w_tilde = np.asarray(w_body) - Rt.T @ w_d
+    x1 = np.concatenate([np.asarray(position) - np.asarray(position_d), eps_t,
+                         np.asarray(q) - np.asarray(q_d)])
+    x2 = np.concatenate([R @ np.asarray(v_body) - Rd @ v_d,
+                         0.5 * (eta_t * _I3 + skew(eps_t)) @ w_tilde,
+                         np.asarray(q_dot) - np.asarray(q_d_dot)])
+    return x1, x2, p_t, flipped, R
+
+
+class GstaLaw:
+    """Law A, Sec. III-A: ``sigma = x1_tilde + x2_tilde`` (Eq. 18), ``tau = T^-1 u_gsta`` (Eq. 25).
+
+    ``T`` is the matrix through which the base acceleration enters ``d x2_tilde / dt`` for the
+    corrected ``x2_tilde`` of :func:`law_a_errors`: ``T = blockdiag(R(p), G/2, I)`` with
+    ``G = eta_tilde I + S(eps_tilde)`` (departure from Eq. 25, whose position block is
+    ``R(p_tilde)``, consistent with the printed (15) only). It is inverted block by block in
+    closed form: ``R^T`` for position; for the attitude ``(G/2)^{-1} = 2 (eta~^2 I - eta~ S(eps~)
+    + eps~ eps~^T) / eta~`` (exact, from ``G G' = eta~ I``), which is singular only at a
+    180 deg error: for ``eta_tilde < eta_min`` the transpose ``2 G^T`` is used instead (exact on the
+    directions orthogonal to ``eps_tilde``, still a descent direction) and ``'attitude_flip'`` is
+    flagged. Only the 6 base rows are computed (the joints are servoed, Sec. V-A).
+
+    Parameters
+    ----------
+    n_joints : int
+    k1, k2, beta : float or array-like
+        Table II gains (size 1 or 6 + n_joints).
+    dt : float
+        Control period [s].
+    antiwindup : bool
+        Conditional integration from the allocation error (gsta module docstring).
+    windup_threshold : float
+        Allocation-error component [N or N m] above which a base DOF counts as saturated.
+    eta_min : float
+        Scalar part of the error quaternion below which the transpose replaces the inverse.
+    """
+
+    def __init__(self, n_joints: int, k1, k2, beta, dt: float, antiwindup: bool = True,
+                 windup_threshold: float = 0.01, eta_min: float = 0.1):
+        self.n_joints = int(n_joints)
+        self.nv = 6 + self.n_joints
+        self.gsta = Gsta(k1, k2, beta, dt, n=self.nv)
+        self.antiwindup = bool(antiwindup)
+        self.windup_threshold = float(windup_threshold)
+        self.eta_min = float(eta_min)
+
+    def compute(self, t: float, est: Estimate, ref: BaseReference, jref: JointReference,
+                joints: JointMeasurement,
+                alloc_error: Optional[np.ndarray] = None) -> ControlOutput:
+        """One tick of law A (advances the GSTA integrator).
+
+        Parameters
+        ----------
+        t : float
+            Tick time [s] (unused by the law; kept for a uniform signature).
+        est, ref, jref, joints
+            Estimate (pose, body twist), base reference, joint reference, measured joints.
+        alloc_error : (6,) ndarray, optional
+            Desired minus achievable base wrench of the previous tick (anti-windup).
+        """
+        nj = self.n_joints
+        q_dot = joints.q_dot if joints.q_dot is not None else np.zeros(nj)
+        x1, x2, p_t, flipped, R = _law_a_errors(
+            est.position, est.quat_xyzw, est.v_body, est.w_body, joints.q, q_dot,
+            ref.position, ref.quat_xyzw, ref.zeta_d, jref.q_d, jref.q_d_dot)
+        sigma = x1 + x2                                        # Eq. (18)
+        eps_t, eta_t = p_t[:3], p_t[3]
+        S_eps = skew(eps_t)
+        G = eta_t * _I3 + S_eps
+        flags: List[str] = ['attitude_flip'] if flipped else []
+        if eta_t >= self.eta_min:
+            G_half_inv = 2.0 * (eta_t ** 2 * _I3 - eta_t * S_eps
+                                + eps_t[:, None] * eps_t[None, :]) / eta_t
+        else:
+            G_half_inv = 2.0 * G.T
+            if 'attitude_flip' not in flags:
+                flags.append('attitude_flip')
+        freeze = None
+        e = saturated_part(alloc_error, self.windup_threshold) if self.antiwindup else None
+        if e is not None:
+            shortfall = np.zeros(self.nv)                      # in sigma_dot units: T e
+            shortfall[0:3] = R @ e[0:3]
+            shortfall[3:6] = 0.5 * G @ e[3:6]
+            freeze = windup_mask(shortfall, self.gsta.z_dot(sigma), 0.0)
+            if freeze.any():
+                flags.append('antiwindup')
+        z = self.gsta.z.copy()
+        u = self.gsta.step(sigma, freeze)                      # Eq. (20)
+        tau = np.concatenate([R.T @ u[0:3], G_half_inv @ u[3:6]])  # Eq. (25), base rows
+        return ControlOutput(tau, sigma, z, u, tuple(flags))

@@ -1,0 +1,189 @@
+"""Law B, Sec. III-B: GSTA tracking with Euler angles on the states of the HOSMO (Eq. 28).
+
+``x_{1,d}``, ``x_{2,d}`` and its derivative from the reference (:func:`desired_x`),
+``sigma_hat`` of Eq. (32) and the base wrench that makes ``sigma_hat_dot = u_gsta`` (Eq. 35) in
+the observer's own model (:class:`GstaHosmoLaw`, with the derivation that departs from the
+printed Eqs. (26), (33), (34)). Near theta = +-90 deg the pitch used in ``J`` (Eq. 13) is
+clamped and flagged, so the output stays finite. No rclpy here (pure core).
+"""
+from __future__ import annotations
+
+from typing import List, Optional, Tuple
+
+import numpy as np
+
+from aiauv_description.model import AiauvModel
+from aiauv_description.rotations import (EULER_SINGULAR_COS, J_k_o, J_k_o_dot, J_k_o_inv,
+                                         euler_singular, euler_to_rot, quat_to_euler, skew,
+                                         wrap_angle)
+
+from .gsta import Gsta, saturated_part, windup_mask
+from .law_io import BaseReference, ControlOutput, HosmoState, JointMeasurement, JointReference
+
+#: How law B's model treats the joints (see :class:`GstaHosmoLaw`).
+JOINT_MODELS = ('rigid', 'torque')
+
+
+def _clamp_pitch(eta2: np.ndarray, cos_min: float) -> Tuple[np.ndarray, bool]:
+    """Pitch moved to where ``|cos(theta)| = cos_min`` if it is closer to +-90 deg."""
+    if not euler_singular(eta2, cos_min):
+        return np.asarray(eta2, dtype=float), False
+    e = np.array(eta2, dtype=float)
+    th = np.arccos(cos_min)
+    base = np.pi * np.round(e[1] / np.pi)      # nearest multiple of pi (pitch is in [-pi/2, pi/2])
+    off = wrap_angle(e[1] - base)
+    e[1] = base + np.sign(off if off != 0.0 else 1.0) * th
+    return e, True
+
+
+def desired_x(ref: BaseReference, jref: JointReference, cos_min: float = EULER_SINGULAR_COS):
+    """``x_{1,d}``, ``x_{2,d} = J(eta2_d) zeta_d`` and ``x_{2,d} dot = Jdot zeta_d + J zeta_d_dot``.
+
+    ``x_{1,d} = [eta1_d, eta2_d, q_d]`` with ``eta2_d`` the roll-pitch-yaw of the reference
+    quaternion. The reference is consistent (``eta1_d dot = R_d v_d``,
+    ``eta2_d dot = J_k,o^{-1} w_d``), so ``x_{1,d} dot = x_{2,d}``. Near theta_d = +-90 deg the
+    pitch used in ``J`` is clamped (second return value True).
+
+    Returns
+    -------
+    x1d, x2d, x2d_dot : (nv,) ndarray
+    singular : bool
+    """
+    eta2_d = quat_to_euler(ref.quat_xyzw)
+    eta2_j, singular = _clamp_pitch(eta2_d, cos_min)
+    Rd = euler_to_rot(eta2_j)
+    v_d, w_d = ref.zeta_d[0:3], ref.zeta_d[3:6]
+    vd_dot, wd_dot = ref.zeta_d_dot[0:3], ref.zeta_d_dot[3:6]
+    Jinv_ko = J_k_o_inv(eta2_j)
+    eta1_d_dot = Rd @ v_d
+    eta2_d_dot = Jinv_ko @ w_d
+    # d/dt J_k,o^{-1} = -J_k,o^{-1} (d/dt J_k,o) J_k,o^{-1}
+    Jinv_ko_dot = -Jinv_ko @ J_k_o_dot(eta2_j, eta2_d_dot) @ Jinv_ko
+    x1d = np.concatenate([ref.position, eta2_d, jref.q_d])
+    x2d = np.concatenate([eta1_d_dot, eta2_d_dot, jref.q_d_dot])
+    x2d_dot = np.concatenate([Rd @ skew(w_d) @ v_d + Rd @ vd_dot,
+                              Jinv_ko_dot @ w_d + Jinv_ko @ wd_dot,
+                              jref.q_d_ddot])
+    return x1d, x2d, x2d_dot, singular
+
+
+class GstaHosmoLaw:
+    """Law B, Sec. III-B: ``sigma_hat`` of Eq. (32) and the base wrench that gives Eq. (35).
+
+    Derivation implemented (departs from the printed Eqs. (26), (33), (34)). With
+    ``x1 = xi = [eta1, eta2, q]``, ``x2 = J(eta2) zeta`` (Eq. 13) and ``M zeta_dot + C zeta +
+    D zeta + g = tau`` (Eq. 1), ``x2_dot = Jdot zeta + J zeta_dot = Jdot J^{-1} x2 +
+    J M^{-1} (f + tau)``: the order is ``J M^{-1}``, not the printed ``M^{-1} J`` (26). The
+    HOSMO (28) with that order gives ``x1_hat_dot = x2_hat + z1``, ``x2_hat_dot = x3_hat + z2 +
+    J M^{-1} tau``. Differentiating (32), ``sigma_hat = (x1_hat - x1d) + (x2_hat - x2d)``::
+
+        sigma_hat_dot = x2_hat + z1 - x1d_dot + x3_hat + z2 + J M^{-1} tau - x2d_dot
+
+    (Eq. 33 with ``x1d_dot`` where the print has ``x1d_hat``). Requiring ``sigma_hat_dot =
+    u_gsta`` (35) asks for ``J M^{-1} tau = w``, ``w = u_gsta - x2_hat - z1 + x1d_dot - x3_hat -
+    z2 + x2d_dot`` (``x3_hat``, not its derivative as printed in (34)); with every DOF actuated
+    ``tau = M J^{-1} w`` (not ``J^{-1} M w``). Here only the base is actuated: ``tau = [tau_b;
+    tau_q]`` with the joint torques ``tau_q`` set by the servos (measured, from joint_states, or
+    zero). ``J = blockdiag(J_b, I)``, so the base rows read ``J_b [(M^{-1})_bb tau_b + (M^{-1})_bq
+    tau_q] = w_b``. With the Schur complement ``S = M_bb - M_bq M_qq^{-1} M_qb``,
+    ``(M^{-1})_bb = S^{-1}`` and ``(M^{-1})_bq = -S^{-1} M_bq M_qq^{-1}``, hence::
+
+        tau_b = S J_b^{-1} w_b + M_bq M_qq^{-1} tau_q
+
+    which makes the base rows of ``sigma_hat_dot`` equal ``u_gsta`` exactly (the joint rows are
+    left to the servos). ``J_b^{-1} = blockdiag(R^T, J_k,o)`` is finite everywhere; the
+    reference's ``J(eta2_d)`` (in ``x2d``, ``x2d_dot``) and the estimate's are evaluated with the
+    pitch clamped to ``|cos theta| >= cos_min`` near +-90 deg and ``'euler_singular'`` is flagged
+    (the output stays finite).
+
+    ``M`` and ``J_b`` are evaluated at ``x1_hat`` (its joint angles and Euler angles), where the
+    HOSMO evaluates its input term ``J(eta2_hat) M(q_hat)^{-1} tau`` for the step k -> k+1, so
+    the wrench of tick k is exactly the ``tau`` of that step; the measured joint torques of
+    joint_states give ``tau_q``. The angle rows of ``x1_hat - x1d`` are wrapped to (-pi, pi].
+
+    Parameters
+    ----------
+    model : AiauvModel
+        The controller's model (its own vehicle file).
+    k1, k2, beta, dt, antiwindup, windup_threshold
+        As :class:`GstaLaw`.
+    cos_min : float
+        ``|cos theta|`` below which the Euler Jacobian counts as singular.
+    use_joint_torque : bool
+        Use the measured joint torques in ``tau_q`` (else zero); ``joint_model='torque'`` only.
+    joint_model : {'rigid', 'torque'}
+        How the joints enter, the same choice as the HOSMO's (aiauv_observers.hosmo.hosmo_input)
+        so that (35) holds in the observer's model. ``'torque'`` is the derivation above.
+        ``'rigid'`` (default) models the joints as held on their references by the vehicle's
+        stiff servos: ``sigma_hat_dot`` then has ``J_b M_bb^{-1} tau_b`` in its base rows and
+        ``tau_b = M_bb J_b^{-1} w_b`` (``S = M_bb``, no ``tau_q`` term). Why: the servo torque
+        measured at tick k is stale within the tick; cancelling it through the small Schur
+        complement (the base link's articulated inertia) made the observer/controller loop
+        oscillate in yaw (C-shape: 40 deg RMS) while the rigid model tracks (README).
+    """
+
+    def __init__(self, model: AiauvModel, k1, k2, beta, dt: float, antiwindup: bool = True,
+                 windup_threshold: float = 0.01, cos_min: float = EULER_SINGULAR_COS,
+                 use_joint_torque: bool = True, joint_model: str = 'rigid'):
+        if joint_model not in JOINT_MODELS:
+            raise ValueError(f'joint_model: expected one of {JOINT_MODELS}, got {joint_model!r}')
+        self.joint_model = joint_model
+        self.am = model
+        self._data = model.model.createData()
+        self.n_joints = model.spec.n_joints
+        self.nv = 6 + self.n_joints
+        self.gsta = Gsta(k1, k2, beta, dt, n=self.nv)
+        self.antiwindup = bool(antiwindup)
+        self.windup_threshold = float(windup_threshold)
+        self.cos_min = float(cos_min)
+        self.use_joint_torque = bool(use_joint_torque)
+
+    def sigma_hat(self, hs: HosmoState, x1d: np.ndarray, x2d: np.ndarray) -> np.ndarray:
+        """Eq. (32) with the Euler-angle rows of ``x1_hat - x1d`` wrapped."""
+        e1 = hs.x1_hat - x1d
+        e1[3:6] = wrap_angle(e1[3:6])
+        return e1 + (hs.x2_hat - x2d)
+
+    def base_gain(self, eta2_hat: np.ndarray, q: np.ndarray):
+        """``J_b``, ``S`` (Schur complement of M_qq in M), ``M_bq M_qq^{-1}`` at ``(eta2, q)``."""
+        M = self.am.mass_matrix_q(q, self._data)
+        Mbb, Mbq, Mqq = M[:6, :6], M[:6, 6:], M[6:, 6:]
+        if self.joint_model == 'rigid':                        # joints held by the servos
+            K = np.zeros((6, self.n_joints))
+            S = Mbb.copy()
+        else:
+            K = np.linalg.solve(Mqq, Mbq.T).T                  # M_bq M_qq^{-1}
+            S = Mbb - K @ Mbq.T
+        eta2_j, singular = _clamp_pitch(eta2_hat, self.cos_min)
+        Jb = np.eye(6)
+        Jb[0:3, 0:3] = euler_to_rot(eta2_j)
+        Jb[3:6, 3:6] = J_k_o_inv(eta2_j)
+        Jb_inv = np.eye(6)
+        Jb_inv[0:3, 0:3] = Jb[0:3, 0:3].T
+        Jb_inv[3:6, 3:6] = J_k_o(eta2_j)
+        return Jb, Jb_inv, S, K, singular
+
+    def compute(self, t: float, hs: HosmoState, ref: BaseReference, jref: JointReference,
+                joints: JointMeasurement,
+                alloc_error: Optional[np.ndarray] = None) -> ControlOutput:
+        """One law-B tick (advances the GSTA integrator); arguments as :meth:`GstaLaw.compute`."""
+        x1d, x2d, x2d_dot, sing_d = desired_x(ref, jref, self.cos_min)
+        x1d_dot = x2d
+        sigma = self.sigma_hat(hs, x1d, x2d)                   # Eq. (32)
+        Jb, Jb_inv, S, K, sing_e = self.base_gain(hs.x1_hat[3:6], hs.x1_hat[6:])
+        flags: List[str] = ['euler_singular'] if (sing_d or sing_e) else []
+        freeze = None
+        e = saturated_part(alloc_error, self.windup_threshold) if self.antiwindup else None
+        if e is not None:
+            shortfall = np.zeros(self.nv)                      # d(sigma_dot_b)/d tau_b = J_b S^{-1}
+            shortfall[0:6] = Jb @ np.linalg.solve(S, e)
+            freeze = windup_mask(shortfall, self.gsta.z_dot(sigma), 0.0)
+            if freeze.any():
+                flags.append('antiwindup')
+        z = self.gsta.z.copy()
+        u = self.gsta.step(sigma, freeze)                      # Eq. (20)
+        w = u - hs.x2_hat - hs.z1 + x1d_dot - hs.x3_hat - hs.z2 + x2d_dot   # Eq. (34), corrected
+        tau_q = (joints.tau if (self.use_joint_torque and joints.tau is not None)
+                 else np.zeros(self.n_joints))
+        tau_b = S @ (Jb_inv @ w[0:6]) + K @ tau_q
+        return ControlOutput(tau_b, sigma, z, u, tuple(flags))

@@ -1,0 +1,95 @@
+"""What the laws and the controller exchange each tick: plain numpy dataclasses.
+
+The ``gsta_controller`` node fills the inputs from ``aiauv_description.ros.messages``'s parsers,
+the one-process run from the cores; :class:`ControlOutput` is what a law returns (Sec. III).
+Below both laws (``law_a``, ``law_b``) and the controller, so that none imports another for
+its types. No rclpy here (pure core).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional, Tuple
+
+import numpy as np
+
+
+@dataclass
+class ControlOutput:
+    """One tick of a law.
+
+    Attributes
+    ----------
+    tau_base : (6,) ndarray
+        Desired base wrench ``[F; M]`` in ``base_link`` [N, N m] (to allocation).
+    sigma : (nv,) ndarray
+        Sliding variable, Eq. (18) (law A: attitude rows = quaternion-error components) or
+        ``sigma_hat``, Eq. (32) (law B).
+    z : (nv,) ndarray
+        GSTA integrator state used in this tick's ``u_gsta`` (Eq. 20).
+    u_gsta : (nv,) ndarray
+        Eq. (20). Joint rows are not applied (the joint servos follow ``q_d``).
+    flags : tuple of str
+        Events of this tick: ``'antiwindup'`` (an integrator row was held), ``'euler_singular'``
+        (law B near theta = +-90 deg), ``'attitude_flip'`` (law A near a 180 deg error),
+        ``'held'``, ``'timeout'``, ``'no_data'``, ``'non_finite'``.
+    """
+
+    tau_base: np.ndarray
+    sigma: np.ndarray
+    z: np.ndarray
+    u_gsta: np.ndarray
+    flags: Tuple[str, ...] = ()
+
+
+@dataclass
+class Estimate:
+    """Base state estimate (``estimate/odom``): ``odometry_to_arrays`` order."""
+
+    t: float
+    position: np.ndarray      # (3,) [m] world
+    quat_xyzw: np.ndarray     # (4,)
+    v_body: np.ndarray        # (3,) [m/s] base_link
+    w_body: np.ndarray        # (3,) [rad/s] base_link
+
+
+@dataclass
+class BaseReference:
+    """Desired base motion (``reference``): ``base_reference_to_arrays`` order."""
+
+    t: float
+    position: np.ndarray      # (3,) [m] world
+    quat_xyzw: np.ndarray     # (4,)
+    zeta_d: np.ndarray        # (6,) [v_d; w_d] in the desired body frame [m/s, rad/s]
+    zeta_d_dot: np.ndarray    # (6,) its time derivative [m/s^2, rad/s^2]
+
+
+@dataclass
+class JointReference:
+    """Joint reference (``joint_reference``)."""
+
+    t: float
+    q_d: np.ndarray           # (n-1,) [rad]
+    q_d_dot: np.ndarray       # (n-1,) [rad/s]
+    q_d_ddot: np.ndarray      # (n-1,) [rad/s^2]
+
+
+@dataclass
+class JointMeasurement:
+    """Measured joints (``joint_states``); ``tau`` None when the vehicle does not report it."""
+
+    t: float
+    q: np.ndarray             # (n-1,) [rad]
+    q_dot: Optional[np.ndarray]   # (n-1,) [rad/s]
+    tau: Optional[np.ndarray] = None  # (n-1,) [N m]
+
+
+@dataclass
+class HosmoState:
+    """Observer values of Eq. (28) used by the step k -> k+1 (``estimate/hosmo``)."""
+
+    t: float
+    x1_hat: np.ndarray        # (nv,) [eta1, eta2 (Euler), q]
+    x2_hat: np.ndarray        # (nv,)
+    x3_hat: np.ndarray        # (nv,)
+    z1: np.ndarray            # (nv,)
+    z2: np.ndarray            # (nv,)
