@@ -1,4 +1,5 @@
-"""ament_python package aiauv_allocation; executables are installed to lib/aiauv_allocation (see setup.cfg)."""
+"""ament_python package aiauv_allocation; executables are installed to
+lib/aiauv_allocation (see setup.cfg)."""
 from glob import glob
 
 from setuptools import find_packages, setup
@@ -18,7 +19,8 @@ setup(
     zip_safe=True,
     maintainer='AIAUV maintainers',
     maintainer_email='aiauv@example.org',
-    description='Thruster allocation for the AIAUV: T(q) of Eq. (2), pseudo-inverse, rank-aware and saturation-aware (QP) methods.',
+    description=('Thruster allocation for the AIAUV: T(q) of Eq. (2), pseudo-inverse, rank-aware '
+                 'and saturation-aware (QP) methods.'),
     license='Apache-2.0',
     tests_require=['pytest'],
     entry_points={

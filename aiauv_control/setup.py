@@ -1,4 +1,5 @@
-"""ament_python package aiauv_control; executables are installed to lib/aiauv_control (see setup.cfg)."""
+"""ament_python package aiauv_control; executables are installed to
+lib/aiauv_control (see setup.cfg)."""
 from glob import glob
 
 from setuptools import find_packages, setup
@@ -20,7 +21,8 @@ setup(
     zip_safe=True,
     maintainer='AIAUV maintainers',
     maintainer_email='aiauv@example.org',
-    description='GSTA trajectory-tracking laws (Sec. III), reference trajectories and scenarios, the one-process closed loop.',
+    description=('GSTA trajectory-tracking laws (Sec. III), reference trajectories and scenarios, '
+                 'the one-process closed loop.'),
     license='Apache-2.0',
     tests_require=['pytest'],
     entry_points={

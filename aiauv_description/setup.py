@@ -1,4 +1,5 @@
-"""ament_python package aiauv_description; executables are installed to lib/aiauv_description (see setup.cfg)."""
+"""ament_python package aiauv_description; executables are installed to
+lib/aiauv_description (see setup.cfg)."""
 from glob import glob
 
 from setuptools import find_packages, setup
@@ -18,7 +19,8 @@ setup(
     zip_safe=True,
     maintainer='AIAUV maintainers',
     maintainer_email='aiauv@example.org',
-    description='Eelume-like AIAUV description: vehicle data (Table I), URDF, Pinocchio model, M(q), T(q), rotations, message conversions, MCAP recorder and replayer.',
+    description=('Eelume-like AIAUV description: vehicle data (Table I), URDF, Pinocchio model, '
+                 'M(q), T(q), rotations, message conversions, MCAP recorder and replayer.'),
     license='Apache-2.0',
     tests_require=['pytest'],
     entry_points={

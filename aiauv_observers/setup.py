@@ -1,4 +1,5 @@
-"""ament_python package aiauv_observers; executables are installed to lib/aiauv_observers (see setup.cfg)."""
+"""ament_python package aiauv_observers; executables are installed to
+lib/aiauv_observers (see setup.cfg)."""
 from glob import glob
 
 from setuptools import find_packages, setup
@@ -18,7 +19,8 @@ setup(
     zip_safe=True,
     maintainer='AIAUV maintainers',
     maintainer_email='aiauv@example.org',
-    description='State estimators: EKF on the kinematic model, third-order HOSMO (Eq. 28), ground-truth relay.',
+    description=('State estimators: EKF on the kinematic model, third-order HOSMO (Eq. 28), '
+                 'ground-truth relay.'),
     license='Apache-2.0',
     tests_require=['pytest'],
     entry_points={

@@ -18,7 +18,8 @@ setup(
     zip_safe=True,
     maintainer='AIAUV maintainers',
     maintainer_email='aiauv@example.org',
-    description='Hydrodynamic plant of the articulated AUV (Eq. 1), joint servos, thrusters and a Qualisys-like motion-capture model.',
+    description=('Hydrodynamic plant of the articulated AUV (Eq. 1), joint servos, thrusters and '
+                 'a Qualisys-like motion-capture model.'),
     license='Apache-2.0',
     tests_require=['pytest'],
     entry_points={

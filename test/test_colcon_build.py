@@ -12,16 +12,16 @@ from __future__ import annotations
 
 import ast
 import os
-import re
 import signal
 import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
+
+pytestmark = pytest.mark.ros
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ('aiauv_description', 'aiauv_sim', 'aiauv_control', 'aiauv_observers',

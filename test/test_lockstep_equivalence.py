@@ -17,6 +17,8 @@ import pytest
 
 from aiauv_description.recording import read_topics
 
+pytestmark = pytest.mark.ros
+
 ROOT = Path(__file__).resolve().parents[1]
 
 # (law, estimator, seconds). HOSMO and EKF exercise the mocap (noise, latency, no-data ticks)

@@ -8,6 +8,7 @@ import math
 import time
 
 import numpy as np
+import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.srv import SetParameters
@@ -19,6 +20,8 @@ from aiauv_description.ros.node import contract_qos
 from aiauv_description.ros.testing import NodeProcess, PeerNode, diagnostics_counters
 from aiauv_description.vehicle import load_vehicle
 
+pytestmark = pytest.mark.ros
+
 SPEC = load_vehicle()
 MODULE = 'aiauv_allocation.allocator_node'
 DIAG_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
@@ -27,8 +30,8 @@ DIAG_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 
 
 def test_second_publisher_ends_a_lockstep_run_naming_the_topic():
-    proc = NodeProcess(MODULE, 37)
-    peer = PeerNode(37, name='pipeline_peer')
+    proc = NodeProcess(MODULE, 59)
+    peer = PeerNode(59, name='pipeline_peer')
     intruder = None
     try:
         qos = contract_qos('lockstep')
@@ -36,7 +39,7 @@ def test_second_publisher_ends_a_lockstep_run_naming_the_topic():
         peer.publisher('joint_states', qos=qos)
         peer.subscribe('thruster_command', qos=qos)
         assert peer.wait_matched(proc), proc.output()
-        intruder = PeerNode(37, name='careless_peer')
+        intruder = PeerNode(59, name='careless_peer')
         intruder.publisher('wrench', qos=qos)
         rc = proc.wait(15.0)
         assert rc == 1, proc.output()
@@ -51,8 +54,8 @@ def test_second_publisher_ends_a_lockstep_run_naming_the_topic():
 def test_realtime_rejected_trigger_starts_nothing_and_a_second_publisher_is_counted(tmp_path):
     params = tmp_path / 'rt.yaml'
     params.write_text('/**:\n  ros__parameters:\n    mode: realtime\n')
-    proc = NodeProcess(MODULE, 38, ['--params-file', str(params)])
-    peer = PeerNode(38, name='pipeline_peer', qos=contract_qos('realtime'))
+    proc = NodeProcess(MODULE, 60, ['--params-file', str(params)])
+    peer = PeerNode(60, name='pipeline_peer', qos=contract_qos('realtime'))
     intruder = None
     try:
         peer.publisher('wrench')
@@ -74,7 +77,7 @@ def test_realtime_rejected_trigger_starts_nothing_and_a_second_publisher_is_coun
         peer.spin_for(1.0)
         assert len(cmds) == 1
         # a careless second computer publishes joint states too: warned and counted, run goes on
-        intruder = PeerNode(38, name='careless_peer', qos=contract_qos('realtime'))
+        intruder = PeerNode(60, name='careless_peer', qos=contract_qos('realtime'))
         intruder.publisher('joint_states')
         deadline = time.monotonic() + 10.0
         while time.monotonic() < deadline and 'publishers on input' not in proc.output():
@@ -83,12 +86,13 @@ def test_realtime_rejected_trigger_starts_nothing_and_a_second_publisher_is_coun
         assert 'publishers on input /aiauv/joint_states' in proc.output(), proc.output()
         assert proc.alive()
         t = 1.0   # the counters are published when a tick crosses a whole second
-        peer.publish('wrench', de(wire.wrench_stamped(t, np.zeros(6)), TOPICS['wrench'][1]))
         peer.publish('joint_states', de(wire.joint_state(t, SPEC.joint_names, q, q, q),
                                         TOPICS['joint_states'][1]))
+        peer.spin_for(0.3)
         peer.publish('wrench', de(wire.wrench_stamped(t, np.zeros(6)), TOPICS['wrench'][1]))
         assert peer.spin_until(lambda: (diagnostics_counters(diag, '/aiauv/allocator') or {})
-                               .get('foreign_publishers', 0) >= 1, 10.0), proc.output()
+                               .get('foreign_publishers', 0) >= 1, 10.0), \
+            (diagnostics_counters(diag, '/aiauv/allocator'), len(cmds), proc.output())
         c = diagnostics_counters(diag, '/aiauv/allocator')
         assert c['rejected_wrench'] == 1 and c['published'] == len(cmds) >= 2
     finally:
@@ -99,8 +103,8 @@ def test_realtime_rejected_trigger_starts_nothing_and_a_second_publisher_is_coun
 
 
 def test_parameters_are_read_only_and_typos_fail(tmp_path):
-    proc = NodeProcess(MODULE, 38)
-    peer = PeerNode(38, name='param_peer')
+    proc = NodeProcess(MODULE, 60)
+    peer = PeerNode(60, name='param_peer')
     try:
         client = peer.node.create_client(SetParameters, '/aiauv/allocator/set_parameters')
         assert peer.spin_until(lambda: client.service_is_ready(), 15.0), proc.output()
@@ -118,6 +122,33 @@ def test_parameters_are_read_only_and_typos_fail(tmp_path):
         peer.close()
     bad = tmp_path / 'typo.yaml'
     bad.write_text('/aiauv/allocator:\n  ros__parameters:\n    regularisation: 1.0e-6\n')
-    proc = NodeProcess(MODULE, 38, ['--params-file', str(bad)])
+    proc = NodeProcess(MODULE, 60, ['--params-file', str(bad)])
     assert proc.wait(30.0) == 2
     assert "unknown parameter(s) ['regularisation']" in proc.output()
+
+
+def test_lockstep_inputs_with_different_stamps_are_counted():
+    """The n-th messages are paired; a differing stamp (lost, duplicated or foreign message)
+    is counted as stamp_mismatch and warned about, and the tick is still served."""
+    proc = NodeProcess(MODULE, 62)
+    peer = PeerNode(62)
+    try:
+        from rclpy.serialization import deserialize_message as de
+        peer.publisher('wrench')
+        peer.publisher('joint_states')
+        cmds = peer.subscribe('thruster_command')
+        diag = peer.subscribe('diag', DiagnosticArray, '/diagnostics', DIAG_QOS)
+        assert peer.wait_matched(proc), proc.output()
+        q = np.zeros(SPEC.n_joints)
+        for _k, (t_wrench, t_js) in enumerate([(0.0, 0.0), (0.5, 0.5), (1.0, 1.01), (1.5, 1.5)]):
+            peer.publish('wrench', de(wire.wrench_stamped(t_wrench, np.zeros(6)),
+                                      TOPICS['wrench'][1]))
+            peer.publish('joint_states', de(wire.joint_state(t_js, SPEC.joint_names, q, q, q),
+                                            TOPICS['joint_states'][1]))
+        assert peer.spin_until(lambda: len(cmds) == 4 and (
+            diagnostics_counters(diag, '/aiauv/allocator') or {}).get('published') == 3, 10.0)
+        assert diagnostics_counters(diag, '/aiauv/allocator')['stamp_mismatch'] == 1
+        assert 'different stamps' in proc.output()
+    finally:
+        proc.stop()
+        peer.close()

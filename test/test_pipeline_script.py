@@ -13,6 +13,8 @@ import yaml
 
 from aiauv_description.recording import iter_messages
 
+pytestmark = pytest.mark.ros
+
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / 'scripts' / 'run_pipeline.sh'
 

@@ -9,10 +9,11 @@ Methods (parameter ``method``)
     Weighted pseudo-inverse, ``f = W_f^{-1/2} (T W_f^{-1/2})^+ tau`` (Fossen's minimum-norm
     allocation, the usual choice; the paper only says "as proposed in [27]", and its
     Sec. VI-C behaviour is that of an unconstrained pseudo-inverse), with numpy's tiny default
-    cut-off (1e-15 of the largest singular value), then clipped to ``±max_thrust``. This is the method whose I-shape failure Sec. VI-C shows: once the
-    joints bend by a fraction of a degree the roll singular value of ``T(q)`` is 1e-3..1e-5
-    of the largest instead of 1e-16, the cut-off keeps it, and a roll demand is distributed
-    over the thrusters with huge gains, saturating them.
+    cut-off (1e-15 of the largest singular value), then clipped to ``±max_thrust``. This is the
+    method whose I-shape failure Sec. VI-C shows: once the joints bend by a fraction of a degree
+    the roll singular value of ``T(q)`` is 1e-3..1e-5 of the largest instead of 1e-16, the
+    cut-off keeps it, and a roll demand is distributed over the thrusters with huge gains,
+    saturating them.
 ``pinv_rank``
     The same pseudo-inverse with the unactuated directions removed: singular values below
     ``rank_rel_tol`` times the largest are dropped (a RELATIVE cut-off, so that a nearly
@@ -38,14 +39,11 @@ from typing import Any, Dict, Optional, Sequence, Union
 
 import numpy as np
 
-from aiauv_description.ros.params import build, load, require
 from aiauv_description.model import AiauvModel
+from aiauv_description.ros.params import NAMESPACE, build, load, require
 from aiauv_description.thrusters import thruster_configuration
 
 METHODS = ('qp', 'pinv', 'pinv_rank')
-
-#: Node-only keys (kept until closed_loop takes every key; the loader ignores them anyway).
-NODE_KEYS = ('mode', 'vehicle_file', 'lockstep_timeout', 'use_sim_time')
 
 
 def _clip(f: np.ndarray, fmax: float) -> np.ndarray:
@@ -132,7 +130,8 @@ def load_allocator_params(path: Union[str, Path, None] = None,
     ParameterError
         Unknown key, wrong type or out of range; the message names the key.
     """
-    p = build(AllocatorParams, load(path or default_allocator_file(), '/allocator', overrides))
+    p = build(AllocatorParams,
+              load(path or default_allocator_file(), f'{NAMESPACE}/allocator', overrides))
     p.validate()
     return p
 

@@ -5,7 +5,8 @@
   zero wrench past ``input_timeout``, anti-windup from the previous tick's allocation error;
   law A (:class:`~aiauv_control.law_a.GstaLaw`) or law B
   (:class:`~aiauv_control.law_b.GstaHosmoLaw`) inside.
-* :func:`load_controller_params` — ``config/gsta_controller.yaml`` + a Table II gains file.
+* :func:`load_controller_params` — ``config/gsta_controller.yaml`` + a Table II gains file,
+  through the one parameter layer (:mod:`aiauv_description.ros.params`).
 
 Only the 6 base components of ``tau`` leave the controller (``ControlOutput.tau_base``): the
 joints are not torque-controlled by this law. They follow ``q_d`` through the vehicle's own
@@ -16,148 +17,97 @@ No rclpy here (pure core).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+import math
+from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Tuple
+from typing import Any, Dict, List, Optional, Tuple, Union
 
 import numpy as np
-import yaml
 
 from aiauv_description.model import build_model
-from aiauv_description.rotations import EULER_SINGULAR_COS
+from aiauv_description.ros.params import NAMESPACE, build, load, require
 from aiauv_description.vehicle import VehicleSpec, load_vehicle, package_config
 
 from .law_a import GstaLaw
-from .law_b import GstaHosmoLaw
-from .law_io import (BaseReference, ControlOutput, Estimate, HosmoState, JointMeasurement,
-                     JointReference)
+from .law_b import JOINT_MODELS, GstaHosmoLaw
+from .law_io import (
+    BaseReference,
+    ControlOutput,
+    Estimate,
+    HosmoState,
+    JointMeasurement,
+    JointReference,
+)
 
 LAWS = ('gsta', 'gsta_hosmo')
 
+#: Types of ``config/gsta_controller.yaml`` keys that the file's value cannot say: a GSTA gain is
+#: one number for all 6+(n-1) states or one per state; a gains file may write ``k1: 1.0``.
+PARAM_KINDS = {'k1': 'double_or_array', 'k2': 'double_or_array', 'beta': 'double_or_array'}
+
 
 # --------------------------------------------------------------------------------------------
-# Parameters (config/gsta_controller.yaml, section gsta_controller: ros__parameters:)
+# Parameters (config/gsta_controller.yaml, section /**/gsta_controller)
 # --------------------------------------------------------------------------------------------
 @dataclass
 class ControllerParams:
-    """Parameters of the controller core; YAML keys of ``gsta_controller.yaml`` (same names)."""
+    """The core's keys of ``config/gsta_controller.yaml`` (values, units and reasons are there)."""
 
-    law: str = 'gsta'
-    k1: List[float] = field(default_factory=lambda: [1.0])
-    k2: List[float] = field(default_factory=lambda: [0.0006])
-    beta: List[float] = field(default_factory=lambda: [24.0])
-    control_period: float = 0.01
-    vehicle_file: str = ''
-    antiwindup: bool = True
-    windup_threshold: float = 0.01
-    input_timeout: float = 0.5
-    max_input_age: float = 0.05
-    attitude_eta_min: float = 0.1
-    euler_cos_min: float = EULER_SINGULAR_COS
-    use_joint_torque: bool = True
-    joint_model: str = 'rigid'
+    law: str                     # LAWS
+    k1: List[float]              # Eq. (20); 1 value or 6+(n-1)
+    k2: List[float]              # Eq. (20); 1 value or 6+(n-1)
+    beta: List[float]            # Eq. (21); 1 value or 6+(n-1)
+    control_period: float        # [s] h
+    vehicle_file: str            # '' = eelume.yaml
+    antiwindup: bool
+    windup_threshold: float      # [N, N m]
+    input_timeout: float         # [s] tick time
+    max_input_age: float         # [s]
+    attitude_eta_min: float      # [-] law A
+    euler_cos_min: float         # [-] law B
+    use_joint_torque: bool       # law B
+    joint_model: str             # JOINT_MODELS, law B
 
-
-#: Keys of gsta_controller.yaml that only the node uses (accepted and ignored by the loader).
-NODE_KEYS = ('mode', 'lockstep_timeout', 'use_sim_time')
-
-_TYPES = {'law': str, 'k1': list, 'k2': list, 'beta': list, 'control_period': float,
-          'vehicle_file': str, 'antiwindup': bool, 'windup_threshold': float,
-          'input_timeout': float, 'max_input_age': float, 'attitude_eta_min': float,
-          'euler_cos_min': float, 'use_joint_torque': bool, 'joint_model': str}
-
-
-def _section(data: Any, node: str, path) -> Dict[str, Any]:
-    """``<node>: ros__parameters:`` (or ``/**:``) of a ROS 2 parameter file; {} if absent."""
-    if data is None:
-        return {}
-    if not isinstance(data, dict):
-        raise ValueError(f'{path}: top level must be a mapping')
-    out: Dict[str, Any] = {}
-    for key in ('/**', node, '/' + node, '/**/' + node, '/aiauv/' + node):
-        sec = data.get(key)
-        if sec is None:
-            continue
-        if not isinstance(sec, dict) or not isinstance(sec.get('ros__parameters'), dict):
-            raise ValueError(f'{path}: {key}: expected a ros__parameters mapping')
-        out.update(sec['ros__parameters'])
-    return out
+    def validate(self, n_states: Optional[int] = None) -> None:
+        """Ranges the file cannot state (gain lengths against ``n_states = 6+(n-1)`` once the
+        vehicle is known); ParameterError naming the key."""
+        n = n_states
+        gain = (lambda v: 0 < len(v) and len(v) in (1, n or len(v))
+                and all(0.0 <= x < math.inf for x in v),
+                f"must be 1 or {n or '6+(n-1)'} finite numbers >= 0")
+        positive = (lambda v: 0.0 < v < math.inf, 'must be > 0 and finite')
+        require(vars(self), {
+            'law': (lambda v: v in LAWS, f'is not one of {LAWS}'),
+            'k1': gain, 'k2': gain, 'beta': gain,
+            'control_period': positive, 'input_timeout': positive, 'max_input_age': positive,
+            'windup_threshold': (lambda v: 0.0 <= v < math.inf, 'must be >= 0 and finite'),
+            'attitude_eta_min': (lambda v: 0.0 < v < 1.0, 'must be in (0, 1)'),
+            'euler_cos_min': (lambda v: 0.0 < v < 1.0, 'must be in (0, 1)'),
+            'joint_model': (lambda v: v in JOINT_MODELS, f'is not one of {JOINT_MODELS}'),
+        })
 
 
-def read_param_section(path, node: str) -> Dict[str, Any]:
-    """The ``ros__parameters`` of ``node`` in a ROS 2 parameter file (``/**`` merged first)."""
-    try:
-        data = yaml.safe_load(Path(path).read_text())
-    except (OSError, yaml.YAMLError) as exc:
-        raise ValueError(f'{path}: cannot read: {exc}') from exc
-    return _section(data, node, path)
+def default_controller_file() -> Path:
+    """``aiauv_control/config/gsta_controller.yaml``."""
+    return package_config('aiauv_control', 'gsta_controller.yaml')
 
 
-def _coerce(key: str, value: Any, kind: type, where: str):
-    if kind is bool:
-        if not isinstance(value, bool):
-            raise ValueError(f"{where}.{key}: expected true/false, got {value!r}")
-        return value
-    if kind is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ValueError(f"{where}.{key}: expected a number, got {value!r}")
-        if not np.isfinite(value):
-            raise ValueError(f"{where}.{key}: not finite")
-        return float(value)
-    if kind is str:
-        if not isinstance(value, str):
-            raise ValueError(f"{where}.{key}: expected a string, got {value!r}")
-        return value
-    if kind is list:
-        vals = value if isinstance(value, (list, tuple)) else [value]
-        if not vals or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in vals):
-            raise ValueError(f"{where}.{key}: expected a list of numbers, got {value!r}")
-        arr = np.asarray(vals, dtype=float)
-        if not np.isfinite(arr).all() or np.any(arr < 0):
-            raise ValueError(f"{where}.{key}: values must be finite and >= 0, got {value!r}")
-        return [float(v) for v in arr]
-    raise AssertionError(kind)
-
-
-def load_controller_params(path=None, overrides: Optional[Dict[str, Any]] = None,
-                           gains_file=None) -> ControllerParams:
-    """Controller parameters from ``gsta_controller.yaml`` (+ a Table II gains file + overrides).
-
-    Parameters
-    ----------
-    path : path-like, optional
-        Parameter file (default ``aiauv_control/config/gsta_controller.yaml``), section
-        ``gsta_controller:`` (or ``/**:``) ``ros__parameters:``.
-    overrides : dict, optional
-        Values that win over the files (e.g. the node's declared parameters).
-    gains_file : path-like, optional
-        A ``config/gains/*.yaml`` file; its ``gsta_controller`` section is applied after ``path``.
+def load_controller_params(path: Union[str, Path, None] = None,
+                           overrides: Optional[Dict[str, Any]] = None,
+                           gains_file: Union[str, Path, None] = None) -> ControllerParams:
+    """Controller parameters: ``gsta_controller.yaml``, then a Table II gains file, then
+    ``overrides`` (any key of the node's file; the node's own keys are checked and left to the
+    node). Gain lengths are checked against the vehicle by :class:`Controller`.
 
     Raises
     ------
-    ValueError
-        Naming the key: unknown key, wrong type, bad law, bad gain length, non-positive period.
+    ParameterError
+        Unknown key, wrong type or out of range; the message names the key (and the file).
     """
-    path = Path(path) if path else package_config('aiauv_control', 'gsta_controller.yaml')
-    merged = dict(read_param_section(path, 'gsta_controller'))
-    where = f'{path}: gsta_controller'
-    if gains_file:
-        merged.update(read_param_section(gains_file, 'gsta_controller'))
-    merged.update(overrides or {})
-    kw = {}
-    for key, value in merged.items():
-        if key in NODE_KEYS:
-            continue
-        if key not in _TYPES:
-            raise ValueError(f"{where}.{key}: unknown parameter")
-        kw[key] = _coerce(key, value, _TYPES[key], where)
-    p = ControllerParams(**kw)
-    if p.law not in LAWS:
-        raise ValueError(f"{where}.law: expected one of {LAWS}, got {p.law!r}")
-    for key in ('control_period', 'input_timeout', 'max_input_age', 'euler_cos_min',
-                'attitude_eta_min'):
-        if getattr(p, key) <= 0.0:
-            raise ValueError(f"{where}.{key}: must be > 0, got {getattr(p, key)}")
+    values = load(path or default_controller_file(), f'{NAMESPACE}/gsta_controller', overrides,
+                  files=[gains_file] if gains_file else (), kinds=PARAM_KINDS)
+    p = build(ControllerParams, values)
+    p.validate()
     return p
 
 
@@ -202,6 +152,7 @@ class Controller:
     def __init__(self, params: ControllerParams, spec: Optional[VehicleSpec] = None):
         self.params = params
         self.spec = spec or load_vehicle(params.vehicle_file or None)
+        params.validate(self.spec.nv)
         self.nv = self.spec.nv
         self.n_joints = self.spec.n_joints
         p = params

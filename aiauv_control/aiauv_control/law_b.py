@@ -13,9 +13,17 @@ from typing import List, Optional, Tuple
 import numpy as np
 
 from aiauv_description.model import AiauvModel
-from aiauv_description.rotations import (EULER_SINGULAR_COS, J_k_o, J_k_o_dot, J_k_o_inv,
-                                         euler_singular, euler_to_rot, quat_to_euler, skew,
-                                         wrap_angle)
+from aiauv_description.rotations import (
+    EULER_SINGULAR_COS,
+    J_k_o,
+    J_k_o_dot,
+    J_k_o_inv,
+    euler_singular,
+    euler_to_rot,
+    quat_to_euler,
+    skew,
+    wrap_angle,
+)
 
 from .gsta import Gsta, saturated_part, windup_mask
 from .law_io import BaseReference, ControlOutput, HosmoState, JointMeasurement, JointReference

@@ -45,18 +45,20 @@ from typing import Any, Dict, List, Optional, Tuple, Union
 import numpy as np
 import yaml
 
+from aiauv_description.ros.params import NAMESPACE, check_sections, match_section, read_sections
 from aiauv_description.rotations import euler_to_quat
 from aiauv_description.vehicle import load_vehicle, package_config
 
-from .controller import LAWS, ControllerParams, load_controller_params, read_param_section
-from .trajectory import (POSE_DOF, MovingHead, ReferenceSchedule, Trajectory, TrajectoryParams,
-                         load_trajectory_params)
+from .controller import LAWS, ControllerParams, load_controller_params
+from .trajectory import MovingHead, ReferenceSchedule, Trajectory, load_trajectory_params
 
 SHAPES = ('c_shape', 'c_shape_moving_head', 'i_shape')
 ESTIMATORS = ('ground_truth', 'ekf', 'hosmo')
 #: Nodes whose parameters a scenario may override.
 NODES = ('plant', 'mocap', 'ekf', 'hosmo', 'ground_truth_relay', 'allocator', 'gsta_controller',
          'trajectory')
+#: Nodes a gains file holds sections for (as the cores name them).
+GAINS_NODES = (f'{NAMESPACE}/gsta_controller', f'{NAMESPACE}/hosmo')
 
 
 class ScenarioError(ValueError):
@@ -100,9 +102,10 @@ class Scenario:
     raw: Dict[str, Any] = field(default_factory=dict)
 
     def gains(self) -> Dict[str, Dict[str, Any]]:
-        """The ``gsta_controller`` and ``hosmo`` sections of the gains file (absent = {})."""
-        return {node: read_param_section(self.gains_file, node)
-                for node in ('gsta_controller', 'hosmo')}
+        """What the gains file gives ``gsta_controller`` and ``hosmo`` (rcl matching; none: {})."""
+        sections = read_sections(self.gains_file)
+        return {fqn.rsplit('/', 1)[1]: {k: v for name, vals in sections if match_section(name, fqn)
+                          for k, v in vals.items()} for fqn in GAINS_NODES}
 
     def node_parameters(self, node: str) -> Dict[str, Any]:
         """Parameters this scenario sets for ``node`` (on top of the node's config YAML).
@@ -148,15 +151,13 @@ class Scenario:
         except ValueError as exc:
             raise ScenarioError(f'{self.path}: {exc}') from exc
 
-    def trajectory_params(self) -> TrajectoryParams:
-        """Filter time constants (trajectory.yaml + overrides)."""
+    def trajectory(self) -> Trajectory:
+        """The reference core, filter time constants from trajectory.yaml + overrides."""
         try:
-            return load_trajectory_params(overrides=self.overrides.get('trajectory', {}))
+            p = load_trajectory_params(overrides=self.overrides.get('trajectory', {}))
         except ValueError as exc:
             raise ScenarioError(f'{self.path}: {exc}') from exc
-
-    def trajectory(self) -> Trajectory:
-        return Trajectory(self.reference, self.trajectory_params())
+        return Trajectory(self.reference, p)
 
 
 # --------------------------------------------------------------------------------------------
@@ -308,8 +309,8 @@ def load_scenario(path: Union[str, Path, None] = None,
     law = _choice(s['law'], f'{W}.law', LAWS)
     estimator = _choice(s['estimator'], f'{W}.estimator', ESTIMATORS)
     if law == 'gsta_hosmo' and estimator != 'hosmo':
-        raise ScenarioError(f"{W}.estimator: law 'gsta_hosmo' needs estimator 'hosmo' "
-                            f"(its sigma_hat uses the observer's z1, z2, x3_hat), got {estimator!r}")
+        raise ScenarioError(f"{W}.estimator: law 'gsta_hosmo' needs estimator 'hosmo' (its "
+                            f"sigma_hat uses the observer's z1, z2, x3_hat), got {estimator!r}")
     duration = _num(s['duration'], f'{W}.duration', positive=True)
     seed = s.get('seed', 0)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
@@ -325,9 +326,8 @@ def load_scenario(path: Union[str, Path, None] = None,
     nj = spec.n_joints
     scen_dir = Path(path).resolve().parent
     gains_file = _resolve_gains(s['gains_file'], scen_dir, f'{W}.gains_file')
-    try:
-        for node in ('gsta_controller', 'hosmo'):
-            read_param_section(gains_file, node)
+    try:   # a misspelt section would otherwise leave its node on the defaults, silently
+        check_sections(gains_file, GAINS_NODES)
     except ValueError as exc:
         raise ScenarioError(f'{W}.gains_file: {exc}') from exc
 
@@ -412,10 +412,10 @@ def load_scenario(path: Union[str, Path, None] = None,
                     raw=copy.deepcopy(s))
     # the controller's and the filter's parameters must resolve too (names the key if not)
     cp = scen.controller_params()
-    for key in ('k1', 'k2', 'beta'):
-        if len(getattr(cp, key)) not in (1, spec.nv):
-            raise ScenarioError(f'{gains_file}: gsta_controller.{key}: expected 1 or {spec.nv} '
-                                f'values, got {len(getattr(cp, key))}')
+    try:
+        cp.validate(spec.nv)       # the gain lengths, now that the vehicle is known
+    except ValueError as exc:
+        raise ScenarioError(f'{path}: {exc}') from exc
     scen.trajectory()
     return scen
 
@@ -424,8 +424,8 @@ def _is_param_value(v: Any) -> bool:
     if isinstance(v, (bool, int, float, str)):
         return True
     if isinstance(v, list) and v:
-        kinds = {bool if isinstance(x, bool) else (float if isinstance(x, (int, float)) else type(x))
-                 for x in v}
+        kinds = {bool if isinstance(x, bool) else
+                 (float if isinstance(x, (int, float)) else type(x)) for x in v}
         return len(kinds) == 1 and kinds <= {bool, float, str}
     return False
 

@@ -33,12 +33,21 @@ import bisect
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
-from aiauv_description.rotations import (J_k_o, J_k_o_dot, euler_to_quat, euler_to_rot,
-                                         quat_to_euler, skew, wrap_angle)
+from aiauv_description.ros.params import NAMESPACE, build, load, require
+from aiauv_description.rotations import (
+    J_k_o,
+    J_k_o_dot,
+    euler_to_quat,
+    euler_to_rot,
+    quat_to_euler,
+    skew,
+    wrap_angle,
+)
+from aiauv_description.vehicle import package_config
 
 #: State names of the six filtered base DOF (world / roll-pitch-yaw).
 POSE_DOF = ('x', 'y', 'z', 'roll', 'pitch', 'yaw')
@@ -80,11 +89,16 @@ class ReferenceSchedule:
 
 @dataclass
 class TrajectoryParams:
-    """Filter time constants [s] (``trajectory.yaml``, section ``trajectory``)."""
+    """The core's keys of ``config/trajectory.yaml`` (values, units and reasons are there)."""
 
-    time_constant_position: float = 5.0
-    time_constant_attitude: float = 5.0
-    time_constant_joints: float = 3.0
+    time_constant_position: float    # [s] 1/w on x, y, z
+    time_constant_attitude: float    # [s] 1/w on roll, pitch, yaw
+    time_constant_joints: float      # [s] 1/w on the joints
+
+    def validate(self) -> None:
+        """Ranges the file cannot state; ParameterError naming the key."""
+        positive = (lambda v: 0.0 < v < math.inf, 'must be > 0 and finite [s]')
+        require(vars(self), {k: positive for k in vars(self)})
 
 
 @dataclass
@@ -161,7 +175,7 @@ class Trajectory:
     source : ReferenceSchedule or Scenario
         A scenario (from :func:`aiauv_control.scenario.load_scenario`) gives its ``reference``.
     params : TrajectoryParams, optional
-        Filter time constants (default: :class:`TrajectoryParams` defaults).
+        Filter time constants (default: those of ``config/trajectory.yaml``).
 
     Notes
     -----
@@ -175,12 +189,8 @@ class Trajectory:
         if not isinstance(schedule, ReferenceSchedule):
             raise TypeError('Trajectory: expected a ReferenceSchedule or a Scenario')
         self.schedule = schedule
-        self.params = params or TrajectoryParams()
-        p = self.params
-        for key in ('time_constant_position', 'time_constant_attitude', 'time_constant_joints'):
-            v = getattr(p, key)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0.0):
-                raise ValueError(f"trajectory.{key}: must be a number > 0, got {v!r}")
+        self.params = p = params or load_trajectory_params()
+        p.validate()
         self.n_joints = len(schedule.joint_angles)
         self._pose_changes: List[Tuple[float, Dict[int, float]]] = list(schedule.changes)
         tcs = [p.time_constant_position] * 3 + [p.time_constant_attitude] * 3
@@ -267,32 +277,22 @@ class Trajectory:
 # --------------------------------------------------------------------------------------------
 # trajectory.yaml
 # --------------------------------------------------------------------------------------------
-#: Node-only keys of trajectory.yaml (accepted and ignored by the loader).
-NODE_KEYS = ('mode', 'scenario_file', 'vehicle_file', 'lockstep_timeout', 'use_sim_time')
+def default_trajectory_file() -> Path:
+    """``aiauv_control/config/trajectory.yaml``."""
+    return package_config('aiauv_control', 'trajectory.yaml')
 
 
-def load_trajectory_params(path=None, overrides: Optional[Dict[str, Any]] = None
-                           ) -> TrajectoryParams:
-    """Filter time constants from ``trajectory.yaml`` (section ``trajectory``) + overrides.
+def load_trajectory_params(path: Union[str, Path, None] = None,
+                           overrides: Optional[Dict[str, Any]] = None) -> TrajectoryParams:
+    """Filter time constants from ``config/trajectory.yaml`` + ``overrides`` (any key of the
+    node's file; the node's own keys are checked and left to the node).
 
     Raises
     ------
-    ValueError
-        Naming the key (unknown key, not a positive number).
+    ParameterError
+        Unknown key, wrong type or out of range; the message names the key.
     """
-    from aiauv_description.vehicle import package_config
-    from .controller import read_param_section
-    path = Path(path) if path else package_config('aiauv_control', 'trajectory.yaml')
-    vals = dict(read_param_section(path, 'trajectory'))
-    vals.update(overrides or {})
-    kw = {}
-    fields = TrajectoryParams.__dataclass_fields__
-    for key, v in vals.items():
-        if key in NODE_KEYS:
-            continue
-        if key not in fields:
-            raise ValueError(f'{path}: trajectory.{key}: unknown parameter')
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
-            raise ValueError(f'{path}: trajectory.{key}: expected a number > 0, got {v!r}')
-        kw[key] = float(v)
-    return TrajectoryParams(**kw)
+    p = build(TrajectoryParams,
+              load(path or default_trajectory_file(), f'{NAMESPACE}/trajectory', overrides))
+    p.validate()
+    return p

@@ -1,128 +1,71 @@
 """ROS 2 node ``trajectory``: reference schedule, filter and joint references (thin wrapper).
 
-On every ``/clock`` message (one per control tick, from the plant) it publishes exactly one
-``reference`` (MultiDOFJointTrajectory: desired base pose in ``world``, zeta_d and zeta_d_dot
-in the desired body frame) and one ``joint_reference`` (JointTrajectory: q_d, q_d_dot,
-q_d_ddot), both stamped with the tick time. The per-tick computation is ONE call,
-:meth:`aiauv_control.trajectory.Trajectory.sample` (a pure function of t).
+On every ``/clock`` message (one per control tick, from the plant; its stamp is the tick time)
+it publishes exactly one ``reference`` (MultiDOFJointTrajectory: desired base pose in
+``world``, zeta_d and zeta_d_dot in the desired body frame) and one ``joint_reference``
+(JointTrajectory: q_d, q_d_dot, q_d_ddot), both stamped with the tick time. The per-tick
+computation is ONE call, :meth:`aiauv_control.trajectory.Trajectory.sample` (a pure function
+of t). An unreadable ``/clock`` is counted; in lockstep its tick is still served, with the
+previous tick's time (the plant waits for it).
 
-``setpoint`` (PoseStamped, optional): a run-time base setpoint, applied from the next tick
-(``Trajectory.set_setpoint`` at that tick's time) and filtered like the schedule; an invalid
-one is rejected and counted.
+``setpoint`` (PoseStamped, optional, sporadic): a run-time base setpoint, applied at the next
+tick (``Trajectory.set_setpoint`` at that tick's time, counted ``setpoints``) and filtered like
+the schedule; an invalid one is rejected and counted. It is outside the lockstep pairing
+(an unpaired input of the node base): ticks never wait for it.
 """
 from __future__ import annotations
 
 import sys
-import time
-from typing import Optional, Tuple
+from typing import Any, Dict
 
-import numpy as np
-from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
-
-from aiauv_description.ros import messages as m
 from aiauv_description.ros import wire
-from aiauv_description.ros.node import (Diagnostics, ParameterError,
-                                        check_no_unknown_parameters, contract_qos, declare, run)
-from aiauv_description.vehicle import load_vehicle, package_config
+from aiauv_description.ros.messages import CLOCK_TOPIC
+from aiauv_description.ros.node import Input, TickNode, as_parameter_error, run, vehicle_or_error
+from aiauv_description.ros.params import ParameterError
 
-from .controller import read_param_section
 from .scenario import load_scenario
 from .trajectory import Trajectory, load_trajectory_params
 
-DESCRIPTIONS = {
-    'mode': "'lockstep' or 'realtime' (both publish on each /clock)",
-    'scenario_file': "scenario YAML with the schedule ('' = scenarios/c_shape_gsta.yaml)",
-    'vehicle_file': "vehicle YAML for the joint names ('' = the paper's Eelume)",
-    'time_constant_position': '[s] reference filter time constant, x y z',
-    'time_constant_attitude': '[s] reference filter time constant, roll pitch yaw',
-    'time_constant_joints': '[s] reference filter time constant, joints',
-    'lockstep_timeout': '[s wall] no /clock for this long after the first ends the node',
-}
 
-
-class TrajectoryNode(Node):
+class TrajectoryNode(TickNode):
     """The ``trajectory`` node (see the module docstring)."""
 
     def __init__(self):
-        super().__init__('trajectory')
-        defaults = read_param_section(package_config('aiauv_control', 'trajectory.yaml'),
-                                      'trajectory')
-        values = {k: declare(self, k, v, DESCRIPTIONS.get(k, k)) for k, v in defaults.items()}
-        check_no_unknown_parameters(self)
-        try:
-            scenario = load_scenario(values['scenario_file'] or None)
-            params = load_trajectory_params(overrides=values)
-            self.traj = Trajectory(scenario.reference, params)
-            spec = load_vehicle(values['vehicle_file'] or None)
-        except (ValueError, OSError) as exc:
-            raise ParameterError(str(exc)) from exc
+        super().__init__('trajectory', 'aiauv_control',
+                         counters=('rejected_clock', 'rejected_setpoint', 'setpoints'))
+        scenario = as_parameter_error(lambda: load_scenario(self.params['scenario_file'] or None))
+        self.traj = Trajectory(scenario.reference, as_parameter_error(
+            lambda: load_trajectory_params(overrides=self.params)))
+        spec = vehicle_or_error(self.params['vehicle_file'])
         if spec.n_joints != self.traj.n_joints:
             raise ParameterError(
                 f"parameter 'vehicle_file': {spec.n_joints} joints, but the scenario's "
                 f"joint_angles_deg has {self.traj.n_joints}")
         self.joint_names = spec.joint_names
-        self.lockstep_timeout = float(values['lockstep_timeout'])
-        if not self.lockstep_timeout > 0.0:
-            raise ParameterError("parameter 'lockstep_timeout': must be > 0")
-        self.mode = values['mode']
-        qos = contract_qos(self.mode)
-        self.diag = Diagnostics(self, ['published', 'rejected_clock', 'rejected_setpoint',
-                                       'setpoints'])
-        self._t: Optional[float] = None
-        self.pub_ref = self.create_publisher(m.TOPICS['reference'][1], m.TOPICS['reference'][0],
-                                             qos)
-        self.pub_jref = self.create_publisher(m.TOPICS['joint_reference'][1],
-                                              m.TOPICS['joint_reference'][0], qos)
-        self.create_subscription(m.CLOCK_TOPIC[1], m.CLOCK_TOPIC[0], self._on_clock, qos,
-                                 raw=True)  # CDR in/out via aiauv_description.ros.wire (speed)
-        self.create_subscription(m.TOPICS['setpoint'][1], m.TOPICS['setpoint'][0],
-                                 self._on_setpoint, qos)
-        self._pending: Optional[Tuple[np.ndarray, np.ndarray]] = None
-        self._last_clock: Optional[float] = None
-        self.create_timer(min(1.0, max(0.05, self.lockstep_timeout / 10.0)), self._watchdog,
-                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.pub_ref = self.publisher('reference')
+        self.pub_jref = self.publisher('joint_reference')
+        self._applied = None            # the setpoint last applied (each message is a new tuple)
+        self.add_inputs([
+            Input('setpoint', wire.pose_stamped_to_arrays, paired=False),
+            Input('clock', wire.stamp, trigger=True, topic=CLOCK_TOPIC),
+        ], self.on_tick, clock='clock')
 
-    def _on_setpoint(self, msg) -> None:
-        try:
-            _, pos, quat = m.pose_stamped_to_arrays(msg)
-        except m.InvalidMessage as exc:
-            self.diag.count('rejected_setpoint')
-            self.get_logger().warn(f'setpoint rejected: {exc}', throttle_duration_sec=5.0)
-            return
-        self._pending = (pos, quat)
-
-    def _on_clock(self, data: bytes) -> None:
-        self._last_clock = time.monotonic()
-        try:
-            t = wire.stamp(data)
-        except m.InvalidMessage as exc:  # serve the tick anyway (lockstep waits for it)
-            self.diag.count('rejected_clock')
-            self.get_logger().warn(f'/clock rejected: {exc}', throttle_duration_sec=5.0)
-            t = self._t if self._t is not None else 0.0
-        self._t = t
-        if self._pending is not None:
-            self.traj.set_setpoint(t, *self._pending)
-            self._pending = None
+    def on_tick(self, t_k: float, x: Dict[str, Any]) -> None:
+        sp = x['setpoint']
+        if sp is not None and sp is not self._applied:
+            self._applied = sp
+            self.traj.set_setpoint(t_k, sp[1], sp[2])
             self.diag.count('setpoints')
-        r = self.traj.sample(t)
-        self.pub_ref.publish(wire.base_reference(t, r.position, r.quat_xyzw, r.zeta_d, r.zeta_d_dot))
-        self.pub_jref.publish(wire.joint_trajectory(t, self.joint_names,
-                                                 [(r.q_d, r.q_d_dot, r.q_d_ddot)]))
-        self.diag.count('published')
-        self.diag.tick(t)
-
-    def _watchdog(self) -> None:
-        if self.mode != 'lockstep' or self._last_clock is None:
-            return
-        if time.monotonic() - self._last_clock > self.lockstep_timeout:
-            msg = f'lockstep: no message on /clock for {self.lockstep_timeout:.1f} s'
-            self.get_logger().error(msg)
-            raise SystemExit(msg)
+        r = self.traj.sample(t_k)
+        self.pub_ref.publish(wire.base_reference(t_k, r.position, r.quat_xyzw, r.zeta_d,
+                                                 r.zeta_d_dot))
+        self.pub_jref.publish(wire.joint_trajectory(t_k, self.joint_names,
+                                                    [(r.q_d, r.q_d_dot, r.q_d_ddot)]))
+        self.done(t_k)
 
 
 def main(args=None):
-    sys.exit(run(lambda: TrajectoryNode(), args))
+    sys.exit(run(TrajectoryNode, args))
 
 
 if __name__ == '__main__':

@@ -2,7 +2,8 @@
 #
 # ROS 2 parameter file; the same file is read by aiauv_control.controller.load_controller_params()
 # for the one-process run (one source of truth). The Table II gains of a scenario come from a
-# config/gains/*.yaml file layered on top of this one (its `gsta_controller:` section).
+# config/gains/*.yaml file layered on top of this one (its `/**/gsta_controller:` section).
+# Each key's comment is its ROS parameter description.
 /**/gsta_controller:
   ros__parameters:
     # 'lockstep' (inputs matched tick by tick, INTERFACES.md "Lockstep") or 'realtime'
@@ -11,14 +12,17 @@
     # Control law: 'gsta' = law A, Sec. III-A (quaternions, estimated/measured velocities);
     # 'gsta_hosmo' = law B, Sec. III-B (Euler angles, needs estimate/hosmo).
     law: gsta
-    # GSTA gains of Eqs. (20)-(21), one value per state component (x, y, z, roll, pitch, yaw,
-    # joint_1..joint_n-1) or ONE value broadcast to all. Defaults: Table II, C-shape column.
-    # Law A: u_gsta is a force/moment-like quantity [N, N m] (tau = T^-1 u, Eq. 25);
-    # law B: an acceleration [m/s^2, rad/s^2] (tau = M J^-1 (...), Eq. 34).
+    # Proportional gain k1 of Eq. (20) [units of u per sigma^(1/2)]: one value per state
+    # component (x, y, z, roll, pitch, yaw, joint_1..joint_n-1) or ONE value (a number or a
+    # one-element list) for all. Law A: u_gsta is a force/moment-like quantity [N, N m]
+    # (tau = T^-1 u, Eq. 25); law B: an acceleration [m/s^2, rad/s^2] (tau = M J^-1 (...),
+    # Eq. 34). Default: Table II, C-shape column (a scenario's gains file sets its own).
     k1: [1.0]
-    # Integrator gain of Eq. (20) [1/s units of u]; Table II: 0.0006 for every case.
+    # Integrator gain k2 of Eq. (20) [units of u per s], 1 or 6+(n-1) values; Table II: 0.0006
+    # for every case.
     k2: [0.0006]
-    # Linear-growth gain beta_GSTA of Eq. (21) [1/unit of sigma]; Table II C-shape: 24.
+    # Linear-growth gain beta_GSTA of Eq. (21) [1/unit of sigma], 1 or 6+(n-1) values; Table II
+    # C-shape: 24.
     beta: [24.0]
     # Controller period [s] = the plant's control tick (INTERFACES.md default 0.01 s); the GSTA
     # integrator z is advanced by explicit Euler with this step.
@@ -44,8 +48,9 @@
     # Law B: |cos(theta)| below which J(eta2) of Eq. (13) is treated as singular and the pitch
     # used in it is clamped (0.001 = within 0.06 deg of +-90 deg; aiauv_description default).
     euler_cos_min: 0.001
-    # Law B: use the joint torques measured in joint_states.effort in tau_q of the base-wrench
-    # solution (Schur complement); false = zero (their effect is then left to x3_hat).
+    # Law B with joint_model 'torque' only: use the joint torques measured in
+    # joint_states.effort in tau_q of the base-wrench solution (Schur complement), since they are
+    # known; false = zero (their effect is then left to x3_hat).
     use_joint_torque: true
     # Law B: how the joints enter its model, the same choice as the HOSMO's joint_model:
     # 'rigid' = held on q_d by the stiff servos (tau_b = M_bb J_b^-1 w_b); 'torque' = driven by
@@ -53,5 +58,6 @@
     # 'rigid': with 'torque' the loop oscillated in yaw on the stiff Eelume joints (README).
     joint_model: rigid
     # Lockstep watchdog [s of wall time]: waiting longer than this for a missing input after
-    # the run started ends the node with an error naming the topic.
+    # the run started ends the node with an error naming the topic (30 s: far above a tick's
+    # compute time on a busy machine, so only a dead peer trips it).
     lockstep_timeout: 30.0

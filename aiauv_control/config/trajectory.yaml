@@ -2,9 +2,11 @@
 #
 # ROS 2 parameter file; aiauv_control.trajectory.load_trajectory_params() reads the same keys for
 # the one-process run. The setpoints themselves come from the scenario file (scenario_file).
+# Each key's comment is its ROS parameter description.
 /**/trajectory:
   ros__parameters:
-    # 'lockstep' (one reference per /clock tick) or 'realtime' (same; /clock from a wall timer).
+    # 'lockstep' (one reference per /clock tick; the plant waits for it) or 'realtime' (one per
+    # valid /clock; a wall-clock plant or a replay).
     mode: lockstep
     # Scenario YAML with the setpoint schedule and joint shape; '' = the paper's Sec. V case,
     # aiauv_control/config/scenarios/c_shape_gsta.yaml.
@@ -23,5 +25,6 @@
     # (1 %) in ~25 s, well inside the Eelume joint servos' bandwidth.
     time_constant_joints: 3.0
     # Lockstep watchdog [s of wall time]: no /clock for this long after the first one ends the
-    # node with an error (the plant died).
+    # node with an error (the plant died); 30 s: far above a tick's compute time on a busy
+    # machine.
     lockstep_timeout: 30.0

@@ -3,8 +3,8 @@ the seed matters where there is noise, and the loop keeps the paper's thrust lim
 import numpy as np
 import pytest
 
-from aiauv_control.tools.closed_loop import ClosedLoop, summarize
 from aiauv_control.scenario import load_scenario, shipped_scenarios
+from aiauv_control.tools.closed_loop import ClosedLoop, summarize
 
 
 @pytest.mark.parametrize('path', shipped_scenarios(), ids=lambda p: p.stem)

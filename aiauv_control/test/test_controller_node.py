@@ -5,12 +5,14 @@ import numpy as np
 import pytest
 import yaml
 
+from aiauv_control.controller import Controller, load_controller_params
+from aiauv_control.law_io import BaseReference, Estimate, JointMeasurement, JointReference
 from aiauv_description.ros import messages as m
 from aiauv_description.ros.testing import NodeProcess, PeerNode
 from aiauv_description.rotations import euler_to_quat
 from aiauv_description.vehicle import load_vehicle
-from aiauv_control.controller import Controller, load_controller_params
-from aiauv_control.law_io import BaseReference, Estimate, JointMeasurement, JointReference
+
+pytestmark = pytest.mark.ros
 
 
 def write_params(tmp_path, params, name='p.yaml'):
@@ -32,7 +34,8 @@ def tick_inputs(k, t, nj):
 
 def test_lockstep_one_wrench_per_tick_matches_core_and_holds_on_nan(tmp_path):
     domain = 41
-    params = {'law': 'gsta', 'input_timeout': 0.5, 'lockstep_timeout': 10.0}
+    # k1 as one number: a gain is 'double_or_array' (node and core read it as [2.0])
+    params = {'law': 'gsta', 'k1': 2.0, 'input_timeout': 0.5, 'lockstep_timeout': 10.0}
     proc = NodeProcess('aiauv_control.gsta_controller_node', domain,
                        params_file=write_params(tmp_path, params))
     h = PeerNode(domain)
@@ -41,7 +44,8 @@ def test_lockstep_one_wrench_per_tick_matches_core_and_holds_on_nan(tmp_path):
         nj, names = spec.n_joints, spec.joint_names
         pubs = {k: h.publisher(k) for k in ('estimate', 'reference', 'joint_reference',
                                              'joint_states', 'allocation_error')}
-        h.subscribe('wrench'); h.subscribe('sliding_surface')
+        h.subscribe('wrench')
+        h.subscribe('sliding_surface')
         h.subscribe(m.DIAGNOSTICS_TOPIC)
         assert h.spin_until(lambda: all(p.get_subscription_count() > 0 for p in pubs.values())
                             and len(h.node.get_publishers_info_by_topic('/aiauv/control/wrench'))
@@ -67,7 +71,8 @@ def test_lockstep_one_wrench_per_tick_matches_core_and_holds_on_nan(tmp_path):
                              JointReference(t, np.zeros(nj), np.zeros(nj), np.zeros(nj)),
                              JointMeasurement(t, q, np.zeros(nj), np.zeros(nj)), None, alloc)
             expected.append(step)
-            assert h.spin_until(lambda: len(h.received['wrench']) == k + 1), (k, proc.output())
+            assert h.spin_until(lambda k=k: len(h.received['wrench']) == k + 1), \
+                (k, proc.output())
             # the allocator's answer of tick k (used by the controller at tick k+1)
             alloc = np.array([0.3, 0.0, 0.0, 0.0, 0.0, 0.0]) if k == 0 else np.zeros(6)
             pubs['allocation_error'].publish(m.wrench_stamped(t, alloc))
@@ -98,10 +103,16 @@ def test_lockstep_one_wrench_per_tick_matches_core_and_holds_on_nan(tmp_path):
     assert proc.returncode == 0, err
 
 
-@pytest.mark.parametrize('params, key', [({'k1': [1.0, 2.0]}, 'k1'),
-                                         ({'gains': [1.0]}, 'gains'),
-                                         ({'law': 'pid'}, 'law')])
-def test_bad_parameter_file_fails_naming_the_key(tmp_path, params, key):
+@pytest.mark.parametrize('params, text', [
+    ({'k1': [1.0, 2.0]}, "parameter 'k1'"),                   # neither 1 nor 6+(n-1) values
+    ({'gains': [1.0]}, "unknown parameter(s) ['gains']"),
+    ({'input_timout': 0.5}, "unknown parameter(s) ['input_timout']"),       # typo'd key
+    ({'input_timeout': 'soon'}, "parameter 'input_timeout': expected a number"),  # wrong type
+    ({'antiwindup': 1}, "parameter 'antiwindup': expected true/false"),
+    ({'law': 'pid'}, "parameter 'law'"),
+    ({'euler_cos_min': 0.0}, "parameter 'euler_cos_min'"),
+])
+def test_bad_parameter_file_fails_naming_the_key(tmp_path, params, text):
     proc = NodeProcess('aiauv_control.gsta_controller_node', 42,
                        params_file=write_params(tmp_path, params))
     try:
@@ -109,7 +120,7 @@ def test_bad_parameter_file_fails_naming_the_key(tmp_path, params, key):
     finally:
         proc.stop()
         out, err = proc.streams()
-    assert code != 0 and key in err, err
+    assert code == 2 and text in err, err
 
 
 def test_lockstep_timeout_names_the_missing_topic(tmp_path):

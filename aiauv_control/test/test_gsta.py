@@ -29,7 +29,8 @@ def _closed_loop(gsta, T, d, sat=np.inf, rule=True, sigma0=1.0):
         u = gsta.step(sigma, mask)
         u_applied = np.clip(u, -sat, sat)
         # exact integration of sigma over the tick with a held input and a smooth disturbance
-        sigma = sigma + dt * u_applied + (d(t + dt) - d(t)) if callable(d) else sigma + dt * (u_applied + d)
+        sigma = (sigma + dt * u_applied + (d(t + dt) - d(t)) if callable(d)
+                 else sigma + dt * (u_applied + d))
         out.append((t, sigma[0], gsta.z[0]))
     return np.array(out)
 

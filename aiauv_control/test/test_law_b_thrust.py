@@ -25,8 +25,10 @@ Bounds (ideal thrusters, exact mocap, C-shape and I-shape, reference constant ov
 import numpy as np
 import pytest
 
-from aiauv_control.tools.closed_loop import ClosedLoop, summarize
 from aiauv_control.scenario import load_scenario, scenario_for
+from aiauv_control.tools.closed_loop import ClosedLoop, summarize
+
+pytestmark = pytest.mark.slow
 
 TRANSIENT_S = 20.0
 RMS_MAX_N = 10.0

@@ -2,15 +2,29 @@
 import numpy as np
 import pytest
 
-from aiauv_description.model import build_model
-from aiauv_description.rotations import (J_euler, J_k_o, euler_to_quat, euler_to_rot,
-                                         quat_conj, quat_mul, quat_to_rot, skew)
-from aiauv_description.vehicle import load_vehicle, package_config
 from aiauv_control.controller import Controller, load_controller_params
 from aiauv_control.law_a import GstaLaw, error_quaternion, law_a_errors
 from aiauv_control.law_b import GstaHosmoLaw, desired_x
-from aiauv_control.law_io import (BaseReference, Estimate, HosmoState, JointMeasurement,
-                                  JointReference)
+from aiauv_control.law_io import (
+    BaseReference,
+    Estimate,
+    HosmoState,
+    JointMeasurement,
+    JointReference,
+)
+from aiauv_description.model import build_model
+from aiauv_description.ros.params import ParameterError
+from aiauv_description.rotations import (
+    J_euler,
+    J_k_o,
+    euler_to_quat,
+    euler_to_rot,
+    quat_conj,
+    quat_mul,
+    quat_to_rot,
+    skew,
+)
+from aiauv_description.vehicle import load_vehicle, package_config
 
 NJ = 8
 
@@ -71,8 +85,10 @@ def test_printed_eq15_position_part_is_not_the_derivative():
 def test_error_quaternion_is_qd_conj_q_and_eq10_is_its_negative():
     rng = np.random.default_rng(3)
     for _ in range(20):
-        q = rng.normal(size=4); q /= np.linalg.norm(q)
-        qd = rng.normal(size=4); qd /= np.linalg.norm(qd)
+        q = rng.normal(size=4)
+        q /= np.linalg.norm(q)
+        qd = rng.normal(size=4)
+        qd /= np.linalg.norm(qd)
         pt, _ = error_quaternion(q, qd)
         assert np.allclose(quat_to_rot(pt), quat_to_rot(qd).T @ quat_to_rot(q), atol=1e-12)
         eps, eta, eps_d, eta_d = q[:3], q[3], qd[:3], qd[3]
@@ -119,7 +135,7 @@ def test_law_a_closed_loop_rigid_body_attitude_and_position_converge():
     am = build_model()
     M = am.mass_matrix_q(np.radians([-45, 0, -45, 0, -45, 0, -45, 0]))[:6, :6]
     law = GstaLaw(NJ, 1.0, 0.0006, 24.0, 0.01)
-    p = np.array([0.5, -0.3, -1.0]); quat = euler_to_quat([0.2, -0.2, 0.3]); nu = np.zeros(6)
+    p, quat, nu = np.array([0.5, -0.3, -1.0]), euler_to_quat([0.2, -0.2, 0.3]), np.zeros(6)
     pd, quatd = np.array([0.0, 0.0, -1.0]), euler_to_quat([0.0, 0.0, 0.0])
     joints = JointMeasurement(0.0, np.zeros(NJ), np.zeros(NJ))
     dt, sub = 0.01, 2
@@ -189,7 +205,6 @@ def test_law_b_eq35_base_rows_with_observer_step(vehicle_file, joint_model):
     spec = load_vehicle(package_config('aiauv_description', vehicle_file))
     am = build_model(spec)
     nj = spec.n_joints
-    rng = np.random.default_rng(7)
     for moving in (False, True):
         errs = []
         for h in (0.01, 0.005):
@@ -225,7 +240,8 @@ def test_law_b_near_pitch_90_deg_is_finite_and_flagged():
     am = build_model()
     law = GstaHosmoLaw(am, 1.0, 0.0006, 24.0, 0.01)
     nv = 14
-    x1 = np.zeros(nv); x1[4] = np.pi / 2; x1[2] = -1.0
+    x1 = np.zeros(nv)
+    x1[4], x1[2] = np.pi / 2, -1.0
     hs = HosmoState(0.0, x1, np.ones(nv) * 0.1, np.zeros(nv), np.zeros(nv), np.zeros(nv))
     ref = BaseReference(0.0, np.array([0, 0, -1.0]), euler_to_quat([0.0, np.pi / 2 - 1e-6, 0.0]),
                         np.array([0.1, 0, 0, 0.05, 0.1, 0.02]), np.ones(6) * 0.01)
@@ -289,7 +305,8 @@ def test_controller_law_b_runs_on_small_vehicle():
     p = load_controller_params(overrides={'law': 'gsta_hosmo'})
     c = Controller(p, spec)
     nv, nj = spec.nv, spec.n_joints
-    x1 = np.zeros(nv); x1[2] = -1.0
+    x1 = np.zeros(nv)
+    x1[2] = -1.0
     hs = HosmoState(0.0, x1, np.zeros(nv), np.zeros(nv), np.zeros(nv), np.zeros(nv))
     ref = _ref([0.1, 0.0, -1.0], euler_to_quat([0, 0, 0]))
     r = c.step(0.0, None, ref, JointReference(0.0, np.zeros(nj), np.zeros(nj), np.zeros(nj)),
@@ -299,9 +316,25 @@ def test_controller_law_b_runs_on_small_vehicle():
 
 
 def test_bad_parameter_names_the_key():
-    with pytest.raises(ValueError, match='k1'):
+    with pytest.raises(ParameterError, match="parameter 'k1'"):
         load_controller_params(overrides={'k1': ['a']})
-    with pytest.raises(ValueError, match='gainz'):
+    with pytest.raises(ParameterError, match="unknown parameter 'gainz'"):
         load_controller_params(overrides={'gainz': 1.0})
-    with pytest.raises(ValueError, match='law'):
+    with pytest.raises(ParameterError, match="parameter 'law'"):
         load_controller_params(overrides={'law': 'pid'})
+    with pytest.raises(ParameterError, match="parameter 'k2'.* >= 0"):
+        load_controller_params(overrides={'k2': [-1.0]})
+    with pytest.raises(ParameterError, match="parameter 'input_timeout'"):
+        load_controller_params(overrides={'input_timeout': '.inf'})
+    with pytest.raises(ParameterError, match="parameter 'joint_model'"):
+        load_controller_params(overrides={'joint_model': 'stiff'})
+
+
+def test_gains_are_one_value_or_one_per_state():
+    """k1, k2, beta: one number (or a one-element list) for all states, or 6+(n-1)."""
+    assert load_controller_params(overrides={'k1': 2.0}).k1 == [2.0]
+    spec = load_vehicle()
+    per_state = load_controller_params(overrides={'beta': [3.0] * spec.nv})
+    assert np.array_equal(Controller(per_state, spec).law.gsta.beta, np.full(spec.nv, 3.0))
+    with pytest.raises(ParameterError, match=f"parameter 'beta'.*must be 1 or {spec.nv}"):
+        Controller(load_controller_params(overrides={'beta': [3.0] * 6}), spec)

@@ -7,16 +7,19 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from aiauv_control.tools.report import make_report
-from aiauv_description import recording as rec
-
 from geometry_msgs.msg import Transform, Twist, WrenchStamped
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from trajectory_msgs.msg import (JointTrajectory, JointTrajectoryPoint, MultiDOFJointTrajectory,
-                                 MultiDOFJointTrajectoryPoint)
+from trajectory_msgs.msg import (
+    JointTrajectory,
+    JointTrajectoryPoint,
+    MultiDOFJointTrajectory,
+    MultiDOFJointTrajectoryPoint,
+)
+
+from aiauv_control.tools.report import make_report
+from aiauv_description import recording as rec
 
 ROOT = Path(__file__).resolve().parents[2]
 DT = 0.1

@@ -6,10 +6,9 @@ import pinocchio as pin
 import pytest
 import yaml
 
+from aiauv_control.scenario import ScenarioError, load_scenario, scenario_for, shipped_scenarios
 from aiauv_description.model import build_model
 from aiauv_description.vehicle import load_vehicle
-from aiauv_control.scenario import (ScenarioError, load_scenario, scenario_for,
-                                    shipped_scenarios)
 
 TABLE_II = {  # (shape, law): (k1, k2, beta, L or None), reference README reading
     ('c_shape', 'gsta'): (1.0, 0.0006, 24.0, 0.1),
@@ -119,12 +118,47 @@ def test_malformed_scenario_names_the_key(tmp_path, edit, key):
 
 def test_bad_gain_in_gains_file_names_the_key(tmp_path):
     g = tmp_path / 'g.yaml'
-    g.write_text('gsta_controller:\n  ros__parameters:\n    k1: [1.0, 2.0, 3.0]\n    kk2: [1.0]\n')
+    g.write_text('/**/gsta_controller:\n  ros__parameters:\n'
+                 '    k1: [1.0, 2.0, 3.0]\n    kk2: [1.0]\n')
     data = yaml.safe_load(Path(scenario_for('c_shape', 'gsta')).read_text())
     data['scenario']['gains_file'] = str(g)
     f = tmp_path / 's.yaml'
     f.write_text(yaml.safe_dump(data))
     with pytest.raises(ScenarioError, match='kk2'):
+        load_scenario(f)
+
+
+@pytest.mark.parametrize('section', ['/**/gsta_controler', 'hosmo_observer', '/aiauv/*/hosmo',
+                                     'hosmo'])
+def test_gains_file_section_matching_no_node_is_an_error_naming_it(tmp_path, section):
+    """A misspelt section would leave its node on the defaults: refused, named (rcl matching:
+    '/**/gsta_controller' and '/aiauv/hosmo' are fine, '/aiauv/*/hosmo' is two levels deep, a
+    bare 'hosmo' is '/hosmo', outside the contract's namespace)."""
+    g = tmp_path / 'g.yaml'
+    g.write_text(yaml.safe_dump({'/**/gsta_controller': {'ros__parameters': {'k1': 1.0}},
+                                 '/aiauv/hosmo': {'ros__parameters': {'L': 0.01}},
+                                 section: {'ros__parameters': {'beta': [3.0]}}}))
+    data = yaml.safe_load(Path(scenario_for('c_shape', 'gsta')).read_text())
+    data['scenario']['gains_file'] = str(g)
+    f = tmp_path / 's.yaml'
+    f.write_text(yaml.safe_dump(data))
+    with pytest.raises(ScenarioError, match=r"gains_file: .*section '" + section.replace(
+            '*', r'\*') + "' matches none of the nodes"):
+        load_scenario(f)
+    # the same file without the bad section loads; a scalar k1 is [1.0]
+    g.write_text(yaml.safe_dump({'/**/gsta_controller': {'ros__parameters': {'k1': 1.0}},
+                                 '/aiauv/hosmo': {'ros__parameters': {'L': 0.01}}}))
+    s = load_scenario(_write(tmp_path / 'ok.yaml', {
+        'extends': str(scenario_for('c_shape', 'gsta')), 'gains_file': str(g)}))
+    assert s.controller_params().k1 == [1.0] and s.gains()['hosmo'] == {'L': 0.01}
+
+
+def test_gain_length_must_fit_the_vehicle(tmp_path):
+    g = tmp_path / 'g.yaml'
+    g.write_text('/**/gsta_controller:\n  ros__parameters:\n    beta: [1.0, 2.0, 3.0]\n')
+    f = _write(tmp_path / 's.yaml', {'extends': str(scenario_for('c_shape', 'gsta')),
+                                     'gains_file': str(g)})
+    with pytest.raises(ScenarioError, match=r"parameter 'beta': .* must be 1 or 14 "):
         load_scenario(f)
 
 

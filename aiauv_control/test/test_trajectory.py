@@ -4,10 +4,14 @@ import math
 import numpy as np
 import pytest
 
-from aiauv_description.rotations import euler_to_rot, quat_to_euler, quat_to_rot
 from aiauv_control.scenario import load_scenario, scenario_for
-from aiauv_control.trajectory import (MovingHead, ReferenceSchedule, Trajectory,
-                                      TrajectoryParams, load_trajectory_params)
+from aiauv_control.trajectory import (
+    ReferenceSchedule,
+    Trajectory,
+    TrajectoryParams,
+    load_trajectory_params,
+)
+from aiauv_description.rotations import quat_to_rot
 
 
 @pytest.fixture(scope='module')
@@ -29,7 +33,10 @@ def test_closed_form_equals_the_third_order_reference_model_ode():
     for k in range(20000):
         t = k * h
         # RK4 with the setpoint of the step's start (steps land on grid points)
-        k1 = f(t, s); k2 = f(t, s + h / 2 * k1); k3 = f(t, s + h / 2 * k2); k4 = f(t, s + h * k3)
+        k1 = f(t, s)
+        k2 = f(t, s + h / 2 * k1)
+        k3 = f(t, s + h / 2 * k2)
+        k4 = f(t, s + h * k3)
         s = s + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         if k % 100 == 99:
             ref = tr.sample(t + h)

@@ -1,13 +1,18 @@
-"""trajectory node: a real subprocess driven by /clock (ROS_DOMAIN_ID 45-46)."""
+"""trajectory node: a real subprocess driven by /clock (ROS_DOMAIN_ID 44-46)."""
+from pathlib import Path
 
 import numpy as np
+import pytest
 import yaml
 
+from aiauv_control.scenario import load_scenario, scenario_for
 from aiauv_description.ros import messages as m
-from aiauv_description.ros.testing import NodeProcess, PeerNode
+from aiauv_description.ros.node import contract_qos
+from aiauv_description.ros.testing import NodeProcess, PeerNode, diagnostics_counters
 from aiauv_description.rotations import euler_to_quat
 from aiauv_description.vehicle import load_vehicle
-from aiauv_control.scenario import load_scenario, scenario_for
+
+pytestmark = pytest.mark.ros
 
 
 def _params(tmp_path, params):
@@ -27,7 +32,9 @@ def test_one_reference_per_clock_matching_the_core_and_runtime_setpoint(tmp_path
         names = load_vehicle().joint_names
         clock = h.publisher(m.CLOCK_TOPIC)
         setpoint = h.publisher('setpoint')
-        h.subscribe('reference'); h.subscribe('joint_reference')
+        h.subscribe('reference')
+        h.subscribe('joint_reference')
+        diag = h.subscribe(m.DIAGNOSTICS_TOPIC)
         assert h.spin_until(lambda: clock.get_subscription_count() > 0 and
                             setpoint.get_subscription_count() > 0), proc.output()
         h.spin_until(lambda: False, 0.5)
@@ -35,14 +42,21 @@ def test_one_reference_per_clock_matching_the_core_and_runtime_setpoint(tmp_path
         times = [0.0, 0.01, 101.0, 125.5]
         for k, t in enumerate(times):
             clock.publish(m.clock(t))
-            assert h.spin_until(lambda: len(h.received['joint_reference']) == k + 1), proc.output()
-        # run-time setpoint: applied from the next tick
+            assert h.spin_until(lambda k=k: len(h.received['joint_reference']) == k + 1), \
+                proc.output()
+        clock.publish(b'\x00\x01')      # unreadable: counted, the tick served at the last time
+        times.append(times[-1])
+        # run-time setpoint: applied from the next tick; an invalid one changes nothing. In
+        # lockstep /clock is not paired with the sporadic setpoint: ticks go on without it.
         sp_pos, sp_quat = [0.3, 0.4, -1.1], euler_to_quat([0.0, 0.0, 0.5])
+        bad = m.pose_stamped(126.0, sp_pos, sp_quat)
+        bad.pose.position.x = float('nan')
         setpoint.publish(m.pose_stamped(126.0, sp_pos, sp_quat))
+        setpoint.publish(bad)
         h.spin_until(lambda: False, 0.5)
         local.set_setpoint(130.0, sp_pos, sp_quat)
         times += [130.0, 135.0, 250.0]
-        for t in times[4:]:
+        for t in times[5:]:
             clock.publish(m.clock(t))
         assert h.spin_until(lambda: len(h.received['reference']) == len(times) and
                             len(h.received['joint_reference']) == len(times)), proc.output()
@@ -58,10 +72,15 @@ def test_one_reference_per_clock_matching_the_core_and_runtime_setpoint(tmp_path
             assert np.allclose(pts[0][0], r.q_d, atol=1e-12)
             assert np.allclose(pts[0][1], r.q_d_dot, atol=1e-12)
         # the setpoint took effect and is filtered: on its way at 135 s, there at 250 s
-        p135 = m.base_reference_to_arrays(h.received['reference'][5])[1]
-        p250 = m.base_reference_to_arrays(h.received['reference'][6])[1]
-        assert 0.0 < np.linalg.norm(p135 - sp_pos) < np.linalg.norm(np.array([1.0, -0.5, -1.0]) - sp_pos)
+        p135 = m.base_reference_to_arrays(h.received['reference'][6])[1]
+        p250 = m.base_reference_to_arrays(h.received['reference'][7])[1]
+        start = np.array([1.0, -0.5, -1.0])
+        assert 0.0 < np.linalg.norm(p135 - sp_pos) < np.linalg.norm(start - sp_pos)
         assert np.allclose(p250, sp_pos, atol=1e-6)
+        assert h.spin_until(lambda: (diagnostics_counters(diag, '/aiauv/trajectory') or {})
+                            .get('published') == len(times), 5.0)
+        c = diagnostics_counters(diag, '/aiauv/trajectory')
+        assert c['setpoints'] == 1 and c['rejected_setpoint'] == 1 and c['rejected_clock'] == 1
     finally:
         h.close()
         proc.stop()
@@ -82,3 +101,70 @@ def test_bad_scenario_fails_naming_the_key(tmp_path):
         proc.stop()
         out, err = proc.streams()
     assert code == 2 and 'yaw_dgr' in err, err
+
+
+def test_realtime_setpoint_applies_at_the_next_clock_and_a_bad_clock_starts_nothing(tmp_path):
+    domain = 44
+    proc = NodeProcess('aiauv_control.trajectory_node', domain,
+                       params_file=_params(tmp_path, {'mode': 'realtime'}))
+    h = PeerNode(domain, qos=contract_qos('realtime'))
+    try:
+        clock, setpoint = h.publisher(m.CLOCK_TOPIC), h.publisher('setpoint')
+        refs = h.subscribe('reference')
+        assert h.spin_until(lambda: clock.get_subscription_count() > 0 and
+                            setpoint.get_subscription_count() > 0), proc.output()
+        h.spin_until(lambda: False, 0.5)
+        local = load_scenario(scenario_for('c_shape', 'gsta')).trajectory()
+        clock.publish(m.clock(1.0))            # no setpoint yet: the tick runs without one
+        assert h.spin_until(lambda: len(refs) == 1), proc.output()
+        sp_pos, sp_quat = [0.3, 0.4, -1.1], euler_to_quat([0.0, 0.0, 0.5])
+        setpoint.publish(m.pose_stamped(1.5, sp_pos, sp_quat))
+        h.spin_until(lambda: False, 0.5)
+        clock.publish(b'\x00\x01')             # real time: a rejected trigger starts nothing
+        clock.publish(m.clock(2.0))
+        assert h.spin_until(lambda: len(refs) == 2), proc.output()
+        clock.publish(m.clock(30.0))           # on its way to the setpoint applied at 2.0 s
+        assert h.spin_until(lambda: len(refs) == 3), proc.output()
+        h.spin_until(lambda: False, 0.3)
+        local.set_setpoint(2.0, sp_pos, sp_quat)
+        assert len(refs) == 3
+        for msg, t in zip(refs, (1.0, 2.0, 30.0)):
+            ts, pos, quat, zeta, _ = m.base_reference_to_arrays(msg)
+            r = local.sample(t)
+            assert ts == t and np.allclose(pos, r.position, atol=1e-12)
+            assert np.allclose(zeta, r.zeta_d, atol=1e-12)
+    finally:
+        h.close()
+        proc.stop()
+        out, err = proc.streams()
+    assert proc.returncode == 0, err
+
+
+def _gains_with_misspelt_section(tmp_path) -> Path:
+    """A scenario whose gains file names a node that does not exist (`gsta_controler`)."""
+    gains = tmp_path / 'gains.yaml'
+    gains.write_text('/**/gsta_controler:\n  ros__parameters:\n    k1: [1.0]\n')
+    data = {'scenario': load_scenario(scenario_for('c_shape', 'gsta')).raw}
+    data['scenario']['gains_file'] = str(gains)
+    f = tmp_path / 'scenario.yaml'
+    f.write_text(yaml.safe_dump(data))
+    return f
+
+
+@pytest.mark.parametrize('params, text', [
+    ({'time_constant_postion': 5.0}, "unknown parameter(s) ['time_constant_postion']"),  # typo
+    ({'time_constant_joints': 'fast'}, "parameter 'time_constant_joints': expected a number"),
+    ({'scenario_file': 3}, "parameter 'scenario_file': expected a string"),
+    ({'time_constant_attitude': 0.0}, "parameter 'time_constant_attitude'"),
+    ('misspelt_gains_section', "section '/**/gsta_controler' matches none of the nodes"),
+])
+def test_bad_parameter_fails_naming_the_key(tmp_path, params, text):
+    if params == 'misspelt_gains_section':
+        params = {'scenario_file': str(_gains_with_misspelt_section(tmp_path))}
+    proc = NodeProcess('aiauv_control.trajectory_node', 46, params_file=_params(tmp_path, params))
+    try:
+        code = proc.wait(30)
+    finally:
+        proc.stop()
+        out, err = proc.streams()
+    assert code == 2 and text in err, err

@@ -87,7 +87,8 @@ class AiauvModel:
             M += J.T @ MA @ J
         return M
 
-    def mass_matrix_q(self, joint_angles: np.ndarray, data: Optional[pin.Data] = None) -> np.ndarray:
+    def mass_matrix_q(self, joint_angles: np.ndarray,
+                      data: Optional[pin.Data] = None) -> np.ndarray:
         """``M(q)`` from the joint angles only (base at the origin, identity attitude)."""
         return self.mass_matrix(self.neutral(joint_angles, position=(0.0, 0.0, 0.0)), data)
 

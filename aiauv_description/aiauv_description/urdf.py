@@ -13,8 +13,6 @@ import sys
 from typing import Optional
 from xml.sax.saxutils import escape
 
-import numpy as np
-
 from .model import _rotation_with_x
 from .rotations import rot_to_euler
 from .vehicle import VehicleSpec, load_vehicle
@@ -28,7 +26,7 @@ def _v(a) -> str:
 
 def vehicle_to_urdf(spec: VehicleSpec) -> str:
     """URDF XML of the vehicle: one link per Table I link, revolute joints, thruster frames."""
-    out = [f'<?xml version="1.0"?>', f'<robot name="{escape(spec.name)}">',
+    out = ['<?xml version="1.0"?>', f'<robot name="{escape(spec.name)}">',
            '  <material name="hull"><color rgba="0.9 0.75 0.1 1"/></material>']
     for i, lk in enumerate(spec.links):
         name = 'base_link' if i == 0 else lk.name
@@ -45,12 +43,14 @@ def vehicle_to_urdf(spec: VehicleSpec) -> str:
             '    <visual>',
             # URDF cylinders lie along z: rotate by +90 deg about y to lie along the link's x.
             f'      <origin xyz="{_v(centre)}" rpy="0 1.5707963 0"/>',
-            f'      <geometry><cylinder radius="{lk.radius:.12g}" length="{lk.length:.12g}"/></geometry>',
+            (f'      <geometry><cylinder radius="{lk.radius:.12g}" '
+             f'length="{lk.length:.12g}"/></geometry>'),
             '      <material name="hull"/>',
             '    </visual>',
             '    <collision>',
             f'      <origin xyz="{_v(centre)}" rpy="0 1.5707963 0"/>',
-            f'      <geometry><cylinder radius="{lk.radius:.12g}" length="{lk.length:.12g}"/></geometry>',
+            (f'      <geometry><cylinder radius="{lk.radius:.12g}" '
+             f'length="{lk.length:.12g}"/></geometry>'),
             '    </collision>',
             '  </link>']
     for jt in spec.joints:
@@ -62,7 +62,8 @@ def vehicle_to_urdf(spec: VehicleSpec) -> str:
             f'    <child link="{child}"/>',
             f'    <origin xyz="{_v(jt.placement)}" rpy="0 0 0"/>',
             f'    <axis xyz="{_AXIS_XYZ[jt.axis]}"/>',
-            f'    <limit lower="{jt.lower:.12g}" upper="{jt.upper:.12g}" effort="1000" velocity="10"/>',
+            (f'    <limit lower="{jt.lower:.12g}" upper="{jt.upper:.12g}" '
+             'effort="1000" velocity="10"/>'),
             '  </joint>']
     for th in spec.thrusters:
         parent = 'base_link' if th.link == 0 else spec.links[th.link].name

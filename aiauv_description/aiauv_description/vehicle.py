@@ -10,7 +10,7 @@ import copy
 import os
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Sequence, Union
+from typing import Any, Dict, List, Optional, Union
 
 import numpy as np
 import yaml
@@ -46,7 +46,7 @@ def default_vehicle_file() -> Path:
 
 @dataclass
 class Link:
-    """One rigid link. All vectors in the link frame (origin at the proximal joint; base: centre)."""
+    """One rigid link. Vectors in the link frame (origin at the proximal joint; base: centre)."""
 
     name: str
     length: float            # [m], Table I
@@ -208,7 +208,8 @@ def _vehicle_dict(data: Dict[str, Any]) -> Dict[str, Any]:
                 return params['vehicle']
     if 'vehicle' in data:
         return data['vehicle']
-    raise VehicleFileError("vehicle file: no 'vehicle' key (expected /**: ros__parameters: vehicle:)")
+    raise VehicleFileError("vehicle file: no 'vehicle' key "
+                           "(expected /**: ros__parameters: vehicle:)")
 
 
 def load_vehicle(path: Union[str, os.PathLike, None] = None,
@@ -312,7 +313,8 @@ def load_vehicle(path: Union[str, os.PathLike, None] = None,
         lk = links[li]
         if not 0.0 <= px[j] <= lk.length:
             raise VehicleFileError(
-                f'{W}.thrusters.position_x: {px[j]} m lies outside link {li + 1} (0..{lk.length} m)')
+                f'{W}.thrusters.position_x: {px[j]} m lies outside link {li + 1} '
+                f'(0..{lk.length} m)')
         pos = np.array([lk.proximal_x + px[j], py[j], pz[j]])
         thrusters.append(Thruster(name=tn[j], link=li, direction=_AXES[td[j]].copy(),
                                   position=pos, max_thrust=fmax))

@@ -1,6 +1,6 @@
-# Parameters of the recorder node (aiauv_description/recorder_node.py, executable `recorder`).
+# Parameters of the recorder node (aiauv_description/recording/recorder_node.py, executable `recorder`).
 # Start: recorder --ros-args --params-file recorder.yaml -p output:=DIR/run.mcap
-/**:
+/**/recorder:
   ros__parameters:
     # MCAP file to write [path]; its directory is created. The scripts set it per run.
     output: run.mcap

@@ -49,6 +49,7 @@ def _rclpy_overrides(path, name, namespace):
         rclpy.try_shutdown(context=ctx)
 
 
+@pytest.mark.ros
 @pytest.mark.parametrize('name,namespace', [('plant', '/aiauv'), ('plant', '/'),
                                             ('plant', '/a/b'), ('mocap', '/aiauv')])
 def test_matching_equals_rclpy(tmp_path, name, namespace):
@@ -58,6 +59,7 @@ def test_matching_equals_rclpy(tmp_path, name, namespace):
     assert P.node_values(path, fqn) == _rclpy_overrides(path, name, namespace)
 
 
+@pytest.mark.ros
 def test_a_malformed_section_name_is_refused_as_rcl_does(tmp_path):
     path = tmp_path / 'p.yaml'
     path.write_text('/aiauv/pla*t:\n  ros__parameters: {a: 1}\n')
@@ -67,6 +69,7 @@ def test_a_malformed_section_name_is_refused_as_rcl_does(tmp_path):
         P.node_values(path, '/aiauv/plant')
 
 
+@pytest.mark.ros
 def test_later_section_wins_as_in_rcl(tmp_path):
     path = tmp_path / 'p.yaml'
     path.write_text('/aiauv/plant:\n  ros__parameters: {a: 2}\n/**:\n  ros__parameters: {a: 1}\n')
@@ -126,9 +129,12 @@ def test_resolve_types_and_names_the_key(tmp_path):
     ok = P.resolve(specs, {'t': 30, 'v': [1, 2.5], 'names': ['a'], 'use_sim_time': True})
     assert ok['t'] == 30.0 and isinstance(ok['t'], float) and ok['v'] == [1.0, 2.5]
     assert P.resolve(specs, {'t': '.inf'})['t'] == math.inf
-    for bad, key in [({'tt': 1.0}, "unknown parameter 'tt'"), ({'t': 'x'}, "'t': expected a number"),
-                     ({'n': 2.5}, "'n': expected an integer"), ({'flag': 1}, "'flag': expected true"),
-                     ({'v': 1.0}, "'v': expected a list"), ({'names': [1]}, "'names': expected a str"),
+    for bad, key in [({'tt': 1.0}, "unknown parameter 'tt'"),
+                     ({'t': 'x'}, "'t': expected a number"),
+                     ({'n': 2.5}, "'n': expected an integer"),
+                     ({'flag': 1}, "'flag': expected true"),
+                     ({'v': 1.0}, "'v': expected a list"),
+                     ({'names': [1]}, "'names': expected a str"),
                      ({'t': float('nan')}, "'t': expected a number")]:
         with pytest.raises(P.ParameterError, match=key):
             P.resolve(specs, bad)

@@ -2,12 +2,15 @@
 and SIGTERM, leaves a streamable file on SIGKILL."""
 import signal
 import time
+from pathlib import Path
 
 import numpy as np
-from pathlib import Path
+import pytest
 
 from aiauv_description import recording as rec
 from aiauv_description.ros.testing import NodeProcess, PeerNode
+
+pytestmark = pytest.mark.ros
 
 DOMAIN_ID = 63
 
@@ -25,6 +28,7 @@ class _Publisher:
         from nav_msgs.msg import Odometry
         from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import JointState
+
         from aiauv_description.ros.node import contract_qos
         self.peer = PeerNode(DOMAIN_ID, name=f'test_pub_{mode}', namespace='/')
         q = contract_qos(mode)

@@ -11,6 +11,8 @@ import pytest
 
 from aiauv_description import recording as rec
 
+pytestmark = pytest.mark.ros
+
 DOMAIN_ID = '66'
 ROOT = Path(__file__).resolve().parents[2]
 DT = 0.02          # tick of the synthetic recording [s]
@@ -49,8 +51,9 @@ class _Sink:
 
     def __init__(self, rclpy, name):
         from nav_msgs.msg import Odometry
-        from rosgraph_msgs.msg import Clock
         from rclpy.executors import SingleThreadedExecutor
+        from rosgraph_msgs.msg import Clock
+
         from aiauv_description.ros.node import contract_qos
         self.node = rclpy.create_node(name)
         self.got = {'/clock': [], '/aiauv/ground_truth/odom': []}
@@ -114,7 +117,8 @@ def test_replay_same_bytes_clock_and_rate_scaling(ros, tmp_path):
         assert abs(span - expected) < 0.25 * expected + 0.03, (rate, span, expected)
         assert abs(np.median(steps) - DT / rate) < 0.5 * DT / rate + 0.002
         spans[rate] = span
-        print(f"rate {rate}: span {span:.3f} s (expected {expected:.3f}), median step {np.median(steps)*1e3:.2f} ms")
+        print(f'rate {rate}: span {span:.3f} s (expected {expected:.3f}), '
+              f'median step {np.median(steps) * 1e3:.2f} ms')
     # timing scales with 1/R
     assert 2.5 < spans[1.0] / spans[4.0] < 6.0
 

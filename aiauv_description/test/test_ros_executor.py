@@ -19,6 +19,8 @@ from std_msgs.msg import Int64  # noqa: E402
 from aiauv_description.ros.executor import LeanExecutor  # noqa: E402
 from aiauv_description.ros.node import contract_qos  # noqa: E402
 
+pytestmark = pytest.mark.ros
+
 
 @pytest.fixture
 def ctx():

@@ -8,8 +8,17 @@ import time
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
-from aiauv_description.ros.testing import (NS, PACKAGES, PYTHON, ROOT, NodeProcess,
-                                                 diagnostics_counters, node_env)
+from aiauv_description.ros.testing import (
+    NS,
+    PACKAGES,
+    PYTHON,
+    ROOT,
+    NodeProcess,
+    diagnostics_counters,
+    node_env,
+)
+
+pytestmark = pytest.mark.ros
 
 CHILD_ENV = """
 import json, os, sys

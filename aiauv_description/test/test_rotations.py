@@ -31,7 +31,8 @@ def test_quat_product_composes_rotations():
 def test_euler_convention_is_zyx():
     phi, theta, psi = 0.1, -0.2, 0.3
     Rx = np.array([[1, 0, 0], [0, np.cos(phi), -np.sin(phi)], [0, np.sin(phi), np.cos(phi)]])
-    Ry = np.array([[np.cos(theta), 0, np.sin(theta)], [0, 1, 0], [-np.sin(theta), 0, np.cos(theta)]])
+    Ry = np.array([[np.cos(theta), 0, np.sin(theta)], [0, 1, 0],
+                   [-np.sin(theta), 0, np.cos(theta)]])
     Rz = np.array([[np.cos(psi), -np.sin(psi), 0], [np.sin(psi), np.cos(psi), 0], [0, 0, 1]])
     assert np.allclose(r.euler_to_rot([phi, theta, psi]), Rz @ Ry @ Rx)
 

@@ -1,12 +1,15 @@
 """Vehicle file → spec: Table I data, derived values, validation that names the key."""
-import copy
 
 import numpy as np
 import pytest
 import yaml
 
-from aiauv_description.vehicle import (VehicleFileError, default_vehicle_file, load_vehicle,
-                                       package_config)
+from aiauv_description.vehicle import (
+    VehicleFileError,
+    default_vehicle_file,
+    load_vehicle,
+    package_config,
+)
 
 TABLE_I_LENGTH = [0.62, 0.10, 0.59, 0.10, 0.80, 0.10, 0.59, 0.10, 0.37]
 TABLE_I_VOLUME = [0.0158, 0.0025, 0.0150, 0.0025, 0.0204, 0.0025, 0.0150, 0.0025, 0.0094]
@@ -59,7 +62,8 @@ def test_small_vehicle_loads():
     (lambda d: d['links'].__setitem__('volume', d['links']['volume'][:-1]), 'vehicle.links.volume'),
     (lambda d: d['links'].__setitem__('length', [0.5] * 8 + ['a']), 'vehicle.links.length'),
     (lambda d: d['joints'].__setitem__('axis', ['z', 'q'] * 4), 'vehicle.joints.axis'),
-    (lambda d: d['thrusters'].__setitem__('link', [3, 3, 5, 5, 5, 7, 12]), 'vehicle.thrusters.link'),
+    (lambda d: d['thrusters'].__setitem__('link', [3, 3, 5, 5, 5, 7, 12]),
+     'vehicle.thrusters.link'),
     (lambda d: d['thrusters'].__setitem__('position_x', [0.15, 0.44, 0.40, 0.40, 0.9, 0.15, 0.44]),
      'vehicle.thrusters.position_x'),
     (lambda d: d.pop('hydrodynamics'), 'vehicle.hydrodynamics'),

@@ -12,16 +12,30 @@ import math
 import numpy as np
 import pytest
 from builtin_interfaces.msg import Duration, Time
-from geometry_msgs.msg import (Point, Pose, PoseStamped, PoseWithCovariance, Quaternion,
-                               Transform, Twist, TwistWithCovariance, Vector3, Wrench,
-                               WrenchStamped)
+from geometry_msgs.msg import (
+    Point,
+    Pose,
+    PoseStamped,
+    PoseWithCovariance,
+    Quaternion,
+    Transform,
+    Twist,
+    TwistWithCovariance,
+    Vector3,
+    Wrench,
+    WrenchStamped,
+)
 from nav_msgs.msg import Odometry
 from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
-from trajectory_msgs.msg import (JointTrajectory, JointTrajectoryPoint, MultiDOFJointTrajectory,
-                                 MultiDOFJointTrajectoryPoint)
+from trajectory_msgs.msg import (
+    JointTrajectory,
+    JointTrajectoryPoint,
+    MultiDOFJointTrajectory,
+    MultiDOFJointTrajectoryPoint,
+)
 
 from aiauv_description import recording as R
 from aiauv_description.ros import messages as M
@@ -227,7 +241,7 @@ def test_invalid_content_is_rejected():
 
 def test_malformed_bytes_raise_invalid_message_at_every_cut():
     rng = np.random.default_rng(7)
-    for name, wb, args, kw, _msg, wp, pargs, _exp in _cases(rng, 'frame'):
+    for _name, wb, args, kw, _msg, wp, pargs, _exp in _cases(rng, 'frame'):
         data = wb(*args, **kw)
         for cut in range(len(data)):
             with pytest.raises(M.InvalidMessage):

@@ -49,11 +49,8 @@ import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
 from scipy.stats import chi2
 
-from aiauv_description.ros.params import build, load, require
+from aiauv_description.ros.params import NAMESPACE, build, load, require
 from aiauv_description.rotations import quat_conj, quat_mul, quat_normalize, quat_to_rot, skew
-
-# kept for tools/closed_loop.py until it passes every key
-NODE_KEYS = ('mode', 'vehicle_file', 'lockstep_timeout', 'use_sim_time')
 
 _H = np.hstack([np.eye(6), np.zeros((6, 6))])
 _I3 = np.eye(3)          # per-tick code uses this constant instead of np.eye(3) (same values)
@@ -123,7 +120,7 @@ def load_ekf_params(path: Union[str, Path, None] = None,
     ParameterError
         Unknown key, wrong type or out of range; the message names the key.
     """
-    p = build(EkfParams, load(path or default_ekf_file(), '/ekf', overrides))
+    p = build(EkfParams, load(path or default_ekf_file(), f'{NAMESPACE}/ekf', overrides))
     p.validate()
     return p
 
@@ -180,7 +177,8 @@ class Ekf:
         self.params = params or load_ekf_params()
         self.params.validate()
         pr = self.params
-        self.R_meas = np.diag([pr.position_noise_std ** 2] * 3 + [pr.orientation_noise_std ** 2] * 3)
+        self.R_meas = np.diag([pr.position_noise_std ** 2] * 3
+                              + [pr.orientation_noise_std ** 2] * 3)
         self.gate = float(chi2.ppf(pr.gate_probability, 6))
         self.kf = ExtendedKalmanFilter(dim_x=12, dim_z=6)
         self.p = np.zeros(3)

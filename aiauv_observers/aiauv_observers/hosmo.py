@@ -43,9 +43,15 @@ import numpy as np
 import pinocchio as pin
 
 from aiauv_description.model import AiauvModel
-from aiauv_description.ros.params import build, load, require
-from aiauv_description.rotations import (EULER_SINGULAR_COS, J_euler, J_euler_inv,
-                                         euler_to_quat, quat_to_euler, wrap_angle)
+from aiauv_description.ros.params import NAMESPACE, build, load, require
+from aiauv_description.rotations import (
+    EULER_SINGULAR_COS,
+    J_euler,
+    J_euler_inv,
+    euler_to_quat,
+    quat_to_euler,
+    wrap_angle,
+)
 
 GAIN_SETS = ('paper', 'homogeneous')
 DISCRETIZATIONS = ('euler', 'taylor')
@@ -55,9 +61,6 @@ JOINT_MODELS = ('rigid', 'torque')
 #: Types of ``config/hosmo.yaml`` keys that the file's value cannot say: ``L`` is one number
 #: for all states or one per state; a gain file may write ``L: 0.01`` for ``L: [0.01]``.
 PARAM_KINDS = {'L': 'double_or_array'}
-
-# kept for tools/closed_loop.py until it passes every key
-NODE_KEYS = ('mode', 'vehicle_file', 'lockstep_timeout', 'use_sim_time')
 
 
 def hosmo_gains(L, n_states: int, gains: str = 'paper') -> Tuple[np.ndarray, np.ndarray,
@@ -319,7 +322,7 @@ def load_hosmo_params(path: Union[str, Path, None] = None,
     ParameterError
         Unknown key, wrong type or out of range; the message names the key.
     """
-    p = build(HosmoParams, load(path or default_hosmo_file(), '/hosmo', overrides,
+    p = build(HosmoParams, load(path or default_hosmo_file(), f'{NAMESPACE}/hosmo', overrides,
                                 kinds=PARAM_KINDS))
     p.validate()
     return p

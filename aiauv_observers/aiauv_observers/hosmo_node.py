@@ -23,8 +23,14 @@ import numpy as np
 
 from aiauv_description.model import build_model
 from aiauv_description.ros import wire
-from aiauv_description.ros.node import (Input, TickNode, as_parameter_error, no_data_odometry,
-                                        run, vehicle_or_error)
+from aiauv_description.ros.node import (
+    Input,
+    TickNode,
+    as_parameter_error,
+    no_data_odometry,
+    run,
+    vehicle_or_error,
+)
 from aiauv_observers.ekf_node import NO_DATA, finite, mocap_input
 from aiauv_observers.hosmo import PARAM_KINDS, HosmoEstimator, load_hosmo_params
 

@@ -7,8 +7,13 @@ import pytest
 from scipy.stats import chi2
 
 from aiauv_description.ros.params import ParameterError
-from aiauv_description.rotations import euler_to_quat, quat_conj, quat_mul, quat_normalize, \
-    quat_to_rot
+from aiauv_description.rotations import (
+    euler_to_quat,
+    quat_conj,
+    quat_mul,
+    quat_normalize,
+    quat_to_rot,
+)
 from aiauv_observers.ekf import Ekf, load_ekf_params, quat_exp, quat_log
 
 H = 0.01      # [s] control period
@@ -31,7 +36,8 @@ class Truth:
         for _ in range(sub):
             if self.noise:
                 self.v = self.v + self.rng.normal(0, math.sqrt(self.pr.linear_accel_psd / d), 3) * d
-                self.w = self.w + self.rng.normal(0, math.sqrt(self.pr.angular_accel_psd / d), 3) * d
+                self.w = self.w + self.rng.normal(
+                    0, math.sqrt(self.pr.angular_accel_psd / d), 3) * d
             self.p = self.p + quat_to_rot(self.q) @ self.v * d
             self.q = quat_normalize(quat_mul(self.q, quat_exp(self.w * d)))
 

@@ -9,8 +9,15 @@ from aiauv_description.ros import params as P
 from aiauv_description.ros.params import ParameterError
 from aiauv_description.rotations import euler_to_quat, wrap_angle
 from aiauv_description.vehicle import default_vehicle_file, load_vehicle, package_config
-from aiauv_observers.hosmo import (PARAM_KINDS, Hosmo, HosmoEstimator, default_hosmo_file,
-                                   hosmo_gains, hosmo_input, load_hosmo_params)
+from aiauv_observers.hosmo import (
+    PARAM_KINDS,
+    Hosmo,
+    HosmoEstimator,
+    default_hosmo_file,
+    hosmo_gains,
+    hosmo_input,
+    load_hosmo_params,
+)
 
 # Known signal f = A sin(w t) with |f'''| = A w^3 = 1 <= L: Levant's condition.
 A, W, L = 1.0, 1.0, 2.0

@@ -9,14 +9,16 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from aiauv_description.ros import messages as m
 from aiauv_description.model import build_model
-from aiauv_description.ros.testing import NodeProcess, PeerNode, diagnostics_counters
+from aiauv_description.ros import messages as m
 from aiauv_description.ros.node import contract_qos
+from aiauv_description.ros.testing import NodeProcess, PeerNode, diagnostics_counters
 from aiauv_description.rotations import euler_to_quat
 from aiauv_description.vehicle import load_vehicle
 from aiauv_observers.ekf import Ekf, load_ekf_params
 from aiauv_observers.hosmo import HosmoEstimator, load_hosmo_params
+
+pytestmark = pytest.mark.ros
 
 QOS = contract_qos('lockstep')
 DIAG_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)

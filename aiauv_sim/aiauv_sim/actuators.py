@@ -10,7 +10,8 @@ compiled) as an input. Chain, per thruster:
 
 * delay: ``n_d = round(delay / dt)`` steps, a FIFO that starts filled with zeros;
 * rate limit: ``r_{k+1} = r_k + clip(u_{k-n_d} - r_k, -rho dt, rho dt)``;
-* lag (exact discretisation of ``T f' = r - f``): ``f_{k+1} = f_k + (1 - exp(-dt/T)) (r_{k+1} - f_k)``;
+* lag (exact discretisation of ``T f' = r - f``):
+  ``f_{k+1} = f_k + (1 - exp(-dt/T)) (r_{k+1} - f_k)``;
 * saturation of the lag state itself, ``|f| <= f_max`` (a saturated motor has no wind-up).
 
 The thrust ``f_{k+1}`` computed at the start of step k is the one that acts during that step,

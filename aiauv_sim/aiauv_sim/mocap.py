@@ -33,12 +33,8 @@ from typing import Any, Deque, Dict, Optional, Tuple, Union
 
 import numpy as np
 
-from aiauv_description.ros.params import build, load, require
+from aiauv_description.ros.params import NAMESPACE, build, load, require
 from aiauv_description.rotations import quat_mul, quat_normalize
-
-#: Node-only keys of config/mocap.yaml (the loader takes every key of the file anyway).
-# kept for tools/closed_loop.py until it passes every key
-NODE_KEYS: Tuple[str, ...] = ('mode', 'vehicle_file', 'seed', 'lockstep_timeout')
 
 #: The "no data" quaternion (identity, x, y, z, w).
 IDENTITY_QUAT = np.array([0.0, 0.0, 0.0, 1.0])
@@ -124,7 +120,7 @@ def load_mocap_params(path: Union[str, Path, None] = None,
     ParameterError
         Unknown key, wrong type or inconsistent value; the message names the key.
     """
-    p = build(MocapParams, load(default_mocap_file(), '/mocap', overrides,
+    p = build(MocapParams, load(default_mocap_file(), f'{NAMESPACE}/mocap', overrides,
                                 files=() if path is None else (path,)))
     p.validate()
     return p
@@ -175,7 +171,8 @@ class Mocap:
         self.params = params
         self.seed = int(seed)
         self._rng = np.random.default_rng(self.seed)
-        self._pending: Deque[Tuple[int, Optional[Tuple[float, np.ndarray, np.ndarray, bool]]]] = deque()
+        # (tick of delivery, frame (stamp, position, quat, outlier) or None for a dropout)
+        self._pending: Deque[Tuple[int, Optional[tuple]]] = deque()
         self._last: Optional[Tuple[float, np.ndarray, np.ndarray]] = None
         self._k_last: Optional[int] = None
         self.frames = 0
@@ -187,9 +184,8 @@ class Mocap:
         p = self.params
         if position[2] > p.surface_z:
             return False
-        if p.volume_enabled and ((position < p.volume_min).any() or (position > p.volume_max).any()):
-            return False
-        return True
+        return not (p.volume_enabled and ((position < p.volume_min).any()
+                                          or (position > p.volume_max).any()))
 
     def _measure(self, t: float, position: np.ndarray, quat: np.ndarray):
         """Draw one frame (always the same 11 random numbers) -> (stamp, p, q, outlier) or None."""

@@ -22,18 +22,12 @@ from typing import Any, Dict, Optional, Sequence, Union
 import numpy as np
 
 from aiauv_description.model import AiauvModel, build_model
-from aiauv_description.ros.params import build, load, require
+from aiauv_description.ros.params import NAMESPACE, build, load, require
 from aiauv_description.vehicle import VehicleSpec, package_config
 
 from .actuators import ThrusterBank
 from .dynamics import DynamicsOptions, ReferenceDynamics
 from .hydrodynamics import link_hydro, submerged_fractions
-
-#: Node-only keys of config/plant.yaml (the loader takes every key of the file anyway).
-# kept for tools/closed_loop.py until it passes every key
-NODE_KEYS = ('mode', 'control_period', 'vehicle_file', 'initial_position', 'initial_rpy',
-             'initial_joint_angles', 'command_timeout', 'lockstep_timeout', 'ready_settle',
-             'ready_timeout', 'ready_topics', 'duration', 'use_sim_time')
 
 #: ROS 2 types the file's values cannot state (an empty list), see ``params.node_specs``.
 KINDS = {'initial_joint_angles': 'double_array'}
@@ -113,7 +107,7 @@ def load_plant_params(path: Union[str, os.PathLike, None] = None,
     ParameterError
         Unknown key, wrong type or out of range; the message names the key.
     """
-    p = build(PlantParams, load(default_plant_file(), '/plant', overrides,
+    p = build(PlantParams, load(default_plant_file(), f'{NAMESPACE}/plant', overrides,
                                 files=() if path is None else (path,), kinds=KINDS))
     p.validate()
     return p

@@ -78,7 +78,7 @@ class PlantNode(TickNode):
     """ROS wrapper of :class:`aiauv_sim.plant.Plant` with the lockstep / real-time tick."""
 
     def __init__(self):
-        from aiauv_sim import plant as core  # noqa: the core may be slow to import (CasADi)
+        from aiauv_sim import plant as core  # late: the core imports CasADi, slow
         super().__init__('plant', 'aiauv_sim', kinds=core.KINDS, counters=(
             'rejected', 'rejected_command', 'rejected_joint_reference', 'stale', 'overrun'))
         v = self.params
@@ -147,14 +147,17 @@ class PlantNode(TickNode):
         clock.publish(wire.clock(t))
         js.publish(wire.joint_state(t, self.joint_names, s.q, s.q_dot, s.tau_joint))
         ts.publish(wire.joint_state(t, self.thruster_names, effort=s.thrust))
-        c = self.diag.counters        # 'rejected': commands and joint references together
-        c['rejected'] = c['rejected_command'] + c['rejected_joint_reference']
+        self._sum_rejected()
         self.done(t)
         self._progress(t)
         if self.mode == 'lockstep':
             self.expect_inputs()
         elif self.k >= self.n_ticks > 0:
             self._finish()
+
+    def _sum_rejected(self) -> None:
+        c = self.diag.counters        # 'rejected': commands and joint references together
+        c['rejected'] = c['rejected_command'] + c['rejected_joint_reference']
 
     def _progress(self, t: float) -> None:
         """Log simulated time and real-time factor every PROGRESS_PERIOD of simulated time
@@ -168,6 +171,7 @@ class PlantNode(TickNode):
 
     def _finish(self) -> None:
         t = self.k * self.period
+        self._sum_rejected()          # the last tick's inputs were parsed, not published
         self.diag.tick(t, force=True)
         deadline = time.monotonic() + 5.0
         for pub in (*self.pubs, self.diag.pub):

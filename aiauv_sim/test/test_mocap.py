@@ -7,9 +7,10 @@ import pytest
 
 from aiauv_description.ros.params import node_specs
 from aiauv_description.rotations import euler_to_quat, quat_conj, quat_mul, quat_to_rot
-from aiauv_sim.mocap import (NODE_KEYS, Mocap, MocapParams, default_mocap_file,
-                             load_mocap_params)
+from aiauv_sim.mocap import Mocap, MocapParams, default_mocap_file, load_mocap_params
 
+# the node's own keys of config/mocap.yaml, beside the core's MocapParams fields
+NODE_KEYS = ('mode', 'vehicle_file', 'seed', 'lockstep_timeout')
 DT = 0.01
 INSIDE = np.array([0.3, -0.2, -0.8])
 

@@ -1,16 +1,19 @@
 """The mocap node as a real process: one mocap/pose per ground-truth tick, the same frames as
-the core, the no-data marker, rejected input, counters on /diagnostics, watchdog, SIGINT."""
+the core, the no-data marker, rejected input (lockstep: served; real time: nothing), counters
+on /diagnostics, no watchdog on its single input, parameter errors, SIGINT."""
 import math
 
 import numpy as np
+import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from aiauv_description.ros import messages as M
-from aiauv_description.ros.testing import NodeProcess, PeerNode, diagnostics_counters
 from aiauv_description.ros.node import contract_qos
+from aiauv_description.ros.testing import NodeProcess, PeerNode, diagnostics_counters
 from aiauv_sim.mocap import Mocap, load_mocap_params
 
+pytestmark = pytest.mark.ros   # real node processes and DDS traffic
 MODULE = 'aiauv_sim.mocap_node'
 DT = 0.01
 STARTUP = 30.0
@@ -127,7 +130,8 @@ def test_realtime_rejected_ground_truth_publishes_nothing():
             if k == 2:
                 msg.pose.pose.orientation.w = 3.0   # not a unit quaternion: rejected
             peer.gt.publish(msg)
-            assert peer.spin_until(lambda: len(got) == k + (k < 2), 5.0), proc.output()
+            n = k + (k < 2)                  # poses expected so far
+            assert peer.spin_until(lambda n=n: len(got) == n, 5.0), proc.output()
         peer.spin_for(0.3)
         assert len(got) == 4                 # nothing for the rejected one
         c = diagnostics_counters(peer.received['diag'], '/aiauv/mocap')

@@ -126,7 +126,7 @@ def test_joint_step_settles_as_the_servo_gains_predict(vehicle):
         qd[j] = step
         y_lin = _linear_servo_response(pl, j, step, np.arange(1, 301) * 0.01)   # t_k = k 0.01 s
         y = []
-        for k in range(300):
+        for _ in range(300):
             pl.advance(np.zeros(pl.m), qd, None, 0.01)
             y.append(pl.state().q[j])
         y = np.array(y)

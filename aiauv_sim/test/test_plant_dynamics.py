@@ -145,7 +145,7 @@ def test_compiled_matches_crba_with_added_mass(plant):
 
 
 def test_compiled_exponential_map_matches_pin_integrate(plant):
-    """The compiled group integration is Pinocchio's integrate (SE(3) exp), small and large steps."""
+    """The compiled group integration is Pinocchio's integrate (SE(3) exp), small/large steps."""
     rng = np.random.default_rng(4)
     for scale in (1e-9, 1e-4, 2e-3, 0.3, 2.0):
         q, _ = _random_state(plant, rng)

@@ -168,6 +168,6 @@ def test_unpowered_vehicle_is_carried_by_a_cross_current(vehicle):
         _run(pl, np.zeros(pl.m), 1.0)
         s = pl.state()
         rel.append(np.linalg.norm(quat_to_rot(s.quat_xyzw) @ s.v_body - cur))
-    assert max(rel) < np.linalg.norm(cur)           # never faster relative to the water than at rest
-    assert np.all(np.diff(rel[:10]) < 0), rel        # first drag-dominated decay (then ~1e-3 wobble)
+    assert max(rel) < np.linalg.norm(cur)          # never faster relative to the water than at rest
+    assert np.all(np.diff(rel[:10]) < 0), rel       # first drag-dominated decay (then ~1e-3 wobble)
     assert rel[-1] < 0.02 * np.linalg.norm(cur), rel[-1]

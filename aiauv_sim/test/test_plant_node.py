@@ -4,16 +4,18 @@ import math
 import time
 
 import numpy as np
+import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from aiauv_description.ros import messages as M
-from aiauv_description.rotations import euler_to_quat
-from aiauv_description.ros.testing import NodeProcess, PeerNode, diagnostics_counters
 from aiauv_description.ros.node import contract_qos
+from aiauv_description.ros.testing import NodeProcess, PeerNode, diagnostics_counters
+from aiauv_description.rotations import euler_to_quat
 from aiauv_description.vehicle import load_vehicle
 from aiauv_sim.plant import Plant, load_plant_params
 
+pytestmark = pytest.mark.ros   # real node processes and DDS traffic
 MODULE = 'aiauv_sim.plant_node'
 DT_CTRL = 0.01
 SPEC = load_vehicle()
@@ -88,7 +90,8 @@ def test_lockstep_handshake_bad_input_and_same_numbers_as_the_core():
                 peer.spin_for(0.3)
                 assert len(got['ground_truth']) == k + 1, 'advanced without the joint reference'
             peer.ref.publish(refs[k])
-            assert peer.spin_until(lambda: len(got['ground_truth']) >= k + 2, 10.0), proc.output()
+            assert peer.spin_until(lambda k=k: len(got['ground_truth']) >= k + 2, 10.0), \
+                proc.output()
         # the last tick (t = duration) is published, but the plant ends the run only once
         # that tick's inputs are in too (every node has computed it); it does not integrate it
         peer.spin_for(0.3)
@@ -196,21 +199,16 @@ def test_malformed_parameter_files_fail_start_up_naming_the_key(tmp_path):
             proc.stop()
 
 
-def test_a_bare_plant_section_does_not_apply_to_the_node(tmp_path):
-    """rcl reads ``plant:`` as ``/plant``: rclpy gives /aiauv/plant nothing of it, so the node
-    runs with config/plant.yaml's values (README "Running one node"), typo included."""
+def test_a_params_file_without_a_section_for_the_node_is_refused(tmp_path):
+    """rcl reads ``plant:`` as ``/plant``: rclpy would give /aiauv/plant nothing of it and the
+    node would silently run on its defaults; the node refuses the file instead (exit 2)."""
     f = tmp_path / 'bare.yaml'
-    f.write_text('plant:\n  ros__parameters:\n    control_period: 0.02\n    joint_kpp: 1.0\n')
-    proc = NodeProcess(MODULE, 32, ['--params-file', str(f), '-p', 'mode:=realtime'] + FAST)
-    peer = peer_for_plant(32, 'realtime')
+    f.write_text('plant:\n  ros__parameters:\n    control_period: 0.02\n')
+    proc = NodeProcess(MODULE, 32, ['--params-file', str(f)] + FAST)
     try:
-        got = peer.received['ground_truth']
-        assert peer.spin_until(lambda: len(got) >= 3, STARTUP, proc), proc.output()
-        stamps = [M.stamp_ns(m.header.stamp) for m in got[:3]]
-        assert stamps == [stamps[0] + 10_000_000 * k for k in range(3)], stamps  # 0.01 s
-        assert proc.sigint() == 0, proc.output()
+        assert proc.wait(30.0) == 2, proc.output()
+        assert "no section matches node '/aiauv/plant'" in proc.stderr(), proc.output()
     finally:
-        peer.close()
         proc.stop()
 
 

@@ -7,7 +7,12 @@ import pytest
 import yaml
 
 from aiauv_description.ros.params import ParameterError, node_specs
-from aiauv_sim.plant import KINDS, NODE_KEYS, PlantParams, default_plant_file, load_plant_params
+from aiauv_sim.plant import KINDS, PlantParams, default_plant_file, load_plant_params
+
+# the node's own keys of config/plant.yaml, beside the core's PlantParams fields
+NODE_KEYS = ('mode', 'control_period', 'vehicle_file', 'initial_position', 'initial_rpy',
+             'initial_joint_angles', 'command_timeout', 'lockstep_timeout', 'ready_settle',
+             'ready_timeout', 'ready_topics', 'duration')
 
 
 def _write(tmp_path, params, section='/**/plant'):
@@ -22,7 +27,7 @@ def test_default_file_loads_with_documented_values():
     assert p.joint_kp == 500.0 and p.compiled is True
     specs = node_specs(default_plant_file(), '/aiauv/plant', KINDS)
     core = {f.name for f in fields(PlantParams)}
-    assert core | set(NODE_KEYS) - {'use_sim_time'} == set(specs), \
+    assert core | set(NODE_KEYS) == set(specs), \
         set(specs) ^ (core | set(NODE_KEYS))
     assert specs['duration'].default == 0.0 and specs['initial_joint_angles'].default == []
     assert all(s.description for s in specs.values())

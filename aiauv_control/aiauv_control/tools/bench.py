@@ -37,9 +37,10 @@ import numpy as np
 # one-process closed loop
 # --------------------------------------------------------------------------------------------
 def closed_loop_main(argv: Optional[List[str]] = None) -> int:
+    from aiauv_control.scenario import ScenarioError
+
     from .closed_loop import ClosedLoop
     from .pipeline import resolve_scenario
-    from aiauv_control.scenario import ScenarioError
     ap = argparse.ArgumentParser(prog='bench_closed_loop.sh',
                                  description='one-process closed loop speed (no recording)')
     ap.add_argument('--shape', choices=['c_shape', 'c_shape_moving_head', 'i_shape'])
@@ -203,7 +204,7 @@ def pipeline_main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument('--out', default='/tmp/aiauv_bench_pipeline', help='output directory')
     ap.add_argument('extra', nargs='*', help='more run_pipeline.sh flags (after --)')
     ns = ap.parse_args(argv)
-    root = Path(__file__).resolve().parents[2]
+    root = Path(__file__).resolve().parents[3]   # tools/ -> package -> aiauv_control/ -> repo
     out = Path(ns.out)
     code = 0
     lines = []
@@ -237,7 +238,8 @@ def pipeline_main(argv: Optional[List[str]] = None) -> int:
             code = rc
         else:
             r = realtime_latency(d / 'run.mcap')
-            drops = (f"{sum(r['drops'].values())} ({', '.join(f'{k} {v}' for k, v in sorted(r['drops'].items()))})"
+            drops = (f"{sum(r['drops'].values())} "
+                     f"({', '.join(f'{k} {v}' for k, v in sorted(r['drops'].items()))})"
                      if r['drops'] else 'none reported')
             lines.append(f'pipeline realtime: mocap pose -> thruster command latency p50 '
                          f'{r["p50_ms"]:.2f} ms, p99 {r["p99_ms"]:.2f} ms, max {r["max_ms"]:.2f} '

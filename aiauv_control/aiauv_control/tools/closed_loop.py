@@ -26,38 +26,37 @@ own servos (paper Sec. V-A).
 """
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from aiauv_allocation.allocation import NODE_KEYS as ALLOC_KEYS, Allocator, load_allocator_params
-from aiauv_description.ros import messages as m, wire
+from aiauv_allocation.allocation import Allocator, load_allocator_params
+from aiauv_control.controller import Controller
+from aiauv_control.law_io import (
+    BaseReference,
+    Estimate,
+    HosmoState,
+    JointMeasurement,
+    JointReference,
+)
+from aiauv_control.scenario import Scenario
 from aiauv_description.model import build_model
+from aiauv_description.ros import messages as m
+from aiauv_description.ros import wire
 from aiauv_description.rotations import euler_to_quat
 from aiauv_description.vehicle import load_vehicle
-from aiauv_observers.ekf import NODE_KEYS as EKF_KEYS, Ekf, load_ekf_params
-from aiauv_observers.hosmo import NODE_KEYS as HOSMO_KEYS, HosmoEstimator, load_hosmo_params
-from aiauv_sim.mocap import NODE_KEYS as MOCAP_KEYS, Mocap, load_mocap_params
-from aiauv_sim.plant import NODE_KEYS as PLANT_KEYS, Plant, load_plant_params
-
-from aiauv_control.controller import Controller
-from aiauv_control.law_io import (BaseReference, Estimate, HosmoState, JointMeasurement,
-                                  JointReference)
-from aiauv_control.scenario import Scenario
+from aiauv_observers.ekf import Ekf, load_ekf_params
+from aiauv_observers.hosmo import HosmoEstimator, load_hosmo_params
+from aiauv_sim.mocap import Mocap, load_mocap_params
+from aiauv_sim.plant import Plant, load_plant_params
 
 NS = '/aiauv'
 
 
 def _topic(key: str) -> str:
     return f'{NS}/{m.TOPICS[key][0]}'
-
-
-def _core_overrides(values: Dict[str, Any], node_keys) -> Dict[str, Any]:
-    return {k: v for k, v in values.items() if k not in node_keys and k != 'duration'}
 
 
 def _no_data_odometry(t: float) -> bytes:
@@ -104,31 +103,29 @@ class ClosedLoop:
         self.state_names = self.spec.state_names
 
         pv = sc.node_parameters('plant')
-        self.plant = Plant(self.spec, load_plant_params(overrides=_core_overrides(pv, PLANT_KEYS)))
+        self.plant = Plant(self.spec, load_plant_params(overrides=pv))
         q0 = np.asarray(pv.get('initial_joint_angles') or np.zeros(self.spec.n_joints), float)
         self.plant.reset(np.asarray(pv['initial_position'], float),
                          euler_to_quat(np.asarray(pv['initial_rpy'], float)), q0)
         self.q_d, self.q_d_dot = q0.copy(), np.zeros(self.spec.n_joints)
 
         mv = sc.node_parameters('mocap')
-        self.mocap = Mocap(load_mocap_params(None, _core_overrides(mv, MOCAP_KEYS)),
+        self.mocap = Mocap(load_mocap_params(None, mv),
                            int(mv.get('seed', sc.seed)))
 
         self.estimator = sc.estimator
         if sc.estimator == 'ekf':
             ev = sc.node_parameters('ekf')
-            self.ekf = Ekf(load_ekf_params(overrides=_core_overrides(ev, EKF_KEYS)))
+            self.ekf = Ekf(load_ekf_params(overrides=ev))
         elif sc.estimator == 'hosmo':
             hv = sc.node_parameters('hosmo')
-            hp = load_hosmo_params(overrides=_core_overrides(hv, HOSMO_KEYS))
-            hp.validate(self.spec.nv)
-            self.hosmo = HosmoEstimator(self.am, hp)
+            self.hosmo = HosmoEstimator(self.am, load_hosmo_params(overrides=hv))
 
         self.traj = sc.trajectory()
         self.controller = Controller(sc.controller_params(), self.spec)
         av = sc.node_parameters('allocator')
         self.allocator = Allocator.from_params(
-            self.am, load_allocator_params(overrides=_core_overrides(av, ALLOC_KEYS)))
+            self.am, load_allocator_params(overrides=av))
         # tick -1's wrench (HOSMO input) and allocation error (anti-windup): zero, as the
         # nodes' prefilled messages
         self._prev_tau, self._prev_alloc_err = np.zeros(6), np.zeros(6)
@@ -242,13 +239,14 @@ class ClosedLoop:
             f = wire.joint_state_to_arrays(cmd, thruster_names, fields=('effort',),
                                            required=('effort',))['effort']     # the plant's
             self._prev_tau, self._prev_alloc_err = tau, wire.wrench_to_array(err)[1]
-            if recorder is not None:
+            if recorder is not None:   # in the order of self._topics()
                 out = step.output
                 msgs = [clock, gt, js, wire.joint_state(t, thruster_names, effort=s.thrust),
-                        mocap, est] + ([hosmo] if hosmo is not None else []) + \
-                    [ref, jref, wrench,
-                     wire.joint_state(step.t, state_names, out.sigma, out.z, out.u_gsta), cmd,
-                     err]
+                        mocap, est]
+                if hosmo is not None:
+                    msgs.append(hosmo)
+                msgs += [ref, jref, wrench, wire.joint_state(step.t, state_names, out.sigma,
+                                                             out.z, out.u_gsta), cmd, err]
                 log_ns = wire.stamp_ns(clock)
                 for topic, data in zip(topics, msgs):
                     recorder.write_raw(topic, data, log_ns, wire.stamp_ns(data))

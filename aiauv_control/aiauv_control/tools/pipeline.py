@@ -27,8 +27,9 @@ from typing import Any, Dict, List, Optional, Tuple
 
 import yaml
 
+from aiauv_control.scenario import Scenario, ScenarioError, load_scenario, scenario_for
+
 from .processes import DomainLease, ProcessGroup, node_command
-from aiauv_control.scenario import ScenarioError, Scenario, load_scenario, scenario_for
 
 NAMESPACE = '/aiauv'
 #: = aiauv_description.ros.node.READY_ENV (not imported: the launcher runs without rclpy)

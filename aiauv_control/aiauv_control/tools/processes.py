@@ -10,7 +10,6 @@ import fcntl
 import os
 import signal
 import subprocess
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -41,7 +40,8 @@ class DomainLease:
                 continue
             self._fh, self.domain_id = fh, d
             return
-        raise RuntimeError(f'no free ROS domain id ({_DOMAIN_RANGE.start}..{_DOMAIN_RANGE.stop - 1}): '
+        raise RuntimeError('no free ROS domain id '
+                           f'({_DOMAIN_RANGE.start}..{_DOMAIN_RANGE.stop - 1}): '
                            'too many runs at once')
 
     def release(self) -> None:
@@ -111,7 +111,8 @@ class ProcessGroup:
 
     def stop(self, names: Sequence[str], timeout: float = 10.0) -> None:
         """SIGINT the named nodes at once, wait, then SIGTERM, then SIGKILL the stragglers."""
-        live = [self.nodes[n] for n in names if n in self.nodes and self.nodes[n].returncode is None]
+        live = [self.nodes[n] for n in names
+                if n in self.nodes and self.nodes[n].returncode is None]
         for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 5.0), (signal.SIGKILL, 5.0)):
             for n in live:
                 if n.returncode is None:

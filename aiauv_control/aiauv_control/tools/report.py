@@ -1,8 +1,9 @@
 """Report of a recording (``scripts/report.sh FILE.mcap [--out DIR]``): metrics and figures.
 
 Reads the recording (pipeline or one-process run; a truncated file up to its last chunk),
-aligns the topics by log time (the tick), computes :func:`aiauv_control.tools.metrics.tracking_metrics`
-and writes ``DIR/metrics.json``, ``DIR/report.md`` and PNG figures in the style of the paper:
+aligns the topics by log time (the tick), computes
+:func:`aiauv_control.tools.metrics.tracking_metrics` and writes ``DIR/metrics.json``,
+``DIR/report.md`` and PNG figures in the style of the paper:
 
 - ``pose.png``: x, y, z [m] and roll, pitch, yaw [deg] vs the reference (Fig. 4/5 a, c, e);
 - ``thrusters.png``: thrust produced (and commanded) per thruster with the ±50 N limit
@@ -443,9 +444,10 @@ def _markdown(src: Path, meta: Dict[str, Dict[str, str]], result: Dict[str, Any]
         L += _stats_table('attitude', tr['attitude_error_deg'], 'deg')
         th = tr.get('thrust')
         if th:
+            sat = th['saturated_fraction']
             L += ['## Thrust', '', f"Peak |thrust| {_fmt(th['peak_N'])} N (after the transient "
                   f"{_fmt(th['peak_after_transient_N'])} N); at the ±{th['limit_N']:g} N limit "
-                  f"{_fmt(100 * th['saturated_fraction'] if th['saturated_fraction'] is not None else None)}"
+                  f"{_fmt(100 * sat if sat is not None else None)}"
                   ' % of the samples.', '']
         if tr.get('allocation_error'):
             L += ['## Allocation error', '']

@@ -6,21 +6,19 @@ Exit codes: 0 success; 1 the run failed; 2 bad arguments or a malformed scenario
 """
 from __future__ import annotations
 
-import argparse
 import datetime
 import json
 import sys
-import time
 from pathlib import Path
 from typing import Any, Dict, List, Optional
 
 import yaml
 
+from aiauv_control.scenario import ScenarioError, load_scenario, scenario_for
 from aiauv_description.recording import McapRecorder, collect_provenance
 
 from .closed_loop import ClosedLoop, summarize
 from .pipeline import build_parser, prepare_output, resolve_scenario, resolved_scenario_dict
-from aiauv_control.scenario import ScenarioError, load_scenario, scenario_for
 
 PAPER_CASES = [(shape, law) for shape in ('c_shape', 'c_shape_moving_head', 'i_shape')
                for law in ('gsta', 'gsta_hosmo')]

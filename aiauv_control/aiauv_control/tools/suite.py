@@ -150,7 +150,8 @@ def _cause(what: str) -> str:
 
 
 def table(rows: List[Dict[str, Any]]) -> str:
-    lines = ['| case | x | y | z | roll | pitch | yaw | peak thrust | alloc. err. (RMS, max comp.) |',
+    lines = [('| case | x | y | z | roll | pitch | yaw | peak thrust | '
+              'alloc. err. (RMS, max comp.) |'),
              '|---|---|---|---|---|---|---|---|---|']
     for r in rows:
         m = r['metrics']
@@ -177,7 +178,8 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument('--one-process', action='store_true',
                     help='run the cores in one process (simulate.sh) instead of the pipeline')
     ns = ap.parse_args(argv)
-    out = Path(ns.out) if ns.out else Path('runs') / f'suite-{datetime.datetime.now():%Y%m%d-%H%M%S}'
+    out = (Path(ns.out) if ns.out
+           else Path('runs') / f'suite-{datetime.datetime.now():%Y%m%d-%H%M%S}')
     out.mkdir(parents=True, exist_ok=True)
     rows, failed = [], []
     for sc in _scenarios(ns.duration, ns.seed):

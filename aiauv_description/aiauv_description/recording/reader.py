@@ -134,8 +134,9 @@ def read_topics(path: os.PathLike | str, topics: Optional[Iterable[str]] = None,
                 raw: bool = False) -> Dict[str, List[RecordedMessage]]:
     """Decoded messages per topic, each list in file order (log-time order for lockstep and
     one-process recordings; a real-time recording is written in read order, in batches, so
-    sort by ``log_time_ns`` there), with log and publish times. Topics absent from the file are absent here.
-    ``raw``: the messages' CDR bytes instead of decoded messages (:func:`iter_raw`)."""
+    sort by ``log_time_ns`` there), with log and publish times. Topics absent from the file
+    are absent here. ``raw``: the messages' CDR bytes instead of decoded messages
+    (:func:`iter_raw`)."""
     out: Dict[str, List[RecordedMessage]] = {}
     for m in (iter_raw if raw else iter_messages)(path, topics):
         out.setdefault(m.topic, []).append(m)

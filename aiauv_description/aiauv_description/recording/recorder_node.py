@@ -36,10 +36,18 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from aiauv_description import recording
-from aiauv_description.ros.node import (PROFILE_ENV, Diagnostics, ParameterError,
-                                        check_no_unknown_parameters, contract_qos, declare,
-                                        freeze_startup_objects, make_executor,
-                                        report_cpu)
+from aiauv_description.ros import wire
+from aiauv_description.ros.diagnostics import Diagnostics
+from aiauv_description.ros.messages import InvalidMessage
+from aiauv_description.ros.node import (
+    CPU_REPORT_ENV,
+    PROFILE_ENV,
+    contract_qos,
+    declare_parameters,
+    make_executor,
+)
+from aiauv_description.ros.params import ParameterError, node_specs, require
+from aiauv_description.vehicle import package_config
 
 #: Contract topics relative to the vehicle namespace (INTERFACES.md, "Topics").
 NAMESPACED_TOPICS: Dict[str, str] = {
@@ -134,28 +142,16 @@ class RecorderNode(Node):
     def __init__(self, **kwargs):
         super().__init__('recorder', **kwargs)
         self.last_rx = time.monotonic()   # wall time of the last message (drain on stop)
-        output = declare(self, 'output', 'run.mcap',
-                         'MCAP file to write (its directory is created)')
-        self.mode = declare(self, 'mode', 'lockstep', "'lockstep' (log time = tick) or "
-                            "'realtime' (log time = wall-clock receive time)")
-        namespace = declare(self, 'namespace', '/aiauv', 'vehicle namespace of the contract topics')
-        topics = declare(self, 'topics', [''], "topics to record instead of every contract "
-                         "topic: 'name' (contract) or 'name:pkg/msg/Type'; [''] = all")
-        metadata_files = declare(self, 'metadata_files', [''], 'YAML/JSON files embedded as '
-                                 'MCAP metadata (scenario, parameters, seed); [\'\'] = none')
-        flush_period = declare(self, 'flush_period_s', 0.5, 'wall time [s] after which a chunk '
-                               'is closed and flushed (what a SIGKILL can lose)')
-        self.batch_period = declare(self, 'batch_period_s', 0.01, 'wall time [s] slept between '
-                                    'two reads, so one wake-up takes every queued message')
-        check_no_unknown_parameters(self)
+        p = declare_parameters(self, node_specs(package_config('aiauv_description',
+                                                               'recorder.yaml'),
+                                                self.get_fully_qualified_name()))
+        require(p, {'batch_period_s': (lambda v: 0.0 <= v <= 0.1, 'must be in [0, 0.1] s'),
+                    'flush_period_s': (lambda v: v > 0.0, 'must be > 0 s')})
+        self.mode, self.batch_period = p['mode'], p['batch_period_s']
+        output, namespace, topics = p['output'], p['namespace'], p['topics']
         qos = contract_qos(self.mode)  # raises ParameterError naming 'mode'
-        if not isinstance(self.batch_period, float) or not 0.0 <= self.batch_period <= 0.1:
-            raise ParameterError(f"parameter 'batch_period_s': must be in [0, 0.1] s, got "
-                                 f"{self.batch_period!r}")
-        if not isinstance(flush_period, float) or not flush_period > 0.0:
-            raise ParameterError(f"parameter 'flush_period_s': must be > 0, got {flush_period!r}")
         self.topic_types = resolve_topics([t for t in topics if t], namespace)
-        metadata = load_metadata_files([m for m in metadata_files if m])
+        metadata = load_metadata_files([m for m in p['metadata_files'] if m])
         metadata.setdefault('provenance', recording.collect_provenance())
         metadata['recorder'] = {'mode': self.mode, 'namespace': namespace,
                                 'log_time': 'tick (n-th message of a topic = tick n)'
@@ -163,7 +159,8 @@ class RecorderNode(Node):
         ns = '/' + namespace.strip('/') if namespace.strip('/') else ''
         free = {'/diagnostics'} | {f'{ns}/{r}' for r in FREE_TOPICS_RELATIVE}
         self.aligner = recording.TickAligner(free_topics=free)
-        self.rec = recording.McapRecorder(output, metadata=metadata, flush_period_s=flush_period,
+        self.rec = recording.McapRecorder(output, metadata=metadata,
+                                          flush_period_s=p['flush_period_s'],
                                           qos_mode=self.mode)
         self.diag = Diagnostics(self, ['received', 'written', 'lost_events', 'sequence_gaps',
                                        'resyncs'])
@@ -205,7 +202,7 @@ class RecorderNode(Node):
             self.diag.count('received')
             if check_seq and info is not None:
                 self._check_sequence(topic, info)
-            stamp = _stamp_from_cdr(data, clock=is_clock)
+            stamp = _stamp(data)
             if self.mode == 'realtime':
                 # the rmw's reception time of the sample (wall clock), not the moment this
                 # callback runs: batched reads (batch_period_s) do not shift the log times
@@ -258,21 +255,14 @@ class RecorderNode(Node):
                                'messages')
 
 
-def _stamp_from_cdr(data: bytes, clock: bool = False) -> Optional[int]:
-    """Header stamp [ns] straight from the CDR bytes.
-
-    Every contract type but ``/clock`` starts with ``std_msgs/Header``, whose stamp
-    (int32 sec, uint32 nanosec) are the first 8 payload bytes after the 4-byte
-    encapsulation header; ``rosgraph_msgs/Clock`` starts with its ``clock`` time the same
-    way. Reading them avoids deserializing every message.
-    """
-    if len(data) < 12 or data[1] != 1:  # only little-endian CDR is written by rmw on x86/arm
+def _stamp(data: bytes) -> Optional[int]:
+    """Header stamp [ns] straight from the CDR bytes (the ``clock`` field of a
+    ``rosgraph_msgs/Clock``), or None if unreadable or negative (no log time then)."""
+    try:
+        ns = wire.stamp_ns(data)
+    except InvalidMessage:
         return None
-    sec = int.from_bytes(data[4:8], 'little', signed=True)
-    nsec = int.from_bytes(data[8:12], 'little', signed=False)
-    if sec < 0 or nsec >= 1_000_000_000:
-        return None
-    return sec * 1_000_000_000 + nsec
+    return ns if ns >= 0 else None
 
 
 def main(args: Optional[List[str]] = None) -> int:
@@ -298,7 +288,9 @@ def main(args: Optional[List[str]] = None) -> int:
     try:
         node = RecorderNode()
         executor.add_node(node)
-        freeze_startup_objects()
+        import gc  # see ros.node.run: keep start-up objects out of full collections
+        gc.collect()
+        gc.freeze()
         # only an executor that drains every queue per wake-up may sleep between them (rclpy's
         # own runs one callback per spin_once)
         from aiauv_description.ros.executor import LeanExecutor
@@ -322,8 +314,9 @@ def main(args: Optional[List[str]] = None) -> int:
         print(f'error: {exc}', file=sys.stderr)
         code = 2
     finally:
-        if node is not None:
-            report_cpu(node, cpu0)
+        if node is not None and os.environ.get(CPU_REPORT_ENV):
+            print(f'cpu: {node.get_name()} {time.process_time() - cpu0:.3f} s', file=sys.stderr,
+                  flush=True)
         if profiler is not None:
             profiler.disable()
             os.makedirs(os.environ[PROFILE_ENV], exist_ok=True)

@@ -35,8 +35,15 @@ from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple
 
 from mcap.writer import CompressionType, Writer
 
-from .schemas import (RecordingError, full_definition, normalize_type, qos_profiles_yaml,
-                      serialize, type_hash, type_name_of)
+from .schemas import (
+    RecordingError,
+    full_definition,
+    normalize_type,
+    qos_profiles_yaml,
+    serialize,
+    type_hash,
+    type_name_of,
+)
 
 #: MCAP metadata record name under which rosbag2 stores its bag information YAML.
 ROSBAG2_METADATA_NAME = 'rosbag2'
@@ -131,7 +138,8 @@ class McapRecorder:
         try:
             comp = COMPRESSION[compression]
         except KeyError:
-            raise RecordingError(f"compression: expected zstd, lz4 or none, got {compression!r}")
+            raise RecordingError(f'compression: expected zstd, lz4 or none, got '
+                                 f'{compression!r}') from None
         self._qos_yaml = qos_profiles_yaml(qos_mode)
         self._file = open(self.path, 'wb')
         self._writer = Writer(self._file, chunk_size=chunk_size, compression=comp)

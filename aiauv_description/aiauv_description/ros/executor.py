@@ -34,8 +34,8 @@ import math
 import time
 from typing import Any, Dict, List, Optional
 
-from rclpy.executors import Executor, ExternalShutdownException
 from rclpy.exceptions import InvalidHandle
+from rclpy.executors import Executor, ExternalShutdownException
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.subscription import Subscription
 from rclpy.waitable import NumberOfEntities

@@ -14,6 +14,9 @@ gets, once per tick, the parsed inputs in one call of its ``on_tick(t_k, values)
   value of every other input (a *side* input only updates that value); a rejected message, on
   either, starts nothing and changes no state. The trigger is subscribed last, so an executor
   that finds a side input and the trigger ready together takes the side input first.
+* **Unpaired** inputs (``paired=False``, sporadic ones such as a run-time setpoint), in both
+  modes: never part of a tick's pairing; a valid message only replaces their latest value,
+  which every tick sees (``None`` before the first).
 * **Graph watch**: a second publisher on an input topic (rclpy 7.1's message info carries no
   publisher id, so the graph is the way) is counted (``foreign_publishers``) and warned about;
   in lockstep, where it would shift the tick pairing, it ends the run naming the topic.
@@ -42,8 +45,14 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from aiauv_description.ros import wire
 from aiauv_description.ros.diagnostics import Diagnostics
 from aiauv_description.ros.messages import TOPICS, InvalidMessage
-from aiauv_description.ros.params import (ROS_BUILTIN, ParameterError, ParamSpec, node_specs,
-                                          require)
+from aiauv_description.ros.params import (
+    ROS_BUILTIN,
+    ParameterError,
+    ParamSpec,
+    node_specs,
+    node_values,
+    require,
+)
 from aiauv_description.vehicle import package_config
 
 MODES = ('lockstep', 'realtime')
@@ -81,8 +90,34 @@ def contract_qos(mode: str) -> QoSProfile:
     raise ParameterError(f"parameter 'mode': expected one of {MODES}, got {mode!r}")
 
 
-def declare_parameters(node: Node, specs: Mapping[str, ParamSpec]) -> Dict[str, Any]:
+def params_files(argv: Sequence[str]) -> list:
+    """The ``--params-file`` arguments of a command line (inside ``--ros-args ... [--]``)."""
+    files, ros = [], False
+    for i, a in enumerate(argv):
+        if a == '--ros-args':
+            ros = True
+        elif a == '--':
+            ros = False
+        elif ros and a == '--params-file' and i + 1 < len(argv):
+            files.append(argv[i + 1])
+    return files
+
+
+def declare_parameters(node: Node, specs: Mapping[str, ParamSpec],
+                       argv: Optional[Sequence[str]] = None) -> Dict[str, Any]:
     """Declare ``specs`` on ``node`` (type, description, read-only) and return the values.
+
+    A ``--params-file`` of ``argv`` (default ``sys.argv``) without a section that matches the
+    node (e.g. a bare ``plant:``, which rcl reads as ``/plant``, given to ``/aiauv/plant``)
+    is an error: rcl would silently leave the node on its defaults.
+"""
+    for path in params_files(argv if argv is not None else _ARGV or sys.argv):
+        node_values(path, node.get_fully_qualified_name())   # ParameterError if none matches
+    return _declare(node, specs)
+
+
+def _declare(node: Node, specs: Mapping[str, ParamSpec]) -> Dict[str, Any]:
+    """See :func:`declare_parameters`.
 
     The node's parameter overrides (``--params-file``, ``-p``) are checked first: a key the
     node does not have, or a value of the wrong type, raises :class:`ParameterError` naming
@@ -167,6 +202,10 @@ class Input:
         Diagnostics counter of a rejection (default ``rejected_<key>``).
     topic : (name, type), optional
         Default ``TOPICS[key]``.
+    paired : bool
+        False: a sporadic input outside the tick pairing (module docstring, "Unpaired"): never
+        queued in lockstep, never awaited, never a trigger; a second publisher is only warned
+        about, since it cannot shift the pairing.
     """
 
     key: str
@@ -176,6 +215,7 @@ class Input:
     stamped: bool = True
     counter: Optional[str] = None
     topic: Optional[tuple] = None
+    paired: bool = True
 
 
 class TickNode(Node):
@@ -254,11 +294,14 @@ class TickNode(Node):
         once per tick; ``clock`` names the input whose stamp is the tick time."""
         self._on_tick, self._clock_key = on_tick, clock
         self._inputs = {i.key: i for i in inputs}
+        self._unpaired = [i.key for i in inputs if not i.paired]
+        if any(i.trigger and not i.paired for i in inputs):
+            raise ValueError('an unpaired input cannot be a trigger')
         for i in inputs:
             if i.prefill is not None:
                 self._latest[i.key] = (i.parse(i.prefill), time.monotonic())
         if self.mode == 'lockstep':
-            self.sync = TickSync([i.key for i in inputs], self._lockstep_tick,
+            self.sync = TickSync([i.key for i in inputs if i.paired], self._lockstep_tick,
                                  {i.key: i.prefill for i in inputs if i.prefill is not None})
             self._waiting_since: Optional[float] = None
             self._ticks_seen = 0
@@ -283,6 +326,11 @@ class TickNode(Node):
             return _REJECTED
 
     def _on_message(self, key: str, data: bytes) -> None:
+        if key in self._unpaired:
+            value = self._parse(key, data)
+            if value is not _REJECTED:
+                self._latest[key] = (value, time.monotonic())
+            return
         if self.sync is not None:
             self._started = True
             self.sync.push(key, data)
@@ -299,8 +347,16 @@ class TickNode(Node):
         self._latest[key] = (value, time.monotonic())
         if key == self._clock_key:
             self.t_k = wire.stamp(data, self.t_k)
-        if self._inputs[key].trigger and all(k in self._latest for k in self._inputs):
-            self._on_tick(self.t_k, {k: v[0] for k, v in self._latest.items()})
+        if self._inputs[key].trigger and all(k in self._latest for k in self._inputs
+                                             if k not in self._unpaired):
+            self._on_tick(self.t_k, self._with_unpaired({k: v[0] for k, v in
+                                                         self._latest.items()}))
+
+    def _with_unpaired(self, values: Dict[str, Any]) -> Dict[str, Any]:
+        """``values`` plus the latest value of every unpaired input (None before the first)."""
+        for k in self._unpaired:
+            values[k] = self._latest[k][0] if k in self._latest else None
+        return values
 
     def expected_stamp_ns(self) -> Optional[int]:
         """Lockstep: the stamp every input of this tick must carry; None = the inputs must
@@ -314,7 +370,7 @@ class TickNode(Node):
         for k, data in batch.items():
             v = self._parse(k, data)
             values[k] = None if v is _REJECTED else v
-        self._on_tick(self.t_k, values)
+        self._on_tick(self.t_k, self._with_unpaired(values))
 
     def _check_stamps(self, batch: Dict[str, bytes]) -> None:
         stamps = {}
@@ -345,7 +401,7 @@ class TickNode(Node):
         raise SystemExit(text)
 
     def _watch_graph(self) -> None:
-        inputs = {i.topic[0] for i in self._inputs.values()}
+        inputs = {i.topic[0]: i for i in self._inputs.values()}
         for sub in self.subscriptions:
             if sub.topic_name not in inputs:
                 continue
@@ -357,7 +413,7 @@ class TickNode(Node):
             self.diag.count('foreign_publishers')
             text = (f'{n} publishers on input {sub.topic_name}, expected {expected}: another '
                     'process on this ROS domain publishes it')
-            if self.sync is not None:
+            if self.sync is not None and inputs[sub.topic_name].paired:
                 text += '; in lockstep it would shift the tick pairing, so the run ends'
                 self.get_logger().error(text)
                 raise SystemExit(text)
@@ -365,6 +421,7 @@ class TickNode(Node):
 
 
 _REJECTED = object()
+_ARGV: Optional[list] = None     # the command line run() was given (None: sys.argv)
 
 
 # --- main() -----------------------------------------------------------------------------------
@@ -419,6 +476,8 @@ def run(node_factory: Callable[[], Node], args: Optional[list] = None) -> int:
     walking ~10^5 CasADi/Pinocchio objects were multi-millisecond stalls in the latency tail.
     """
     import gc
+    global _ARGV
+    _ARGV = list(args) if args is not None else None
     rclpy.init(args=args)
     node = None
     code = 0

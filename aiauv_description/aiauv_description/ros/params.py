@@ -24,6 +24,10 @@ import yaml
 
 PathLike = Union[str, Path]
 
+#: The contract's vehicle namespace: a core reads its node's files as the node ``/aiauv/<node>``
+#: does, so a section that reaches the pipeline's node reaches the one-process run's core too.
+NAMESPACE = '/aiauv'
+
 #: Parameters every rclpy node declares itself; accepted in any file, never validated here.
 ROS_BUILTIN = ('use_sim_time',)
 

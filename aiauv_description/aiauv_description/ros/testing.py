@@ -295,7 +295,7 @@ class PeerNode:
 
     def publisher(self, key: TopicKey, msg_type: Optional[type] = None,
                   topic: Optional[str] = None, qos: Optional[QoSProfile] = None):
-        """Create a publisher, keep it as ``pubs[key]`` and return it (topic as :meth:`subscribe`)."""
+        """Create a publisher, keep it as ``pubs[key]``, return it (topic as :meth:`subscribe`)."""
         name, typ = resolve_topic(key, msg_type, topic)
         self.pubs[key] = self.node.create_publisher(typ, name,
                                                     qos if qos is not None else self.qos)
@@ -322,7 +322,7 @@ class PeerNode:
         return predicate()
 
     def spin_for(self, seconds: float) -> None:
-        """Spin (deliver messages) for ``seconds`` of wall time; ``seconds <= 0`` returns at once."""
+        """Spin (deliver messages) for ``seconds`` wall time; ``seconds <= 0`` returns at once."""
         self.spin_until(lambda: False, seconds)
 
     def wait_matched(self, proc: NodeProcess, timeout: float = 20.0) -> bool:

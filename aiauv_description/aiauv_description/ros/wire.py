@@ -175,6 +175,8 @@ def stamp_ns(b) -> int:
         sec, nsec = _TIME.unpack_from(b, 4)
     except struct.error as exc:
         raise InvalidMessage(f'malformed CDR header: {exc}') from exc
+    if nsec >= 1_000_000_000:
+        raise InvalidMessage(f'stamp nanosec {nsec} >= 1e9')
     return sec * 1_000_000_000 + nsec
 
 
