@@ -19,8 +19,15 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
-WORLD_FRAME = 'world'
-BASE_FRAME = 'base_link'
+from aiauv_description.ros import wire
+from aiauv_description.ros.wire import BASE_FRAME, WORLD_FRAME, InvalidMessage
+
+__all__ = ['BASE_FRAME', 'WORLD_FRAME', 'InvalidMessage', 'TOPICS', 'CLOCK_TOPIC',
+           'DIAGNOSTICS_TOPIC', 'type_name', 'to_stamp', 'from_stamp', 'stamp_ns', 'clock',
+           'odometry', 'pose_stamped', 'joint_state', 'wrench_stamped', 'base_reference',
+           'joint_trajectory', 'odometry_to_arrays', 'pose_stamped_to_arrays',
+           'joint_state_to_arrays', 'wrench_to_array', 'base_reference_to_arrays',
+           'joint_trajectory_to_arrays']
 
 #: Contract topics relative to the vehicle namespace (default ``/aiauv``): key → (name, type).
 TOPICS: Dict[str, Tuple[str, type]] = {
@@ -41,10 +48,6 @@ TOPICS: Dict[str, Tuple[str, type]] = {
 #: Global topics.
 CLOCK_TOPIC = ('/clock', Clock)
 DIAGNOSTICS_TOPIC = ('/diagnostics', DiagnosticArray)
-
-
-class InvalidMessage(ValueError):
-    """A message that breaks the contract (wrong length, names, NaN/inf); the text says how."""
 
 
 def type_name(msg_type: type) -> str:
@@ -73,8 +76,6 @@ def stamp_ns(stamp: Time) -> int:
 def _builder(name: str, cls: type) -> Callable[..., Any]:
     def build(*args: Any, **kwargs: Any) -> Any:
         from rclpy.serialization import deserialize_message
-
-        from aiauv_description.ros import wire  # wire imports this module: import on use
         return deserialize_message(getattr(wire, name)(*args, **kwargs), cls)
     build.__name__ = build.__qualname__ = name
     build.__doc__ = (f'``{type_name(cls)}`` object of :func:`aiauv_description.ros.wire.{name}` '
@@ -85,8 +86,6 @@ def _builder(name: str, cls: type) -> Callable[..., Any]:
 def _parser(name: str) -> Callable[..., Any]:
     def parse(msg: Any, *args: Any, **kwargs: Any) -> Any:
         from rclpy.serialization import serialize_message
-
-        from aiauv_description.ros import wire
         return getattr(wire, name)(serialize_message(msg), *args, **kwargs)
     parse.__name__ = parse.__qualname__ = name
     parse.__doc__ = (f':func:`aiauv_description.ros.wire.{name}` of a message object (same '

@@ -31,7 +31,16 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from aiauv_description.ros.messages import BASE_FRAME, WORLD_FRAME, InvalidMessage
+#: Frames of the contract (REP 103/105): the base pose in ``world``, twists and wrenches in
+#: ``base_link``.
+WORLD_FRAME = 'world'
+BASE_FRAME = 'base_link'
+
+
+class InvalidMessage(ValueError):
+    """A message that breaks the contract (wrong length, names, NaN/inf, malformed bytes);
+    the text says how."""
+
 
 _ENCAP = b'\x00\x01\x00\x00'
 _U32 = struct.Struct('<I')
