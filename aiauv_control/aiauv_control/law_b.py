@@ -28,8 +28,9 @@ from aiauv_description.rotations import (
 from .gsta import Gsta, saturated_part, windup_mask
 from .law_io import BaseReference, ControlOutput, HosmoState, JointMeasurement, JointReference
 
-#: How law B's model treats the joints (see :class:`GstaHosmoLaw`).
-JOINT_MODELS = ('rigid', 'torque')
+#: How law B's model treats the joints (see :class:`GstaHosmoLaw`); the same values as
+#: ``aiauv_observers.hosmo.JOINT_MODELS``, whose input term must match the law's (Eq. 35).
+JOINT_MODELS = ('rigid', 'torque', 'base_rows')
 
 
 def _clamp_pitch(eta2: np.ndarray, cos_min: float) -> Tuple[np.ndarray, bool]:
@@ -119,15 +120,25 @@ class GstaHosmoLaw:
         ``|cos theta|`` below which the Euler Jacobian counts as singular.
     use_joint_torque : bool
         Use the measured joint torques in ``tau_q`` (else zero); ``joint_model='torque'`` only.
-    joint_model : {'rigid', 'torque'}
+    joint_model : {'rigid', 'torque', 'base_rows'}
         How the joints enter, the same choice as the HOSMO's (aiauv_observers.hosmo.hosmo_input)
         so that (35) holds in the observer's model. ``'torque'`` is the derivation above.
         ``'rigid'`` (default) models the joints as held on their references by the vehicle's
         stiff servos: ``sigma_hat_dot`` then has ``J_b M_bb^{-1} tau_b`` in its base rows and
         ``tau_b = M_bb J_b^{-1} w_b`` (``S = M_bb``, no ``tau_q`` term). Why: the servo torque
-        measured at tick k is stale within the tick; cancelling it through the small Schur
+        measured at tick k was stale within the tick; cancelling it through the small Schur
         complement (the base link's articulated inertia) made the observer/controller loop
-        oscillate in yaw (C-shape: 40 deg RMS) while the rigid model tracks (README).
+        oscillate in yaw with the gains of that time (README). ``'base_rows'`` is the literal
+        reading of (34), ``tau = M J^{-1} w``, with only its base rows allocated::
+
+            tau_b = [M J^{-1} w]_b = M_bb J_b^{-1} w_b + M_bq w_q
+
+        (``J^{-1} = blockdiag(J_b^{-1}, I)``; ``w_q`` the joint rows of ``w``). It is exact in
+        the model where the joints get the rest of (34), ``tau_q = [M J^{-1} w]_q``, so that
+        ``q_ddot = w_q``: the base rows of ``M zeta_dot = tau`` then give ``zeta_b_dot =
+        M_bb^{-1} (tau_b - M_bq w_q) = J_b^{-1} w_b``. The HOSMO must use that model for (35):
+        base input ``J_b M_bb^{-1} (tau_b - M_bq w_q)`` with the law's ``w_q`` of the tick
+        (:attr:`ControlOutput.w`, passed on by the loop); ``S = M_bb`` for the anti-windup.
     """
 
     def __init__(self, model: AiauvModel, k1, k2, beta, dt: float, antiwindup: bool = True,
@@ -153,11 +164,20 @@ class GstaHosmoLaw:
         return e1 + (hs.x2_hat - x2d)
 
     def base_gain(self, eta2_hat: np.ndarray, q: np.ndarray):
-        """``J_b``, ``S`` (Schur complement of M_qq in M), ``M_bq M_qq^{-1}`` at ``(eta2, q)``."""
+        """``J_b``, ``J_b^{-1}``, ``S`` and ``K`` of ``tau_b = S J_b^{-1} w_b + K x_q`` at
+        ``(eta2, q)``, and the pitch-clamp flag.
+
+        ``'torque'``: ``S`` the Schur complement of M_qq in M, ``K = M_bq M_qq^{-1}`` (``x_q =
+        tau_q``); ``'rigid'``: ``S = M_bb``, ``K = 0``; ``'base_rows'``: ``S = M_bb``, ``K =
+        M_bq`` (``x_q = w_q``, Eq. 34 read literally).
+        """
         M = self.am.mass_matrix_q(q, self._data)
         Mbb, Mbq, Mqq = M[:6, :6], M[:6, 6:], M[6:, 6:]
         if self.joint_model == 'rigid':                        # joints held by the servos
             K = np.zeros((6, self.n_joints))
+            S = Mbb.copy()
+        elif self.joint_model == 'base_rows':                  # [M J^-1 w]_b
+            K = Mbq.copy()
             S = Mbb.copy()
         else:
             K = np.linalg.solve(Mqq, Mbq.T).T                  # M_bq M_qq^{-1}
@@ -191,7 +211,11 @@ class GstaHosmoLaw:
         z = self.gsta.z.copy()
         u = self.gsta.step(sigma, freeze)                      # Eq. (20)
         w = u - hs.x2_hat - hs.z1 + x1d_dot - hs.x3_hat - hs.z2 + x2d_dot   # Eq. (34), corrected
-        tau_q = (joints.tau if (self.use_joint_torque and joints.tau is not None)
-                 else np.zeros(self.n_joints))
-        tau_b = S @ (Jb_inv @ w[0:6]) + K @ tau_q
-        return ControlOutput(tau_b, sigma, z, u, tuple(flags))
+        if self.joint_model == 'base_rows':
+            x_q = w[6:]                                        # q_ddot the literal (34) assumes
+        elif self.use_joint_torque and joints.tau is not None:
+            x_q = joints.tau                                   # [N m], 'torque'
+        else:
+            x_q = np.zeros(self.n_joints)
+        tau_b = S @ (Jb_inv @ w[0:6]) + K @ x_q
+        return ControlOutput(tau_b, sigma, z, u, tuple(flags), w)

@@ -32,6 +32,10 @@ class ControlOutput:
         Events of this tick: ``'antiwindup'`` (an integrator row was held), ``'euler_singular'``
         (law B near theta = +-90 deg), ``'attitude_flip'`` (law A near a 180 deg error),
         ``'held'``, ``'timeout'``, ``'no_data'``, ``'non_finite'``.
+    w : (nv,) ndarray or None
+        Law B: ``w`` of Eq. (34) (corrected), ``J M^{-1} tau`` asked of the observer's model
+        [m/s^2, rad/s^2]; with ``joint_model='base_rows'`` its joint rows ``w_q`` enter the
+        HOSMO's input term of the next step (Eq. 35). None: law A, or a zero wrench.
     """
 
     tau_base: np.ndarray
@@ -39,6 +43,7 @@ class ControlOutput:
     z: np.ndarray
     u_gsta: np.ndarray
     flags: Tuple[str, ...] = ()
+    w: Optional[np.ndarray] = None
 
 
 @dataclass

@@ -54,7 +54,9 @@
     use_joint_torque: true
     # Law B: how the joints enter its model, the same choice as the HOSMO's joint_model:
     # 'rigid' = held on q_d by the stiff servos (tau_b = M_bb J_b^-1 w_b); 'torque' = driven by
-    # the measured torques (tau_b = S J_b^-1 w_b + M_bq M_qq^-1 tau_q, S the Schur complement).
+    # the measured torques (tau_b = S J_b^-1 w_b + M_bq M_qq^-1 tau_q, S the Schur complement);
+    # 'base_rows' = Eq. (34) read literally, its base rows (tau_b = M_bb J_b^-1 w_b + M_bq w_q,
+    # w_q the joint rows of w; one-process runs only, the hosmo node needs w_q).
     # 'rigid': with 'torque' the loop oscillated in yaw on the stiff Eelume joints (README).
     joint_model: rigid
     # Lockstep watchdog [s of wall time]: waiting longer than this for a missing input after

@@ -27,6 +27,7 @@ import pytest
 
 from aiauv_control.scenario import load_scenario, scenario_for
 from aiauv_control.tools.closed_loop import ClosedLoop, summarize
+from aiauv_control.tools.metrics import band_crossings
 
 pytestmark = pytest.mark.slow
 
@@ -34,16 +35,6 @@ TRANSIENT_S = 20.0
 RMS_MAX_N = 10.0
 CROSSINGS_MAX_PER_S = 0.5
 BAND_N = 5.0
-
-
-def band_crossings(f: np.ndarray, band: float) -> np.ndarray:
-    """Per column: number of passages from > +band to < -band or back (hysteresis)."""
-    out = np.zeros(f.shape[1], dtype=int)
-    for j in range(f.shape[1]):
-        side = np.sign(np.where(np.abs(f[:, j]) > band, f[:, j], 0.0))
-        side = side[side != 0.0]
-        out[j] = int(np.count_nonzero(np.diff(side) != 0.0))
-    return out
 
 
 def test_band_crossings_counts_full_swings_only():

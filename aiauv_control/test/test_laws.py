@@ -15,7 +15,6 @@ from aiauv_control.law_io import (
 from aiauv_description.model import build_model
 from aiauv_description.ros.params import ParameterError
 from aiauv_description.rotations import (
-    J_euler,
     J_k_o,
     euler_to_quat,
     euler_to_rot,
@@ -161,23 +160,8 @@ def test_law_a_closed_loop_rigid_body_attitude_and_position_converge():
 
 
 # ---- law B ------------------------------------------------------------------------------------
-def _hosmo_input(am, eta2, q, tau_b, tau_q, joint_model='torque'):
-    """The observer's own input term (aiauv_observers is part of the workspace)."""
-    from aiauv_observers.hosmo import hosmo_input
-    return hosmo_input(am, eta2, q, tau_b, tau_q, joint_model=joint_model)
-
-
-def _hosmo_case(am, rng, moving, nj):
-    nv = 6 + nj
-    x1 = np.concatenate([[0.2, -0.1, -1.0], [0.1, -0.2, 0.4], rng.uniform(-0.6, 0.6, nj)])
-    hs = HosmoState(0.0, x1, rng.normal(0, 0.05, nv), rng.normal(0, 0.02, nv),
-                    rng.normal(0, 0.01, nv), rng.normal(0, 0.01, nv))
-    q_meas = x1[6:]
-    tau_q = rng.normal(0, 2.0, nj)
-    return hs, q_meas, tau_q
-
-
 def _ref_at(t, moving, nj):
+    """A reference linear in xi (so x1d(t + h) - x1d(t) = h x1d_dot exactly): fixed, or moving."""
     e = np.array([0.05, -0.1, 0.3]) + (np.array([0.02, 0.05, 0.1]) * t if moving else 0.0)
     e_dot = np.array([0.02, 0.05, 0.1]) if moving else np.zeros(3)
     pos = np.array([0.0, 0.0, -1.0]) + (np.array([0.1, 0.05, 0.0]) * t if moving else 0.0)
@@ -195,45 +179,57 @@ def _ref_at(t, moving, nj):
     return ref, jref
 
 
-@pytest.mark.parametrize('joint_model', ['torque', 'rigid'])
+def _eq35_error(am, law_model, observer_model, h, moving, seed=11):
+    """max |sigma_hat_{k+1} - sigma_hat_k - h u_gsta| on the base rows, the step k -> k+1 taken
+    by the HOSMO core of the pipeline (HosmoEstimator.step: Hosmo.observe / Hosmo.advance with
+    its own input term), the wrench from law B at tick k."""
+    from aiauv_observers.hosmo import HosmoEstimator, load_hosmo_params
+    nj = am.spec.n_joints
+    nv = 6 + nj
+    rng = np.random.default_rng(seed)
+    est = HosmoEstimator(am, load_hosmo_params(overrides={
+        'L': [0.1], 'control_period': h, 'joint_model': observer_model}))
+    x1 = np.concatenate([[0.2, -0.1, -1.0], [0.1, -0.2, 0.4], rng.uniform(-0.6, 0.6, nj)])
+    est.obs.reset(x1, rng.normal(0, 0.05, nv), rng.normal(0, 0.02, nv))
+    # tick k: a measurement off the estimate, so that z1, z2 of Eq. (28) are not zero
+    meas = x1 + rng.normal(0, 0.01, nv)
+    tau_q = rng.normal(0, 2.0, nj)
+    o = est.step(0.0, (0.0, meas[0:3], euler_to_quat(meas[3:6])), meas[6:], tau_q, None).hosmo
+    assert np.abs(o.z1).min() > 0.0 and np.abs(o.z2).min() > 0.0
+    law = GstaHosmoLaw(am, 1.0, 0.0006, 24.0, h, joint_model=law_model)
+    ref0, jref0 = _ref_at(0.0, moving, nj)
+    out = law.compute(0.0, HosmoState(0.0, o.x1_hat, o.x2_hat, o.x3_hat, o.z1, o.z2), ref0,
+                      jref0, JointMeasurement(0.0, meas[6:], None, tau_q))
+    # tick k+1: the estimator completes k -> k+1 with the wrench (and w_q) of tick k
+    meas1 = meas + 0.001
+    o1 = est.step(h, (h, meas1[0:3], euler_to_quat(meas1[3:6])), meas1[6:], tau_q,
+                  out.tau_base, out.w[6:]).hosmo
+    ref1, jref1 = _ref_at(h, moving, nj)
+    x1d, x2d, _, _ = desired_x(ref1, jref1)
+    d_sigma = law.sigma_hat(HosmoState(h, o1.x1_hat, o1.x2_hat, o1.x3_hat, o1.z1, o1.z2),
+                            x1d, x2d) - out.sigma
+    return float(np.abs(d_sigma[:6] - h * out.u_gsta[:6]).max())
+
+
+JOINT_MODELS_B = ('rigid', 'torque', 'base_rows')
+
+
+@pytest.mark.parametrize('joint_model', JOINT_MODELS_B)
 @pytest.mark.parametrize('vehicle_file', ['eelume.yaml', 'small_5link.yaml'])
-def test_law_b_eq35_base_rows_with_observer_step(vehicle_file, joint_model):
-    """Eq. (35) on the base rows: one explicit-Euler step of the HOSMO (28) with the law's wrench
-    and the measured joint torques gives sigma_hat_{k+1} - sigma_hat_k = h u_gsta exactly for a
-    constant reference and for one moving linearly in xi. The naive base rows of M J^-1 w (which
-    ignore the base-joint coupling of M) do not."""
-    spec = load_vehicle(package_config('aiauv_description', vehicle_file))
-    am = build_model(spec)
-    nj = spec.n_joints
-    for moving in (False, True):
-        errs = []
-        for h in (0.01, 0.005):
-            law = GstaHosmoLaw(am, 1.0, 0.0006, 24.0, h, joint_model=joint_model)
-            hs, q_meas, tau_q = _hosmo_case(am, np.random.default_rng(11), moving, nj)
-            ref0, jref0 = _ref_at(0.0, moving, nj)
-            joints = JointMeasurement(0.0, q_meas, None, tau_q)
-            out = law.compute(0.0, hs, ref0, jref0, joints)
-            inp = _hosmo_input(am, hs.x1_hat[3:6], q_meas, out.tau_base, tau_q, joint_model)
-            x1n = hs.x1_hat + h * (hs.x2_hat + hs.z1)
-            x2n = hs.x2_hat + h * (hs.x3_hat + hs.z2 + inp)
-            ref1, jref1 = _ref_at(h, moving, nj)
-            x1d, x2d, _, _ = desired_x(ref1, jref1)
-            hs1 = HosmoState(h, x1n, x2n, hs.x3_hat, hs.z1, hs.z2)
-            d_sigma = law.sigma_hat(hs1, x1d, x2d) - out.sigma
-            errs.append(np.abs(d_sigma[:6] - h * out.u_gsta[:6]).max())
-            if not moving and joint_model == 'torque':
-                # naive: tau_b = (M J^-1 w)_b
-                M = am.mass_matrix_q(q_meas)
-                Jinv = np.linalg.inv(J_euler(hs.x1_hat[3:6], nj))
-                w = out.u_gsta - hs.x2_hat - hs.z1 + x2d - hs.x3_hat - hs.z2
-                naive = (M @ Jinv @ w)[:6]
-                inp_n = _hosmo_input(am, hs.x1_hat[3:6], q_meas, naive, tau_q)
-                x2n_n = hs.x2_hat + h * (hs.x3_hat + hs.z2 + inp_n)
-                d_n = law.sigma_hat(HosmoState(h, x1n, x2n_n, hs.x3_hat, hs.z1, hs.z2),
-                                    x1d, x2d) - out.sigma
-                assert np.abs(d_n[:6] - h * out.u_gsta[:6]).max() > 1e3 * max(errs[-1], 1e-15)
-        # the test reference is linear in xi (x1d_dot = x2d constant): exact in both cases
-        assert max(errs) < 1e-10, errs
+def test_law_b_eq35_base_rows_through_observer_step(vehicle_file, joint_model):
+    """Eq. (35) on the base rows: law B's wrench of tick k, applied by the HOSMO's own step
+    k -> k+1 (its own input term, the same joint model), gives sigma_hat_{k+1} - sigma_hat_k =
+    h u_gsta to 1e-10, for a constant reference and one moving linearly in xi. With the
+    observer on another joint model it does not (the models differ by M_bq-coupling terms)."""
+    from aiauv_control.law_b import JOINT_MODELS
+    from aiauv_observers.hosmo import JOINT_MODELS as HOSMO_JOINT_MODELS
+    assert tuple(JOINT_MODELS) == tuple(HOSMO_JOINT_MODELS) == JOINT_MODELS_B
+    am = build_model(load_vehicle(package_config('aiauv_description', vehicle_file)))
+    errs = [_eq35_error(am, joint_model, joint_model, h, moving)
+            for moving in (False, True) for h in (0.01, 0.005)]
+    assert max(errs) < 1e-10, errs
+    other = JOINT_MODELS_B[(JOINT_MODELS_B.index(joint_model) + 1) % 3]
+    assert _eq35_error(am, joint_model, other, 0.01, False) > 1e-6
 
 
 def test_law_b_near_pitch_90_deg_is_finite_and_flagged():

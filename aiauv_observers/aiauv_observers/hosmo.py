@@ -55,8 +55,8 @@ from aiauv_description.rotations import (
 
 GAIN_SETS = ('paper', 'homogeneous')
 DISCRETIZATIONS = ('euler', 'taylor')
-#: How the joints enter the model: see :func:`hosmo_input`.
-JOINT_MODELS = ('rigid', 'torque')
+#: How the joints enter the model: see :func:`hosmo_input` (law B uses the same values).
+JOINT_MODELS = ('rigid', 'torque', 'base_rows')
 
 #: Types of ``config/hosmo.yaml`` keys that the file's value cannot say: ``L`` is one number
 #: for all states or one per state; a gain file may write ``L: 0.01`` for ``L: [0.01]``.
@@ -222,17 +222,31 @@ class Hosmo:
 def hosmo_input(am: AiauvModel, eta2: np.ndarray, joint_angles: np.ndarray,
                 tau_base: np.ndarray, tau_joint: Optional[np.ndarray] = None,
                 data: Optional[pin.Data] = None,
-                cos_min: float = EULER_SINGULAR_COS, joint_model: str = 'torque') -> np.ndarray:
+                cos_min: float = EULER_SINGULAR_COS, joint_model: str = 'torque',
+                joint_accel: Optional[np.ndarray] = None) -> np.ndarray:
     """Input term ``J(eta2) M(q)^{-1} tau`` of Eq. (28) (corrected order, see module doc).
 
-    ``joint_model`` says how the joints enter (JOINT_MODELS): ``'torque'`` treats them as
-    driven by the known torques ``tau_joint`` (the full ``M^{-1}``: a base wrench then also
-    moves the joints); ``'rigid'`` treats them as held on their references by the vehicle's
-    stiff position servos, so the base responds with the base block alone,
-    ``J_b M_bb^{-1} tau_b`` (joint rows zero; what the servos do is left to ``x3_hat``). With
-    Eelume's stiff joint modules the rigid model is the one that matches the vehicle within a
-    control tick: under 'torque' the servo torque measured at tick k is stale within the
-    tick, and the observer/controller pair that cancels it oscillates in yaw (README).
+    ``joint_model`` says how the joints enter (JOINT_MODELS); it must be law B's, whose wrench
+    cancels this term so that ``sigma_hat_dot = u_gsta`` on the base rows (Eq. 35):
+
+    * ``'torque'``: the joints are driven by the known torques ``tau_joint`` (the full
+      ``M^{-1}``: a base wrench then also moves the joints).
+    * ``'rigid'``: the joints are held on their references by the vehicle's stiff position
+      servos, so the base responds with the base block alone, ``J_b M_bb^{-1} tau_b`` (joint
+      rows zero; what the servos do is left to ``x3_hat``).
+    * ``'base_rows'``: the model of the literal Eq. (34), ``tau = M J^{-1} w`` of which only
+      the base rows ``tau_b = M_bb J_b^{-1} w_b + M_bq w_q`` are applied. That wrench gives
+      ``J_b M_bb^{-1} tau_b = w_b`` only if the joints accelerate by ``q_ddot = w_q`` (the
+      joint torques ``[M J^{-1} w]_q`` of (34)): the base rows of ``M zeta_dot = tau`` read
+      ``M_bb zeta_b_dot + M_bq q_ddot = tau_b``. So the base rows here are
+      ``J_b M_bb^{-1} (tau_b - M_bq a_q)`` with ``a_q = joint_accel``, the law's ``w_q`` of the
+      same tick (zero if None: then it equals 'rigid'). The joint rows are zero, as in
+      'rigid': putting ``w_q`` there would cancel the observer's own ``x3_hat + z2`` of the
+      joint rows (``w`` contains ``-(x3_hat + z2)``) and leave ``x3_hat_q`` unobserved.
+
+    Why 'rigid' by default: with Eelume's stiff joint modules it matches the vehicle within
+    a control tick; under 'torque' the servo torque measured at tick k is stale within the
+    tick, and the observer/controller pair that cancels it oscillated in yaw (README).
 
     Parameters
     ----------
@@ -246,12 +260,17 @@ def hosmo_input(am: AiauvModel, eta2: np.ndarray, joint_angles: np.ndarray,
     tau_base : (6,) ndarray
         Base wrench [N, N m] in ``base_link``.
     tau_joint : (n-1,) ndarray, optional
-        Joint torques [N m]; ``None`` = zero (they then act as a disturbance in ``x3_hat``).
+        Joint torques [N m] ('torque' only); ``None`` = zero (they then act as a disturbance
+        in ``x3_hat``).
+    joint_accel : (n-1,) ndarray, optional
+        ``w_q`` of law B's Eq. (34) [rad/s^2] ('base_rows' only); ``None`` = zero.
 
     Returns
     -------
     (6 + n-1,) ndarray
     """
+    if joint_model not in JOINT_MODELS:
+        raise ValueError(f'joint_model: expected one of {JOINT_MODELS}, got {joint_model!r}')
     nj = am.spec.n_joints
     tau = np.zeros(6 + nj)
     tau[0:6] = tau_base
@@ -261,13 +280,14 @@ def hosmo_input(am: AiauvModel, eta2: np.ndarray, joint_angles: np.ndarray,
     lim = np.arccos(cos_min)
     e[1] = np.clip(e[1], -lim, lim)
     M = am.mass_matrix_q(np.asarray(joint_angles, dtype=float), data)
-    if joint_model == 'rigid':
-        out = np.zeros(6 + nj)
-        out[0:6] = J_euler(e, nj)[0:6, 0:6] @ np.linalg.solve(M[0:6, 0:6], tau[0:6])
-        return out
-    if joint_model != 'torque':
-        raise ValueError(f'joint_model: expected one of {JOINT_MODELS}, got {joint_model!r}')
-    return J_euler(e, nj) @ np.linalg.solve(M, tau)
+    if joint_model == 'torque':
+        return J_euler(e, nj) @ np.linalg.solve(M, tau)
+    f_b = tau[0:6]
+    if joint_model == 'base_rows' and joint_accel is not None:
+        f_b = f_b - M[0:6, 6:] @ np.asarray(joint_accel, dtype=float).reshape(nj)
+    out = np.zeros(6 + nj)
+    out[0:6] = J_euler(e, nj)[0:6, 0:6] @ np.linalg.solve(M[0:6, 0:6], f_b)
+    return out
 
 
 # --------------------------------------------------------------------------------------------
@@ -379,7 +399,8 @@ class HosmoEstimator:
 
     def step(self, t_k: float, measurement: Optional[Tuple[float, np.ndarray, np.ndarray]],
              joint_angles: Optional[np.ndarray], joint_torques: Optional[np.ndarray],
-             tau_base_prev: Optional[np.ndarray]) -> HosmoEstimate:
+             tau_base_prev: Optional[np.ndarray],
+             joint_accel_prev: Optional[np.ndarray] = None) -> HosmoEstimate:
         """One control tick.
 
         Parameters
@@ -397,6 +418,10 @@ class HosmoEstimator:
         tau_base_prev : (6,) ndarray or None
             Controller wrench of tick k-1 [N, N m]; ``None`` or invalid: the last good one
             (zero before the first).
+        joint_accel_prev : (n-1,) ndarray or None
+            ``joint_model='base_rows'`` only: the joint rows ``w_q`` of law B's ``w`` (Eq. 34)
+            of tick k-1 [rad/s^2], the joint acceleration that wrench assumes; ``None`` or
+            invalid = zero (a zero wrench: the controller held no law output).
         """
         obs = self.obs
         if tau_base_prev is not None:
@@ -405,8 +430,13 @@ class HosmoEstimator:
                 self._tau_base_last = tb.copy()
         if obs._pending:
             tau_q = self._tau_joint_prev if self.params.use_joint_torques else None
+            a_q = None
+            if joint_accel_prev is not None:
+                a = np.asarray(joint_accel_prev, dtype=float).reshape(-1)
+                a_q = a if a.size == self.nj and np.isfinite(a).all() else None
             u = hosmo_input(self.am, obs.x1_hat[3:6], obs.x1_hat[6:], self._tau_base_last,
-                            tau_q, self._data, joint_model=self.params.joint_model)
+                            tau_q, self._data, joint_model=self.params.joint_model,
+                            joint_accel=a_q)
             obs.advance(u)
         if joint_torques is not None:
             jt = np.asarray(joint_torques, dtype=float).reshape(-1)

@@ -31,6 +31,7 @@ from aiauv_description.ros.node import (
     run,
     vehicle_or_error,
 )
+from aiauv_description.ros.params import ParameterError
 from aiauv_observers.ekf_node import NO_DATA, finite, mocap_input
 from aiauv_observers.hosmo import PARAM_KINDS, HosmoEstimator, load_hosmo_params
 
@@ -42,6 +43,10 @@ class HosmoNode(TickNode):
         super().__init__('hosmo', 'aiauv_observers', kinds=PARAM_KINDS,
                          counters=('no_data', 'rejected_invalid', 'rejected_joint_states',
                                    'rejected_wrench', 'singular', 'nonfinite_output'))
+        if self.params['joint_model'] == 'base_rows':
+            # its input term needs law B's w_q (Eq. 34), which no contract topic carries
+            raise ParameterError("parameter 'joint_model': 'base_rows' needs law B's w_q, "
+                                 'which no topic carries: one-process runs only')
         spec = vehicle_or_error(self.params['vehicle_file'])
         # the estimator checks L and wrap against the vehicle's 6+(n-1) states
         self.core = as_parameter_error(lambda: HosmoEstimator(

@@ -36,9 +36,13 @@
     # them; otherwise they act as a disturbance estimated by x3_hat. Only joint_model
     # 'torque' uses them ('rigid' has no joint rows).
     use_joint_torques: true
-    # How the joints enter J M^-1 tau: 'rigid' = held on q_d by the vehicle's stiff position
-    # servos, so a base wrench moves the base with the base block J_b M_bb^-1 (the joints'
-    # own motion is left to x3_hat); 'torque' = driven by the measured torques (full M^-1,
-    # Schur coupling). 'rigid', because Eelume's servos (500 N m/rad) hold the shape within a
-    # tick; 'torque' made the observer/controller loop oscillate in yaw (see README).
+    # How the joints enter J M^-1 tau (must equal law B's joint_model, Eq. 35): 'rigid' = held
+    # on q_d by the vehicle's stiff position servos, so a base wrench moves the base with the
+    # base block J_b M_bb^-1 (the joints' own motion is left to x3_hat); 'torque' = driven by
+    # the measured torques (full M^-1, Schur coupling); 'base_rows' = the literal Eq. (34)
+    # with only its base rows applied: the joints accelerate by law B's w_q, base rows
+    # J_b M_bb^-1 (tau_b - M_bq w_q), joint rows zero (one-process runs only: w_q is on no
+    # topic, so the hosmo node refuses it). 'rigid', because Eelume's servos (500 N m/rad)
+    # hold the shape within a tick; 'torque' made the observer/controller loop oscillate in
+    # yaw (see README).
     joint_model: rigid

@@ -162,7 +162,7 @@ def test_input_term_is_J_Minv_tau():
     assert np.all(np.isfinite(u_s))
 
 
-@pytest.mark.parametrize('joint_model', ['rigid', 'torque'])
+@pytest.mark.parametrize('joint_model', ['rigid', 'torque', 'base_rows'])
 def test_estimator_step_uses_wrench_of_previous_tick_at_previous_state(joint_model):
     # Published x2_hat(k) - x2_hat(k-1) = h (x3_hat + z2 + J M^-1 tau_{k-1}) with J, M at
     # x1_hat(k-1): the wrench computed at tick k-1 drives exactly the step k-1 -> k (Eq. 35).
@@ -181,11 +181,12 @@ def test_estimator_step_uses_wrench_of_previous_tick_at_previous_state(joint_mod
         pos = np.array([0.01 * k * h, 0.0, -1.0])
         quat = euler_to_quat([0.0, -0.17, 0.02 * k * h])
         tau_prev = rng.normal(0.0, 5.0, 6)
-        out = est.step(k * h, (k * h - h, pos, quat), q + 1e-3 * k, tq, tau_prev)
+        w_q_prev = rng.normal(0.0, 0.1, spec.n_joints)     # law B's w_q ('base_rows' only)
+        out = est.step(k * h, (k * h - h, pos, quat), q + 1e-3 * k, tq, tau_prev, w_q_prev)
         assert out.has_estimate
         if prev is not None:
             u = hosmo_input(am, prev.x1_hat[3:6], prev.x1_hat[6:], tau_prev, tq,
-                            joint_model=joint_model)
+                            joint_model=joint_model, joint_accel=w_q_prev)
             np.testing.assert_allclose(out.hosmo.x2_hat,
                                        prev.x2_hat + h * (prev.x3_hat + prev.z2 + u), atol=1e-12)
             np.testing.assert_allclose(out.hosmo.x1_hat, prev.x1_hat + h * (prev.x2_hat + prev.z1),
@@ -248,3 +249,30 @@ def test_rigid_joint_model_moves_only_the_base_with_its_own_inertia():
     assert yaw_free > 2.0 * yaw_rigid > 0.0
     with pytest.raises(ValueError, match='joint_model'):
         hosmo_input(am, np.zeros(3), q, F, None, joint_model='soft')
+
+
+def test_base_rows_joint_model_is_the_rigid_base_less_the_joint_reaction():
+    """joint_model 'base_rows' (Eq. 34 read literally): the joints accelerate by law B's w_q, so
+    the base rows are J_b M_bb^-1 (tau_b - M_bq w_q), the joint rows zero; without w_q it is
+    'rigid'. Law B's tau_b = M_bb J_b^-1 w_b + M_bq w_q then gives back w_b exactly."""
+    spec = load_vehicle()
+    am = build_model(spec)
+    q = np.deg2rad([-45, 0, -45, 0, -45, 0, -45, 0])
+    eta2 = np.array([0.1, -0.2, 0.4])
+    M = am.mass_matrix_q(q)
+    rng = np.random.default_rng(5)
+    tau_b, w_q = rng.normal(0, 5.0, 6), rng.normal(0, 0.1, spec.n_joints)
+    rigid = hosmo_input(am, eta2, q, tau_b, None, joint_model='rigid')
+    np.testing.assert_array_equal(hosmo_input(am, eta2, q, tau_b, None, joint_model='base_rows'),
+                                  rigid)
+    u = hosmo_input(am, eta2, q, tau_b, None, joint_model='base_rows', joint_accel=w_q)
+    du = hosmo_input(am, eta2, q, M[:6, 6:] @ w_q, None, joint_model='rigid')
+    np.testing.assert_allclose(u, rigid - du, atol=1e-12)
+    assert np.all(u[6:] == 0.0) and np.abs(du[:6]).max() > 1e-3
+    # the law's wrench for a target w_b: J_b = the base block of J(eta2) (Eq. 13)
+    from aiauv_description.rotations import J_euler
+    Jb = J_euler(eta2, spec.n_joints)[:6, :6]
+    w_b = rng.normal(0, 0.1, 6)
+    tau_law = M[:6, :6] @ np.linalg.solve(Jb, w_b) + M[:6, 6:] @ w_q
+    u = hosmo_input(am, eta2, q, tau_law, None, joint_model='base_rows', joint_accel=w_q)
+    np.testing.assert_allclose(u[:6], w_b, atol=1e-12)

@@ -10,7 +10,7 @@ Terms and the approximations they make (documented choices, not in the paper, wh
 hydrodynamic model beyond the structure of Eq. (1)):
 
 * **Added mass** ``M_A,i`` (6x6, at the link centre, vehicle file) is part of the link's
-  spatial inertia in the dynamics (aiauv_sim/dynamics.py), not computed here. As in Fossen's
+  spatial inertia in the dynamics (aiauv_sim/dynamics/aba.py), not computed here. As in Fossen's
   model for an irrotational, constant current, it acts on the velocity relative to the water,
   ``M_A nu_r_dot + C_A(nu_r) nu_r`` with ``C_A(nu_r) nu_r = nu_r x* (M_A nu_r)`` and
   ``nu_r = nu - [R_i^T v_c; 0]`` (so a vehicle drifting with the current feels no Munk moment).

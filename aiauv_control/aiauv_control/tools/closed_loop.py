@@ -129,6 +129,9 @@ class ClosedLoop:
         # tick -1's wrench (HOSMO input) and allocation error (anti-windup): zero, as the
         # nodes' prefilled messages
         self._prev_tau, self._prev_alloc_err = np.zeros(6), np.zeros(6)
+        # law B's w_q of tick k-1 (Eq. 34): the HOSMO's input with joint_model 'base_rows' only,
+        # passed as a value (no contract message carries it; the hosmo node refuses that model)
+        self._prev_w_q: Optional[np.ndarray] = None
 
     def _topics(self) -> List[Tuple[str, str]]:
         """(topic, type) of every message of a tick, in the order :meth:`run` records them."""
@@ -158,7 +161,8 @@ class ClosedLoop:
                 return _no_data_odometry(t_k), None
             return wire.odometry(t_k, out.position, out.quat_xyzw, out.v_body, out.w_body,
                                  out.P_pose, out.P_twist), None
-        est = self.hosmo.step(t_k, meas, joints['position'], joints['effort'], self._prev_tau)
+        est = self.hosmo.step(t_k, meas, joints['position'], joints['effort'], self._prev_tau,
+                              self._prev_w_q)
         if not est.has_estimate:
             return _no_data_odometry(t_k), wire.joint_trajectory(t_k, self.state_names, [])
         h = est.hosmo
@@ -239,6 +243,8 @@ class ClosedLoop:
             f = wire.joint_state_to_arrays(cmd, thruster_names, fields=('effort',),
                                            required=('effort',))['effort']     # the plant's
             self._prev_tau, self._prev_alloc_err = tau, wire.wrench_to_array(err)[1]
+            w = step.output.w
+            self._prev_w_q = None if w is None else w[6:]
             if recorder is not None:   # in the order of self._topics()
                 out = step.output
                 msgs = [clock, gt, js, wire.joint_state(t, thruster_names, effort=s.thrust),

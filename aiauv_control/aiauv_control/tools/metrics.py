@@ -98,6 +98,32 @@ def rms_max(x: np.ndarray) -> Dict[str, Optional[float]]:
     return {'rms': float(np.sqrt(np.mean(x * x))), 'max': float(np.max(np.abs(x)))}
 
 
+def band_crossings(f: Any, band: float) -> np.ndarray:
+    """Full swings per column: passages from above ``+band`` to below ``-band`` or back.
+
+    Hysteresis: samples inside ``[-band, band]`` do not count, so a dither within the band
+    gives 0 and a square wave of ``n`` half-periods gives ``n - 1``.
+
+    Parameters
+    ----------
+    f : (N, m) array
+        Samples per column (e.g. commanded thrust per thruster [N]).
+    band : float
+        Half-width of the band (same unit as ``f``).
+
+    Returns
+    -------
+    (m,) ndarray of int
+    """
+    f = np.asarray(f, dtype=float)
+    out = np.zeros(f.shape[1], dtype=int)
+    for j in range(f.shape[1]):
+        side = np.sign(np.where(np.abs(f[:, j]) > band, f[:, j], 0.0))
+        side = side[side != 0.0]
+        out[j] = int(np.count_nonzero(np.diff(side) != 0.0))
+    return out
+
+
 def tracking_metrics(t: Sequence[float], p_world: Any, q_xyzw: Any, p_d_world: Any,
                      q_d_xyzw: Any, transient_s: float = DEFAULT_TRANSIENT_S,
                      thrust: Any = None, t_thrust: Optional[Sequence[float]] = None,
