@@ -25,6 +25,13 @@ Layout (plain YAML, top key ``scenario``)::
       overrides: {plant: {}, mocap: {}, ekf: {}, hosmo: {}, ground_truth_relay: {},
                   allocator: {}, gsta_controller: {}, trajectory: {}}   # ROS parameter values
 
+The EKF's measurement noise follows the sensor's (Sec. VI-B: the filter's R is the mocap's noise;
+a filter that assumes half the noise gates good poses out as outliers): unless
+``overrides.ekf`` sets ``position_noise_std`` / ``orientation_noise_std``, the loader sets them
+from the mocap's (``overrides.mocap`` over aiauv_sim's mocap.yaml); if both are set they must
+agree within :data:`EKF_NOISE_REL_TOL` (else :class:`ScenarioError`). A noise-free mocap (the
+Sec. V cases) leaves the EKF its own ekf.yaml values: its R must stay > 0.
+
 ``extends`` (chains allowed, a cycle is an error naming the files): the file states what
 differs from its base; mappings merge key by key, anything else (a list, a value; ``null``
 resets an optional key) replaces the base's. The merged mapping, top keys in layout order, is
@@ -57,6 +64,12 @@ ESTIMATORS = ('ground_truth', 'ekf', 'hosmo')
 #: Nodes whose parameters a scenario may override.
 NODES = ('plant', 'mocap', 'ekf', 'hosmo', 'ground_truth_relay', 'allocator', 'gsta_controller',
          'trajectory')
+#: The EKF's measurement-noise keys, named as the mocap's noise keys they must equal.
+EKF_NOISE_KEYS = ('position_noise_std', 'orientation_noise_std')
+#: Relative tolerance between an explicit EKF measurement noise and the mocap's [-]: 10 %
+#: changes the gate's normalised innovation by ~20 %, far from the 2x that rejected a quarter
+#: of the good poses in the lab variant before the link.
+EKF_NOISE_REL_TOL = 0.1
 #: Nodes a gains file holds sections for (as the cores name them).
 GAINS_NODES = (f'{NAMESPACE}/gsta_controller', f'{NAMESPACE}/hosmo')
 
@@ -400,6 +413,7 @@ def load_scenario(path: Union[str, Path, None] = None,
                 raise ScenarioError(f'{W}.overrides.{node}.{k}: expected a ROS parameter value '
                                     f'(number, bool, string or list of one type), got {v!r}')
         overrides_n[node] = dict(vals)
+    _link_ekf_noise(overrides_n, s, f'{W}.overrides')
     name = s.get('name', Path(path).stem)
     if not isinstance(name, str):
         raise ScenarioError(f'{W}.name: expected a string')
@@ -418,6 +432,39 @@ def load_scenario(path: Union[str, Path, None] = None,
         raise ScenarioError(f'{path}: {exc}') from exc
     scen.trajectory()
     return scen
+
+
+def _link_ekf_noise(overrides: Dict[str, Dict[str, Any]], s: Dict[str, Any], where: str) -> None:
+    """Set (or check) the EKF's measurement noise from the mocap's (module docstring).
+
+    Written into ``overrides`` and the merged mapping ``s``, so that the resolved scenario
+    states the noise the filter ran with.
+    """
+    from aiauv_description.ros.params import load
+    try:
+        mocap = load(package_config('aiauv_sim', 'mocap.yaml'), f'{NAMESPACE}/mocap',
+                     overrides.get('mocap', {}))
+    except (OSError, ValueError) as exc:
+        raise ScenarioError(f'{where}.mocap: {exc}') from exc
+    ekf = overrides.get('ekf', {})
+    for key in EKF_NOISE_KEYS:
+        sensor = float(mocap[key])
+        if sensor <= 0.0:
+            continue
+        if key in ekf:
+            v = _num(ekf[key], f'{where}.ekf.{key}')
+            if abs(v - sensor) > EKF_NOISE_REL_TOL * sensor:
+                raise ScenarioError(
+                    f'{where}.ekf.{key}: {v:g} disagrees with the mocap\'s {key} {sensor:g} '
+                    f'by more than {100 * EKF_NOISE_REL_TOL:g} % (the EKF would gate good poses '
+                    'out, or trust noise); remove it (it then follows the mocap) or match it')
+            continue
+        overrides.setdefault('ekf', ekf)[key] = sensor
+        if not isinstance(s.get('overrides'), dict):
+            s['overrides'] = {}
+        if not isinstance(s['overrides'].get('ekf'), dict):
+            s['overrides']['ekf'] = {}
+        s['overrides']['ekf'][key] = sensor
 
 
 def _is_param_value(v: Any) -> bool:

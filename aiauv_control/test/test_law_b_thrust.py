@@ -1,27 +1,40 @@
-"""Law B (GSTA + HOSMO, Sec. III-B) in the one-process closed loop: its thrust is smooth.
+"""Law B (GSTA + HOSMO, Sec. III-B) in the one-process closed loop: its thrust is smooth, in
+station keeping and through the first manoeuvre.
 
 The paper's Figs. 4/5 (b, d, f) show law B's thrust well under the 50 N limit after the
-transient and without chatter. The property that failed before the cure: with the paper's
-HOSMO gains at L = 0.1 the observer and the controller, which cancels the observer's
-``x3_hat + z2`` (Eq. 34), formed a ~3 Hz limit cycle through the compliant joint servos the
-``rigid`` model leaves out, and the commanded thrusts swung between the +-50 N limits for the
-whole run (thrust RMS 36 N, 3-10 full-band sign changes per thruster per second) while the base
-still tracked to a millimetre. The shipped law-B scenarios use
-Levant's homogeneous gains with L = 0.01 (gains/*.yaml say why).
+transient and without chatter. The property that failed before the departure from Table II:
+with the paper's HOSMO gains at L = 0.1 the observer and the controller, which cancels the
+observer's ``x3_hat + z2`` (Eq. 34), form a limit cycle through the compliant joint servos the
+``rigid`` model leaves out, and the commanded thrusts swing between the +-50 N limits for the
+whole run while the base still tracks to a millimetre. The shipped law-B scenarios use Levant's
+homogeneous gains with L = 0.01 (gains/*.yaml say why); the paper's configuration is shipped
+as ``table2_*_gsta_hosmo.yaml`` and fails the property (last test).
 
-Bounds (ideal thrusters, exact mocap, C-shape and I-shape, reference constant over 20-60 s):
+Each shipped default law-B case (C-shape, C-shape with moving head, I-shape; ideal thrusters,
+exact mocap) runs once for ``DURATION_S`` = 160 s, which covers 80 s of station keeping after
+the 20 s transient, the first reference change at 100 s (x +1 m, y -0.5 m, yaw -30 deg; the
+moving head's law B also z -0.3 m, and its head steps every 50 s from 50 s on) and 60 s after
+it, in which the filtered reference (third order, 5 s time constants) completes the step and
+settles. Every bound is taken over the whole window [20 s, 160 s]:
 
-* thrust RMS after the 20 s transient < 10 N: twice law A's peak (<= 5 N, the same scenario),
-  well under the chattering 36 N; measured ~1 N.
-* sign changes through a +-5 N band (10 % of the limit) < 0.5 per thruster per second: the
-  reference is constant over the window, so a smooth thrust crosses the band a few times at
-  most; the limit cycle swung through it 3-10 times per second. What stays inside the band:
-  the GSTA's own two-tick dither of explicit Euler at h = 0.01 s (|sigma_hat| ~ 3e-5,
-  u_gsta +-0.0065 m/s^2, times M(q): about +-1.5 N) and a slow (~0.7 Hz) +-3.5 N ripple of
-  the yaw thruster that the reduced HOSMO gains leave.
-* tracking still at millimetres / tenths of a degree (RMS < 5 mm, < 0.5 deg) on the actuated
-  DOF: the cure must not buy smoothness with tracking.
+* thrust RMS < 10 N: twice law A's peak (<= 5 N, the same scenarios), well under the
+  chattering 34-43 N of the Table II scenarios; measured 1.0-1.2 N.
+* full swings through a +-5 N band (10 % of the limit) < 0.5 per thruster per second, i.e.
+  < 70 in the 140 s. A smooth thrust follows the reference filter's acceleration profile: a
+  thruster's force rises, reverses once when the acceleration changes sign and returns, so a
+  manoeuvre costs it a few crossings at most, and none if its force stays under 5 N (measured:
+  peaks 4.0-5.3 N, 0 crossings on every thruster of the three shapes). The limit cycle swings
+  through the band 3-15 times per second (420-2100 in the window). What stays inside the
+  band: the GSTA's own two-tick dither of explicit Euler at h = 0.01 s (about +-1.5 N) and the
+  slow yaw-thruster ripple that the reduced HOSMO gains leave.
+* tracking still at millimetres / tenths of a degree (RMS < 5 mm, < 0.5 deg, manoeuvre
+  included) on the actuated DOF (the I-shape's roll is not: T(q) has rank 5): the departure
+  must not buy smoothness with tracking; measured <= 1 mm, <= 0.1 deg.
 """
+from dataclasses import dataclass
+from pathlib import Path
+from typing import List, Tuple
+
 import numpy as np
 import pytest
 
@@ -29,12 +42,52 @@ from aiauv_control.scenario import load_scenario, scenario_for
 from aiauv_control.tools.closed_loop import ClosedLoop, summarize
 from aiauv_control.tools.metrics import band_crossings
 
-pytestmark = pytest.mark.slow
-
 TRANSIENT_S = 20.0
+#: >= 150 s: the first reference change (100 s) and 60 s after it.
+DURATION_S = 160.0
+REF_CHANGE_S = 100.0
 RMS_MAX_N = 10.0
 CROSSINGS_MAX_PER_S = 0.5
 BAND_N = 5.0
+POS_RMS_MAX_M = 5e-3
+ATT_RMS_MAX_RAD = np.radians(0.5)
+#: Shape -> the DOF held to the tracking bound (x, y, z, roll, pitch, yaw; I-shape: no roll).
+TRACKED_DOF = {'c_shape': (0, 1, 2, 3, 4, 5), 'c_shape_moving_head': (0, 1, 2, 3, 4, 5),
+               'i_shape': (0, 1, 2, 4, 5)}
+
+
+@dataclass
+class Measured:
+    """The property's figures over ``[TRANSIENT_S, DURATION_S]`` of one run."""
+
+    name: str
+    window: Tuple[float, float]   # [s]
+    rms_n: float                  # commanded thrust RMS over every thruster [N]
+    swings_per_s: np.ndarray      # (m,) full +-BAND_N swings per thruster per second
+    tracking: List[float]         # RMS error per DOF: x, y, z [m], roll, pitch, yaw [rad]
+    reference_step_m: float       # |p_d(end) - p_d(just before the change)| [m]
+
+
+def measure(path: Path) -> Measured:
+    """Run ``path`` for ``DURATION_S`` in one process and measure the property."""
+    sc = load_scenario(path, {'duration': DURATION_S})
+    res = ClosedLoop(sc).run()
+    keep = res.t >= TRANSIENT_S - 1e-9
+    f = res.command[keep]
+    t0, t1 = float(res.t[keep][0]), float(res.t[keep][-1])
+    s = summarize(res, TRANSIENT_S)
+    tracking = [s['position_error_m'][k]['rms'] for k in 'xyz'] + \
+        [np.radians(s['attitude_error_deg'][k]['rms']) for k in ('roll', 'pitch', 'yaw')]
+    before = int(np.searchsorted(res.t, REF_CHANGE_S - 1.0))
+    step = float(np.linalg.norm(res.position_d[-1] - res.position_d[before]))
+    return Measured(sc.name, (t0, t1), float(np.sqrt(np.mean(f ** 2))),
+                    band_crossings(f, BAND_N) / (t1 - t0), tracking, step)
+
+
+@pytest.fixture(scope='module', params=sorted(TRACKED_DOF))
+def law_b(request) -> Tuple[str, Measured]:
+    """One run per shape of its shipped default law-B case, shared by the tests below."""
+    return request.param, measure(scenario_for(request.param, 'gsta_hosmo'))
 
 
 def test_band_crossings_counts_full_swings_only():
@@ -45,20 +98,40 @@ def test_band_crossings_counts_full_swings_only():
     assert band_crossings(f, BAND_N).tolist() == [9, 0, 0]
 
 
-@pytest.mark.parametrize('shape,dof', [('c_shape', (0, 1, 2, 3, 4, 5)),
-                                       ('i_shape', (0, 1, 2, 4, 5))])   # I-shape: roll unactuated
-def test_law_b_thrust_smooth_after_transient(shape, dof):
-    sc = load_scenario(scenario_for(shape, 'gsta_hosmo'), {'duration': 60.0})
-    res = ClosedLoop(sc).run()
-    keep = res.t >= TRANSIENT_S
-    f = res.command[keep]
-    rms = float(np.sqrt(np.mean(f ** 2)))
-    per_s = band_crossings(f, BAND_N) / (res.t[keep][-1] - res.t[keep][0])
-    assert rms < RMS_MAX_N, f'{shape}: thrust RMS {rms:.1f} N'
-    assert per_s.max() < CROSSINGS_MAX_PER_S, f'{shape}: band crossings per s {per_s}'
-    s = summarize(res, TRANSIENT_S)
-    err = [s['position_error_m'][k]['rms'] for k in 'xyz'] + \
-        [np.radians(s['attitude_error_deg'][k]['rms']) for k in ('roll', 'pitch', 'yaw')]
-    for i in dof:
-        lim = 5e-3 if i < 3 else np.radians(0.5)
-        assert err[i] < lim, f'{shape}: DOF {i} RMS error {err[i]:.2e}'
+@pytest.mark.slow
+def test_window_covers_the_100_s_reference_change(law_b):
+    """The run reaches 150 s and its reference made the 100 s step (x +1 m, y -0.5 m)."""
+    shape, m = law_b
+    assert m.window[0] == pytest.approx(TRANSIENT_S) and m.window[1] >= 150.0
+    assert m.reference_step_m > 1.0, f'{shape}: reference moved {m.reference_step_m:.2f} m'
+
+
+@pytest.mark.slow
+def test_law_b_thrust_rms(law_b):
+    shape, m = law_b
+    assert m.rms_n < RMS_MAX_N, f'{shape}: thrust RMS {m.rms_n:.1f} N'
+
+
+@pytest.mark.slow
+def test_law_b_thrust_does_not_swing_through_the_band(law_b):
+    shape, m = law_b
+    assert m.swings_per_s.max() < CROSSINGS_MAX_PER_S, (
+        f'{shape}: +-{BAND_N:g} N swings per thruster and second {m.swings_per_s}')
+
+
+@pytest.mark.slow
+def test_law_b_tracks_through_the_manoeuvre(law_b):
+    shape, m = law_b
+    for i in TRACKED_DOF[shape]:
+        lim = POS_RMS_MAX_M if i < 3 else ATT_RMS_MAX_RAD
+        assert m.tracking[i] < lim, f'{shape}: DOF {i} RMS error {m.tracking[i]:.2e}'
+
+
+@pytest.mark.slow
+def test_table2_c_shape_does_not_meet_the_property():
+    """The documented finding: Table II's HOSMO (printed gains, L = 0.1) chatters here. Both
+    thrust criteria fail by a wide margin (measured: RMS 36 N, 3.4-6.2 swings per thruster and
+    second, 29 % of the thruster samples at the 50 N limit), while the base tracks to ~1 mm."""
+    m = measure(Path(scenario_for('c_shape', 'gsta')).parent / 'table2_c_shape_gsta_hosmo.yaml')
+    assert m.rms_n > 2 * RMS_MAX_N, f'thrust RMS {m.rms_n:.1f} N'
+    assert m.swings_per_s.min() > 2 * CROSSINGS_MAX_PER_S, f'swings per s {m.swings_per_s}'

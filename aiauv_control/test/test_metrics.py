@@ -124,3 +124,87 @@ def test_bad_input_is_rejected_naming_the_argument():
         M.tracking_metrics(T, p_d[:-1], q_d, p_d, q_d)
     with pytest.raises(ValueError, match='zero norm'):
         M.tracking_metrics(T[:2], p_d[:2], np.zeros((2, 4)), p_d[:2], q_d[:2])
+
+
+def test_change_windows_and_steady_error():
+    """A yaw bump after the change at 30 s shows in that window's max, not in the steady RMS."""
+    p_d, q_d = _ref()
+    yaw = np.where((T >= 30.0) & (T < 35.0), 0.1, 0.001)
+    q = _qmul(q_d, _quat_axis([0, 0, 1], yaw))
+    m = M.tracking_metrics(T, p_d, q, p_d, q_d, transient_s=5.0, change_times=[50.0, 30.0],
+                           window_s=15.0)
+    w30, w50 = m['windows']
+    assert (w30['t_change'], w30['t_stop'], w50['t_stop']) == (30.0, 45.0, 65.0)
+    assert w30['complete'] and not w50['complete']          # the run ends at 59.99 s
+    assert w30['attitude_error_deg']['yaw']['max'] == pytest.approx(math.degrees(0.1), rel=1e-6)
+    assert m['steady']['attitude_error_deg']['yaw']['rms'] == pytest.approx(
+        math.degrees(0.001), rel=1e-6)
+    assert m['steady']['samples'] == np.count_nonzero((T >= 5.0) & (T < 30.0)
+                                                      | (T >= 45.0 - 1e-9) & (T < 50.0 - 1e-9))
+    assert M.change_windows([100.0, 300.0, 450.0, 600.0]) == [
+        (100.0, 150.0), (300.0, 350.0), (450.0, 500.0), (600.0, 650.0)]
+
+
+def test_thrust_rms_and_saturated_ticks():
+    p_d, q_d = _ref()
+    f = np.zeros((N, 7))
+    f[::4, 3] = 50.0                     # one thruster at the limit every 4th tick
+    f[:, 0] = 3.0
+    m = M.tracking_metrics(T, p_d, q_d, p_d, q_d, thrust=f, transient_s=0.0)['thrust']
+    assert m['saturated_tick_fraction'] == pytest.approx(np.mean(np.arange(N) % 4 == 0))
+    assert m['saturated_fraction'] == pytest.approx(m['saturated_tick_fraction'] / 7)
+    assert m['rms_N'] == pytest.approx(np.sqrt(np.mean(f ** 2)))
+
+
+def _configurations(n, seed=0, straight=False):
+    """T(q) stacks: the straight I-shape, or C-shapes (Sec. V-B1) bent by up to 0.2 rad."""
+    from aiauv_description.model import build_model
+    from aiauv_description.thrusters import thruster_configuration
+    am = build_model()
+    rng = np.random.default_rng(seed)
+    c_shape = np.radians([-45.0, 0.0] * 4)
+    q = np.zeros((n, 8)) if straight else c_shape + rng.uniform(-0.2, 0.2, (n, 8))
+    return am, q, np.stack([thruster_configuration(am, qi) for qi in q])
+
+
+def test_truncated_pinv_is_the_allocators_solution_before_clipping():
+    from aiauv_allocation.allocation import Allocator
+    am, q, T = _configurations(20)
+    tau = np.random.default_rng(1).normal(0.0, 40.0, (20, 6))
+    f, rank, unreach = M.truncated_pinv_thrust(T, tau)
+    alloc = Allocator(am, method='pinv_rank', max_thrust=1e9)    # no limit in effect
+    for i in range(20):
+        out = alloc.allocate(tau[i], q[i])
+        assert np.allclose(f[i], out.f, atol=1e-9) and rank[i] == out.rank
+        assert np.allclose(unreach[i], out.error, atol=1e-9)
+
+
+def test_unconstrained_peak_exceeds_50_n_where_the_produced_thrust_cannot():
+    """The claim "forces below 50 N" judged on the produced thrust cannot fail (it is clipped);
+    on the unconstrained thrust it can: a demand of 3x the wrench a 50 N thrust set gives."""
+    am, q, T = _configurations(50, seed=2)
+    f_big = np.full((50, 7), 60.0)               # beyond the limit on every thruster
+    tau = np.einsum('nij,nj->ni', T, f_big)      # reachable: T T^+ tau = tau
+    t = np.arange(50) * 0.01
+    d = M.demand_metrics(t, tau, T, transient_s=0.0)
+    produced = np.clip(np.einsum('nij,nj->ni', np.linalg.pinv(T), tau), -50.0, 50.0)
+    th = M.tracking_metrics(t, np.zeros((50, 3)), np.tile([0, 0, 0, 1.0], (50, 1)),
+                            np.zeros((50, 3)), np.tile([0, 0, 0, 1.0], (50, 1)),
+                            transient_s=0.0, thrust=produced)['thrust']
+    assert th['peak_N'] <= 50.0
+    assert d['unconstrained_thrust']['peak_N'] > 50.0
+    assert d['unconstrained_thrust']['over_limit_tick_fraction'] == 1.0
+    assert d['thruster_rank'] == {'min': 6, 'max': 6}
+    assert all(v['rms'] < 1e-9 for v in d['unreachable_wrench'].values())
+    json.dumps(d, allow_nan=False)
+
+
+def test_straight_i_shape_roll_is_unreachable_and_gets_no_thrust():
+    """Rank 5: a pure roll demand is unreachable whole, and the relative cut-off gives it no
+    thrust (numpy's default cut-off would give it thousands of newtons)."""
+    _, _, T = _configurations(10, straight=True)
+    tau = np.tile([0.0, 0.0, 0.0, 2.0, 0.0, 0.0], (10, 1))
+    d = M.demand_metrics(np.arange(10.0), tau, T, transient_s=0.0)
+    assert d['thruster_rank'] == {'min': 5, 'max': 5}
+    assert d['unconstrained_thrust']['peak_N'] < 1e-9
+    assert d['unreachable_wrench']['tx']['rms'] == pytest.approx(2.0)

@@ -39,10 +39,21 @@ def _yaw_quat(psi):
     return 0.0, 0.0, math.sin(psi / 2), math.cos(psi / 2)
 
 
-def _write(path, topics='all'):
+def _write(path, topics='all', demand_n=None):
+    """The synthetic recording; ``demand_n``: also a desired wrench ``control/wrench`` that
+    asks ``demand_n`` newtons of every thruster at the recorded joint angles; returns the peak
+    of what the allocator would command for it without the limit."""
     r = rec.McapRecorder(path, metadata={
-        'scenario': {'shape': 'c_shape', 'law': 'gsta', 'metrics.transient_s': '5'},
+        'scenario': {'shape': 'c_shape', 'law': 'gsta', 'metrics.transient_s': '5',
+                     'reference': json.dumps({'changes': [{'t': 10.0, 'x': 1.0}]})},
         'seed': {'seed': '1'}, 'provenance': rec.collect_provenance()})
+    am, peaks = None, []
+    if demand_n is not None:
+        from aiauv_allocation.allocation import Allocator
+        from aiauv_description.model import build_model
+        from aiauv_description.thrusters import thruster_configuration
+        am = build_model()
+        alloc = Allocator(am, method='pinv_rank', max_thrust=1e9)   # the allocator, no limit
     for k in range(N):
         ns = int(round(k * DT * 1e9))
         t = k * DT
@@ -81,6 +92,13 @@ def _write(path, topics='all'):
         js = _stamp(JointState(name=JOINTS, position=[q + 0.01 for q in qd],
                                velocity=[0.0] * 8, effort=[0.0] * 8), ns)
         r.write_msg('/aiauv/joint_states', js, ns)
+        if am is not None:
+            tau = thruster_configuration(am, np.array(js.position)) @ np.full(7, demand_n)
+            peaks.append(np.abs(alloc.allocate(tau, np.array(js.position)).f).max())
+            dw = _stamp(WrenchStamped(), ns)
+            (dw.wrench.force.x, dw.wrench.force.y, dw.wrench.force.z, dw.wrench.torque.x,
+             dw.wrench.torque.y, dw.wrench.torque.z) = (float(v) for v in tau)
+            r.write_msg('/aiauv/control/wrench', dw, ns)
         jr = _stamp(JointTrajectory(joint_names=JOINTS,
                                     points=[JointTrajectoryPoint(positions=qd)]), ns)
         r.write_msg('/aiauv/joint_reference', jr, ns)
@@ -88,6 +106,7 @@ def _write(path, topics='all'):
         sig = _stamp(JointState(name=names, position=[0.01 * math.exp(-t)] * 14), ns)
         r.write_msg('/aiauv/control/sliding_surface', sig, ns)
     r.close()
+    return max(peaks) if peaks else None
 
 
 def test_report_full_recording(tmp_path):
@@ -138,3 +157,23 @@ def test_report_script(tmp_path):
     p = subprocess.run(['bash', str(ROOT / 'scripts' / 'report.sh'), str(tmp_path / 'no.mcap')],
                        capture_output=True, text=True, timeout=120)
     assert p.returncode == 2 and 'no such file' in p.stderr
+
+
+def test_report_unconstrained_thrust_exceeds_the_limit_the_produced_cannot(tmp_path):
+    """The desired wrench needs 60 N of every thruster (or the minimum-norm equivalent): the
+    report's unconstrained peak says so, while the produced thrust (clipped) stays at 50 N.
+    Also: the change window of the scenario metadata."""
+    path = tmp_path / 'run.mcap'
+    expected = _write(path, demand_n=60.0)
+    m = make_report(str(path), str(tmp_path / 'r'))
+    tr = m['tracking']
+    assert tr['thrust']['peak_N'] == pytest.approx(50.0)
+    un = tr['unconstrained_thrust']
+    assert un['peak_N'] == pytest.approx(expected, rel=1e-9) and expected > 50.0
+    assert un['over_limit_tick_fraction'] == 1.0
+    w = tr['windows'][0]                       # 10-60 s; the recording ends at 29.9 s
+    assert (w['t_change'], w['t_stop'], w['complete']) == (10.0, 60.0, False)
+    assert m['ekf_outliers'] is None
+    md = (tmp_path / 'r' / 'report.md').read_text()
+    assert 'Unconstrained thrust' in md and f"peak {un['peak_N']:.4g} N" in md
+    assert '## Around the reference changes' in md and 'No EKF in this run' in md

@@ -9,34 +9,49 @@ import yaml
 from aiauv_control.scenario import ScenarioError, load_scenario, scenario_for, shipped_scenarios
 from aiauv_description.model import build_model
 from aiauv_description.vehicle import load_vehicle
+from aiauv_observers.hosmo import load_hosmo_params
 
-TABLE_II = {  # (shape, law): (k1, k2, beta, L or None), reference README reading
-    ('c_shape', 'gsta'): (1.0, 0.0006, 24.0, 0.1),
-    ('c_shape', 'gsta_hosmo'): (1.0, 0.0006, 24.0, 0.1),
-    ('c_shape_moving_head', 'gsta'): (1.0, 0.0006, 24.0, 0.1),
-    ('c_shape_moving_head', 'gsta_hosmo'): (1.0, 0.0006, 24.0, 0.1),
-    ('i_shape', 'gsta'): (2.0, 0.0006, 12.0, None),
-    ('i_shape', 'gsta_hosmo'): (1.0, 0.0006, 3.0, 0.1),
+#: Table II's GSTA rows per paper case, (k1, k2, beta) (reference README reading: the C-shapes
+#: use the same gains with both laws). Its L row and the printed HOSMO gains are NOT what the
+#: shipped law-B cases run: test_table2.py checks every entry of Table II, the L row against
+#: the table2_* scenarios, which ship the paper's configuration.
+TABLE_II_GSTA = {
+    ('c_shape', 'gsta'): (1.0, 0.0006, 24.0),
+    ('c_shape', 'gsta_hosmo'): (1.0, 0.0006, 24.0),
+    ('c_shape_moving_head', 'gsta'): (1.0, 0.0006, 24.0),
+    ('c_shape_moving_head', 'gsta_hosmo'): (1.0, 0.0006, 24.0),
+    ('i_shape', 'gsta'): (2.0, 0.0006, 12.0),
+    ('i_shape', 'gsta_hosmo'): (1.0, 0.0006, 3.0),
 }
-# The one documented departure from Table II: the HOSMO runs Levant's homogeneous gains with
-# L = 0.01 instead of the printed gains with L = 0.1 (gains/*.yaml give the reason; the
-# thrust property it restores is test_law_b_thrust.py).
+#: Table II's HOSMO, as printed: gains 6 L^(1/3), 11 L^(1/2), 6 L ('paper'), L = 0.1.
+TABLE_II_HOSMO = {'gains': 'paper', 'L': [0.1]}
+#: The documented departure from Table II of the shipped law-B cases: Levant's homogeneous
+#: gains with L = 0.01 (gains/c_shape.yaml, gains/i_shape_gsta_hosmo.yaml give the reason; the
+#: thrust property it restores is test_law_b_thrust.py).
 HOSMO_DEPARTURE = {'gains': 'homogeneous', 'L': [0.01]}
 
 
-@pytest.mark.parametrize('case', sorted(TABLE_II))
-def test_paper_cases_ship_with_table2_gains(case):
+@pytest.mark.parametrize('case', sorted(TABLE_II_GSTA))
+def test_paper_cases_ship_with_table2_gsta_gains(case):
     shape, law = case
     s = load_scenario(scenario_for(shape, law))
     assert (s.shape, s.law) == case
     assert s.estimator == ('hosmo' if law == 'gsta_hosmo' else 'ground_truth')
     assert s.duration == 900.0 and s.control_period == 0.01
-    k1, k2, beta, L = TABLE_II[case]
     cp = s.controller_params()
-    assert (cp.k1, cp.k2, cp.beta) == ([k1], [k2], [beta])
-    hos = s.gains()['hosmo']
-    assert (hos == HOSMO_DEPARTURE) if L is not None else ('L' not in hos)
+    assert (cp.k1, cp.k2, cp.beta) == tuple([v] for v in TABLE_II_GSTA[case])
     assert s.node_parameters('gsta_controller')['law'] == law
+
+
+@pytest.mark.parametrize('shape', ['c_shape', 'c_shape_moving_head', 'i_shape'])
+def test_law_b_cases_depart_from_table2_hosmo(shape):
+    """A departure, stated as one: the shipped law-B cases do not run Table II's HOSMO (the
+    observer's parameters as resolved: hosmo.yaml + gains file + overrides)."""
+    sc = load_scenario(scenario_for(shape, 'gsta_hosmo'))
+    hp = load_hosmo_params(overrides=sc.node_parameters('hosmo'))
+    runs = {'gains': hp.gains, 'L': list(hp.L)}
+    assert runs == HOSMO_DEPARTURE
+    assert runs != TABLE_II_HOSMO
 
 
 def test_every_shipped_scenario_keeps_the_vehicle_under_water():

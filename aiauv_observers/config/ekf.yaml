@@ -14,6 +14,9 @@
     lockstep_timeout: 30.0
     # [m] mocap position noise std per axis: Qualisys underwater, sub-millimetre to millimetre
     # (reference README); equals aiauv_sim/config/mocap.yaml's default so the filter is consistent.
+    # In a scenario this and orientation_noise_std follow the scenario's mocap noise
+    # (aiauv_control/scenario.py: set from overrides.mocap unless overrides.ekf sets them, which
+    # must then agree within 10 %; a noise-free mocap keeps these values, R must be > 0).
     position_noise_std: 0.0005
     # [rad] mocap attitude noise std per body axis: 0.1 deg, as the mocap model's default.
     orientation_noise_std: 0.001745

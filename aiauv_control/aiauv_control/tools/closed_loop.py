@@ -21,6 +21,9 @@ the same recording. One tick k:
 A message several nodes parse alike (joint states: estimator, controller, allocator) is parsed
 once: the same bytes through the same function give the same numbers. Messages only the
 recorder reads (``thrusters/state``, ``control/sliding_surface``) are built only when recording.
+With the EKF, the recording ends with one ``/diagnostics`` status of ``/aiauv/ekf`` holding the
+core's counters under the node's names (``rejected_outlier``, ``resets``, ``no_data``), so a
+report reads the outlier share of a one-process run as it reads a pipeline's.
 Only the 6 base components of τ go to allocation; the joints follow q_d through the plant's
 own servos (paper Sec. V-A).
 """
@@ -53,6 +56,7 @@ from aiauv_sim.mocap import Mocap, load_mocap_params
 from aiauv_sim.plant import Plant, load_plant_params
 
 NS = '/aiauv'
+DIAGNOSTICS_TYPE = 'diagnostic_msgs/msg/DiagnosticArray'
 
 
 def _topic(key: str) -> str:
@@ -86,6 +90,8 @@ class RunResult:
     tau: np.ndarray               # (N, 6) desired base wrench
     est_position: np.ndarray      # (N, 3) estimated position (NaN: no estimate)
     summary: Dict[str, Any] = field(default_factory=dict)
+    #: the EKF's counters as its node names them, plus ``poses`` (fresh poses it filtered)
+    ekf_counters: Optional[Dict[str, int]] = None
     wall_time: float = float('nan')
 
 
@@ -129,6 +135,7 @@ class ClosedLoop:
         # tick -1's wrench (HOSMO input) and allocation error (anti-windup): zero, as the
         # nodes' prefilled messages
         self._prev_tau, self._prev_alloc_err = np.zeros(6), np.zeros(6)
+        self._ekf_no_data = 0
         # law B's w_q of tick k-1 (Eq. 34): the HOSMO's input with joint_model 'base_rows' only,
         # passed as a value (no contract message carries it; the hosmo node refuses that model)
         self._prev_w_q: Optional[np.ndarray] = None
@@ -156,6 +163,7 @@ class ClosedLoop:
             return wire.odometry(*gt), None
         meas = None if wire.header(mocap)[1] == '' else wire.pose_stamped_to_arrays(mocap)
         if self.estimator == 'ekf':
+            self._ekf_no_data += meas is None
             out = self.ekf.step(t_k, meas)
             if not out.has_estimate:
                 return _no_data_odometry(t_k), None
@@ -195,6 +203,28 @@ class ClosedLoop:
                                     self._prev_alloc_err)
         return step, estimate, reference, joint_reference
 
+    def ekf_counters(self) -> Optional[Dict[str, int]]:
+        """The EKF node's counters of this run (None without the EKF); ``poses`` = fresh poses
+        the filter gated (accepted + rejected)."""
+        if self.estimator != 'ekf':
+            return None
+        c = self.ekf.counters
+        return {'rejected_outlier': c['rejected'], 'resets': c['resets'],
+                'no_data': self._ekf_no_data, 'poses': c['accepted'] + c['rejected']}
+
+    def _write_ekf_diagnostics(self, recorder, t: float) -> None:
+        """The EKF node's last ``/diagnostics`` status (its counters at the end of the run)."""
+        from aiauv_description.recording.schemas import encoder
+        c = self.ekf_counters()
+        c.pop('poses')                     # not a node counter: the report counts the poses
+        sec, ns = divmod(wire.stamp_ns(wire.clock(t)), 1_000_000_000)
+        msg = {'header': {'stamp': {'sec': sec, 'nanosec': ns}, 'frame_id': ''},
+               'status': [{'level': 1 if any(c.values()) else 0, 'name': f'{NS}/ekf',
+                           'message': 'counters', 'hardware_id': 'aiauv',
+                           'values': [{'key': k, 'value': str(v)} for k, v in sorted(c.items())]}]}
+        log_ns = wire.stamp_ns(wire.clock(t))
+        recorder.write_raw(m.DIAGNOSTICS_TOPIC[0], encoder(DIAGNOSTICS_TYPE)(msg), log_ns, log_ns)
+
     # --- the loop ----------------------------------------------------------------------------
     def run(self, duration: Optional[float] = None, recorder=None,
             progress: Optional[Callable[[float, float], None]] = None) -> RunResult:
@@ -219,6 +249,8 @@ class ClosedLoop:
         if recorder is not None:
             for topic, type_name in self._topics():
                 recorder.add_topic(topic, type_name)
+            if self.estimator == 'ekf':
+                recorder.add_topic(m.DIAGNOSTICS_TOPIC[0], DIAGNOSTICS_TYPE)
         state_names, thruster_names = self.state_names, self.thruster_names
 
         for k in range(N):
@@ -273,16 +305,43 @@ class ClosedLoop:
             if progress is not None and t + self.dt >= next_progress - 1e-9:
                 next_progress += 10.0
                 progress(t + self.dt, time.monotonic() - wall0)
-        res = RunResult(t=t_arr, **rows)
+        if recorder is not None and self.estimator == 'ekf':
+            self._write_ekf_diagnostics(recorder, t_arr[-1])
+        res = RunResult(t=t_arr, **rows, ekf_counters=self.ekf_counters())
         res.wall_time = time.monotonic() - wall0
         return res
 
 
-def summarize(res: RunResult, transient_s: float) -> Dict[str, Any]:
-    """``summary.json``: per-DOF RMS/max tracking error after the transient, peak thrust,
-    allocation error (the same metrics function as the reports)."""
+def summarize(res: RunResult, transient_s: float, sc: Optional[Scenario] = None
+              ) -> Dict[str, Any]:
+    """``summary.json``: per-DOF RMS/max tracking error after the transient (and around each
+    reference change of ``sc``), thrust, allocation error, the desired wrench against T(q)
+    (:mod:`.demand`) and the EKF's outlier share (the same functions as the reports).
+
+    ``sc``: the run's scenario, for its change times, vehicle file and allocator overrides
+    (without it: no change windows, the Eelume and allocator.yaml).
+    """
+    from .demand import demand_summary
     from .metrics import tracking_metrics
     ok = ~np.isnan(res.position_d[:, 0])
-    return tracking_metrics(res.t[ok], res.position[ok], res.quat[ok], res.position_d[ok],
-                            res.quat_d[ok], transient_s=transient_s, thrust=res.thrust,
-                            t_thrust=res.t, alloc_error=res.alloc_error[ok], t_alloc=res.t[ok])
+    changes = [c[0] for c in sc.reference.changes] if sc is not None else []
+    out = tracking_metrics(res.t[ok], res.position[ok], res.quat[ok], res.position_d[ok],
+                           res.quat_d[ok], transient_s=transient_s, thrust=res.thrust,
+                           t_thrust=res.t, alloc_error=res.alloc_error[ok], t_alloc=res.t[ok],
+                           change_times=changes)
+    fin = np.all(np.isfinite(res.tau), axis=1) & np.all(np.isfinite(res.q), axis=1)
+    out.update(demand_summary(res.t[fin], res.tau[fin], res.q[fin], transient_s,
+                              t0=float(res.t[ok][0]) if ok.any() else None,
+                              vehicle_file=sc.vehicle_file if sc is not None else '',
+                              allocator_overrides=(sc.overrides.get('allocator')
+                                                   if sc is not None else None)))
+    out['ekf_outliers'] = ekf_outlier_share(res.ekf_counters)
+    return out
+
+
+def ekf_outlier_share(counters: Optional[Dict[str, int]]) -> Optional[Dict[str, Any]]:
+    """``{'poses', 'rejected_outlier', 'share'}`` from the EKF's counters (None: no EKF)."""
+    if counters is None:
+        return None
+    n, k = int(counters['poses']), int(counters['rejected_outlier'])
+    return {'poses': n, 'rejected_outlier': k, 'share': k / n if n else None}

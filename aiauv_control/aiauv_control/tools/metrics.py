@@ -11,12 +11,19 @@ Conventions (INTERFACES.md, "Conventions"):
   unlike differences of Euler angles, it does not jump at ±180° of yaw;
 - quaternions in ROS order (x, y, z, w);
 - RMS and max (of the absolute value) after a transient (default 20 s, the paper's
-  plots settle within it; ``metrics.transient_s`` of a scenario overrides it).
+  plots settle within it; ``metrics.transient_s`` of a scenario overrides it);
+- reference changes (Fig. 1's 100, 300, 450, 600 s): the error's max in a window after each
+  change (its transient, Sec. V-D's "transient deviation in psi after 100 s") and its RMS
+  outside every window ("steady"), so a transient can be compared with the steady error.
+
+:func:`demand_metrics` judges the desired wrench against ``T(q)`` (given as arrays): what an
+allocation without the 50 N limit would ask of the thrusters, and which part of the wrench no
+thrust can produce.
 """
 from __future__ import annotations
 
 import math
-from typing import Any, Dict, Optional, Sequence
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -28,6 +35,12 @@ WRENCH_NAMES = ('fx', 'fy', 'fz', 'tx', 'ty', 'tz')
 DEFAULT_TRANSIENT_S = 20.0
 #: The paper's thruster limit [N] (Sec. V), used for the saturation fraction.
 DEFAULT_THRUST_LIMIT_N = 50.0
+#: Window after a reference change in which its transient is measured [s]: the reference
+#: filter (trajectory.yaml, time constants 5 s, third order) completes a step in ~30 s; 50 s
+#: leaves the controller 20 s more. Cut at the next change.
+DEFAULT_WINDOW_S = 50.0
+#: The allocator's relative singular-value cut-off (allocator.yaml ``rank_rel_tol``).
+DEFAULT_RANK_REL_TOL = 0.02
 
 
 def _array(name: str, value: Any, cols: Optional[int], n: Optional[int] = None) -> np.ndarray:
@@ -124,12 +137,30 @@ def band_crossings(f: Any, band: float) -> np.ndarray:
     return out
 
 
+def change_windows(change_times: Sequence[float], window_s: float = DEFAULT_WINDOW_S
+                   ) -> List[Tuple[float, float]]:
+    """``[(t_c, t_stop)]``: the window after each reference change, ``window_s`` long or up to
+    the next change, whichever is first (times in the time base of the changes) [s]."""
+    tc = sorted(float(c) for c in change_times)
+    return [(c, min(c + window_s, tc[i + 1]) if i + 1 < len(tc) else c + window_s)
+            for i, c in enumerate(tc)]
+
+
+def _error_stats(mask: np.ndarray, e_p: np.ndarray, e_att: np.ndarray) -> Dict[str, Any]:
+    return {'samples': int(np.count_nonzero(mask)),
+            'position_error_m': {k: rms_max(e_p[mask, i]) for i, k in enumerate(POSITION_NAMES)},
+            'attitude_error_deg': {k: rms_max(e_att[mask, i])
+                                   for i, k in enumerate(ATTITUDE_NAMES)}}
+
+
 def tracking_metrics(t: Sequence[float], p_world: Any, q_xyzw: Any, p_d_world: Any,
                      q_d_xyzw: Any, transient_s: float = DEFAULT_TRANSIENT_S,
                      thrust: Any = None, t_thrust: Optional[Sequence[float]] = None,
                      alloc_error: Any = None, t_alloc: Optional[Sequence[float]] = None,
                      thrust_limit_n: float = DEFAULT_THRUST_LIMIT_N,
-                     thruster_names: Optional[Sequence[str]] = None) -> Dict[str, Any]:
+                     thruster_names: Optional[Sequence[str]] = None,
+                     change_times: Sequence[float] = (),
+                     window_s: float = DEFAULT_WINDOW_S) -> Dict[str, Any]:
     """Per-DOF tracking errors, thrust and allocation-error statistics.
 
     Parameters
@@ -151,16 +182,26 @@ def tracking_metrics(t: Sequence[float], p_world: Any, q_xyzw: Any, p_d_world: A
         Thruster limit [N] for the saturation fraction (the paper's 50 N).
     thruster_names : sequence of str, optional
         Names for the per-thruster peaks (default ``thruster_1`` ...).
+    change_times : sequence of float
+        Times of the reference changes, in the time base of ``t`` [s] (the scenario's
+        schedule); each gets a window (:func:`change_windows`).
+    window_s : float
+        Length of the window after a change [s].
 
     Returns
     -------
     dict
         JSON-serialisable: ``transient_s``, ``t_start``, ``t_end``, ``samples`` (after the
         transient), ``position_error_m`` and ``attitude_error_deg`` (per DOF
-        ``{'rms', 'max'}``), and if given ``thrust`` (``peak_N`` over the whole run,
-        ``peak_after_transient_N``, ``per_thruster_peak_N``, ``saturated_fraction``) and
-        ``allocation_error`` (per component ``{'rms', 'max'}``, N or N·m, after the
-        transient). Values are None where no sample is left after the transient.
+        ``{'rms', 'max'}``), ``windows`` (per reference change: ``t_change``, ``t_stop``,
+        ``complete`` (the run reaches ``t_stop``), ``samples`` and the errors' RMS/max in
+        ``[t_change, t_stop)``), ``steady`` (the errors after the transient outside every
+        window), and if given ``thrust`` (``peak_N`` over the whole run,
+        ``peak_after_transient_N``, ``per_thruster_peak_N``, ``rms_N`` (all thrusters, after
+        the transient), ``saturated_fraction`` (share of thruster samples at the limit) and
+        ``saturated_tick_fraction`` (share of ticks with any thruster at the limit), both over
+        the whole run) and ``allocation_error`` (per component ``{'rms', 'max'}``, N or N·m,
+        after the transient). Values are None where no sample is left.
 
     Raises
     ------
@@ -179,14 +220,22 @@ def tracking_metrics(t: Sequence[float], p_world: Any, q_xyzw: Any, p_d_world: A
     keep = (t - t0) >= transient_s - 1e-9
     e_p = p - p_d
     e_att = np.degrees(attitude_error_rpy(q, q_d)) if n else np.zeros((0, 3))
+    t_end = float(t[-1]) if n else 0.0
     out: Dict[str, Any] = {
         'transient_s': float(transient_s),
         't_start': t0,
-        't_end': float(t[-1]) if n else 0.0,
-        'samples': int(np.count_nonzero(keep)),
-        'position_error_m': {k: rms_max(e_p[keep, i]) for i, k in enumerate(POSITION_NAMES)},
-        'attitude_error_deg': {k: rms_max(e_att[keep, i]) for i, k in enumerate(ATTITUDE_NAMES)},
+        't_end': t_end,
+        **_error_stats(keep, e_p, e_att),
     }
+    windows, steady = [], keep.copy()
+    for tc, ts in change_windows(change_times, window_s):
+        w = (t >= tc - 1e-9) & (t < ts - 1e-9)
+        steady &= ~w
+        # a tick's tolerance: the last tick of a 150 s run is t = 150.0
+        windows.append({'t_change': tc, 't_stop': ts, 'complete': bool(t_end >= ts - 1e-6),
+                        **_error_stats(w, e_p, e_att)})
+    out['windows'] = windows
+    out['steady'] = _error_stats(steady, e_p, e_att)
     if thrust is not None:
         tt = t if t_thrust is None else _array('t_thrust', t_thrust, None)
         f = _array('thrust', thrust, 0, tt.shape[0])
@@ -196,14 +245,17 @@ def tracking_metrics(t: Sequence[float], p_world: Any, q_xyzw: Any, p_d_world: A
             raise ValueError(f'thruster_names: {len(names)} names for {f.shape[1]} thrusters')
         k = (tt - t0) >= transient_s - 1e-9
         absf = np.abs(f)
+        at_limit = absf >= thrust_limit_n * (1 - 1e-6)
         out['thrust'] = {
             'limit_N': float(thrust_limit_n),
             'peak_N': float(absf.max()) if absf.size else None,
             'peak_after_transient_N': float(absf[k].max()) if absf[k].size else None,
             'per_thruster_peak_N': {nm: float(absf[:, i].max()) if f.shape[0] else None
                                     for i, nm in enumerate(names)},
+            'rms_N': float(np.sqrt(np.mean(f[k] ** 2))) if f[k].size else None,
             # at the limit within 1e-6 relative: saturation, not rounding
-            'saturated_fraction': float(np.mean(absf >= thrust_limit_n * (1 - 1e-6)))
+            'saturated_fraction': float(np.mean(at_limit)) if absf.size else None,
+            'saturated_tick_fraction': float(np.mean(at_limit.any(axis=1)))
             if absf.size else None,
         }
     if alloc_error is not None:
@@ -212,6 +264,119 @@ def tracking_metrics(t: Sequence[float], p_world: Any, q_xyzw: Any, p_d_world: A
         k = (ta - t0) >= transient_s - 1e-9
         out['allocation_error'] = {nm: rms_max(e[k, i]) for i, nm in enumerate(WRENCH_NAMES)}
     return out
+
+
+def truncated_pinv_thrust(T: Any, tau: Any, rank_rel_tol: float = DEFAULT_RANK_REL_TOL,
+                          wrench_weights: Optional[Sequence[float]] = None,
+                          thruster_weights: Optional[Sequence[float]] = None
+                          ) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The thrust an allocation without limits asks, for every sample at once.
+
+    ``f = W_f^{-1/2} (W T W_f^{-1/2})^+ W tau`` with singular values below ``rank_rel_tol``
+    times the largest dropped: the allocator's ``pinv_rank`` solution before it is clipped
+    (aiauv_allocation/allocation.py; its ``qp`` returns the same whenever it is within the
+    limits). The relative cut-off matters in the I-shape: its roll singular value is
+    1e-16..1e-3 of the largest, and numpy's default cut-off would turn a roll demand into
+    thousands of newtons of meaningless thrust (the paper's Sec. VI-C failure).
+
+    Parameters
+    ----------
+    T : (N, 6, m) array
+        ``T(q)`` of Eq. (2) per sample [N, N m per N].
+    tau : (N, 6) array
+        Desired base wrench [N, N m].
+
+    Returns
+    -------
+    f : (N, m) ndarray
+        Unconstrained thrust [N].
+    rank : (N,) ndarray of int
+        Numerical rank of ``W T W_f^{-1/2}``.
+    unreachable : (N, 6) ndarray
+        ``tau - T f``: the part of the wrench outside what the thrusters can produce (the
+        unactuated directions) [N, N m].
+    """
+    T = np.asarray(T, dtype=float)
+    tau = _array('tau', tau, 6)
+    if T.ndim != 3 or T.shape[0] != tau.shape[0] or T.shape[1] != 6:
+        raise ValueError(f'T: expected shape ({tau.shape[0]}, 6, m), got {T.shape}')
+    m = T.shape[2]
+    w = np.ones(6) if wrench_weights is None else np.asarray(wrench_weights, float).reshape(6)
+    wf = np.broadcast_to(np.ones(1) if thruster_weights is None
+                         else np.asarray(thruster_weights, float).reshape(-1), (m,))
+    wf_isqrt = 1.0 / np.sqrt(wf)
+    A = w[None, :, None] * T * wf_isqrt[None, None, :]
+    U, s, Vt = np.linalg.svd(A, full_matrices=False)
+    smax = np.where(s[:, :1] > 0.0, s[:, :1], 1.0)
+    keep = s > rank_rel_tol * smax
+    c = np.einsum('nji,nj->ni', U, w[None, :] * tau)          # U^T W tau
+    inv_s = np.divide(1.0, s, out=np.zeros_like(s), where=keep)
+    g = np.einsum('nij,ni->nj', Vt, c * inv_s)                # V_r diag(1/s_r) U_r^T W tau
+    f = g * wf_isqrt[None, :]
+    unreachable = tau - np.einsum('nij,nj->ni', T, f)
+    return f, keep.sum(axis=1), unreachable
+
+
+def demand_metrics(t: Sequence[float], tau: Any, T: Any,
+                   transient_s: float = DEFAULT_TRANSIENT_S, t0: Optional[float] = None,
+                   thrust_limit_n: float = DEFAULT_THRUST_LIMIT_N,
+                   rank_rel_tol: float = DEFAULT_RANK_REL_TOL,
+                   wrench_weights: Optional[Sequence[float]] = None,
+                   thruster_weights: Optional[Sequence[float]] = None) -> Dict[str, Any]:
+    """The desired wrench against ``T(q)``: what it asks of the thrusters without the limit.
+
+    The thrust produced is clipped at the limit by construction, so it cannot show that the
+    controller asked for more (Sec. V-D, "forces below 50 N"); the unconstrained thrust of
+    :func:`truncated_pinv_thrust` can.
+
+    Parameters
+    ----------
+    t : (N,) array
+        Sample times [s] (the ticks of ``control/wrench``).
+    tau : (N, 6) array
+        Desired base wrench [N, N m] (``control/wrench``).
+    T : (N, 6, m) array
+        ``T(q)`` at each sample's joint angles.
+    transient_s, t0 : float
+        Samples with ``t - t0 < transient_s`` are left out of the RMS/max of the wrenches
+        (``t0`` defaults to ``t[0]``); the peaks and fractions cover the whole run.
+    thrust_limit_n : float
+        The limit [N] the unconstrained thrust is compared with.
+    rank_rel_tol, wrench_weights, thruster_weights
+        The allocator's (allocator.yaml).
+
+    Returns
+    -------
+    dict
+        ``unconstrained_thrust``: ``peak_N``, ``peak_after_transient_N``,
+        ``over_limit_tick_fraction`` (share of ticks with any ``|f_i|`` above the limit),
+        ``limit_N``, ``rank_rel_tol``; ``thruster_rank``: ``min``, ``max`` of the numerical
+        rank of ``T(q)``; ``desired_wrench`` and ``unreachable_wrench`` (per component
+        ``{'rms', 'max'}`` after the transient, N or N m).
+    """
+    t = _array('t', t, None)
+    f, rank, unreach = truncated_pinv_thrust(T, tau, rank_rel_tol, wrench_weights,
+                                             thruster_weights)
+    tau = np.asarray(tau, dtype=float)
+    n = t.shape[0]
+    if f.shape[0] != n:
+        raise ValueError(f'tau: expected {n} rows (one per time sample), got {f.shape[0]}')
+    base = (float(t[0]) if n else 0.0) if t0 is None else float(t0)
+    k = (t - base) >= transient_s - 1e-9
+    absf = np.abs(f)
+    return {
+        'unconstrained_thrust': {
+            'limit_N': float(thrust_limit_n), 'rank_rel_tol': float(rank_rel_tol),
+            'peak_N': float(absf.max()) if absf.size else None,
+            'peak_after_transient_N': float(absf[k].max()) if absf[k].size else None,
+            'over_limit_tick_fraction': float(np.mean((absf > thrust_limit_n).any(axis=1)))
+            if absf.size else None,
+        },
+        'thruster_rank': {'min': int(rank.min()) if n else None,
+                          'max': int(rank.max()) if n else None},
+        'desired_wrench': {nm: rms_max(tau[k, i]) for i, nm in enumerate(WRENCH_NAMES)},
+        'unreachable_wrench': {nm: rms_max(unreach[k, i]) for i, nm in enumerate(WRENCH_NAMES)},
+    }
 
 
 def estimation_metrics(t: Sequence[float], p_true: Any, q_true: Any, p_est: Any, q_est: Any,

@@ -12,6 +12,12 @@ aligns the topics by log time (the tick), computes
 - ``estimator_error.png``: estimate minus ground truth (Fig. 13-like);
 - ``joints.png``: joint angles vs their references; ``sliding_surface.png``: σ.
 
+Besides the tracking metrics: the errors around each reference change of the scenario (from the
+recording's ``scenario`` metadata), the desired wrench ``control/wrench`` against ``T(q)`` at the
+recorded joint angles (:mod:`aiauv_control.tools.demand`: the unconstrained thrust, which can
+exceed 50 N where the produced thrust cannot), and with the EKF the share of mocap poses it
+rejected as outliers (:func:`ekf_outliers`).
+
 A figure whose topics are absent from the recording is skipped and the report says so.
 Only matplotlib (Agg backend) and numpy besides the project's pure cores.
 """
@@ -26,6 +32,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from aiauv_control.tools import metrics as M
+from aiauv_control.tools.report_markdown import markdown
 from aiauv_description import recording
 from aiauv_description.ros import wire
 
@@ -34,7 +41,7 @@ TOPICS = {
     'gt': 'ground_truth/odom', 'ref': 'reference', 'thr_state': 'thrusters/state',
     'thr_cmd': 'thrusters/command', 'alloc': 'allocation/error', 'est': 'estimate/odom',
     'joints': 'joint_states', 'joint_ref': 'joint_reference',
-    'sigma': 'control/sliding_surface',
+    'sigma': 'control/sliding_surface', 'wrench': 'control/wrench', 'mocap': 'mocap/pose',
 }
 
 
@@ -111,8 +118,10 @@ PROBLEM_COUNTERS = ('stamp_mismatch', 'lost_events', 'sequence_gaps', 'stale', '
                     'overrun', 'nonfinite_output', 'resyncs')
 
 
-def node_counters(path: Path) -> Dict[str, Dict[str, int]]:
-    """The last counters each node published on ``/diagnostics`` (ready reports skipped)."""
+def node_counters(path: Path, stamps: Optional[Dict[str, int]] = None
+                  ) -> Dict[str, Dict[str, int]]:
+    """The last counters each node published on ``/diagnostics`` (ready reports skipped);
+    ``stamps``, if given, receives each node's header stamp of those counters [ns]."""
     out: Dict[str, Dict[str, int]] = {}
     for m in recording.iter_messages(path, ['/diagnostics']):
         for st in m.msg.status:
@@ -123,7 +132,58 @@ def node_counters(path: Path) -> Dict[str, Dict[str, int]]:
                 out[st.name] = {k: int(v) for k, v in vals.items()}
             except ValueError:
                 continue
+            if stamps is not None:
+                stamps[st.name] = m.msg.header.stamp.sec * 1_000_000_000 + \
+                    m.msg.header.stamp.nanosec
     return out
+
+
+def ekf_outliers(mocap_msgs, counters: Dict[str, Dict[str, int]], stamps: Dict[str, int],
+                 namespace: str = NS) -> Optional[Dict[str, Any]]:
+    """Share of the mocap poses the EKF rejected as outliers (None: no EKF in the run).
+
+    Numerator: the ``rejected_outlier`` counter of the EKF node's last ``/diagnostics``;
+    denominator: the fresh poses on ``mocap/pose`` up to that status' stamp (not the "no data"
+    marker, not a repeated stamp), i.e. the poses the filter gated.
+    """
+    node = f'{namespace}/ekf'
+    if node not in counters or 'rejected_outlier' not in counters[node]:
+        return None
+    upto = stamps.get(node)
+    poses, last = 0, None
+    for m in mocap_msgs:
+        try:
+            ns, frame, _ = wire.header(m.msg)
+        except wire.InvalidMessage:
+            continue
+        if frame == '' or (last is not None and ns <= last):
+            continue
+        if upto is not None and m.log_time_ns > upto:
+            break
+        last = ns
+        poses += 1
+    k = counters[node]['rejected_outlier']
+    return {'poses': poses, 'rejected_outlier': k, 'share': k / poses if poses else None}
+
+
+def _scenario_value(meta: Dict[str, Dict[str, str]], key: str, default: Any = None) -> Any:
+    """A value of the recording's ``scenario`` metadata (JSON-decoded where it was encoded)."""
+    v = meta.get('scenario', {}).get(key)
+    if v is None:
+        return default
+    try:
+        return json.loads(v)
+    except ValueError:
+        return v
+
+
+def change_times(meta: Dict[str, Dict[str, str]]) -> List[float]:
+    """The scenario's reference change times [s] from the recording's metadata ([] if none)."""
+    ref = _scenario_value(meta, 'reference', {})
+    try:
+        return sorted(float(c['t']) for c in (ref.get('changes') or []))
+    except (AttributeError, KeyError, TypeError, ValueError):
+        return []
 
 
 def _problems(counters: Dict[str, Dict[str, int]]) -> List[str]:
@@ -229,17 +289,6 @@ def _fig_series(path: Path, t, y, labels, title, ylabel, t_ref=None, y_ref=None)
 # --------------------------------------------------------------------------------------------
 # The report
 # --------------------------------------------------------------------------------------------
-def _fmt(v: Optional[float], digits: int = 4) -> str:
-    return '—' if v is None else f'{v:.{digits}g}'
-
-
-def _stats_table(title: str, stats: Dict[str, Dict[str, Optional[float]]], unit: str) -> List[str]:
-    lines = [f'| {title} | RMS [{unit}] | max [{unit}] |', '|---|---|---|']
-    for k, s in stats.items():
-        lines.append(f"| {k} | {_fmt(s['rms'])} | {_fmt(s['max'])} |")
-    return lines + ['']
-
-
 def transient_from_metadata(meta: Dict[str, Dict[str, str]]) -> Optional[float]:
     """``metrics.transient_s`` of the scenario metadata record, if the recording has it."""
     scen = meta.get('scenario', {})
@@ -316,7 +365,10 @@ def make_report(mcap_path: str, out_dir: Optional[str] = None,
                 kw.update(alloc_error=wa[fin], t_alloc=(ta[fin] - t0_ns) * 1e-9)
             result['tracking'] = M.tracking_metrics(
                 t + 0.0, pg[ig], qg[ig], pr[ir], qr[ir], transient_s=transient_s,
-                thrust_limit_n=thrust_limit_n, **kw)
+                thrust_limit_n=thrust_limit_n,
+                change_times=[c - t0_ns * 1e-9 for c in change_times(meta)], **kw)
+            result['tracking'].update(_demand(get('wrench'), get('joints'), t0_ns, meta,
+                                              transient_s, thrust_limit_n, notes))
             # the metrics' time origin is the first common tick
             result['tracking']['t_start'] = t0_ns * 1e-9
             result['tracking']['t_end'] = int(ticks[-1]) * 1e-9
@@ -403,8 +455,13 @@ def make_report(mcap_path: str, out_dir: Optional[str] = None,
                     'Sliding surface σ', '')
         figures.append(('Sliding surface', 'sliding_surface.png'))
 
-    counters = node_counters(src)
+    stamps: Dict[str, int] = {}
+    counters = node_counters(src, stamps)
     result['counters'] = counters
+    result['ekf_outliers'] = ekf_outliers(get('mocap'), counters, stamps, ns)
+    if result['ekf_outliers'] is None and _scenario_value(meta, 'estimator') == 'ekf':
+        notes.append('no `rejected_outlier` counter of the EKF in `/diagnostics`: '
+                     'outlier share unknown.')
     problems = _problems(counters)
     if problems:
         notes.append('node counters that say something went wrong (last /diagnostics): '
@@ -415,64 +472,36 @@ def make_report(mcap_path: str, out_dir: Optional[str] = None,
     result['figures'] = [f for _, f in figures]
     result['notes'] = notes
     (out / 'metrics.json').write_text(json.dumps(result, indent=2, sort_keys=True))
-    (out / 'report.md').write_text(_markdown(src, meta, result, figures, notes))
+    (out / 'report.md').write_text(markdown(src, meta, result, figures, notes))
     return result
 
 
-def _markdown(src: Path, meta: Dict[str, Dict[str, str]], result: Dict[str, Any],
-              figures: List[Tuple[str, str]], notes: List[str]) -> str:
-    L = [f'# Report: `{src.name}`', '']
-    scen = meta.get('scenario')
-    L += ['## Scenario', '']
-    if scen:
-        L += ['| key | value |', '|---|---|'] + [f'| {k} | `{v}` |' for k, v in
-                                                  sorted(scen.items())] + ['']
-    else:
-        L += ['(no `scenario` metadata in the recording)', '']
-    for name in ('seed', 'provenance'):
-        if name in meta:
-            items = ', '.join(f'{k}={v}' for k, v in sorted(meta[name].items())
-                              if not k.startswith('version.'))
-            L += [f'- **{name}**: {items}']
-    L += ['', f"Transient left out of RMS/max: {result['transient_s']:g} s.", '']
-    tr = result.get('tracking')
-    if tr:
-        L += ['## Tracking error', '',
-              f"Ticks {tr['t_start']:.3f}–{tr['t_end']:.3f} s, {tr['samples']} samples "
-              'after the transient. Attitude error = roll, pitch, yaw of R_dᵀR.', '']
-        L += _stats_table('position', tr['position_error_m'], 'm')
-        L += _stats_table('attitude', tr['attitude_error_deg'], 'deg')
-        th = tr.get('thrust')
-        if th:
-            sat = th['saturated_fraction']
-            L += ['## Thrust', '', f"Peak |thrust| {_fmt(th['peak_N'])} N (after the transient "
-                  f"{_fmt(th['peak_after_transient_N'])} N); at the ±{th['limit_N']:g} N limit "
-                  f"{_fmt(100 * sat if sat is not None else None)}"
-                  ' % of the samples.', '']
-        if tr.get('allocation_error'):
-            L += ['## Allocation error', '']
-            L += _stats_table('component', tr['allocation_error'], 'N or N·m')
-    if result.get('estimation'):
-        es = result['estimation']
-        L += ['## Estimator error (estimate − ground truth)', '']
-        L += _stats_table('position', es['position_error_m'], 'm')
-        L += _stats_table('attitude', es['attitude_error_deg'], 'deg')
-    if result.get('joint_error_deg'):
-        L += ['## Joint tracking error', '']
-        L += _stats_table('joint', result['joint_error_deg'], 'deg')
-    L += ['## Figures', '']
-    L += [f'- [{title}]({f})' for title, f in figures] + ['']
-    L += [f'![{title}]({f})' for title, f in figures] + ['']
-    if notes:
-        L += ['## Notes', ''] + [f'- {n}' for n in notes] + ['']
-    if result.get('counters'):
-        L += ['## Node counters (last `/diagnostics` of each node)', '',
-              '| node | counters |', '|---|---|']
-        L += [f"| `{n}` | {', '.join(f'{k} {v}' for k, v in sorted(c.items()))} |"
-              for n, c in sorted(result['counters'].items())] + ['']
-    L += ['## Messages per topic', '', '| topic | messages |', '|---|---|']
-    L += [f'| `{t}` | {n} |' for t, n in result['topics'].items()] + ['']
-    return '\n'.join(L)
+def _demand(wrench, joints, t0_ns: int, meta: Dict[str, Dict[str, str]], transient_s: float,
+            limit: float, notes: List[str]) -> Dict[str, Any]:
+    """The desired wrench against T(q) at the recorded joint angles (same ticks)."""
+    from aiauv_description.vehicle import load_vehicle
+    vehicle_file = _scenario_value(meta, 'vehicle_file', '') or ''
+    tw, w = _wrench(wrench)
+    tj, names, qj = _joint_state(joints, 'position')
+    order = load_vehicle(vehicle_file or None).joint_names     # T(q) takes the model's order
+    if qj.size:
+        if sorted(names) != sorted(order):
+            notes.append(f'joint_states names {names} are not the vehicle\'s {order}: '
+                         'no unconstrained thrust.')
+            return {}
+        qj = qj[:, [names.index(n) for n in order]]
+    ticks, iw, ij = _align(tw, tj)
+    ok = _finite_rows(w[iw], qj[ij]) if ticks.size else np.zeros(0, dtype=bool)
+    if not np.any(ok):
+        notes.append('no desired wrench (`control/wrench`) and joint angles on common ticks: '
+                     'no unconstrained thrust.')
+        return {}
+    from .demand import demand_summary
+    overrides = _scenario_value(meta, 'overrides', {}) or {}
+    return demand_summary((ticks[ok] - t0_ns) * 1e-9, w[iw][ok], qj[ij][ok], transient_s,
+                          t0=0.0, vehicle_file=vehicle_file,
+                          allocator_overrides=overrides.get('allocator') if isinstance(
+                              overrides, dict) else None, thrust_limit_n=limit)
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:

@@ -47,7 +47,7 @@ def run_one(sc, out: Path, record: bool = True, quiet: bool = False) -> Dict[str
     finally:
         if recorder is not None:
             recorder.close()
-    summary = summarize(res, sc.transient_s)
+    summary = summarize(res, sc.transient_s, sc)
     summary.update(scenario=sc.name, shape=sc.shape, law=sc.law, estimator=sc.estimator,
                    duration_s=sc.duration, seed=sc.seed, wall_time_s=round(res.wall_time, 2),
                    real_time_factor=round(sc.duration / max(res.wall_time, 1e-9), 1))

@@ -1,21 +1,17 @@
-"""``scripts/suite.sh``: the paper's six cases and the Sec. VI lab variant through the ROS
-pipeline (or, with ``--one-process``, the same cores in one process), one summary table, and
-each of the paper's claims checked.
+"""``scripts/suite.sh``: the paper's six cases, Table II's printed law-B cases and the Sec. VI
+lab variants through the ROS pipeline (or, with ``--one-process``, the same cores in one
+process), one summary table, and every claim of the paper's Sec. V-D judged.
 
-Claims (Sec. V-D, VI-E) and how they are judged (thresholds are this project's reading of
-"follows very well" in Figs. 4-5, stated in the table):
+The claims and how each is judged are in :mod:`aiauv_control.tools.claims`: per set of cases
+(the six shipped cases; Table II's law-B cases against the shipped law-A cases), each claim
+holds ``yes`` or ``no`` with its measured figure, is ``not judged`` when the runs end before
+the manoeuvre it is about, or ``not run`` when a case of its set has no row (a scenario file
+absent, or its run failed). A cause is given only where the run's own data measure one.
 
-- thrust <= 50 N in every case (the Eelume thrusters' limit);
-- the C-shapes track closely: position RMS <= ``POS_TOL`` and attitude RMS <= ``ATT_TOL``
-  in every DOF;
-- the I-shape: roll is not actuated (the allocator finds rank 5 with roll missing and
-  allocates nothing to it: the roll demand shows up whole in the allocation error), and the
-  other five DOF are tracked (same tolerances);
-- the HOSMO law (B) tracks better than the GSTA law (A) in the C-shapes (smaller summed RMS,
-  position in cm + attitude in degrees).
+The lab rows (EKF) also show the share of mocap poses the EKF rejected as outliers, checked
+against the mocap's injected outlier rate + :data:`OUTLIER_MARGIN`.
 
-A claim that does not reproduce is printed as a finding with its likely cause, never hidden;
-the script's exit code is 0 when every run completed (findings included), 1 if a run failed.
+Exit code 0 when every run completed (claims that do not hold included), 1 if a run failed.
 """
 from __future__ import annotations
 
@@ -28,8 +24,8 @@ from typing import Any, Dict, List, Optional
 
 from aiauv_control.scenario import load_scenario, scenario_for
 
-POS_TOL = 0.05   # [m] position RMS after the transient
-ATT_TOL = 2.0    # [deg] attitude RMS after the transient
+from .claims import SETS, check_claims, claims_markdown, headline
+
 CASES = [('c_shape', 'gsta'), ('c_shape', 'gsta_hosmo'),
          ('c_shape_moving_head', 'gsta'), ('c_shape_moving_head', 'gsta_hosmo'),
          ('i_shape', 'gsta'), ('i_shape', 'gsta_hosmo')]
@@ -42,9 +38,20 @@ LAB = [('lab_c_shape_gsta_ekf', {}),
        ('robust_c_shape_gsta', {}),
        ('robust_c_shape_gsta', {'law': 'gsta_hosmo', 'estimator': 'hosmo',
                                 'name': 'robust_c_shape_gsta_hosmo'})]
+#: Table II as printed (the paper's HOSMO gains, L = 0.1; law B, Sec. V conditions):
+#: (scenario file, overrides), loaded after the cases and LAB, each a row of its own.
+TABLE2 = [('table2_c_shape_gsta_hosmo', {}),
+          ('table2_c_shape_moving_head_gsta_hosmo', {}),
+          ('table2_i_shape_gsta_hosmo', {})]
+#: The EKF may reject at most the injected outlier rate plus this share of the poses [-]
+#: (good poses gated out: 1e-4 by the gate's design, ekf.yaml gate_probability).
+OUTLIER_MARGIN = 0.01
 
 
-def _scenarios(duration: Optional[float], seed: Optional[int]):
+def _scenarios(duration: Optional[float], seed: Optional[int],
+               absent: Optional[List[str]] = None):
+    """The suite's scenarios; a LAB or TABLE2 file that is not there is skipped and its name
+    appended to ``absent`` (its claims then say "not run")."""
     ov: Dict[str, Any] = {}
     if duration is not None:
         ov['duration'] = float(duration)
@@ -52,9 +59,16 @@ def _scenarios(duration: Optional[float], seed: Optional[int]):
         ov['seed'] = int(seed)
     out = [load_scenario(scenario_for(s, l), ov or None) for s, l in CASES]
     from aiauv_description.vehicle import package_config
-    for name, extra in LAB:
-        out.append(load_scenario(package_config('aiauv_control', f'scenarios/{name}.yaml'),
-                                 {**ov, **extra}))
+    for name, extra in LAB + TABLE2:
+        try:
+            path = package_config('aiauv_control', f'scenarios/{name}.yaml')
+        except FileNotFoundError:
+            path = None
+        if path is None or not Path(path).is_file():
+            if absent is not None:
+                absent.append(name)
+            continue
+        out.append(load_scenario(path, {**ov, **extra}))
     return out
 
 
@@ -65,7 +79,8 @@ def _run_pipeline(sc, out: Path) -> Dict[str, Any]:
     code = Pipeline(sc, 'lockstep', out, quiet=True).run()
     if code != 0:
         raise RuntimeError(f'pipeline exited with code {code} (logs in {out / "logs"})')
-    return make_report(str(out / 'run.mcap'), str(out)).get('tracking') or {}
+    rep = make_report(str(out / 'run.mcap'), str(out))
+    return dict(rep.get('tracking') or {}, ekf_outliers=rep.get('ekf_outliers'))
 
 
 def _run_one_process(sc, out: Path) -> Dict[str, Any]:
@@ -73,86 +88,30 @@ def _run_one_process(sc, out: Path) -> Dict[str, Any]:
     return run_one(sc, out, record=True, quiet=True)
 
 
+def _outlier_probability(sc) -> float:
+    """The mocap's injected outlier rate of a scenario (mocap.yaml + its overrides)."""
+    from aiauv_sim.mocap import load_mocap_params
+    return float(load_mocap_params(None, sc.node_parameters('mocap')).outlier_probability)
+
+
 def _rms(d: Dict[str, Any], key: str, dof: str) -> Optional[float]:
     v = (d.get(key) or {}).get(dof) or {}
     return v.get('rms')
 
 
-def check_claims(rows: List[Dict[str, Any]]) -> List[Dict[str, str]]:
-    """The paper's claims against the measured rows (see the module docstring)."""
-    by = {(r['shape'], r['law'], r.get('lab', False)): r for r in rows}
-    claims = []
-
-    peak = max((r['metrics'].get('thrust') or {}).get('peak_N') or 0.0 for r in rows)
-    claims.append(dict(claim='thrust <= 50 N in every case', holds=str(peak <= 50.0 + 1e-6),
-                       measured=f'peak {peak:.1f} N'))
-
-    def tracked(r, dofs):
-        bad = []
-        for d in dofs:
-            pos = d in ('x', 'y', 'z')
-            v = _rms(r['metrics'], 'position_error_m' if pos else 'attitude_error_deg', d)
-            tol = POS_TOL if pos else ATT_TOL
-            if v is None or v > tol:
-                bad.append(f'{d} {v:.3g}' if v is not None else f'{d} n/a')
-        return bad
-
-    all6 = ['x', 'y', 'z', 'roll', 'pitch', 'yaw']
-    for law in ('gsta', 'gsta_hosmo'):
-        bad = []
-        for shape in ('c_shape', 'c_shape_moving_head'):
-            r = by.get((shape, law, False))
-            if r:
-                bad += [f'{shape}: {b}' for b in tracked(r, all6)]
-        claims.append(dict(claim=f'C-shapes track closely with law {law} (RMS <= {POS_TOL} m, '
-                                 f'<= {ATT_TOL} deg)', holds=str(not bad),
-                           measured='all within' if not bad else '; '.join(bad),
-                           cause='' if not bad else _cause(law)))
-    for law in ('gsta', 'gsta_hosmo'):
-        r = by.get(('i_shape', law, False))
-        if not r:
-            continue
-        bad = tracked(r, ['x', 'y', 'z', 'pitch', 'yaw'])
-        ae = r['metrics'].get('allocation_error') or {}
-        tx = (ae.get('tx') or {}).get('rms') or 0.0
-        claims.append(dict(claim=f'I-shape, law {law}: roll unactuated, the rest tracked',
-                           holds=str(not bad),
-                           measured=(f'roll moment demand left unallocated (RMS {tx:.3g} N m); '
-                                     + ('x, y, z, pitch, yaw within' if not bad
-                                        else 'not tracked: ' + '; '.join(bad))),
-                           cause='' if not bad else _cause(law)))
-
-    def score(r):
-        m = r['metrics']
-        return (sum(100 * (_rms(m, 'position_error_m', d) or 0) for d in ('x', 'y', 'z'))
-                + sum(_rms(m, 'attitude_error_deg', d) or 0 for d in ('roll', 'pitch', 'yaw')))
-    for shape in ('c_shape', 'c_shape_moving_head'):
-        a, b = by.get((shape, 'gsta', False)), by.get((shape, 'gsta_hosmo', False))
-        if a and b:
-            sa, sb = score(a), score(b)
-            claims.append(dict(claim=f'{shape}: HOSMO (law B) better than GSTA (law A)',
-                               holds=str(sb < sa),
-                               measured=f'summed RMS (cm + deg): A {sa:.3g}, B {sb:.3g}',
-                               cause='' if sb < sa else _cause('compare')))
-    return claims
-
-
-def _cause(what: str) -> str:
-    if what == 'gsta_hosmo':
-        return ('law B multiplies the GSTA output by M(q) (~100-170 kg): with the Table II '
-                'gains its sigma loop is ~24 rad/s, so HOSMO chattering, measurement noise and '
-                'thruster lag reach the thrusters')
-    if what == 'compare':
-        return ('law A with ground-truth velocities is already at the millimetre / '
-                'hundredth-of-a-degree level here, so law B cannot improve on it; the paper\'s '
-                'law A also used the EKF in the lab')
-    return 'lower gains (Table II) and the thruster limit'
+def _outlier_cell(r: Dict[str, Any]) -> str:
+    eo = r['metrics'].get('ekf_outliers')
+    if not eo or eo.get('share') is None:
+        return '—'
+    return f"{100 * eo['share']:.2g} % ({eo['rejected_outlier']}/{eo['poses']})"
 
 
 def table(rows: List[Dict[str, Any]]) -> str:
-    lines = [('| case | x | y | z | roll | pitch | yaw | peak thrust | '
-              'alloc. err. (RMS, max comp.) |'),
-             '|---|---|---|---|---|---|---|---|---|']
+    """Per case: RMS after the transient per DOF, peak thrust, unconstrained peak, allocation
+    error, EKF outlier share."""
+    lines = [('| case | x | y | z | roll | pitch | yaw | peak thrust | unconstrained peak | '
+              'alloc. err. (RMS, max comp.) | EKF outliers rejected |'),
+             '|---|---|---|---|---|---|---|---|---|---|---|']
     for r in rows:
         m = r['metrics']
         cells = []
@@ -163,11 +122,66 @@ def table(rows: List[Dict[str, Any]]) -> str:
             v = _rms(m, 'attitude_error_deg', d)
             cells.append('—' if v is None else f'{v:.2f}°')
         peak = (m.get('thrust') or {}).get('peak_N')
+        un = (m.get('unconstrained_thrust') or {}).get('peak_N')
         ae = m.get('allocation_error') or {}
         al = max(((v or {}).get('rms') or 0.0) for v in ae.values()) if ae else float('nan')
         lines.append(f"| {r['name']} ({r['estimator']}) | " + ' | '.join(cells)
-                     + f" | {peak:.1f} N | {al:.3g} |")
+                     + f" | {'—' if peak is None else f'{peak:.1f} N'} | "
+                     + f"{'—' if un is None else f'{un:.1f} N'} | {al:.3g} | "
+                     + f'{_outlier_cell(r)} |')
     return '\n'.join(lines)
+
+
+def outlier_checks(rows: List[Dict[str, Any]]) -> List[Dict[str, Any]]:
+    """Per EKF row: the rejected share against the injected outlier rate + the margin."""
+    out = []
+    for r in rows:
+        eo = r['metrics'].get('ekf_outliers')
+        if not eo or eo.get('share') is None or r.get('outlier_probability') is None:
+            continue
+        bound = r['outlier_probability'] + OUTLIER_MARGIN
+        out.append(dict(name=r['name'], share=eo['share'], injected=r['outlier_probability'],
+                        bound=bound, holds=eo['share'] <= bound))
+    return out
+
+
+def _short_note(rows: List[Dict[str, Any]]) -> List[str]:
+    """A line saying the suite ends before its schedule's last change, if it does."""
+    ends = [(float(r['metrics'].get('t_end', 0.0)) - float(r['metrics'].get('t_start', 0.0)),
+             (r['metrics'].get('windows') or [{}])[-1]) for r in rows]
+    short = [(e, w) for e, w in ends if w and not w.get('complete', True)]
+    if not short:
+        return []
+    e, w = min(short, key=lambda x: x[0])
+    return [f"**The runs end at {e:g} s, before the end of the window after the schedule's "
+            f"last change ({w['t_change']:g}–{w['t_stop']:g} s): the claims about the whole "
+            'schedule are not judged.**', '']
+
+
+def summary_markdown(rows: List[Dict[str, Any]], claims: List[Dict[str, str]],
+                     failed: List[str], absent: List[str]) -> str:
+    text = ['## Cases (RMS after the transient; attitude error = roll, pitch, yaw of R_d^T R)',
+            '', table(rows), '',
+            'Unconstrained peak: the largest |f| of the allocator\'s pseudo-inverse of T(q) '
+            'applied to the desired wrench, before the 50 N limit (the produced thrust is '
+            'clipped at 50 N, so it cannot show a demand above it).', '']
+    checks = outlier_checks(rows)
+    if checks:
+        text += ['## EKF outlier gate', '',
+                 f'| case | rejected | injected outlier rate | bound (+{100 * OUTLIER_MARGIN:g} %)'
+                 ' | within |', '|---|---|---|---|---|']
+        text += [f"| {c['name']} | {100 * c['share']:.3g} % | {100 * c['injected']:.3g} % | "
+                 f"{100 * c['bound']:.3g} % | {'yes' if c['holds'] else '**no**'} |"
+                 for c in checks] + ['']
+    text += ["## The paper's claims (Sec. V-D)", '',
+             ' '.join(headline(claims, cs.name) + '.' for cs in SETS), '']
+    text += _short_note(rows)
+    text += claims_markdown(claims)
+    if absent:
+        text += [f'Scenario files absent (not run): {", ".join(absent)}', '']
+    if failed:
+        text += [f'Runs that failed: {", ".join(failed)}', '']
+    return '\n'.join(text)
 
 
 def main(argv: Optional[List[str]] = None) -> int:
@@ -181,8 +195,8 @@ def main(argv: Optional[List[str]] = None) -> int:
     out = (Path(ns.out) if ns.out
            else Path('runs') / f'suite-{datetime.datetime.now():%Y%m%d-%H%M%S}')
     out.mkdir(parents=True, exist_ok=True)
-    rows, failed = [], []
-    for sc in _scenarios(ns.duration, ns.seed):
+    rows, failed, absent = [], [], []
+    for sc in _scenarios(ns.duration, ns.seed, absent):
         d = out / sc.name
         print(f'suite: {sc.name} ({sc.duration:g} s) ...', flush=True)
         try:
@@ -192,18 +206,15 @@ def main(argv: Optional[List[str]] = None) -> int:
             failed.append(sc.name)
             continue
         rows.append(dict(name=sc.name, shape=sc.shape, law=sc.law, estimator=sc.estimator,
-                         lab=sc.name.startswith(('lab_', 'robust_')), metrics=metrics))
-    text = ['## Cases (RMS after the transient; attitude error = roll, pitch, yaw of R_d^T R)', '',
-            table(rows), '', '## The paper\'s claims', '',
-            '| claim | holds | measured | likely cause if not |', '|---|---|---|---|']
-    for c in check_claims(rows):
-        text.append(f"| {c['claim']} | {'yes' if c['holds'] == 'True' else '**no**'} | "
-                    f"{c['measured']} | {c.get('cause', '')} |")
-    if failed:
-        text += ['', f'Runs that failed: {", ".join(failed)}']
-    md = '\n'.join(text) + '\n'
+                         lab=sc.name.startswith(('lab_', 'robust_')), duration=sc.duration,
+                         outlier_probability=(_outlier_probability(sc)
+                                              if sc.estimator == 'ekf' else None),
+                         metrics=metrics))
+    claims = check_claims(rows)
+    md = summary_markdown(rows, claims, failed, absent)
     (out / 'summary.md').write_text(md)
     (out / 'summary.json').write_text(json.dumps(rows, indent=2, default=str))
+    (out / 'claims.json').write_text(json.dumps(claims, indent=2))
     print(md)
     return 1 if failed else 0
 

@@ -16,6 +16,10 @@ scenario:
       # Qualisys underwater: 100 Hz, ~1 frame latency; "additional measurement noise" was seen
       # in the tank (Sec. VI-E): 1 mm / 0.2 deg instead of the 0.5 mm / 0.1 deg defaults, and
       # outliers twice as often.
+      # The EKF's measurement noise follows these two values (scenario.py sets the ekf's
+      # position_noise_std / orientation_noise_std from them; an ekf value set here too must
+      # agree within 10 %): with the ekf.yaml defaults (half the noise) the filter's gate
+      # rejected 26 % of the poses (1551 of 6000 in 60 s) instead of the 0.2 % outliers.
       rate: 100.0
       latency: 0.01
       position_noise_std: 0.001

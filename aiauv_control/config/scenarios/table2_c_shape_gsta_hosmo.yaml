@@ -5,7 +5,7 @@
 scenario:
   extends: _sec_v.yaml
   name: table2_c_shape_gsta_hosmo
-  description: "DESCRIPTION"
+  description: "Table II column 1 as printed (HOSMO: printed gains, L = 0.1): C-shape, law gsta_hosmo, Sec. V. Chatters here: thrust swings between the +-50 N limits, RMS 36 N, 29 % of thruster samples saturated, 3.4-6.2 swings through +-5 N per thruster per second; tracks within 1.3 mm / 0.38 deg RMS per DOF (200 s, one process)"
   law: gsta_hosmo
   estimator: hosmo
   # Table II columns 1-2: k1 1, k2 0.0006, beta 24; HOSMO gains: paper, L 0.1.

@@ -5,7 +5,7 @@
 scenario:
   extends: _c_shape_moving_head.yaml
   name: table2_c_shape_moving_head_gsta_hosmo
-  description: "DESCRIPTION"
+  description: "Table II column 2 as printed (HOSMO: printed gains, L = 0.1): C-shape with moving head, law gsta_hosmo, Sec. V. Chatters here: thrust swings between the +-50 N limits, RMS 34 N, 26 % of thruster samples saturated, 3.5-6.5 swings through +-5 N per thruster per second; tracks within 1.5 mm / 0.35 deg RMS per DOF (200 s, one process)"
   law: gsta_hosmo
   estimator: hosmo
   # Table II column 2 = column 1: k1 1, k2 0.0006, beta 24; HOSMO gains: paper, L 0.1.
