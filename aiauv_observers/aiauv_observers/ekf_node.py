@@ -6,7 +6,7 @@ A pose with an empty frame_id is the mocap's valid "no data" marker: the filter 
 without a measurement (``no_data``). An invalid pose (NaN, bad quaternion) is rejected
 (``rejected_invalid``): in lockstep the tick is still served as "no data", in real time it
 starts nothing. Before the first pose the output is the "no estimate" Odometry (empty
-frame_id, :func:`~aiauv_description.ros.node.no_data_odometry`).
+frame_id, :func:`~aiauv_description.ros.wire.no_data_odometry`).
 """
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ from typing import Any, Dict
 import numpy as np
 
 from aiauv_description.ros import wire
-from aiauv_description.ros.node import Input, TickNode, as_parameter_error, no_data_odometry, run
+from aiauv_description.ros.node import Input, TickNode, as_parameter_error, run
 from aiauv_observers.ekf import Ekf, load_ekf_params
 
 #: Parsed mocap/pose "no data" marker (a valid message: the estimator predicts).
@@ -60,7 +60,7 @@ class EkfNode(TickNode):
         out = self.core.step(t_k, meas)
         self.diag.count('rejected_outlier', int(out.rejected))
         self.diag.count('resets', int(out.reset and out.rejected))  # re-initialised on outliers
-        msg = no_data_odometry(t_k)
+        msg = wire.no_data_odometry(t_k)
         if out.has_estimate:
             if finite(out.position, out.quat_xyzw, out.v_body, out.w_body, out.P_pose,
                       out.P_twist):

@@ -14,7 +14,7 @@ import sys
 from typing import Any, Dict
 
 from aiauv_description.ros import wire
-from aiauv_description.ros.node import Input, TickNode, no_data_odometry, run
+from aiauv_description.ros.node import Input, TickNode, run
 
 
 class GroundTruthRelayNode(TickNode):
@@ -30,7 +30,7 @@ class GroundTruthRelayNode(TickNode):
     def on_tick(self, t_k: float, x: Dict[str, Any]) -> None:
         if x['ground_truth'] is not None:
             self._last = x['ground_truth'][1:]
-        self.pub.publish(no_data_odometry(t_k) if self._last is None
+        self.pub.publish(wire.no_data_odometry(t_k) if self._last is None
                          else wire.odometry(t_k, *self._last))
         self.done(t_k)
 

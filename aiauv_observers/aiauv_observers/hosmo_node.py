@@ -27,7 +27,6 @@ from aiauv_description.ros.node import (
     Input,
     TickNode,
     as_parameter_error,
-    no_data_odometry,
     run,
     vehicle_or_error,
 )
@@ -80,7 +79,8 @@ class HosmoNode(TickNode):
             else:
                 self.diag.count('nonfinite_output')
         if odom is None:
-            odom, traj = no_data_odometry(t_k), wire.joint_trajectory(t_k, self.state_names, [])
+            odom = wire.no_data_odometry(t_k)
+            traj = wire.joint_trajectory(t_k, self.state_names, [])
         self.pub_odom.publish(odom)
         self.pub_hosmo.publish(traj)
         self.done(t_k)

@@ -27,7 +27,6 @@ from aiauv_description.ros.params import require
 from aiauv_sim.mocap import Mocap, MocapOutput, load_mocap_params
 
 #: "No data" message: stamp 0, identity pose, empty frame_id (CDR, built once).
-NO_DATA = wire.pose_stamped(0.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0), frame_id='')
 
 
 class MocapNode(TickNode):
@@ -66,7 +65,7 @@ class MocapNode(TickNode):
                 out = MocapOutput(False, out.stamp, out.position, out.quat, out.has_data,
                                   False, False)
         if out is None or not out.has_data:
-            msg = NO_DATA
+            msg = wire.NO_POSE
             self.diag.count('no_data')
         else:
             msg = wire.pose_stamped(out.stamp, out.position, out.quat)

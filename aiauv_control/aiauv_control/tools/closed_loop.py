@@ -63,16 +63,6 @@ def _topic(key: str) -> str:
     return f'{NS}/{m.TOPICS[key][0]}'
 
 
-def _no_data_odometry(t: float) -> bytes:
-    """The estimators' "no estimate yet" marker (stamp t, empty frame_id)."""
-    return wire.odometry(t, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0], [0.0] * 3, [0.0] * 3,
-                         frame_id='')
-
-
-#: The mocap's "no data" marker (stamp 0, empty frame_id).
-_NO_POSE = wire.pose_stamped(0.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0), frame_id='')
-
-
 @dataclass
 class RunResult:
     """Time series of a run (one row per tick) and its summary."""
@@ -154,7 +144,7 @@ class ClosedLoop:
         t_k, position, quat, _, _ = gt
         out = self.mocap.step(t_k, position, quat)
         if not out.has_data:
-            return _NO_POSE
+            return wire.NO_POSE
         return wire.pose_stamped(out.stamp, out.position, out.quat)
 
     def _estimate(self, t_k: float, gt: tuple, mocap: bytes, joints: Dict[str, Any]
@@ -166,13 +156,13 @@ class ClosedLoop:
             self._ekf_no_data += meas is None
             out = self.ekf.step(t_k, meas)
             if not out.has_estimate:
-                return _no_data_odometry(t_k), None
+                return wire.no_data_odometry(t_k), None
             return wire.odometry(t_k, out.position, out.quat_xyzw, out.v_body, out.w_body,
                                  out.P_pose, out.P_twist), None
         est = self.hosmo.step(t_k, meas, joints['position'], joints['effort'], self._prev_tau,
                               self._prev_w_q)
         if not est.has_estimate:
-            return _no_data_odometry(t_k), wire.joint_trajectory(t_k, self.state_names, [])
+            return wire.no_data_odometry(t_k), wire.joint_trajectory(t_k, self.state_names, [])
         h = est.hosmo
         return (wire.odometry(t_k, est.position, est.quat_xyzw, est.v_body, est.w_body),
                 wire.joint_trajectory(t_k, self.state_names,

@@ -176,6 +176,10 @@ class TickSync:
             self.ticks += 1
             self._callback(batch)
 
+    def pending(self) -> bool:
+        """Is any input queued for the next tick (per message: no dict built)?"""
+        return any(self._queues.values())
+
     def backlog(self) -> Dict[str, int]:
         """Queued messages per input."""
         return {k: len(q) for k, q in self._queues.items()}
@@ -334,7 +338,7 @@ class TickNode(Node):
         if self.sync is not None:
             self._started = True
             self.sync.push(key, data)
-            pending = any(self.sync.backlog().values())
+            pending = self.sync.pending()
             if self.sync.ticks != self._ticks_seen:
                 self._ticks_seen = self.sync.ticks
                 self._waiting_since = time.monotonic() if pending or self._is_clock else None
@@ -534,11 +538,3 @@ def as_parameter_error(fn: Callable[[], Any]) -> Any:
         raise
     except (ValueError, TypeError, KeyError, OSError) as exc:
         raise ParameterError(str(exc)) from exc
-
-
-def no_data_odometry(t_k: float) -> bytes:
-    """The "no estimate yet" form (CDR): stamp ``t_k``, EMPTY frame_id, identity, zero twist."""
-    return wire.odometry(t_k, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0], [0.0] * 3, [0.0] * 3,
-                         frame_id='')
-
-

@@ -264,6 +264,17 @@ def pose_stamped(t: float, position, quat_xyzw, frame_id: str = WORLD_FRAME) -> 
     return bytes(buf)
 
 
+def no_data_odometry(t_k: float) -> bytes:
+    """The estimators' "no estimate yet" form: stamp ``t_k``, EMPTY frame_id, identity, zero
+    twist (INTERFACES.md additions, README)."""
+    return odometry(t_k, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0], [0.0] * 3, [0.0] * 3,
+                    frame_id='')
+
+
+#: The mocap's "no data" form: stamp 0, EMPTY frame_id, identity pose.
+NO_POSE = pose_stamped(0.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0), frame_id='')
+
+
 def joint_state(t: float, names: Sequence[str], position=None, velocity=None,
                 effort=None) -> bytes:
     """``sensor_msgs/JointState`` (empty fields for None)."""
