@@ -1,0 +1,128 @@
+"""Every speed figure in one table (``scripts/bench_all.sh``), with the machine's load and a
+calibration figure, so that figures from different sittings on a noisy machine compare.
+
+Rows (each from the benchmark script a user would run alone, started as a subprocess, its
+last figure parsed):
+
+* ``calibration``: a fixed CPU-bound workload that no project change touches (pure-Python
+  integer arithmetic and small numpy products, the two kinds of work the nodes do), median of
+  five repetitions [ms]. On a quiet machine it is a constant; a larger figure means a slower
+  or busier sitting, so compare speed figures only at similar calibration figures.
+* ``load``: the 1-minute load average before and after the whole table (``os.getloadavg``).
+* ``plant``: ``scripts/bench_plant.sh`` (fixed workload: 900 s C-shape, 0.002 s step).
+* ``one-process <case>``: ``scripts/bench_closed_loop.sh`` without recording, per case.
+* ``pipeline lockstep`` and ``pipeline realtime``: ``scripts/bench_pipeline.sh``.
+
+A benchmark, not a test: it prints figures and exits non-zero only when a benchmark fails.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import List, Optional, Sequence, Tuple
+
+import numpy as np
+
+_ROOT = Path(__file__).resolve().parents[3]   # tools/ -> package -> aiauv_control/ -> repo
+
+#: One-process cases of the table: (label, bench_closed_loop.sh flags).
+CASES: Tuple[Tuple[str, Tuple[str, ...]], ...] = (
+    ('C-shape, law A, ground truth', ('--law', 'gsta', '--estimator', 'ground_truth')),
+    ('C-shape, law B, HOSMO', ('--law', 'gsta_hosmo')),
+    ('C-shape, law A, EKF', ('--law', 'gsta', '--estimator', 'ekf')),
+)
+
+
+def calibration_ms(repeats: int = 5) -> float:
+    """Median wall time [ms] of a fixed workload: 300 000 integer steps and 20 000 3x3 products.
+
+    Independent of the project's code, so it measures the machine and the sitting only.
+    """
+    a = np.arange(9, dtype=float).reshape(3, 3) / 40.0   # spectral radius < 1: bounded
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        acc = 0
+        for i in range(300_000):
+            acc = (acc + i * i) % 1_000_003
+        m = np.eye(3)
+        for _ in range(20_000):
+            m = a @ m + np.eye(3)
+        times.append(time.perf_counter() - t0)
+    return 1e3 * statistics.median(times)
+
+
+def _script(name: str, args: Sequence[str]) -> Tuple[int, str]:
+    proc = subprocess.run([str(_ROOT / 'scripts' / name), *args], capture_output=True,
+                          text=True)
+    return proc.returncode, proc.stdout + proc.stderr
+
+
+def _find(pattern: str, text: str) -> Optional[re.Match]:
+    found = list(re.finditer(pattern, text))
+    return found[-1] if found else None
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    ap = argparse.ArgumentParser(prog='bench_all.sh', description=__doc__.split('\n\n')[0])
+    ap.add_argument('--duration', type=float, default=900.0,
+                    help='simulated time of the plant and one-process rows [s]')
+    ap.add_argument('--pipeline-duration', type=float, default=120.0,
+                    help='simulated time of the lockstep pipeline row [s] (0: skip)')
+    ap.add_argument('--realtime-duration', type=float, default=30.0,
+                    help='duration of the real-time row [s] (0: skip)')
+    ns = ap.parse_args(argv)
+    rows: List[Tuple[str, str]] = []
+    failed = 0
+    load0 = os.getloadavg()[0]
+    rows.append(('calibration', f'{calibration_ms():.0f} ms (fixed workload, median of 5)'))
+
+    rc, out = _script('bench_plant.sh', ['--duration', f'{ns.duration:g}'])
+    m = _find(r'real-time factor ([0-9.]+)x', out)
+    rows.append(('plant (C-shape, 0.002 s step)',
+                 f'{m.group(1)}x real time' if rc == 0 and m else f'FAILED (exit {rc})'))
+    failed += rc != 0
+
+    for label, flags in CASES:
+        rc, out = _script('bench_closed_loop.sh', ['--duration', f'{ns.duration:g}', *flags])
+        m = _find(r'simulated in ([0-9.]+) s, real-time factor ([0-9.]+)x', out)
+        t = _find(r'([0-9.]+) ms per', out)
+        rows.append((f'one-process {label}',
+                     f'{m.group(2)}x ({ns.duration:g} s in {m.group(1)} s, '
+                     f'{t.group(1)} ms a tick, no recording)' if rc == 0 and m and t
+                     else f'FAILED (exit {rc})'))
+        failed += rc != 0
+
+    modes = []
+    if ns.pipeline_duration > 0:
+        modes.append(('lockstep', ['--mode', 'lockstep', '--duration',
+                                   f'{ns.pipeline_duration:g}']))
+    if ns.realtime_duration > 0:
+        modes.append(('realtime', ['--mode', 'realtime', '--realtime-duration',
+                                   f'{ns.realtime_duration:g}']))
+    for mode, args in modes:
+        rc, out = _script('bench_pipeline.sh', args)
+        lines = [ln.split(': ', 1)[1] for ln in out.splitlines()
+                 if ln.startswith(f'pipeline {mode}: ')]
+        rows.append((f'pipeline {mode}', '; '.join(lines) if rc == 0 and lines
+                     else f'FAILED (exit {rc})'))
+        failed += rc != 0
+
+    rows.insert(1, ('load (1 min average)', f'{load0:.2f} before, {os.getloadavg()[0]:.2f} '
+                    f'after, {os.cpu_count()} CPUs'))
+    width = max(len(k) for k, _ in rows)
+    print(f"{'figure':<{width}} | value")
+    print(f"{'-' * width}-|-{'-' * 40}")
+    for k, v in rows:
+        print(f'{k:<{width}} | {v}')
+    return 1 if failed else 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
