@@ -17,13 +17,16 @@ from geometry_msgs.msg import PoseStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
+from visualization_msgs.msg import MarkerArray
 
 from aiauv_description.ros import wire
 from aiauv_description.ros.wire import BASE_FRAME, WORLD_FRAME, InvalidMessage
 
 __all__ = ['BASE_FRAME', 'WORLD_FRAME', 'InvalidMessage', 'TOPICS', 'CLOCK_TOPIC',
-           'DIAGNOSTICS_TOPIC', 'type_name', 'to_stamp', 'from_stamp', 'stamp_ns', 'clock',
+           'DIAGNOSTICS_TOPIC', 'ROBOT_DESCRIPTION_TOPIC', 'type_name', 'to_stamp',
+           'from_stamp', 'stamp_ns', 'clock',
            'odometry', 'pose_stamped', 'joint_state', 'wrench_stamped', 'base_reference',
            'joint_trajectory', 'odometry_to_arrays', 'pose_stamped_to_arrays',
            'joint_state_to_arrays', 'wrench_to_array', 'base_reference_to_arrays',
@@ -44,10 +47,14 @@ TOPICS: Dict[str, Tuple[str, type]] = {
     'thruster_command': ('thrusters/command', JointState),
     'allocation_error': ('allocation/error', WrenchStamped),
     'setpoint': ('setpoint', PoseStamped),
+    # README "Additions to the interface contract": the visualizer's scene
+    'vehicle_markers': ('visualization/vehicle', MarkerArray),
 }
 #: Global topics.
 CLOCK_TOPIC = ('/clock', Clock)
 DIAGNOSTICS_TOPIC = ('/diagnostics', DiagnosticArray)
+#: The URDF, once, transient local (as robot_state_publisher publishes it).
+ROBOT_DESCRIPTION_TOPIC = ('/robot_description', String)
 
 
 def type_name(msg_type: type) -> str:

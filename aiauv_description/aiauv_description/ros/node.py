@@ -17,6 +17,10 @@ gets, once per tick, the parsed inputs in one call of its ``on_tick(t_k, values)
 * **Unpaired** inputs (``paired=False``, sporadic ones such as a run-time setpoint), in both
   modes: never part of a tick's pairing; a valid message only replaces their latest value,
   which every tick sees (``None`` before the first).
+* **By stamp** (``add_inputs(..., by_stamp=depth)``, inputs off the critical path such as the
+  visualizer's), in both modes: keep-last ``depth``, best-effort subscriptions (never awaited,
+  never pacing a publisher); the messages of one header stamp, one per input, make a tick
+  (:class:`StampSync`), older incomplete stamps are dropped (``skipped``), no watchdog.
 * **Graph watch**: a second publisher on an input topic (rclpy 7.1's message info carries no
   publisher id, so the graph is the way) is counted (``foreign_publishers``) and warned about;
   in lockstep, where it would shift the tick pairing, it ends the run naming the topic.
@@ -53,6 +57,7 @@ from aiauv_description.ros.params import (
     node_values,
     require,
 )
+from aiauv_description.ros.stamp_sync import StampSync
 from aiauv_description.vehicle import package_config
 
 MODES = ('lockstep', 'realtime')
@@ -256,6 +261,7 @@ class TickNode(Node):
         self._last_warn: Dict[str, float] = {}
         self._foreign: Dict[str, int] = {}
         self.sync: Optional[TickSync] = None
+        self.stamp_sync: Optional[StampSync] = None
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
 
     # --- helpers ------------------------------------------------------------------------------
@@ -293,9 +299,14 @@ class TickNode(Node):
 
     # --- inputs ------------------------------------------------------------------------------
     def add_inputs(self, inputs: Sequence[Input], on_tick: Callable[[float, Dict[str, Any]], None],
-                   clock: str) -> None:
+                   clock: str, by_stamp: Optional[int] = None,
+                   accept: Optional[Callable[[int], bool]] = None) -> None:
         """Subscribe ``inputs`` (raw CDR; the trigger last) and run ``on_tick(t_k, values)``
-        once per tick; ``clock`` names the input whose stamp is the tick time."""
+        once per tick; ``clock`` names the input whose stamp is the tick time.
+
+        ``by_stamp``: pair by header stamp instead, with keep-last ``by_stamp`` best-effort
+        subscriptions, in both modes (module docstring, "By stamp"); ``accept(stamp_ns)``
+        selects the stamps paired at all."""
         self._on_tick, self._clock_key = on_tick, clock
         self._inputs = {i.key: i for i in inputs}
         self._unpaired = [i.key for i in inputs if not i.paired]
@@ -304,7 +315,14 @@ class TickNode(Node):
         for i in inputs:
             if i.prefill is not None:
                 self._latest[i.key] = (i.parse(i.prefill), time.monotonic())
-        if self.mode == 'lockstep':
+        qos = self.qos
+        if by_stamp is not None:
+            self.stamp_sync = StampSync([i.key for i in inputs if i.paired], self._stamp_tick,
+                                        by_stamp, accept)
+            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=by_stamp,
+                             reliability=ReliabilityPolicy.BEST_EFFORT,
+                             durability=DurabilityPolicy.VOLATILE)
+        elif self.mode == 'lockstep':
             self.sync = TickSync([i.key for i in inputs if i.paired], self._lockstep_tick,
                                  {i.key: i.prefill for i in inputs if i.prefill is not None})
             self._waiting_since: Optional[float] = None
@@ -315,7 +333,7 @@ class TickNode(Node):
         for i in sorted(inputs, key=lambda i: i.trigger):
             name, typ = i.topic or TOPICS[i.key]
             sub = self.create_subscription(typ, name, lambda b, k=i.key: self._on_message(k, b),
-                                           self.qos, raw=True)
+                                           qos, raw=True)
             i.topic = (sub.topic_name, typ)
         self.steady_timer(_GRAPH_PERIOD, self._watch_graph)
 
@@ -330,6 +348,16 @@ class TickNode(Node):
             return _REJECTED
 
     def _on_message(self, key: str, data: bytes) -> None:
+        if self.stamp_sync is not None and key not in self._unpaired:
+            try:
+                ns = wire.stamp_ns(data)
+            except InvalidMessage as exc:
+                inp = self._inputs[key]
+                n = self.diag.count(inp.counter or f'rejected_{key}')
+                self.warn(key, f'{inp.topic[0]} rejected ({n} so far): {exc}')
+                return
+            self.stamp_sync.push(key, data, ns)
+            return
         if key in self._unpaired:
             value = self._parse(key, data)
             if value is not _REJECTED:
@@ -369,6 +397,9 @@ class TickNode(Node):
 
     def _lockstep_tick(self, batch: Dict[str, bytes]) -> None:
         self._check_stamps(batch)
+        self._stamp_tick(0, batch)
+
+    def _stamp_tick(self, _stamp_ns: int, batch: Dict[str, bytes]) -> None:
         self.t_k = wire.stamp(batch[self._clock_key], self.t_k)
         values = {}
         for k, data in batch.items():

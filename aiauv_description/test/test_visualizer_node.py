@@ -1,0 +1,88 @@
+"""The visualizer as a real process: markers for good ticks only, bad input (NaN pose, wrong
+joint count, unknown names) counted and never drawn nor fatal, the URDF to a late subscriber
+(transient local), the every-N-ticks selection."""
+import math
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from aiauv_description.ros import messages as M
+from aiauv_description.ros.testing import NodeProcess, PeerNode, diagnostics_counters
+from aiauv_description.urdf import vehicle_to_urdf
+from aiauv_description.vehicle import load_vehicle
+from aiauv_description.visualizer_node import LATCHED
+
+pytestmark = pytest.mark.ros
+MODULE = 'aiauv_description.visualizer_node'
+DT = 0.01
+SPEC = load_vehicle()
+BAD = {20: 'nan_pose', 30: 'seven_joints', 40: 'unknown_name'}
+
+
+def _tick(peer, k):
+    t = k * DT
+    p, q0, z = [0.1 * k * DT, 0.0, -1.0], [0.0, 0.0, 0.0, 1.0], np.zeros(3)
+    gt = M.odometry(t, p, q0, z, z)
+    names = list(SPEC.joint_names)
+    qj = np.full(SPEC.n_joints, 0.1)
+    if BAD.get(k) == 'nan_pose':
+        gt.pose.pose.position.x = math.nan
+    if BAD.get(k) == 'seven_joints':
+        names, qj = names[:7], qj[:7]
+    if BAD.get(k) == 'unknown_name':
+        names[3] = 'joint_x'
+    peer.publish('ground_truth', gt)
+    peer.publish('joint_states', M.joint_state(t, names, qj, qj, qj))
+    peer.publish('thruster_state', M.joint_state(t, SPEC.thruster_names,
+                                                 effort=np.linspace(-50, 50, 7)))
+    peer.publish('reference', M.base_reference(t, [0.0, 0.0, -1.0], q0, np.zeros(6),
+                                               np.zeros(6)))
+    peer.publish('joint_reference', M.joint_trajectory(t, SPEC.joint_names,
+                                                       [(np.zeros(8),) * 3]))
+
+
+def test_bad_input_is_counted_never_drawn_and_the_urdf_reaches_a_late_subscriber():
+    proc = NodeProcess(MODULE, 9, ['-p', 'every_n_ticks:=2'])
+    peer = PeerNode(9)
+    try:
+        got = peer.subscribe('vehicle_markers')
+        diag = peer.subscribe('diag', DiagnosticArray, '/diagnostics',
+                              QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+        for key in ('ground_truth', 'joint_states', 'thruster_state', 'reference',
+                    'joint_reference'):
+            peer.publisher(key)
+        assert peer.wait_matched(proc, 30.0), proc.output()
+        n = 130                                   # past t = 1 s: counters on /diagnostics
+        for k in range(n):
+            _tick(peer, k)
+            peer.spin_for(0.01)
+        assert peer.spin_until(lambda: (diagnostics_counters(diag, '/aiauv/visualizer')
+                                        or {}).get('drawn', 0) >= 40, 15.0), proc.output()
+        peer.spin_for(0.3)
+        assert proc.alive(), proc.output()
+        stamps = [M.stamp_ns(a.markers[0].header.stamp) for a in got]
+        ticks = [round(s * 1e-9 / DT) for s in stamps]
+        assert all(k % 2 == 0 for k in ticks)                 # every 2nd tick only
+        assert not set(ticks) & set(BAD)                      # bad input: no marker
+        assert len(ticks) >= 0.8 * (n // 2 - len(BAD))        # it may skip, but rarely here
+        for a in got:
+            assert {m.header.frame_id for m in a.markers} == {'world'}
+            assert len({m.header.stamp.nanosec + m.header.stamp.sec * 10**9
+                        for m in a.markers}) == 1
+            assert sum(m.ns == 'links' for m in a.markers) == SPEC.n_links
+        c = diagnostics_counters(diag, '/aiauv/visualizer')
+        assert c['rejected_ground_truth'] == 1 and c['rejected_joint_states'] == 2, c
+        assert c['not_drawn'] == 3, c
+        # a subscriber that joins late still gets the URDF once (transient local, depth 1)
+        urdf = peer.subscribe('urdf', M.ROBOT_DESCRIPTION_TOPIC[1],
+                              M.ROBOT_DESCRIPTION_TOPIC[0], LATCHED)
+        assert peer.spin_until(lambda: urdf, 10.0), proc.output()
+        peer.spin_for(0.3)
+        assert len(urdf) == 1 and urdf[0].data == vehicle_to_urdf(SPEC)
+        assert ET.fromstring(urdf[0].data).tag == 'robot'
+    finally:
+        peer.close()
+        assert proc.stop() == 0, proc.output()
