@@ -115,7 +115,7 @@ def test_ctrl_c_stops_every_process(tmp_path):
     out = tmp_path / 'run'
     p = _start(['--duration', '600', '--out', str(out)])
     try:
-        _wait_for(lambda: len(_node_pids(out)) == 7, 60, 'seven node processes')
+        _wait_for(lambda: len(_node_pids(out)) == 8, 60, 'eight node processes (visualizer)')
         _wait_for(lambda: 'ready barrier passed' in (out / 'logs' / 'plant.log').read_text(),
                   120, 'tick 0')
         time.sleep(1.0)

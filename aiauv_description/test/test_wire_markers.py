@@ -11,6 +11,7 @@ from std_msgs.msg import ColorRGBA, Header, String
 from visualization_msgs.msg import Marker, MarkerArray
 
 from aiauv_description import recording as R
+from aiauv_description.ros import wire as W
 from aiauv_description.ros import wire_markers as WM
 from aiauv_description.visualization import ARROW, CYLINDER, LINE_STRIP
 from aiauv_description.visualization import Marker as Mk
@@ -78,3 +79,13 @@ def test_empty_array_and_string():
     _same(WM.marker_array(2.0, []), MarkerArray())
     for text in ('', 'a', '<robot name="x"/>\n', 'ü' * 7):
         _same(WM.string(text), String(data=text))
+
+
+def test_stamp_of_the_markers_and_malformed_bytes():
+    rng = np.random.default_rng(1)
+    data = WM.marker_array(12.34, _random_markers(rng, 2))
+    assert WM.marker_array_stamp_ns(data) == 12_340_000_000
+    assert WM.marker_array_stamp_ns(WM.marker_array(5.0, [])) is None   # no marker, no stamp
+    for cut in (0, 3, 8, 11):
+        with pytest.raises(W.InvalidMessage):
+            WM.marker_array_stamp_ns(data[:cut])

@@ -24,6 +24,9 @@ recorder reads (``thrusters/state``, ``control/sliding_surface``) are built only
 With the EKF, the recording ends with one ``/diagnostics`` status of ``/aiauv/ekf`` holding the
 core's counters under the node's names (``rejected_outlier``, ``resets``, ``no_data``), so a
 report reads the outlier share of a one-process run as it reads a pipeline's.
+With ``visualize``, every ``every_n_ticks``-th tick also records the visualizer's MarkerArray
+(the same core on the same parsed inputs, the same bytes, log time = its stamp) and the run
+starts with the URDF on ``/robot_description``, as the pipeline's visualizer and recorder do.
 Only the 6 base components of τ go to allocation; the joints follow q_d through the plant's
 own servos (paper Sec. V-A).
 """
@@ -46,10 +49,13 @@ from aiauv_control.law_io import (
 )
 from aiauv_control.scenario import Scenario
 from aiauv_description.model import build_model
+from aiauv_description.recording.schemas import qos_profiles_yaml
 from aiauv_description.ros import messages as m
-from aiauv_description.ros import wire
+from aiauv_description.ros import wire, wire_markers
 from aiauv_description.rotations import euler_to_quat
+from aiauv_description.urdf import vehicle_to_urdf
 from aiauv_description.vehicle import load_vehicle
+from aiauv_description.visualization import VehicleVisualizer, load_visualizer_params
 from aiauv_observers.ekf import Ekf, load_ekf_params
 from aiauv_observers.hosmo import HosmoEstimator, load_hosmo_params
 from aiauv_sim.mocap import Mocap, load_mocap_params
@@ -88,7 +94,8 @@ class RunResult:
 class ClosedLoop:
     """Cores of every node of the pipeline, wired as the lockstep pipeline wires them."""
 
-    def __init__(self, sc: Scenario, vehicle_file: Optional[str] = None):
+    def __init__(self, sc: Scenario, vehicle_file: Optional[str] = None,
+                 visualize: bool = False):
         self.sc = sc
         vf = vehicle_file if vehicle_file is not None else (sc.vehicle_file or None)
         self.spec = load_vehicle(vf)
@@ -129,6 +136,9 @@ class ClosedLoop:
         # law B's w_q of tick k-1 (Eq. 34): the HOSMO's input with joint_model 'base_rows' only,
         # passed as a value (no contract message carries it; the hosmo node refuses that model)
         self._prev_w_q: Optional[np.ndarray] = None
+        # the visualizer node's core with its file's parameters (the pipeline sets only node
+        # keys); recorded only
+        self.viz = VehicleVisualizer(self.am, load_visualizer_params()) if visualize else None
 
     def _topics(self) -> List[Tuple[str, str]]:
         """(topic, type) of every message of a tick, in the order :meth:`run` records them."""
@@ -215,6 +225,27 @@ class ClosedLoop:
         log_ns = wire.stamp_ns(wire.clock(t))
         recorder.write_raw(m.DIAGNOSTICS_TOPIC[0], encoder(DIAGNOSTICS_TYPE)(msg), log_ns, log_ns)
 
+    def _start_visualization(self, recorder) -> None:
+        """The visualizer's topics, and the URDF at the run's start (tick 0)."""
+        name, typ = m.TOPICS['vehicle_markers']
+        recorder.add_topic(f'{NS}/{name}', m.type_name(typ))
+        topic, typ = m.ROBOT_DESCRIPTION_TOPIC
+        recorder.add_topic(topic, m.type_name(typ),
+                           qos_profiles_yaml('realtime', depth=1, durability='transient_local'))
+        recorder.write_raw(topic, wire_markers.string(vehicle_to_urdf(self.spec)), 0, 0)
+
+    def _visualize(self, recorder, t_k: float, gt: tuple, joints: Dict[str, Any],
+                   thruster_state: bytes, reference: BaseReference,
+                   joint_reference: JointReference) -> None:
+        """The visualizer node's tick: its inputs parsed as it parses them, one MarkerArray."""
+        f = wire.joint_state_to_arrays(thruster_state, self.thruster_names, fields=('effort',),
+                                       required=('effort',))['effort']
+        markers = self.viz.draw(gt[1], gt[2], joints['position'], f, reference.position,
+                                reference.quat_xyzw, joint_reference.q_d)
+        data = wire_markers.marker_array(t_k, markers)
+        ns = wire_markers.marker_array_stamp_ns(data)
+        recorder.write_raw(f"{NS}/{m.TOPICS['vehicle_markers'][0]}", data, ns, ns)
+
     # --- the loop ----------------------------------------------------------------------------
     def run(self, duration: Optional[float] = None, recorder=None,
             progress: Optional[Callable[[float, float], None]] = None) -> RunResult:
@@ -241,6 +272,8 @@ class ClosedLoop:
                 recorder.add_topic(topic, type_name)
             if self.estimator == 'ekf':
                 recorder.add_topic(m.DIAGNOSTICS_TOPIC[0], DIAGNOSTICS_TYPE)
+            if self.viz is not None:
+                self._start_visualization(recorder)
         state_names, thruster_names = self.state_names, self.thruster_names
 
         for k in range(N):
@@ -278,6 +311,9 @@ class ClosedLoop:
                 log_ns = wire.stamp_ns(clock)
                 for topic, data in zip(topics, msgs):
                     recorder.write_raw(topic, data, log_ns, wire.stamp_ns(data))
+                if self.viz is not None and self.viz.draws(k):
+                    self._visualize(recorder, t_k, gt_arrays, joints, msgs[3], reference,
+                                    joint_reference)
 
             t_arr[k] = t
             rows['position'][k], rows['quat'][k] = s.position, s.quat_xyzw

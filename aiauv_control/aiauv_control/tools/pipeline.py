@@ -48,7 +48,11 @@ MODULES = {
     'gsta_controller': 'aiauv_control.gsta_controller_node',
     'allocator': 'aiauv_allocation.allocator_node',
     'recorder': 'aiauv_description.recording.recorder_node',
+    'visualizer': 'aiauv_description.visualizer_node',
 }
+#: Nodes off the critical path: keep-last inputs paired by stamp, neither in the ready
+#: barrier nor awaited by anyone (the visualizer may skip ticks, it never paces the run).
+OFF_PATH = ('visualizer',)
 
 
 def build_parser(prog: str = 'run_pipeline.sh', with_mode: bool = True) -> argparse.ArgumentParser:
@@ -103,10 +107,12 @@ def resolved_scenario_dict(sc: Scenario) -> Dict[str, Any]:
     return {'scenario': raw}
 
 
-def pipeline_nodes(sc: Scenario) -> List[str]:
-    """Node names of this run, in start order (the plant last: its barrier waits for all)."""
+def pipeline_nodes(sc: Scenario, visualizer: bool = True) -> List[str]:
+    """Node names of this run, in start order (the plant last: its barrier waits for all but
+    the :data:`OFF_PATH` nodes)."""
     est = ESTIMATORS[sc.estimator][1]
-    return ['recorder', est, 'allocator', 'gsta_controller', 'trajectory', 'mocap', 'plant']
+    return ['recorder'] + (['visualizer'] if visualizer else []) + \
+        [est, 'allocator', 'gsta_controller', 'trajectory', 'mocap', 'plant']
 
 
 #: The nodes are driven by their inputs and take every time from message stamps, never from
@@ -158,7 +164,8 @@ def ready_handshake(sc: Scenario) -> Dict[str, Any]:
     sub = _subscribers(sc)
     return {'subscribers': {absolute(t): len(s) for t, s in sub.items()},
             'publishers': {absolute(t): 1 for t in sub},
-            'nodes': [f'{NAMESPACE}/{n}' for n in pipeline_nodes(sc) if n != 'plant']}
+            'nodes': [f'{NAMESPACE}/{n}' for n in pipeline_nodes(sc)
+                      if n != 'plant' and n not in OFF_PATH]}
 
 
 def node_parameters(sc: Scenario, node: str, mode: str, out: Path,
@@ -167,6 +174,9 @@ def node_parameters(sc: Scenario, node: str, mode: str, out: Path,
     if node == 'recorder':
         return {'output': str(out / 'run.mcap'), 'mode': mode,
                 'metadata_files': [str(out / 'metadata.yaml')]}
+    if node == 'visualizer':
+        return {'mode': mode, 'control_period': float(sc.control_period),
+                'vehicle_file': str(Path(sc.vehicle_file).resolve()) if sc.vehicle_file else ''}
     p = dict(sc.node_parameters(node))
     p['mode'] = mode
     if sc.vehicle_file:
@@ -200,7 +210,8 @@ def prepare_output(out: Path) -> None:
         raise OSError(f'--out {out}: only {free / 1e6:.0f} MB free on its disk')
 
 
-def write_run_files(sc: Scenario, mode: str, out: Path) -> Tuple[Path, Dict[str, Path]]:
+def write_run_files(sc: Scenario, mode: str, out: Path, visualizer: bool = True
+                    ) -> Tuple[Path, Dict[str, Path]]:
     """Write scenario.yaml, metadata.yaml and params/<node>.yaml; return their paths."""
     scen = resolved_scenario_dict(sc)
     scenario_file = out / 'scenario.yaml'
@@ -211,7 +222,7 @@ def write_run_files(sc: Scenario, mode: str, out: Path) -> Tuple[Path, Dict[str,
     pdir.mkdir(exist_ok=True)
     files: Dict[str, Path] = {}
     resolved: Dict[str, Any] = {}
-    for node in pipeline_nodes(sc):
+    for node in pipeline_nodes(sc, visualizer):
         params = node_parameters(sc, node, mode, out, scenario_file)
         resolved[node] = params
         files[node] = pdir / f'{node}.yaml'
@@ -230,8 +241,9 @@ class Pipeline:
     """One run of the ROS pipeline (see the module docstring)."""
 
     def __init__(self, sc: Scenario, mode: str, out: Path, python: str = sys.executable,
-                 quiet: bool = False):
+                 quiet: bool = False, visualizer: bool = True):
         self.sc, self.mode, self.out, self.python, self.quiet = sc, mode, out, python, quiet
+        self.visualizer = visualizer
         self.group: Optional[ProcessGroup] = None
         self._stop = False
         self.wall_run = float('nan')
@@ -245,7 +257,7 @@ class Pipeline:
 
     def run(self) -> int:
         sc, out = self.sc, self.out
-        scenario_file, files = write_run_files(sc, self.mode, out)
+        scenario_file, files = write_run_files(sc, self.mode, out, self.visualizer)
         old = {s: signal.signal(s, self._signal) for s in (signal.SIGINT, signal.SIGTERM)}
         with DomainLease() as lease:
             env = dict(os.environ, ROS_DOMAIN_ID=str(lease.domain_id),
@@ -258,7 +270,7 @@ class Pipeline:
                         f'{sc.estimator}), {sc.duration:g} s {self.mode}, seed {sc.seed}, '
                         f'ROS domain {lease.domain_id}, output {out}')
             try:
-                for node in pipeline_nodes(sc):
+                for node in pipeline_nodes(sc, self.visualizer):
                     module = MODULES.get(node) or ESTIMATORS[sc.estimator][0]
                     argv = node_command(self.python, module, [files[node]], NAMESPACE,
                                         use_sim_time=USE_SIM_TIME)
@@ -314,7 +326,10 @@ class Pipeline:
 
 
 def main(argv: Optional[List[str]] = None) -> int:
-    ns = build_parser().parse_args(argv)
+    ap = build_parser()
+    ap.add_argument('--no-visualizer', action='store_true',
+                    help='run without the visualizer node (no /aiauv/visualization/vehicle)')
+    ns = ap.parse_args(argv)
     try:
         sc = resolve_scenario(ns)
     except ScenarioError as exc:
@@ -327,7 +342,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     except OSError as exc:
         print(f'run_pipeline: {exc}', file=sys.stderr)
         return 2
-    code = Pipeline(sc, ns.mode, out).run()
+    code = Pipeline(sc, ns.mode, out, visualizer=not ns.no_visualizer).run()
     mcap = out / 'run.mcap'
     if mcap.exists() and mcap.stat().st_size > 0:
         try:

@@ -24,12 +24,14 @@ PAPER_CASES = [(shape, law) for shape in ('c_shape', 'c_shape_moving_head', 'i_s
                for law in ('gsta', 'gsta_hosmo')]
 
 
-def run_one(sc, out: Path, record: bool = True, quiet: bool = False) -> Dict[str, Any]:
-    """Run a scenario, write run.mcap and summary.json into ``out``; return the summary."""
+def run_one(sc, out: Path, record: bool = True, quiet: bool = False,
+            visualize: bool = False) -> Dict[str, Any]:
+    """Run a scenario, write run.mcap and summary.json into ``out``; return the summary.
+    ``visualize``: run.mcap also gets the visualizer's markers and the URDF."""
     prepare_output(out)
     scen = resolved_scenario_dict(sc)
     (out / 'scenario.yaml').write_text(yaml.safe_dump(scen, sort_keys=False))
-    loop = ClosedLoop(sc)
+    loop = ClosedLoop(sc, visualize=visualize and record)
     recorder = None
     if record:
         meta = {'scenario': {k: v if isinstance(v, str) else json.dumps(v, default=str)
@@ -83,7 +85,11 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument('--cases', action='store_true',
                     help="the paper's six cases (3 shapes x 2 laws), one table")
     ap.add_argument('--no-record', action='store_true', help='skip run.mcap (faster sweeps)')
+    ap.add_argument('--visualize', action='store_true',
+                    help="also record the visualizer's markers and the URDF (Foxglove's 3D view)")
     ns = ap.parse_args(argv)
+    if ns.visualize and ns.no_record:
+        ap.error('--visualize writes into run.mcap: not with --no-record')
     stamp = f'{datetime.datetime.now():%Y%m%d-%H%M%S}'
     try:
         if ns.cases:
@@ -105,7 +111,8 @@ def main(argv: Optional[List[str]] = None) -> int:
     for sc in scenarios:
         out = base / sc.name if ns.cases else base
         try:
-            s = run_one(sc, out, record=not ns.no_record, quiet=ns.cases)
+            s = run_one(sc, out, record=not ns.no_record, quiet=ns.cases,
+                        visualize=ns.visualize)
         except OSError as exc:
             print(f'simulate: {exc}', file=sys.stderr)
             return 2

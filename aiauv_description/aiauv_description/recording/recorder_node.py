@@ -6,11 +6,17 @@ QoS, and the log-time rule of the mode:
 
 - ``lockstep``: the tick the message belongs to, by the contract's rule "the n-th message
   on a topic belongs to tick n" (:class:`~aiauv_description.recording.TickAligner`);
-  ``/diagnostics`` and ``/aiauv/setpoint`` (not one per tick) get the latest ``/clock``.
+  ``/diagnostics`` and ``/aiauv/setpoint`` (not one per tick) get the latest ``/clock``;
+  the visualizer's markers (every N ticks, keep-last: not one per tick) get the stamp of
+  their markers, the URDF on ``/robot_description`` the run's first tick.
 - ``realtime``: the wall-clock receive time (the rmw's reception timestamp of the sample,
   so reading in batches does not shift it). Drops are counted from the rmw's
   message-lost events and from gaps in the publication sequence numbers, and published
-  on ``/diagnostics`` (counters ``received``, ``lost_events``, ``sequence_gaps``).
+  on ``/diagnostics`` (counters ``received``, ``lost_events``, ``sequence_gaps``). The URDF
+  gets the recorder's start.
+
+``/robot_description`` is subscribed transient local (reliable, depth 1), as it is published,
+so the URDF is recorded whenever the recorder joins.
 
 Publish time is the header stamp (the ``/clock`` value for ``/clock``).
 
@@ -33,10 +39,11 @@ import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
 from aiauv_description import recording
-from aiauv_description.ros import wire
+from aiauv_description.ros import wire, wire_markers
 from aiauv_description.ros.diagnostics import Diagnostics
 from aiauv_description.ros.messages import InvalidMessage
 from aiauv_description.ros.node import (
@@ -64,12 +71,18 @@ NAMESPACED_TOPICS: Dict[str, str] = {
     'thrusters/command': 'sensor_msgs/msg/JointState',
     'allocation/error': 'geometry_msgs/msg/WrenchStamped',
     'setpoint': 'geometry_msgs/msg/PoseStamped',
+    'visualization/vehicle': 'visualization_msgs/msg/MarkerArray',
 }
 #: Global contract topics.
 GLOBAL_TOPICS: Dict[str, str] = {
     '/clock': 'rosgraph_msgs/msg/Clock',
     '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
+    '/robot_description': 'std_msgs/msg/String',
 }
+#: Topics logged at their header stamp in lockstep (not one per tick: no tick pairing).
+STAMP_TOPICS_RELATIVE = ('visualization/vehicle',)
+#: The latched URDF (transient local; logged at the run's start).
+DESCRIPTION_TOPIC = '/robot_description'
 #: Topics not published once per tick (their lockstep log time is the latest /clock).
 FREE_TOPICS_RELATIVE = ('setpoint',)
 
@@ -158,6 +171,9 @@ class RecorderNode(Node):
                                 if self.mode == 'lockstep' else 'wall-clock receive time'}
         ns = '/' + namespace.strip('/') if namespace.strip('/') else ''
         free = {'/diagnostics'} | {f'{ns}/{r}' for r in FREE_TOPICS_RELATIVE}
+        self._stamp_topics = {f'{ns}/{r}' for r in STAMP_TOPICS_RELATIVE}
+        self._start_ns = time.time_ns()        # real time: the run's start for the URDF
+        self._held_description: Optional[bytes] = None   # lockstep: until the first /clock
         self.aligner = recording.TickAligner(free_topics=free)
         self.rec = recording.McapRecorder(output, metadata=metadata,
                                           flush_period_s=p['flush_period_s'],
@@ -169,11 +185,13 @@ class RecorderNode(Node):
         self._t0 = time.monotonic()
         self._subs = []
         for topic, type_name in self.topic_types.items():
-            self.rec.add_topic(topic, type_name)
+            latched = topic == DESCRIPTION_TOPIC
+            self.rec.add_topic(topic, type_name, LATCHED_QOS_YAML if latched else None)
             cls = recording.message_class(type_name)
             events = self._event_callbacks(topic)
             self._subs.append(self.create_subscription(
-                cls, topic, self._callback_for(topic), qos, raw=True, event_callbacks=events))
+                cls, topic, self._callback_for(topic), LATCHED_QOS if latched else qos,
+                raw=True, event_callbacks=events))
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._timer = self.create_timer(0.2, self._on_timer, clock=steady)
         self.get_logger().info(f'recording {len(self.topic_types)} topics to {output} '
@@ -191,7 +209,10 @@ class RecorderNode(Node):
         return SubscriptionEventCallbacks(message_lost=lost)
 
     def _callback_for(self, topic: str):
+        if topic == DESCRIPTION_TOPIC:
+            return self._on_description
         is_clock = topic == '/clock'
+        by_stamp = topic in self._stamp_topics
         # publication sequence numbers count per publisher, and rclpy's MessageInfo does not say
         # which publisher sent a message: gaps are only meaningful on single-publisher topics
         # (every contract topic but /diagnostics, which all nodes publish, and setpoint).
@@ -202,7 +223,7 @@ class RecorderNode(Node):
             self.diag.count('received')
             if check_seq and info is not None:
                 self._check_sequence(topic, info)
-            stamp = _stamp(data)
+            stamp = _stamp(data, by_stamp)
             if self.mode == 'realtime':
                 # the rmw's reception time of the sample (wall clock), not the moment this
                 # callback runs: batched reads (batch_period_s) do not shift the log times
@@ -211,16 +232,34 @@ class RecorderNode(Node):
                 if is_clock and stamp is not None:
                     self.diag.tick(stamp * 1e-9)
                 return
+            if by_stamp:
+                self._write(topic, data, stamp or 0, stamp or 0)
+                return
             if is_clock:
                 if stamp is None:
                     return
                 ready = [(topic, data, stamp, stamp)] + self.aligner.on_clock(stamp)
+                if self._held_description is not None:
+                    self._write(DESCRIPTION_TOPIC, self._held_description, stamp, stamp)
+                    self._held_description = None
                 self.diag.tick(stamp * 1e-9)
             else:
                 ready = self.aligner.on_message(topic, data, stamp)
             for t, d, log, pub in ready:
                 self._write(t, d, log, pub)
         return cb
+
+    def _on_description(self, data: bytes, info) -> None:
+        """The URDF (no header): logged at the run's start, the first tick in lockstep."""
+        self.last_rx = time.monotonic()
+        self.diag.count('received')
+        if self.mode == 'realtime':
+            self._write(DESCRIPTION_TOPIC, data, self._start_ns, self._start_ns)
+        elif self.aligner.clock_ns:
+            t0 = self.aligner.clock_ns[0]
+            self._write(DESCRIPTION_TOPIC, data, t0, t0)
+        else:
+            self._held_description = data
 
     def _check_sequence(self, topic: str, info) -> None:
         seq = info.get('publication_sequence_number') if isinstance(info, dict) else None
@@ -248,6 +287,8 @@ class RecorderNode(Node):
             return
         for t, d, log, pub in self.aligner.drain():
             self._write(t, d, log, pub)
+        if self._held_description is not None:     # no tick ever came
+            self._write(DESCRIPTION_TOPIC, self._held_description, 0, 0)
         self.rec.add_metadata('recorder_counters', {k: str(v) for k, v in
                                                     self.diag.counters.items()})
         self.rec.close()
@@ -255,11 +296,23 @@ class RecorderNode(Node):
                                'messages')
 
 
-def _stamp(data: bytes) -> Optional[int]:
+#: QoS of /robot_description (as the visualizer and robot_state_publisher publish it) and its
+#: rosbag2 ``offered_qos_profiles``.
+LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+LATCHED_QOS_YAML = recording.qos_profiles_yaml('realtime', depth=1,
+                                               durability='transient_local')
+
+
+def _stamp(data: bytes, markers: bool = False) -> Optional[int]:
     """Header stamp [ns] straight from the CDR bytes (the ``clock`` field of a
-    ``rosgraph_msgs/Clock``), or None if unreadable or negative (no log time then)."""
+    ``rosgraph_msgs/Clock``; the first marker's of a MarkerArray), or None if unreadable or
+    negative (no log time then)."""
     try:
-        ns = wire.stamp_ns(data)
+        ns = wire_markers.marker_array_stamp_ns(data) if markers else wire.stamp_ns(data)
+        if ns is None:
+            return None
     except InvalidMessage:
         return None
     return ns if ns >= 0 else None

@@ -162,7 +162,8 @@ def type_hash(type_name: str) -> Optional[str]:
     return None
 
 
-def qos_profiles_yaml(mode: str = 'lockstep', depth: Optional[int] = None) -> str:
+def qos_profiles_yaml(mode: str = 'lockstep', depth: Optional[int] = None,
+                      durability: str = 'volatile') -> str:
     """``offered_qos_profiles`` channel metadata the way rosbag2 (v9, Jazzy) writes it.
 
     Parameters
@@ -172,6 +173,8 @@ def qos_profiles_yaml(mode: str = 'lockstep', depth: Optional[int] = None) -> st
         keep-last 50 in real time.
     depth : int, optional
         Keep-last depth (real time); default 50. rosbag2 writes depth 0 for keep-all.
+    durability : {'volatile', 'transient_local'}
+        Transient local: a latched topic (``/robot_description``).
     """
     if mode == 'lockstep':
         history, d = 'keep_all', 0
@@ -181,7 +184,7 @@ def qos_profiles_yaml(mode: str = 'lockstep', depth: Optional[int] = None) -> st
         raise RecordingError(f"qos mode: expected 'lockstep' or 'realtime', got {mode!r}")
     inf = f"\n    sec: {_INFINITE_DURATION['sec']}\n    nsec: {_INFINITE_DURATION['nsec']}"
     return (f'- history: {history}\n  depth: {d}\n  reliability: reliable\n'
-            f'  durability: volatile\n  deadline:{inf}\n  lifespan:{inf}\n'
+            f'  durability: {durability}\n  deadline:{inf}\n  lifespan:{inf}\n'
             f'  liveliness: automatic\n  liveliness_lease_duration:{inf}\n'
             f'  avoid_ros_namespace_conventions: false')
 

@@ -4,17 +4,19 @@
 Part of :mod:`aiauv_description.ros.wire` (the one implementation of the message conversions,
 same layout rules and helpers), in a module of its own only because ``wire.py`` is at the
 project's module-size limit. Builders only: nothing of the project reads these topics back
-(viewers and the tests decode them with their own readers). Checked byte for byte against
-rclpy's serialization of equal message objects (``test_wire_markers.py``).
+(viewers and the tests decode them with their own readers) but the recorder, which needs the
+stamp of the markers (:func:`marker_array_stamp_ns`: a MarkerArray has no header of its
+own). Checked byte for byte against rclpy's serialization of equal message objects
+(``test_wire_markers.py``).
 """
 from __future__ import annotations
 
 import struct
-from typing import Sequence
+from typing import Optional, Sequence
 
 import numpy as np
 
-from .wire import _ENCAP, _U32, WORLD_FRAME, _pad, _put_string, _put_time
+from .wire import _ENCAP, _TIME, _U32, WORLD_FRAME, InvalidMessage, _pad, _put_string, _put_time
 
 _I3 = struct.Struct('<3i')
 _D7 = struct.Struct('<7d')
@@ -79,6 +81,21 @@ def marker_array(t: float, markers: Sequence, frame_id: str = WORLD_FRAME) -> by
             buf += np.ascontiguousarray(cols, dtype='<f4').reshape(-1, 4).tobytes()
         buf += _TAIL
     return bytes(buf)
+
+
+def marker_array_stamp_ns(b) -> Optional[int]:
+    """Header stamp [ns] of the first marker of a MarkerArray (None: no marker); raises
+    InvalidMessage on malformed bytes."""
+    try:
+        if len(b) < 8 or b[0] != 0 or b[1] != 1:
+            raise InvalidMessage('not little-endian CDR (encapsulation header)')
+        (n,) = _U32.unpack_from(b, 4)
+        if n == 0:
+            return None
+        sec, nsec = _TIME.unpack_from(b, 8)
+    except struct.error as exc:
+        raise InvalidMessage(f'marker array: malformed CDR ({exc})') from exc
+    return sec * 1_000_000_000 + nsec
 
 
 def string(text: str) -> bytes:
