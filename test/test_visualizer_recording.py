@@ -1,0 +1,152 @@
+"""The vehicle scene in a recording, read back with rosbags (an independent reader): the
+markers of a one-process ``simulate.sh --visualize`` run match a forward kinematics composed
+here from the recorded joint states and pose (link poses to 1e-9), the links chain end to end,
+the arrows show the recorded thrust, the ghost the recorded reference; a lockstep pipeline
+(visualizer node + recorder) writes the same marker bytes at the same log times, the URDF at
+the run's start, and every per-tick topic still has one message per tick."""
+from __future__ import annotations
+
+import os
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rosbags.highlevel import AnyReader
+
+from aiauv_description.vehicle import load_vehicle
+from aiauv_description.visualization import load_visualizer_params
+
+pytestmark = pytest.mark.ros
+
+ROOT = Path(__file__).resolve().parents[1]
+SPEC = load_vehicle()
+P = load_visualizer_params()
+MARKERS, URDF = '/aiauv/visualization/vehicle', '/robot_description'
+ARGS = ['--duration', '2', '--seed', '3']
+
+
+def _run(script: str, args: list, out: Path) -> None:
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    r = subprocess.run(['bash', str(ROOT / 'scripts' / script), *args, '--out', str(out)],
+                       cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, f'{script} failed:\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}'
+
+
+def _read(path: Path):
+    """topic -> [(log time ns, decoded message, raw bytes)], and the per-topic counts."""
+    out: dict = {}
+    with AnyReader([path]) as r:
+        counts = {c.topic: c.msgcount for c in r.connections}
+        for c, t, raw in r.messages(connections=r.connections):
+            out.setdefault(c.topic, []).append((t, r.deserialize(raw, c.msgtype), bytes(raw)))
+    return out, counts
+
+
+# --- an independent forward kinematics (rotation matrices composed by hand) ---------------
+def _rot_q(x, y, z, w):
+    n = np.sqrt(x * x + y * y + z * z + w * w)
+    x, y, z, w = x / n, y / n, z / n, w / n
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def _rot_axis(axis: str, a: float):
+    c, s = np.cos(a), np.sin(a)
+    return {'x': np.array([[1, 0, 0], [0, c, -s], [0, s, c]]),
+            'y': np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]),
+            'z': np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])}[axis]
+
+
+def _chain(p, quat, q):
+    """(R, origin) of every link frame, link centres, thruster (position, direction)."""
+    R, o = [_rot_q(*quat)], [np.asarray(p, float)]
+    for k, jt in enumerate(SPEC.joints):
+        o.append(o[jt.parent] + R[jt.parent] @ jt.placement)
+        R.append(R[jt.parent] @ _rot_axis(jt.axis, q[k]))
+    centres = [o[i] + R[i] @ lk.centre for i, lk in enumerate(SPEC.links)]
+    thr = [(o[t.link] + R[t.link] @ t.position, R[t.link] @ (t.direction / np.linalg.norm(
+        t.direction))) for t in SPEC.thrusters]
+    return R, centres, thr
+
+
+def _pose(m):
+    o = m.pose.orientation
+    return (np.array([m.pose.position.x, m.pose.position.y, m.pose.position.z]),
+            _rot_q(o.x, o.y, o.z, o.w))
+
+
+def _check_links(markers, p, quat, q):
+    R, centres, _ = _chain(p, quat, q)
+    for i, m in enumerate(markers):
+        pos, Rm = _pose(m)
+        np.testing.assert_allclose(pos, centres[i], atol=1e-9)
+        np.testing.assert_allclose(Rm[:, 2], R[i][:, 0], atol=1e-9)     # z = link axis
+        np.testing.assert_allclose(Rm @ _rot_axis('y', -np.pi / 2), R[i], atol=1e-9)
+        d = 2.0 * SPEC.links[i].radius
+        np.testing.assert_allclose([m.scale.x, m.scale.y, m.scale.z],
+                                   [d, d, SPEC.links[i].length], rtol=1e-12)
+    for jt in SPEC.joints:   # the distal end of each link is the proximal end of the next
+        (pa, Ra), (pb, Rb) = _pose(markers[jt.parent]), _pose(markers[jt.child])
+        end = pa + 0.5 * SPEC.links[jt.parent].length * Ra[:, 2]
+        start = pb - 0.5 * SPEC.links[jt.child].length * Rb[:, 2]
+        np.testing.assert_allclose(end, start, atol=1e-9)
+
+
+def _check_scene(topics):
+    by_time = {k: {t: msg for t, msg, _ in v} for k, v in topics.items()}
+    arrays = topics[MARKERS]
+    assert len(arrays) == len(topics['/aiauv/ground_truth/odom'][::P.every_n_ticks])
+    trail = []
+    for t, arr, _ in arrays:
+        stamps = {(m.header.stamp.sec, m.header.stamp.nanosec) for m in arr.markers}
+        assert stamps == {divmod(t, 10**9)}                      # log time = marker stamp
+        assert {m.header.frame_id for m in arr.markers} == {'world'}
+        gt = by_time['/aiauv/ground_truth/odom'][t].pose.pose
+        p = [gt.position.x, gt.position.y, gt.position.z]
+        quat = [gt.orientation.x, gt.orientation.y, gt.orientation.z, gt.orientation.w]
+        q = np.array(by_time['/aiauv/joint_states'][t].position)
+        f = np.array(by_time['/aiauv/thrusters/state'][t].effort)
+        group = {}
+        for m in arr.markers:
+            group.setdefault(m.ns, []).append(m)
+        _check_links(group['links'], p, quat, q)
+        _, _, thr = _chain(p, quat, q)
+        for j, m in enumerate(group['thrusters']):
+            pos, Rm = _pose(m)
+            np.testing.assert_allclose(pos, thr[j][0], atol=1e-9)
+            np.testing.assert_allclose(Rm[:, 0], np.sign(f[j] or 1.0) * thr[j][1], atol=1e-9)
+            assert m.scale.x == pytest.approx(P.arrow_scale * abs(f[j]), rel=1e-12)
+        ref = by_time['/aiauv/reference'][t].points[0].transforms[0]
+        qd = np.array(by_time['/aiauv/joint_reference'][t].points[0].positions)
+        _check_links(group['reference'], [ref.translation.x, ref.translation.y,
+                                          ref.translation.z],
+                     [ref.rotation.x, ref.rotation.y, ref.rotation.z, ref.rotation.w], qd)
+        trail.append(p)
+        pts = np.array([[pt.x, pt.y, pt.z] for pt in group['trail'][0].points])
+        np.testing.assert_allclose(pts, trail[-P.trail_length:], atol=0)
+    thrust = np.concatenate([np.array(m.effort) for _, m, _ in topics['/aiauv/thrusters/state']])
+    assert np.abs(thrust).max() > 0.01           # the arrows were checked on real thrust
+
+
+def test_scene_in_the_recordings_matches_the_recorded_state(tmp_path):
+    _run('simulate.sh', ARGS + ['--visualize'], tmp_path / 'sim')
+    sim, _ = _read(tmp_path / 'sim' / 'run.mcap')
+    _check_scene(sim)
+    assert [t for t, _, _ in sim[URDF]] == [0]
+    assert sim[URDF][0][1].data.startswith('<?xml') and '<robot' in sim[URDF][0][1].data
+
+    _run('run_pipeline.sh', ARGS, tmp_path / 'pipe')
+    pipe, counts = _read(tmp_path / 'pipe' / 'run.mcap')
+    n = int(round(2 / 0.01)) + 1
+    for topic, k in counts.items():      # the per-tick topics keep one message per tick
+        if topic not in (MARKERS, URDF, '/diagnostics', '/aiauv/setpoint',
+                         '/aiauv/estimate/hosmo'):
+            assert k == n, (topic, k)
+    assert [t for t, _, _ in pipe[URDF]] == [0] and pipe[URDF][0][1].data == sim[URDF][0][1].data
+    # the node draws what the one-process run draws: the same bytes (rmw may add up to 3
+    # bytes of trailing slack) at the same log times; it may skip, not here
+    assert [t for t, _, _ in pipe[MARKERS]] == [t for t, _, _ in sim[MARKERS]]
+    for (_, _, a), (_, _, b) in zip(pipe[MARKERS], sim[MARKERS]):
+        assert a[:len(b)] == b and len(a) - len(b) < 4
