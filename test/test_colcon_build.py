@@ -65,6 +65,8 @@ def _inputs():
         'estimate': lambda: M.odometry(0.0, p0, q0, z6[:3], z6[3:]),
         'reference': lambda: M.base_reference(0.0, p0, q0, z6, z6),
         'joint_reference': lambda: M.joint_trajectory(0.0, spec.joint_names, [(zj, zj, zj)]),
+        'thruster_state': lambda: M.joint_state(0.0, spec.thruster_names,
+                                                effort=np.zeros(spec.n_thrusters)),
         'clock': lambda: M.clock(0.0),
     }
 
@@ -82,6 +84,8 @@ PLAN = {
     'trajectory': (39, [], ['clock'], 'reference'),
     'recorder': (38, [], ['joint_states'], None),   # answer: the topic is in its file
     'replayer': (37, [], [], 'clock'),              # answer: the recording's /clock
+    'visualizer': (38, [], ['ground_truth', 'joint_states', 'thruster_state', 'reference',
+                            'joint_reference'], 'vehicle_markers'),
 }
 CLI = {'urdf_generator'}
 
