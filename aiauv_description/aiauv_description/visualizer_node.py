@@ -50,7 +50,9 @@ class VisualizerNode(TickNode):
         require(p, {'source': (lambda v: v in ('ground_truth', 'estimate'),
                                "must be 'ground_truth' or 'estimate'"),
                     'control_period': (lambda v: v > 0, 'must be > 0 [s]'),
-                    'input_depth': (lambda v: v >= 1, 'must be >= 1')})
+                    'input_depth': (lambda v: v >= 1, 'must be >= 1'),
+                    'batch_period_s': (lambda v: 0.0 <= v <= 0.1, 'must be in [0, 0.1] s')})
+        self.batch_period = p['batch_period_s']     # read by ros.node.run
         spec = vehicle_or_error(p['vehicle_file'])
         self.core = VehicleVisualizer(build_model(spec),
                                       as_parameter_error(lambda: load_visualizer_params(

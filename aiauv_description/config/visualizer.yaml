@@ -12,7 +12,8 @@
     source: ground_truth      # base pose drawn: 'ground_truth' (ground_truth/odom) or 'estimate' (estimate/odom)
     ghost_joints: true        # true: the reference ghost is the whole vehicle at q_d (subscribes joint_reference); false: the base link alone
     control_period: 0.01      # [s] tick period of the run (the pipeline sets the scenario's): turns a stamp into its tick number
-    input_depth: 20           # [-] keep-last depth of each input [messages]: ~0.2 s of ticks to pair by stamp before an old one is dropped
+    input_depth: 20           # [-] keep-last depth of each input [messages]: 20 ticks to pair by stamp before an old one is dropped
+    batch_period_s: 0.02      # [s] wall time slept between two reads of the inputs: one wake-up takes ~6 ticks of messages (at 3x real time) instead of one per message; < input_depth ticks
     # --- core keys (VisualizerParams) ---
     every_n_ticks: 10         # [-] draw the ticks k with k % N == 0: 10 Hz at the 0.01 s tick, smooth to the eye, a tenth of the cost
     trail_length: 300         # [points] base positions kept in the trail: 30 s at 10 Hz; 0 = no trail

@@ -494,8 +494,14 @@ def _spin(executor, node: Node) -> None:
             profiler.dump_stats(os.path.join(profile_dir, f'{node.get_name()}.prof'))
         return
     cpu0 = time.process_time()
+    batch = getattr(node, 'batch_period', 0.0)   # a node that reads in batches (visualizer)
     try:
-        executor.spin()
+        if batch > 0.0:
+            while executor.context.ok():
+                executor.spin_once(timeout_sec=0.1)
+                time.sleep(batch)        # what arrives meanwhile is taken in one wake-up
+        else:
+            executor.spin()
     finally:
         if os.environ.get(CPU_REPORT_ENV):
             print(f'cpu: {node.get_name()} {time.process_time() - cpu0:.3f} s', file=sys.stderr,
