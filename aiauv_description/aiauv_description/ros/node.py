@@ -483,25 +483,28 @@ def make_executor():
 
 
 def _spin(executor, node: Node) -> None:
+    batch = getattr(node, 'batch_period', 0.0)   # a node that reads in batches (visualizer)
+
+    def loop() -> None:
+        if batch <= 0.0:
+            return executor.spin()
+        while executor.context.ok():
+            executor.spin_once(timeout_sec=0.1)
+            time.sleep(batch)        # what arrives meanwhile is taken in one wake-up
+
     profile_dir = os.environ.get(PROFILE_ENV)
     if profile_dir:  # a benchmark's per-node profile of the spin (not of start-up)
         import cProfile
         profiler = cProfile.Profile(time.process_time)  # CPU, not wall: 2 cores, 8 processes
         try:
-            profiler.runcall(executor.spin)
+            profiler.runcall(loop)
         finally:
             os.makedirs(profile_dir, exist_ok=True)
             profiler.dump_stats(os.path.join(profile_dir, f'{node.get_name()}.prof'))
         return
     cpu0 = time.process_time()
-    batch = getattr(node, 'batch_period', 0.0)   # a node that reads in batches (visualizer)
     try:
-        if batch > 0.0:
-            while executor.context.ok():
-                executor.spin_once(timeout_sec=0.1)
-                time.sleep(batch)        # what arrives meanwhile is taken in one wake-up
-        else:
-            executor.spin()
+        loop()
     finally:
         if os.environ.get(CPU_REPORT_ENV):
             print(f'cpu: {node.get_name()} {time.process_time() - cpu0:.3f} s', file=sys.stderr,

@@ -12,7 +12,7 @@ own). Checked byte for byte against rclpy's serialization of equal message objec
 from __future__ import annotations
 
 import struct
-from typing import Optional, Sequence
+from typing import Dict, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -50,6 +50,27 @@ def _tail() -> bytes:
 _TAIL = _tail()
 
 
+_IDENT: Dict[Tuple[str, str, int, int], bytes] = {}
+
+
+def _ident(frame_id: str, ns: str, mid: int, mtype: int) -> bytes:
+    """frame_id, ns, id, type, action ADD: after the 4-aligned stamp, 4-byte items only, so
+    their bytes do not depend on where they start (cached: a viewer's markers keep them)."""
+    key = (frame_id, ns, mid, mtype)
+    blob = _IDENT.get(key)
+    if blob is None:
+        tmp = bytearray(_ENCAP)
+        _put_string(tmp, frame_id)
+        _put_string(tmp, ns)
+        _pad(tmp, 4)
+        tmp += _I3.pack(mid, mtype, 0)
+        blob = bytes(tmp[4:])
+        if len(_IDENT) > 1024:
+            _IDENT.clear()
+        _IDENT[key] = blob
+    return blob
+
+
 def marker_array(t: float, markers: Sequence, frame_id: str = WORLD_FRAME) -> bytes:
     """``visualization_msgs/MarkerArray`` of :class:`aiauv_description.visualization.Marker`
     objects, every header stamped ``t`` [s] in ``frame_id``; action ADD, lifetime 0 (until
@@ -58,10 +79,7 @@ def marker_array(t: float, markers: Sequence, frame_id: str = WORLD_FRAME) -> by
     buf += _U32.pack(len(markers))
     for mk in markers:
         _put_time(buf, t)
-        _put_string(buf, frame_id)
-        _put_string(buf, mk.ns)
-        _pad(buf, 4)
-        buf += _I3.pack(int(mk.id), int(mk.type), 0)          # id, type, action ADD
+        buf += _ident(frame_id, mk.ns, int(mk.id), int(mk.type))
         _pad(buf, 8)
         buf += _D7.pack(*[float(x) for x in mk.pose[0:7]])
         buf += _D3.pack(*[float(x) for x in mk.scale[0:3]])
