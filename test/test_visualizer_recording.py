@@ -1,7 +1,8 @@
 """The vehicle scene in a recording, read back with rosbags (an independent reader): the
 markers of a one-process ``simulate.sh --visualize`` run match a forward kinematics composed
 here from the recorded joint states and pose (link poses to 1e-9), the links chain end to end,
-the arrows show the recorded thrust, the ghost the recorded reference; a lockstep pipeline
+the arrows show the recorded thrust, the ghost the recorded reference, ``/tf`` poses the URDF
+there too; a lockstep pipeline
 (visualizer node + recorder) writes the same marker bytes at the same log times, the URDF at
 the run's start, and every per-tick topic still has one message per tick."""
 from __future__ import annotations
@@ -130,10 +131,38 @@ def _check_scene(topics):
     assert np.abs(thrust).max() > 0.01           # the arrows were checked on real thrust
 
 
+def _check_tf(topics):
+    """/tf (one-process run) poses the URDF where the markers are: world -> link frames
+    composed along the tree reproduce the link centres and the thruster origins."""
+    by_time = {t: arr for t, arr, _ in topics[MARKERS]}
+    assert [t for t, _, _ in topics['/tf']] == sorted(by_time)
+    for t, msg, _ in topics['/tf']:
+        parent, local = {}, {}
+        for tr in msg.transforms:
+            assert divmod(t, 10**9) == (tr.header.stamp.sec, tr.header.stamp.nanosec)
+            T = np.eye(4)
+            r, p = tr.transform.rotation, tr.transform.translation
+            T[:3, :3], T[:3, 3] = _rot_q(r.x, r.y, r.z, r.w), [p.x, p.y, p.z]
+            parent[tr.child_frame_id], local[tr.child_frame_id] = tr.header.frame_id, T
+
+        def world(frame, parent=parent, local=local):
+            return np.eye(4) if frame == 'world' else world(parent[frame]) @ local[frame]
+        names = ['base_link'] + [lk.name for lk in SPEC.links[1:]]
+        links = [m for m in by_time[t].markers if m.ns == 'links']
+        for i, lk in enumerate(SPEC.links):
+            T = world(names[i])
+            np.testing.assert_allclose(T[:3, :3] @ lk.centre + T[:3, 3], _pose(links[i])[0],
+                                       atol=1e-9)
+        arrows = [m for m in by_time[t].markers if m.ns == 'thrusters']
+        for j, th in enumerate(SPEC.thrusters):
+            np.testing.assert_allclose(world(th.name)[:3, 3], _pose(arrows[j])[0], atol=1e-9)
+
+
 def test_scene_in_the_recordings_matches_the_recorded_state(tmp_path):
     _run('simulate.sh', ARGS + ['--visualize'], tmp_path / 'sim')
     sim, _ = _read(tmp_path / 'sim' / 'run.mcap')
     _check_scene(sim)
+    _check_tf(sim)
     assert [t for t, _, _ in sim[URDF]] == [0]
     assert sim[URDF][0][1].data.startswith('<?xml') and '<robot' in sim[URDF][0][1].data
 

@@ -18,13 +18,15 @@ records: the same function, so the same bytes. Poses come from the forward kinem
   fading (alpha rising linearly from the oldest to the newest point).
 
 Every marker has a fixed ns/id, so a viewer updates it in place; frame ``world`` (REP 103).
+:func:`tf_tree` gives the same tick as the transforms of the URDF's joints (``/tf``), so that a
+viewer can pose the URDF itself.
 """
 from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
-from typing import List, Optional, Sequence, Union
+from typing import List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -130,6 +132,13 @@ class VehicleVisualizer:
         self._data = model.model.createData()
         self._trail: deque = deque(maxlen=max(params.trail_length, 1))
         self.max_thrust = np.array([th.max_thrust for th in self.spec.thrusters])
+        self.last = None          # (frames, position, quat) of the last drawn tick
+
+    def transforms(self) -> List[Tuple[str, str, np.ndarray]]:
+        """:func:`tf_tree` of the last drawn tick (ValueError before the first)."""
+        if self.last is None:
+            raise ValueError('no tick drawn yet')
+        return tf_tree(self.model, *self.last)
 
     def draws(self, k: int) -> bool:
         """Is tick ``k`` (0, 1, ...) one that is drawn (every ``every_n_ticks``-th)?"""
@@ -178,6 +187,7 @@ class VehicleVisualizer:
             is drawn and the trail is unchanged.
         """
         frames = vehicle_frames(self.model, position, quat_xyzw, q, self._data)
+        self.last = None
         f = np.asarray(thrust, dtype=float).ravel()
         if f.size != self.spec.n_thrusters or not np.all(np.isfinite(f)):
             raise ValueError(f'thrust: {f.size} finite values expected for '
@@ -186,6 +196,7 @@ class VehicleVisualizer:
         if ref_position is not None and ref_quat_xyzw is not None:
             rq = np.zeros(self.spec.n_joints) if ref_q is None else ref_q
             ghost = vehicle_frames(self.model, ref_position, ref_quat_xyzw, rq, self._data)
+        self.last = (frames, position, quat_xyzw)
         markers = self._links('links', frames, HULL)
         for j in range(self.spec.n_thrusters):
             T = frames.thrusters[j]
@@ -206,3 +217,33 @@ class VehicleVisualizer:
                                   np.array([self.p.trail_width, 0.0, 0.0]),
                                   np.array([*TRAIL, 1.0]), pts, colors))
         return markers
+
+
+def tf_tree(model: AiauvModel, frames, position: Sequence[float],
+            quat_xyzw: Sequence[float]) -> List[Tuple[str, str, np.ndarray]]:
+    """The URDF's frames at one tick: ``(parent, child, parent_T_child)`` for ``world`` to
+    ``base_link``, every joint (link i to link i+1 at its angle) and every thruster mount.
+
+    Parameters
+    ----------
+    model : AiauvModel
+    frames : VehicleFrames
+        :func:`~aiauv_description.kinematics.vehicle_frames` of the same pose and angles.
+    position, quat_xyzw : array_like
+        The base pose it was computed from.
+    """
+    spec = model.spec
+    names = ['base_link'] + [lk.name for lk in spec.links[1:]]
+    T_link = frames.link_centres.copy()     # link frames: the centre moved back to the origin
+    for i, lk in enumerate(spec.links):
+        T_link[i, 0:3, 3] -= T_link[i, 0:3, 0:3] @ lk.centre
+    inv = [np.linalg.inv(T) for T in T_link]
+    T0 = np.eye(4)
+    T0[0:3, 3] = np.asarray(position, float).reshape(3)
+    T0[0:3, 0:3] = T_link[0, 0:3, 0:3]
+    out = [('world', 'base_link', T0)]
+    out += [(names[jt.parent], names[jt.child], inv[jt.parent] @ T_link[jt.child])
+            for jt in spec.joints]
+    out += [(names[th.link], th.name, inv[th.link] @ frames.thrusters[j])
+            for j, th in enumerate(spec.thrusters)]
+    return out

@@ -89,3 +89,49 @@ def test_stamp_of_the_markers_and_malformed_bytes():
     for cut in (0, 3, 8, 11):
         with pytest.raises(W.InvalidMessage):
             WM.marker_array_stamp_ns(data[:cut])
+
+
+def test_tf_message_is_its_hand_written_schema():
+    """/tf: no rclpy type (tf2_msgs is not on PyPI); mcap_ros2's encoder built from the schema
+    text the recordings embed is the oracle, byte for byte."""
+    rng = np.random.default_rng(4)
+    trs = []
+    for parent, child in [('world', 'base_link'), ('base_link', 'link_2'), ('l', 'thruster_1')]:
+        q = rng.normal(size=4)
+        q /= np.linalg.norm(q)
+        T = np.eye(4)
+        T[:3, :3] = _rot(q)
+        T[:3, 3] = rng.normal(size=3)
+        trs.append((parent, child, T, q))
+    ours = WM.tf_message(3.5, [(p, c, T) for p, c, T, _ in trs])
+    msg = {'transforms': [
+        {'header': {'stamp': {'sec': 3, 'nanosec': 500_000_000}, 'frame_id': p},
+         'child_frame_id': c,
+         'transform': {'translation': dict(zip('xyz', T[:3, 3].tolist())),
+                       'rotation': dict(zip('xyzw', _same_sign(_quat_of(ours, k), q)))}}
+        for k, (p, c, T, q) in enumerate(trs)]}
+    assert ours == R.encoder('tf2_msgs/msg/TFMessage')(msg)
+
+
+def _rot(q):
+    x, y, z, w = q
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def _quat_of(data, k):
+    """The k-th transform's quaternion as written (for its sign and last bits)."""
+    from mcap_ros2._dynamic import generate_dynamic
+
+    from aiauv_description.recording.schemas import full_definition
+    dec = generate_dynamic('tf2_msgs/msg/TFMessage', full_definition('tf2_msgs/msg/TFMessage'))
+    r = dec['tf2_msgs/msg/TFMessage'](data).transforms[k].transform.rotation
+    return np.array([r.x, r.y, r.z, r.w])
+
+
+def _same_sign(written, q):
+    """The written quaternion equals the rotation's to rounding (either sign)."""
+    s = 1.0 if written @ q > 0 else -1.0
+    np.testing.assert_allclose(written, s * q, atol=1e-12)
+    return written.tolist()

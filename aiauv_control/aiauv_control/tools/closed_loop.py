@@ -26,7 +26,9 @@ core's counters under the node's names (``rejected_outlier``, ``resets``, ``no_d
 report reads the outlier share of a one-process run as it reads a pipeline's.
 With ``visualize``, every ``every_n_ticks``-th tick also records the visualizer's MarkerArray
 (the same core on the same parsed inputs, the same bytes, log time = its stamp) and the run
-starts with the URDF on ``/robot_description``, as the pipeline's visualizer and recorder do.
+starts with the URDF on ``/robot_description``, as the pipeline's visualizer and recorder do;
+``/tf`` (the URDF's joint frames at the drawn ticks, so that Foxglove poses the URDF) is
+written here only: tf2_msgs is not on PyPI, so no node can publish it.
 Only the 6 base components of τ go to allocation; the joints follow q_d through the plant's
 own servos (paper Sec. V-A).
 """
@@ -63,6 +65,8 @@ from aiauv_sim.plant import Plant, load_plant_params
 
 NS = '/aiauv'
 DIAGNOSTICS_TYPE = 'diagnostic_msgs/msg/DiagnosticArray'
+#: The URDF's frames at each drawn tick (one-process run only: rclpy has no tf2_msgs here)
+TF_TOPIC = '/tf'
 
 
 def _topic(key: str) -> str:
@@ -233,6 +237,7 @@ class ClosedLoop:
         recorder.add_topic(topic, m.type_name(typ),
                            qos_profiles_yaml('realtime', depth=1, durability='transient_local'))
         recorder.write_raw(topic, wire_markers.string(vehicle_to_urdf(self.spec)), 0, 0)
+        recorder.add_topic(TF_TOPIC, 'tf2_msgs/msg/TFMessage')   # schema by hand (not on PyPI)
 
     def _visualize(self, recorder, t_k: float, gt: tuple, joints: Dict[str, Any],
                    thruster_state: bytes, reference: BaseReference,
@@ -245,6 +250,7 @@ class ClosedLoop:
         data = wire_markers.marker_array(t_k, markers)
         ns = wire_markers.marker_array_stamp_ns(data)
         recorder.write_raw(f"{NS}/{m.TOPICS['vehicle_markers'][0]}", data, ns, ns)
+        recorder.write_raw(TF_TOPIC, wire_markers.tf_message(t_k, self.viz.transforms()), ns, ns)
 
     # --- the loop ----------------------------------------------------------------------------
     def run(self, duration: Optional[float] = None, recorder=None,

@@ -114,6 +114,22 @@ def _msg_dependencies(text: str, package: str) -> List[str]:
     return sorted(deps)
 
 
+#: Types whose ``.msg`` is not installed (not on PyPI), by hand: their own text, over
+#: installed dependencies. ``tf2_msgs/TFMessage`` (so Foxglove can pose the URDF).
+HAND_DEFINITIONS: Dict[str, Tuple[str, List[str]]] = {
+    'tf2_msgs/msg/TFMessage': ('geometry_msgs/TransformStamped[] transforms\n',
+                               ['geometry_msgs/TransformStamped']),
+}
+
+
+def _hand_definition(name: str) -> str:
+    text, deps = HAND_DEFINITIONS[name]
+    out = text
+    for dep in deps:   # each dependency's own full definition carries its nested types
+        out += '\n' + DEFINITION_SEPARATOR + '\n' + f'MSG: {dep}\n' + full_definition(dep)
+    return out
+
+
 def full_definition(type_name: str) -> str:
     """The full concatenated ``ros2msg`` definition of a type, as rosbag2 stores it.
 
@@ -143,6 +159,8 @@ def full_definition(type_name: str) -> str:
             out += '\n' + DEFINITION_SEPARATOR + '\n' + f'MSG: {dep}\n' + append(dep, depth - 1)
         return out
 
+    if normalize_type(type_name) in HAND_DEFINITIONS:
+        return _hand_definition(normalize_type(type_name))
     return append(normalize_type(type_name), 50)
 
 

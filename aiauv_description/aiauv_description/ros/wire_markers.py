@@ -1,5 +1,5 @@
-"""CDR bytes of the visualization topics: ``visualization_msgs/MarkerArray`` and
-``std_msgs/String`` (the URDF on ``/robot_description``).
+"""CDR bytes of the visualization topics: ``visualization_msgs/MarkerArray``,
+``std_msgs/String`` (the URDF on ``/robot_description``) and ``tf2_msgs/TFMessage`` (``/tf``).
 
 Part of :mod:`aiauv_description.ros.wire` (the one implementation of the message conversions,
 same layout rules and helpers), in a module of its own only because ``wire.py`` is at the
@@ -16,6 +16,7 @@ from typing import Dict, Optional, Sequence, Tuple
 
 import numpy as np
 
+from ..rotations import rot_to_quat
 from .wire import _ENCAP, _TIME, _U32, WORLD_FRAME, InvalidMessage, _pad, _put_string, _put_time
 
 _I3 = struct.Struct('<3i')
@@ -98,6 +99,21 @@ def marker_array(t: float, markers: Sequence, frame_id: str = WORLD_FRAME) -> by
         if cols is not None and len(cols):
             buf += np.ascontiguousarray(cols, dtype='<f4').reshape(-1, 4).tobytes()
         buf += _TAIL
+    return bytes(buf)
+
+
+def tf_message(t: float, transforms: Sequence) -> bytes:
+    """``tf2_msgs/TFMessage`` of ``(parent, child, parent_T_child 4x4)`` triples, all stamped
+    ``t`` [s] (its schema is written by hand: ``recording.schemas.HAND_DEFINITIONS``)."""
+    buf = bytearray(_ENCAP)
+    buf += _U32.pack(len(transforms))
+    for parent, child, T in transforms:
+        _put_time(buf, t)
+        _put_string(buf, parent)
+        _put_string(buf, child)
+        _pad(buf, 8)
+        buf += _D3.pack(*[float(x) for x in T[0:3, 3]])
+        buf += struct.pack('<4d', *[float(x) for x in rot_to_quat(T[0:3, 0:3])])
     return bytes(buf)
 
 
