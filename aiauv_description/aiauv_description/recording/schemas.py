@@ -114,6 +114,22 @@ def _msg_dependencies(text: str, package: str) -> List[str]:
     return sorted(deps)
 
 
+#: Types whose ``.msg`` is not installed (not on PyPI), by hand: their own text, over
+#: installed dependencies. ``tf2_msgs/TFMessage`` (so Foxglove can pose the URDF).
+HAND_DEFINITIONS: Dict[str, Tuple[str, List[str]]] = {
+    'tf2_msgs/msg/TFMessage': ('geometry_msgs/TransformStamped[] transforms\n',
+                               ['geometry_msgs/TransformStamped']),
+}
+
+
+def _hand_definition(name: str) -> str:
+    text, deps = HAND_DEFINITIONS[name]
+    out = text
+    for dep in deps:   # each dependency's own full definition carries its nested types
+        out += '\n' + DEFINITION_SEPARATOR + '\n' + f'MSG: {dep}\n' + full_definition(dep)
+    return out
+
+
 def full_definition(type_name: str) -> str:
     """The full concatenated ``ros2msg`` definition of a type, as rosbag2 stores it.
 
@@ -143,6 +159,8 @@ def full_definition(type_name: str) -> str:
             out += '\n' + DEFINITION_SEPARATOR + '\n' + f'MSG: {dep}\n' + append(dep, depth - 1)
         return out
 
+    if normalize_type(type_name) in HAND_DEFINITIONS:
+        return _hand_definition(normalize_type(type_name))
     return append(normalize_type(type_name), 50)
 
 
@@ -162,7 +180,8 @@ def type_hash(type_name: str) -> Optional[str]:
     return None
 
 
-def qos_profiles_yaml(mode: str = 'lockstep', depth: Optional[int] = None) -> str:
+def qos_profiles_yaml(mode: str = 'lockstep', depth: Optional[int] = None,
+                      durability: str = 'volatile') -> str:
     """``offered_qos_profiles`` channel metadata the way rosbag2 (v9, Jazzy) writes it.
 
     Parameters
@@ -172,6 +191,8 @@ def qos_profiles_yaml(mode: str = 'lockstep', depth: Optional[int] = None) -> st
         keep-last 50 in real time.
     depth : int, optional
         Keep-last depth (real time); default 50. rosbag2 writes depth 0 for keep-all.
+    durability : {'volatile', 'transient_local'}
+        Transient local: a latched topic (``/robot_description``).
     """
     if mode == 'lockstep':
         history, d = 'keep_all', 0
@@ -181,7 +202,7 @@ def qos_profiles_yaml(mode: str = 'lockstep', depth: Optional[int] = None) -> st
         raise RecordingError(f"qos mode: expected 'lockstep' or 'realtime', got {mode!r}")
     inf = f"\n    sec: {_INFINITE_DURATION['sec']}\n    nsec: {_INFINITE_DURATION['nsec']}"
     return (f'- history: {history}\n  depth: {d}\n  reliability: reliable\n'
-            f'  durability: volatile\n  deadline:{inf}\n  lifespan:{inf}\n'
+            f'  durability: {durability}\n  deadline:{inf}\n  lifespan:{inf}\n'
             f'  liveliness: automatic\n  liveliness_lease_duration:{inf}\n'
             f'  avoid_ros_namespace_conventions: false')
 
