@@ -31,6 +31,26 @@ READY_ENV = 'AIAUV_READY'
 _QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 
 
+def reliable_matched(node: Node, pub) -> int:
+    """Matched subscriptions of ``pub`` that are reliable, i.e. not a viewer's.
+
+    Viewers (the visualizer, the live view) subscribe best effort and must not stand in for
+    a real consumer at the ready barrier. DDS reports only a total match count, so the
+    best-effort readers the graph knows are taken off it, and the result never exceeds the
+    reliable readers the graph knows (a viewer matched before the graph lists it is then not
+    counted as a consumer either).
+    """
+    infos = node.get_subscriptions_info_by_topic(pub.topic_name)
+    reliable = sum(1 for i in infos if i.qos_profile.reliability == ReliabilityPolicy.RELIABLE)
+    return min(pub.get_subscription_count() - (len(infos) - reliable), reliable)
+
+
+def reliable_subscribers(node: Node, topic: str) -> int:
+    """Reliable subscriptions of ``topic`` in the graph (viewers' best-effort ones left out)."""
+    return sum(1 for i in node.get_subscriptions_info_by_topic(topic)
+               if i.qos_profile.reliability == ReliabilityPolicy.RELIABLE)
+
+
 def ready_spec() -> Optional[dict]:
     """The parsed :data:`READY_ENV` handshake, or None outside a pipeline run."""
     text = os.environ.get(READY_ENV)
@@ -70,8 +90,8 @@ class Diagnostics:
         missing = []
         for pub in self._node.publishers:
             n = need_subs.get(pub.topic_name, 0)
-            if n and pub.get_subscription_count() < n:
-                missing.append(f'{pub.topic_name} ({pub.get_subscription_count()}/{n} subscribers)')
+            if n and (have := reliable_matched(self._node, pub)) < n:
+                missing.append(f'{pub.topic_name} ({have}/{n} subscribers)')
         for sub in self._node.subscriptions:
             n = need_pubs.get(sub.topic_name, 0)
             if n and sub.get_publisher_count() < n:
@@ -163,7 +183,7 @@ class ReadyBarrier:
         own_pubs = {p.topic_name: p for p in node.publishers}
         own_subs = {s.topic_name: s for s in node.subscriptions}
         for topic, n_subs in self.topics:
-            if node.count_publishers(topic) < 1 or node.count_subscribers(topic) < n_subs:
+            if node.count_publishers(topic) < 1 or reliable_subscribers(node, topic) < n_subs:
                 missing.append(topic)
             elif topic in own_pubs and own_pubs[topic].get_subscription_count() < 1:
                 missing.append(topic)
