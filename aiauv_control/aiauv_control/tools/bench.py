@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import os
 import re
+import shutil
 import subprocess
 import sys
 import time
@@ -249,13 +250,100 @@ def pipeline_main(argv: Optional[List[str]] = None) -> int:
     return code
 
 
+def view_main(argv: Optional[List[str]] = None) -> int:
+    """``--view`` with a connected client against no view: interleaved lockstep runs, the
+    median real-time factor of each (the machine is shared: the spread is printed too)."""
+    import json
+    import threading
+
+    from .pipeline import Pipeline, build_parser, resolve_scenario
+    from .view_client import ViewClient
+    ap = argparse.ArgumentParser(prog='bench_view.sh',
+                                 description='lockstep speed with --view and a client vs without')
+    ap.add_argument('--duration', type=float, default=40.0, help='simulated time [s] (>= 30)')
+    ap.add_argument('--repeat', type=int, default=3, help='runs of each kind, interleaved')
+    ap.add_argument('--topics', choices=['all', 'layout'], default='all',
+                    help="the client subscribes to every channel or to the layout's topics")
+    ap.add_argument('--out', default='/tmp/aiauv_bench_view', help='output directory')
+    ns = ap.parse_args(argv)
+    topics = None
+    if ns.topics == 'layout':
+        from aiauv_description.vehicle import package_config
+        topics = layout_topics(json.loads(Path(package_config(
+            'aiauv_description', 'foxglove_layout.json')).read_text()))
+    sc = resolve_scenario(build_parser().parse_args(['--duration', f'{ns.duration:g}']))
+    factors: dict = {'without': [], 'with': []}
+    for k in range(ns.repeat):
+        for kind in ('without', 'with'):
+            out = Path(ns.out) / f'{kind}-{k}'
+            shutil.rmtree(out, ignore_errors=True)
+            out.mkdir(parents=True)
+            clients: list = []
+            if kind == 'with':
+                def attach(out=out):
+                    log = out / 'logs' / 'live_view.log'
+                    t0 = time.monotonic()
+                    while time.monotonic() - t0 < 60:
+                        m = re.search(r'ws://[\d.]+:(\d+)',
+                                      log.read_text() if log.exists() else '')
+                        if m:
+                            clients.append(ViewClient(f'ws://127.0.0.1:{m.group(1)}',
+                                                      min_channels=10, topics=topics).start())
+                            return
+                        time.sleep(0.1)
+                threading.Thread(target=attach, daemon=True).start()
+            code = Pipeline(sc, 'lockstep', out, quiet=True,
+                            view_port=0 if kind == 'with' else None).run()
+            received = 0
+            for c in clients:
+                c.stop()
+                received = sum(len(v) for v in c.messages.values())
+            if code != 0:
+                print(f'bench_view: {kind} run {k} failed (exit code {code})', file=sys.stderr)
+                return 1
+            f = lockstep_factor(out / 'logs' / 'plant.log')[2]
+            factors[kind].append(f)
+            print(f'bench_view: {kind} view, run {k}: {f:.2f}x'
+                  + (f', client received {received} messages' if kind == 'with' else ''),
+                  flush=True)
+    a, b = float(np.median(factors['without'])), float(np.median(factors['with']))
+    print(f'bench_view: lockstep real-time factor without view {a:.2f}x '
+          f'({min(factors["without"]):.2f}-{max(factors["without"]):.2f}), with --view and a '
+          f'client on {ns.topics} topics {b:.2f}x ({min(factors["with"]):.2f}-'
+          f'{max(factors["with"]):.2f}): slowdown {100 * (1 - b / a):.1f} % (medians of '
+          f'{ns.repeat}, interleaved)')
+    return 0
+
+
+def layout_topics(layout: dict) -> List[str]:
+    """Every topic a Foxglove layout names (its panels' ``topic`` keys, plot paths, 3D topics)."""
+    found: List[str] = []
+
+    def walk(v):
+        if isinstance(v, dict):
+            for k, x in v.items():
+                if k == 'topics' and isinstance(x, dict):       # 3D panel: topic -> settings
+                    found.extend(t for t in x if t.startswith('/'))
+                walk(x)
+        elif isinstance(v, list):
+            for x in v:
+                walk(x)
+        elif isinstance(v, str) and v.startswith('/'):
+            m = re.match(r'(/[A-Za-z0-9_/]+?)(?:\.|\{|$)', v)   # "/topic.field" plot paths
+            if m:
+                found.append(m.group(1))
+    walk(layout)
+    return sorted(set(found))
+
+
 def main(argv: Optional[List[str]] = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    if not argv or argv[0] not in ('closed-loop', 'pipeline'):
-        print('usage: python -m aiauv_control.tools.bench {closed-loop|pipeline} [options]',
+    kinds = {'closed-loop': closed_loop_main, 'pipeline': pipeline_main, 'view': view_main}
+    if not argv or argv[0] not in kinds:
+        print('usage: python -m aiauv_control.tools.bench {closed-loop|pipeline|view} [options]',
               file=sys.stderr)
         return 2
-    return closed_loop_main(argv[1:]) if argv[0] == 'closed-loop' else pipeline_main(argv[1:])
+    return kinds[argv[0]](argv[1:])
 
 
 if __name__ == '__main__':

@@ -49,6 +49,9 @@ MODULES = {
     'allocator': 'aiauv_allocation.allocator_node',
     'recorder': 'aiauv_description.recording.recorder_node',
 }
+#: The live view (``--view``): a viewer in the run's domain, not a node of the run (outside the
+#: ready handshake, the parameter files and the recording's metadata; it may fail alone).
+LIVE_VIEW = ('live_view', 'aiauv_description.live_view_node')
 
 
 def build_parser(prog: str = 'run_pipeline.sh', with_mode: bool = True) -> argparse.ArgumentParser:
@@ -230,8 +233,9 @@ class Pipeline:
     """One run of the ROS pipeline (see the module docstring)."""
 
     def __init__(self, sc: Scenario, mode: str, out: Path, python: str = sys.executable,
-                 quiet: bool = False):
+                 quiet: bool = False, view_port: Optional[int] = None):
         self.sc, self.mode, self.out, self.python, self.quiet = sc, mode, out, python, quiet
+        self.view_port = view_port   # None: no live view
         self.group: Optional[ProcessGroup] = None
         self._stop = False
         self.wall_run = float('nan')
@@ -258,6 +262,8 @@ class Pipeline:
                         f'{sc.estimator}), {sc.duration:g} s {self.mode}, seed {sc.seed}, '
                         f'ROS domain {lease.domain_id}, output {out}')
             try:
+                if self.view_port is not None:
+                    self._start_view()
                 for node in pipeline_nodes(sc):
                     module = MODULES.get(node) or ESTIMATORS[sc.estimator][0]
                     argv = node_command(self.python, module, [files[node]], NAMESPACE,
@@ -275,21 +281,41 @@ class Pipeline:
             code = 1
         return code
 
+    def _start_view(self) -> None:
+        """The live view in the run's domain (``--view``), started first so that it serves
+        the run from its first tick."""
+        name, module = LIVE_VIEW
+        argv = node_command(self.python, module, [], NAMESPACE, use_sim_time=False,
+                            extra=['-p', f'port:={int(self.view_port)}'])
+        self.group.start(name, argv)
+        self._print(f'pipeline: live view on ws://127.0.0.1:{self.view_port} '
+                    f'(log {self.out / "logs" / (name + ".log")})')
+
+    def _check_view(self) -> None:
+        """A live view that died is reported once; the run goes on without it."""
+        view = self.group.nodes.get(LIVE_VIEW[0])
+        if view is not None and view.returncode is not None and not self._view_reported:
+            self._view_reported = True
+            self._print(f'pipeline: live view exited (code {view.returncode}); the run goes '
+                        f'on without it. Last lines of {view.log_path}:\n{view.tail(5)}')
+
     def _watch(self) -> int:
         group, plant = self.group, self.group.nodes['plant']
         t0 = time.monotonic()
         seen = 0
+        self._view_reported = False
         while True:
             if self._stop:
                 self._print('pipeline: interrupted; stopping every node')
                 return 130
-            bad = group.failed()
+            self._check_view()
+            bad = group.failed(ignore=[LIVE_VIEW[0]])
             if bad is not None:
                 self._print(f'pipeline: node {bad.name} failed (exit code {bad.returncode}); '
                             f'last lines of {bad.log_path}:\n{bad.tail()}')
                 return 1
             for n in group.nodes.values():
-                if n.name != 'plant' and n.returncode == 0:
+                if n.name not in ('plant', LIVE_VIEW[0]) and n.returncode == 0:
                     self._print(f'pipeline: node {n.name} exited before the plant finished')
                     return 1
             seen = self._show_progress(plant, seen)
@@ -314,7 +340,12 @@ class Pipeline:
 
 
 def main(argv: Optional[List[str]] = None) -> int:
-    ns = build_parser().parse_args(argv)
+    ap = build_parser()
+    ap.add_argument('--view', action='store_true',
+                    help='serve the run live to Foxglove (WebSocket, in the run\'s domain)')
+    ap.add_argument('--view-port', type=int, default=8765, metavar='P',
+                    help='port of the live view (default 8765; 0 = any free port)')
+    ns = ap.parse_args(argv)
     try:
         sc = resolve_scenario(ns)
     except ScenarioError as exc:
@@ -327,7 +358,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     except OSError as exc:
         print(f'run_pipeline: {exc}', file=sys.stderr)
         return 2
-    code = Pipeline(sc, ns.mode, out).run()
+    code = Pipeline(sc, ns.mode, out, view_port=ns.view_port if ns.view else None).run()
     mcap = out / 'run.mcap'
     if mcap.exists() and mcap.stat().st_size > 0:
         try:
