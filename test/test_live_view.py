@@ -1,7 +1,8 @@
-"""The live view of a running lockstep pipeline (``run_pipeline.sh --view``): a Foxglove client
-gets the advertised channels with their ROS 2 schemas and decodes the CDR it receives, and a
-client that subscribes and then stops reading does not stall the run, which keeps its speed
-and records exactly what a run without a view records."""
+"""The live view: its WebSocket server (the bridge alone: channels, decoding, a stalled client,
+a late client of the latched URDF), then a running lockstep pipeline (``run_pipeline.sh
+--view``): a Foxglove client gets the advertised channels with their ROS 2 schemas and decodes
+the CDR it receives, and a client that subscribes and then stops reading does not stall the
+run, which keeps its speed and records exactly what a run without a view records."""
 from __future__ import annotations
 
 import re
@@ -15,7 +16,72 @@ from aiauv_control.tools.pipeline import Pipeline, resolve_scenario, build_parse
 from aiauv_control.tools.view_client import ViewClient
 from aiauv_description.recording import read_topics
 
-pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+def _decoder(channel: dict):
+    from mcap.records import Schema
+    from mcap_ros2.decoder import DecoderFactory
+    return DecoderFactory().decoder_for('cdr', Schema(
+        id=1, name=channel['schemaName'], encoding=channel['schemaEncoding'],
+        data=channel['schema'].encode()))
+
+
+def _wait(pred, timeout=10.0):
+    t0 = time.monotonic()
+    while not pred():
+        assert time.monotonic() - t0 < timeout, 'timed out'
+        time.sleep(0.02)
+
+
+def test_bridge_serves_cdr_with_its_schema_and_a_stalled_client_blocks_nothing():
+    import numpy as np
+
+    from aiauv_description.live_view import LiveBridge
+    from aiauv_description.recording.schemas import encoder
+    from aiauv_description.ros import wire
+    bridge = LiveBridge(port=0, backlog=64)
+    try:
+        bridge.advertise('/aiauv/ground_truth/odom', 'nav_msgs/msg/Odometry')
+        bridge.advertise('/robot_description', 'std_msgs/msg/String')
+        url = f'ws://127.0.0.1:{bridge.port}'
+        reader = ViewClient(url, min_channels=2).start()
+        stalled = ViewClient(url, read=False, min_channels=2).start()
+        _wait(lambda: len(bridge.wanted()) == 2)
+        _wait(lambda: len(reader.subscribed) == 2 and len(stalled.subscribed) == 2)
+        time.sleep(0.3)  # both subscriptions registered by the server
+        urdf = encoder('std_msgs/msg/String')({'data': '<robot name="eelume"/>'})
+        bridge.forward('/robot_description', urdf)
+        # 5000 odometries as fast as possible: forward() never waits for a client
+        t0 = time.monotonic()
+        n = 5_000
+        for k in range(n):
+            bridge.forward('/aiauv/ground_truth/odom',
+                           wire.odometry(k * 0.01, [k * 1e-3, 0, -1], [0, 0, 0, 1],
+                                         [0.1, 0, 0], [0, 0, 0]))
+        elapsed = time.monotonic() - t0
+        assert elapsed < 10.0, f'{elapsed:.1f} s for {n} messages: forwarding blocked'
+        _wait(lambda: any(t == int(round((n - 1) * 0.01 * 1e9)) for t, _ in
+                          reader.messages.get('/aiauv/ground_truth/odom', [])))
+        assert stalled.error is None and reader.error is None
+        chans = {c['topic']: c for c in reader.channels.values()}
+        dec = _decoder(chans['/aiauv/ground_truth/odom'])
+        got = reader.messages['/aiauv/ground_truth/odom']
+        for log_time, payload in got[-50:]:
+            msg = dec(payload)
+            assert log_time == msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+            k = round(log_time / 1e7)
+            assert np.isclose(msg.pose.pose.position.x, k * 1e-3)
+            assert np.isclose(msg.twist.twist.linear.x, 0.1)
+        # a client that subscribes after the only URDF still gets it (transient local)
+        late = ViewClient(url, min_channels=2, topics=['/robot_description']).start()
+        # (the node's loop calls resend_latched every period; here the test does)
+        _wait(lambda: bridge.resend_latched() or '/robot_description' in late.messages)
+        text = _decoder(chans['/robot_description'])(late.messages['/robot_description'][0][1])
+        assert text.data == '<robot name="eelume"/>'
+        for c in (reader, stalled, late):
+            c.stop()
+    finally:
+        bridge.close()
+
 
 DURATION = 30.0   # s simulated: three progress lines (10, 20, 30 s) for the speed
 
@@ -46,6 +112,8 @@ def _run(out: Path, view: bool, clients=()):
     return code, lockstep_factor(out / 'logs' / 'plant.log')[2], started
 
 
+@pytest.mark.ros
+@pytest.mark.slow
 def test_live_view_serves_the_run_and_a_stalled_viewer_costs_nothing(tmp_path):
     code0, base, _ = _run(tmp_path / 'base', view=False)
     assert code0 == 0
@@ -55,7 +123,6 @@ def test_live_view_serves_the_run_and_a_stalled_viewer_costs_nothing(tmp_path):
         clients=[dict(read=True, min_channels=10), dict(read=False, min_channels=10)])
     assert code == 0, (tmp_path / 'view' / 'logs' / 'live_view.log').read_text()
     assert reader.error is None and stalled.error is None, (reader.error, stalled.error)
-    print({k: len(v) for k, v in reader.messages.items()}, base, with_view)
 
     # channels: the run's topics, each with its ROS 2 schema; CDR messages that decode
     topics = {c['topic']: c for c in reader.channels.values()}
@@ -63,12 +130,7 @@ def test_live_view_serves_the_run_and_a_stalled_viewer_costs_nothing(tmp_path):
               '/aiauv/thrusters/state', '/aiauv/control/sliding_surface', '/diagnostics'):
         assert t in topics, sorted(topics)
         assert topics[t]['encoding'] == 'cdr' and topics[t]['schemaEncoding'] == 'ros2msg'
-    from mcap_ros2.decoder import DecoderFactory
-    from mcap.records import Schema
-    factory = DecoderFactory()
-    odom = topics['/aiauv/ground_truth/odom']
-    dec = factory.decoder_for('cdr', Schema(id=1, name=odom['schemaName'], encoding='ros2msg',
-                                            data=odom['schema'].encode()))
+    dec = _decoder(topics['/aiauv/ground_truth/odom'])
     got = reader.messages.get('/aiauv/ground_truth/odom', [])
     assert len(got) >= 10, {k: len(v) for k, v in reader.messages.items()}
     stamps = []

@@ -113,7 +113,7 @@ def test_report_full_recording(tmp_path):
     path = tmp_path / 'run.mcap'
     _write(path)
     out = tmp_path / 'report'
-    m = make_report(str(path), str(out))
+    m = make_report(str(path), str(out), animate=False)  # the GIF: below
     for f in ('pose.png', 'thrusters.png', 'allocation_error.png', 'estimator_error.png',
               'joints.png', 'sliding_surface.png'):
         assert (out / f).stat().st_size > 10_000, f
@@ -165,7 +165,7 @@ def test_report_unconstrained_thrust_exceeds_the_limit_the_produced_cannot(tmp_p
     Also: the change window of the scenario metadata."""
     path = tmp_path / 'run.mcap'
     expected = _write(path, demand_n=60.0)
-    m = make_report(str(path), str(tmp_path / 'r'))
+    m = make_report(str(path), str(tmp_path / 'r'), animate=False)
     tr = m['tracking']
     assert tr['thrust']['peak_N'] == pytest.approx(50.0)
     un = tr['unconstrained_thrust']
@@ -177,3 +177,37 @@ def test_report_unconstrained_thrust_exceeds_the_limit_the_produced_cannot(tmp_p
     md = (tmp_path / 'r' / 'report.md').read_text()
     assert 'Unconstrained thrust' in md and f"peak {un['peak_N']:.4g} N" in md
     assert '## Around the reference changes' in md and 'No EKF in this run' in md
+
+
+def test_report_pictures_of_the_vehicle(tmp_path):
+    """The 3D shape figure at the scenario's change times and the animation: a GIF of several
+    frames, a few hundred kB, whose frames change as the vehicle moves; scenario.yaml beside
+    the recording gives the change times, else the recording's metadata."""
+    from PIL import Image, ImageChops
+    path = tmp_path / 'run.mcap'
+    _write(path)
+    out = tmp_path / 'r1'
+    m = make_report(str(path), str(out))
+    assert m['vehicle_snapshots_s'] == pytest.approx([0.0, 10.0, (N - 1) * DT])  # metadata
+    png = (out / 'vehicle_3d.png').read_bytes()
+    assert png[:8] == b'\x89PNG\r\n\x1a\n' and len(png) > 20_000
+    gif = out / 'vehicle.gif'
+    assert gif.read_bytes()[:6] in (b'GIF87a', b'GIF89a')
+    assert gif.stat().st_size < 3_000_000
+    with Image.open(gif) as im:
+        assert im.n_frames >= 20
+        im.seek(0)
+        first = im.convert('RGB')
+        im.seek(im.n_frames - 1)
+        last = im.convert('RGB')
+    assert ImageChops.difference(first, last).getbbox() is not None   # the vehicle moved
+    assert m['animation']['bytes'] == gif.stat().st_size
+    md = (out / 'report.md').read_text()
+    assert '](vehicle_3d.png)' in md and '](vehicle.gif)' in md
+    # scenario.yaml beside the recording wins; the animation can be skipped
+    (tmp_path / 'scenario.yaml').write_text(
+        'scenario:\n  reference:\n    changes:\n      - {t: 5.0, x: 1.0}\n      - {t: 20.0, z: -1.2}\n')
+    m2 = make_report(str(path), str(tmp_path / 'r2'), animate=False)
+    assert m2['vehicle_snapshots_s'] == pytest.approx([0.0, 5.0, 20.0, (N - 1) * DT])
+    assert 'vehicle_3d.png' in m2['figures'] and 'vehicle.gif' not in m2['figures']
+    assert not (tmp_path / 'r2' / 'vehicle.gif').exists()

@@ -15,9 +15,10 @@ Foxglove's timeline and plots run on the run's own time.
 """
 from __future__ import annotations
 
+import re
 import struct
 import threading
-from typing import Dict, Iterable, Mapping, Optional, Sequence, Set, Tuple
+from typing import Dict, Iterable, List, Mapping, Optional, Sequence, Set, Tuple
 
 #: The visualizer's topics (INTERFACES.md), relative to the namespace / absolute.
 VISUALIZATION_TOPIC = ('visualization/vehicle', 'visualization_msgs/msg/MarkerArray')
@@ -59,6 +60,34 @@ def served_topics(graph: Iterable[Tuple[str, Sequence[str]]],
         if want is not None and want in types:
             out[name] = want
     return out
+
+
+def layout_topics(layout: dict) -> List[str]:
+    """Every topic a Foxglove layout names: the 3D panel's ``topics`` keys, a layer's
+    ``topic``, and the topic of each message path (``/topic.field[0].x``)."""
+    found: List[str] = []
+
+    def walk(v: object) -> None:
+        if isinstance(v, dict):
+            for k, x in v.items():
+                if k == 'topics' and isinstance(x, dict):       # 3D panel: topic -> settings
+                    found.extend(t for t in x if t.startswith('/'))
+                walk(x)
+        elif isinstance(v, list):
+            for x in v:
+                walk(x)
+        elif isinstance(v, str) and v.startswith('/'):
+            found.append(split_message_path(v)[0])
+    walk(layout)
+    return sorted(set(found))
+
+
+def split_message_path(path: str) -> Tuple[str, str]:
+    """``/aiauv/reference.points[0].x`` → ``('/aiauv/reference', 'points[0].x')``."""
+    m = re.match(r'(/[A-Za-z0-9_/]*[A-Za-z0-9_])(?:\.(.*))?$', path)
+    if not m:
+        raise ValueError(f'not a message path: {path!r}')
+    return m.group(1), m.group(2) or ''
 
 
 def message_time_ns(type_name: str, data: bytes) -> Optional[int]:

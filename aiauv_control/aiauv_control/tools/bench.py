@@ -268,6 +268,7 @@ def view_main(argv: Optional[List[str]] = None) -> int:
     ns = ap.parse_args(argv)
     topics = None
     if ns.topics == 'layout':
+        from aiauv_description.live_view import layout_topics
         from aiauv_description.vehicle import package_config
         topics = layout_topics(json.loads(Path(package_config(
             'aiauv_description', 'foxglove_layout.json')).read_text()))
@@ -313,27 +314,6 @@ def view_main(argv: Optional[List[str]] = None) -> int:
           f'{max(factors["with"]):.2f}): slowdown {100 * (1 - b / a):.1f} % (medians of '
           f'{ns.repeat}, interleaved)')
     return 0
-
-
-def layout_topics(layout: dict) -> List[str]:
-    """Every topic a Foxglove layout names (its panels' ``topic`` keys, plot paths, 3D topics)."""
-    found: List[str] = []
-
-    def walk(v):
-        if isinstance(v, dict):
-            for k, x in v.items():
-                if k == 'topics' and isinstance(x, dict):       # 3D panel: topic -> settings
-                    found.extend(t for t in x if t.startswith('/'))
-                walk(x)
-        elif isinstance(v, list):
-            for x in v:
-                walk(x)
-        elif isinstance(v, str) and v.startswith('/'):
-            m = re.match(r'(/[A-Za-z0-9_/]+?)(?:\.|\{|$)', v)   # "/topic.field" plot paths
-            if m:
-                found.append(m.group(1))
-    walk(layout)
-    return sorted(set(found))
 
 
 def main(argv: Optional[List[str]] = None) -> int:

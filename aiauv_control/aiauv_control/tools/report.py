@@ -529,7 +529,8 @@ def _vehicle_pictures(src: Path, out: Path, meta, get, tbase: int, animate: bool
         track.p_ref, track.quat_ref = pr[k], qr[k]
     model = build_model(spec)
     changes = [c - tbase * 1e-9 for c in _scenario_changes(src, meta)]
-    V.figure_shapes(out / 'vehicle_3d.png', model, track, V.snapshot_times(track, changes))
+    result['vehicle_snapshots_s'] = times = V.snapshot_times(track, changes)
+    V.figure_shapes(out / 'vehicle_3d.png', model, track, times)
     pictures = [('Vehicle shape at the reference changes', 'vehicle_3d.png')]
     if animate:
         t0 = time.monotonic()

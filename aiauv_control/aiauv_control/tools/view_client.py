@@ -78,7 +78,7 @@ class ViewClient:
         while True:
             try:
                 return await websockets.connect(self.url, subprotocols=[SUBPROTOCOL],
-                                                max_size=None)
+                                                max_size=None, close_timeout=1.0)
             except OSError:
                 if time.monotonic() - t0 > self.connect_timeout or self._stop.is_set():
                     raise
