@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from aiauv_control.tools.bench import lockstep_factor
-from aiauv_control.tools.pipeline import Pipeline, resolve_scenario, build_parser
+from aiauv_control.tools.pipeline import Pipeline, build_parser, resolve_scenario
 from aiauv_control.tools.view_client import ViewClient
 from aiauv_description.recording import read_topics
 

@@ -206,7 +206,8 @@ def test_report_pictures_of_the_vehicle(tmp_path):
     assert '](vehicle_3d.png)' in md and '](vehicle.gif)' in md
     # scenario.yaml beside the recording wins; the animation can be skipped
     (tmp_path / 'scenario.yaml').write_text(
-        'scenario:\n  reference:\n    changes:\n      - {t: 5.0, x: 1.0}\n      - {t: 20.0, z: -1.2}\n')
+        'scenario:\n  reference:\n    changes:\n'
+        '      - {t: 5.0, x: 1.0}\n      - {t: 20.0, z: -1.2}\n')
     m2 = make_report(str(path), str(tmp_path / 'r2'), animate=False)
     assert m2['vehicle_snapshots_s'] == pytest.approx([0.0, 5.0, 20.0, (N - 1) * DT])
     assert 'vehicle_3d.png' in m2['figures'] and 'vehicle.gif' not in m2['figures']

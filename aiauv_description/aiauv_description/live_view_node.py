@@ -28,7 +28,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from aiauv_description import live_view
 from aiauv_description.recording.schemas import RecordingError, message_class
-from aiauv_description.ros.node import declare_parameters
+from aiauv_description.ros.node import CPU_REPORT_ENV, declare_parameters
 from aiauv_description.ros.params import ParameterError, node_specs, require
 from aiauv_description.vehicle import package_config
 
@@ -157,6 +157,7 @@ def main(args: Optional[list] = None) -> int:
     rclpy.init(args=args)
     node = None
     code = 0
+    cpu0 = time.process_time()
     try:
         node = LiveViewNode()
         node.loop()
@@ -173,6 +174,9 @@ def main(args: Optional[list] = None) -> int:
             node.close()
             node.destroy_node()
         rclpy.try_shutdown()
+        if os.environ.get(CPU_REPORT_ENV):   # all threads: DDS's and the server's included
+            print(f'cpu: live_view {time.process_time() - cpu0:.3f} s', file=sys.stderr,
+                  flush=True)
     return code
 
 

@@ -273,7 +273,10 @@ def view_main(argv: Optional[List[str]] = None) -> int:
         topics = layout_topics(json.loads(Path(package_config(
             'aiauv_description', 'foxglove_layout.json')).read_text()))
     sc = resolve_scenario(build_parser().parse_args(['--duration', f'{ns.duration:g}']))
+    os.environ['AIAUV_CPU_REPORT'] = '1'     # the nodes' CPU: steadier than wall time here
     factors: dict = {'without': [], 'with': []}
+    cpu: dict = {'without': [], 'with': [], 'view': []}
+    ticks = ns.duration / sc.control_period
     for k in range(ns.repeat):
         for kind in ('without', 'with'):
             out = Path(ns.out) / f'{kind}-{k}'
@@ -281,7 +284,7 @@ def view_main(argv: Optional[List[str]] = None) -> int:
             out.mkdir(parents=True)
             clients: list = []
             if kind == 'with':
-                def attach(out=out):
+                def attach(out=out, clients=clients):
                     log = out / 'logs' / 'live_view.log'
                     t0 = time.monotonic()
                     while time.monotonic() - t0 < 60:
@@ -304,15 +307,26 @@ def view_main(argv: Optional[List[str]] = None) -> int:
                 return 1
             f = lockstep_factor(out / 'logs' / 'plant.log')[2]
             factors[kind].append(f)
-            print(f'bench_view: {kind} view, run {k}: {f:.2f}x'
-                  + (f', client received {received} messages' if kind == 'with' else ''),
-                  flush=True)
+            used = node_cpu(out / 'logs')
+            view_cpu = used.pop('live_view', 0.0)
+            cpu[kind].append(1e3 * sum(used.values()) / ticks)
+            if kind == 'with':
+                cpu['view'].append(1e3 * view_cpu / ticks)
+            print(f'bench_view: {kind} view, run {k}: {f:.2f}x, nodes\' CPU '
+                  f'{cpu[kind][-1]:.2f} ms a tick'
+                  + (f', live view {cpu["view"][-1]:.2f} ms a tick, client received {received} '
+                     'messages' if kind == 'with' else ''), flush=True)
     a, b = float(np.median(factors['without'])), float(np.median(factors['with']))
     print(f'bench_view: lockstep real-time factor without view {a:.2f}x '
           f'({min(factors["without"]):.2f}-{max(factors["without"]):.2f}), with --view and a '
           f'client on {ns.topics} topics {b:.2f}x ({min(factors["with"]):.2f}-'
           f'{max(factors["with"]):.2f}): slowdown {100 * (1 - b / a):.1f} % (medians of '
           f'{ns.repeat}, interleaved)')
+    med = {k: float(np.median(v)) for k, v in cpu.items()}
+    print(f'bench_view: CPU a tick, pipeline nodes: {med["without"]:.2f} ms without view, '
+          f'{med["with"]:.2f} ms with ({100 * (med["with"] / med["without"] - 1):+.1f} %); '
+          f'the live view itself {med["view"]:.2f} ms ({100 * med["view"] / med["without"]:.1f} % '
+          'of the pipeline\'s)')
     return 0
 
 
