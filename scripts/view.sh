@@ -15,7 +15,7 @@ while [ $# -gt 0 ]; do
     --port) args+=(-p "port:=$2"); shift 2 ;;
     --host) args+=(-p "host:=$2"); shift 2 ;;
     --rate) args+=(-p "rate_hz:=$2"); shift 2 ;;
-    -h|--help) sed -n '2,9p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,8p' "$0"; exit 0 ;;
     *) echo "view.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
   esac
 done
