@@ -114,6 +114,8 @@ def test_report_full_recording(tmp_path):
     _write(path)
     out = tmp_path / 'report'
     m = make_report(str(path), str(out), animate=False)  # the GIF: below
+    assert 'vehicle_3d.png' in m['figures'] and 'vehicle.gif' not in m['figures']
+    assert not (out / 'vehicle.gif').exists()
     for f in ('pose.png', 'thrusters.png', 'allocation_error.png', 'estimator_error.png',
               'joints.png', 'sliding_surface.png'):
         assert (out / f).stat().st_size > 10_000, f
@@ -179,6 +181,7 @@ def test_report_unconstrained_thrust_exceeds_the_limit_the_produced_cannot(tmp_p
     assert '## Around the reference changes' in md and 'No EKF in this run' in md
 
 
+@pytest.mark.slow   # ~8 s of matplotlib (the GIF's 120 frames and six 3D panels)
 def test_report_pictures_of_the_vehicle(tmp_path):
     """The 3D shape figure at the scenario's change times and the animation: a GIF of several
     frames, a few hundred kB, whose frames change as the vehicle moves; scenario.yaml beside
@@ -204,11 +207,10 @@ def test_report_pictures_of_the_vehicle(tmp_path):
     assert m['animation']['bytes'] == gif.stat().st_size
     md = (out / 'report.md').read_text()
     assert '](vehicle_3d.png)' in md and '](vehicle.gif)' in md
-    # scenario.yaml beside the recording wins; the animation can be skipped
+    # scenario.yaml beside the recording wins over the metadata
+    from aiauv_control.tools.report import _scenario_changes
+    from aiauv_description.recording import read_metadata
     (tmp_path / 'scenario.yaml').write_text(
         'scenario:\n  reference:\n    changes:\n'
-        '      - {t: 5.0, x: 1.0}\n      - {t: 20.0, z: -1.2}\n')
-    m2 = make_report(str(path), str(tmp_path / 'r2'), animate=False)
-    assert m2['vehicle_snapshots_s'] == pytest.approx([0.0, 5.0, 20.0, (N - 1) * DT])
-    assert 'vehicle_3d.png' in m2['figures'] and 'vehicle.gif' not in m2['figures']
-    assert not (tmp_path / 'r2' / 'vehicle.gif').exists()
+        '      - {t: 20.0, z: -1.2}\n      - {t: 5.0, x: 1.0}\n')
+    assert _scenario_changes(path, read_metadata(path)) == [5.0, 20.0]
