@@ -288,8 +288,22 @@ class Pipeline:
         argv = node_command(self.python, module, [], NAMESPACE, use_sim_time=False,
                             extra=['-p', f'port:={int(self.view_port)}'])
         self.group.start(name, argv)
-        self._print(f'pipeline: live view on ws://127.0.0.1:{self.view_port} '
-                    f'(log {self.out / "logs" / (name + ".log")})')
+        self._view_url_shown = False
+
+    def _show_view_url(self) -> None:
+        """Print the live view's address once it listens (with ``--view-port 0`` only the view
+        knows its port)."""
+        view = self.group.nodes.get(LIVE_VIEW[0])
+        if view is None or self._view_url_shown:
+            return
+        try:
+            m = re.search(r'ws://\S+', view.log_path.read_text(errors='replace'))
+        except OSError:
+            return
+        if m:
+            self._view_url_shown = True
+            self._print(f'pipeline: live view on {m.group(0)} (Foxglove: Open connection → '
+                        f'Foxglove WebSocket; log {view.log_path})')
 
     def _check_view(self) -> None:
         """A live view that died is reported once; the run goes on without it."""
@@ -309,6 +323,7 @@ class Pipeline:
                 self._print('pipeline: interrupted; stopping every node')
                 return 130
             self._check_view()
+            self._show_view_url()
             bad = group.failed(ignore=[LIVE_VIEW[0]])
             if bad is not None:
                 self._print(f'pipeline: node {bad.name} failed (exit code {bad.returncode}); '
