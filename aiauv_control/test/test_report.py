@@ -208,9 +208,9 @@ def test_report_pictures_of_the_vehicle(tmp_path):
     md = (out / 'report.md').read_text()
     assert '](vehicle_3d.png)' in md and '](vehicle.gif)' in md
     # scenario.yaml beside the recording wins over the metadata
-    from aiauv_control.tools.report import _scenario_changes
+    from aiauv_control.tools.report_vehicle import scenario_changes
     from aiauv_description.recording import read_metadata
     (tmp_path / 'scenario.yaml').write_text(
         'scenario:\n  reference:\n    changes:\n'
         '      - {t: 20.0, z: -1.2}\n      - {t: 5.0, x: 1.0}\n')
-    assert _scenario_changes(path, read_metadata(path)) == [5.0, 20.0]
+    assert scenario_changes(path, read_metadata(path)) == [5.0, 20.0]

@@ -453,7 +453,8 @@ def make_report(mcap_path: str, out_dir: Optional[str] = None,
 
     # The vehicle itself: shape at the reference changes, animation (report_vehicle).
     if gt and get('joints'):
-        figures.extend(_vehicle_pictures(src, out, meta, get, tbase, animate, result, notes))
+        from .report_vehicle import make_pictures
+        figures.extend(make_pictures(src, out, meta, get, tbase, animate, result, notes))
     else:
         notes.append('no vehicle pictures: ' + ', '.join(
             f'`{topic[k]}` absent' for k in ('gt', 'joints') if not get(k)))
@@ -484,61 +485,6 @@ def make_report(mcap_path: str, out_dir: Optional[str] = None,
     (out / 'metrics.json').write_text(json.dumps(result, indent=2, sort_keys=True))
     (out / 'report.md').write_text(markdown(src, meta, result, figures, notes))
     return result
-
-
-def _scenario_changes(src: Path, meta: Dict[str, Dict[str, str]]) -> List[float]:
-    """Reference change times [s]: from ``scenario.yaml`` beside the recording when present
-    (the run's resolved scenario), else from the recording's ``scenario`` metadata."""
-    beside = src.parent / 'scenario.yaml'
-    if beside.is_file():
-        import yaml
-        try:
-            ref = (yaml.safe_load(beside.read_text()) or {}).get('scenario', {}).get('reference')
-            return sorted(float(c['t']) for c in (ref or {}).get('changes') or [])
-        except (yaml.YAMLError, AttributeError, KeyError, TypeError, ValueError):
-            pass
-    return change_times(meta)
-
-
-def _vehicle_pictures(src: Path, out: Path, meta, get, tbase: int, animate: bool,
-                      result: Dict[str, Any], notes: List[str]) -> List[Tuple[str, str]]:
-    """``vehicle_3d.png`` and ``vehicle.gif`` from ground truth, joint states and reference."""
-    import time
-
-    from aiauv_description.model import build_model
-    from aiauv_description.vehicle import load_vehicle
-
-    from . import report_vehicle as V
-    tg, pg, qg = _odom(get('gt'))
-    tj, names, qj = _joint_state(get('joints'), 'position')
-    spec = load_vehicle(_scenario_value(meta, 'vehicle_file', '') or None)
-    if sorted(names) != sorted(spec.joint_names):
-        notes.append(f'joint_states names {names} are not the vehicle\'s: no vehicle pictures.')
-        return []
-    qj = qj[:, [names.index(n) for n in spec.joint_names]]
-    ticks, ig, ij = _align(tg, tj)
-    ok = _finite_rows(pg[ig], qg[ig], qj[ij])
-    ticks, ig, ij = ticks[ok], ig[ok], ij[ok]
-    if ticks.size < 2:
-        notes.append('fewer than two ticks with a pose and joint angles: no vehicle pictures.')
-        return []
-    track = V.VehicleTrack(t=(ticks - tbase) * 1e-9, p=pg[ig], quat=qg[ig], q=qj[ij])
-    if get('ref'):
-        tr, pr, qr = _reference(get('ref'))
-        k = np.clip(np.searchsorted(tr, ticks), 0, tr.size - 1)   # reference of the tick
-        track.p_ref, track.quat_ref = pr[k], qr[k]
-    model = build_model(spec)
-    changes = [c - tbase * 1e-9 for c in _scenario_changes(src, meta)]
-    result['vehicle_snapshots_s'] = times = V.snapshot_times(track, changes)
-    V.figure_shapes(out / 'vehicle_3d.png', model, track, times)
-    pictures = [('Vehicle shape at the reference changes', 'vehicle_3d.png')]
-    if animate:
-        t0 = time.monotonic()
-        frames = V.animation(out / 'vehicle.gif', model, track)
-        result['animation'] = {'frames': frames, 'seconds': round(time.monotonic() - t0, 2),
-                               'bytes': (out / 'vehicle.gif').stat().st_size}
-        pictures.append(('Vehicle from above and from the side (animation)', 'vehicle.gif'))
-    return pictures
 
 
 def _demand(wrench, joints, t0_ns: int, meta: Dict[str, Dict[str, str]], transient_s: float,

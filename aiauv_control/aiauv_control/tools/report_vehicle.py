@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import List, Optional, Sequence
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -207,3 +207,63 @@ def animation(path: Path, model, track: VehicleTrack, max_frames: int = MAX_FRAM
             writer.grab_frame()
     plt.close(fig)
     return int(idx.size)
+
+
+def scenario_changes(src: Path, meta: Dict[str, Dict[str, str]]) -> List[float]:
+    """Reference change times [s]: from ``scenario.yaml`` beside the recording when present
+    (the run's resolved scenario), else from the recording's ``scenario`` metadata."""
+    beside = src.parent / 'scenario.yaml'
+    if beside.is_file():
+        import yaml
+        try:
+            ref = (yaml.safe_load(beside.read_text()) or {}).get('scenario', {}).get('reference')
+            return sorted(float(c['t']) for c in (ref or {}).get('changes') or [])
+        except (yaml.YAMLError, AttributeError, KeyError, TypeError, ValueError):
+            pass
+    from .report import change_times
+    return change_times(meta)
+
+
+def make_pictures(src: Path, out: Path, meta, get, tbase: int, animate: bool,
+                  result: Dict[str, Any], notes: List[str]) -> List[Tuple[str, str]]:
+    """``vehicle_3d.png`` and ``vehicle.gif`` of a report (:func:`report.make_report`: ``get``
+    gives a topic's raw messages by its key, ``tbase`` [ns] is the report's time origin); the
+    figure names and titles, the notes on what is missing, ``result`` gets the snapshot times
+    and the animation's cost."""
+    import time
+
+    from aiauv_description.model import build_model
+    from aiauv_description.vehicle import load_vehicle
+
+    # the report's extraction helpers (imported here: report imports this module)
+    from .report import _align, _finite_rows, _joint_state, _odom, _reference, _scenario_value
+    tg, pg, qg = _odom(get('gt'))
+    tj, names, qj = _joint_state(get('joints'), 'position')
+    spec = load_vehicle(_scenario_value(meta, 'vehicle_file', '') or None)
+    if sorted(names) != sorted(spec.joint_names):
+        notes.append(f'joint_states names {names} are not the vehicle\'s: no vehicle pictures.')
+        return []
+    qj = qj[:, [names.index(n) for n in spec.joint_names]]
+    ticks, ig, ij = _align(tg, tj)
+    ok = _finite_rows(pg[ig], qg[ig], qj[ij])
+    ticks, ig, ij = ticks[ok], ig[ok], ij[ok]
+    if ticks.size < 2:
+        notes.append('fewer than two ticks with a pose and joint angles: no vehicle pictures.')
+        return []
+    track = VehicleTrack(t=(ticks - tbase) * 1e-9, p=pg[ig], quat=qg[ig], q=qj[ij])
+    if get('ref'):
+        tr, pr, qr = _reference(get('ref'))
+        k = np.clip(np.searchsorted(tr, ticks), 0, tr.size - 1)   # reference of the tick
+        track.p_ref, track.quat_ref = pr[k], qr[k]
+    model = build_model(spec)
+    changes = [c - tbase * 1e-9 for c in scenario_changes(src, meta)]
+    result['vehicle_snapshots_s'] = times = snapshot_times(track, changes)
+    figure_shapes(out / 'vehicle_3d.png', model, track, times)
+    pictures = [('Vehicle shape at the reference changes', 'vehicle_3d.png')]
+    if animate:
+        t0 = time.monotonic()
+        frames = animation(out / 'vehicle.gif', model, track)
+        result['animation'] = {'frames': frames, 'seconds': round(time.monotonic() - t0, 2),
+                               'bytes': (out / 'vehicle.gif').stat().st_size}
+        pictures.append(('Vehicle from above and from the side (animation)', 'vehicle.gif'))
+    return pictures
