@@ -12,7 +12,8 @@ lockstep equivalence, publishes nothing, and never paces the run:
 - it is not woken per message: every ``1/rate_hz`` s of wall time it takes the newest message
   of each subscribed topic (the older ones are overwritten in the reader's depth-1 queue) and
   hands the bytes to the server, which buffers at most ``backlog`` messages per client and
-  drops the oldest, so a client that stops reading costs a bounded queue;
+  drops the oldest, so a client that stops reading costs a bounded queue (``/diagnostics``,
+  one message per node and simulated second, is kept 20 deep and drained instead);
 - it runs at a lower priority (``nice``) than the pipeline's nodes.
 """
 from __future__ import annotations
@@ -35,6 +36,12 @@ from aiauv_description.vehicle import package_config
 _SAMPLE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                          reliability=ReliabilityPolicy.BEST_EFFORT,
                          durability=DurabilityPolicy.VOLATILE)
+#: Topics of several publishers (every node's /diagnostics): the newest message of each is
+#: wanted, not the newest of all, so their queue is deeper and drained every period.
+_DRAINED = frozenset({'/diagnostics'})
+_DRAINED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=20,
+                          reliability=ReliabilityPolicy.BEST_EFFORT,
+                          durability=DurabilityPolicy.VOLATILE)
 _LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                           reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -113,7 +120,8 @@ class LiveViewNode(Node):
         for topic in wanted:
             self.unwanted_since.pop(topic, None)
             if topic not in self.subs:
-                qos = _LATCHED_QOS if topic in live_view.LATCHED_TOPICS else _SAMPLE_QOS
+                qos = (_LATCHED_QOS if topic in live_view.LATCHED_TOPICS else
+                       _DRAINED_QOS if topic in _DRAINED else _SAMPLE_QOS)
                 cls = message_class(self.bridge.types[topic])
                 self.subs[topic] = self.create_subscription(cls, topic, _ignore, qos, raw=True)
         for topic in list(self.subs):
@@ -132,8 +140,10 @@ class LiveViewNode(Node):
     def forward_newest(self) -> None:
         """Take the newest message of every subscribed topic and forward its bytes."""
         for topic, sub in self.subs.items():
-            taken = sub.handle.take_message(sub.msg_type, True)
-            if taken is not None:
+            for _ in range(20 if topic in _DRAINED else 1):
+                taken = sub.handle.take_message(sub.msg_type, True)
+                if taken is None:
+                    break
                 self.bridge.forward(topic, taken[0])
         self.bridge.resend_latched()
         self.bridge.broadcast_time()
