@@ -9,6 +9,7 @@ import re
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from aiauv_control.tools.bench import lockstep_factor
@@ -33,8 +34,6 @@ def _wait(pred, timeout=10.0):
 
 
 def test_bridge_serves_cdr_with_its_schema_and_a_stalled_client_blocks_nothing():
-    import numpy as np
-
     from aiauv_description.live_view import LiveBridge
     from aiauv_description.recording.schemas import encoder
     from aiauv_description.ros import wire
@@ -153,3 +152,59 @@ def test_live_view_serves_the_run_and_a_stalled_viewer_costs_nothing(tmp_path):
     for t in a:
         if t != '/diagnostics':   # its counters come from wall-clock timers
             assert [m.msg for m in a[t]] == [m.msg for m in b[t]], t
+
+
+@pytest.mark.ros
+def test_view_node_reads_a_topic_only_while_a_client_wants_it():
+    """The node (domain 12): a contract topic in the graph is advertised, but the view holds a
+    ROS subscription to it only while a Foxglove client is subscribed (and ``linger_s`` after);
+    the transient-local URDF published before any client reaches a client that comes later; a
+    topic announced with a type other than the contract's is not served."""
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import String
+
+    from aiauv_description.ros import messages as M
+    from aiauv_description.ros.testing import NodeProcess, PeerNode
+    peer = PeerNode(12)
+    latched = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    peer.publisher('joint_states')
+    peer.publisher('urdf', String, '/robot_description', latched)
+    peer.publisher('bad', String, '/aiauv/reference')          # the contract says otherwise
+    peer.publish('urdf', String(data='<robot name="eelume"/>'))
+    view = NodeProcess('aiauv_description.live_view_node', 12,
+                       ['-p', 'port:=0', '-p', 'linger_s:=1.0', '-p', 'graph_period_s:=0.2'])
+    client = None
+    try:
+        assert peer.spin_until(lambda: 'ws://' in view.stdout(), 30, view), view.output()
+        port = re.search(r'ws://[\d.]+:(\d+)', view.stdout()).group(1)
+        subs = lambda: peer.node.count_subscribers('/aiauv/joint_states')  # noqa: E731
+        peer.spin_for(2.0)
+        assert subs() == 0                                    # advertised, nobody asks: no reader
+        client = ViewClient(f'ws://127.0.0.1:{port}', min_channels=2).start()
+        names = [f'joint_{i}' for i in range(1, 9)]
+        k = 0
+
+        def published_and_received():
+            nonlocal k
+            k += 1
+            peer.publish('joint_states', M.joint_state(k * 0.01, names, [0.1] * 8, [0] * 8,
+                                                       [0] * 8))
+            return subs() == 1 and '/aiauv/joint_states' in client.messages
+        assert peer.spin_until(published_and_received, 20, view), view.output()
+        assert peer.spin_until(lambda: '/robot_description' in client.messages, 10, view)
+        chans = {c['topic']: c for c in client.channels.values()}
+        assert '/aiauv/reference' not in chans and '/aiauv/joint_states' in chans
+        urdf = _decoder(chans['/robot_description'])(client.messages['/robot_description'][0][1])
+        assert urdf.data == '<robot name="eelume"/>'
+        js = _decoder(chans['/aiauv/joint_states'])(client.messages['/aiauv/joint_states'][-1][1])
+        assert list(js.name) == names and np.allclose(js.position, 0.1)
+        client.stop()
+        client = None
+        assert peer.spin_until(lambda: subs() == 0, 15, view)  # the client left: reader gone
+    finally:
+        if client is not None:
+            client.stop()
+        assert view.sigint() == 0, view.output()
+        peer.close()
