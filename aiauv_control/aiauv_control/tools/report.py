@@ -308,7 +308,8 @@ def transient_from_metadata(meta: Dict[str, Dict[str, str]]) -> Optional[float]:
 
 def make_report(mcap_path: str, out_dir: Optional[str] = None,
                 transient_s: Optional[float] = None, namespace: str = NS,
-                thrust_limit_n: float = M.DEFAULT_THRUST_LIMIT_N) -> Dict[str, Any]:
+                thrust_limit_n: float = M.DEFAULT_THRUST_LIMIT_N,
+                animate: bool = True) -> Dict[str, Any]:
     """Write ``report.md``, ``metrics.json`` and the figures; returns the metrics dict.
 
     Parameters
@@ -320,6 +321,8 @@ def make_report(mcap_path: str, out_dir: Optional[str] = None,
     transient_s : float, optional
         Transient [s] left out of RMS/max; default the scenario's ``metrics.transient_s``
         from the file metadata, else 20 s.
+    animate : bool
+        Also write ``vehicle.gif`` (a few seconds for a 900 s run).
     """
     src = Path(mcap_path)
     out = Path(out_dir) if out_dir else src.parent
@@ -448,6 +451,14 @@ def make_report(mcap_path: str, out_dir: Optional[str] = None,
     else:
         notes.append(f'`{topic["joints"]}` absent: no joint figure.')
 
+    # The vehicle itself: shape at the reference changes, animation (report_vehicle).
+    if gt and get('joints'):
+        from .report_vehicle import make_pictures
+        figures.extend(make_pictures(src, out, meta, get, tbase, animate, result, notes))
+    else:
+        notes.append('no vehicle pictures: ' + ', '.join(
+            f'`{topic[k]}` absent' for k in ('gt', 'joints') if not get(k)))
+
     # Sliding surface σ.
     tsig, sn, sig = _joint_state(get('sigma'), 'position')
     if sig.size:
@@ -511,11 +522,13 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument('--transient', type=float, default=None,
                    help='transient [s] left out of RMS/max (default: scenario, else 20)')
     p.add_argument('--namespace', default=NS, help='vehicle namespace (default /aiauv)')
+    p.add_argument('--no-animation', action='store_true',
+                   help='skip vehicle.gif (the rest of the report is unchanged)')
     a = p.parse_args(argv)
     if not Path(a.file).is_file():
         print(f'error: {a.file}: no such file', file=sys.stderr)
         return 2
-    r = make_report(a.file, a.out, a.transient, a.namespace)
+    r = make_report(a.file, a.out, a.transient, a.namespace, animate=not a.no_animation)
     out = Path(a.out) if a.out else Path(a.file).parent
     print(f"wrote {out / 'report.md'}, {out / 'metrics.json'} and {len(r['figures'])} figures")
     return 0
