@@ -123,12 +123,12 @@ def test_realtime_setpoint_applies_at_the_next_clock_and_a_bad_clock_starts_noth
         clock.publish(b'\x00\x01')             # real time: a rejected trigger starts nothing
         clock.publish(m.clock(2.0))
         assert h.spin_until(lambda: len(refs) == 2), proc.output()
-        clock.publish(m.clock(30.0))           # on its way to the setpoint applied at 2.0 s
+        clock.publish(m.clock(2.3))            # on its way to the setpoint applied at 2.0 s
         assert h.spin_until(lambda: len(refs) == 3), proc.output()
         h.spin_until(lambda: False, 0.3)
         local.set_setpoint(2.0, sp_pos, sp_quat)
         assert len(refs) == 3
-        for msg, t in zip(refs, (1.0, 2.0, 30.0)):
+        for msg, t in zip(refs, (1.0, 2.0, 2.3)):
             ts, pos, quat, zeta, _ = m.base_reference_to_arrays(msg)
             r = local.sample(t)
             assert ts == t and np.allclose(pos, r.position, atol=1e-12)

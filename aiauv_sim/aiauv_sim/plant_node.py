@@ -37,7 +37,10 @@ Lockstep handshake (default, parameter ``mode``):
 
 Real time: a wall (steady) timer at ``control_period``; the newest command is used, and one
 older than ``command_timeout`` s of wall time (or none yet) gives zero thrust (counted as
-``stale``, warned throttled). No ready barrier.
+``stale``, warned throttled). In a pipeline run (the launcher's ``AIAUV_READY`` handshake
+set) the same ready barrier as in lockstep comes first, so tick 0 is sent only once every
+node's endpoints have matched and no early tick runs on an absent command; started by hand
+without the handshake, the plant starts its wall clock at once.
 
 Every 10 s simulated it logs ``progress: t = ... s, real-time factor ...x`` (shown by the
 pipeline script). Counters on ``/diagnostics`` (once per simulated second): published, rejected
@@ -57,7 +60,7 @@ from rclpy.duration import Duration
 
 from aiauv_description.ros import messages as M
 from aiauv_description.ros import wire
-from aiauv_description.ros.diagnostics import ReadyBarrier
+from aiauv_description.ros.diagnostics import ReadyBarrier, ready_spec
 from aiauv_description.ros.node import Input, TickNode, as_parameter_error, run, vehicle_or_error
 from aiauv_description.ros.params import require
 from aiauv_description.rotations import euler_to_quat
@@ -124,13 +127,12 @@ class PlantNode(TickNode):
         self.get_logger().info(
             f'plant: {nj} joints, {len(thrusters)} thrusters, mode {self.mode}, control period '
             f"{self.period:g} s, dt {dt:g} s, duration {v['duration']:g} s")
-        if self.mode == 'lockstep':
+        if self.mode == 'lockstep' or ready_spec() is not None:
             self.barrier = ReadyBarrier(self, self.diag, v['ready_topics'] or DEFAULT_READY_TOPICS,
                                         v['ready_settle'], v['ready_timeout'])
             self._timer = self.steady_timer(0.02, self._wait_ready)
-        else:
-            self._publish_tick()
-            self._timer = self.steady_timer(self.period, self._on_wall_tick)
+        else:                 # real time by hand (no launcher handshake): start at once
+            self._start_wall_clock()
 
     def expected_stamp_ns(self) -> int:
         """The inputs of tick k must carry the stamp of tick k as published."""
@@ -196,7 +198,15 @@ class PlantNode(TickNode):
         self._timer.cancel()
         self.destroy_timer(self._timer)
         self.get_logger().info('plant: ready barrier passed, tick 0')
+        if self.mode == 'lockstep':
+            self._publish_tick()
+        else:
+            self._start_wall_clock()
+
+    def _start_wall_clock(self) -> None:
+        """Real time: tick 0 now, then one tick per ``control_period`` of wall time."""
         self._publish_tick()
+        self._timer = self.steady_timer(self.period, self._on_wall_tick)
 
     def on_tick(self, _t: float, x: Dict[str, Any]) -> None:
         """Lockstep: the inputs of tick k (None = rejected) -> integrate, publish tick k+1."""

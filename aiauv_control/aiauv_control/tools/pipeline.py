@@ -10,6 +10,14 @@ scenario: ``--scenario DIR/scenario.yaml`` reproduces the run) and ``DIR/params/
 Exit codes: 0 success; 1 a node failed (named) or the run did not finish; 2 bad arguments,
 a malformed scenario (named key, before any node starts) or an unwritable ``--out``;
 130 interrupted.
+
+``--restart`` (real time only; refused in lockstep, exit 2, where a dead node ends the run
+with its name: determinism first): a node other than the plant that exits is started again
+with the same command line (parameter file ``DIR/params/<node>.yaml``, same ROS domain), up
+to :data:`MAX_RESTARTS` times; its log goes to ``logs/<node>.<n>.log``. A restarted recorder
+writes the next part, ``run.<n>.mcap`` (``params/recorder.<n>.yaml``), which the report reads
+after ``run.mcap``. The plant is the clock and the state: its end ends the run. Restarts are
+listed in ``DIR/restarts.yaml`` (node, exit code, wall time after the start).
 """
 from __future__ import annotations
 
@@ -63,6 +71,9 @@ def build_parser(prog: str = 'run_pipeline.sh', with_mode: bool = True) -> argpa
     ap.add_argument('--scenario', help='scenario YAML; flags given here override it')
     ap.add_argument('--seed', type=int)
     ap.add_argument('--out', help='output directory (default runs/<scenario>-<time>)')
+    if with_mode:
+        ap.add_argument('--restart', action='store_true',
+                        help='real time: start a node that dies again (the plant excepted)')
     return ap
 
 
@@ -161,11 +172,21 @@ def ready_handshake(sc: Scenario) -> Dict[str, Any]:
             'nodes': [f'{NAMESPACE}/{n}' for n in pipeline_nodes(sc) if n != 'plant']}
 
 
+#: Restarts per node in a ``--restart`` run before its death ends the run (a crash loop).
+MAX_RESTARTS = 5
+
+
+def recording_part(out: Path, n: int) -> Path:
+    """Part ``n`` of a run's recording: ``run.mcap`` (0), then ``run.1.mcap``, ..."""
+    return out / ('run.mcap' if n == 0 else f'run.{n}.mcap')
+
+
 def node_parameters(sc: Scenario, node: str, mode: str, out: Path,
-                    scenario_file: Path) -> Dict[str, Any]:
-    """Parameters of one node for this run (on top of the node's own config YAML)."""
+                    scenario_file: Path, part: int = 0) -> Dict[str, Any]:
+    """Parameters of one node for this run (on top of the node's own config YAML);
+    ``part``: the recorder's recording part (a restarted recorder writes the next one)."""
     if node == 'recorder':
-        return {'output': str(out / 'run.mcap'), 'mode': mode,
+        return {'output': str(recording_part(out, part)), 'mode': mode,
                 'metadata_files': [str(out / 'metadata.yaml')]}
     p = dict(sc.node_parameters(node))
     p['mode'] = mode
@@ -230,10 +251,18 @@ class Pipeline:
     """One run of the ROS pipeline (see the module docstring)."""
 
     def __init__(self, sc: Scenario, mode: str, out: Path, python: str = sys.executable,
-                 quiet: bool = False):
+                 quiet: bool = False, restart: bool = False, domain: Optional[int] = None):
+        if restart and mode != 'realtime':
+            raise ValueError('--restart is for real time only: in lockstep a dead node ends '
+                             'the run (determinism first)')
         self.sc, self.mode, self.out, self.python, self.quiet = sc, mode, out, python, quiet
+        self.restart, self.domain = restart, domain   # domain: a fixed id (caller's), no lease
         self.group: Optional[ProcessGroup] = None
+        self.domain_id: Optional[int] = None
+        self.restarts: List[Dict[str, Any]] = []
+        self._argv: Dict[str, List[str]] = {}
         self._stop = False
+        self._t0 = time.monotonic()
         self.wall_run = float('nan')
 
     def _print(self, text: str) -> None:
@@ -247,33 +276,65 @@ class Pipeline:
         sc, out = self.sc, self.out
         scenario_file, files = write_run_files(sc, self.mode, out)
         old = {s: signal.signal(s, self._signal) for s in (signal.SIGINT, signal.SIGTERM)}
-        with DomainLease() as lease:
+        self._scenario_file = scenario_file
+        with (DomainLease() if self.domain is None else _FixedDomain(self.domain)) as lease:
+            self.domain_id = lease.domain_id
             env = dict(os.environ, ROS_DOMAIN_ID=str(lease.domain_id),
                        ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1')
             env.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
-            if self.mode == 'lockstep':
-                env[READY_ENV] = json.dumps(ready_handshake(sc))
+            # both modes: the plant's ready barrier comes before tick 0 (real time included,
+            # so no early tick runs on an absent command)
+            env[READY_ENV] = json.dumps(ready_handshake(sc))
             self.group = group = ProcessGroup(env, out / 'logs')
             self._print(f'pipeline: {sc.name} ({sc.shape}, law {sc.law}, estimator '
                         f'{sc.estimator}), {sc.duration:g} s {self.mode}, seed {sc.seed}, '
                         f'ROS domain {lease.domain_id}, output {out}')
             try:
+                self._t0 = time.monotonic()
                 for node in pipeline_nodes(sc):
-                    module = MODULES.get(node) or ESTIMATORS[sc.estimator][0]
-                    argv = node_command(self.python, module, [files[node]], NAMESPACE,
-                                        use_sim_time=USE_SIM_TIME)
-                    group.start(node, argv)
+                    self._argv[node] = self._command(node, files[node])
+                    group.start(node, self._argv[node])
                 code = self._watch()
             finally:
                 # the recorder last, so it drains every message the others published
                 group.stop_all(last=['recorder'])
                 for s, h in old.items():
                     signal.signal(s, h)
+        if self.restarts:
+            (out / 'restarts.yaml').write_text(yaml.safe_dump(self.restarts, sort_keys=False))
         rec = group.nodes.get('recorder')
         if rec is not None and rec.returncode not in (0, None) and code == 0:
             self._print(f'pipeline: recorder exited with code {rec.returncode}:\n{rec.tail()}')
             code = 1
         return code
+
+    def _command(self, node: str, params_file: Path) -> List[str]:
+        module = MODULES.get(node) or ESTIMATORS[self.sc.estimator][0]
+        return node_command(self.python, module, [params_file], NAMESPACE,
+                            use_sim_time=USE_SIM_TIME)
+
+    def _restart_dead(self) -> None:
+        """``--restart``: start every exited node but the plant again (module docstring)."""
+        for n in list(self.group.nodes.values()):
+            code = n.returncode
+            if n.name == 'plant' or code is None:
+                continue
+            k = sum(1 for r in self.restarts if r['node'] == n.name) + 1
+            if k > MAX_RESTARTS:
+                continue          # left dead: failed() / the exit check below end the run
+            argv = self._argv[n.name]
+            if n.name == 'recorder':
+                params = self.out / 'params' / f'recorder.{k}.yaml'
+                params.write_text(_params_yaml(node_parameters(
+                    self.sc, 'recorder', self.mode, self.out, self._scenario_file, part=k)))
+                argv = self._command('recorder', params)
+            wall = time.monotonic() - self._t0
+            self._print(f'pipeline: node {n.name} exited (code {code}) at {wall:.1f} s; '
+                        f'restarting it ({k} of at most {MAX_RESTARTS}), log '
+                        f'logs/{n.name}.{k}.log')
+            self.restarts.append({'node': n.name, 'exit_code': code, 'wall_s': round(wall, 2),
+                                  'log': f'logs/{n.name}.{k}.log'})
+            self.group.start(n.name, argv, log_name=f'{n.name}.{k}')
 
     def _watch(self) -> int:
         group, plant = self.group, self.group.nodes['plant']
@@ -283,6 +344,8 @@ class Pipeline:
             if self._stop:
                 self._print('pipeline: interrupted; stopping every node')
                 return 130
+            if self.restart and plant.returncode is None:
+                self._restart_dead()
             bad = group.failed()
             if bad is not None:
                 self._print(f'pipeline: node {bad.name} failed (exit code {bad.returncode}); '
@@ -313,8 +376,25 @@ class Pipeline:
         return len(lines)
 
 
+class _FixedDomain:
+    """A ROS domain id chosen by the caller (a test's fixed id), held by nobody here."""
+
+    def __init__(self, domain_id: int):
+        self.domain_id = int(domain_id)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return None
+
+
 def main(argv: Optional[List[str]] = None) -> int:
     ns = build_parser().parse_args(argv)
+    if ns.restart and ns.mode != 'realtime':
+        print('run_pipeline: --restart is for --mode realtime only (in lockstep a dead node '
+              'ends the run, naming it)', file=sys.stderr)
+        return 2
     try:
         sc = resolve_scenario(ns)
     except ScenarioError as exc:
@@ -327,7 +407,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     except OSError as exc:
         print(f'run_pipeline: {exc}', file=sys.stderr)
         return 2
-    code = Pipeline(sc, ns.mode, out).run()
+    code = Pipeline(sc, ns.mode, out, restart=ns.restart).run()
     mcap = out / 'run.mcap'
     if mcap.exists() and mcap.stat().st_size > 0:
         try:

@@ -90,8 +90,15 @@ class ProcessGroup:
         self.log_dir.mkdir(parents=True, exist_ok=True)
         self.nodes: Dict[str, NodeProcess] = {}
 
-    def start(self, name: str, argv: Sequence[str]) -> NodeProcess:
-        log_path = self.log_dir / f'{name}.log'
+    def start(self, name: str, argv: Sequence[str], log_name: Optional[str] = None
+              ) -> NodeProcess:
+        """Start node ``name`` (``logs/<log_name or name>.log``); a node of that name that
+        ran before (a restart) is replaced, its log closed."""
+        old = self.nodes.get(name)
+        if old is not None and old._log is not None:
+            old._log.close()
+            old._log = None
+        log_path = self.log_dir / f'{log_name or name}.log'
         log = open(log_path, 'w')
         proc = subprocess.Popen(list(argv), env=self.env, stdout=log, stderr=subprocess.STDOUT,
                                 stdin=subprocess.DEVNULL, start_new_session=True)

@@ -118,24 +118,65 @@ PROBLEM_COUNTERS = ('stamp_mismatch', 'lost_events', 'sequence_gaps', 'stale', '
                     'overrun', 'nonfinite_output', 'resyncs')
 
 
-def node_counters(path: Path, stamps: Optional[Dict[str, int]] = None
-                  ) -> Dict[str, Dict[str, int]]:
-    """The last counters each node published on ``/diagnostics`` (ready reports skipped);
-    ``stamps``, if given, receives each node's header stamp of those counters [ns]."""
+def node_counters(path: Path, stamps: Optional[Dict[str, int]] = None,
+                  restarts: Optional[Dict[str, int]] = None) -> Dict[str, Dict[str, int]]:
+    """The last counters each node published on ``/diagnostics`` (ready reports skipped),
+    over every part of the recording (:func:`~aiauv_description.recording.recording_parts`).
+    A restarted node counts from zero again: when a counter goes down, the node's counts so
+    far are added to what it counts afterwards (``restarts``, if given, receives the number
+    of such resets per node). ``stamps``, if given, receives each node's header stamp of those
+    counters [ns]."""
     out: Dict[str, Dict[str, int]] = {}
-    for m in recording.iter_messages(path, ['/diagnostics']):
-        for st in m.msg.status:
-            vals = {kv.key: kv.value for kv in st.values}
-            if 'ready' in vals:
-                continue
-            try:
-                out[st.name] = {k: int(v) for k, v in vals.items()}
-            except ValueError:
-                continue
-            if stamps is not None:
-                stamps[st.name] = m.msg.header.stamp.sec * 1_000_000_000 + \
-                    m.msg.header.stamp.nanosec
+    base: Dict[str, Dict[str, int]] = {}
+    last: Dict[str, Dict[str, int]] = {}
+    for part in recording.recording_parts(path):
+        for m in recording.iter_messages(part, ['/diagnostics']):
+            for st in m.msg.status:
+                vals = {kv.key: kv.value for kv in st.values}
+                if 'ready' in vals:
+                    continue
+                try:
+                    c = {k: int(v) for k, v in vals.items()}
+                except ValueError:
+                    continue
+                prev = last.get(st.name)
+                if prev is not None and any(c.get(k, 0) < v for k, v in prev.items()):
+                    b = base.setdefault(st.name, {})
+                    for k, v in prev.items():
+                        b[k] = b.get(k, 0) + v
+                    if restarts is not None:
+                        restarts[st.name] = restarts.get(st.name, 0) + 1
+                last[st.name] = c
+                b = base.get(st.name, {})
+                out[st.name] = {k: c.get(k, 0) + b.get(k, 0) for k in {*c, *b}}
+                if stamps is not None:
+                    stamps[st.name] = m.msg.header.stamp.sec * 1_000_000_000 + \
+                        m.msg.header.stamp.nanosec
     return out
+
+
+#: A recorded per-tick topic whose stamps jump by more than this [s] (and 10 of its median
+#: steps) has a gap: its publisher was down, or the recorder was.
+GAP_S = 0.25
+
+
+def recording_gaps(data: Dict[str, list], t0_ns: int) -> List[Dict[str, Any]]:
+    """Gaps in the stamps (publish times) of every topic with 20 messages or more
+    (``/diagnostics`` and the setpoint, not periodic, left out): ``{topic, from_s, length_s}``,
+    times from ``t0_ns``."""
+    gaps = []
+    for topic, msgs in sorted(data.items()):
+        if len(msgs) < 20 or topic == '/diagnostics' or topic.endswith('/setpoint'):
+            continue
+        t = np.unique(np.array([m.publish_time_ns for m in msgs], dtype=np.int64))
+        if t.size < 20:
+            continue
+        d = np.diff(t)
+        limit = max(GAP_S * 1e9, 10.0 * float(np.median(d)))
+        for i in np.flatnonzero(d > limit):
+            gaps.append({'topic': topic, 'from_s': round((int(t[i]) - t0_ns) * 1e-9, 3),
+                         'length_s': round(int(d[i]) * 1e-9, 3)})
+    return gaps
 
 
 def ekf_outliers(mocap_msgs, counters: Dict[str, Dict[str, int]], stamps: Dict[str, int],
@@ -326,7 +367,7 @@ def make_report(mcap_path: str, out_dir: Optional[str] = None,
     out.mkdir(parents=True, exist_ok=True)
     ns = '/' + namespace.strip('/')
     topic = {k: f'{ns}/{v}' for k, v in TOPICS.items()}
-    data = recording.read_topics(src, list(topic.values()), raw=True)
+    data = recording.read_parts(src, list(topic.values()), raw=True)
     _UNREADABLE.clear()
     meta = recording.read_metadata(src)
     if transient_s is None:
@@ -337,6 +378,7 @@ def make_report(mcap_path: str, out_dir: Optional[str] = None,
     figures: List[Tuple[str, str]] = []
     notes: List[str] = []
     result: Dict[str, Any] = {'recording': str(src), 'transient_s': transient_s,
+                              'parts': [p.name for p in recording.recording_parts(src)],
                               'topics': {t: len(v) for t, v in sorted(data.items())}}
 
     # Tracking (needs ground truth and reference on common ticks).
@@ -456,8 +498,17 @@ def make_report(mcap_path: str, out_dir: Optional[str] = None,
         figures.append(('Sliding surface', 'sliding_surface.png'))
 
     stamps: Dict[str, int] = {}
-    counters = node_counters(src, stamps)
+    restarts: Dict[str, int] = {}
+    counters = node_counters(src, stamps, restarts)
     result['counters'] = counters
+    result['restarts'] = restarts
+    result['gaps'] = recording_gaps(data, tbase)
+    if len(result['parts']) > 1:
+        notes.append(f"the recording has {len(result['parts'])} parts (a restarted recorder): "
+                     + ', '.join(result['parts']))
+    if restarts:
+        notes.append('restarted nodes (their counters added up over the restarts): '
+                     + ', '.join(f'{n} {k}x' for n, k in sorted(restarts.items())))
     result['ekf_outliers'] = ekf_outliers(get('mocap'), counters, stamps, ns)
     if result['ekf_outliers'] is None and _scenario_value(meta, 'estimator') == 'ekf':
         notes.append('no `rejected_outlier` counter of the EKF in `/diagnostics`: '

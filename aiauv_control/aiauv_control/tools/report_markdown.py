@@ -133,6 +133,11 @@ def markdown(src: Path, meta: Dict[str, Dict[str, str]], result: Dict[str, Any],
               '| node | counters |', '|---|---|']
         L += [f"| `{n}` | {', '.join(f'{k} {v}' for k, v in sorted(c.items()))} |"
               for n, c in sorted(result['counters'].items())] + ['']
+    if result.get('gaps'):
+        L += ['## Gaps in the recording (a node or the recorder down)', '',
+              '| topic | from [s] | length [s] |', '|---|---|---|']
+        L += [f"| `{g['topic']}` | {g['from_s']:g} | {g['length_s']:g} |"
+              for g in result['gaps']] + ['']
     L += ['## Messages per topic', '', '| topic | messages |', '|---|---|']
     L += [f'| `{t}` | {n} |' for t, n in result['topics'].items()] + ['']
     return '\n'.join(L)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Dict, Iterable, Iterator, List, Optional
 
 from mcap.records import Attachment, Channel, Footer, Message, Metadata, Schema
@@ -142,3 +143,28 @@ def read_topics(path: os.PathLike | str, topics: Optional[Iterable[str]] = None,
         out.setdefault(m.topic, []).append(m)
     return out
 
+
+
+def recording_parts(path: os.PathLike | str) -> List[Path]:
+    """A run's recording in order: ``path`` (``run.mcap``), then the numbered parts a
+    restarted recorder wrote beside it (``run.1.mcap``, ``run.2.mcap``, ... while they exist).
+    """
+    first = Path(path)
+    parts, n = [first], 1
+    while True:
+        nxt = first.with_name(f'{first.stem}.{n}{first.suffix}')
+        if not nxt.exists():
+            return parts
+        parts.append(nxt)
+        n += 1
+
+
+def read_parts(path: os.PathLike | str, topics: Optional[Iterable[str]] = None,
+               raw: bool = False) -> Dict[str, List[RecordedMessage]]:
+    """:func:`read_topics` over every part of :func:`recording_parts`, each topic's messages
+    concatenated in part order."""
+    out: Dict[str, List[RecordedMessage]] = {}
+    for part in recording_parts(path):
+        for topic, msgs in read_topics(part, topics, raw).items():
+            out.setdefault(topic, []).extend(msgs)
+    return out

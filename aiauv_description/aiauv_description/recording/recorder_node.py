@@ -9,8 +9,11 @@ QoS, and the log-time rule of the mode:
   ``/diagnostics`` and ``/aiauv/setpoint`` (not one per tick) get the latest ``/clock``.
 - ``realtime``: the wall-clock receive time (the rmw's reception timestamp of the sample,
   so reading in batches does not shift it). Drops are counted from the rmw's
-  message-lost events and from gaps in the publication sequence numbers, and published
-  on ``/diagnostics`` (counters ``received``, ``lost_events``, ``sequence_gaps``).
+  message-lost events and from gaps in the publication sequence numbers, counted per
+  publisher (:class:`~aiauv_description.recording.sequence.SequenceGaps`: rclpy's message
+  info has no publisher id, so the streams are told apart by their numbers and times), and
+  published on ``/diagnostics`` (counters ``received``, ``lost_events``, ``sequence_gaps``,
+  ``publisher_streams``: the publisher streams seen on all topics).
 
 Publish time is the header stamp (the ``/clock`` value for ``/clock``).
 
@@ -36,6 +39,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from aiauv_description import recording
+from aiauv_description.recording.sequence import SequenceGaps
 from aiauv_description.ros import wire
 from aiauv_description.ros.diagnostics import Diagnostics
 from aiauv_description.ros.messages import InvalidMessage
@@ -163,9 +167,9 @@ class RecorderNode(Node):
                                           flush_period_s=p['flush_period_s'],
                                           qos_mode=self.mode)
         self.diag = Diagnostics(self, ['received', 'written', 'lost_events', 'sequence_gaps',
-                                       'resyncs'])
-        self._last_seq: Dict[str, int] = {}
-        self._multi_publisher_topics = free
+                                       'publisher_streams', 'resyncs'])
+        self._seq = SequenceGaps()
+        self._clock_seen = False
         self._t0 = time.monotonic()
         self._subs = []
         for topic, type_name in self.topic_types.items():
@@ -192,15 +196,11 @@ class RecorderNode(Node):
 
     def _callback_for(self, topic: str):
         is_clock = topic == '/clock'
-        # publication sequence numbers count per publisher, and rclpy's MessageInfo does not say
-        # which publisher sent a message: gaps are only meaningful on single-publisher topics
-        # (every contract topic but /diagnostics, which all nodes publish, and setpoint).
-        check_seq = topic not in self._multi_publisher_topics
 
         def cb(data: bytes, info):
             self.last_rx = time.monotonic()
             self.diag.count('received')
-            if check_seq and info is not None:
+            if info is not None:
                 self._check_sequence(topic, info)
             stamp = _stamp(data)
             if self.mode == 'realtime':
@@ -209,6 +209,7 @@ class RecorderNode(Node):
                 rx = info.get('received_timestamp') if isinstance(info, dict) else None
                 self._write(topic, data, rx if rx else time.time_ns(), stamp)
                 if is_clock and stamp is not None:
+                    self._clock_seen = True
                     self.diag.tick(stamp * 1e-9)
                 return
             if is_clock:
@@ -226,10 +227,12 @@ class RecorderNode(Node):
         seq = info.get('publication_sequence_number') if isinstance(info, dict) else None
         if not seq:  # 0 / None: the rmw does not provide it
             return
-        last = self._last_seq.get(topic)
-        if last is not None and seq > last + 1:
-            self.diag.count('sequence_gaps', seq - last - 1)
-        self._last_seq[topic] = seq
+        streams = self._seq.streams_seen.get(topic, 0)
+        gap = self._seq.observe(topic, seq, int(info.get('source_timestamp') or 0))
+        if gap:
+            self.diag.count('sequence_gaps', gap)
+        if self._seq.streams_seen.get(topic, 0) != streams:
+            self.diag.count('publisher_streams')
 
     def _write(self, topic: str, data: bytes, log_ns: int, pub_ns: Optional[int]) -> None:
         self.rec.write_raw(topic, data, log_ns, pub_ns if pub_ns is not None else log_ns)
@@ -238,7 +241,7 @@ class RecorderNode(Node):
     def _on_timer(self) -> None:
         self.rec.flush()
         self.diag.counters['resyncs'] = self.aligner.resyncs
-        if self.mode == 'realtime':
+        if self.mode == 'realtime' and self._clock_seen:   # before: ready reports (barrier)
             self.diag.tick(time.monotonic() - self._t0)
 
     # -- shutdown ----------------------------------------------------------------------------

@@ -26,6 +26,13 @@ services), clients, guard conditions, waitables (the QoS event handlers), tasks 
   reported, a ``ros2 param`` request answered, up to ``event_period`` later.
 
 Callback groups are ignored (one thread: nothing runs concurrently anyway).
+
+It uses rclpy internals (the pybind ``WaitSet``, entity handles, a few private attributes of
+``Executor``, ``Subscription``, ``Future``, ``Client``), written against rclpy 7.1 (Jazzy).
+:func:`lean_problem` checks the version and every one of those names at start-up, and
+:func:`aiauv_description.ros.node.make_executor` falls back to rclpy's own
+``SingleThreadedExecutor`` with one warning when anything differs: slower, never silently
+wrong.
 """
 from __future__ import annotations
 
@@ -39,6 +46,70 @@ from rclpy.executors import Executor, ExternalShutdownException
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.subscription import Subscription
 from rclpy.waitable import NumberOfEntities
+
+#: rclpy versions the internals below were written and tested against (major.minor).
+SUPPORTED_RCLPY = ('7.1',)
+
+#: (object, attribute) pairs of rclpy's that :class:`LeanExecutor` relies on, beyond the
+#: public API. Checked by :func:`lean_problem`.
+_REQUIRED: tuple = (
+    (_rclpy, 'WaitSet'), (_rclpy.WaitSet, 'clear_entities'), (_rclpy.WaitSet, 'add_subscription'),
+    (_rclpy.WaitSet, 'add_timer'), (_rclpy.WaitSet, 'add_client'), (_rclpy.WaitSet, 'add_service'),
+    (_rclpy.WaitSet, 'add_guard_condition'), (_rclpy.WaitSet, 'wait'),
+    (_rclpy.WaitSet, 'get_ready_entities'), (_rclpy.Subscription, 'take_message'),
+    (_rclpy.Timer, 'is_timer_ready'), (_rclpy.Timer, 'call_timer'),
+    (_rclpy.Service, 'service_take_request'), (_rclpy.Client, 'take_response'),
+    (Subscription, '_callback_type'), (Subscription, 'CallbackType'),
+    (Executor, '_is_shutdown'), (Executor, '_tasks'), (Executor, '_tasks_lock'),
+    (Executor, '_guard'), (Executor, '_sigint_gc'), (Executor, '_context'),
+)
+
+
+def _rclpy_version() -> str:
+    from importlib import metadata
+    for dist in ('rclpy', 'ros-jazzy-rclpy', 'ros_rclpy'):
+        try:
+            return metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            continue
+    return 'unknown'
+
+
+def lean_problem() -> Optional[str]:
+    """Why :class:`LeanExecutor` cannot be trusted with the installed rclpy, or None.
+
+    The version must be one of :data:`SUPPORTED_RCLPY`, and every name of :data:`_REQUIRED`
+    must exist: a class attribute, or an instance attribute the class's source assigns
+    (``self._guard = ...``; rclpy sets those in ``__init__``). Also checked:
+    ``Future._set_executor``, ``Client.get_pending_request``,
+    ``Subscription.CallbackType.MessageOnly``.
+    """
+    from rclpy.client import Client
+    from rclpy.task import Future
+    version = _rclpy_version()
+    if not any(version == v or version.startswith(v + '.') for v in SUPPORTED_RCLPY):
+        return f'rclpy {version} (the lean executor is written for {", ".join(SUPPORTED_RCLPY)})'
+    missing = [f'{o.__name__}.{a}' for o, a in ((Future, '_set_executor'),
+                                                 (Client, 'get_pending_request'))
+               if not hasattr(o, a)]
+    if not hasattr(getattr(Subscription, 'CallbackType', None), 'MessageOnly'):
+        missing.append('Subscription.CallbackType.MessageOnly')
+    sources: Dict[Any, str] = {}
+    for obj, attr in _REQUIRED:
+        if hasattr(obj, attr):
+            continue
+        if isinstance(obj, type) and attr.startswith('_'):
+            if obj not in sources:
+                try:
+                    sources[obj] = inspect.getsource(obj)
+                except (OSError, TypeError):
+                    sources[obj] = ''
+            if f'self.{attr} =' in sources[obj]:
+                continue
+        missing.append(f'{getattr(obj, "__name__", obj)}.{attr}')
+    if missing:
+        return f'rclpy {version} lacks {", ".join(missing)}'
+    return None
 
 
 def _drive(result: Any) -> Any:

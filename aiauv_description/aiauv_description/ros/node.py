@@ -13,7 +13,11 @@ gets, once per tick, the parsed inputs in one call of its ``on_tick(t_k, values)
 * **Real time**: a valid message of the *trigger* input runs ``on_tick`` with the newest valid
   value of every other input (a *side* input only updates that value); a rejected message, on
   either, starts nothing and changes no state. The trigger is subscribed last, so an executor
-  that finds a side input and the trigger ready together takes the side input first.
+  that finds a side input and the trigger ready together takes the side input first. A
+  message whose stamp goes back from the last one accepted on its input, or runs ahead of it
+  by more than the wall time since then plus :data:`STAMP_AHEAD_S` (simulated time cannot
+  outrun the wall clock in real time), is rejected too (``rejected_stamp``): a stale replay
+  or a far-future stamp from another process would otherwise move the node's clock.
 * **Unpaired** inputs (``paired=False``, sporadic ones such as a run-time setpoint), in both
   modes: never part of a tick's pairing; a valid message only replaces their latest value,
   which every tick sees (``None`` before the first).
@@ -62,6 +66,9 @@ REALTIME_DEPTH = 50
 
 _WARN_PERIOD = 5.0   # [s] wall, throttle of repeated warnings
 _GRAPH_PERIOD = 1.0  # [s] wall, period of the graph watch
+#: Real time: how far [s] an input's stamp may run ahead of its last accepted stamp plus the
+#: wall time since (scheduling jitter of the publisher and of this node; a tick is 0.01 s).
+STAMP_AHEAD_S = 0.5
 
 _ROS_TYPE = {'bool': Parameter.Type.BOOL, 'integer': Parameter.Type.INTEGER,
              'double': Parameter.Type.DOUBLE, 'string': Parameter.Type.STRING,
@@ -249,10 +256,11 @@ class TickNode(Node):
         if 'lockstep_timeout' in self.params:
             require(self.params, {'lockstep_timeout': (lambda v: v > 0, 'must be > 0 [s]')})
         self.diag = Diagnostics(self, ['published', 'stamp_mismatch', 'foreign_publishers',
-                                       *counters])
+                                       'rejected_stamp', *counters])
         self.t_k = 0.0                 # [s] time of the current tick (stamp of the clock input)
         self._inputs: Dict[str, Input] = {}
         self._latest: Dict[str, tuple] = {}   # real time: key -> (value, monotonic rx time)
+        self._rt_stamp: Dict[str, tuple] = {}  # real time: key -> (stamp ns, monotonic rx)
         self._last_warn: Dict[str, float] = {}
         self._foreign: Dict[str, int] = {}
         self.sync: Optional[TickSync] = None
@@ -346,7 +354,7 @@ class TickNode(Node):
                 self._waiting_since = time.monotonic()
             return
         value = self._parse(key, data)
-        if value is _REJECTED:
+        if value is _REJECTED or not self._stamp_in_order(key, data):
             return                              # real time: starts nothing, changes nothing
         self._latest[key] = (value, time.monotonic())
         if key == self._clock_key:
@@ -355,6 +363,27 @@ class TickNode(Node):
                                              if k not in self._unpaired):
             self._on_tick(self.t_k, self._with_unpaired({k: v[0] for k, v in
                                                          self._latest.items()}))
+
+    def _stamp_in_order(self, key: str, data: bytes) -> bool:
+        """Real time: the stamp neither goes back nor outruns the wall clock (module
+        docstring); a violation is counted as ``rejected_stamp`` and warned about."""
+        try:
+            ns = wire.stamp_ns(data)
+        except InvalidMessage:      # its parser accepted it: nothing to compare
+            return True
+        now = time.monotonic()
+        last = self._rt_stamp.get(key)
+        if last is not None:
+            back = ns < last[0]
+            if back or ns - last[0] > (now - last[1] + STAMP_AHEAD_S) * 1e9:
+                n = self.diag.count('rejected_stamp')
+                self.warn(f'stamp_{key}', f'{self._inputs[key].topic[0]} rejected ({n} so far):'
+                          f' stamp {ns * 1e-9:.3f} s '
+                          + ('before' if back else 'too far ahead of')
+                          + f' the last accepted {last[0] * 1e-9:.3f} s')
+                return False
+        self._rt_stamp[key] = (ns, now)
+        return True
 
     def _with_unpaired(self, values: Dict[str, Any]) -> Dict[str, Any]:
         """``values`` plus the latest value of every unpaired input (None before the first)."""
@@ -439,11 +468,23 @@ CPU_REPORT_ENV = 'AIAUV_CPU_REPORT'
 
 
 def make_executor():
-    """The executor :func:`run` spins (see :data:`EXECUTOR_ENV`)."""
+    """The executor :func:`run` spins (see :data:`EXECUTOR_ENV`).
+
+    The lean executor relies on rclpy internals: when :func:`~aiauv_description.ros.executor.
+    lean_problem` finds the version or a name different, rclpy's ``SingleThreadedExecutor``
+    is used instead, with one warning naming what differs.
+    """
     kind = os.environ.get(EXECUTOR_ENV, 'lean') or 'lean'
     if kind == 'lean':
-        from aiauv_description.ros.executor import LeanExecutor
-        return LeanExecutor()
+        from aiauv_description.ros.executor import LeanExecutor, lean_problem
+        problem = lean_problem()
+        if problem is None:
+            return LeanExecutor()
+        import rclpy.logging
+        rclpy.logging.get_logger('aiauv_executor').warning(
+            f"lean executor disabled: {problem}; falling back to rclpy's "
+            'SingleThreadedExecutor (slower)')
+        kind = 'single_threaded'
     if kind == 'single_threaded':
         from rclpy.executors import SingleThreadedExecutor
         return SingleThreadedExecutor()
