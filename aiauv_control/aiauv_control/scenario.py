@@ -441,9 +441,10 @@ def _link_ekf_noise(overrides: Dict[str, Dict[str, Any]], s: Dict[str, Any], whe
     states the noise the filter ran with.
     """
     from aiauv_description.ros.params import load
+    from aiauv_sim.mocap import KINDS
     try:
         mocap = load(package_config('aiauv_sim', 'mocap.yaml'), f'{NAMESPACE}/mocap',
-                     overrides.get('mocap', {}))
+                     overrides.get('mocap', {}), kinds=KINDS)
     except (OSError, ValueError) as exc:
         raise ScenarioError(f'{where}.mocap: {exc}') from exc
     ekf = overrides.get('ekf', {})

@@ -40,6 +40,10 @@ from aiauv_description.rotations import quat_mul, quat_normalize
 IDENTITY_QUAT = np.array([0.0, 0.0, 0.0, 1.0])
 
 
+#: Element types of the file's empty-list keys (``params.node_specs``).
+KINDS = {'dropout_windows': 'double_array'}
+
+
 @dataclass
 class MocapParams:
     """The core's keys of ``config/mocap.yaml`` (values, units and reasons are there)."""
@@ -56,6 +60,8 @@ class MocapParams:
     volume_min: np.ndarray          # [m] (3,) lower corner in world
     volume_max: np.ndarray          # [m] (3,) upper corner in world
     surface_z: float                # [m] water surface (world z); above: dropout
+    dropout_windows: list           # [s] flat [t0, t1, t0, t1, ...]: no frame in [t0, t1)
+    sign_flip: bool                 # every other frame reports -q (the same rotation)
 
     @property
     def decimation(self) -> int:
@@ -93,6 +99,9 @@ class MocapParams:
             'volume_max': (lambda v: corner(v) and all(a > b for a, b in zip(v, self.volume_min)),
                            'must be 3 finite numbers [m] above volume_min on every axis'),
             'surface_z': (math.isfinite, 'must be finite [m]'),
+            'dropout_windows': (lambda v: len(v) % 2 == 0 and all(map(math.isfinite, v)) and
+                                all(a <= b for a, b in zip(v[0::2], v[1::2])),
+                                'must be pairs [t0, t1, ...] of finite times [s], t0 <= t1'),
         })
         self.volume_min = np.asarray(self.volume_min, dtype=float)
         self.volume_max = np.asarray(self.volume_max, dtype=float)
@@ -121,7 +130,7 @@ def load_mocap_params(path: Union[str, Path, None] = None,
         Unknown key, wrong type or inconsistent value; the message names the key.
     """
     p = build(MocapParams, load(default_mocap_file(), f'{NAMESPACE}/mocap', overrides,
-                                files=() if path is None else (path,)))
+                                files=() if path is None else (path,), kinds=KINDS))
     p.validate()
     return p
 
@@ -187,6 +196,10 @@ class Mocap:
         return not (p.volume_enabled and ((position < p.volume_min).any()
                                           or (position > p.volume_max).any()))
 
+    def _in_window(self, t: float) -> bool:
+        w = self.params.dropout_windows
+        return any(a - 1e-9 <= t < b - 1e-9 for a, b in zip(w[0::2], w[1::2]))
+
     def _measure(self, t: float, position: np.ndarray, quat: np.ndarray):
         """Draw one frame (always the same 11 random numbers) -> (stamp, p, q, outlier) or None."""
         p = self.params
@@ -196,11 +209,13 @@ class Mocap:
         u_out = rng.random()
         d_out = rng.standard_normal(3)
         m_out = rng.random()
-        if not self.in_view(position):
+        if not self.in_view(position) or self._in_window(t):
             return None
         pos = position + p.position_noise_std * n_pos
         # Body-frame perturbation: R_meas = R exp(S(dtheta)).
         q = quat_normalize(quat_mul(quat, small_rotation_quat(p.orientation_noise_std * n_rot)))
+        if p.sign_flip and self.frames % 2 == 0:
+            q = -q              # q and -q alternate: the same rotation (double cover)
         outlier = bool(u_out < p.outlier_probability)
         if outlier:
             nd = np.linalg.norm(d_out)

@@ -24,7 +24,7 @@ from typing import Any, Dict, Optional
 from aiauv_description.ros import wire
 from aiauv_description.ros.node import Input, TickNode, as_parameter_error, run
 from aiauv_description.ros.params import require
-from aiauv_sim.mocap import Mocap, MocapOutput, load_mocap_params
+from aiauv_sim.mocap import KINDS, Mocap, MocapOutput, load_mocap_params
 
 #: "No data" message: stamp 0, identity pose, empty frame_id (CDR, built once).
 
@@ -34,7 +34,7 @@ class MocapNode(TickNode):
 
     def __init__(self):
         super().__init__('mocap', 'aiauv_sim', counters=('fresh', 'outliers', 'dropouts',
-                                                         'no_data', 'rejected'))
+                                                         'no_data', 'rejected'), kinds=KINDS)
         require(self.params, {'seed': (lambda s: s >= 0, 'must be an integer >= 0')})
         p = as_parameter_error(lambda: load_mocap_params(overrides=self.params))
         self.core = Mocap(p, self.params['seed'])

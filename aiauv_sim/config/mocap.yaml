@@ -29,3 +29,5 @@
     volume_min: [-5.0, -2.725, -1.40]   # [m] lower corner (x, y, z) in world
     volume_max: [5.0, 2.725, -0.05]     # [m] upper corner (x, y, z) in world
     surface_z: 0.0            # [m] water surface in world; base above it -> dropout (cameras are underwater)
+    dropout_windows: []       # [s] flat pairs [t0, t1, ...]: no frame measured in [t0, t1) (the vehicle lost by the cameras; fault cases)
+    sign_flip: false          # true: every other frame reports -q, the same rotation (Qualisys may flip the sign; fault cases)

@@ -7,7 +7,7 @@ import pytest
 
 from aiauv_description.ros.params import node_specs
 from aiauv_description.rotations import euler_to_quat, quat_conj, quat_mul, quat_to_rot
-from aiauv_sim.mocap import Mocap, MocapParams, default_mocap_file, load_mocap_params
+from aiauv_sim.mocap import KINDS, Mocap, MocapParams, default_mocap_file, load_mocap_params
 
 # the node's own keys of config/mocap.yaml, beside the core's MocapParams fields
 NODE_KEYS = ('mode', 'vehicle_file', 'seed', 'lockstep_timeout')
@@ -41,7 +41,7 @@ def chi2_bounds(dof):
 
 
 def test_config_is_the_single_source_of_truth():
-    keys = set(node_specs(default_mocap_file(), '/aiauv/mocap'))
+    keys = set(node_specs(default_mocap_file(), '/aiauv/mocap', KINDS))
     core = {f.name for f in fields(MocapParams)}
     assert keys == core | set(NODE_KEYS), keys ^ (core | set(NODE_KEYS))
     p = load_mocap_params()

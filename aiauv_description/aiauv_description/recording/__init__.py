@@ -48,5 +48,5 @@ __all__ = [
     'ROSBAG2_METADATA_NAME', 'RecordedMessage', 'RecordingError', 'StreamContents', 'TickAligner',
     'collect_provenance', 'encoder', 'full_definition', 'header_stamp_ns', 'iter_messages',
     'iter_raw', 'iter_records', 'main', 'message_class', 'normalize_type', 'qos_profiles_yaml',
-    'read_metadata', 'read_parts', 'read_topics', 'recording_parts', 'recover', 'serialize', 'share_dirs', 'split_type',
-    'type_hash', 'type_name_of']
+    'read_metadata', 'read_parts', 'read_topics', 'recording_parts', 'recover', 'serialize',
+    'share_dirs', 'split_type', 'type_hash', 'type_name_of']

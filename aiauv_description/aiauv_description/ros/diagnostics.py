@@ -141,8 +141,10 @@ class ReadyBarrier:
         spec = ready_spec()
         self._nodes: Dict[str, bool] = {n: False for n in (spec or {}).get('nodes', [])}
         self._handshake = spec is not None
+        self._sub = None
         if self._handshake:
-            node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC[0], self._on_report, _QOS)
+            self._sub = node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC[0],
+                                                 self._on_report, _QOS)
         self._started = time.monotonic()
         self._ready_since: Optional[float] = None
         self._last_warn = -1e9
@@ -188,4 +190,9 @@ class ReadyBarrier:
                 self._node.get_logger().error(text)
                 raise SystemExit(text)
             return False
-        return now - self._ready_since >= self.settle
+        if now - self._ready_since < self.settle:
+            return False
+        if self._sub is not None:   # passed: no more reports wanted (nor garbage deserialized
+            self._node.destroy_subscription(self._sub)    # from a foreign /diagnostics)
+            self._sub = None
+        return True
