@@ -46,8 +46,10 @@
     # replaces the inverse of the attitude block of T (Eq. 25); 0.1 = errors beyond ~169 deg.
     attitude_eta_min: 0.1
     # Law B: |cos(theta)| below which J(eta2) of Eq. (13) is treated as singular and the pitch
-    # used in it is clamped (0.001 = within 0.06 deg of +-90 deg; aiauv_description default).
-    euler_cos_min: 0.001
+    # used in it is clamped and flagged (euler_singular). 0.1 = beyond 84.3 deg, where the
+    # 1/cos(theta) rows of J_k,o^-1 already amplify the HOSMO's attitude error 10x: a reference
+    # that pitches the base to 85 deg is clamped there, not followed into the singularity.
+    euler_cos_min: 0.1
     # Law B with joint_model 'torque' only: use the joint torques measured in
     # joint_states.effort in tau_q of the base-wrench solution (Schur complement), since they are
     # known; false = zero (their effect is then left to x3_hat).

@@ -16,7 +16,7 @@ from typing import Any, Dict
 import numpy as np
 
 from aiauv_description.ros import wire
-from aiauv_description.ros.node import Input, TickNode, as_parameter_error, run
+from aiauv_description.ros.node import Input, TickNode, as_parameter_error, run, vehicle_or_error
 from aiauv_observers.ekf import Ekf, load_ekf_params
 
 #: Parsed mocap/pose "no data" marker (a valid message: the estimator predicts).
@@ -49,7 +49,14 @@ class EkfNode(TickNode):
                                    'rejected_outlier', 'resets', 'nonfinite_output'))
         self.core = Ekf(as_parameter_error(lambda: load_ekf_params(overrides=self.params)))
         self.pub = self.publisher('estimate')
-        self.add_inputs([Input('joint_states', wire.stamp), mocap_input()], self.on_tick,
+        names = vehicle_or_error(self.params['vehicle_file']).joint_names
+
+        def tick_time(data: bytes) -> float:
+            """Only the stamp is used, but the whole message is checked (names, lengths,
+            NaN): a bad one moves no clock."""
+            wire.joint_state_to_arrays(data, names, fields=('position',))
+            return wire.stamp(data)
+        self.add_inputs([Input('joint_states', tick_time), mocap_input()], self.on_tick,
                         clock='joint_states')
 
     def on_tick(self, t_k: float, x: Dict[str, Any]) -> None:

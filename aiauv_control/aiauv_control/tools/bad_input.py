@@ -135,6 +135,8 @@ class Flood:
         Messages per second and topic (each a different bad form, cycling).
     seed : int
         Random bytes of the garbage forms.
+    publish : bool
+        False: only follow ``/clock`` (:attr:`t_now`), publish nothing (no foreign endpoint).
 
     Attributes
     ----------
@@ -144,10 +146,13 @@ class Flood:
         Messages sent per bad form.
     t_first, t_last : float or None
         Simulated time of the first and last publication.
+    t_now : float or None
+        The latest ``/clock`` [s].
     """
 
     def __init__(self, domain: int, spec, start_s: float, stop_s: float,
-                 rate_hz: float = 25.0, seed: int = 7, namespace: str = NS):
+                 rate_hz: float = 25.0, seed: int = 7, namespace: str = NS,
+                 publish: bool = True):
         self.domain, self.spec = domain, spec
         self.start_s, self.stop_s, self.rate_hz = start_s, stop_s, rate_hz
         self.rng = np.random.default_rng(seed)
@@ -156,6 +161,9 @@ class Flood:
         self.kinds: Dict[str, int] = {}
         self.t_first: Optional[float] = None
         self.t_last: Optional[float] = None
+        self.t_now: Optional[float] = None
+        self.publish = publish
+        self._own: set = set()
         self.error: Optional[BaseException] = None
         self._done = threading.Event()
         self._thread = threading.Thread(target=self._run, name='flood', daemon=True)
@@ -167,6 +175,14 @@ class Flood:
     def stop(self, timeout: float = 10.0) -> None:
         self._done.set()
         self._thread.join(timeout)
+
+    def _on_clock(self, data: bytes) -> None:
+        if data in self._own:          # its own bad /clock comes back to it: not the time
+            return
+        try:
+            self.t_now = wire.stamp(data)
+        except wire.InvalidMessage:
+            pass
 
     def _run(self) -> None:
         import rclpy
@@ -182,29 +198,28 @@ class Flood:
             ex = SingleThreadedExecutor(context=ctx)
             ex.add_node(node)
             qos = contract_qos('realtime')
-            clock = {'t': None}
-            node.create_subscription(CLOCK_TOPIC[1], CLOCK_TOPIC[0],
-                                     lambda b: clock.__setitem__('t', wire.stamp(b)), qos,
+            node.create_subscription(CLOCK_TOPIC[1], CLOCK_TOPIC[0], self._on_clock, qos,
                                      raw=True)
-            topics = flood_topics(self.namespace)
+            topics = flood_topics(self.namespace) if self.publish else {}
             pubs = {k: node.create_publisher(typ, name, qos) for k, (name, typ) in topics.items()}
             forms: Dict[str, List[Tuple[str, bytes]]] = {}
             i, period = 0, 1.0 / self.rate_hz
             next_t = time.monotonic()
             while not self._done.is_set():
                 ex.spin_once(timeout_sec=max(0.0, min(period, next_t - time.monotonic())))
-                t = clock['t']
-                if t is None or t < self.start_s or time.monotonic() < next_t:
+                t = self.t_now
+                if not pubs or t is None or t < self.start_s or t >= self.stop_s \
+                        or time.monotonic() < next_t:
                     continue
-                if t >= self.stop_s:
-                    break
-                next_t += period
+                next_t = max(next_t + period, time.monotonic() - period)
                 for key, pub in pubs.items():
                     forms[key] = bad_messages(key, self.spec, t, self.rng) \
                         if i % 10 == 0 or key not in forms else forms[key]
                     kind, data = forms[key][i % len(forms[key])]
                     pub.publish(data)
                     self.sent.setdefault(topics[key][0], []).append(data)
+                    if key == 'clock':
+                        self._own.add(data)
                     self.kinds[kind] = self.kinds.get(kind, 0) + 1
                 self.t_first = t if self.t_first is None else self.t_first
                 self.t_last = t

@@ -119,18 +119,21 @@ PROBLEM_COUNTERS = ('stamp_mismatch', 'lost_events', 'sequence_gaps', 'stale', '
 
 
 def node_counters(path: Path, stamps: Optional[Dict[str, int]] = None,
-                  restarts: Optional[Dict[str, int]] = None) -> Dict[str, Dict[str, int]]:
+                  restarts: Optional[Dict[str, int]] = None,
+                  undecodable: Optional[List[str]] = None) -> Dict[str, Dict[str, int]]:
     """The last counters each node published on ``/diagnostics`` (ready reports skipped),
     over every part of the recording (:func:`~aiauv_description.recording.recording_parts`).
     A restarted node counts from zero again: when a counter goes down, the node's counts so
     far are added to what it counts afterwards (``restarts``, if given, receives the number
     of such resets per node). ``stamps``, if given, receives each node's header stamp of those
-    counters [ns]."""
+    counters [ns]. A ``/diagnostics`` message that does not decode (another process's garbage)
+    is skipped, its topic appended to ``undecodable``."""
     out: Dict[str, Dict[str, int]] = {}
     base: Dict[str, Dict[str, int]] = {}
+    bad = undecodable if undecodable is not None else []
     last: Dict[str, Dict[str, int]] = {}
     for part in recording.recording_parts(path):
-        for m in recording.iter_messages(part, ['/diagnostics']):
+        for m in recording.iter_messages(part, ['/diagnostics'], bad):
             for st in m.msg.status:
                 vals = {kv.key: kv.value for kv in st.values}
                 if 'ready' in vals:
@@ -499,7 +502,11 @@ def make_report(mcap_path: str, out_dir: Optional[str] = None,
 
     stamps: Dict[str, int] = {}
     restarts: Dict[str, int] = {}
-    counters = node_counters(src, stamps, restarts)
+    undecodable: List[str] = []
+    counters = node_counters(src, stamps, restarts, undecodable)
+    if undecodable:
+        notes.append(f'{len(undecodable)} `/diagnostics` messages that do not decode as '
+                     'DiagnosticArray (not from a node of the run), skipped')
     result['counters'] = counters
     result['restarts'] = restarts
     result['gaps'] = recording_gaps(data, tbase)

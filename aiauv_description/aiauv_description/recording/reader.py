@@ -87,12 +87,15 @@ def read_metadata(path: os.PathLike | str) -> Dict[str, Dict[str, str]]:
     return {m.name: dict(m.metadata) for m in contents.metadata}
 
 
-def iter_messages(path: os.PathLike | str, topics: Optional[Iterable[str]] = None
-                  ) -> Iterator[RecordedMessage]:
+def iter_messages(path: os.PathLike | str, topics: Optional[Iterable[str]] = None,
+                  undecodable: Optional[List[str]] = None) -> Iterator[RecordedMessage]:
     """Decoded messages (mcap_ros2 decoder, from the schemas in the file) in file order.
 
     Streaming, so it also reads a truncated file up to its last complete chunk. Message
     objects are mcap_ros2's dynamic classes (attribute access like the ROS classes).
+    ``undecodable``: a list that receives the topic of every message whose bytes do not decode
+    as its type (a foreign process's garbage, recorded as received), which is then skipped;
+    None: such a message raises.
     """
     from mcap_ros2.decoder import DecoderFactory
     wanted = set(topics) if topics is not None else None
@@ -112,8 +115,14 @@ def iter_messages(path: os.PathLike | str, topics: Optional[Iterable[str]] = Non
                                      f'({ch.message_encoding})')
             decoders[ch.id] = dec
         schema = contents.schemas[ch.schema_id]
-        yield RecordedMessage(ch.topic, schema.name, rec.log_time, rec.publish_time,
-                              dec(rec.data))
+        try:
+            msg = dec(rec.data)
+        except Exception:  # noqa: BLE001 - bad bytes end in any of struct/Unicode/Index errors
+            if undecodable is None:
+                raise
+            undecodable.append(ch.topic)
+            continue
+        yield RecordedMessage(ch.topic, schema.name, rec.log_time, rec.publish_time, msg)
 
 
 def iter_raw(path: os.PathLike | str, topics: Optional[Iterable[str]] = None

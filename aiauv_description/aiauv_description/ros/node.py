@@ -20,7 +20,9 @@ gets, once per tick, the parsed inputs in one call of its ``on_tick(t_k, values)
   or a far-future stamp from another process would otherwise move the node's clock.
 * **Unpaired** inputs (``paired=False``, sporadic ones such as a run-time setpoint), in both
   modes: never part of a tick's pairing; a valid message only replaces their latest value,
-  which every tick sees (``None`` before the first).
+  which every tick sees (``None`` before the first). In real time its stamp must be 0
+  (unstamped) or lie within :data:`UNPAIRED_MAX_AGE_S` before and :data:`STAMP_AHEAD_S` after
+  the node's tick, and not before the last one accepted (else ``rejected_stamp``).
 * **Graph watch**: a second publisher on an input topic (rclpy 7.1's message info carries no
   publisher id, so the graph is the way) is counted (``foreign_publishers``) and warned about;
   in lockstep, where it would shift the tick pairing, it ends the run naming the topic.
@@ -69,6 +71,9 @@ _GRAPH_PERIOD = 1.0  # [s] wall, period of the graph watch
 #: Real time: how far [s] an input's stamp may run ahead of its last accepted stamp plus the
 #: wall time since (scheduling jitter of the publisher and of this node; a tick is 0.01 s).
 STAMP_AHEAD_S = 0.5
+#: Real time: the oldest stamp [s] before the node's tick a sporadic (unpaired) input may carry
+#: (a late command is still taken; a replay of an old one is not).
+UNPAIRED_MAX_AGE_S = 1.0
 
 _ROS_TYPE = {'bool': Parameter.Type.BOOL, 'integer': Parameter.Type.INTEGER,
              'double': Parameter.Type.DOUBLE, 'string': Parameter.Type.STRING,
@@ -340,7 +345,8 @@ class TickNode(Node):
     def _on_message(self, key: str, data: bytes) -> None:
         if key in self._unpaired:
             value = self._parse(key, data)
-            if value is not _REJECTED:
+            if value is not _REJECTED and (self.sync is not None
+                                           or self._unpaired_stamp_ok(key, data)):
                 self._latest[key] = (value, time.monotonic())
             return
         if self.sync is not None:
@@ -383,6 +389,25 @@ class TickNode(Node):
                           + f' the last accepted {last[0] * 1e-9:.3f} s')
                 return False
         self._rt_stamp[key] = (ns, now)
+        return True
+
+    def _unpaired_stamp_ok(self, key: str, data: bytes) -> bool:
+        """Real time, a sporadic input: stamp 0 (unstamped, e.g. by hand) or within
+        [t_k - :data:`UNPAIRED_MAX_AGE_S`, t_k + :data:`STAMP_AHEAD_S`] of the node's tick, and
+        not older than the last one accepted; else counted as ``rejected_stamp``."""
+        try:
+            ns = wire.stamp_ns(data)
+        except InvalidMessage:
+            return True
+        if ns == 0:
+            return True
+        t, last = ns * 1e-9, self._rt_stamp.get(key, (0, 0.0))[0]
+        if t < self.t_k - UNPAIRED_MAX_AGE_S or t > self.t_k + STAMP_AHEAD_S or ns < last:
+            n = self.diag.count('rejected_stamp')
+            self.warn(f'stamp_{key}', f'{self._inputs[key].topic[0]} rejected ({n} so far): '
+                      f'stamp {t:.3f} s, tick {self.t_k:.3f} s')
+            return False
+        self._rt_stamp[key] = (ns, time.monotonic())
         return True
 
     def _with_unpaired(self, values: Dict[str, Any]) -> Dict[str, Any]:
