@@ -98,8 +98,10 @@ def bad_messages(key: str, spec, t: float, rng: np.random.Generator) -> List[Tup
             out += [('wrong_length', named(names[:-1], len(names) - 1)(t, 0.0, unit)),
                     ('unknown_names', named(names[:-1] + ['no_such_name'],
                                             len(names))(t, 0.0, unit))]
-    out += [('truncated', good[:max(5, len(good) // 2)]),
-            ('garbage', good[:4] + rng.integers(0, 256, max(8, len(good) - 4),
+    # lengths in whole 4-byte words: DDS pads a payload to one, and the recording is compared
+    # byte for byte with what was sent
+    out += [('truncated', good[:max(8, (len(good) // 2) & ~3)]),
+            ('garbage', good[:4] + rng.integers(0, 256, max(8, (len(good) - 4) & ~3),
                                                 dtype=np.uint8).tobytes())]
     return out
 
@@ -144,6 +146,8 @@ class Flood:
         Every payload published, per topic, in order.
     kinds : dict of str to int
         Messages sent per bad form.
+    sent_kinds : dict of topic to list of str
+        The bad form of each payload of :attr:`sent`.
     t_first, t_last : float or None
         Simulated time of the first and last publication.
     t_now : float or None
@@ -159,6 +163,7 @@ class Flood:
         self.namespace = namespace
         self.sent: Dict[str, List[bytes]] = {}
         self.kinds: Dict[str, int] = {}
+        self.sent_kinds: Dict[str, List[str]] = {}
         self.t_first: Optional[float] = None
         self.t_last: Optional[float] = None
         self.t_now: Optional[float] = None
@@ -218,6 +223,7 @@ class Flood:
                     kind, data = forms[key][i % len(forms[key])]
                     pub.publish(data)
                     self.sent.setdefault(topics[key][0], []).append(data)
+                    self.sent_kinds.setdefault(topics[key][0], []).append(kind)
                     if key == 'clock':
                         self._own.add(data)
                     self.kinds[kind] = self.kinds.get(kind, 0) + 1

@@ -260,12 +260,14 @@ class Pipeline:
         self.group: Optional[ProcessGroup] = None
         self.domain_id: Optional[int] = None
         self.restarts: List[Dict[str, Any]] = []
+        self.messages: List[str] = []
         self._argv: Dict[str, List[str]] = {}
         self._stop = False
         self._t0 = time.monotonic()
         self.wall_run = float('nan')
 
     def _print(self, text: str) -> None:
+        self.messages.append(text)        # kept for callers that run it quietly
         if not self.quiet:
             print(text, flush=True)
 

@@ -14,10 +14,11 @@ gets, once per tick, the parsed inputs in one call of its ``on_tick(t_k, values)
   value of every other input (a *side* input only updates that value); a rejected message, on
   either, starts nothing and changes no state. The trigger is subscribed last, so an executor
   that finds a side input and the trigger ready together takes the side input first. A
-  message whose stamp goes back from the last one accepted on its input, or runs ahead of it
-  by more than the wall time since then plus :data:`STAMP_AHEAD_S` (simulated time cannot
-  outrun the wall clock in real time), is rejected too (``rejected_stamp``): a stale replay
-  or a far-future stamp from another process would otherwise move the node's clock.
+  message whose stamp goes back from the last one accepted on its input, or lies more than
+  :data:`STAMP_AHEAD_S` ahead of that input's time now (estimated as wall time minus the
+  smallest reception-minus-stamp offset accepted so far: simulated time cannot outrun the
+  wall clock in real time), is rejected too (``rejected_stamp``): a stale replay or a
+  far-future stamp from another process would otherwise move the node's clock.
 * **Unpaired** inputs (``paired=False``, sporadic ones such as a run-time setpoint), in both
   modes: never part of a tick's pairing; a valid message only replaces their latest value,
   which every tick sees (``None`` before the first). In real time its stamp must be 0
@@ -68,8 +69,8 @@ REALTIME_DEPTH = 50
 
 _WARN_PERIOD = 5.0   # [s] wall, throttle of repeated warnings
 _GRAPH_PERIOD = 1.0  # [s] wall, period of the graph watch
-#: Real time: how far [s] an input's stamp may run ahead of its last accepted stamp plus the
-#: wall time since (scheduling jitter of the publisher and of this node; a tick is 0.01 s).
+#: Real time: how far [s] an input's stamp may lie ahead of its estimated time now (scheduling
+#: jitter of the publisher and of this node; a tick is 0.01 s).
 STAMP_AHEAD_S = 0.5
 #: Real time: the oldest stamp [s] before the node's tick a sporadic (unpaired) input may carry
 #: (a late command is still taken; a replay of an old one is not).
@@ -265,7 +266,7 @@ class TickNode(Node):
         self.t_k = 0.0                 # [s] time of the current tick (stamp of the clock input)
         self._inputs: Dict[str, Input] = {}
         self._latest: Dict[str, tuple] = {}   # real time: key -> (value, monotonic rx time)
-        self._rt_stamp: Dict[str, tuple] = {}  # real time: key -> (stamp ns, monotonic rx)
+        self._rt_stamp: Dict[str, tuple] = {}  # real time: key -> (stamp, min rx - stamp) [ns]
         self._last_warn: Dict[str, float] = {}
         self._foreign: Dict[str, int] = {}
         self.sync: Optional[TickSync] = None
@@ -377,18 +378,22 @@ class TickNode(Node):
             ns = wire.stamp_ns(data)
         except InvalidMessage:      # its parser accepted it: nothing to compare
             return True
-        now = time.monotonic()
-        last = self._rt_stamp.get(key)
+        now = time.monotonic_ns()
+        last = self._rt_stamp.get(key)      # (last stamp, min over accepted of rx - stamp)
         if last is not None:
             back = ns < last[0]
-            if back or ns - last[0] > (now - last[1] + STAMP_AHEAD_S) * 1e9:
+            # the input's simulated time now is at most now - min(rx - stamp): the plant's
+            # clock never runs faster than the wall clock (an overrun only slows it down)
+            if back or ns > now - last[1] + STAMP_AHEAD_S * 1e9:
                 n = self.diag.count('rejected_stamp')
                 self.warn(f'stamp_{key}', f'{self._inputs[key].topic[0]} rejected ({n} so far):'
                           f' stamp {ns * 1e-9:.3f} s '
-                          + ('before' if back else 'too far ahead of')
-                          + f' the last accepted {last[0] * 1e-9:.3f} s')
+                          + ('before the last accepted' if back else 'ahead of the time now')
+                          + f' ({last[0] * 1e-9:.3f} s)')
                 return False
-        self._rt_stamp[key] = (ns, now)
+            self._rt_stamp[key] = (ns, min(last[1], now - ns))
+        else:
+            self._rt_stamp[key] = (ns, now - ns)
         return True
 
     def _unpaired_stamp_ok(self, key: str, data: bytes) -> bool:
@@ -407,7 +412,7 @@ class TickNode(Node):
             self.warn(f'stamp_{key}', f'{self._inputs[key].topic[0]} rejected ({n} so far): '
                       f'stamp {t:.3f} s, tick {self.t_k:.3f} s')
             return False
-        self._rt_stamp[key] = (ns, time.monotonic())
+        self._rt_stamp[key] = (ns, 0)
         return True
 
     def _with_unpaired(self, values: Dict[str, Any]) -> Dict[str, Any]:
