@@ -69,9 +69,11 @@ REALTIME_DEPTH = 50
 
 _WARN_PERIOD = 5.0   # [s] wall, throttle of repeated warnings
 _GRAPH_PERIOD = 1.0  # [s] wall, period of the graph watch
-#: Real time: how far [s] an input's stamp may lie ahead of its estimated time now (scheduling
-#: jitter of the publisher and of this node; a tick is 0.01 s).
-STAMP_AHEAD_S = 0.5
+#: Real time: how far [s] an input's stamp may lie ahead of its estimated time now: scheduling
+#: jitter (a tick is 0.01 s) and a hand-fed test's or tool's stamps a little ahead; far-future
+#: stamps (another computer's clock, a corrupted header) are what it stops. A foreign stamp
+#: within it is taken, and then holds off the true stream (as "going back") for at most this.
+STAMP_AHEAD_S = 2.0
 #: Real time: the oldest stamp [s] before the node's tick a sporadic (unpaired) input may carry
 #: (a late command is still taken; a replay of an old one is not).
 UNPAIRED_MAX_AGE_S = 1.0
@@ -388,8 +390,8 @@ class TickNode(Node):
                 n = self.diag.count('rejected_stamp')
                 self.warn(f'stamp_{key}', f'{self._inputs[key].topic[0]} rejected ({n} so far):'
                           f' stamp {ns * 1e-9:.3f} s '
-                          + ('before the last accepted' if back else 'ahead of the time now')
-                          + f' ({last[0] * 1e-9:.3f} s)')
+                          + (f'before the last accepted {last[0] * 1e-9:.3f} s' if back else
+                             f'ahead of its time now, {(now - last[1]) * 1e-9:.3f} s'))
                 return False
             self._rt_stamp[key] = (ns, min(last[1], now - ns))
         else:
