@@ -95,6 +95,10 @@ def one_process_case(fault: str, mocap: Dict[str, Any], t_from: float = FAULT_AT
     return judge(fault, res.t, pos, att, t_from, True, 0, 'one process (= lockstep)')
 
 
+def no_fault() -> Dict[str, Any]:
+    return one_process_case('none (one process: the reference for the mocap rows)', {})
+
+
 def mocap_dropout() -> Dict[str, Any]:
     return one_process_case('mocap dropout 2 s', {'dropout_windows': [FAULT_AT_S,
                                                                       FAULT_AT_S + 2.0]})
@@ -226,6 +230,12 @@ class RealtimeRun:
                      f'real time, restarts: {", ".join(restarts) or "none"}')
 
 
+def no_fault_realtime(out: Path) -> Dict[str, Any]:
+    run = RealtimeRun(lab_scenario(), out)
+    run.run()
+    return run.row('none (real time: the reference for the rows below)', FAULT_AT_S)
+
+
 def killed_and_restarted(node: str, out: Path) -> Dict[str, Any]:
     run = RealtimeRun(lab_scenario(), out, actions=[(FAULT_AT_S, lambda r: r.kill(node))])
     run.run()
@@ -254,9 +264,11 @@ def bad_input_flood(out: Path) -> Dict[str, Any]:
 
 #: name -> (case, needs an output directory)
 CASES: Dict[str, Tuple[Callable[..., Dict[str, Any]], bool]] = {
+    'no_fault': (no_fault, False),
     'mocap_dropout': (mocap_dropout, False),
     'mocap_outliers': (mocap_outliers, False),
     'mocap_sign_flips': (mocap_sign_flips, False),
+    'no_fault_realtime': (no_fault_realtime, True),
     'controller_killed': (controller_killed, True),
     'estimator_killed': (estimator_killed, True),
     'recorder_killed': (recorder_killed, True),

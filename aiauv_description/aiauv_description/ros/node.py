@@ -14,16 +14,13 @@ gets, once per tick, the parsed inputs in one call of its ``on_tick(t_k, values)
   value of every other input (a *side* input only updates that value); a rejected message, on
   either, starts nothing and changes no state. The trigger is subscribed last, so an executor
   that finds a side input and the trigger ready together takes the side input first. A
-  message whose stamp goes back from the last one accepted on its input, or lies more than
-  :data:`STAMP_AHEAD_S` ahead of that input's time now (estimated as wall time minus the
-  smallest reception-minus-stamp offset accepted so far: simulated time cannot outrun the
-  wall clock in real time), is rejected too (``rejected_stamp``): a stale replay or a
-  far-future stamp from another process would otherwise move the node's clock.
+  message whose stamp goes back on its input or lies far ahead of its time now
+  (:mod:`aiauv_description.ros.stamps`) is rejected too (``rejected_stamp``): a stale
+  replay or a far-future stamp from another process would otherwise move the node's clock.
 * **Unpaired** inputs (``paired=False``, sporadic ones such as a run-time setpoint), in both
   modes: never part of a tick's pairing; a valid message only replaces their latest value,
   which every tick sees (``None`` before the first). In real time its stamp must be 0
-  (unstamped) or lie within :data:`UNPAIRED_MAX_AGE_S` before and :data:`STAMP_AHEAD_S` after
-  the node's tick, and not before the last one accepted (else ``rejected_stamp``).
+  (unstamped) or near the node's tick (:mod:`~aiauv_description.ros.stamps`).
 * **Graph watch**: a second publisher on an input topic (rclpy 7.1's message info carries no
   publisher id, so the graph is the way) is counted (``foreign_publishers``) and warned about;
   in lockstep, where it would shift the tick pairing, it ends the run naming the topic.
@@ -60,6 +57,7 @@ from aiauv_description.ros.params import (
     node_values,
     require,
 )
+from aiauv_description.ros.stamps import StampGuard
 from aiauv_description.vehicle import package_config
 
 MODES = ('lockstep', 'realtime')
@@ -69,14 +67,6 @@ REALTIME_DEPTH = 50
 
 _WARN_PERIOD = 5.0   # [s] wall, throttle of repeated warnings
 _GRAPH_PERIOD = 1.0  # [s] wall, period of the graph watch
-#: Real time: how far [s] an input's stamp may lie ahead of its estimated time now: scheduling
-#: jitter (a tick is 0.01 s) and a hand-fed test's or tool's stamps a little ahead; far-future
-#: stamps (another computer's clock, a corrupted header) are what it stops. A foreign stamp
-#: within it is taken, and then holds off the true stream (as "going back") for at most this.
-STAMP_AHEAD_S = 2.0
-#: Real time: the oldest stamp [s] before the node's tick a sporadic (unpaired) input may carry
-#: (a late command is still taken; a replay of an old one is not).
-UNPAIRED_MAX_AGE_S = 1.0
 
 _ROS_TYPE = {'bool': Parameter.Type.BOOL, 'integer': Parameter.Type.INTEGER,
              'double': Parameter.Type.DOUBLE, 'string': Parameter.Type.STRING,
@@ -268,7 +258,7 @@ class TickNode(Node):
         self.t_k = 0.0                 # [s] time of the current tick (stamp of the clock input)
         self._inputs: Dict[str, Input] = {}
         self._latest: Dict[str, tuple] = {}   # real time: key -> (value, monotonic rx time)
-        self._rt_stamp: Dict[str, tuple] = {}  # real time: key -> (stamp, min rx - stamp) [ns]
+        self._stamps = StampGuard()            # real time: the stamp rules
         self._last_warn: Dict[str, float] = {}
         self._foreign: Dict[str, int] = {}
         self.sync: Optional[TickSync] = None
@@ -349,7 +339,7 @@ class TickNode(Node):
         if key in self._unpaired:
             value = self._parse(key, data)
             if value is not _REJECTED and (self.sync is not None
-                                           or self._unpaired_stamp_ok(key, data)):
+                                           or self._stamp_ok(key, data, unpaired=True)):
                 self._latest[key] = (value, time.monotonic())
             return
         if self.sync is not None:
@@ -363,7 +353,7 @@ class TickNode(Node):
                 self._waiting_since = time.monotonic()
             return
         value = self._parse(key, data)
-        if value is _REJECTED or not self._stamp_in_order(key, data):
+        if value is _REJECTED or not self._stamp_ok(key, data):
             return                              # real time: starts nothing, changes nothing
         self._latest[key] = (value, time.monotonic())
         if key == self._clock_key:
@@ -373,49 +363,21 @@ class TickNode(Node):
             self._on_tick(self.t_k, self._with_unpaired({k: v[0] for k, v in
                                                          self._latest.items()}))
 
-    def _stamp_in_order(self, key: str, data: bytes) -> bool:
-        """Real time: the stamp neither goes back nor outruns the wall clock (module
-        docstring); a violation is counted as ``rejected_stamp`` and warned about."""
+    def _stamp_ok(self, key: str, data: bytes, unpaired: bool = False) -> bool:
+        """Real time: :class:`~aiauv_description.ros.stamps.StampGuard`; a refused stamp is
+        counted as ``rejected_stamp`` and warned about."""
         try:
             ns = wire.stamp_ns(data)
         except InvalidMessage:      # its parser accepted it: nothing to compare
             return True
-        now = time.monotonic_ns()
-        last = self._rt_stamp.get(key)      # (last stamp, min over accepted of rx - stamp)
-        if last is not None:
-            back = ns < last[0]
-            # the input's simulated time now is at most now - min(rx - stamp): the plant's
-            # clock never runs faster than the wall clock (an overrun only slows it down)
-            if back or ns > now - last[1] + STAMP_AHEAD_S * 1e9:
-                n = self.diag.count('rejected_stamp')
-                self.warn(f'stamp_{key}', f'{self._inputs[key].topic[0]} rejected ({n} so far):'
-                          f' stamp {ns * 1e-9:.3f} s '
-                          + (f'before the last accepted {last[0] * 1e-9:.3f} s' if back else
-                             f'ahead of its time now, {(now - last[1]) * 1e-9:.3f} s'))
-                return False
-            self._rt_stamp[key] = (ns, min(last[1], now - ns))
-        else:
-            self._rt_stamp[key] = (ns, now - ns)
-        return True
-
-    def _unpaired_stamp_ok(self, key: str, data: bytes) -> bool:
-        """Real time, a sporadic input: stamp 0 (unstamped, e.g. by hand) or within
-        [t_k - :data:`UNPAIRED_MAX_AGE_S`, t_k + :data:`STAMP_AHEAD_S`] of the node's tick, and
-        not older than the last one accepted; else counted as ``rejected_stamp``."""
-        try:
-            ns = wire.stamp_ns(data)
-        except InvalidMessage:
+        why = (self._stamps.check_unpaired(key, ns, self.t_k) if unpaired
+               else self._stamps.check(key, ns, time.monotonic_ns()))
+        if why is None:
             return True
-        if ns == 0:
-            return True
-        t, last = ns * 1e-9, self._rt_stamp.get(key, (0, 0.0))[0]
-        if t < self.t_k - UNPAIRED_MAX_AGE_S or t > self.t_k + STAMP_AHEAD_S or ns < last:
-            n = self.diag.count('rejected_stamp')
-            self.warn(f'stamp_{key}', f'{self._inputs[key].topic[0]} rejected ({n} so far): '
-                      f'stamp {t:.3f} s, tick {self.t_k:.3f} s')
-            return False
-        self._rt_stamp[key] = (ns, 0)
-        return True
+        n = self.diag.count('rejected_stamp')
+        self.warn(f'stamp_{key}', f'{self._inputs[key].topic[0]} rejected ({n} so far): stamp '
+                  f'{ns * 1e-9:.3f} s {why}')
+        return False
 
     def _with_unpaired(self, values: Dict[str, Any]) -> Dict[str, Any]:
         """``values`` plus the latest value of every unpaired input (None before the first)."""
