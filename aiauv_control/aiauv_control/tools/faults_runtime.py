@@ -10,8 +10,8 @@ Each case returns one row ``{fault, survived, lost, error_after, how}``:
   (``ground_truth/odom``, ``joint_states``, ``thrusters/state``, ``/clock``: one each per tick,
   so every missing tick is a loss), summed;
 * ``error_after``: ``(position [cm], attitude [deg])``, the largest tracking error from the
-  fault's start to the end of the run (Euclidean position error; largest of roll, pitch, yaw of
-  R_dᵀR).
+  fault's start (10 s; faults of the whole run too, after the start-up) to the end of the run
+  (Euclidean position error; largest of roll, pitch, yaw of R_dᵀR).
 
 The mocap rows run in one process (:class:`~aiauv_control.tools.closed_loop.ClosedLoop`, the
 same cores and numbers as the lockstep pipeline, ``test_lockstep_equivalence.py``); the others
@@ -87,12 +87,19 @@ def judge(fault: str, t, pos, att, t_from: float, completed: bool, lost: int, ho
 
 # --- one process: the mocap faults -----------------------------------------------------------
 def one_process_case(fault: str, mocap: Dict[str, Any], t_from: float = FAULT_AT_S,
-                     duration: float = DURATION_S) -> Dict[str, Any]:
-    """A mocap fault through the cores of every node, in one process."""
+                     duration: float = DURATION_S, compare: bool = False) -> Dict[str, Any]:
+    """A mocap fault through the cores of every node, in one process; ``compare``: also the
+    largest difference of the base position from the fault-free run [m] (``vs_no_fault``)."""
     from aiauv_control.tools.closed_loop import ClosedLoop
     res = ClosedLoop(lab_scenario(duration, mocap)).run()
     pos, att = errors(res.position, res.quat, res.position_d, res.quat_d)
-    return judge(fault, res.t, pos, att, t_from, True, 0, 'one process (= lockstep)')
+    how = 'one process (= lockstep)'
+    extra = {}
+    if compare:
+        ref = ClosedLoop(lab_scenario(duration)).run()
+        extra['vs_no_fault'] = float(np.max(np.abs(res.position - ref.position)))
+        how += f", base position vs the fault-free run: {extra['vs_no_fault']:.1e} m"
+    return judge(fault, res.t, pos, att, t_from, True, 0, how, **extra)
 
 
 def no_fault() -> Dict[str, Any]:
@@ -105,13 +112,13 @@ def mocap_dropout() -> Dict[str, Any]:
 
 
 def mocap_outliers() -> Dict[str, Any]:
-    return one_process_case('mocap outliers 1 % of 1 m', {
-        'outlier_probability': 0.01, 'outlier_min': 1.0, 'outlier_max': 1.0}, t_from=0.0)
+    return one_process_case('mocap outliers 1 % of 1 m (whole run)', {
+        'outlier_probability': 0.01, 'outlier_min': 1.0, 'outlier_max': 1.0})
 
 
 def mocap_sign_flips() -> Dict[str, Any]:
-    return one_process_case('mocap sign flips (q, -q alternating)', {'sign_flip': True},
-                            t_from=0.0)
+    return one_process_case('mocap sign flips, q and -q alternating (whole run)',
+                            {'sign_flip': True}, compare=True)
 
 
 # --- real time: the pipeline with faults injected from here ----------------------------------
