@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Dict, Iterable, Iterator, List, Optional
 
 from mcap.records import Attachment, Channel, Footer, Message, Metadata, Schema
@@ -86,12 +87,15 @@ def read_metadata(path: os.PathLike | str) -> Dict[str, Dict[str, str]]:
     return {m.name: dict(m.metadata) for m in contents.metadata}
 
 
-def iter_messages(path: os.PathLike | str, topics: Optional[Iterable[str]] = None
-                  ) -> Iterator[RecordedMessage]:
+def iter_messages(path: os.PathLike | str, topics: Optional[Iterable[str]] = None,
+                  undecodable: Optional[List[str]] = None) -> Iterator[RecordedMessage]:
     """Decoded messages (mcap_ros2 decoder, from the schemas in the file) in file order.
 
     Streaming, so it also reads a truncated file up to its last complete chunk. Message
     objects are mcap_ros2's dynamic classes (attribute access like the ROS classes).
+    ``undecodable``: a list that receives the topic of every message whose bytes do not decode
+    as its type (a foreign process's garbage, recorded as received), which is then skipped;
+    None: such a message raises.
     """
     from mcap_ros2.decoder import DecoderFactory
     wanted = set(topics) if topics is not None else None
@@ -111,8 +115,14 @@ def iter_messages(path: os.PathLike | str, topics: Optional[Iterable[str]] = Non
                                      f'({ch.message_encoding})')
             decoders[ch.id] = dec
         schema = contents.schemas[ch.schema_id]
-        yield RecordedMessage(ch.topic, schema.name, rec.log_time, rec.publish_time,
-                              dec(rec.data))
+        try:
+            msg = dec(rec.data)
+        except Exception:  # noqa: BLE001 - bad bytes end in any of struct/Unicode/Index errors
+            if undecodable is None:
+                raise
+            undecodable.append(ch.topic)
+            continue
+        yield RecordedMessage(ch.topic, schema.name, rec.log_time, rec.publish_time, msg)
 
 
 def iter_raw(path: os.PathLike | str, topics: Optional[Iterable[str]] = None
@@ -142,3 +152,28 @@ def read_topics(path: os.PathLike | str, topics: Optional[Iterable[str]] = None,
         out.setdefault(m.topic, []).append(m)
     return out
 
+
+
+def recording_parts(path: os.PathLike | str) -> List[Path]:
+    """A run's recording in order: ``path`` (``run.mcap``), then the numbered parts a
+    restarted recorder wrote beside it (``run.1.mcap``, ``run.2.mcap``, ... while they exist).
+    """
+    first = Path(path)
+    parts, n = [first], 1
+    while True:
+        nxt = first.with_name(f'{first.stem}.{n}{first.suffix}')
+        if not nxt.exists():
+            return parts
+        parts.append(nxt)
+        n += 1
+
+
+def read_parts(path: os.PathLike | str, topics: Optional[Iterable[str]] = None,
+               raw: bool = False) -> Dict[str, List[RecordedMessage]]:
+    """:func:`read_topics` over every part of :func:`recording_parts`, each topic's messages
+    concatenated in part order."""
+    out: Dict[str, List[RecordedMessage]] = {}
+    for part in recording_parts(path):
+        for topic, msgs in read_topics(part, topics, raw).items():
+            out.setdefault(topic, []).extend(msgs)
+    return out

@@ -13,10 +13,14 @@ gets, once per tick, the parsed inputs in one call of its ``on_tick(t_k, values)
 * **Real time**: a valid message of the *trigger* input runs ``on_tick`` with the newest valid
   value of every other input (a *side* input only updates that value); a rejected message, on
   either, starts nothing and changes no state. The trigger is subscribed last, so an executor
-  that finds a side input and the trigger ready together takes the side input first.
+  that finds a side input and the trigger ready together takes the side input first. A
+  message whose stamp goes back on its input or lies far ahead of its time now
+  (:mod:`aiauv_description.ros.stamps`) is rejected too (``rejected_stamp``): a stale
+  replay or a far-future stamp from another process would otherwise move the node's clock.
 * **Unpaired** inputs (``paired=False``, sporadic ones such as a run-time setpoint), in both
   modes: never part of a tick's pairing; a valid message only replaces their latest value,
-  which every tick sees (``None`` before the first).
+  which every tick sees (``None`` before the first). In real time its stamp must be 0
+  (unstamped) or near the node's tick (:mod:`~aiauv_description.ros.stamps`).
 * **By stamp** (``add_inputs(..., by_stamp=depth)``, inputs off the critical path such as the
   visualizer's), in both modes: keep-last ``depth``, best-effort subscriptions (never awaited,
   never pacing a publisher); the messages of one header stamp, one per input, make a tick
@@ -58,6 +62,7 @@ from aiauv_description.ros.params import (
     require,
 )
 from aiauv_description.ros.stamp_sync import StampSync
+from aiauv_description.ros.stamps import StampGuard
 from aiauv_description.vehicle import package_config
 
 MODES = ('lockstep', 'realtime')
@@ -254,10 +259,11 @@ class TickNode(Node):
         if 'lockstep_timeout' in self.params:
             require(self.params, {'lockstep_timeout': (lambda v: v > 0, 'must be > 0 [s]')})
         self.diag = Diagnostics(self, ['published', 'stamp_mismatch', 'foreign_publishers',
-                                       *counters])
+                                       'rejected_stamp', *counters])
         self.t_k = 0.0                 # [s] time of the current tick (stamp of the clock input)
         self._inputs: Dict[str, Input] = {}
         self._latest: Dict[str, tuple] = {}   # real time: key -> (value, monotonic rx time)
+        self._stamps = StampGuard()            # real time: the stamp rules
         self._last_warn: Dict[str, float] = {}
         self._foreign: Dict[str, int] = {}
         self.sync: Optional[TickSync] = None
@@ -360,7 +366,8 @@ class TickNode(Node):
             return
         if key in self._unpaired:
             value = self._parse(key, data)
-            if value is not _REJECTED:
+            if value is not _REJECTED and (self.sync is not None
+                                           or self._stamp_ok(key, data, unpaired=True)):
                 self._latest[key] = (value, time.monotonic())
             return
         if self.sync is not None:
@@ -374,7 +381,7 @@ class TickNode(Node):
                 self._waiting_since = time.monotonic()
             return
         value = self._parse(key, data)
-        if value is _REJECTED:
+        if value is _REJECTED or not self._stamp_ok(key, data):
             return                              # real time: starts nothing, changes nothing
         self._latest[key] = (value, time.monotonic())
         if key == self._clock_key:
@@ -383,6 +390,22 @@ class TickNode(Node):
                                              if k not in self._unpaired):
             self._on_tick(self.t_k, self._with_unpaired({k: v[0] for k, v in
                                                          self._latest.items()}))
+
+    def _stamp_ok(self, key: str, data: bytes, unpaired: bool = False) -> bool:
+        """Real time: :class:`~aiauv_description.ros.stamps.StampGuard`; a refused stamp is
+        counted as ``rejected_stamp`` and warned about."""
+        try:
+            ns = wire.stamp_ns(data)
+        except InvalidMessage:      # its parser accepted it: nothing to compare
+            return True
+        why = (self._stamps.check_unpaired(key, ns, self.t_k) if unpaired
+               else self._stamps.check(key, ns, time.monotonic_ns()))
+        if why is None:
+            return True
+        n = self.diag.count('rejected_stamp')
+        self.warn(f'stamp_{key}', f'{self._inputs[key].topic[0]} rejected ({n} so far): stamp '
+                  f'{ns * 1e-9:.3f} s {why}')
+        return False
 
     def _with_unpaired(self, values: Dict[str, Any]) -> Dict[str, Any]:
         """``values`` plus the latest value of every unpaired input (None before the first)."""
@@ -470,11 +493,23 @@ CPU_REPORT_ENV = 'AIAUV_CPU_REPORT'
 
 
 def make_executor():
-    """The executor :func:`run` spins (see :data:`EXECUTOR_ENV`)."""
+    """The executor :func:`run` spins (see :data:`EXECUTOR_ENV`).
+
+    The lean executor relies on rclpy internals: when :func:`~aiauv_description.ros.executor.
+    lean_problem` finds the version or a name different, rclpy's ``SingleThreadedExecutor``
+    is used instead, with one warning naming what differs.
+    """
     kind = os.environ.get(EXECUTOR_ENV, 'lean') or 'lean'
     if kind == 'lean':
-        from aiauv_description.ros.executor import LeanExecutor
-        return LeanExecutor()
+        from aiauv_description.ros.executor import LeanExecutor, lean_problem
+        problem = lean_problem()
+        if problem is None:
+            return LeanExecutor()
+        import rclpy.logging
+        rclpy.logging.get_logger('aiauv_executor').warning(
+            f"lean executor disabled: {problem}; falling back to rclpy's "
+            'SingleThreadedExecutor (slower)')
+        kind = 'single_threaded'
     if kind == 'single_threaded':
         from rclpy.executors import SingleThreadedExecutor
         return SingleThreadedExecutor()
