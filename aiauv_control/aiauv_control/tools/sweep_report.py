@@ -11,35 +11,32 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any, Callable, Dict, List, Optional, Sequence
+from typing import Any, Dict, List, Optional, Sequence
 
 import numpy as np
 
 PERCENTILES = (50, 90, 99)
-#: (label, unit, getter of a row's metrics)
+#: (label, unit, scale, path into a row's metrics)
 METRICS: List[tuple] = (
-    [(f'{k} RMS', 'mm', (lambda k: lambda m: 1e3 * m['position_error_m'][k]['rms'])(k))
-     for k in ('x', 'y', 'z')]
-    + [(f'{k} RMS', 'deg', (lambda k: lambda m: m['attitude_error_deg'][k]['rms'])(k))
-       for k in ('roll', 'pitch', 'yaw')]
-    + [(f'{k} max', 'mm', (lambda k: lambda m: 1e3 * m['position_error_m'][k]['max'])(k))
-       for k in ('x', 'y', 'z')]
-    + [(f'{k} max', 'deg', (lambda k: lambda m: m['attitude_error_deg'][k]['max'])(k))
-       for k in ('roll', 'pitch', 'yaw')]
-    + [('base error max', 'mm', lambda m: 1e3 * m['base_error_max_m']),
-       ('thrust peak', 'N', lambda m: m['thrust']['peak_N']),
-       ('thrust RMS', 'N', lambda m: m['thrust']['rms_N']),
-       ('saturated fraction', '-', lambda m: m['thrust']['saturated_fraction']),
-       ('estimator position error RMS', 'mm',
-        lambda m: 1e3 * m['estimator_position_error_m']['rms'])])
+    [(f'{k} {s}', 'mm', 1e3, ('position_error_m', k, s.lower()))
+     for s in ('RMS', 'max') for k in ('x', 'y', 'z')]
+    + [(f'{k} {s}', 'deg', 1.0, ('attitude_error_deg', k, s.lower()))
+       for s in ('RMS', 'max') for k in ('roll', 'pitch', 'yaw')]
+    + [('base error max', 'mm', 1e3, ('base_error_max_m',)),
+       ('thrust peak', 'N', 1.0, ('thrust', 'peak_N')),
+       ('thrust RMS', 'N', 1.0, ('thrust', 'rms_N')),
+       ('saturated fraction', '-', 1.0, ('thrust', 'saturated_fraction')),
+       ('estimator position error RMS', 'mm', 1e3, ('estimator_position_error_m', 'rms'))])
 
 
-def _value(get: Callable, m: Dict[str, Any]) -> Optional[float]:
-    try:
-        v = get(m)
-    except (KeyError, TypeError):
-        return None
-    return float(v) if v is not None and math.isfinite(v) else None
+def _value(m: Dict[str, Any], path: Sequence[str], scale: float = 1.0) -> Optional[float]:
+    """``m[path[0]][path[1]]...`` times ``scale``; None where missing or not finite."""
+    v: Any = m
+    for k in path:
+        if not isinstance(v, dict) or v.get(k) is None:
+            return None
+        v = v[k]
+    return scale * float(v) if math.isfinite(v) else None
 
 
 def _score(r: Dict[str, Any]) -> float:
@@ -62,8 +59,8 @@ def case_table(rows: Sequence[Dict[str, Any]]) -> str:
     ok = [r['metrics'] for r in rows if r['status'] == 'ok']
     lines = ['| metric | unit | ' + ' | '.join(f'p{p}' for p in PERCENTILES) + ' |',
              '|---|---|' + '---|' * len(PERCENTILES)]
-    for label, unit, get in METRICS:
-        vals = [v for v in (_value(get, m) for m in ok) if v is not None]
+    for label, unit, scale, path in METRICS:
+        vals = [v for v in (_value(m, path, scale) for m in ok) if v is not None]
         if not vals:
             continue
         ps = np.percentile(vals, PERCENTILES)
@@ -92,7 +89,7 @@ def _plots(spec, out: Path, rows: Sequence[Dict[str, Any]]) -> List[str]:
             ('base position error RMS [mm]', err),
             ('yaw error RMS [deg]', lambda r: r['metrics']['attitude_error_deg']['yaw']['rms']))):
         data = [[get(r) for r in ok if r['case'] == c] or [np.nan] for c in cases]
-        ax.boxplot(data, vert=False, tick_labels=cases, whis=(1, 99))
+        ax.boxplot(data, orientation='horizontal', tick_labels=cases, whis=(1, 99))
         ax.set_xscale('log')
         ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.set_xlabel(title)
@@ -133,7 +130,8 @@ def _plots(spec, out: Path, rows: Sequence[Dict[str, Any]]) -> List[str]:
                 r['metrics']['thrust']['saturated_fraction'] or 0.0]))), alpha=0.5, label=c)
     ax.set_xlabel('saturated fraction (thruster samples at the limit)')
     ax.set_ylabel('samples')
-    ax.legend(fontsize=7)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(pdir / 'saturation.png', dpi=90)
     plt.close(fig)

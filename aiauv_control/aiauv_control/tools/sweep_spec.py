@@ -10,7 +10,7 @@ keys (the plant's truth only: ``plant_perturbation``, ``overrides.plant``, ``ove
     sweep:
       name: str                      # default: the file's stem
       description: str
-      cases: [FILE.yaml | {scenario: FILE.yaml, law: ..., estimator: ...}, ...]
+      cases: [FILE.yaml | {scenario: FILE.yaml, law: ..., estimator: ..., name: ...}, ...]
       samples: N                     # draws per case (and per grid point), >= 1
       sampling: lhs | random         # Latin hypercube over the distributions, or i.i.d.
       seed: int                      # the spec's seed: draws and per-sample run seeds
@@ -49,13 +49,13 @@ from typing import Any, Dict, List, Optional, Tuple
 import numpy as np
 import yaml
 
+from aiauv_control.controller import LAWS
 from aiauv_control.scenario import (
     EKF_NOISE_KEYS,
     ESTIMATORS,
     ScenarioError,
     load_scenario,
 )
-from aiauv_control.controller import LAWS
 from aiauv_description.vehicle import package_config
 
 #: Swept parameters: name -> (unit, domain). Domains: 'pos' > 0, 'nonneg' >= 0, 'prob' in
@@ -67,7 +67,7 @@ PARAMETERS: Dict[str, Tuple[str, str]] = {
     'current_direction_deg': ('deg', 'real'),  # from world x towards y
     'mocap_position_noise_std': ('m', 'nonneg'),   # overrides.mocap (mocap.yaml); the EKF's
     'mocap_orientation_noise_std': ('rad', 'nonneg'),  # R follows (scenario.py)
-    'mocap_latency': ('s', 'nonneg'),
+    'mocap_latency': ('s', 'nonneg'),      # whole control periods (mocap.yaml), else it fails
     'mocap_outlier_probability': ('-', 'prob'),
     'thruster_delay': ('s', 'nonneg'),       # overrides.plant (plant.yaml)
     'thruster_time_constant': ('s', 'nonneg'),
@@ -225,8 +225,9 @@ def _case(entry: Any, spec_dir: Path, where: str, duration: Optional[float]) -> 
     if not isinstance(entry, dict):
         raise SpecError(f'{where}: expected a file name or {{scenario, law, estimator}}')
     for k in entry:
-        if k not in ('scenario', 'law', 'estimator'):
-            raise SpecError(f'{where}.{k}: unknown key (allowed: scenario, law, estimator)')
+        if k not in ('scenario', 'law', 'estimator', 'name'):
+            raise SpecError(f'{where}.{k}: unknown key (allowed: scenario, law, estimator, '
+                            'name)')
     path = _scenario_path(entry.get('scenario'), spec_dir, f'{where}.scenario')
     ov: Dict[str, Any] = {}
     if 'law' in entry:
@@ -246,8 +247,10 @@ def _case(entry: Any, spec_dir: Path, where: str, duration: Optional[float]) -> 
         sc = load_scenario(path, ov or None)
     except ScenarioError as exc:
         raise SpecError(f'{where}: {exc}') from exc
-    name = sc.name + ''.join(f'+{ov[k]}' for k in ('law', 'estimator')
-                             if k in entry and entry[k] not in sc.name)
+    name = entry.get('name') or sc.name + ''.join(
+        f'+{ov[k]}' for k in ('law', 'estimator') if k in entry and entry[k] not in sc.name)
+    if not isinstance(name, str) or not name.replace('_', '').replace('+', '').isalnum():
+        raise SpecError(f'{where}.name: expected letters, digits, _ or +, got {name!r}')
     mapping = copy.deepcopy(sc.raw)
     mapping['gains_file'] = _portable(sc.gains_file)
     if sc.vehicle_file:
