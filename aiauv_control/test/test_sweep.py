@@ -22,7 +22,7 @@ from aiauv_control.scenario import load_scenario
 from aiauv_control.tools import simulate, sweep
 from aiauv_control.tools.sweep_spec import SpecError, apply_parameters, draws, load_spec, tasks
 
-VOLATILE = ('wall_time_s', 'host', 'pid')
+VOLATILE = ('wall_time_s', 'cpu_time_s', 'host', 'pid')
 
 
 def _spec(tmp: Path, name: str = 'spec', **over) -> Path:

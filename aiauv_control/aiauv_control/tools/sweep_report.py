@@ -150,6 +150,7 @@ def write_report(spec, out: Path, rows: Sequence[Dict[str, Any]], recorded: Sequ
     rows = sorted(rows, key=lambda r: r['id'])
     n_fail = sum(r['status'] != 'ok' for r in rows)
     walls = [r['wall_time_s'] for r in rows if r.get('wall_time_s')]
+    cpus = [r['cpu_time_s'] for r in rows if r.get('cpu_time_s')]
     lines = [f'# Sweep {spec.name}', '', spec.description, '',
              f'{len(rows)} samples: {len(spec.cases)} case(s) x {spec.per_case} '
              f'({spec.sampling}, seed {spec.seed}); duration '
@@ -157,7 +158,9 @@ def write_report(spec, out: Path, rows: Sequence[Dict[str, Any]], recorded: Sequ
              + f'; divergence threshold {spec.divergence_threshold_m:g} m. Failed: {n_fail} '
              f'({100 * n_fail / max(len(rows), 1):.1f} %). Sample wall time: '
              + (f'median {np.median(walls):.1f} s, total {sum(walls) / 60:.1f} min'
-                if walls else '—') + f'. Spec: `{spec_path}`.', '',
+                if walls else '—')
+             + (f' (CPU: median {np.median(cpus):.1f} s)' if cpus else '')
+             + f'. Spec: `{spec_path}`.', '',
              '| parameter | distribution |', '|---|---|']
     lines += [f'| {k_} | {_dist(d)} |' for k_, d in spec.parameters.items()]
     lines += ['', 'Percentiles over the samples that ran to the end (errors after each '

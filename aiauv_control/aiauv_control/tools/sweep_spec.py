@@ -479,7 +479,7 @@ def run_sample(task: Dict[str, Any]) -> Dict[str, Any]:
     A worker process that dies takes the sample with it: Dask reschedules it elsewhere.
     """
     from .closed_loop import ClosedLoop, summarize
-    t0 = time.monotonic()
+    t0, c0 = time.monotonic(), time.process_time()
     row = {k: task[k] for k in ('id', 'case', 'index', 'shape', 'law', 'estimator', 'params')}
     row.update(host=socket.gethostname(), pid=os.getpid())
     thr = float(task['divergence_threshold_m'])
@@ -509,5 +509,8 @@ def run_sample(task: Dict[str, Any]) -> Dict[str, Any]:
         row.update(status='failed', diverged=isinstance(exc, Diverged),
                    error=f'{type(exc).__name__}: {exc}',
                    traceback=''.join(traceback.format_exception(exc)[-3:]), metrics=None)
-    row['wall_time_s'] = round(time.monotonic() - t0, 3)
+    # the process's CPU time tells the run's cost on a shared machine, where wall time tells
+    # the load
+    row.update(wall_time_s=round(time.monotonic() - t0, 3),
+               cpu_time_s=round(time.process_time() - c0, 3))
     return row
