@@ -3,7 +3,8 @@
 # uncertain: mocap noise 0.5-3 mm / 0.1-0.4 deg (the EKF's R follows the sensor's), latency 0-3
 # frames, outliers up to 1 % of the frames, thruster delay 0-0.2 s and lag 0.05-0.2 s, and the
 # hydrodynamics +-20 %. 40 draws x 2 cases = 80 samples of 900 s.
-# Cost here: see the README, "Sweeps".
+# Cost here (estimated as for paper_robustness.yaml, the EKF case about as law A): ~2 CPU
+# hours, ~1 h with 2 workers on 2 idle cores.
 sweep:
   name: lab_sensor_chain
   description: "Lab variant (Sec. VI), laws A and B: mocap noise/latency/outliers, thruster delay/lag, +-20 % hydrodynamics"
