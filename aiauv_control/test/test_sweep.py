@@ -1,8 +1,9 @@
 """Monte Carlo sweeps (tools/sweep.py): the same rows on a LocalCluster and on a localhost
 scheduler with two worker processes; an interrupted sweep resumes with every sample exactly
 once; a killed worker's sample is retried; a malformed spec fails before any run, naming the
-key; a diverging sample is a failed row and the sweep finishes. Short samples (30-60 s with
-the cases' 20 s transient) keep the whole file near a minute."""
+key; a diverging sample is a failed row and the sweep finishes. Short samples (25-40 s with
+the cases' 20 s transient) keep the whole file near a minute (55 s CPU); the tests on a real
+cluster are marked slow (scripts/test.sh runs them, --fast does not)."""
 from __future__ import annotations
 
 import json
@@ -130,6 +131,7 @@ def test_malformed_spec_fails_before_any_run(tmp_path, capsys, over, key):
     assert not out.exists()                          # nothing ran, nothing was written
 
 
+@pytest.mark.slow
 def test_local_cluster_and_scheduler_give_the_same_rows(tmp_path, scheduler):
     f = _spec(tmp_path, samples=1, duration=25.0)
     a, b = tmp_path / 'local', tmp_path / 'remote'
@@ -154,6 +156,7 @@ def test_local_cluster_and_scheduler_give_the_same_rows(tmp_path, scheduler):
     assert sweep.main([str(f), '--samples', '3', '--out', str(a), '--no-progress']) == 2
 
 
+@pytest.mark.slow
 def test_interrupted_sweep_resumes_every_sample_once(tmp_path, scheduler):
     f = _spec(tmp_path, cases=['c_shape_gsta.yaml'], samples=3, duration=25.0)
     out = tmp_path / 'out'
@@ -179,6 +182,7 @@ def test_interrupted_sweep_resumes_every_sample_once(tmp_path, scheduler):
     assert res.read_text().splitlines()[:len(first)] == first            # kept, not rerun
 
 
+@pytest.mark.slow
 def test_killed_worker_sample_is_retried(tmp_path, scheduler):
     from dask.distributed import Client
     f = _spec(tmp_path, cases=['c_shape_gsta.yaml'], samples=2, duration=40.0)
@@ -207,20 +211,24 @@ def test_killed_worker_sample_is_retried(tmp_path, scheduler):
     assert rows[victim]['pid'] != killed[0]            # finished by another worker process
 
 
+@pytest.mark.slow
 def test_diverging_sample_is_a_failed_row(tmp_path, scheduler):
     """A 3 m/s current sweeps the vehicle away (50 N thrusters): that sample fails as
     diverged with its scenario; the still-water sample is unaffected; the sweep finishes."""
     f = _spec(tmp_path, cases=['c_shape_gsta.yaml'], samples=1, duration=25.0,
               parameters={'current_speed': {'grid': [0.0, 3.0]}})
     out = tmp_path / 'out'
-    assert sweep.main([str(f), '--scheduler', scheduler, '--out', str(out),
-                       '--no-progress']) == 0
+    assert sweep.main([str(f), '--scheduler', scheduler, '--out', str(out), '--no-progress',
+                       '--record-worst', '1']) == 0
     rows = {r['params']['current_speed']: r for r in _rows(out)}
     assert rows[0.0]['status'] == 'ok' and rows[0.0]['metrics']['base_error_max_m'] < 0.1
     bad = rows[3.0]
     assert bad['status'] == 'failed' and bad['diverged'] and 'diverged' in bad['error']
     assert bad['scenario']['scenario']['name'] == bad['id']       # its scenario, with it
     assert 'failed 1 (50.0 %)' in (out / 'sweep.md').read_text()
+    # the worst sample is rerun with a recording, the other is not
+    assert [p.name for p in (out / 'recordings').iterdir()] == [bad['id']]
+    assert (out / 'recordings' / bad['id'] / 'run.mcap').stat().st_size > 0
 
 
 def test_spec_error_names_key_in_api(tmp_path):
