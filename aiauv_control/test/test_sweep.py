@@ -234,3 +234,21 @@ def test_diverging_sample_is_a_failed_row(tmp_path, scheduler):
 def test_spec_error_names_key_in_api(tmp_path):
     with pytest.raises(SpecError, match=r'sweep\.parameters\.current_speed'):
         load_spec(_spec(tmp_path, parameters={'current_speed': {'normal': [0.0, 0.1]}}))
+
+
+def test_guard_refuses_another_spec_unless_restart(tmp_path):
+    """DIR/spec.json pins the spec: another sample count is refused naming it; --restart
+    clears the old rows and samples."""
+    out = tmp_path / 'out'
+    a = load_spec(_spec(tmp_path, samples=2))
+    sweep.prepare_dir(out, a, restart=False)
+    (out / 'results.jsonl').write_text('{"id": "c_shape_gsta-0000"}\n')
+    (out / 'samples').mkdir()
+    sweep.prepare_dir(out, a, restart=False)                  # the same spec: resume
+    assert (out / 'results.jsonl').exists()
+    b = load_spec(_spec(tmp_path, samples=3))
+    with pytest.raises(SpecError, match='samples'):
+        sweep.prepare_dir(out, b, restart=False)
+    sweep.prepare_dir(out, b, restart=True)
+    assert not (out / 'results.jsonl').exists() and not (out / 'samples').exists()
+    assert json.loads((out / 'spec.json').read_text())['spec']['samples'] == 3
