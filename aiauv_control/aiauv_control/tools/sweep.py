@@ -220,10 +220,17 @@ def main(argv: Optional[List[str]] = None) -> int:
     try:
         spec = load_spec(ns.spec, ns.samples, ns.duration)
         tasks(spec)                          # every sample resolves before any run
-        out = Path(ns.out) if ns.out else Path('runs') / f'sweep-{Path(ns.spec).stem}'
-        prepare_dir(out, spec, ns.restart)
     except SpecError as exc:
         print(f'sweep: malformed spec: {exc}', file=sys.stderr)
+        return 2
+    out = Path(ns.out) if ns.out else Path('runs') / f'sweep-{Path(ns.spec).stem}'
+    try:
+        prepare_dir(out, spec, ns.restart)
+    except SpecError as exc:                  # DIR holds another sweep
+        print(f'sweep: {exc}', file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f'sweep: {out}: {exc}', file=sys.stderr)
         return 2
     try:
         return run_sweep(spec, out, ns)
