@@ -149,9 +149,17 @@ def test_live_view_serves_the_run_and_a_stalled_viewer_costs_nothing(tmp_path):
     a = read_topics(tmp_path / 'base' / 'run.mcap', raw=True)
     b = read_topics(tmp_path / 'view' / 'run.mcap', raw=True)
     assert set(a) == set(b)
+    markers = '/aiauv/visualization/vehicle'
     for t in a:
-        if t != '/diagnostics':   # its counters come from wall-clock timers
+        # /diagnostics: its counters come from wall-clock timers; the markers: the visualizer
+        # may skip a tick in either run by design (keep-last, off the critical path), and a
+        # skip changes every later trail, so those are compared by the ticks drawn
+        if t not in ('/diagnostics', markers):
             assert [m.msg for m in a[t]] == [m.msg for m in b[t]], t
+    from aiauv_description.visualization import load_visualizer_params
+    drawn = len(a['/aiauv/ground_truth/odom'][::load_visualizer_params().every_n_ticks])
+    for run in (a, b):
+        assert 0.8 * drawn <= len(run[markers]) <= drawn, (len(run[markers]), drawn)
 
 
 @pytest.mark.ros

@@ -29,7 +29,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from aiauv_description import live_view
 from aiauv_description.recording.schemas import RecordingError, message_class
-from aiauv_description.ros.node import CPU_REPORT_ENV, declare_parameters
+from aiauv_description.ros.node import CPU_REPORT_ENV, LATCHED_QOS, declare_parameters
 from aiauv_description.ros.params import ParameterError, node_specs, require
 from aiauv_description.vehicle import package_config
 
@@ -42,9 +42,6 @@ _DRAINED = frozenset({'/diagnostics'})
 _DRAINED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=20,
                           reliability=ReliabilityPolicy.BEST_EFFORT,
                           durability=DurabilityPolicy.VOLATILE)
-_LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
-                          reliability=ReliabilityPolicy.RELIABLE,
-                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def renice_threads(priority: int) -> None:
@@ -120,7 +117,7 @@ class LiveViewNode(Node):
         for topic in wanted:
             self.unwanted_since.pop(topic, None)
             if topic not in self.subs:
-                qos = (_LATCHED_QOS if topic in live_view.LATCHED_TOPICS else
+                qos = (LATCHED_QOS if topic in live_view.LATCHED_TOPICS else
                        _DRAINED_QOS if topic in _DRAINED else _SAMPLE_QOS)
                 cls = message_class(self.bridge.types[topic])
                 self.subs[topic] = self.create_subscription(cls, topic, _ignore, qos, raw=True)

@@ -59,7 +59,9 @@ class Marker:
     pose : (7,) ndarray
         Position [m] and orientation quaternion (x, y, z, w) in ``world``.
     scale : (3,) ndarray
-        [m]; CYLINDER: diameters and height; ARROW: length, shaft and head diameter;
+        [m]; CYLINDER: diameters and height; ARROW (defined by its pose): length, width and
+        height of the whole arrow (viewers scale their unit arrow by it: y = z keeps it round,
+        the head is then twice the shaft's diameter);
         LINE_STRIP: x is the line width.
     color : (4,) ndarray
         RGBA in [0, 1].
@@ -203,7 +205,7 @@ class VehicleVisualizer:
             R = T[0:3, 0:3] if f[j] >= 0.0 else T[0:3, 0:3] @ _FLIP
             d = self.p.arrow_diameter
             markers.append(Marker('thrusters', j, ARROW, _pose(T, R),
-                                  np.array([self.p.arrow_scale * abs(f[j]), d, 2.0 * d]),
+                                  np.array([self.p.arrow_scale * abs(f[j]), d, d]),
                                   self.thrust_color(f[j], self.max_thrust[j])))
         if ghost is not None:
             g = self._links('reference', ghost, (*GHOST, self.p.ghost_alpha))

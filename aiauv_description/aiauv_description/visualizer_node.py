@@ -25,15 +25,18 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from aiauv_description.model import build_model
 from aiauv_description.ros import wire, wire_markers
 from aiauv_description.ros.messages import ROBOT_DESCRIPTION_TOPIC, TOPICS
-from aiauv_description.ros.node import Input, TickNode, as_parameter_error, run, vehicle_or_error
+from aiauv_description.ros.node import (
+    LATCHED_QOS,
+    Input,
+    TickNode,
+    as_parameter_error,
+    run,
+    vehicle_or_error,
+)
 from aiauv_description.ros.params import require
 from aiauv_description.urdf import vehicle_to_urdf
 from aiauv_description.visualization import VehicleVisualizer, load_visualizer_params
 
-#: QoS of /robot_description (robot_state_publisher's: reliable, transient local, depth 1).
-LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
-                     reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
 #: Markers out: keep-last, so a slow subscriber loses frames instead of blocking the node.
 MARKER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                         reliability=ReliabilityPolicy.RELIABLE,
@@ -58,7 +61,7 @@ class VisualizerNode(TickNode):
                                       as_parameter_error(lambda: load_visualizer_params(
                                           overrides=p)))
         self.urdf_pub = self.create_publisher(ROBOT_DESCRIPTION_TOPIC[1],
-                                              ROBOT_DESCRIPTION_TOPIC[0], LATCHED)
+                                              ROBOT_DESCRIPTION_TOPIC[0], LATCHED_QOS)
         self.urdf_pub.publish(wire_markers.string(vehicle_to_urdf(spec)))
         name, typ = TOPICS['vehicle_markers']
         self.pub = self.create_publisher(typ, name, MARKER_QOS)

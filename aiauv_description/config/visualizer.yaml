@@ -18,6 +18,6 @@
     every_n_ticks: 10         # [-] draw the ticks k with k % N == 0: 10 Hz at the 0.01 s tick, smooth to the eye, a tenth of the cost
     trail_length: 300         # [points] base positions kept in the trail: 30 s at 10 Hz; 0 = no trail
     arrow_scale: 0.05         # [m/N] thruster arrow length per newton: 50 N (the Eelume's limit) = 2.5 m, 1 N = 5 cm
-    arrow_diameter: 0.03      # [m] arrow shaft diameter (head: twice it)
+    arrow_diameter: 0.03      # [m] arrow shaft diameter = marker scale y and z (equal: a round arrow; viewers draw the head twice as wide)
     trail_width: 0.01         # [m] line width of the trail
     ghost_alpha: 0.3          # [-] opacity of the reference ghost (translucent, the real vehicle stays visible through it)

@@ -54,6 +54,9 @@ def test_thruster_arrows_scale_with_thrust_and_saturate_red(viz):
         np.testing.assert_allclose([m.scale[0] for m in arrows],
                                    viz.p.arrow_scale * np.abs(f), rtol=1e-12)
         assert all(m.color[0] < 1.0 or m.color[1] > 0 for m in arrows)   # not red below
+        # a pose-defined arrow is its unit arrow scaled by (length, width, height): round only
+        # with width = height
+        assert all(m.scale[1] == m.scale[2] > 0 for m in arrows)
     f = np.zeros(7)
     f[2], f[4] = fmax[2], -fmax[4]
     arrows = [m for m in _draw(viz, f) if m.ns == 'thrusters']

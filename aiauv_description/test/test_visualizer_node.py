@@ -10,10 +10,10 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from aiauv_description.ros import messages as M
+from aiauv_description.ros.node import LATCHED_QOS
 from aiauv_description.ros.testing import NodeProcess, PeerNode, diagnostics_counters
 from aiauv_description.urdf import vehicle_to_urdf
 from aiauv_description.vehicle import load_vehicle
-from aiauv_description.visualizer_node import LATCHED
 
 pytestmark = pytest.mark.ros
 MODULE = 'aiauv_description.visualizer_node'
@@ -78,7 +78,7 @@ def test_bad_input_is_counted_never_drawn_and_the_urdf_reaches_a_late_subscriber
         assert c['not_drawn'] == 3, c
         # a subscriber that joins late still gets the URDF once (transient local, depth 1)
         urdf = peer.subscribe('urdf', M.ROBOT_DESCRIPTION_TOPIC[1],
-                              M.ROBOT_DESCRIPTION_TOPIC[0], LATCHED)
+                              M.ROBOT_DESCRIPTION_TOPIC[0], LATCHED_QOS)
         assert peer.spin_until(lambda: urdf, 10.0), proc.output()
         peer.spin_for(0.3)
         assert len(urdf) == 1 and urdf[0].data == vehicle_to_urdf(SPEC)

@@ -39,7 +39,6 @@ import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
 from aiauv_description import recording
@@ -48,6 +47,7 @@ from aiauv_description.ros.diagnostics import Diagnostics
 from aiauv_description.ros.messages import InvalidMessage
 from aiauv_description.ros.node import (
     CPU_REPORT_ENV,
+    LATCHED_QOS,
     PROFILE_ENV,
     contract_qos,
     declare_parameters,
@@ -296,11 +296,7 @@ class RecorderNode(Node):
                                'messages')
 
 
-#: QoS of /robot_description (as the visualizer and robot_state_publisher publish it) and its
-#: rosbag2 ``offered_qos_profiles``.
-LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
-                         reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: rosbag2 ``offered_qos_profiles`` of /robot_description (its QoS: ros.node.LATCHED_QOS).
 LATCHED_QOS_YAML = recording.qos_profiles_yaml('realtime', depth=1,
                                                durability='transient_local')
 

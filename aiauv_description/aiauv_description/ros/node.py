@@ -95,6 +95,13 @@ def contract_qos(mode: str) -> QoSProfile:
     raise ParameterError(f"parameter 'mode': expected one of {MODES}, got {mode!r}")
 
 
+#: QoS of the latched ``/robot_description`` (robot_state_publisher's: reliable, transient
+#: local, depth 1), for its publisher (visualizer) and its subscribers (recorder, live view).
+LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
 def params_files(argv: Sequence[str]) -> list:
     """The ``--params-file`` arguments of a command line (inside ``--ros-args ... [--]``)."""
     files, ros = [], False
