@@ -11,7 +11,8 @@ records: the same function, so the same bytes. Poses come from the forward kinem
   y (link x onto marker z, as the URDF's visuals do);
 * ``thrusters`` (id j): an ARROW at thruster j along the direction of its thrust, length
   ``arrow_scale`` |f_j| [m/N], coloured from green (0) to orange (the limit), red when
-  saturated (|f_j| at ``max_thrust``);
+  saturated (|f_j| >= ``saturated_fraction`` ``max_thrust``: the produced thrust nears the
+  clipped command's limit only through the thrusters' lag);
 * ``reference``: a translucent ghost, the whole vehicle at the reference base pose and the
   reference joint angles q_d (the base link alone when there is no q_d);
 * ``trail`` (id 0): a LINE_STRIP of the base positions of the last ``trail_length`` drawn ticks,
@@ -89,6 +90,7 @@ class VisualizerParams:
     trail_length: int
     arrow_scale: float
     arrow_diameter: float
+    saturated_fraction: float
     trail_width: float
     ghost_alpha: float
 
@@ -109,6 +111,7 @@ def load_visualizer_params(path: Union[str, Path, None] = None,
                      'trail_length': (lambda v: v >= 0, 'must be >= 0'),
                      'arrow_scale': (lambda v: v > 0, 'must be > 0 [m/N]'),
                      'arrow_diameter': (lambda v: v > 0, 'must be > 0 [m]'),
+                     'saturated_fraction': (lambda v: 0 < v <= 1, 'must be in (0, 1]'),
                      'trail_width': (lambda v: v > 0, 'must be > 0 [m]'),
                      'ghost_alpha': (lambda v: 0 < v <= 1, 'must be in (0, 1]')})
     return build(VisualizerParams, values)
@@ -158,7 +161,7 @@ class VehicleVisualizer:
     def thrust_color(self, f: float, f_max: float) -> np.ndarray:
         """RGBA of a thruster arrow: green (0) to orange (the limit), red when saturated."""
         s = abs(f) / f_max
-        if s >= 1.0 - 1e-9:
+        if s >= self.p.saturated_fraction - 1e-12:
             return np.array([*SATURATED, 1.0])
         return np.array([*(np.array(LOW) + s * (np.array(HIGH) - np.array(LOW))), 1.0])
 

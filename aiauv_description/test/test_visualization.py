@@ -62,6 +62,14 @@ def test_thruster_arrows_scale_with_thrust_and_saturate_red(viz):
     arrows = [m for m in _draw(viz, f) if m.ns == 'thrusters']
     red = [j for j, m in enumerate(arrows) if tuple(m.color) == (1.0, 0.0, 0.0, 1.0)]
     assert red == [2, 4]
+    # the produced thrust nears the clipped limit only through the lag: within
+    # saturated_fraction of it is saturated too, below it is not
+    frac = viz.p.saturated_fraction
+    assert frac < 1.0
+    f = np.zeros(7)
+    f[1], f[3] = 0.5 * (1.0 + frac) * fmax[1], -0.95 * frac * fmax[3]
+    arrows = [m for m in _draw(viz, f) if m.ns == 'thrusters']
+    assert [j for j, m in enumerate(arrows) if tuple(m.color) == (1.0, 0.0, 0.0, 1.0)] == [1]
     # a negative thrust points the arrow the other way: same origin, x axis reversed
     pos = [m for m in _draw(viz, np.full(7, 5.0)) if m.ns == 'thrusters']
     neg = [m for m in _draw(viz, np.full(7, -5.0)) if m.ns == 'thrusters']
@@ -109,6 +117,7 @@ def test_bad_input_draws_nothing_and_keeps_the_trail(bad):
 def test_parameters_are_checked():
     from aiauv_description.ros.params import ParameterError
     for bad in ({'every_n_ticks': 0}, {'ghost_alpha': 0.0}, {'arrow_scale': -1.0},
+                {'saturated_fraction': 0.0}, {'saturated_fraction': 1.5},
                 {'no_such_key': 1}):
         with pytest.raises(ParameterError):
             load_visualizer_params(overrides=bad)
