@@ -490,7 +490,10 @@ def make_executor():
 
 
 def _spin(executor, node: Node) -> None:
-    batch = getattr(node, 'batch_period', 0.0)   # a node that reads in batches (visualizer)
+    from aiauv_description.ros.executor import LeanExecutor
+    # a node that reads in batches (visualizer); only an executor that drains every queue per
+    # wake-up may sleep between them (rclpy's runs one callback per spin_once)
+    batch = getattr(node, 'batch_period', 0.0) if isinstance(executor, LeanExecutor) else 0.0
 
     def loop() -> None:
         if batch <= 0.0:
