@@ -12,8 +12,9 @@ transient local, reliable, depth 1: a late subscriber gets it, as from robot_sta
 
 Bad input (NaN, wrong joint count, unknown names, malformed bytes) is rejected and counted
 (``rejected_<input>``); a tick with a rejected or missing input is not drawn (``not_drawn``),
-as is an estimate's "no data" form; ticks dropped before pairing are ``skipped``. Counters on
-``/diagnostics``; nothing crashes the node.
+as is an estimate's "no data" form; ticks dropped before pairing are ``skipped``; input
+messages stamped off the ``control_period`` grid are ``off_grid`` (warned: a wrong period).
+Counters on ``/diagnostics``; nothing crashes the node.
 """
 from __future__ import annotations
 
@@ -48,7 +49,8 @@ class VisualizerNode(TickNode):
 
     def __init__(self):
         super().__init__('visualizer', 'aiauv_description',
-                         counters=('drawn', 'not_drawn', 'skipped', 'rejected_draw'))
+                         counters=('drawn', 'not_drawn', 'skipped', 'rejected_draw',
+                                   'off_grid'))
         p = self.params
         require(p, {'source': (lambda v: v in ('ground_truth', 'estimate'),
                                "must be 'ground_truth' or 'estimate'"),
@@ -88,7 +90,14 @@ class VisualizerNode(TickNode):
 
     def _drawn_tick(self, stamp_ns: int) -> bool:
         k, rest = divmod(stamp_ns + self._dt_ns // 2, self._dt_ns)
-        return abs(rest - self._dt_ns // 2) < 1000 and self.core.draws(k)  # on a tick (1 µs)
+        if abs(rest - self._dt_ns // 2) >= 1000:      # not on a tick (1 µs): never drawn
+            n = self.diag.count('off_grid')
+            self.warn('off_grid', f'input stamped {stamp_ns * 1e-9:.6f} s is not on the '
+                      f'{self._dt_ns * 1e-9:g} s tick grid ({n} messages so far): is '
+                      "control_period the run's?")
+            self.diag.tick(stamp_ns * 1e-9)           # counters out even if nothing is drawn
+            return False
+        return self.core.draws(k)
 
     def on_tick(self, t_k: float, x: Dict[str, Any]) -> None:
         """One drawn tick: the inputs of stamp t_k (None = rejected) -> one MarkerArray."""

@@ -1,6 +1,6 @@
 """The visualizer as a real process: markers for good ticks only, bad input (NaN pose, wrong
 joint count, unknown names) counted and never drawn nor fatal, the URDF to a late subscriber
-(transient local), the every-N-ticks selection."""
+(transient local), the every-N-ticks selection, a stamp off the tick grid counted."""
 import math
 import xml.etree.ElementTree as ET
 
@@ -35,6 +35,8 @@ def _tick(peer, k):
     if BAD.get(k) == 'unknown_name':
         names[3] = 'joint_x'
     peer.publish('ground_truth', gt)
+    if k == 50:   # a stamp off the tick grid (3 ms past a tick): ignored and counted
+        peer.publish('ground_truth', M.odometry(t + 0.003, p, q0, z, z))
     peer.publish('joint_states', M.joint_state(t, names, qj, qj, qj))
     peer.publish('thruster_state', M.joint_state(t, SPEC.thruster_names,
                                                  effort=np.linspace(-50, 50, 7)))
@@ -75,7 +77,7 @@ def test_bad_input_is_counted_never_drawn_and_the_urdf_reaches_a_late_subscriber
             assert sum(m.ns == 'links' for m in a.markers) == SPEC.n_links
         c = diagnostics_counters(diag, '/aiauv/visualizer')
         assert c['rejected_ground_truth'] == 1 and c['rejected_joint_states'] == 2, c
-        assert c['not_drawn'] == 3, c
+        assert c['not_drawn'] == 3 and c['off_grid'] == 1, c
         # a subscriber that joins late still gets the URDF once (transient local, depth 1)
         urdf = peer.subscribe('urdf', M.ROBOT_DESCRIPTION_TOPIC[1],
                               M.ROBOT_DESCRIPTION_TOPIC[0], LATCHED_QOS)
