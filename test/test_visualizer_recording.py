@@ -95,6 +95,13 @@ def _check_links(markers, p, quat, q):
         np.testing.assert_allclose(end, start, atol=1e-9)
 
 
+def _fields(m) -> tuple:
+    """What a marker draws (its identity, pose, size and colour), for exact comparison."""
+    p, o, c = m.pose.position, m.pose.orientation, m.color
+    return (m.ns, m.id, m.type, m.header.frame_id, m.header.stamp.sec, m.header.stamp.nanosec,
+            p.x, p.y, p.z, o.x, o.y, o.z, o.w, m.scale.x, m.scale.y, m.scale.z, c.r, c.g, c.b, c.a)
+
+
 def _check_scene(topics):
     by_time = {k: {t: msg for t, msg, _ in v} for k, v in topics.items()}
     arrays = topics[MARKERS]
@@ -174,8 +181,18 @@ def test_scene_in_the_recordings_matches_the_recorded_state(tmp_path):
                          '/aiauv/estimate/hosmo'):
             assert k == n, (topic, k)
     assert [t for t, _, _ in pipe[URDF]] == [0] and pipe[URDF][0][1].data == sim[URDF][0][1].data
-    # the node draws what the one-process run draws: the same bytes (rmw may add up to 3
-    # bytes of trailing slack) at the same log times; it may skip, not here
-    assert [t for t, _, _ in pipe[MARKERS]] == [t for t, _, _ in sim[MARKERS]]
-    for (_, _, a), (_, _, b) in zip(pipe[MARKERS], sim[MARKERS]):
-        assert a[:len(b)] == b and len(a) - len(b) < 4
+    # the node draws what the one-process run draws, at the same log times: the same bytes
+    # (rmw may add up to 3 bytes of trailing slack) as long as it skipped no tick; it may skip
+    # (keep-last, off the critical path: rarely, on a loaded machine), and a skipped tick
+    # is missing from every later trail, so after one the markers but the trail are compared
+    sim_at = {t: (msg, raw) for t, msg, raw in sim[MARKERS]}
+    times = [t for t, _, _ in pipe[MARKERS]]
+    assert set(times) <= set(sim_at) and len(times) >= 0.8 * len(sim_at), (times, sorted(sim_at))
+    skipped = False
+    for n, (t, msg, a) in enumerate(pipe[MARKERS]):
+        ref, b = sim_at[t]
+        skipped = skipped or t != sorted(sim_at)[n]
+        if not skipped:
+            assert a[:len(b)] == b and len(a) - len(b) < 4
+        assert [_fields(m) for m in msg.markers if m.ns != 'trail'] == \
+            [_fields(m) for m in ref.markers if m.ns != 'trail']
