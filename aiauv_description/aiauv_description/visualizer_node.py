@@ -12,8 +12,9 @@ transient local, reliable, depth 1: a late subscriber gets it, as from robot_sta
 
 Bad input (NaN, wrong joint count, unknown names, malformed bytes) is rejected and counted
 (``rejected_<input>``); a tick with a rejected or missing input is not drawn (``not_drawn``),
-as is an estimate's "no data" form; ticks dropped before pairing are ``skipped``. Counters on
-``/diagnostics``; nothing crashes the node.
+as is an estimate's "no data" form; ticks dropped before pairing are ``skipped``; input
+messages stamped off the ``control_period`` grid are ``off_grid`` (warned: a wrong period).
+Counters on ``/diagnostics``; nothing crashes the node.
 """
 from __future__ import annotations
 
@@ -25,15 +26,18 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from aiauv_description.model import build_model
 from aiauv_description.ros import wire, wire_markers
 from aiauv_description.ros.messages import ROBOT_DESCRIPTION_TOPIC, TOPICS
-from aiauv_description.ros.node import Input, TickNode, as_parameter_error, run, vehicle_or_error
+from aiauv_description.ros.node import (
+    LATCHED_QOS,
+    Input,
+    TickNode,
+    as_parameter_error,
+    run,
+    vehicle_or_error,
+)
 from aiauv_description.ros.params import require
 from aiauv_description.urdf import vehicle_to_urdf
 from aiauv_description.visualization import VehicleVisualizer, load_visualizer_params
 
-#: QoS of /robot_description (robot_state_publisher's: reliable, transient local, depth 1).
-LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
-                     reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
 #: Markers out: keep-last, so a slow subscriber loses frames instead of blocking the node.
 MARKER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                         reliability=ReliabilityPolicy.RELIABLE,
@@ -45,7 +49,8 @@ class VisualizerNode(TickNode):
 
     def __init__(self):
         super().__init__('visualizer', 'aiauv_description',
-                         counters=('drawn', 'not_drawn', 'skipped', 'rejected_draw'))
+                         counters=('drawn', 'not_drawn', 'skipped', 'rejected_draw',
+                                   'off_grid'))
         p = self.params
         require(p, {'source': (lambda v: v in ('ground_truth', 'estimate'),
                                "must be 'ground_truth' or 'estimate'"),
@@ -58,7 +63,7 @@ class VisualizerNode(TickNode):
                                       as_parameter_error(lambda: load_visualizer_params(
                                           overrides=p)))
         self.urdf_pub = self.create_publisher(ROBOT_DESCRIPTION_TOPIC[1],
-                                              ROBOT_DESCRIPTION_TOPIC[0], LATCHED)
+                                              ROBOT_DESCRIPTION_TOPIC[0], LATCHED_QOS)
         self.urdf_pub.publish(wire_markers.string(vehicle_to_urdf(spec)))
         name, typ = TOPICS['vehicle_markers']
         self.pub = self.create_publisher(typ, name, MARKER_QOS)
@@ -85,7 +90,14 @@ class VisualizerNode(TickNode):
 
     def _drawn_tick(self, stamp_ns: int) -> bool:
         k, rest = divmod(stamp_ns + self._dt_ns // 2, self._dt_ns)
-        return abs(rest - self._dt_ns // 2) < 1000 and self.core.draws(k)  # on a tick (1 µs)
+        if abs(rest - self._dt_ns // 2) >= 1000:      # not on a tick (1 µs): never drawn
+            n = self.diag.count('off_grid')
+            self.warn('off_grid', f'input stamped {stamp_ns * 1e-9:.6f} s is not on the '
+                      f'{self._dt_ns * 1e-9:g} s tick grid ({n} messages so far): is '
+                      "control_period the run's?")
+            self.diag.tick(stamp_ns * 1e-9)           # counters out even if nothing is drawn
+            return False
+        return self.core.draws(k)
 
     def on_tick(self, t_k: float, x: Dict[str, Any]) -> None:
         """One drawn tick: the inputs of stamp t_k (None = rejected) -> one MarkerArray."""

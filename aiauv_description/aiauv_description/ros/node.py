@@ -100,6 +100,13 @@ def contract_qos(mode: str) -> QoSProfile:
     raise ParameterError(f"parameter 'mode': expected one of {MODES}, got {mode!r}")
 
 
+#: QoS of the latched ``/robot_description`` (robot_state_publisher's: reliable, transient
+#: local, depth 1), for its publisher (visualizer) and its subscribers (recorder, live view).
+LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
 def params_files(argv: Sequence[str]) -> list:
     """The ``--params-file`` arguments of a command line (inside ``--ros-args ... [--]``)."""
     files, ros = [], False
@@ -518,7 +525,10 @@ def make_executor():
 
 
 def _spin(executor, node: Node) -> None:
-    batch = getattr(node, 'batch_period', 0.0)   # a node that reads in batches (visualizer)
+    from aiauv_description.ros.executor import LeanExecutor
+    # a node that reads in batches (visualizer); only an executor that drains every queue per
+    # wake-up may sleep between them (rclpy's runs one callback per spin_once)
+    batch = getattr(node, 'batch_period', 0.0) if isinstance(executor, LeanExecutor) else 0.0
 
     def loop() -> None:
         if batch <= 0.0:
