@@ -11,6 +11,10 @@ caller_domain="${ROS_DOMAIN_ID:-0}"
 domain="" ; args=()
 while [ $# -gt 0 ]; do
   case "$1" in
+    --domain|--port|--host|--rate)
+      [ $# -ge 2 ] || { echo "view.sh: $1 needs a value (see --help)" >&2; exit 2; } ;;
+  esac
+  case "$1" in
     --domain) domain="$2"; shift 2 ;;
     --port) args+=(-p "port:=$2"); shift 2 ;;
     --host) args+=(-p "host:=$2"); shift 2 ;;

@@ -26,7 +26,7 @@ pytestmark = pytest.mark.ros
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ('aiauv_description', 'aiauv_sim', 'aiauv_control', 'aiauv_observers',
             'aiauv_allocation')
-COLCON = ROOT / '.venv' / 'bin' / 'colcon'
+COLCON = Path(os.environ.get('AIAUV_VENV') or ROOT / '.venv') / 'bin' / 'colcon'
 ANSWER_TIMEOUT = 60.0   # [s] wall, for every node to start and answer (2 loaded cores)
 MIN_SPIN = 2.0          # [s] wall a node must stay alive after it started
 

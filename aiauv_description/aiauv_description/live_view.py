@@ -112,6 +112,10 @@ def message_time_ns(type_name: str, data: bytes) -> Optional[int]:
     return sec * 1_000_000_000 + nsec
 
 
+#: [ns] a stamp this far behind the newest one means a new run or replay started.
+RESTART_JUMP_NS = 5_000_000_000
+
+
 class LiveBridge:
     """Foxglove channels of the served topics, on a WebSocket server of their own.
 
@@ -182,7 +186,9 @@ class LiveBridge:
         if ch is None:
             return
         t = message_time_ns(self.types[topic], data)
-        if t is not None and t > self.latest_ns:
+        # the clock goes forward, except when a new run or a replay starts again from its
+        # beginning (a jump back of more than RESTART_JUMP_NS): then the timeline follows it
+        if t is not None and (t > self.latest_ns or t < self.latest_ns - RESTART_JUMP_NS):
             self.latest_ns = t
         if topic in LATCHED_TOPICS:
             self.latched[topic] = data

@@ -24,6 +24,7 @@ viewer can pose the URDF itself.
 """
 from __future__ import annotations
 
+import math
 from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
@@ -91,6 +92,7 @@ class VisualizerParams:
     arrow_scale: float
     arrow_diameter: float
     saturated_fraction: float
+    max_thrust: float
     trail_width: float
     ghost_alpha: float
 
@@ -112,6 +114,7 @@ def load_visualizer_params(path: Union[str, Path, None] = None,
                      'arrow_scale': (lambda v: v > 0, 'must be > 0 [m/N]'),
                      'arrow_diameter': (lambda v: v > 0, 'must be > 0 [m]'),
                      'saturated_fraction': (lambda v: 0 < v <= 1, 'must be in (0, 1]'),
+                     'max_thrust': (lambda v: v >= 0 and math.isfinite(v), 'must be >= 0 [N]'),
                      'trail_width': (lambda v: v > 0, 'must be > 0 [m]'),
                      'ghost_alpha': (lambda v: 0 < v <= 1, 'must be in (0, 1]')})
     return build(VisualizerParams, values)
@@ -136,7 +139,11 @@ class VehicleVisualizer:
         self.spec = model.spec
         self._data = model.model.createData()
         self._trail: deque = deque(maxlen=max(params.trail_length, 1))
-        self.max_thrust = np.array([th.max_thrust for th in self.spec.thrusters])
+        # the plant's saturation (its max_thrust, passed by the pipeline and the one-process run;
+        # 0: the vehicle file's per thruster, as the plant does)
+        self.max_thrust = (np.full(self.spec.n_thrusters, params.max_thrust)
+                           if params.max_thrust > 0
+                           else np.array([th.max_thrust for th in self.spec.thrusters]))
         self.last = None          # (frames, position, quat) of the last drawn tick
 
     def transforms(self) -> List[Tuple[str, str, np.ndarray]]:

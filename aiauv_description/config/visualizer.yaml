@@ -20,5 +20,6 @@
     arrow_scale: 0.05         # [m/N] thruster arrow length per newton: 50 N (the Eelume's limit) = 2.5 m, 1 N = 5 cm
     arrow_diameter: 0.03      # [m] arrow shaft diameter = marker scale y and z (equal: a round arrow; viewers draw the head twice as wide)
     saturated_fraction: 0.99  # [-] |f| >= this share of the thruster's max_thrust is drawn red (saturated): the allocator clips the command at the limit and the produced thrust nears it only through the 0.1 s lag (1 % in 0.46 s, 1e-9 after 2 s)
+    max_thrust: 0.0           # [N] saturation limit drawn red; 0 = the vehicle file's max_thrust per thruster (the plant's rule); the pipeline and simulate.sh pass the plant's
     trail_width: 0.01         # [m] line width of the trail
     ghost_alpha: 0.3          # [-] opacity of the reference ghost (translucent, the real vehicle stays visible through it)

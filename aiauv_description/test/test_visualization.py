@@ -114,10 +114,18 @@ def test_bad_input_draws_nothing_and_keeps_the_trail(bad):
     assert [p[2] for p in ms[-1].points] == [-1.0, -3.0]
 
 
+def test_the_plants_saturation_limit_is_the_one_drawn():
+    # a scenario that lowers the plant's max_thrust: 20 N is then saturated, 19 N is not
+    v = VehicleVisualizer(build_model(), load_visualizer_params(overrides={'max_thrust': 20.0}))
+    f = np.array([20.0, -19.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    arrows = [m for m in _draw(v, f) if m.ns == 'thrusters']
+    assert [j for j, m in enumerate(arrows) if tuple(m.color) == (1.0, 0.0, 0.0, 1.0)] == [0]
+
+
 def test_parameters_are_checked():
     from aiauv_description.ros.params import ParameterError
     for bad in ({'every_n_ticks': 0}, {'ghost_alpha': 0.0}, {'arrow_scale': -1.0},
-                {'saturated_fraction': 0.0}, {'saturated_fraction': 1.5},
+                {'saturated_fraction': 0.0}, {'saturated_fraction': 1.5}, {'max_thrust': -1.0},
                 {'no_such_key': 1}):
         with pytest.raises(ParameterError):
             load_visualizer_params(overrides=bad)

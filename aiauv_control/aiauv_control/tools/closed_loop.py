@@ -140,9 +140,11 @@ class ClosedLoop:
         # law B's w_q of tick k-1 (Eq. 34): the HOSMO's input with joint_model 'base_rows' only,
         # passed as a value (no contract message carries it; the hosmo node refuses that model)
         self._prev_w_q: Optional[np.ndarray] = None
-        # the visualizer node's core with its file's parameters (the pipeline sets only node
-        # keys); recorded only
-        self.viz = VehicleVisualizer(self.am, load_visualizer_params()) if visualize else None
+        # the visualizer node's core with its file's parameters and the plant's saturation, as
+        # the pipeline gives them; recorded only
+        self.viz = VehicleVisualizer(self.am, load_visualizer_params(overrides={
+            'max_thrust': float(sc.node_parameters('plant').get('max_thrust', 0.0))})) \
+            if visualize else None
 
     def _topics(self) -> List[Tuple[str, str]]:
         """(topic, type) of every message of a tick, in the order :meth:`run` records them."""

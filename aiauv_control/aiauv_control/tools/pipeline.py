@@ -200,6 +200,7 @@ def node_parameters(sc: Scenario, node: str, mode: str, out: Path,
                 'metadata_files': [str(out / 'metadata.yaml')]}
     if node == 'visualizer':
         return {'mode': mode, 'control_period': float(sc.control_period),
+                'max_thrust': float(sc.node_parameters('plant').get('max_thrust', 0.0)),
                 'vehicle_file': str(Path(sc.vehicle_file).resolve()) if sc.vehicle_file else ''}
     p = dict(sc.node_parameters(node))
     p['mode'] = mode
