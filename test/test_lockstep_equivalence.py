@@ -23,11 +23,26 @@ ROOT = Path(__file__).resolve().parents[1]
 
 # (law, estimator, seconds). HOSMO and EKF exercise the mocap (noise, latency, no-data ticks)
 # and the previous-tick inputs (wrench to the HOSMO, allocation error to the controller).
-CASES = [('gsta', 'ground_truth', 3.0), ('gsta', 'ekf', 2.0), ('gsta_hosmo', 'hosmo', 2.0)]
+CASES = [('gsta', 'ground_truth', 3.0, False), ('gsta', 'ekf', 2.0, False),
+         ('gsta_hosmo', 'hosmo', 2.0, False), ('gsta', 'ground_truth', 2.0, True)]
+
+# The fault case: the plant applies each fault at the same tick in both runs, reports it in
+# thrusters/state (effectiveness) and thrusters/health, and the allocator re-solves with it from
+# the state of the same tick; a stuck value and a reversal also exercise the bias and the sign.
+FAULTS = '''scenario:
+  extends: c_shape_gsta.yaml
+  name: equivalence_faults
+  thruster_faults:
+    events:
+      - {thruster: 3, t: 0.5, kind: stuck_zero}
+      - {thruster: thruster_6, t: 0.505, kind: loss, value: 0.4}
+      - {thruster: 1, t: 1.0, kind: stuck_at, value: 2.5}
+      - {thruster: 7, t: 1.5, kind: reversed}
+'''
 
 TOPICS = ['ground_truth/odom', 'joint_states', 'thrusters/state', 'mocap/pose',
           'estimate/odom', 'estimate/hosmo', 'reference', 'joint_reference', 'control/wrench',
-          'control/sliding_surface', 'thrusters/command', 'allocation/error']
+          'control/sliding_surface', 'thrusters/command', 'allocation/error', 'thrusters/health']
 
 
 def _numbers(obj, out: list) -> list:
@@ -59,9 +74,12 @@ def _run(script: str, args: list, out: Path) -> None:
     assert r.returncode == 0, f'{script} failed:\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}'
 
 
-@pytest.mark.parametrize('law, estimator, duration', CASES)
-def test_pipeline_equals_one_process(tmp_path, law, estimator, duration):
+@pytest.mark.parametrize('law, estimator, duration, faults', CASES)
+def test_pipeline_equals_one_process(tmp_path, law, estimator, duration, faults):
     args = ['--law', law, '--estimator', estimator, '--duration', str(duration), '--seed', '7']
+    if faults:
+        (tmp_path / 'faults.yaml').write_text(FAULTS)
+        args += ['--scenario', str(tmp_path / 'faults.yaml')]
     _run('run_pipeline.sh', args, tmp_path / 'pipeline')
     _run('simulate.sh', args, tmp_path / 'simulate')
     topics = [f'/aiauv/{t}' for t in TOPICS] + ['/clock']
@@ -91,3 +109,10 @@ def test_pipeline_equals_one_process(tmp_path, law, estimator, duration):
     f = np.array([m.msg.effort for m in a['/aiauv/thrusters/command']])
     assert np.abs(f).max() > 0.0
     assert compared > 10 * n_ticks
+    # Health: once at tick 0, then at each tick a fault started (0.505 s acts at 0.51 s).
+    health = [mm.log_time_ns for mm in a['/aiauv/thrusters/health']]
+    assert health == ([0, 500_000_000, 510_000_000, 1_000_000_000, 1_500_000_000] if faults
+                      else [0])
+    if faults:   # the failed thruster got nothing from the allocator after its fault
+        late = [mm.msg.effort[2] for mm in a['/aiauv/thrusters/command'][51:]]
+        assert late and all(v == 0.0 for v in late)

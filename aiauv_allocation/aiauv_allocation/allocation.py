@@ -35,7 +35,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Dict, Optional, Sequence, Union
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -74,6 +74,11 @@ class AllocationOutput:
         Singular values of ``W T W_f^{-1/2}``, descending.
     held : bool
         :meth:`Allocator.step` got an invalid input and reused the last good one.
+    effectiveness : (m,) ndarray or None
+        The thrusters' effectiveness the allocation used (None: all healthy).
+    nominal_rank : int
+        Rank with healthy thrusters at this ``q`` (= ``rank`` when healthy): a lower ``rank``
+        means the faults took directions away (``unactuated`` then names them).
     """
 
     f: np.ndarray
@@ -84,6 +89,18 @@ class AllocationOutput:
     unactuated: np.ndarray
     singular_values: np.ndarray
     held: bool = False
+    effectiveness: Optional[np.ndarray] = None
+    nominal_rank: int = -1
+
+    @property
+    def degraded(self) -> bool:
+        """A thruster is not fully effective (the allocation was re-solved without it)."""
+        return self.effectiveness is not None
+
+    @property
+    def slack(self) -> float:
+        """``|tau_desired - tau_achieved|`` [N, N m mixed, as W weighs them]: what is left."""
+        return float(np.linalg.norm(self.error))
 
 
 @dataclass
@@ -96,6 +113,7 @@ class AllocatorParams:
     regularization: float              # [-] eps of the QP's ||g||^2 term
     wrench_weights: Sequence[float]    # [-] (6,)
     thruster_weights: Sequence[float]  # [-] (m,) or (1,) broadcast
+    use_thruster_health: bool          # re-solve with the plant's effectiveness (detected faults)
 
     def validate(self) -> None:
         """Ranges the file cannot state; ParameterError naming the key."""
@@ -160,7 +178,7 @@ class Allocator:
 
     def __init__(self, am: AiauvModel, method: str = 'qp', max_thrust: Optional[float] = None,
                  wrench_weights=None, thruster_weights=None, rank_rel_tol: float = 0.02,
-                 regularization: float = 1e-6):
+                 regularization: float = 1e-6, use_thruster_health: bool = True):
         if method not in METHODS:
             raise ValueError(f"allocator: method must be one of {METHODS}, got {method!r}")
         self.am = am
@@ -179,19 +197,32 @@ class Allocator:
         self._data = am.model.createData()
         self._last_tau = np.zeros(6)
         self._last_q = np.zeros(self.n_joints)
+        self.use_health = bool(use_thruster_health)
+        self._last_health: Optional[tuple] = None
 
     @classmethod
     def from_params(cls, am: AiauvModel, params: AllocatorParams) -> 'Allocator':
         return cls(am, method=params.method, max_thrust=params.max_thrust or None,
                    wrench_weights=params.wrench_weights, thruster_weights=params.thruster_weights,
-                   rank_rel_tol=params.rank_rel_tol, regularization=params.regularization)
+                   rank_rel_tol=params.rank_rel_tol, regularization=params.regularization,
+                   use_thruster_health=params.use_thruster_health)
 
     def configuration(self, joint_angles: np.ndarray) -> np.ndarray:
         """``T(q)`` (6 x m) of Eq. (2) [N, N m per N]."""
         return thruster_configuration(self.am, joint_angles, self._data)
 
-    def allocate(self, tau_base: np.ndarray, joint_angles: np.ndarray) -> AllocationOutput:
+    def allocate(self, tau_base: np.ndarray, joint_angles: np.ndarray,
+                 effectiveness: Optional[np.ndarray] = None,
+                 thrust: Optional[np.ndarray] = None) -> AllocationOutput:
         """Thrusts for the desired base wrench ``tau_base`` [N, N m] at joints ``q`` [rad].
+
+        Fault tolerance: with ``effectiveness`` e (m,), thruster i produces ``e_i f_i``, so the
+        allocation solves with the effective configuration ``T(q) diag(e)`` (its columns
+        scaled; e_i = 0 removes thruster i, e_i < 0 is a reversed thruster, still useful with
+        its sign flipped). A thruster with e_i = 0 gets a zero command, and the thrust it is
+        measured to produce (``thrust``, e.g. a stuck value; None = 0) is subtracted from the
+        demand as a known disturbance. Rank, unactuated directions and error are those of the
+        effective configuration.
 
         Raises
         ------
@@ -205,11 +236,20 @@ class Allocator:
         if q.size != self.n_joints or not np.isfinite(q).all():
             raise ValueError(f'allocator: joint_angles must be {self.n_joints} finite values')
         T = self.configuration(q)
-        A = self.W @ T * self.wf_isqrt[None, :]
+        e = None if effectiveness is None or (effectiveness == 1.0).all() else \
+            np.asarray(effectiveness, dtype=float)
+        bias = np.zeros(6)
+        if e is not None:
+            failed = e == 0.0
+            if thrust is not None and failed.any():
+                bias = T[:, failed] @ np.asarray(thrust, dtype=float)[failed]
+            A = self.W @ (T * e) * self.wf_isqrt[None, :]
+        else:
+            A = self.W @ T * self.wf_isqrt[None, :]
         U, s, Vt = np.linalg.svd(A)               # U 6x6, s (min(6,m),), Vt m x m
         smax = s[0] if s.size and s[0] > 0.0 else 1.0
         r = int((s > self.rank_rel_tol * smax).sum())
-        b = self.W @ tau
+        b = self.W @ (tau - bias)
         c = U[:, :r].T @ b                        # tau in the actuated subspace
         g_rank = Vt[:r].T @ (c / s[:r])           # truncated pseudo-inverse
         fmax = self.max_thrust
@@ -228,10 +268,17 @@ class Allocator:
             if saturated:
                 f = self._qp(s[:r], Vt[:r], c, fmax)
         f = _clip(f, fmax)                        # daqp's primal tolerance is 1e-6 N
-        tau_ach = T @ f
+        nominal = r
+        if e is not None:
+            f[failed] = 0.0                       # exactly: not a round-off of the null space
+            tau_ach = (T * e) @ f + bias
+            s0 = np.linalg.svd(self.W @ T * self.wf_isqrt[None, :], compute_uv=False)
+            nominal = int((s0 > self.rank_rel_tol * s0[0]).sum())
+        else:
+            tau_ach = T @ f
         return AllocationOutput(f=f, tau_achieved=tau_ach, error=tau - tau_ach,
                                 saturated=saturated, rank=r, unactuated=U[:, r:].copy(),
-                                singular_values=s)
+                                singular_values=s, effectiveness=e, nominal_rank=nominal)
 
     def _qp(self, s_r: np.ndarray, Vt_r: np.ndarray, c: np.ndarray, fmax: float) -> np.ndarray:
         """``min ||diag(s_r) V_r^T g - c||^2 + eps ||g||^2``, ``|g_i| <= fmax sqrt(w_f,i)``."""
@@ -247,13 +294,17 @@ class Allocator:
             x = np.clip(np.linalg.lstsq(B, c, rcond=None)[0], -gmax, gmax)
         return np.asarray(x) * self.wf_isqrt
 
-    def step(self, tau_base: Optional[np.ndarray],
-             joint_angles: Optional[np.ndarray]) -> AllocationOutput:
+    def step(self, tau_base: Optional[np.ndarray], joint_angles: Optional[np.ndarray],
+             health: Optional[tuple] = None) -> AllocationOutput:
         """Per-tick call of the node and the one-process run.
 
         ``None``, a wrong length or a NaN for an input reuses the last good value,
         so a tick always has an output (lockstep) and a glitch holds the last command; the
         output's ``held`` flag says so. Before the first good wrench the held value is zero.
+        ``health``: ``(effectiveness (m,), produced thrust (m,))`` of this tick (the plant's
+        ``thrusters/state``), used when ``use_thruster_health`` (a detected fault); ignored
+        otherwise (an undetected fault: only the plant knows). Before the first good one:
+        healthy thrusters.
         """
         held = False
         tau = self._valid(tau_base, 6)
@@ -266,7 +317,14 @@ class Allocator:
             held = True
         else:
             self._last_q = q
-        out = self.allocate(self._last_tau, self._last_q)
+        if self.use_health and health is not None:
+            e, thrust = self._valid(health[0], self.m), self._valid(health[1], self.m)
+            if e is None or thrust is None or np.abs(e).max() > 1.0:
+                held = True
+            else:
+                self._last_health = (e, thrust)
+        e, thrust = self._last_health if self.use_health and self._last_health else (None, None)
+        out = self.allocate(self._last_tau, self._last_q, e, thrust)
         out.held = held
         return out
 
@@ -276,3 +334,37 @@ class Allocator:
             return None
         a = np.asarray(x, dtype=float).reshape(-1)
         return a.copy() if a.size == n and np.isfinite(a).all() else None
+
+
+#: Base wrench components, as the directions are named in reports.
+WRENCH_NAMES = ('Fx', 'Fy', 'Fz', 'Mx', 'My', 'Mz')
+
+
+def direction_name(u: np.ndarray) -> str:
+    """A wrench direction (unit 6-vector) in words: its components above 0.2, largest first,
+    e.g. ``'Mx'`` or ``'0.83 Fy - 0.55 Mz'``."""
+    idx = [i for i in np.argsort(-np.abs(u)) if abs(u[i]) > 0.2]
+    if len(idx) == 1:
+        return WRENCH_NAMES[idx[0]]
+    sign = 1.0 if u[idx[0]] > 0 else -1.0          # a direction's sign is arbitrary
+    return ' '.join(f'{"-" if sign * u[i] < 0 else ("+" if k else "")} {abs(u[i]):.2f} '
+                    f'{WRENCH_NAMES[i]}'.strip() for k, i in enumerate(idx)).replace('  ', ' ')
+
+
+def degraded_status(out: AllocationOutput, thruster_names: Sequence[str]
+                    ) -> Tuple[int, str, List[Tuple[str, str]]]:
+    """The allocator's ``/diagnostics`` status of a degraded allocation: ``(level, message,
+    values)``; level 1 (WARN) while the faults leave every direction actuated, 2 (ERROR) when
+    they took directions away (named in the message and in ``unactuated``)."""
+    e = out.effectiveness if out.effectiveness is not None else np.ones(len(thruster_names))
+    lost = out.rank < out.nominal_rank
+    names = [direction_name(out.unactuated[:, j]) for j in range(out.unactuated.shape[1])]
+    weak = [f'{n} {v:g}' for n, v in zip(thruster_names, e) if v != 1.0]
+    msg = (f'degraded: {", ".join(weak)}; rank {out.rank} of {out.nominal_rank}'
+           + (f', unactuated {"; ".join(names)}' if lost else ''))
+    values = [('effectiveness', ' '.join(f'{v:g}' for v in e)), ('rank', str(out.rank)),
+              ('nominal_rank', str(out.nominal_rank)),
+              ('singular_values', ' '.join(f'{v:.4g}' for v in out.singular_values)),
+              ('unactuated', '; '.join(names)), ('slack', f'{out.slack:.6g}'),
+              ('error', ' '.join(f'{v:.6g}' for v in out.error))]
+    return (2 if lost else 1), msg, values

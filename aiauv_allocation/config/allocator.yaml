@@ -32,3 +32,9 @@
     wrench_weights: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
     # [-] W_f: cost per thruster (m values, or 1 value for all); equal thrusters, equal cost.
     thruster_weights: [1.0]
+    # true: the fault-tolerant allocation (a detected fault) - every tick the allocator reads the
+    # thrusters' effectiveness (position of thrusters/state, the plant's message of the same tick)
+    # and allocates with T(q) diag(e), a failed thruster's measured thrust taken as known. false:
+    # allocate for healthy thrusters whatever the plant says (an undetected fault; the node then
+    # does not subscribe to thrusters/state). Scenarios set it from thruster_faults.detected.
+    use_thruster_health: true

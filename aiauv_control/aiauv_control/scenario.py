@@ -22,6 +22,11 @@ Layout (plain YAML, top key ``scenario``)::
       initial_state: {position, rpy_deg, joint_angles_deg}   # optional, default: reference(0)
       plant_perturbation: {added_mass_scale, drag_scale}      # optional, default 1.0
       metrics: {transient_s}                                  # optional, default 20 s
+      thruster_faults:                                        # optional (aiauv_sim.actuators)
+        detected: true        # the allocator re-solves with the plant's health; false: only
+                              # the plant knows (allocator use_thruster_health: false)
+        events: [{thruster: thruster_3 (or 3), t: 150.0, kind: stuck_zero | stuck_at | loss |
+                  reversed, value: N (stuck_at) / fraction lost (loss)}, ...]
       overrides: {plant: {}, mocap: {}, ekf: {}, hosmo: {}, ground_truth_relay: {},
                   allocator: {}, gsta_controller: {}, trajectory: {}}   # ROS parameter values
 
@@ -113,6 +118,9 @@ class Scenario:
     description: str = ''
     paper_frame: Dict[str, float] = field(default_factory=dict)
     raw: Dict[str, Any] = field(default_factory=dict)
+    #: plant parameter ``thruster_faults`` entries and whether the allocator knows (None: no key)
+    thruster_faults: List[str] = field(default_factory=list)
+    faults_detected: Optional[bool] = None
 
     def gains(self) -> Dict[str, Dict[str, Any]]:
         """What the gains file gives ``gsta_controller`` and ``hosmo`` (rcl matching; none: {})."""
@@ -146,6 +154,10 @@ class Scenario:
                        initial_rpy=[float(v) for v in s.rpy],
                        initial_joint_angles=[float(v) for v in s.joint_angles])
             out.update(self.plant_perturbation)
+            if self.thruster_faults:
+                out['thruster_faults'] = list(self.thruster_faults)
+        elif node == 'allocator' and self.faults_detected is not None:
+            out['use_thruster_health'] = self.faults_detected
         elif node == 'trajectory':
             if self.path is not None:
                 out['scenario_file'] = str(self.path)
@@ -240,7 +252,7 @@ def _deep_merge(base: Dict, over: Dict) -> Dict:
 
 _TOP = ('name', 'description', 'shape', 'law', 'estimator', 'duration', 'seed',
         'control_period', 'vehicle_file', 'gains_file', 'paper_frame', 'metrics', 'reference',
-        'initial_state', 'plant_perturbation', 'overrides')
+        'initial_state', 'plant_perturbation', 'thruster_faults', 'overrides')
 
 
 def _shipped_dir() -> Path:
@@ -404,6 +416,7 @@ def load_scenario(path: Union[str, Path, None] = None,
                     for k in ('added_mass_scale', 'drag_scale')}
     met = _map(s.get('metrics'), f'{W}.metrics', ('transient_s',))
     transient = _num(met.get('transient_s', 20.0), f'{W}.metrics.transient_s', nonneg=True)
+    faults, detected = _thruster_faults(s.get('thruster_faults'), spec, f'{W}.thruster_faults')
     ov = _map(s.get('overrides'), f'{W}.overrides', NODES)
     overrides_n = {}
     for node, vals in ov.items():
@@ -423,7 +436,7 @@ def load_scenario(path: Union[str, Path, None] = None,
                     initial_state=init, plant_perturbation=perturbation,
                     overrides=overrides_n, transient_s=transient,
                     description=str(s.get('description', '')), paper_frame=paper_frame,
-                    raw=copy.deepcopy(s))
+                    raw=copy.deepcopy(s), thruster_faults=faults, faults_detected=detected)
     # the controller's and the filter's parameters must resolve too (names the key if not)
     cp = scen.controller_params()
     try:
@@ -432,6 +445,43 @@ def load_scenario(path: Union[str, Path, None] = None,
         raise ScenarioError(f'{path}: {exc}') from exc
     scen.trajectory()
     return scen
+
+
+def _thruster_faults(v: Any, spec, where: str) -> Tuple[List[str], Optional[bool]]:
+    """``thruster_faults`` -> (the plant's ``thruster_faults`` entries, detected or None)."""
+    from aiauv_sim.actuators import FAULT_KINDS, ThrusterFault, parse_faults
+    if v is None:
+        return [], None
+    d = _map(v, where, ('detected', 'events'))
+    detected = d.get('detected', True)
+    if not isinstance(detected, bool):
+        raise ScenarioError(f'{where}.detected: expected true or false, got {detected!r}')
+    events = d.get('events') or []
+    if not isinstance(events, list):
+        raise ScenarioError(f'{where}.events: expected a list')
+    names, out = spec.thruster_names, []
+    for k, ev in enumerate(events):
+        w = f'{where}.events[{k}]'
+        ev = _map(ev, w, ('thruster', 't', 'kind', 'value'), required=('thruster', 't', 'kind'))
+        th = ev['thruster']
+        if isinstance(th, int) and not isinstance(th, bool) and 1 <= th <= len(names):
+            th = names[th - 1]
+        if th not in names:
+            raise ScenarioError(f'{w}.thruster: expected one of {names} or 1..{len(names)}, '
+                                f'got {ev["thruster"]!r}')
+        kind = _choice(ev['kind'], f'{w}.kind', tuple(FAULT_KINDS))
+        if bool(FAULT_KINDS[kind]) != ('value' in ev):
+            raise ScenarioError(f'{w}.value: ' + (f'{kind} needs a value ({FAULT_KINDS[kind]})'
+                                                  if FAULT_KINDS[kind] else f'{kind} takes none'))
+        try:
+            out.append(ThrusterFault(names.index(th), _num(ev['t'], f'{w}.t', nonneg=True), kind,
+                                     _num(ev.get('value', 0.0), f'{w}.value')).entry(names))
+            parse_faults(out, names, min(t.max_thrust for t in spec.thrusters))
+        except ValueError as exc:
+            if isinstance(exc, ScenarioError):
+                raise
+            raise ScenarioError(f'{w}: {exc}') from None
+    return out, detected
 
 
 def _link_ekf_noise(overrides: Dict[str, Dict[str, Any]], s: Dict[str, Any], where: str) -> None:

@@ -24,7 +24,7 @@ right-hand side (it is stiff), with the reference held over the control period.
 from __future__ import annotations
 
 import math
-from typing import Optional
+from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -140,3 +140,136 @@ def joint_servo_torque(q: np.ndarray, q_dot: np.ndarray, q_d: np.ndarray,
     """
     qdd = 0.0 if q_d_dot is None else q_d_dot
     return np.clip(kp * (q_d - q) + kd * (qdd - q_dot), -limit, limit)
+
+
+# --- thruster faults ------------------------------------------------------------------------
+#: Fault kinds: name -> (needs a value, what the value is).
+FAULT_KINDS = {'stuck_zero': None, 'stuck_at': 'thrust [N]', 'loss': 'fraction lost (0, 1]',
+               'reversed': None}
+#: DiagnosticStatus levels of a thruster's health: OK healthy, WARN a partial loss (the
+#: thruster still works, weaker), ERROR stuck or reversed (a command no longer gives its thrust).
+HEALTH_LEVEL = {'ok': 0, 'loss': 1, 'stuck_zero': 2, 'stuck_at': 2, 'reversed': 2}
+
+
+class ThrusterFault:
+    """One thruster fault: from time ``t`` [s] on, thruster ``index`` produces ``a f + b``.
+
+    ``f`` is what the healthy chain (delay, rate limit, lag, saturation) would produce.
+    ``stuck_zero``: a = 0, b = 0 (a broken shaft); ``stuck_at`` value v [N]: a = 0, b = v
+    (a jammed motor controller); ``loss`` fraction p: a = 1 - p (a fouled propeller);
+    ``reversed``: a = -1 (swapped motor phases). ``a`` is the thruster's effectiveness, the
+    factor its column of T(q) gets in the produced wrench.
+    """
+
+    __slots__ = ('index', 't', 'kind', 'value')
+
+    def __init__(self, index: int, t: float, kind: str, value: float = 0.0):
+        if kind not in FAULT_KINDS:
+            raise ValueError(f'thruster fault: kind {kind!r} is not one of {tuple(FAULT_KINDS)}')
+        if not math.isfinite(t) or t < 0.0:
+            raise ValueError(f'thruster fault: time must be >= 0 [s], got {t!r}')
+        if not math.isfinite(value) or (kind == 'loss' and not 0.0 < value <= 1.0):
+            raise ValueError(f'thruster fault: loss fraction must be in (0, 1], got {value!r}')
+        self.index, self.t, self.kind, self.value = int(index), float(t), kind, float(value)
+
+    @property
+    def gain(self) -> Tuple[float, float]:
+        """``(a, b)`` of the produced thrust ``a f + b`` [-, N]."""
+        return {'stuck_zero': (0.0, 0.0), 'stuck_at': (0.0, self.value),
+                'loss': (1.0 - self.value, 0.0), 'reversed': (-1.0, 0.0)}[self.kind]
+
+    def entry(self, names: Sequence[str]) -> str:
+        """This fault as an entry of the plant's ``thruster_faults`` (:func:`parse_faults`)."""
+        v = f' {self.value!r}' if FAULT_KINDS[self.kind] else ''
+        return f'{names[self.index]} {self.t!r} {self.kind}{v}'
+
+
+def parse_faults(entries: Sequence[str], names: Sequence[str],
+                 max_thrust: float = math.inf) -> List[ThrusterFault]:
+    """The plant parameter ``thruster_faults``: ``'<thruster> <t [s]> <kind> [<value>]'`` each.
+
+    Raises ValueError naming the entry: unknown thruster or kind, a missing or superfluous
+    value, a stuck thrust beyond ``max_thrust``, or two faults of one thruster (the chain's
+    healthy state is not kept once a fault acts, so a second fault would have no defined start).
+    """
+    out: List[ThrusterFault] = []
+    for e in entries:
+        parts = str(e).split()
+        try:
+            if len(parts) not in (3, 4) or parts[0] not in names:
+                raise ValueError(f"expected '<thruster> <t> <kind> [<value>]' with a thruster of "
+                                 f'{list(names)}')
+            kind, needs = parts[2], FAULT_KINDS.get(parts[2], None)
+            if kind in FAULT_KINDS and (len(parts) == 4) != bool(needs):
+                raise ValueError(f'{kind} takes ' + (f'a value: {needs}' if needs else 'no value'))
+            f = ThrusterFault(list(names).index(parts[0]), float(parts[1]), kind,
+                              float(parts[3]) if len(parts) == 4 else 0.0)
+            if kind == 'stuck_at' and abs(f.value) > max_thrust:
+                raise ValueError(f'stuck thrust {f.value:g} N beyond the limit {max_thrust:g} N')
+            if any(g.index == f.index for g in out):
+                raise ValueError(f'a second fault of {parts[0]} (one per thruster)')
+        except ValueError as exc:
+            raise ValueError(f'thruster_faults entry {e!r}: {exc}') from None
+        out.append(f)
+    return sorted(out, key=lambda f: (f.t, f.index))
+
+
+class FaultSchedule:
+    """The faults of a run, applied at control ticks (the plant's tick boundaries).
+
+    A fault with time ``t_f`` acts from the first tick ``t_k >= t_f`` on: at that tick the
+    chain's rate-limiter and lag states are mapped by ``a x + b`` (so the thrust in the state
+    published at ``t_k`` is already the faulty one), and every delayed command entering the
+    chain afterwards too. The chain is linear while neither the rate limit nor the saturation
+    binds, so the produced thrust is then exactly ``a f + b`` of the healthy chain's ``f``
+    (a stuck value is a fixed point of rate limit and lag).
+    """
+
+    def __init__(self, faults: Sequence[ThrusterFault], m: int):
+        self.faults, self.m = list(faults), int(m)
+        self.reset()
+
+    def reset(self) -> None:
+        """Every thruster healthy (before the faults' times)."""
+        self.a, self.b = np.ones(self.m), np.zeros(self.m)
+        self.names = ['ok'] * self.m
+        self._next = 0
+        self.changes = 0          # incremented whenever a fault starts (health to publish)
+
+    @property
+    def any(self) -> bool:
+        """Has a fault started?"""
+        return self._next > 0
+
+    def update(self, t: float, bank: ThrusterBank) -> bool:
+        """Start the faults due at tick time ``t`` [s]; True if any did."""
+        started = False
+        while self._next < len(self.faults) and self.faults[self._next].t <= t + 1e-9:
+            f = self.faults[self._next]
+            a, b = f.gain
+            i = f.index
+            self.a[i], self.b[i], self.names[i] = a, b, f.kind
+            bank.r[i] = a * bank.r[i] + b
+            bank.f[i] = a * bank.f[i] + b
+            self._next += 1
+            started = True
+        self.changes += started
+        return started
+
+    def inputs(self, delayed: np.ndarray) -> np.ndarray:
+        """The delayed commands ``(n_steps, m)`` as the faulty thrusters take them."""
+        return delayed * self.a + self.b if self._next else delayed
+
+    def health(self, names: Sequence[str]) -> List[Tuple[int, str, str, List[Tuple[str, str]]]]:
+        """One status per thruster for ``/aiauv/thrusters/health``:
+        ``(level, name, message = fault name or 'ok', [('effectiveness', a), ...])``."""
+        out = []
+        for i, n in enumerate(names):
+            kind = self.names[i]
+            vals = [('effectiveness', repr(float(self.a[i])))]
+            if kind != 'ok':
+                f = next(f for f in self.faults if f.index == i)
+                vals += [('since', repr(f.t))] + ([('value', repr(f.value))]
+                                                  if FAULT_KINDS[kind] else [])
+            out.append((HEALTH_LEVEL[kind], n, kind, vals))
+        return out

@@ -25,12 +25,12 @@ from aiauv_description.model import AiauvModel, build_model
 from aiauv_description.ros.params import NAMESPACE, build, load, require
 from aiauv_description.vehicle import VehicleSpec, package_config
 
-from .actuators import ThrusterBank
+from .actuators import FaultSchedule, ThrusterBank, parse_faults
 from .dynamics import DynamicsOptions, ReferenceDynamics
 from .hydrodynamics import link_hydro, submerged_fractions
 
 #: ROS 2 types the file's values cannot state (an empty list), see ``params.node_specs``.
-KINDS = {'initial_joint_angles': 'double_array'}
+KINDS = {'initial_joint_angles': 'double_array', 'thruster_faults': 'string_array'}
 
 
 @dataclass
@@ -42,6 +42,7 @@ class PlantParams:
     thruster_rate_limit: float        # [N/s] (inf = off)
     thruster_delay: float             # [s] transport delay, rounded to whole steps
     max_thrust: float                 # [N]; <= 0: the vehicle file's (50 N, Sec. V-D)
+    thruster_faults: Sequence[str]    # '<thruster> <t [s]> <kind> [<value>]' (actuators.py)
     joint_kp: float                   # [N m/rad] joint servo stiffness
     joint_kd: float                   # [N m s/rad] joint servo damping
     joint_torque_limit: float         # [N m]
@@ -126,6 +127,7 @@ class PlantState:
     q_dot: np.ndarray         # (n-1,) joint rates [rad/s]
     tau_joint: np.ndarray     # (n-1,) servo torque applied [N m]
     thrust: np.ndarray        # (m,) thrust actually produced [N]
+    effectiveness: np.ndarray  # (m,) produced / healthy thrust of each thruster [-] (faults)
 
 
 def _vector(name: str, x, n: int) -> np.ndarray:
@@ -171,6 +173,8 @@ class Plant:
         self.max_thrust = float(fmax)
         self.thrusters = ThrusterBank(self.m, p.dt, p.thruster_time_constant,
                                       p.thruster_rate_limit, p.thruster_delay, self.max_thrust)
+        self.faults = FaultSchedule(parse_faults(p.thruster_faults, spec.thruster_names,
+                                                 self.max_thrust), self.m)
         self.compiled = None
         if p.compiled:
             try:
@@ -207,6 +211,8 @@ class Plant:
         self._q_d = q.copy()
         self._q_d_dot = np.zeros(self.nj)
         self.thrusters.reset()
+        self.faults.reset()
+        self.faults.update(self.t, self.thrusters)
 
     @property
     def t(self) -> float:
@@ -233,7 +239,7 @@ class Plant:
         return PlantState(t=self.t, position=q[0:3].copy(), quat_xyzw=q[3:7].copy(),
                           v_body=v[0:3].copy(), w_body=v[3:6].copy(), q=q[7:].copy(),
                           q_dot=v[6:].copy(), tau_joint=self.joint_torque(),
-                          thrust=self.thrusters.f.copy())
+                          thrust=self.thrusters.f.copy(), effectiveness=self.faults.a.copy())
 
     def submerged_fractions(self) -> np.ndarray:
         """(n,) submerged volume fraction of each link (1 = fully under water)."""
@@ -285,14 +291,14 @@ class Plant:
         if self.compiled is not None:
             nq, nv, m = self.nq, self.nv, self.m
             x = np.concatenate([self._q, self._v, tb.r, tb.f])
-            x = self.compiled.integrate(x, tb.delayed(f, n), qd, qdd)
+            x = self.compiled.integrate(x, self.faults.inputs(tb.delayed(f, n)), qd, qdd)
             if not math.isfinite(x.sum()):
                 raise FloatingPointError(f'plant: state became non-finite after t = '
                                          f'{self.t:.3f} s')
             self._q, self._v = x[:nq], x[nq:nq + nv]
             tb.r, tb.f = x[nq + nv:nq + nv + m], x[nq + nv + m:]
         else:
-            thrust = tb.sequence(f, n)
+            thrust = tb.respond(self.faults.inputs(tb.delayed(f, n)))
             h = self.params.dt
             q, v = self._q, self._v
             for k in range(n):
@@ -302,3 +308,4 @@ class Plant:
                                          f'{self.t:.3f} s')
             self._q, self._v = q, v
         self._steps += n
+        self.faults.update(self.t, tb)    # faults due at the new tick act in its state

@@ -3,11 +3,14 @@
 Per control tick t_k = k * control_period it publishes, all stamped t_k (INTERFACES.md), in
 this order: ``ground_truth/odom`` (base pose in ``world``, body twist in ``base_link``),
 ``/clock``, ``joint_states`` (q, q_dot, effort = servo torque) and ``thrusters/state`` (effort =
-thrust produced). It takes ``thrusters/command`` (JointState, effort = thrust [N] per thruster
-name) and ``joint_reference`` (JointTrajectory, one point q_d, q_d_dot, q_d_ddot for the joint
-servos), raw CDR through ``aiauv_description.ros.wire``. The per-tick computation is one core
-call, ``Plant.advance(f, q_d, q_d_dot, control_period)``, so the one-process run gives the same
-numbers. Parameters: ``config/plant.yaml`` (:class:`~aiauv_description.ros.node.TickNode`).
+thrust produced, position = each thruster's effectiveness, -1..1: see ``aiauv_sim.actuators``),
+and ``thrusters/health`` (DiagnosticArray, one status per thruster, message = fault name) at
+tick 0 and at every tick a fault starts. It takes ``thrusters/command`` (JointState, effort =
+thrust [N] per thruster name) and ``joint_reference`` (JointTrajectory, one point q_d,
+q_d_dot, q_d_ddot for the joint servos), raw CDR through ``aiauv_description.ros.wire``. The
+per-tick computation is one core call, ``Plant.advance(f, q_d, q_d_dot, control_period)``, so
+the one-process run gives the same numbers. Parameters: ``config/plant.yaml``
+(:class:`~aiauv_description.ros.node.TickNode`).
 
 Lockstep handshake (default, parameter ``mode``):
 
@@ -103,7 +106,7 @@ class PlantNode(TickNode):
         self.command_timeout = v['command_timeout']
         self.n_ticks = math.ceil(v['duration'] / self.period - 1e-9) if v['duration'] else 0
         q0 = np.array(v['initial_joint_angles'] or np.zeros(nj), dtype=float)
-        self.plant = core.Plant(self.spec, params)
+        self.plant = as_parameter_error(lambda: core.Plant(self.spec, params))  # faults' names
         self.plant.reset(v['initial_position'], euler_to_quat(np.array(v['initial_rpy'])), q0)
         self.joint_names, self.thruster_names = self.spec.joint_names, self.spec.thruster_names
         self.zero_thrust = np.zeros(len(self.thruster_names))
@@ -113,6 +116,8 @@ class PlantNode(TickNode):
         self.pubs = (self.publisher('ground_truth'),
                      self.create_publisher(M.CLOCK_TOPIC[1], M.CLOCK_TOPIC[0], self.qos),
                      self.publisher('joint_states'), self.publisher('thruster_state'))
+        self.pub_health = self.publisher('thruster_health')
+        self._health_changes = -1     # FaultSchedule.changes last published (-1: none yet)
         thrusters, joints = self.thruster_names, self.joint_names
         self.add_inputs([
             Input('thruster_command', lambda b: wire.joint_state_to_arrays(
@@ -146,7 +151,13 @@ class PlantNode(TickNode):
         gt.publish(wire.odometry(t, s.position, s.quat_xyzw, s.v_body, s.w_body))
         clock.publish(wire.clock(t))
         js.publish(wire.joint_state(t, self.joint_names, s.q, s.q_dot, s.tau_joint))
-        ts.publish(wire.joint_state(t, self.thruster_names, effort=s.thrust))
+        # position = effectiveness (README, "Thruster faults": the per-tick health, no delivery
+        # of its own); the allocator reads it from this message of the same tick
+        ts.publish(wire.joint_state(t, self.thruster_names, s.effectiveness, effort=s.thrust))
+        faults = self.plant.faults
+        if faults.changes != self._health_changes:       # tick 0, then when a fault starts
+            self._health_changes = faults.changes
+            self.pub_health.publish(wire.diagnostic_array(t, faults.health(self.thruster_names)))
         self._sum_rejected()
         self.done(t)
         self._progress(t)
@@ -174,7 +185,7 @@ class PlantNode(TickNode):
         self._sum_rejected()          # the last tick's inputs were parsed, not published
         self.diag.tick(t, force=True)
         deadline = time.monotonic() + 5.0
-        for pub in (*self.pubs, self.diag.pub):
+        for pub in (*self.pubs, self.pub_health, self.diag.pub):
             pub.wait_for_all_acked(Duration(seconds=max(0.0, deadline - time.monotonic())))
         self.get_logger().info(f'plant: run over at t = {t:g} s ({self.k} ticks)')
         raise SystemExit(0)

@@ -65,6 +65,11 @@
     thruster_delay: 0.02
     # Saturation [N]; 0 = the vehicle file's max_thrust (50 N, the Eelume thrusters, Sec. V-D).
     max_thrust: 0.0
+    # Thruster faults, one entry per faulty thruster: '<thruster> <t [s]> <kind> [<value>]', kind
+    # stuck_zero | stuck_at <thrust [N]> | loss <fraction lost, (0, 1]> | reversed; it acts from the
+    # first control tick t_k >= t on (aiauv_sim/actuators.py). [] = healthy thrusters. Scenarios
+    # set it from their `thruster_faults` key.
+    thruster_faults: []
 
     # ---- joints: Eelume's internal position servos (Sec. V-A, VI-A); the controller gives only q_d ----
     # Stiffness [N m/rad]: a geared joint module; 500 N m/rad keeps the shape under 50 N thrusts (a soft

@@ -20,7 +20,9 @@ the same recording. One tick k:
 
 A message several nodes parse alike (joint states: estimator, controller, allocator) is parsed
 once: the same bytes through the same function give the same numbers. Messages only the
-recorder reads (``thrusters/state``, ``control/sliding_surface``) are built only when recording.
+recorder reads (``control/sliding_surface``, ``thrusters/health``) are built only when recording;
+``thrusters/state`` is built every tick (the fault-tolerant allocator reads its effectiveness, as
+the allocator node does, unless ``use_thruster_health`` is false).
 With the EKF, the recording ends with one ``/diagnostics`` status of ``/aiauv/ekf`` holding the
 core's counters under the node's names (``rejected_outlier``, ``resets``, ``no_data``), so a
 report reads the outlier share of a one-process run as it reads a pipeline's.
@@ -61,6 +63,10 @@ DIAGNOSTICS_TYPE = 'diagnostic_msgs/msg/DiagnosticArray'
 
 def _topic(key: str) -> str:
     return f'{NS}/{m.TOPICS[key][0]}'
+
+
+#: The plant's thruster health (event-driven: at tick 0 and when a fault starts).
+HEALTH_TOPIC = _topic('thruster_health')
 
 
 @dataclass
@@ -241,6 +247,8 @@ class ClosedLoop:
                 recorder.add_topic(topic, type_name)
             if self.estimator == 'ekf':
                 recorder.add_topic(m.DIAGNOSTICS_TOPIC[0], DIAGNOSTICS_TYPE)
+            recorder.add_topic(HEALTH_TOPIC, DIAGNOSTICS_TYPE)
+            self._health_changes = -1
         state_names, thruster_names = self.state_names, self.thruster_names
 
         for k in range(N):
@@ -259,7 +267,13 @@ class ClosedLoop:
                                                                        jref, joints)
             wrench = wire.wrench_stamped(step.t, step.output.tau_base)
             tau = wire.wrench_to_array(wrench)[1]
-            alloc = self.allocator.step(tau, joints['position'])
+            ts = wire.joint_state(t, thruster_names, s.effectiveness, effort=s.thrust)
+            health = None
+            if self.allocator.use_health:   # the allocator node's third input: this tick's state
+                h = wire.joint_state_to_arrays(ts, thruster_names, fields=('position', 'effort'),
+                                               required=('position', 'effort'))
+                health = (h['position'], h['effort'])
+            alloc = self.allocator.step(tau, joints['position'], health)
             cmd = wire.joint_state(t_k, thruster_names, effort=alloc.f)
             err = wire.wrench_stamped(t_k, alloc.error)
             f = wire.joint_state_to_arrays(cmd, thruster_names, fields=('effort',),
@@ -269,8 +283,7 @@ class ClosedLoop:
             self._prev_w_q = None if w is None else w[6:]
             if recorder is not None:   # in the order of self._topics()
                 out = step.output
-                msgs = [clock, gt, js, wire.joint_state(t, thruster_names, effort=s.thrust),
-                        mocap, est]
+                msgs = [clock, gt, js, ts, mocap, est]
                 if hosmo is not None:
                     msgs.append(hosmo)
                 msgs += [ref, jref, wrench, wire.joint_state(step.t, state_names, out.sigma,
@@ -278,6 +291,11 @@ class ClosedLoop:
                 log_ns = wire.stamp_ns(clock)
                 for topic, data in zip(topics, msgs):
                     recorder.write_raw(topic, data, log_ns, wire.stamp_ns(data))
+                faults = self.plant.faults
+                if faults.changes != self._health_changes:   # as the plant node: tick 0, changes
+                    self._health_changes = faults.changes
+                    recorder.write_raw(HEALTH_TOPIC, wire.diagnostic_array(
+                        t, faults.health(thruster_names)), log_ns, log_ns)
 
             t_arr[k] = t
             rows['position'][k], rows['quat'][k] = s.position, s.quat_xyzw

@@ -128,7 +128,8 @@ def _subscribers(sc: Scenario) -> Dict[str, List[str]]:
             ['mocap', est, 'gsta_controller', 'allocator'] if USE_SIM_TIME else []),
         'ground_truth/odom': ['mocap', 'recorder'] + ([] if measured else [est]),
         'joint_states': ['gsta_controller', 'allocator', 'recorder'] + ([est] if measured else []),
-        'thrusters/state': ['recorder'],
+        'thrusters/state': ['recorder'] + (['allocator'] if _allocator_uses_health(sc) else []),
+        'thrusters/health': ['recorder'],
         'mocap/pose': ['recorder'] + ([est] if measured else []),
         'estimate/odom': ['gsta_controller', 'recorder'],
         'reference': ['gsta_controller', 'recorder'],
@@ -141,6 +142,12 @@ def _subscribers(sc: Scenario) -> Dict[str, List[str]]:
     if est == 'hosmo':
         sub['estimate/hosmo'] = ['gsta_controller', 'recorder']
     return sub
+
+
+def _allocator_uses_health(sc: Scenario) -> bool:
+    """Does this run's allocator subscribe to ``thrusters/state`` (a detected fault)?"""
+    from aiauv_allocation.allocation import load_allocator_params
+    return load_allocator_params(overrides=sc.node_parameters('allocator')).use_thruster_health
 
 
 def ready_topics(sc: Scenario) -> List[str]:

@@ -6,7 +6,8 @@ QoS, and the log-time rule of the mode:
 
 - ``lockstep``: the tick the message belongs to, by the contract's rule "the n-th message
   on a topic belongs to tick n" (:class:`~aiauv_description.recording.TickAligner`);
-  ``/diagnostics`` and ``/aiauv/setpoint`` (not one per tick) get the latest ``/clock``.
+  ``/diagnostics`` and ``/aiauv/setpoint`` (not one per tick) get the latest ``/clock``,
+  ``/aiauv/thrusters/health`` (event-driven, stamped with its tick) its stamp.
 - ``realtime``: the wall-clock receive time (the rmw's reception timestamp of the sample,
   so reading in batches does not shift it). Drops are counted from the rmw's
   message-lost events and from gaps in the publication sequence numbers, and published
@@ -63,6 +64,7 @@ NAMESPACED_TOPICS: Dict[str, str] = {
     'control/sliding_surface': 'sensor_msgs/msg/JointState',
     'thrusters/command': 'sensor_msgs/msg/JointState',
     'allocation/error': 'geometry_msgs/msg/WrenchStamped',
+    'thrusters/health': 'diagnostic_msgs/msg/DiagnosticArray',
     'setpoint': 'geometry_msgs/msg/PoseStamped',
 }
 #: Global contract topics.
@@ -72,6 +74,10 @@ GLOBAL_TOPICS: Dict[str, str] = {
 }
 #: Topics not published once per tick (their lockstep log time is the latest /clock).
 FREE_TOPICS_RELATIVE = ('setpoint',)
+#: Event topics stamped with the tick they are published at (the plant's thruster health: at
+#: tick 0 and when a fault starts): their lockstep log time is their stamp, so the recording
+#: does not depend on whether the tick's /clock arrived first (and equals the one-process run's).
+EVENT_TOPICS_RELATIVE = ('thrusters/health',)
 
 
 def contract_topics(namespace: str = '/aiauv') -> Dict[str, str]:
@@ -158,7 +164,8 @@ class RecorderNode(Node):
                                 if self.mode == 'lockstep' else 'wall-clock receive time'}
         ns = '/' + namespace.strip('/') if namespace.strip('/') else ''
         free = {'/diagnostics'} | {f'{ns}/{r}' for r in FREE_TOPICS_RELATIVE}
-        self.aligner = recording.TickAligner(free_topics=free)
+        self.aligner = recording.TickAligner(
+            free_topics=free, event_topics={f'{ns}/{r}' for r in EVENT_TOPICS_RELATIVE})
         self.rec = recording.McapRecorder(output, metadata=metadata,
                                           flush_period_s=p['flush_period_s'],
                                           qos_mode=self.mode)

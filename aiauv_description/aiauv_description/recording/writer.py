@@ -347,7 +347,9 @@ class TickAligner:
     and the jump is counted in ``resyncs``.
 
     Topics in ``free_topics`` (``/diagnostics``, ``/aiauv/setpoint``: not one per tick) get
-    the latest ``/clock`` received (or their stamp before the first one).
+    the latest ``/clock`` received (or their stamp before the first one); topics in
+    ``event_topics`` (not one per tick either, but stamped with the tick they are published at:
+    the thruster health) get their stamp.
 
     Parameters
     ----------
@@ -358,8 +360,10 @@ class TickAligner:
         free (and counted in ``overflows``), so memory stays bounded.
     """
 
-    def __init__(self, free_topics: Iterable[str] = (), max_pending: int = 10000):
+    def __init__(self, free_topics: Iterable[str] = (), max_pending: int = 10000,
+                 event_topics: Iterable[str] = ()):
         self.free = set(free_topics)
+        self.events = set(event_topics)
         self.clock_ns: List[int] = []          # time of tick i [ns], in arrival order
         self._index: Dict[str, int] = {}       # ticks each per-tick topic has consumed
         self._pending: Dict[str, List[Tuple[bytes, int]]] = {}
@@ -390,7 +394,9 @@ class TickAligner:
                    ) -> List[Tuple[str, bytes, int, int]]:
         """A message arrived; returns what can be written now (it, or nothing yet)."""
         latest = self.latest_ns
-        if topic in self.free:
+        if topic in self.events and stamp_ns is not None:
+            return [(topic, data, stamp_ns, stamp_ns)]
+        if topic in self.free or topic in self.events:
             log = latest if latest is not None else (stamp_ns or 0)
             return [(topic, data, log, stamp_ns if stamp_ns is not None else log)]
         stamp = stamp_ns if stamp_ns is not None else (latest or 0)

@@ -92,6 +92,17 @@ class Diagnostics:
             msg.header.stamp = to_stamp(t)
         self.pub.publish(msg)
 
+    def status(self, suffix: str, level: int, message: str, values: Sequence[Tuple[str, str]],
+               t: Optional[float] = None) -> None:
+        """Publish a status of its own, named ``<node>/<suffix>`` (beside the counters)."""
+        status = DiagnosticStatus(level=level, name=f'{self._node.get_fully_qualified_name()}/'
+                                  f'{suffix}', message=message, hardware_id=self._hardware_id,
+                                  values=[KeyValue(key=k, value=v) for k, v in values])
+        msg = DiagnosticArray(status=[status])
+        if t is not None:
+            msg.header.stamp = to_stamp(t)
+        self.pub.publish(msg)
+
     def _report_ready(self) -> None:
         missing = self.unmatched()
         self._publish([('ready', 'false' if missing else 'true'),

@@ -43,6 +43,7 @@ TOPICS: Dict[str, Tuple[str, type]] = {
     'sliding_surface': ('control/sliding_surface', JointState),
     'thruster_command': ('thrusters/command', JointState),
     'allocation_error': ('allocation/error', WrenchStamped),
+    'thruster_health': ('thrusters/health', DiagnosticArray),   # when it changes (and tick 0)
     'setpoint': ('setpoint', PoseStamped),
 }
 #: Global topics.

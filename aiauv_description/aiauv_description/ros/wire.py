@@ -286,6 +286,24 @@ def joint_state(t: float, names: Sequence[str], position=None, velocity=None,
     return bytes(buf)
 
 
+def diagnostic_array(t: float, statuses) -> bytes:
+    """``diagnostic_msgs/DiagnosticArray`` from ``(level, name, message, [(key, value)])``
+    tuples (hardware_id ``aiauv``), e.g. the plant's ``thrusters/health``."""
+    buf = _header_bytes(t, '')
+    _pad(buf, 4)
+    buf += _U32.pack(len(statuses))
+    for level, name, message, values in statuses:
+        buf += bytes((int(level),))
+        for text in (name, message, 'aiauv'):
+            _put_string(buf, text)
+        _pad(buf, 4)
+        buf += _U32.pack(len(values))
+        for k, v in values:
+            _put_string(buf, k)
+            _put_string(buf, v)
+    return bytes(buf)
+
+
 def wrench_stamped(t: float, tau6, frame_id: str = BASE_FRAME) -> bytes:
     """``geometry_msgs/WrenchStamped`` from ``[Fx, Fy, Fz, Mx, My, Mz]`` [N, N m]."""
     buf = _header_bytes(t, frame_id)
