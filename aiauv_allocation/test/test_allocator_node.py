@@ -23,7 +23,8 @@ SPEC = load_vehicle()
 
 def test_allocator_lockstep_matches_core():
     h, n = 0.25, 12                  # 0.25 s ticks: /diagnostics (once per sim second) appears
-    proc = NodeProcess('aiauv_allocation.allocator_node', 56)
+    # without the plant's health (an undetected fault's allocator): wrench + joint states only
+    proc = NodeProcess('aiauv_allocation.allocator_node', 56, ['-p', 'use_thruster_health:=false'])
     peer = PeerNode(56)
     try:
         peer.publisher('wrench', m.TOPICS['wrench'][1], m.TOPICS['wrench'][0], QOS)
@@ -88,3 +89,49 @@ def test_bad_parameter_files_fail_naming_the_key(tmp_path):
     for proc, key in procs:
         rc = proc.wait(30.0)
         assert rc != 0 and key in proc.output(), proc.output()
+
+
+def test_allocator_node_reallocates_on_the_plant_health():
+    """The effectiveness in thrusters/state (position) of a tick changes that tick's command:
+    healthy, then thruster_2 failed (all still actuated: WARN), then thruster_1 failed too (a
+    direction lost: ERROR); the degraded status on /diagnostics says which."""
+    h = 0.25
+    proc = NodeProcess('aiauv_allocation.allocator_node', 15)
+    peer = PeerNode(15)
+    try:
+        for key, topic in (('wrench', 'wrench'), ('js', 'joint_states'),
+                           ('ts', 'thruster_state')):
+            peer.publisher(key, m.TOPICS[topic][1], m.TOPICS[topic][0], QOS)
+        peer.subscribe('cmd', m.TOPICS['thruster_command'][1], m.TOPICS['thruster_command'][0],
+                       QOS)
+        peer.subscribe('diag', DiagnosticArray, '/diagnostics',
+                       QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+        assert peer.wait_matched(proc), proc.output()
+        core = Allocator.from_params(build_model(SPEC), load_allocator_params())
+        q = np.radians([-45, 0, -45, 0, -45, 0, -45, 0])
+        tau = np.array([3.0, -2.0, 1.5, 0.4, -0.8, 1.2])
+        healths = [np.ones(7), np.array([1, 0, 1, 1, 1, 1, 1.0]),
+                   np.array([0, 0, 1, 1, 1, 1, 1.0])]
+        expected = []
+        for k, e in enumerate(healths):
+            peer.publish('wrench', m.wrench_stamped(k * h, tau))
+            peer.publish('js', m.joint_state(k * h, SPEC.joint_names, q, np.zeros(8)))
+            peer.publish('ts', m.joint_state(k * h, SPEC.thruster_names, e, effort=np.zeros(7)))
+            expected.append(core.step(tau, q, (e, np.zeros(7))))
+        assert peer.spin_until(lambda: len(peer.received['cmd']) == 3, 15.0), proc.output()
+
+        def statuses():
+            return [s for a in peer.received['diag'] for s in a.status
+                    if s.name == '/aiauv/allocator/allocation']
+        assert peer.spin_until(lambda: len(statuses()) >= 2, 5.0), proc.output()
+        f = [np.array(c.effort) for c in peer.received['cmd']]
+        for k in range(3):
+            np.testing.assert_allclose(f[k], expected[k].f, atol=1e-12)
+        assert abs(f[0][1]) > 0.1 and f[1][1] == 0.0 and f[2][0] == f[2][1] == 0.0
+        assert not np.allclose(f[0], f[1])
+        levels = [s.level[0] if isinstance(s.level, bytes) else s.level for s in statuses()]
+        assert levels[:2] == [1, 2], [s.message for s in statuses()]
+        assert 'unactuated' in statuses()[1].message
+    finally:
+        proc.stop()
+        peer.close()

@@ -95,7 +95,8 @@ class Diagnostics:
     def status(self, suffix: str, level: int, message: str, values: Sequence[Tuple[str, str]],
                t: Optional[float] = None) -> None:
         """Publish a status of its own, named ``<node>/<suffix>`` (beside the counters)."""
-        status = DiagnosticStatus(level=level, name=f'{self._node.get_fully_qualified_name()}/'
+        status = DiagnosticStatus(level=bytes((int(level),)),   # a `byte` field: 0 OK .. 2 ERROR
+                                  name=f'{self._node.get_fully_qualified_name()}/'
                                   f'{suffix}', message=message, hardware_id=self._hardware_id,
                                   values=[KeyValue(key=k, value=v) for k, v in values])
         msg = DiagnosticArray(status=[status])
