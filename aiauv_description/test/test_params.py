@@ -89,7 +89,8 @@ def test_no_matching_section_is_an_error(tmp_path):
 @pytest.mark.parametrize('package,node', NODE_FILES)
 def test_every_config_key_has_a_type_and_a_description(package, node):
     path = package_config(package, node + '.yaml')
-    kinds = {'initial_joint_angles': 'double_array'} if node == 'plant' else None
+    kinds = {'initial_joint_angles': 'double_array',
+             'thruster_faults': 'string_array'} if node == 'plant' else None
     specs = P.node_specs(path, f'/aiauv/{node}', kinds)
     assert specs, path
     for s in specs.values():
