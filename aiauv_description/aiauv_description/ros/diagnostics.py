@@ -82,10 +82,13 @@ class Diagnostics:
         """Publishers the run expects on ``topic`` (the contract has one per topic)."""
         return int((self._ready_spec or {}).get('publishers', {}).get(topic, 1))
 
-    def _publish(self, values: Sequence[Tuple[str, str]], message: str, level: int,
-                 t: Optional[float] = None) -> None:
-        status = DiagnosticStatus(level=level, name=self._node.get_fully_qualified_name(),
-                                  message=message, hardware_id=self._hardware_id,
+    def _publish(self, values: Sequence[Tuple[str, str]], message: str, level,
+                 t: Optional[float] = None, suffix: str = '') -> None:
+        name = self._node.get_fully_qualified_name() + (f'/{suffix}' if suffix else '')
+        if isinstance(level, int):              # a `byte` field: 0 OK, 1 WARN, 2 ERROR
+            level = bytes((level,))
+        status = DiagnosticStatus(level=level, name=name, message=message,
+                                  hardware_id=self._hardware_id,
                                   values=[KeyValue(key=k, value=v) for k, v in values])
         msg = DiagnosticArray(status=[status])
         if t is not None:
@@ -95,14 +98,7 @@ class Diagnostics:
     def status(self, suffix: str, level: int, message: str, values: Sequence[Tuple[str, str]],
                t: Optional[float] = None) -> None:
         """Publish a status of its own, named ``<node>/<suffix>`` (beside the counters)."""
-        status = DiagnosticStatus(level=bytes((int(level),)),   # a `byte` field: 0 OK .. 2 ERROR
-                                  name=f'{self._node.get_fully_qualified_name()}/'
-                                  f'{suffix}', message=message, hardware_id=self._hardware_id,
-                                  values=[KeyValue(key=k, value=v) for k, v in values])
-        msg = DiagnosticArray(status=[status])
-        if t is not None:
-            msg.header.stamp = to_stamp(t)
-        self.pub.publish(msg)
+        self._publish(values, message, level, t, suffix)
 
     def _report_ready(self) -> None:
         missing = self.unmatched()
