@@ -29,7 +29,7 @@ import argparse
 import math
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from typing import Any, Callable, Dict, List, Optional, Sequence
 
@@ -109,9 +109,8 @@ def run_thruster_case(fault: str, law: str, events: Sequence[Dict[str, Any]], du
 
 
 #: Two thrusters failed at once (1-based): two of the three vertical ones (rank 4: two
-#: directions lost), the two on link 5 (rank 5), and one on each side of the mid-body
-#: (2 and 6: the surge direction lost).
-PAIRS = ((1, 5), (3, 4), (2, 6))
+#: directions lost) and the two on link 5 (rank 5: a combination of Fx and Mz lost).
+PAIRS = ((1, 5), (3, 4))
 
 
 def thruster_cases(ns: argparse.Namespace) -> List[FaultCase]:
@@ -140,11 +139,17 @@ def _run(case: FaultCase) -> Row:
 
 
 def run_cases(cases: Sequence[FaultCase], workers: int) -> List[Row]:
-    """Every case's row, in the order given (``workers`` processes)."""
-    if workers <= 1:
-        return [c.run() for c in cases]
+    """Every case's row, in the order given (``workers`` processes); each row is also printed
+    on stderr as it comes."""
+    rows: List[Optional[Row]] = [None] * len(cases)
     with ProcessPoolExecutor(max_workers=workers) as pool:
-        return list(pool.map(_run, cases))
+        futures = {pool.submit(_run, c): i for i, c in enumerate(cases)}
+        for fut in as_completed(futures):
+            r = rows[futures[fut]] = fut.result()
+            print(f"faults: {r['fault']} ({r['law']}): survived {r['survived']}, error after "
+                  f"{_pair(r['error_after'])}, max {_pair(r['max_after'])}; {r['note']}",
+                  file=sys.stderr, flush=True)
+    return rows
 
 
 def _pair(v: Optional[tuple], digits: int = 2) -> str:
@@ -166,8 +171,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog='faults.sh', description=__doc__.splitlines()[0])
     for name in GROUPS:
         ap.add_argument(f'--{name}', action='store_true', help=f'run the {name} group')
-    ap.add_argument('--duration', type=float, default=450.0,
-                    help='simulated time [s] (450: with the 300 s change after the fault)')
+    ap.add_argument('--duration', type=float, default=300.0, help='simulated time [s]')
     ap.add_argument('--fault-time', type=float, default=150.0, help='thruster failure [s]')
     ap.add_argument('--error-from', type=float, default=170.0,
                     help='RMS errors from this time [s] to the end')

@@ -115,15 +115,32 @@ def _joint_reference(msgs) -> Tuple[np.ndarray, List[str], np.ndarray]:
 
 #: Node counters that mean something went wrong (a warning in the report when > 0).
 PROBLEM_COUNTERS = ('stamp_mismatch', 'lost_events', 'sequence_gaps', 'stale', 'timeout',
-                    'overrun', 'nonfinite_output', 'resyncs')
+                    'overrun', 'nonfinite_output', 'resyncs', 'degraded', 'unactuated')
 
 
-def node_counters(path: Path, stamps: Optional[Dict[str, int]] = None
-                  ) -> Dict[str, Dict[str, int]]:
+def thruster_faults(health) -> List[str]:
+    """The faults in the plant's last ``/aiauv/thrusters/health`` message (None: none):
+    ``'thruster_3 stuck_zero from 150 s (effectiveness 0)'`` per faulty thruster."""
+    out = []
+    for st in (health.status if health is not None else []):
+        vals = {kv.key: kv.value for kv in st.values}
+        if st.message != 'ok':
+            out.append(f"{st.name} {st.message} from {float(vals.get('since', 'nan')):g} s "
+                       f"(effectiveness {float(vals.get('effectiveness', 'nan')):g})")
+    return out
+
+
+def node_counters(path: Path, stamps: Optional[Dict[str, int]] = None,
+                  health: Optional[list] = None) -> Dict[str, Dict[str, int]]:
     """The last counters each node published on ``/diagnostics`` (ready reports skipped);
-    ``stamps``, if given, receives each node's header stamp of those counters [ns]."""
+    ``stamps``, if given, receives each node's header stamp of those counters [ns]; ``health``,
+    if given, the last ``/aiauv/thrusters/health`` message (same pass over the file)."""
     out: Dict[str, Dict[str, int]] = {}
-    for m in recording.iter_messages(path, ['/diagnostics']):
+    for m in recording.iter_messages(path, ['/diagnostics', '/aiauv/thrusters/health']):
+        if m.topic != '/diagnostics':
+            if health is not None:
+                health[:] = [m.msg]
+            continue
         for st in m.msg.status:
             vals = {kv.key: kv.value for kv in st.values}
             if 'ready' in vals:
@@ -456,12 +473,16 @@ def make_report(mcap_path: str, out_dir: Optional[str] = None,
         figures.append(('Sliding surface', 'sliding_surface.png'))
 
     stamps: Dict[str, int] = {}
-    counters = node_counters(src, stamps)
+    health: list = []
+    counters = node_counters(src, stamps, health)
     result['counters'] = counters
     result['ekf_outliers'] = ekf_outliers(get('mocap'), counters, stamps, ns)
     if result['ekf_outliers'] is None and _scenario_value(meta, 'estimator') == 'ekf':
         notes.append('no `rejected_outlier` counter of the EKF in `/diagnostics`: '
                      'outlier share unknown.')
+    faults = thruster_faults(health[0] if health else None)
+    if faults:
+        notes.append('thruster faults (the plant\'s /aiauv/thrusters/health): ' + '; '.join(faults))
     problems = _problems(counters)
     if problems:
         notes.append('node counters that say something went wrong (last /diagnostics): '
