@@ -1,4 +1,4 @@
-"""Actuators of the plant: the thrusters (delay, rate limit, lag, saturation) and the joint servos.
+"""Actuators of the plant: thrusters (delay, rate limit, lag, saturation, faults), joint servos.
 
 Thrusters (paper Sec. V-D: +-50 N; Sec. VI: "delays in the thrusters" caused oscillations in
 the tank) are advanced once per integration step ``dt`` and held constant within it (zero-order
@@ -16,6 +16,11 @@ compiled) as an input. Chain, per thruster:
 
 The thrust ``f_{k+1}`` computed at the start of step k is the one that acts during that step,
 so with no delay and no lag a command acts from the first step on.
+
+Thruster faults (:class:`ThrusterFault`, :class:`FaultSchedule`, plant parameter
+``thruster_faults``): from a control tick on a thruster produces ``a f + b`` of its healthy
+thrust ``f`` (stuck at zero, stuck at a value, a lost fraction, reversed); ``a`` is its
+effectiveness, which the plant reports every tick.
 
 Joint servos (Eelume's internal joint controllers, Sec. V-A, VI-A): a PD position loop
 ``tau = clip(K_p (q_d - q) + K_d (qdot_d - qdot), -tau_max, tau_max)``, evaluated inside the
