@@ -118,6 +118,8 @@ def thruster_cases(ns: argparse.Namespace) -> List[FaultCase]:
     from aiauv_description.vehicle import load_vehicle
     m = load_vehicle().n_thrusters
     sets = [()] + [(i,) for i in range(1, m + 1)] + list(PAIRS)
+    if ns.sets:    # e.g. '0,1,5,1+5': 0 = fault-free
+        sets = [tuple(int(i) for i in x.split('+') if int(i)) for x in ns.sets.split(',')]
     kw = dict(duration=ns.duration, t_fault=ns.fault_time, t_from=ns.error_from,
               detected=not ns.undetected)
     cases = []
@@ -177,6 +179,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help='RMS errors from this time [s] to the end')
     ap.add_argument('--undetected', action='store_true',
                     help='the allocator is not told (use_thruster_health: false)')
+    ap.add_argument('--sets', default='', help="thrusters failed together, e.g. '0,1,5,1+5' "
+                    '(0: fault-free; default: none, each one, and the pairs)')
     ap.add_argument('--workers', type=int, default=2, help='parallel run processes')
     return ap
 
