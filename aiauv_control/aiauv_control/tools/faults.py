@@ -15,8 +15,11 @@ builder with :func:`register`), and :func:`table` prints whatever rows the group
 Thruster group (issue 12, part 2): the C-shape (``scenarios/c_shape_<law>.yaml``), law A
 (``gsta``, ground-truth velocities) and law B (``gsta_hosmo``), one-process runs, each of the
 seven thrusters stuck at zero in turn at ``--fault-time`` (150 s), then pairs; the errors are
-taken from ``--from`` (170 s: 20 s after the failure) to the end (``--duration``, 300 s).
-Position error = |p - p_d| in ``world``; attitude error = the angle of R_dᵀR.
+taken from ``--error-from`` (170 s: 20 s after the failure) to the end (``--duration``, 450 s:
+the schedule's 300 s change of depth and pitch then comes after the fault; with 300 s the
+vehicle only holds station after it, which a neutrally buoyant vehicle does with almost no
+thrust, so no loss shows). Position error = |p - p_d| in ``world``; attitude error = the
+angle of R_dᵀR.
 
 **Survived** (one rule for every row): the run ends without a diverged simulation, and from the
 fault to the end the base stays within :data:`SURVIVE_POSITION` of its reference position and
@@ -117,14 +120,17 @@ def thruster_cases(ns: argparse.Namespace) -> List[FaultCase]:
     """Fault-free, each thruster stuck at zero, and :data:`PAIRS`, for law A and law B."""
     from aiauv_description.vehicle import load_vehicle
     m = load_vehicle().n_thrusters
-    sets = [()] + [(i,) for i in range(1, m + 1)] + list(PAIRS)
+    # the vertical thrusters first (their loss takes a direction away), then the pairs
+    vertical = [i for i in (1, 5, 7) if i <= m]
+    sets = [()] + [(i,) for i in vertical] + [PAIRS[0]] + \
+        [(i,) for i in range(1, m + 1) if i not in vertical] + list(PAIRS[1:])
     if ns.sets:    # e.g. '0,1,5,1+5': 0 = fault-free
         sets = [tuple(int(i) for i in x.split('+') if int(i)) for x in ns.sets.split(',')]
     kw = dict(duration=ns.duration, t_fault=ns.fault_time, t_from=ns.error_from,
               detected=not ns.undetected)
     cases = []
-    for law in ('gsta', 'gsta_hosmo'):
-        for s in sets:
+    for s in sets:
+        for law in ('gsta', 'gsta_hosmo'):
             name = 'none' if not s else ' + '.join(f'thruster_{i}' for i in s) + ' stuck at 0'
             if s and ns.undetected:
                 name += ' (undetected)'
@@ -173,7 +179,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog='faults.sh', description=__doc__.splitlines()[0])
     for name in GROUPS:
         ap.add_argument(f'--{name}', action='store_true', help=f'run the {name} group')
-    ap.add_argument('--duration', type=float, default=300.0, help='simulated time [s]')
+    ap.add_argument('--duration', type=float, default=450.0,
+                    help='simulated time [s] (450: the 300 s change comes after the fault)')
     ap.add_argument('--fault-time', type=float, default=150.0, help='thruster failure [s]')
     ap.add_argument('--error-from', type=float, default=170.0,
                     help='RMS errors from this time [s] to the end')
