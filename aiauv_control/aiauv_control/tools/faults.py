@@ -130,7 +130,7 @@ def thruster_cases(ns: argparse.Namespace) -> List[FaultCase]:
               detected=not ns.undetected)
     cases = []
     for s in sets:
-        for law in ('gsta', 'gsta_hosmo'):
+        for law in ns.laws.split(','):
             name = 'none' if not s else ' + '.join(f'thruster_{i}' for i in s) + ' stuck at 0'
             if s and ns.undetected:
                 name += ' (undetected)'
@@ -188,6 +188,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help='the allocator is not told (use_thruster_health: false)')
     ap.add_argument('--sets', default='', help="thrusters failed together, e.g. '0,1,5,1+5' "
                     '(0: fault-free; default: none, each one, and the pairs)')
+    ap.add_argument('--laws', default='gsta,gsta_hosmo', help='laws to run (comma-separated)')
     ap.add_argument('--workers', type=int, default=2, help='parallel run processes')
     return ap
 
