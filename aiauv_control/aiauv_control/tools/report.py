@@ -115,25 +115,43 @@ def _joint_reference(msgs) -> Tuple[np.ndarray, List[str], np.ndarray]:
 
 #: Node counters that mean something went wrong (a warning in the report when > 0).
 PROBLEM_COUNTERS = ('stamp_mismatch', 'lost_events', 'sequence_gaps', 'stale', 'timeout',
-                    'overrun', 'nonfinite_output', 'resyncs')
+                    'overrun', 'nonfinite_output', 'resyncs', 'degraded', 'unactuated')
+
+
+def thruster_faults(health) -> List[str]:
+    """The faults in the plant's last ``/aiauv/thrusters/health`` message (None: none):
+    ``'thruster_3 stuck_zero from 150 s (effectiveness 0)'`` per faulty thruster."""
+    out = []
+    for st in (health.status if health is not None else []):
+        vals = {kv.key: kv.value for kv in st.values}
+        if st.message != 'ok':
+            out.append(f"{st.name} {st.message} from {float(vals.get('since', 'nan')):g} s "
+                       f"(effectiveness {float(vals.get('effectiveness', 'nan')):g})")
+    return out
 
 
 def node_counters(path: Path, stamps: Optional[Dict[str, int]] = None,
                   restarts: Optional[Dict[str, int]] = None,
-                  undecodable: Optional[List[str]] = None) -> Dict[str, Dict[str, int]]:
+                  undecodable: Optional[List[str]] = None,
+                  health: Optional[list] = None) -> Dict[str, Dict[str, int]]:
     """The last counters each node published on ``/diagnostics`` (ready reports skipped),
     over every part of the recording (:func:`~aiauv_description.recording.recording_parts`).
     A restarted node counts from zero again: when a counter goes down, the node's counts so
     far are added to what it counts afterwards (``restarts``, if given, receives the number
     of such resets per node). ``stamps``, if given, receives each node's header stamp of those
     counters [ns]. A ``/diagnostics`` message that does not decode (another process's garbage)
-    is skipped, its topic appended to ``undecodable``."""
+    is skipped, its topic appended to ``undecodable``. ``health``, if given, receives the last
+    ``/aiauv/thrusters/health`` message (same pass over the file)."""
     out: Dict[str, Dict[str, int]] = {}
     base: Dict[str, Dict[str, int]] = {}
     bad = undecodable if undecodable is not None else []
     last: Dict[str, Dict[str, int]] = {}
     for part in recording.recording_parts(path):
-        for m in recording.iter_messages(part, ['/diagnostics'], bad):
+        for m in recording.iter_messages(part, ['/diagnostics', '/aiauv/thrusters/health'], bad):
+            if m.topic != '/diagnostics':
+                if health is not None:
+                    health[:] = [m.msg]
+                continue
             for st in m.msg.status:
                 vals = {kv.key: kv.value for kv in st.values}
                 if 'ready' in vals:
@@ -514,7 +532,8 @@ def make_report(mcap_path: str, out_dir: Optional[str] = None,
     stamps: Dict[str, int] = {}
     restarts: Dict[str, int] = {}
     undecodable: List[str] = []
-    counters = node_counters(src, stamps, restarts, undecodable)
+    health: list = []
+    counters = node_counters(src, stamps, restarts, undecodable, health)
     if undecodable:
         notes.append(f'{len(undecodable)} `/diagnostics` messages that do not decode as '
                      'DiagnosticArray (not from a node of the run), skipped')
@@ -531,6 +550,9 @@ def make_report(mcap_path: str, out_dir: Optional[str] = None,
     if result['ekf_outliers'] is None and _scenario_value(meta, 'estimator') == 'ekf':
         notes.append('no `rejected_outlier` counter of the EKF in `/diagnostics`: '
                      'outlier share unknown.')
+    faults = thruster_faults(health[0] if health else None)
+    if faults:
+        notes.append('thruster faults (the plant\'s /aiauv/thrusters/health): ' + '; '.join(faults))
     problems = _problems(counters)
     if problems:
         notes.append('node counters that say something went wrong (last /diagnostics): '

@@ -6,7 +6,8 @@ QoS, and the log-time rule of the mode:
 
 - ``lockstep``: the tick the message belongs to, by the contract's rule "the n-th message
   on a topic belongs to tick n" (:class:`~aiauv_description.recording.TickAligner`);
-  ``/diagnostics`` and ``/aiauv/setpoint`` (not one per tick) get the latest ``/clock``;
+  ``/diagnostics`` and ``/aiauv/setpoint`` (not one per tick) get the latest ``/clock``,
+  ``/aiauv/thrusters/health`` (event-driven, stamped with its tick) its stamp;
   the visualizer's markers (every N ticks, keep-last: not one per tick) get the stamp of
   their markers, the URDF on ``/robot_description`` the run's first tick.
 - ``realtime``: the wall-clock receive time (the rmw's reception timestamp of the sample,
@@ -74,6 +75,7 @@ NAMESPACED_TOPICS: Dict[str, str] = {
     'control/sliding_surface': 'sensor_msgs/msg/JointState',
     'thrusters/command': 'sensor_msgs/msg/JointState',
     'allocation/error': 'geometry_msgs/msg/WrenchStamped',
+    'thrusters/health': 'diagnostic_msgs/msg/DiagnosticArray',
     'setpoint': 'geometry_msgs/msg/PoseStamped',
     'visualization/vehicle': 'visualization_msgs/msg/MarkerArray',
 }
@@ -89,6 +91,10 @@ STAMP_TOPICS_RELATIVE = ('visualization/vehicle',)
 DESCRIPTION_TOPIC = '/robot_description'
 #: Topics not published once per tick (their lockstep log time is the latest /clock).
 FREE_TOPICS_RELATIVE = ('setpoint',)
+#: Event topics stamped with the tick they are published at (the plant's thruster health: at
+#: tick 0 and when a fault starts): their lockstep log time is their stamp, so the recording
+#: does not depend on whether the tick's /clock arrived first (and equals the one-process run's).
+EVENT_TOPICS_RELATIVE = ('thrusters/health',)
 
 
 def contract_topics(namespace: str = '/aiauv') -> Dict[str, str]:
@@ -178,7 +184,8 @@ class RecorderNode(Node):
         self._stamp_topics = {f'{ns}/{r}' for r in STAMP_TOPICS_RELATIVE}
         self._start_ns = time.time_ns()        # real time: the run's start for the URDF
         self._held_description: Optional[bytes] = None   # lockstep: until the first /clock
-        self.aligner = recording.TickAligner(free_topics=free)
+        self.aligner = recording.TickAligner(
+            free_topics=free, event_topics={f'{ns}/{r}' for r in EVENT_TOPICS_RELATIVE})
         self.rec = recording.McapRecorder(output, metadata=metadata,
                                           flush_period_s=p['flush_period_s'],
                                           qos_mode=self.mode)

@@ -46,6 +46,7 @@ TOPICS: Dict[str, Tuple[str, type]] = {
     'sliding_surface': ('control/sliding_surface', JointState),
     'thruster_command': ('thrusters/command', JointState),
     'allocation_error': ('allocation/error', WrenchStamped),
+    'thruster_health': ('thrusters/health', DiagnosticArray),   # when it changes (and tick 0)
     'setpoint': ('setpoint', PoseStamped),
     # README "Additions to the interface contract": the visualizer's scene
     'vehicle_markers': ('visualization/vehicle', MarkerArray),
