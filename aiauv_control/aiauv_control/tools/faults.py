@@ -53,6 +53,7 @@ class FaultCase:
     law: str
     fn: Callable[..., Row]
     kwargs: Dict[str, Any] = field(default_factory=dict)
+    serial: bool = False   # a real-time pipeline run: alone, after the parallel ones
 
     def run(self) -> Row:
         return self.fn(fault=self.fault, law=self.law, **self.kwargs)
@@ -142,6 +143,33 @@ def thruster_cases(ns: argparse.Namespace) -> List[FaultCase]:
 register('thrusters', thruster_cases)
 
 
+def runtime_row(fault: str, law: str, name: str, out: str) -> Row:
+    """One case of :mod:`aiauv_control.tools.faults_runtime` as a row of this table: its
+    error is the largest after the fault (``max_after``); it has no RMS."""
+    from pathlib import Path
+
+    from . import faults_runtime as fr
+    fn, needs_dir = fr.CASES[name]
+    r = fn(Path(out) / name) if needs_dir else fn()
+    return {'fault': r['fault'], 'law': law, 'survived': r['survived'], 'lost': r['lost'],
+            'error_after': None, 'max_after': tuple(r['error_after']), 'note': r['how']}
+
+
+def runtime_cases(ns: argparse.Namespace) -> List[FaultCase]:
+    """The runtime group (issue 12, parts 3-4): mocap dropout, outliers and sign flips (one
+    process), nodes killed and restarted, the recorder killed and the bad-input flood (real-time
+    pipelines, run one at a time); the Sec. VI lab case, law A with the EKF, 30 s."""
+    import tempfile
+
+    from . import faults_runtime as fr
+    out = ns.out or tempfile.mkdtemp(prefix='aiauv-faults-')
+    return [FaultCase(name, 'gsta (EKF, lab)', runtime_row, {'name': name, 'out': out},
+                      serial=fr.CASES[name][1]) for name in fr.CASES]
+
+
+register('runtime', runtime_cases)
+
+
 def _run(case: FaultCase) -> Row:
     return case.run()
 
@@ -150,13 +178,20 @@ def run_cases(cases: Sequence[FaultCase], workers: int) -> List[Row]:
     """Every case's row, in the order given (``workers`` processes); each row is also printed
     on stderr as it comes."""
     rows: List[Optional[Row]] = [None] * len(cases)
+
+    def show(r: Row) -> None:
+        print(f"faults: {r['fault']} ({r['law']}): survived {r['survived']}, error after "
+              f"{_pair(r['error_after'])}, max {_pair(r['max_after'])}; {r['note']}",
+              file=sys.stderr, flush=True)
     with ProcessPoolExecutor(max_workers=workers) as pool:
-        futures = {pool.submit(_run, c): i for i, c in enumerate(cases)}
+        futures = {pool.submit(_run, c): i for i, c in enumerate(cases) if not c.serial}
         for fut in as_completed(futures):
             r = rows[futures[fut]] = fut.result()
-            print(f"faults: {r['fault']} ({r['law']}): survived {r['survived']}, error after "
-                  f"{_pair(r['error_after'])}, max {_pair(r['max_after'])}; {r['note']}",
-                  file=sys.stderr, flush=True)
+            show(r)
+    for i, c in enumerate(cases):   # real-time runs: alone, so no other run loads the machine
+        if c.serial:
+            r = rows[i] = c.run()
+            show(r)
     return rows
 
 
@@ -190,6 +225,8 @@ def build_parser() -> argparse.ArgumentParser:
                     '(0: fault-free; default: none, each one, and the pairs)')
     ap.add_argument('--laws', default='gsta,gsta_hosmo', help='laws to run (comma-separated)')
     ap.add_argument('--workers', type=int, default=2, help='parallel run processes')
+    ap.add_argument('--out', default='', help='directory of the runtime group\'s real-time runs '
+                    '(default: a temporary one)')
     return ap
 
 
