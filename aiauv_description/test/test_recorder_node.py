@@ -1,5 +1,6 @@
 """Recorder node as a real subprocess: records a test publisher, finishes its file on SIGINT
 and SIGTERM, leaves a streamable file on SIGKILL."""
+import json
 import signal
 import time
 from pathlib import Path
@@ -13,12 +14,19 @@ from aiauv_description.ros.testing import NodeProcess, PeerNode
 pytestmark = pytest.mark.ros
 
 DOMAIN_ID = 63
+#: The test publisher's topics. The recorder is given the pipeline's ready handshake for them
+#: (AIAUV_READY): it reports on /diagnostics once its own subscriptions have matched them, the
+#: reader side, which a publisher's subscription count does not show (a sample sent before the
+#: reader matched is lost, VOLATILE).
+PUBLISHED = ('/clock', '/aiauv/ground_truth/odom', '/aiauv/thrusters/state')
 
 
 def _start_recorder(path, mode='lockstep', extra=()):
     # the recorder in its own namespace (no __ns remap): the topics it records are absolute
+    ready = json.dumps({'publishers': {t: 1 for t in PUBLISHED}, 'subscribers': {}})
     return NodeProcess('aiauv_description.recording.recorder_node', DOMAIN_ID,
-                       [*extra, '-p', f'output:={path}', '-p', f'mode:={mode}'], namespace=None)
+                       [*extra, '-p', f'output:={path}', '-p', f'mode:={mode}'], namespace=None,
+                       env={'AIAUV_READY': ready})
 
 
 class _Publisher:
@@ -29,25 +37,30 @@ class _Publisher:
         from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import JointState
 
+        from aiauv_description.ros.messages import DIAGNOSTICS_TOPIC
         from aiauv_description.ros.node import contract_qos
         self.peer = PeerNode(DOMAIN_ID, name=f'test_pub_{mode}', namespace='/')
         q = contract_qos(mode)
-        self.clock = self.peer.publisher('clock', Clock, '/clock', q)
-        self.odom = self.peer.publisher('odom', Odometry, '/aiauv/ground_truth/odom', q)
-        self.thr = self.peer.publisher('thr', JointState, '/aiauv/thrusters/state', q)
+        self.clock = self.peer.publisher('clock', Clock, PUBLISHED[0], q)
+        self.odom = self.peer.publisher('odom', Odometry, PUBLISHED[1], q)
+        self.thr = self.peer.publisher('thr', JointState, PUBLISHED[2], q)
+        self.diag = self.peer.subscribe(DIAGNOSTICS_TOPIC)
         self.types = Clock, Odometry, JointState
         self.sent = []
         self.sent_wall = []
 
-    def wait_matched(self, timeout=20.0):
-        t_end = time.monotonic() + timeout
+    def wait_matched(self, proc, timeout=60.0):
+        """Until both sides matched: these publishers their reader, and the recorder's readers
+        these publishers (its ready report, every 0.25 s until its first tick)."""
         pubs = (self.clock, self.odom, self.thr)
-        while time.monotonic() < t_end:
-            if all(p.get_subscription_count() > 0 for p in pubs):
-                time.sleep(0.3)  # let the reader side finish matching too
-                return
-            time.sleep(0.05)
-        raise AssertionError('recorder never subscribed')
+
+        def ready():
+            return all(p.get_subscription_count() > 0 for p in pubs) and any(
+                st.name == '/recorder' and any(kv.key == 'ready' and kv.value == 'true'
+                                               for kv in st.values)
+                for m in self.diag for st in m.status)
+        if not self.peer.spin_until(ready, timeout, proc):
+            raise AssertionError(f'recorder never matched the test publishers:\n{proc.output()}')
 
     def publish_ticks(self, n, dt_ns=10_000_000, clock_last_every=3):
         Clock, Odometry, JointState = self.types
@@ -93,7 +106,7 @@ def test_lockstep_records_ticks_and_closes_on_sigint(tmp_path):
     proc = _start_recorder(path, extra=('-p', f'metadata_files:=[{meta}]'))
     pub = _Publisher()
     try:
-        pub.wait_matched()
+        pub.wait_matched(proc)
         pub.publish_ticks(60)
         time.sleep(0.5)
         proc.send_signal(signal.SIGINT, timeout=15)
@@ -131,7 +144,7 @@ def test_realtime_wall_clock_log_time_and_sigterm(tmp_path):
                                                          '-p', 'batch_period_s:=0.1'))
     pub = _Publisher(mode='realtime')
     try:
-        pub.wait_matched()
+        pub.wait_matched(proc)
         t_before = time.time_ns()
         pub.publish_ticks(30)
         t_after = time.time_ns()
@@ -160,7 +173,7 @@ def test_sigkill_leaves_streamable_file(tmp_path):
     proc = _start_recorder(path)
     pub = _Publisher()
     try:
-        pub.wait_matched()
+        pub.wait_matched(proc)
         pub.publish_ticks(40)
         time.sleep(1.2)  # > flush period (0.5 s) + timer period (0.2 s)
         proc.kill()
