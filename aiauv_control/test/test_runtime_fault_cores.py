@@ -99,11 +99,13 @@ def test_law_b_reference_at_85_deg_pitch_is_flagged_clamped_and_finite():
             assert np.all(np.isfinite(a))
         taus.append(r.output.tau_base)
     # clamped: the Euler Jacobian is evaluated at the limit, so the wrench stays that of a
-    # bounded J (|1/cos| <= 10), not the 1/cos(85 deg) = 11.5 of the true pitch
+    # bounded J (|1/cos| <= 10), not the 1/cos(85 deg) = 11.5 of the true pitch. Measured: the
+    # clamped run is within 1.7 % of the run at the limit, an unclamped one (euler_cos_min
+    # 0.001) 20.7 % off: 5 % tells them apart with margin (20 % did so by a hair)
     c_limit = Controller(load_controller_params(overrides={'law': 'gsta_hosmo'}))
     limit = np.arccos(p.euler_cos_min)
     ref_tau = [_law_b_tick(c_limit, k, limit).output.tau_base for k in range(100)]
-    assert np.allclose(taus, ref_tau, rtol=0.2, atol=1e-9)
+    assert np.allclose(taus, ref_tau, rtol=0.05, atol=1e-9)
     # 80 deg is not singular: no flag
     r80 = _law_b_tick(Controller(load_controller_params(overrides={'law': 'gsta_hosmo'})), 0,
                       np.radians(80.0))
