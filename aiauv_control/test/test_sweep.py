@@ -252,3 +252,45 @@ def test_guard_refuses_another_spec_unless_restart(tmp_path):
     sweep.prepare_dir(out, b, restart=True)
     assert not (out / 'results.jsonl').exists() and not (out / 'samples').exists()
     assert json.loads((out / 'spec.json').read_text())['spec']['samples'] == 3
+
+
+class _Cluster:
+    """A client whose futures come back done (``ok`` rows, no run) or cancelled, as Dask
+    cancels every future of a client that lost its scheduler."""
+
+    def __init__(self, cancel):
+        self.cancel, self.submitted = cancel, []
+
+    def submit(self, fn, task, **kw):
+        from distributed.client import FutureCancelledError
+        self.submitted.append(task['id'])
+        row = {k: task[k] for k in ('id', 'case', 'index', 'shape', 'law', 'estimator',
+                                    'params')}
+        row.update(status='ok', error=None, diverged=False, metrics={'base_error_max_m': 0.01})
+        exc = FutureCancelledError(kw['key'], 'scheduler-connection-lost') \
+            if task['id'] in self.cancel else None
+        return type('Done', (), {'result': lambda self: (_ for _ in ()).throw(exc) if exc
+                                 else row})()
+
+    def close(self):
+        pass
+
+
+def test_a_sample_the_cluster_cancelled_is_no_result_and_the_resume_runs_it(
+        tmp_path, monkeypatch):
+    """A lost scheduler cancels the futures: no `failed` row for them (a resume would skip
+    it), exit 1, and the same command then runs exactly those."""
+    import dask.distributed
+    f = _spec(tmp_path, cases=['c_shape_gsta.yaml'], samples=3)
+    ids = [t['id'] for t in tasks(load_spec(f))]
+    first = _Cluster(cancel=set(ids[1:]))
+    monkeypatch.setattr(dask.distributed, 'as_completed', lambda futs: list(futs))
+    monkeypatch.setattr(sweep, '_cluster', lambda ns: (first, None))
+    out = tmp_path / 'out'
+    assert sweep.main([str(f), '--out', str(out), '--no-progress']) == 1
+    assert [r['id'] for r in _rows(out)] == ids[:1]
+    again = _Cluster(cancel=set())
+    monkeypatch.setattr(sweep, '_cluster', lambda ns: (again, None))
+    sweep.main([str(f), '--out', str(out), '--no-progress'])
+    assert again.submitted == ids[1:]
+    assert sorted(r['id'] for r in _rows(out)) == sorted(ids)

@@ -20,8 +20,10 @@ Nothing is lost (``DIR`` = ``--out``, default ``runs/sweep-<spec stem>``):
 Then ``DIR/sweep.md`` and ``DIR/plots/`` (:mod:`.sweep_report`), and recordings of the
 ``record_worst`` worst samples (rerun here, ``DIR/recordings/<id>/run.mcap``).
 
-Exit codes: 0 finished (failed samples are results); 1 the cluster failed; 2 bad arguments,
-a malformed spec (named key) or a DIR of another spec; 130 interrupted (rerun to resume).
+Exit codes: 0 finished (failed samples are results); 1 the cluster failed (a sample Dask
+cancelled, e.g. on a lost scheduler, is no result: it stays missing for the resume); 2 bad
+arguments, a malformed spec (named key) or a DIR of another spec; 130 interrupted (rerun to
+resume).
 """
 from __future__ import annotations
 
@@ -32,6 +34,7 @@ import os
 import shutil
 import sys
 import time
+from concurrent.futures import CancelledError
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Tuple
 
@@ -154,6 +157,7 @@ def run_sweep(spec: Spec, out: Path, ns: argparse.Namespace) -> int:
     if todo:
         client, cluster = _cluster(ns)
         t0 = time.monotonic()
+        lost: List[str] = []
         try:
             key = spec.digest()[:10]
             futures = {client.submit(run_sample, t, key=f"sweep-{key}-{t['id']}", pure=False,
@@ -165,6 +169,9 @@ def run_sweep(spec: Spec, out: Path, ns: argparse.Namespace) -> int:
                     t = futures.pop(fut)
                     try:
                         row = fut.result()
+                    except CancelledError:     # the cluster dropped it (scheduler lost): not
+                        lost.append(t['id'])   # the sample's failure; left for the resume
+                        continue
                     except Exception as exc:   # the task was lost: every retry's worker died
                         row = {k: t[k] for k in ('id', 'case', 'index', 'shape', 'law',
                                                  'estimator', 'params')}
@@ -191,6 +198,10 @@ def run_sweep(spec: Spec, out: Path, ns: argparse.Namespace) -> int:
         wall = time.monotonic() - t0
         print(f'sweep: {len(todo)} samples in {wall:.1f} s ({60 * len(todo) / wall:.2f} runs '
               f'per minute), {failed} failed in all', flush=True)
+        if lost:
+            print(f'sweep: {len(lost)} sample(s) cancelled by the cluster, not run (first: '
+                  f'{lost[0]}); the same command runs them', file=sys.stderr)
+            return 1
     recorded = _record_worst(spec, out, rows, ns.record_worst if ns.record_worst is not None
                              else spec.record_worst)
     md = write_report(spec, out, rows, recorded, ns.spec_path)
