@@ -294,3 +294,11 @@ def test_a_sample_the_cluster_cancelled_is_no_result_and_the_resume_runs_it(
     sweep.main([str(f), '--out', str(out), '--no-progress'])
     assert again.submitted == ids[1:]
     assert sorted(r['id'] for r in _rows(out)) == sorted(ids)
+
+
+def test_an_unreadable_guard_is_refused_naming_it(tmp_path, capsys):
+    out = tmp_path / 'out'
+    out.mkdir()
+    (out / 'spec.json').write_text('{"sha256": "ab')          # a half-written guard
+    assert sweep.main([str(_spec(tmp_path)), '--out', str(out)]) == 2
+    assert 'spec.json: unreadable' in capsys.readouterr().err

@@ -82,7 +82,11 @@ def prepare_dir(out: Path, spec: Spec, restart: bool) -> None:
     """Create ``out`` or check that it holds this spec (SpecError if not, unless restart)."""
     guard = out / 'spec.json'
     if guard.exists() and not restart:
-        old = json.loads(guard.read_text())
+        try:
+            old = json.loads(guard.read_text())
+        except ValueError as exc:
+            raise SpecError(f'{guard}: unreadable ({exc}); pass --restart to start over, or '
+                            'another --out') from exc
         if old.get('sha256') != spec.digest():
             diff = [k for k in sorted(set(old.get('spec', {})) | set(spec.raw))
                     if old.get('spec', {}).get(k) != json.loads(json.dumps(spec.raw)).get(k)]
@@ -95,7 +99,9 @@ def prepare_dir(out: Path, spec: Spec, restart: bool) -> None:
         for name in ('samples', 'plots', 'recordings'):
             shutil.rmtree(out / name, ignore_errors=True)
     out.mkdir(parents=True, exist_ok=True)
-    guard.write_text(json.dumps({'sha256': spec.digest(), 'spec': spec.raw}, indent=1))
+    tmp = guard.with_suffix('.json.tmp')       # atomic: a killed sweep leaves no half guard
+    tmp.write_text(json.dumps({'sha256': spec.digest(), 'spec': spec.raw}, indent=1))
+    os.replace(tmp, guard)
 
 
 def _cluster(ns: argparse.Namespace):
