@@ -50,6 +50,18 @@ def test_a_mismatch_falls_back_to_rclpys_executor_with_one_warning(default_conte
     assert len(warnings) == 1 and named in warnings[0] and 'SingleThreadedExecutor' in warnings[0]
 
 
+def test_an_rclpy_the_executor_module_cannot_even_import_falls_back_too(default_context,
+                                                                          monkeypatch):
+    """Another rclpy may lack a name the module needs at import (``WaitSet``, an exception
+    class): the same fallback, not a crash of every node."""
+    import sys
+    warnings = []
+    monkeypatch.setattr(rclpy.logging, 'get_logger', lambda name: _Logger(warnings))
+    monkeypatch.setitem(sys.modules, 'aiauv_description.ros.executor', None)  # import fails
+    assert type(base.make_executor()) is SingleThreadedExecutor
+    assert len(warnings) == 1 and 'aiauv_description.ros.executor' in warnings[0]
+
+
 class _Logger:
     def __init__(self, sink):
         self.sink = sink

@@ -38,7 +38,6 @@ import os
 import sys
 import threading
 import time
-from collections import deque
 from dataclasses import dataclass
 from typing import Any, Callable, Dict, Mapping, Optional, Sequence
 
@@ -61,7 +60,7 @@ from aiauv_description.ros.params import (
     node_values,
     require,
 )
-from aiauv_description.ros.stamp_sync import StampSync
+from aiauv_description.ros.stamp_sync import StampSync, TickSync
 from aiauv_description.ros.stamps import StampGuard
 from aiauv_description.vehicle import package_config
 
@@ -154,45 +153,6 @@ def _declare(node: Node, specs: Mapping[str, ParamSpec]) -> Dict[str, Any]:
             description=spec.description, read_only=True, dynamic_typing=dynamic))
         values[name] = value
     return values
-
-
-class TickSync:
-    """Lockstep input matching: the n-th message on each input topic belongs to tick n.
-
-    Parameters
-    ----------
-    inputs : iterable of str
-        Input keys.
-    callback : callable(dict[str, msg]) -> None
-        Called once per tick with one message per input, in tick order.
-    prefill : dict[str, msg], optional
-        Inputs that belong to the previous tick (the HOSMO's wrench of tick k-1): their
-        message for tick 0.
-    """
-
-    def __init__(self, inputs: Sequence[str], callback: Callable[[Dict[str, Any]], None],
-                 prefill: Optional[Dict[str, Any]] = None):
-        self._queues = {k: deque() for k in inputs}
-        self._callback = callback
-        for k, msg in (prefill or {}).items():
-            self._queues[k].append(msg)
-        self.ticks = 0
-
-    def push(self, key: str, msg: Any) -> None:
-        """Queue ``msg`` on input ``key``; run the callback for every complete tick."""
-        self._queues[key].append(msg)
-        while all(self._queues.values()):
-            batch = {k: q.popleft() for k, q in self._queues.items()}
-            self.ticks += 1
-            self._callback(batch)
-
-    def pending(self) -> bool:
-        """Is any input queued for the next tick (per message: no dict built)?"""
-        return any(self._queues.values())
-
-    def backlog(self) -> Dict[str, int]:
-        """Queued messages per input."""
-        return {k: len(q) for k, q in self._queues.items()}
 
 
 @dataclass
@@ -501,8 +461,11 @@ def make_executor():
     """
     kind = os.environ.get(EXECUTOR_ENV, 'lean') or 'lean'
     if kind == 'lean':
-        from aiauv_description.ros.executor import LeanExecutor, lean_problem
-        problem = lean_problem()
+        try:     # names the module itself needs: another rclpy may fail its very import
+            from aiauv_description.ros.executor import LeanExecutor, lean_problem
+            problem = lean_problem()
+        except (ImportError, AttributeError) as exc:
+            problem = f'{type(exc).__name__}: {exc}'
         if problem is None:
             return LeanExecutor()
         import rclpy.logging

@@ -1,9 +1,50 @@
-"""Pairing of keep-last inputs by header stamp (pure, no rclpy): the node base's "by stamp"
-inputs (:meth:`aiauv_description.ros.node.TickNode.add_inputs`), for nodes off the critical
-path that may skip ticks (the visualizer)."""
+"""Input pairing of the node base (pure, no rclpy): lockstep's by count (:class:`TickSync`)
+and, for the "by stamp" inputs (:meth:`aiauv_description.ros.node.TickNode.add_inputs`) of
+nodes off the critical path that may skip ticks (the visualizer), keep-last inputs by header
+stamp (:class:`StampSync`)."""
 from __future__ import annotations
 
+from collections import deque
 from typing import Any, Callable, Dict, Optional, Sequence
+
+
+class TickSync:
+    """Lockstep input matching: the n-th message on each input topic belongs to tick n.
+
+    Parameters
+    ----------
+    inputs : iterable of str
+        Input keys.
+    callback : callable(dict[str, msg]) -> None
+        Called once per tick with one message per input, in tick order.
+    prefill : dict[str, msg], optional
+        Inputs that belong to the previous tick (the HOSMO's wrench of tick k-1): their
+        message for tick 0.
+    """
+
+    def __init__(self, inputs: Sequence[str], callback: Callable[[Dict[str, Any]], None],
+                 prefill: Optional[Dict[str, Any]] = None):
+        self._queues = {k: deque() for k in inputs}
+        self._callback = callback
+        for k, msg in (prefill or {}).items():
+            self._queues[k].append(msg)
+        self.ticks = 0
+
+    def push(self, key: str, msg: Any) -> None:
+        """Queue ``msg`` on input ``key``; run the callback for every complete tick."""
+        self._queues[key].append(msg)
+        while all(self._queues.values()):
+            batch = {k: q.popleft() for k, q in self._queues.items()}
+            self.ticks += 1
+            self._callback(batch)
+
+    def pending(self) -> bool:
+        """Is any input queued for the next tick (per message: no dict built)?"""
+        return any(self._queues.values())
+
+    def backlog(self) -> Dict[str, int]:
+        """Queued messages per input."""
+        return {k: len(q) for k, q in self._queues.items()}
 
 
 class StampSync:
