@@ -302,3 +302,20 @@ def test_an_unreadable_guard_is_refused_naming_it(tmp_path, capsys):
     (out / 'spec.json').write_text('{"sha256": "ab')          # a half-written guard
     assert sweep.main([str(_spec(tmp_path)), '--out', str(out)]) == 2
     assert 'spec.json: unreadable' in capsys.readouterr().err
+
+
+def test_parameters_reordered_are_another_sweep(tmp_path):
+    """The draws follow the order of the parameters (the hypercube's columns): the same spec
+    reordered gives the same ids other plants, so a DIR of the first refuses it."""
+    a = load_spec(_spec(tmp_path, samples=4))
+    f = tmp_path / 'b.yaml'
+    data = yaml.safe_load(_spec(tmp_path, samples=4).read_text())
+    data['sweep']['parameters'] = dict(reversed(list(data['sweep']['parameters'].items())))
+    f.write_text(yaml.safe_dump(data, sort_keys=False))
+    b = load_spec(f)
+    assert a.digest() == b.digest()                   # the hash alone does not see it
+    assert [d['drag_scale'] for d in draws(a)] != [d['drag_scale'] for d in draws(b)]
+    out = tmp_path / 'out'
+    sweep.prepare_dir(out, a, restart=False)
+    with pytest.raises(SpecError, match='order of parameters'):
+        sweep.prepare_dir(out, b, restart=False)

@@ -87,9 +87,15 @@ def prepare_dir(out: Path, spec: Spec, restart: bool) -> None:
         except ValueError as exc:
             raise SpecError(f'{guard}: unreadable ({exc}); pass --restart to start over, or '
                             'another --out') from exc
+        diff = []
         if old.get('sha256') != spec.digest():
             diff = [k for k in sorted(set(old.get('spec', {})) | set(spec.raw))
                     if old.get('spec', {}).get(k) != json.loads(json.dumps(spec.raw)).get(k)]
+        elif list(old.get('spec', {}).get('parameters', {})) != list(spec.parameters):
+            # the hash sorts keys, but the draws follow the parameters' order (a Latin
+            # hypercube's columns, the grid's product): reordered, the same ids are other plants
+            diff = ['the order of parameters']
+        if diff:
             raise SpecError(f'{out}: holds another sweep (differs in: {", ".join(diff)}); '
                             'pass --restart to start over, or another --out')
         return
