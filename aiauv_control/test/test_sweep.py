@@ -252,3 +252,70 @@ def test_guard_refuses_another_spec_unless_restart(tmp_path):
     sweep.prepare_dir(out, b, restart=True)
     assert not (out / 'results.jsonl').exists() and not (out / 'samples').exists()
     assert json.loads((out / 'spec.json').read_text())['spec']['samples'] == 3
+
+
+class _Cluster:
+    """A client whose futures come back done (``ok`` rows, no run) or cancelled, as Dask
+    cancels every future of a client that lost its scheduler."""
+
+    def __init__(self, cancel):
+        self.cancel, self.submitted = cancel, []
+
+    def submit(self, fn, task, **kw):
+        from distributed.client import FutureCancelledError
+        self.submitted.append(task['id'])
+        row = {k: task[k] for k in ('id', 'case', 'index', 'shape', 'law', 'estimator',
+                                    'params')}
+        row.update(status='ok', error=None, diverged=False, metrics={'base_error_max_m': 0.01})
+        exc = FutureCancelledError(kw['key'], 'scheduler-connection-lost') \
+            if task['id'] in self.cancel else None
+        return type('Done', (), {'result': lambda self: (_ for _ in ()).throw(exc) if exc
+                                 else row})()
+
+    def close(self):
+        pass
+
+
+def test_a_sample_the_cluster_cancelled_is_no_result_and_the_resume_runs_it(
+        tmp_path, monkeypatch):
+    """A lost scheduler cancels the futures: no `failed` row for them (a resume would skip
+    it), exit 1, and the same command then runs exactly those."""
+    import dask.distributed
+    f = _spec(tmp_path, cases=['c_shape_gsta.yaml'], samples=3)
+    ids = [t['id'] for t in tasks(load_spec(f))]
+    first = _Cluster(cancel=set(ids[1:]))
+    monkeypatch.setattr(dask.distributed, 'as_completed', lambda futs: list(futs))
+    monkeypatch.setattr(sweep, '_cluster', lambda ns: (first, None))
+    out = tmp_path / 'out'
+    assert sweep.main([str(f), '--out', str(out), '--no-progress']) == 1
+    assert [r['id'] for r in _rows(out)] == ids[:1]
+    again = _Cluster(cancel=set())
+    monkeypatch.setattr(sweep, '_cluster', lambda ns: (again, None))
+    sweep.main([str(f), '--out', str(out), '--no-progress'])
+    assert again.submitted == ids[1:]
+    assert sorted(r['id'] for r in _rows(out)) == sorted(ids)
+
+
+def test_an_unreadable_guard_is_refused_naming_it(tmp_path, capsys):
+    out = tmp_path / 'out'
+    out.mkdir()
+    (out / 'spec.json').write_text('{"sha256": "ab')          # a half-written guard
+    assert sweep.main([str(_spec(tmp_path)), '--out', str(out)]) == 2
+    assert 'spec.json: unreadable' in capsys.readouterr().err
+
+
+def test_parameters_reordered_are_another_sweep(tmp_path):
+    """The draws follow the order of the parameters (the hypercube's columns): the same spec
+    reordered gives the same ids other plants, so a DIR of the first refuses it."""
+    a = load_spec(_spec(tmp_path, samples=4))
+    f = tmp_path / 'b.yaml'
+    data = yaml.safe_load(_spec(tmp_path, samples=4).read_text())
+    data['sweep']['parameters'] = dict(reversed(list(data['sweep']['parameters'].items())))
+    f.write_text(yaml.safe_dump(data, sort_keys=False))
+    b = load_spec(f)
+    assert a.digest() == b.digest()                   # the hash alone does not see it
+    assert [d['drag_scale'] for d in draws(a)] != [d['drag_scale'] for d in draws(b)]
+    out = tmp_path / 'out'
+    sweep.prepare_dir(out, a, restart=False)
+    with pytest.raises(SpecError, match='order of parameters'):
+        sweep.prepare_dir(out, b, restart=False)
