@@ -40,6 +40,7 @@ from trajectory_msgs.msg import (
 from aiauv_description import recording as R
 from aiauv_description.ros import messages as M
 from aiauv_description.ros import wire as W
+from aiauv_description.ros import wire_fields as WF
 
 JOINTS = [f'joint_{i}' for i in range(1, 9)]
 THRUSTERS = [f'thruster_{i}' for i in range(1, 8)]
@@ -276,16 +277,16 @@ def test_unchecked_fields_for_reports_pass_nan_through():
     p, q = rng.normal(size=3), _quat(rng)
     p[1] = np.nan
     odo = serialize_message(_odometry(1.0, p, q, np.zeros(3), np.zeros(3)))
-    ns, pq = W.odometry_pose(odo)
+    ns, pq = WF.odometry_pose(odo)
     assert ns == 1_000_000_000 and np.array_equal(pq, np.r_[p, q], equal_nan=True)
     w = rng.normal(size=6)
-    assert W.wrench_values(serialize_message(_wrench(2.0, w)))[1] == tuple(w)
+    assert WF.wrench_values(serialize_message(_wrench(2.0, w)))[1] == tuple(w)
     js = serialize_message(_joint_state(3.0, THRUSTERS, effort=np.arange(7.0)))
-    assert W.joint_state_fields(js) == (3_000_000_000, THRUSTERS, (), (), tuple(np.arange(7.0)))
+    assert WF.joint_state_fields(js) == (3_000_000_000, THRUSTERS, (), (), tuple(np.arange(7.0)))
     ref = serialize_message(_reference(4.0, p, q, np.zeros(6), np.zeros(6)))
-    assert np.array_equal(W.base_reference_pose(ref)[1], np.r_[p, q], equal_nan=True)
+    assert np.array_equal(WF.base_reference_pose(ref)[1], np.r_[p, q], equal_nan=True)
     jt = serialize_message(_trajectory(5.0, JOINTS, [(np.arange(8.0),) * 3]))
-    assert W.joint_trajectory_positions(jt) == (5_000_000_000, JOINTS, tuple(np.arange(8.0)))
-    assert W.joint_trajectory_positions(W.joint_trajectory(5.0, JOINTS, []))[2] is None
+    assert WF.joint_trajectory_positions(jt) == (5_000_000_000, JOINTS, tuple(np.arange(8.0)))
+    assert WF.joint_trajectory_positions(W.joint_trajectory(5.0, JOINTS, []))[2] is None
     with pytest.raises(M.InvalidMessage):
-        W.odometry_pose(odo[:40])
+        WF.odometry_pose(odo[:40])

@@ -34,7 +34,7 @@ import numpy as np
 from aiauv_control.tools import metrics as M
 from aiauv_control.tools.report_markdown import markdown
 from aiauv_description import recording
-from aiauv_description.ros import wire
+from aiauv_description.ros import wire, wire_fields
 
 NS = '/aiauv'
 TOPICS = {
@@ -66,7 +66,7 @@ def _rows(msgs, parse, what: str):
 
 
 def _odom(msgs) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
-    rows = _rows(msgs, lambda b: wire.odometry_pose(b)[1], 'odometry')
+    rows = _rows(msgs, lambda b: wire_fields.odometry_pose(b)[1], 'odometry')
     t = np.array([r[0] for r in rows], dtype=np.int64)
     pq = np.array([r[1] for r in rows], dtype=float).reshape(-1, 7)
     return t, pq[:, 0:3], pq[:, 3:7]
@@ -74,7 +74,7 @@ def _odom(msgs) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 def _reference(msgs) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """transforms[0] of points[0] = desired base pose in world (contract)."""
-    rows = [r for r in _rows(msgs, lambda b: wire.base_reference_pose(b)[1], 'reference')
+    rows = [r for r in _rows(msgs, lambda b: wire_fields.base_reference_pose(b)[1], 'reference')
             if r[1] is not None]
     t = np.array([r[0] for r in rows], dtype=np.int64)
     pq = np.array([r[1] for r in rows], dtype=float).reshape(-1, 7)
@@ -86,7 +86,7 @@ _FIELD = {'position': 2, 'velocity': 3, 'effort': 4}
 
 def _joint_state(msgs, field: str) -> Tuple[np.ndarray, List[str], np.ndarray]:
     """A JointState field as (t, names, values (N, n)); rows with another length dropped."""
-    rows = _rows(msgs, wire.joint_state_fields, 'joint state')
+    rows = _rows(msgs, wire_fields.joint_state_fields, 'joint state')
     if not rows:
         return np.zeros(0, dtype=np.int64), [], np.zeros((0, 0))
     names = list(rows[-1][1][1])
@@ -97,13 +97,14 @@ def _joint_state(msgs, field: str) -> Tuple[np.ndarray, List[str], np.ndarray]:
 
 
 def _wrench(msgs) -> Tuple[np.ndarray, np.ndarray]:
-    rows = _rows(msgs, lambda b: wire.wrench_values(b)[1], 'wrench')
+    rows = _rows(msgs, lambda b: wire_fields.wrench_values(b)[1], 'wrench')
     return (np.array([r[0] for r in rows], dtype=np.int64),
             np.array([r[1] for r in rows], dtype=float).reshape(-1, 6))
 
 
 def _joint_reference(msgs) -> Tuple[np.ndarray, List[str], np.ndarray]:
-    rows = [(t, f) for t, f in _rows(msgs, wire.joint_trajectory_positions, 'joint reference')
+    rows = [(t, f) for t, f in _rows(msgs, wire_fields.joint_trajectory_positions,
+                                     'joint reference')
             if f[2] is not None and len(f[2]) == len(f[1])]
     if not rows:
         return np.zeros(0, dtype=np.int64), [], np.zeros((0, 0))
