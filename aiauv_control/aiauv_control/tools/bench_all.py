@@ -72,7 +72,8 @@ def _find(pattern: str, text: str) -> Optional[re.Match]:
 def main(argv: Optional[List[str]] = None) -> int:
     ap = argparse.ArgumentParser(prog='bench_all.sh', description=__doc__.split('\n\n')[0])
     ap.add_argument('--duration', type=float, default=900.0,
-                    help='simulated time of the plant and one-process rows [s]')
+                    help='simulated time of the one-process rows [s] (the plant row is always '
+                         'the fixed 900 s workload)')
     ap.add_argument('--pipeline-duration', type=float, default=120.0,
                     help='simulated time of the lockstep pipeline row [s] (0: skip)')
     ap.add_argument('--realtime-duration', type=float, default=30.0,
@@ -83,7 +84,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     load0 = os.getloadavg()[0]
     rows.append(('calibration', f'{calibration_ms():.0f} ms (fixed workload, median of 5)'))
 
-    rc, out = _script('bench_plant.sh', ['--duration', f'{ns.duration:g}'])
+    rc, out = _script('bench_plant.sh', ['--duration', '900'])   # fixed workload: comparable
     m = _find(r'real-time factor ([0-9.]+)x', out)
     rows.append(('plant (C-shape, 0.002 s step)',
                  f'{m.group(1)}x real time' if rc == 0 and m else f'FAILED (exit {rc})'))
