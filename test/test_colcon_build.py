@@ -65,7 +65,8 @@ def _inputs():
         'estimate': lambda: M.odometry(0.0, p0, q0, z6[:3], z6[3:]),
         'reference': lambda: M.base_reference(0.0, p0, q0, z6, z6),
         'joint_reference': lambda: M.joint_trajectory(0.0, spec.joint_names, [(zj, zj, zj)]),
-        'thruster_state': lambda: M.joint_state(0.0, spec.thruster_names,
+        'thruster_state': lambda: M.joint_state(0.0, spec.thruster_names,   # healthy (1), 0 N
+                                                position=np.ones(spec.n_thrusters),
                                                 effort=np.zeros(spec.n_thrusters)),
         'clock': lambda: M.clock(0.0),
     }
@@ -80,7 +81,7 @@ PLAN = {
     'hosmo': (38, [], ['mocap', 'joint_states'], 'hosmo'),
     'gsta_controller': (38, [], ['estimate', 'reference', 'joint_reference', 'joint_states'],
                         'wrench'),
-    'allocator': (38, [], ['wrench', 'joint_states'], 'thruster_command'),
+    'allocator': (38, [], ['wrench', 'joint_states', 'thruster_state'], 'thruster_command'),
     'trajectory': (39, [], ['clock'], 'reference'),
     'recorder': (38, [], ['joint_states'], None),   # answer: the topic is in its file
     'replayer': (37, [], [], 'clock'),              # answer: the recording's /clock
@@ -90,7 +91,7 @@ PLAN = {
 CLI = {'urdf_generator'}
 
 
-def _write_clock_recording(path: Path, seconds: float = 30.0, rate: float = 10.0) -> None:
+def _write_clock_recording(path: Path, seconds: float = 120.0, rate: float = 10.0) -> None:
     """An MCAP with /clock only (rosbag2 layout), for the replayer."""
     from mcap_ros2.writer import Writer
     msgdef = ('builtin_interfaces/Time clock\n' + '=' * 80 +

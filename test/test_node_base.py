@@ -25,6 +25,8 @@ pytestmark = pytest.mark.ros
 SPEC = load_vehicle()
 MODULE = 'aiauv_allocation.allocator_node'
 DIAG_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+#: The node base is under test, not fault tolerance: two inputs (wrench trigger, joint states).
+NO_HEALTH = ['-p', 'use_thruster_health:=false']
 
 
 
@@ -54,7 +56,7 @@ def test_second_publisher_ends_a_lockstep_run_naming_the_topic():
 def test_realtime_rejected_trigger_starts_nothing_and_a_second_publisher_is_counted(tmp_path):
     params = tmp_path / 'rt.yaml'
     params.write_text('/**:\n  ros__parameters:\n    mode: realtime\n')
-    proc = NodeProcess(MODULE, 60, ['--params-file', str(params)])
+    proc = NodeProcess(MODULE, 60, ['--params-file', str(params), *NO_HEALTH])
     peer = PeerNode(60, name='pipeline_peer', qos=contract_qos('realtime'))
     intruder = None
     try:
@@ -130,7 +132,7 @@ def test_parameters_are_read_only_and_typos_fail(tmp_path):
 def test_lockstep_inputs_with_different_stamps_are_counted():
     """The n-th messages are paired; a differing stamp (lost, duplicated or foreign message)
     is counted as stamp_mismatch and warned about, and the tick is still served."""
-    proc = NodeProcess(MODULE, 62)
+    proc = NodeProcess(MODULE, 62, NO_HEALTH)
     peer = PeerNode(62)
     try:
         from rclpy.serialization import deserialize_message as de

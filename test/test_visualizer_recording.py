@@ -178,7 +178,7 @@ def test_scene_in_the_recordings_matches_the_recorded_state(tmp_path):
     n = int(round(2 / 0.01)) + 1
     for topic, k in counts.items():      # the per-tick topics keep one message per tick
         if topic not in (MARKERS, URDF, '/diagnostics', '/aiauv/setpoint',
-                         '/aiauv/estimate/hosmo'):
+                         '/aiauv/estimate/hosmo', '/aiauv/thrusters/health'):   # event-driven
             assert k == n, (topic, k)
     assert [t for t, _, _ in pipe[URDF]] == [0] and pipe[URDF][0][1].data == sim[URDF][0][1].data
     # the node draws what the one-process run draws, at the same log times: the same bytes

@@ -80,8 +80,10 @@ def bad_messages(key: str, spec, t: float, rng: np.random.Generator) -> List[Tup
     if key == 'clock':
         good = wire.clock(t)
         out = [('stamp_past', wire.clock(t_past)), ('stamp_future', wire.clock(t_future))]
-    elif key == 'diagnostics':
-        good = wire.wrench_stamped(t, [0.0] * 6)    # any bytes: not a DiagnosticArray
+    elif key == 'diagnostics' or key not in _builders(spec)[0]:
+        # a topic with no field-level builder here (DiagnosticArray, MarkerArray, ...): a
+        # valid message of another type, cut and garbled
+        good = wire.wrench_stamped(t, [0.0] * 6)
         out = []
     else:
         table, _ = _builders(spec)

@@ -65,20 +65,28 @@ def _rows(msgs, parse, what: str):
     return out
 
 
-def _odom(msgs) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
-    rows = _rows(msgs, lambda b: wire_fields.odometry_pose(b)[1], 'odometry')
+def _pose_rows(rows, what: str) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(t, p, q) of pose rows; a zero quaternion (a foreign message: no node publishes one)
+    is no attitude, so its row is skipped and counted as unreadable (NaN rows are kept)."""
     t = np.array([r[0] for r in rows], dtype=np.int64)
     pq = np.array([r[1] for r in rows], dtype=float).reshape(-1, 7)
+    zero = np.linalg.norm(pq[:, 3:7], axis=1) < 1e-9
+    if zero.any():
+        _UNREADABLE[what] = _UNREADABLE.get(what, 0) + int(zero.sum())
+        t, pq = t[~zero], pq[~zero]
     return t, pq[:, 0:3], pq[:, 3:7]
+
+
+def _odom(msgs) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    return _pose_rows(_rows(msgs, lambda b: wire_fields.odometry_pose(b)[1], 'odometry'),
+                      'odometry')
 
 
 def _reference(msgs) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """transforms[0] of points[0] = desired base pose in world (contract)."""
     rows = [r for r in _rows(msgs, lambda b: wire_fields.base_reference_pose(b)[1], 'reference')
             if r[1] is not None]
-    t = np.array([r[0] for r in rows], dtype=np.int64)
-    pq = np.array([r[1] for r in rows], dtype=float).reshape(-1, 7)
-    return t, pq[:, 0:3], pq[:, 3:7]
+    return _pose_rows(rows, 'reference')
 
 
 _FIELD = {'position': 2, 'velocity': 3, 'effort': 4}
