@@ -89,6 +89,10 @@ PLAN = {
                             'joint_reference'], 'vehicle_markers'),
 }
 CLI = {'urdf_generator'}
+#: Nodes with a lockstep watchdog (``lockstep_timeout``): given one tick, they would end the run
+#: after 30 s, which a loaded machine reaches before every node of the test has answered.
+WATCHDOG = {'mocap', 'ground_truth_relay', 'ekf', 'hosmo', 'gsta_controller', 'allocator',
+            'trajectory'}
 
 
 def _write_clock_recording(path: Path, seconds: float = 120.0, rate: float = 10.0) -> None:
@@ -172,6 +176,8 @@ def runs(install, tmp_path_factory):
         pre = [str(recording)] if exe == 'replayer' else []
         if exe == 'recorder':
             extra = extra + ['-p', f'output:={work / "recorder.mcap"}', '-p', f'namespace:={ns}']
+        if exe in WATCHDOG:   # fed one tick only: its lockstep watchdog must outlast the test
+            extra = extra + ['-p', 'lockstep_timeout:=600.0']
         started[exe] = Started(install, pkg, exe, pre + ['--ros-args', '-r', f'__ns:={ns}',
                                                         *extra], domain)
     peers = {}
