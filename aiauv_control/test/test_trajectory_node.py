@@ -53,7 +53,11 @@ def test_one_reference_per_clock_matching_the_core_and_runtime_setpoint(tmp_path
         bad.pose.position.x = float('nan')
         setpoint.publish(m.pose_stamped(126.0, sp_pos, sp_quat))
         setpoint.publish(bad)
-        h.spin_until(lambda: False, 0.5)
+        # delivered to the node's reader (reliable: acknowledged) before the next /clock, then
+        # time for the idle node to take them; a fixed 0.5 s was not always enough under load
+        from rclpy.duration import Duration
+        assert setpoint.wait_for_all_acked(Duration(seconds=10.0))
+        h.spin_until(lambda: False, 1.0)
         local.set_setpoint(130.0, sp_pos, sp_quat)
         times += [130.0, 135.0, 250.0]
         for t in times[5:]:
