@@ -4,7 +4,7 @@ Real time (ROS domain 65): during a 24 s run of the lab case (EKF on noisy mocap
 foreign process publishes for 10 s onto every contract topic - every input of every node, the
 recorder's included - and ``/diagnostics``: NaN and inf fields, wrong lengths, unknown names,
 zero and non-unit quaternions, stamps in the past and far in the future, truncated and garbage
-CDR (aiauv_control.tools.bad_input). Passes when every node keeps running, rejects and counts
+CDR (aiauv_description.ros.flood). Passes when every node keeps running, rejects and counts
 each message, publishes no NaN, the recording holds the foreign messages as received, and the
 base stays within 5 cm and 3 deg of its reference during and after the flood. Then the
 recorder is killed: ``--restart`` starts it again on ``run.1.mcap``, which the reader and the
@@ -19,11 +19,11 @@ import numpy as np
 import pytest
 
 from aiauv_control.tools import faults_runtime as F
-from aiauv_control.tools.bad_input import flood_topics
 from aiauv_control.tools.pipeline import _subscribers, main
 from aiauv_control.tools.report import make_report, node_counters
 from aiauv_description import recording
 from aiauv_description.ros import wire
+from aiauv_description.ros.flood import flood_topics
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 

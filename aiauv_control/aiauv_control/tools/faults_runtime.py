@@ -161,7 +161,7 @@ class RealtimeRun:
     actions : sequence of (t_sim [s], callable(RealtimeRun))
         Run once when ``/clock`` reaches ``t_sim``.
     flood : (start_s, stop_s), optional
-        A :class:`~aiauv_control.tools.bad_input.Flood` over that simulated window.
+        A :class:`~aiauv_description.ros.flood.Flood` over that simulated window.
     """
 
     def __init__(self, sc: Scenario, out: Path, domain: Optional[int] = None,
@@ -194,9 +194,9 @@ class RealtimeRun:
             time.sleep(0.02)
 
     def run(self) -> int:
-        from aiauv_control.tools.bad_input import Flood
         from aiauv_control.tools.pipeline import prepare_output
         from aiauv_control.tools.processes import DomainLease
+        from aiauv_description.ros.flood import Flood
         prepare_output(self.out)
         lease = DomainLease() if self.pipeline.domain is None else None
         if lease is not None:

@@ -6,7 +6,8 @@ the recorder's included - and ``/diagnostics``, cycling through the bad forms of
 :func:`bad_messages`: NaN and inf fields, wrong lengths, unknown joint and thruster names, zero
 and non-unit quaternions, stamps in the past and far in the future (otherwise valid),
 truncated bytes, and random bytes after a valid CDR header. It keeps every payload it sent, so
-a test can find them in the recording unchanged. Tools only: no core or node imports this.
+a test can find them in the recording unchanged. For the fault tests and `faults.sh`: no core
+or node imports this.
 """
 from __future__ import annotations
 
