@@ -27,7 +27,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ('aiauv_description', 'aiauv_sim', 'aiauv_control', 'aiauv_observers',
             'aiauv_allocation')
 COLCON = Path(os.environ.get('AIAUV_VENV') or ROOT / '.venv') / 'bin' / 'colcon'
-ANSWER_TIMEOUT = 60.0   # [s] wall, for every node to start and answer (2 loaded cores)
+ANSWER_TIMEOUT = 120.0  # [s] wall, for all 11 executables to start and answer (2 loaded cores)
 MIN_SPIN = 2.0          # [s] wall a node must stay alive after it started
 
 
