@@ -9,14 +9,11 @@ from __future__ import annotations
 
 import ctypes
 import hashlib
-import os
-import shutil
-import subprocess
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from aiauv_description.codegen import CFunction, build_library, default_cache_dir
 from aiauv_description.model import AiauvModel
 
 from ..hydrodynamics import HALF_HEIGHT_EPS, LinkHydro
@@ -24,19 +21,6 @@ from .reference import DynamicsOptions
 from .symbolic_model import SymbolicModel, parameter_vector
 
 _CODE_VERSION = '1'
-
-
-def default_cache_dir() -> Path:
-    """``$AIAUV_CACHE`` (scripts/bootstrap.sh sets the repo's .cache) or ``~/.cache/aiauv``."""
-    env = os.environ.get('AIAUV_CACHE')
-    return Path(env) if env else Path.home() / '.cache' / 'aiauv'
-
-
-def _compiler() -> str:
-    cc = os.environ.get('CC') or shutil.which('gcc') or shutil.which('cc')
-    if not cc:
-        raise RuntimeError('no C compiler found (gcc/cc, or set CC)')
-    return cc
 
 
 def _cache_key(sym: SymbolicModel) -> str:
@@ -67,38 +51,6 @@ def _cache_key(sym: SymbolicModel) -> str:
     return h.hexdigest()[:20]
 
 
-class _CFunction:
-    """Direct ctypes call of a CasADi-generated C function, with preallocated dense buffers."""
-
-    def __init__(self, lib: ctypes.CDLL, name: str, in_sizes, out_sizes):
-        ci = ctypes.c_longlong
-        self._f = getattr(lib, name)
-        self._f.restype = ctypes.c_int
-        self._f.argtypes = [ctypes.c_void_p] * 4 + [ctypes.c_int]
-        work = getattr(lib, name + '_work')
-        sz = [ci(0) for _ in range(4)]
-        work(*[ctypes.byref(s) for s in sz])
-        n_arg, n_res, n_iw, n_w = (max(int(s.value), 1) for s in sz)
-        self.inp = [np.zeros(s) for s in in_sizes]
-        self.out = [np.zeros(s) for s in out_sizes]
-        self._iw = np.zeros(n_iw, dtype=np.int64)
-        self._w = np.zeros(n_w)
-        self._arg = (ctypes.c_void_p * n_arg)(*([a.ctypes.data for a in self.inp]
-                                                + [None] * (n_arg - len(self.inp))))
-        self._res = (ctypes.c_void_p * n_res)(*([a.ctypes.data for a in self.out]
-                                                + [None] * (n_res - len(self.out))))
-        self._ptrs = (ctypes.addressof(self._arg), ctypes.addressof(self._res),
-                      self._iw.ctypes.data, self._w.ctypes.data)
-        self._lib = lib   # keep the library loaded
-
-    def __call__(self) -> int:
-        """Evaluate on the current contents of ``inp``; results in ``out``."""
-        rc = self._f(*self._ptrs, 0)
-        if rc != 0:
-            raise RuntimeError(f'compiled dynamics: evaluation failed (code {rc})')
-        return rc
-
-
 class CompiledDynamics:
     """The compiled fast path: ``acc`` (Eq. (1)), one RK4 step and a batch of steps.
 
@@ -111,10 +63,10 @@ class CompiledDynamics:
         self.nq, self.nv, self.m, self.batch, self.lib_path = nq, nv, m, N, lib_path
         nx = nq + nv + 2 * m
         self.P = np.asarray(P, float).copy()
-        self._acc = _CFunction(lib, 'aiauv_acc', [nq, nv, m, nj, nj, P.size], [nv])
-        self._step = _CFunction(lib, 'aiauv_step', [nx, m, nj, nj, P.size], [nx])
-        self._batch = _CFunction(lib, 'aiauv_batch', [nx, m * N, nj, nj, P.size], [nx])
-        self._integ = _CFunction(lib, 'aiauv_integrate', [nq, nv], [nq])
+        self._acc = CFunction(lib, 'aiauv_acc', [nq, nv, m, nj, nj, P.size], [nv])
+        self._step = CFunction(lib, 'aiauv_step', [nx, m, nj, nj, P.size], [nx])
+        self._batch = CFunction(lib, 'aiauv_batch', [nx, m * N, nj, nj, P.size], [nx])
+        self._integ = CFunction(lib, 'aiauv_integrate', [nq, nv], [nq])
         self.set_parameters(self.P)
 
     def set_parameters(self, P: np.ndarray) -> None:
@@ -174,24 +126,8 @@ class CompiledDynamics:
 
 
 def _build_library(sym: SymbolicModel, path: Path) -> None:
-    import casadi as ca  # only here: a cached library loads without it
-
     from .integrator import step_functions
-    cc = _compiler()
-    acc, integ, step, batch = step_functions(sym)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=path.parent) as tmp:
-        gen = ca.CodeGenerator('aiauv_dyn.c', {'with_header': False})
-        for fn in (acc, integ, step, batch):
-            gen.add(fn)
-        gen.generate(tmp + os.sep)
-        src = Path(tmp) / 'aiauv_dyn.c'
-        out = Path(tmp) / path.name
-        cmd = [cc, '-O2', '-fPIC', '-shared', '-fno-math-errno', str(src), '-o', str(out), '-lm']
-        res = subprocess.run(cmd, capture_output=True, text=True)
-        if res.returncode != 0:
-            raise RuntimeError(f'C compilation failed ({" ".join(cmd)}): {res.stderr[-2000:]}')
-        os.replace(out, path)            # atomic: concurrent builders cannot see a partial file
+    build_library(path, lambda: step_functions(sym), 'aiauv_dyn.c')
 
 
 def compiled_dynamics(am: AiauvModel, lh: LinkHydro, options: DynamicsOptions, dt: float,
