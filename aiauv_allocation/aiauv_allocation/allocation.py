@@ -26,6 +26,12 @@ Methods (parameter ``method``)
     limits it is the QP's solution up to ``eps`` and is returned as is (exact reproduction of
     any achievable wrench); only a saturating demand runs the QP.
 
+Speed: with ``compiled`` (the default) :meth:`Allocator.allocate` and :meth:`Allocator.step`
+run the compiled kernels of :mod:`aiauv_allocation.compiled` (``T(q)`` and everything but the
+SVD in C, numpy's own LAPACK SVD in between); :meth:`Allocator.allocate_reference` is the
+readable numpy reference they are tested against (to 1e-10), and the fallback, with one
+warning, when no C compiler exists.
+
 Notation: ``A = W T W_f^{-1/2} = U Sigma V^T`` with ``W = diag(wrench_weights)`` (6) and
 ``W_f = diag(thruster_weights)`` (m); ``r`` = numerical rank of ``A`` under ``rank_rel_tol``.
 The rank decision is made on ``A``, so the wrench weights also set the units in which "small"
@@ -33,6 +39,7 @@ is judged (N against N m; 1 m is the natural length of a 3.7 m vehicle).
 """
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
@@ -114,6 +121,7 @@ class AllocatorParams:
     wrench_weights: Sequence[float]    # [-] (6,)
     thruster_weights: Sequence[float]  # [-] (m,) or (1,) broadcast
     use_thruster_health: bool          # re-solve with the plant's effectiveness (detected faults)
+    compiled: bool                     # the C kernels (falls back to numpy with a warning)
 
     def validate(self) -> None:
         """Ranges the file cannot state; ParameterError naming the key."""
@@ -174,11 +182,17 @@ class Allocator:
         in an I-shape bent by up to a degree (< 3e-3), so both are classified right.
     regularization : float
         ``eps`` of the QP (keeps its Hessian positive definite with m > rank).
+    use_thruster_health : bool
+        Allocate with the effectiveness :meth:`step` gets (a detected fault).
+    compiled : bool
+        Use the compiled kernels (:mod:`aiauv_allocation.compiled`); without a C compiler the
+        numpy reference, with one warning.
     """
 
     def __init__(self, am: AiauvModel, method: str = 'qp', max_thrust: Optional[float] = None,
                  wrench_weights=None, thruster_weights=None, rank_rel_tol: float = 0.02,
-                 regularization: float = 1e-6, use_thruster_health: bool = True):
+                 regularization: float = 1e-6, use_thruster_health: bool = True,
+                 compiled: bool = True):
         if method not in METHODS:
             raise ValueError(f"allocator: method must be one of {METHODS}, got {method!r}")
         self.am = am
@@ -199,13 +213,33 @@ class Allocator:
         self._last_q = np.zeros(self.n_joints)
         self.use_health = bool(use_thruster_health)
         self._last_health: Optional[tuple] = None
+        self.kernels = self._build_kernels() if compiled else None
+        if self.kernels is not None:
+            self._good = self.kernels.x.copy()     # the last good inputs of step()
+            self._gmax = self.max_thrust / self.wf_isqrt
+            self._gmin = -self._gmax
+            self._no_rows = np.zeros((0, self.m))
+            self._sense = np.zeros(self.m, dtype=np.int32)
+
+    def _build_kernels(self):
+        from .compiled import allocation_kernels
+        try:
+            k = allocation_kernels(self.am)
+        except (RuntimeError, ValueError, OSError) as exc:
+            warnings.warn(f'aiauv_allocation: compiled kernels unavailable ({exc}); '
+                          'using the numpy reference', RuntimeWarning, stacklevel=3)
+            return None
+        k.e[:], k.thrust[:] = 1.0, 0.0
+        k.set_parameters(np.diag(self.W), self.wf_isqrt, self.rank_rel_tol, self.max_thrust,
+                         self.eps)
+        return k
 
     @classmethod
     def from_params(cls, am: AiauvModel, params: AllocatorParams) -> 'Allocator':
         return cls(am, method=params.method, max_thrust=params.max_thrust or None,
                    wrench_weights=params.wrench_weights, thruster_weights=params.thruster_weights,
                    rank_rel_tol=params.rank_rel_tol, regularization=params.regularization,
-                   use_thruster_health=params.use_thruster_health)
+                   use_thruster_health=params.use_thruster_health, compiled=params.compiled)
 
     def configuration(self, joint_angles: np.ndarray) -> np.ndarray:
         """``T(q)`` (6 x m) of Eq. (2) [N, N m per N]."""
@@ -229,12 +263,76 @@ class Allocator:
         ValueError
             Wrong length or non-finite input.
         """
+        k = self.kernels
+        if k is None:
+            return self.allocate_reference(tau_base, joint_angles, effectiveness, thrust)
+        tau, q = self._checked(tau_base, joint_angles)
+        k.tau[:], k.q[:] = tau, q
+        if effectiveness is None:
+            k.e[:], k.thrust[:] = 1.0, 0.0
+        else:
+            k.e[:] = effectiveness
+            k.thrust[:] = 0.0 if thrust is None else thrust
+        k.pre()
+        return self._finish(effectiveness, thrust)
+
+    def _checked(self, tau_base, joint_angles) -> Tuple[np.ndarray, np.ndarray]:
         tau = np.asarray(tau_base, dtype=float).reshape(-1)
         q = np.asarray(joint_angles, dtype=float).reshape(-1)
         if tau.size != 6 or not np.isfinite(tau).all():
             raise ValueError(f'allocator: tau_base must be 6 finite values, got {tau}')
         if q.size != self.n_joints or not np.isfinite(q).all():
             raise ValueError(f'allocator: joint_angles must be {self.n_joints} finite values')
+        return tau, q
+
+    def _finish(self, effectiveness=None, thrust=None) -> AllocationOutput:
+        """The SVD and the post kernel on the pre kernel's result (see compiled.py)."""
+        k = self.kernels
+        if not k.svd():       # LAPACK did not converge: the reference raises as numpy does
+            return self.allocate_reference(k.tau.copy(), k.q.copy(), effectiveness, thrust)
+        r, sat_clip, sat_qp = k.post()
+        healthy = k.flags[4] == 1.0
+        if self.method == 'pinv_rank' or (self.method == 'qp' and not sat_qp):
+            saturated = sat_clip if self.method == 'pinv_rank' else False
+            f, tau_ach, err = k.f.copy(), k.tau_achieved.copy(), k.error.copy()
+        else:     # the 'pinv' method, or a saturating demand for the QP: numpy on the kernel's
+            fmax = self.max_thrust
+            if self.method == 'pinv':
+                f = np.linalg.pinv(k.A) @ (self.W @ (k.tau - k.bias)) * self.wf_isqrt
+                saturated = bool((np.abs(f) > fmax).any())
+            else:
+                saturated = True
+                f = self._qp_kernel(r)
+            f = _clip(f, fmax)
+            if not healthy:
+                f[k.e == 0.0] = 0.0
+            tau_ach = k.T_eff @ f + k.bias
+            err = k.tau - tau_ach
+        e, nominal = None, r
+        if not healthy:
+            e = k.e.copy()
+            s0 = np.linalg.svd(k.A0, compute_uv=False)
+            nominal = int((s0 > self.rank_rel_tol * s0[0]).sum())
+        return AllocationOutput(f=f, tau_achieved=tau_ach, error=err, saturated=saturated,
+                                rank=r, unactuated=k.U[:, r:].copy(),
+                                singular_values=k.s.copy(), effectiveness=e, nominal_rank=nominal)
+
+    def _qp_kernel(self, r: int) -> np.ndarray:
+        """:meth:`_qp` with the Hessian and linear term of the post kernel."""
+        import daqp
+        k = self.kernels
+        x, _, exitflag, _ = daqp.solve(k.H, k.lin, self._no_rows, self._gmax, self._gmin,
+                                       self._sense)
+        if exitflag < 1 or not np.isfinite(x).all():
+            x = np.clip(np.linalg.lstsq(k.s[:r, None] * k.Vt[:r], k.c[:r], rcond=None)[0],
+                        -self._gmax, self._gmax)
+        return np.asarray(x) * self.wf_isqrt
+
+    def allocate_reference(self, tau_base: np.ndarray, joint_angles: np.ndarray,
+                           effectiveness: Optional[np.ndarray] = None,
+                           thrust: Optional[np.ndarray] = None) -> AllocationOutput:
+        """:meth:`allocate` in numpy: the readable reference of the compiled kernels."""
+        tau, q = self._checked(tau_base, joint_angles)
         T = self.configuration(q)
         e = None if effectiveness is None or (effectiveness == 1.0).all() else \
             np.asarray(effectiveness, dtype=float)
@@ -306,6 +404,34 @@ class Allocator:
         otherwise (an undetected fault: only the plant knows). Before the first good one:
         healthy thrusters.
         """
+        k = self.kernels
+        if k is None:
+            return self._step_reference(tau_base, joint_angles, health)
+        ok_tau, ok_q = _put(k.tau, tau_base), _put(k.q, joint_angles)
+        ok_h = True
+        n = 6 + self.n_joints
+        if self.use_health and health is not None:
+            ok_h = _put(k.e, health[0]) and _put(k.thrust, health[1])
+        else:             # the last good health (healthy before the first; always if unused)
+            k.x[n:] = self._good[n:]
+        k.pre()
+        held = not (ok_tau and ok_q and ok_h and k.flags[0] == 1.0)
+        if held:          # restore the last good value of each invalid input, then re-run
+            good, n6 = self._good, 6
+            if not (ok_tau and k.flags[1] == 1.0):
+                k.tau[:] = good[:n6]
+            if not (ok_q and k.flags[2] == 1.0):
+                k.q[:] = good[n6:n]
+            if not (ok_h and k.flags[3] == 1.0):
+                k.x[n:] = good[n:]
+            k.pre()
+        self._good[:] = k.x
+        out = self._finish()
+        out.held = held
+        return out
+
+    def _step_reference(self, tau_base, joint_angles, health=None) -> AllocationOutput:
+        """:meth:`step` on :meth:`allocate_reference` (no compiled kernels)."""
         held = False
         tau = self._valid(tau_base, 6)
         q = self._valid(joint_angles, self.n_joints)
@@ -324,7 +450,7 @@ class Allocator:
             else:
                 self._last_health = (e, thrust)
         e, thrust = self._last_health if self.use_health and self._last_health else (None, None)
-        out = self.allocate(self._last_tau, self._last_q, e, thrust)
+        out = self.allocate_reference(self._last_tau, self._last_q, e, thrust)
         out.held = held
         return out
 
@@ -334,6 +460,17 @@ class Allocator:
             return None
         a = np.asarray(x, dtype=float).reshape(-1)
         return a.copy() if a.size == n and np.isfinite(a).all() else None
+
+
+def _put(buf: np.ndarray, x) -> bool:
+    """Write ``x`` into ``buf`` if it has ``buf``'s size (finiteness: the pre kernel's flags)."""
+    if x is None:
+        return False
+    a = np.asarray(x, dtype=float)
+    if a.size != buf.size:
+        return False
+    buf[:] = a if a.ndim == 1 else a.reshape(-1)
+    return True
 
 
 #: Base wrench components, as the directions are named in reports.

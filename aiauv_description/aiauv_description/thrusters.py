@@ -76,6 +76,62 @@ def thruster_configuration(am: AiauvModel, joint_angles: np.ndarray,
     return T
 
 
+_AXES = {'JointModelRX': 0, 'JointModelRY': 1, 'JointModelRZ': 2}
+
+
+def thruster_configuration_symbolic(am: AiauvModel, q):
+    """``T(q)`` of Eq. (2) as a CasADi expression of the joint angles ``q`` (SX, (n-1,)).
+
+    The same forward kinematics as :func:`thruster_configuration` (``oMi = oMparent *
+    jointPlacement * R_axis(q_i)``, then ``oMf = oMi * iMf``, ``t_j = [d_j; r_j x d_j]``), with
+    the model's numbers folded in; compiled by :mod:`aiauv_allocation.compiled`, which tests
+    it against the numpy function (to 1e-10).
+
+    Returns
+    -------
+    list of list
+        6 rows of m CasADi scalars, ``T[i][j]``.
+
+    Raises
+    ------
+    ValueError
+        A joint other than the free-flyer root and revolute x/y/z joints.
+    """
+    import casadi as ca  # only when a compiled path is built
+    mdl = am.model
+    R = {1: [[1.0 if r == c else 0.0 for c in range(3)] for r in range(3)]}   # base = world
+    p = {1: [0.0, 0.0, 0.0]}
+    for j in range(2, mdl.njoints):
+        axis = _AXES.get(mdl.joints[j].shortname())
+        parent = int(mdl.parents[j])
+        if axis is None or parent not in R or mdl.joints[j].idx_q < 7:
+            raise ValueError(f'thruster_configuration_symbolic: joint {j} '
+                             f'({mdl.joints[j].shortname()}) is not a revolute x/y/z joint')
+        pl = mdl.jointPlacements[j]
+        Rp, pp = R[parent], p[parent]
+        Rpl = pl.rotation.tolist()
+        Rb = [[sum(Rp[r][k] * Rpl[k][c] for k in range(3)) for c in range(3)] for r in range(3)]
+        p[j] = [pp[r] + sum(Rp[r][k] * float(pl.translation[k]) for k in range(3))
+                for r in range(3)]
+        qi = q[mdl.joints[j].idx_q - 7]
+        cq, sq = ca.cos(qi), ca.sin(qi)
+        a, b = [(1, 2), (2, 0), (0, 1)][axis]       # the plane the joint rotates
+        Rj = [[1.0 if r == c else 0.0 for c in range(3)] for r in range(3)]
+        Rj[a][a], Rj[a][b], Rj[b][a], Rj[b][b] = cq, -sq, sq, cq
+        R[j] = [[sum(Rb[r][k] * Rj[k][c] for k in range(3)) for c in range(3)] for r in range(3)]
+    cols = []
+    for fid in am.thruster_frame_ids:
+        fr = mdl.frames[fid]
+        Ri, pi = R[fr.parentJoint], p[fr.parentJoint]
+        ax = [float(x) for x in fr.placement.rotation[:, 0]]
+        tr = [float(x) for x in fr.placement.translation]
+        d = [sum(Ri[r][k] * ax[k] for k in range(3)) for r in range(3)]
+        pos = [pi[r] + sum(Ri[r][k] * tr[k] for k in range(3)) for r in range(3)]
+        cols.append(d + [pos[1] * d[2] - pos[2] * d[1], pos[2] * d[0] - pos[0] * d[2],
+                         pos[0] * d[1] - pos[1] * d[0]])
+    return [[cols[j][i] for j in range(len(cols))] for i in range(6)]
+
+
 def thruster_poses(am: AiauvModel, joint_angles: np.ndarray,
                    data: Optional[pin.Data] = None):
     """Positions [m] and unit directions of the thrusters in ``base_link``: two (m, 3) arrays."""
