@@ -36,11 +36,15 @@ Gating: the innovation's Mahalanobis distance squared ``y^T S^{-1} y`` above
 
 filterpy's :class:`~filterpy.kalman.ExtendedKalmanFilter` holds the error-state covariance and
 does the predict (``P = F P F^T + Q``) and the Joseph-form update; the nominal state, the
-injection of ``dx`` and the error-state reset are done here.
+injection of ``dx`` and the error-state reset are done here. That is the reference; with
+``compiled`` (the default) the same equations run as two C kernels
+(:mod:`aiauv_observers.ekf_compiled`, tested against it to 1e-10), falling back to the
+reference with one warning when no C compiler exists.
 """
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Dict, Optional, Tuple, Union
@@ -91,6 +95,7 @@ class EkfParams:
     initial_angular_velocity_std: float  # [rad/s] at the first pose
     gate_probability: float              # [-] chi-square gate, 6 dof
     max_consecutive_rejections: int      # [-] then re-initialise on the pose
+    compiled: bool                       # the C kernels (falls back to the reference)
 
     def validate(self) -> None:
         """Ranges the file cannot state; ParameterError naming the key."""
@@ -189,6 +194,19 @@ class Ekf:
         self.last_stamp: Optional[float] = None
         self.consecutive_rejections = 0
         self.counters = {'accepted': 0, 'rejected': 0, 'resets': 0}
+        self.kernels = self._build_kernels() if pr.compiled else None
+
+    def _build_kernels(self):
+        from .ekf_compiled import ekf_kernels
+        try:
+            k = ekf_kernels()
+        except (RuntimeError, OSError) as exc:
+            warnings.warn(f'aiauv_observers.ekf: compiled kernels unavailable ({exc}); '
+                          'using the numpy + filterpy reference', RuntimeWarning, stacklevel=3)
+            return None
+        pr = self.params
+        k.set_parameters(np.diag(self.R_meas), pr.linear_accel_psd, pr.angular_accel_psd)
+        return k
 
     # --- model ---------------------------------------------------------------------------
     def _propagate(self, p, q, v, w, dt: float):
@@ -243,6 +261,10 @@ class Ekf:
                             + [pr.initial_angular_velocity_std ** 2] * 3)
         self.t_f = t
         self.consecutive_rejections = 0
+        if self.kernels is not None:
+            X = self.kernels.X
+            X[0:3], X[3:7], X[7:13] = self.p, self.q, 0.0
+            self.kernels.P[:] = self.kf.P
         if count:
             self.counters['resets'] += 1
 
@@ -280,12 +302,8 @@ class Ekf:
                     self._initialise(stamp, pos, quat)
                     accepted = reset = True
                 else:
-                    self._predict_to(max(stamp, self.t_f))
-                    y = self.residual(pos, quat)
-                    S = _H @ self.kf.P @ _H.T + self.R_meas
-                    nis = float(y @ np.linalg.solve(S, y))
+                    nis = self._fuse(stamp, pos, quat)
                     if nis <= self.gate:
-                        self._update(y)
                         accepted = True
                         self.consecutive_rejections = 0
                     else:
@@ -304,6 +322,23 @@ class Ekf:
                              rejected, nis, reset)
         return self._output(t_k, accepted, rejected, nis, reset)
 
+    def _fuse(self, stamp: float, pos: np.ndarray, quat: np.ndarray) -> float:
+        """Predict to the pose's stamp, gate, update if inside the gate; ``y^T S^-1 y``."""
+        t = max(stamp, self.t_f)
+        k = self.kernels
+        if k is not None:
+            nis = k.fuse(t - self.t_f, pos, quat)
+            k.X[:] = k.X_upd if nis <= self.gate else k.X_pred
+            self.t_f = t
+            return nis
+        self._predict_to(t)
+        y = self.residual(pos, quat)
+        S = _H @ self.kf.P @ _H.T + self.R_meas
+        nis = float(y @ np.linalg.solve(S, y))
+        if nis <= self.gate:
+            self._update(y)
+        return nis
+
     def _update(self, y: np.ndarray) -> None:
         self.kf.x = np.zeros((12, 1))
         self.kf.update(y.reshape(6, 1), HJacobian=lambda x: _H, Hx=lambda x: _H @ x,
@@ -321,6 +356,13 @@ class Ekf:
     def _output(self, t_k: float, accepted: bool, rejected: bool, nis: float,
                 reset: bool) -> EkfOutput:
         dt = max(0.0, t_k - self.t_f)
+        k = self.kernels
+        if k is not None:
+            k.output(dt)
+            x = k.state
+            return EkfOutput(True, x[0:3].copy(), x[3:7].copy(), x[7:10].copy(),
+                             x[10:13].copy(), k.P_pose.copy(), k.P_twist.copy(), accepted,
+                             rejected, nis, reset)
         P = self.kf.P
         p, q, v, w = self.p, self.q, self.v, self.w
         if dt > 0.0:
@@ -337,5 +379,10 @@ class Ekf:
     def covariance_at(self, t_k: float) -> np.ndarray:
         """The full 12x12 error-state covariance projected to ``t_k`` (tests, NEES)."""
         dt = max(0.0, t_k - self.t_f)
+        k = self.kernels
+        if k is not None:
+            x = k.X
+            F, Q = self.transition(x[3:7], x[7:10], x[10:13], dt)
+            return F @ k.P @ F.T + Q
         F, Q = self.transition(self.q, self.v, self.w, dt)
         return F @ self.kf.P @ F.T + Q

@@ -36,3 +36,7 @@
     # [-] rejections in a row after which the filter re-initialises on the pose (50 = 0.5 s
     # at 100 Hz): the vehicle has really moved (e.g. after a long dropout), not a glitch.
     max_consecutive_rejections: 50
+    # true: the filter's per-tick algebra as compiled C kernels (aiauv_observers/ekf_compiled.py,
+    # cached in $AIAUV_CACHE; the same estimates as the numpy + filterpy reference to 1e-10, ~10x
+    # faster a tick); false, or no C compiler (one warning): the reference.
+    compiled: true
