@@ -225,7 +225,7 @@ class Allocator:
         from .compiled import allocation_kernels
         try:
             k = allocation_kernels(self.am)
-        except (RuntimeError, ValueError, OSError) as exc:
+        except (RuntimeError, ValueError, OSError, ImportError) as exc:
             warnings.warn(f'aiauv_allocation: compiled kernels unavailable ({exc}); '
                           'using the numpy reference', RuntimeWarning, stacklevel=3)
             return None
@@ -288,7 +288,7 @@ class Allocator:
     def _finish(self, effectiveness=None, thrust=None) -> AllocationOutput:
         """The SVD and the post kernel on the pre kernel's result (see compiled.py)."""
         k = self.kernels
-        if not k.svd():       # LAPACK did not converge: the reference raises as numpy does
+        if not k.svd():       # non-finite or no convergence: the reference raises as numpy
             return self.allocate_reference(k.tau.copy(), k.q.copy(), effectiveness, thrust)
         r, sat_clip, sat_qp = k.post()
         healthy = k.flags[4] == 1.0

@@ -24,15 +24,19 @@ from pathlib import Path
 from typing import Tuple
 
 import numpy as np
-from numpy.linalg import _umath_linalg  # the gufunc numpy.linalg.svd wraps
 
 from aiauv_description.codegen import CFunction, build_library, default_cache_dir, source_key
 from aiauv_description.model import AiauvModel
 from aiauv_description.thrusters import thruster_configuration_symbolic
 
-_CODE_VERSION = '1'
+try:
+    from numpy.linalg import _umath_linalg  # the gufunc numpy.linalg.svd wraps
+except ImportError:      # another numpy: its public svd (slower, the same LAPACK call)
+    _umath_linalg = None
+
+_CODE_VERSION = '2'
 _DBL_MAX = float(np.finfo(float).max)
-_SVD = _umath_linalg.svd_f            # full_matrices=True, as Allocator.allocate_reference
+_SVD = getattr(_umath_linalg, 'svd_f', None)   # full_matrices=True, as allocate_reference
 
 
 def _geometry(am: AiauvModel) -> tuple:
@@ -79,8 +83,9 @@ def _functions(am: AiauvModel):
     ok_q = all_of(finite(v) for v in q)
     ok_h = all_of([finite(v) for v in e + th] + [ca.fabs(v) <= 1.0 for v in e])
     healthy = all_of(v == 1.0 for v in e)
-    flags = ca.vertcat(ok_tau * ok_q * ok_h, ok_tau, ok_q, ok_h, healthy)
     A = ca.vertcat(*[(w[i] * T_eff[i][j]) * wf[j] for i in range(6) for j in range(m)])
+    flags = ca.vertcat(ok_tau * ok_q * ok_h, ok_tau, ok_q, ok_h, healthy,
+                       all_of(finite(A[i]) for i in range(6 * m)))
     A0 = ca.vertcat(*[(w[i] * T[i][j]) * wf[j] for i in range(6) for j in range(m)])
     Te = ca.vertcat(*[T_eff[i][j] for i in range(6) for j in range(m)])
     pre = ca.Function('alloc_pre', [x, par], [flags, A, A0, Te, ca.vertcat(*bias)])
@@ -129,7 +134,7 @@ class AllocationKernels:
         k = min(6, m)
         nx, npar = 6 + nj + 2 * m, 6 + m + 3
         self.lib_path = lib_path
-        self._pre = CFunction(lib, 'alloc_pre', [nx, npar], [5, 6 * m, 6 * m, 6 * m, 6])
+        self._pre = CFunction(lib, 'alloc_pre', [nx, npar], [6, 6 * m, 6 * m, 6 * m, 6])
         self._post = CFunction(lib, 'alloc_post', [nx, npar, 36, k, m * m],
                                [3, k, m, m, 6, 6, m * m, m])
         x = self._pre.inp[0]
@@ -156,8 +161,15 @@ class AllocationKernels:
         self._pre()
 
     def svd(self) -> bool:
-        """``A = U Sigma V^T`` into the post kernel's inputs; False if LAPACK failed (NaN)."""
-        _SVD(self.A, out=self._usv, signature='d->ddd')
+        """``A = U Sigma V^T`` into the post kernel's inputs; False for a non-finite ``A`` or
+        if LAPACK failed (NaN: the reference then raises numpy's LinAlgError)."""
+        if self.flags[5] != 1.0:
+            return False
+        if _SVD is None:
+            for buf, val in zip(self._usv, np.linalg.svd(self.A)):
+                buf[:] = val
+        else:
+            _SVD(self.A, out=self._usv, signature='d->ddd')
         return bool(self.s[0] == self.s[0])
 
     def post(self) -> Tuple[int, bool, bool]:

@@ -1,6 +1,7 @@
 """The compiled allocation kernels against the numpy reference (speed must not change a number).
 
-* the compiled T(q) == thruster_configuration (Pinocchio's kinematics) to 1e-10, both vehicles;
+* the compiled T(q) == thruster_configuration (Pinocchio's kinematics) to 1e-12, both vehicles,
+  and the kernels' SVD == numpy.linalg.svd bit for bit;
 * allocate == allocate_reference to 1e-10 for every method, over random shapes (bent, straight
   I-shape: rank 5, random), demands from tiny to saturating, faults (failed with a stuck
   thrust, weak, reversed), both vehicles (m = 7 > 6 and m = 3 < 6): same rank, same branch
@@ -73,6 +74,9 @@ def test_compiled_configuration_matches_the_reference(vehicle):
         k.q[:], k.e[:] = q, 1.0
         k.pre()
         np.testing.assert_allclose(k.T_eff, thruster_configuration(am, q), rtol=0, atol=1e-12)
+        assert k.svd()                        # numpy's own SVD, without its wrapper
+        for x, y in zip((k.U, k.s, k.Vt), np.linalg.svd(k.A)):
+            np.testing.assert_array_equal(x, y)
 
 
 @pytest.mark.parametrize('vehicle', VEHICLES)
@@ -139,3 +143,12 @@ def test_without_a_compiler_the_reference_with_one_warning(monkeypatch, tmp_path
     assert al.kernels is None
     out = al.step(np.ones(6), np.zeros(8))
     np.testing.assert_array_equal(out.f, al.allocate_reference(np.ones(6), np.zeros(8)).f)
+
+
+def test_a_non_finite_effectiveness_raises_as_the_reference():
+    al = Allocator(_am(None))
+    e = np.ones(7)
+    e[2] = np.nan
+    for fn in (al.allocate, al.allocate_reference):
+        with pytest.raises(np.linalg.LinAlgError):
+            fn(np.ones(6), np.zeros(8), e, np.zeros(7))

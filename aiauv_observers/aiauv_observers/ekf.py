@@ -200,7 +200,7 @@ class Ekf:
         from .ekf_compiled import ekf_kernels
         try:
             k = ekf_kernels()
-        except (RuntimeError, OSError) as exc:
+        except (RuntimeError, OSError, ImportError) as exc:
             warnings.warn(f'aiauv_observers.ekf: compiled kernels unavailable ({exc}); '
                           'using the numpy + filterpy reference', RuntimeWarning, stacklevel=3)
             return None

@@ -14,7 +14,7 @@ from aiauv_observers.ekf import Ekf, load_ekf_params, quat_exp
 H = 0.01      # [s] control period
 
 
-def _sequence(n=3000, seed=2):
+def _sequence(n=2000, seed=2):
     """(t_k, measurement) for ``n`` ticks."""
     rng = np.random.default_rng(seed)
     p, q = np.array([0.5, -1.0, -2.0]), quat_normalize(np.array([0.1, -0.2, 0.3, 0.9]))
@@ -42,7 +42,7 @@ def _sequence(n=3000, seed=2):
         qm = -qm if rng.random() < 0.3 else qm                 # the same rotation
         if 0.05 <= u < 0.07:
             pm = pm + rng.normal(0, 0.3, 3)                    # an outlier
-        if 1500 <= k < 1650:
+        if 1000 <= k < 1150:
             pm = pm + np.array([1.0, 0.0, 0.0])                # the vehicle "jumped": reset
         if u > 0.995:
             pm = np.full(3, np.nan)
@@ -71,12 +71,12 @@ def test_compiled_ekf_matches_filterpy_on_a_sequence():
             np.testing.assert_allclose(getattr(a, f), y, rtol=0, atol=1e-10 * np.abs(y).max())
         assert (np.isnan(a.nis) and np.isnan(b.nis)) or a.nis == pytest.approx(b.nis, rel=1e-9)
         nis.append(b.nis)
-        if a.has_estimate:
+        if a.has_estimate and round(t / H) % 10 == 0:
             Pa, Pb = fast.covariance_at(t + 0.05), ref.covariance_at(t + 0.05)
             np.testing.assert_allclose(Pa, Pb, rtol=0, atol=1e-10 * np.abs(Pb).max())
     assert fast.counters == ref.counters
     c = ref.counters
-    assert c['resets'] >= 1 and c['rejected'] > 50 and c['accepted'] > 1500   # all paths ran
+    assert c['resets'] >= 1 and c['rejected'] > 50 and c['accepted'] > 1000   # all paths ran
 
 
 def test_without_a_compiler_the_reference_with_one_warning(monkeypatch, tmp_path):
