@@ -8,6 +8,7 @@ clamped and flagged, so the output stays finite. No rclpy here (pure core).
 """
 from __future__ import annotations
 
+import math
 from typing import List, Optional, Tuple
 
 import numpy as np
@@ -26,6 +27,7 @@ from aiauv_description.rotations import (
 )
 
 from .gsta import Gsta, saturated_part, windup_mask
+from .law_b_kernel import compiled_law_b
 from .law_io import BaseReference, ControlOutput, HosmoState, JointMeasurement, JointReference
 
 #: How law B's model treats the joints (see :class:`GstaHosmoLaw`); the same values as
@@ -156,6 +158,8 @@ class GstaHosmoLaw:
         self.windup_threshold = float(windup_threshold)
         self.cos_min = float(cos_min)
         self.use_joint_torque = bool(use_joint_torque)
+        # the compiled desired_x and base gains (law_b_kernel.py); None: the numpy references
+        self._fast = compiled_law_b(model, joint_model)
 
     def sigma_hat(self, hs: HosmoState, x1d: np.ndarray, x2d: np.ndarray) -> np.ndarray:
         """Eq. (32) with the Euler-angle rows of ``x1_hat - x1d`` wrapped."""
@@ -171,7 +175,7 @@ class GstaHosmoLaw:
         tau_q``); ``'rigid'``: ``S = M_bb``, ``K = 0``; ``'base_rows'``: ``S = M_bb``, ``K =
         M_bq`` (``x_q = w_q``, Eq. 34 read literally).
         """
-        M = self.am.mass_matrix_q(q, self._data)
+        M = self.am.mass_matrix_q(q, self._data, reference=True)
         Mbb, Mbq, Mqq = M[:6, :6], M[:6, 6:], M[6:, 6:]
         if self.joint_model == 'rigid':                        # joints held by the servos
             K = np.zeros((6, self.n_joints))
@@ -195,16 +199,30 @@ class GstaHosmoLaw:
                 joints: JointMeasurement,
                 alloc_error: Optional[np.ndarray] = None) -> ControlOutput:
         """One law-B tick (advances the GSTA integrator); arguments as :meth:`GstaLaw.compute`."""
-        x1d, x2d, x2d_dot, sing_d = desired_x(ref, jref, self.cos_min)
+        fast, cos_min = self._fast, self.cos_min
+        sing_d = True
+        if fast is not None:        # the compiled desired_x, away from the pitch clamp
+            x1d, x2d, x2d_dot = fast.desired(ref.position, ref.quat_xyzw, ref.zeta_d,
+                                             ref.zeta_d_dot, jref.q_d, jref.q_d_dot,
+                                             jref.q_d_ddot)
+            sing_d = abs(math.cos(x1d[4])) < cos_min
+        if sing_d:
+            x1d, x2d, x2d_dot, sing_d = desired_x(ref, jref, cos_min)
         x1d_dot = x2d
         sigma = self.sigma_hat(hs, x1d, x2d)                   # Eq. (32)
-        Jb, Jb_inv, S, K, sing_e = self.base_gain(hs.x1_hat[3:6], hs.x1_hat[6:])
+        eta2_hat, q_hat = hs.x1_hat[3:6], hs.x1_hat[6:]
+        gains = None
+        if fast is not None and abs(math.cos(eta2_hat[1])) >= cos_min:
+            gains = fast.gain(eta2_hat, q_hat)                 # G1 = J_b S^-1, G2 = S J_b^-1, K
+            K, sing_e = gains[2], False
+        else:
+            Jb, Jb_inv, S, K, sing_e = self.base_gain(eta2_hat, q_hat)
         flags: List[str] = ['euler_singular'] if (sing_d or sing_e) else []
         freeze = None
         e = saturated_part(alloc_error, self.windup_threshold) if self.antiwindup else None
         if e is not None:
             shortfall = np.zeros(self.nv)                      # d(sigma_dot_b)/d tau_b = J_b S^{-1}
-            shortfall[0:6] = Jb @ np.linalg.solve(S, e)
+            shortfall[0:6] = gains[0] @ e if gains is not None else Jb @ np.linalg.solve(S, e)
             freeze = windup_mask(shortfall, self.gsta.z_dot(sigma), 0.0)
             if freeze.any():
                 flags.append('antiwindup')
@@ -217,5 +235,5 @@ class GstaHosmoLaw:
             x_q = joints.tau                                   # [N m], 'torque'
         else:
             x_q = np.zeros(self.n_joints)
-        tau_b = S @ (Jb_inv @ w[0:6]) + K @ x_q
+        tau_b = (gains[1] @ w[0:6] if gains is not None else S @ (Jb_inv @ w[0:6])) + K @ x_q
         return ControlOutput(tau_b, sigma, z, u, tuple(flags), w)

@@ -7,8 +7,8 @@ the paper's zeta of Eq. (3)); spatial vectors are ``[linear; angular]``.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import List, Optional
+from dataclasses import dataclass, field
+from typing import Any, List, Optional
 
 import numpy as np
 import pinocchio as pin
@@ -53,6 +53,8 @@ class AiauvModel:
     link_frame_ids: List[int]
     thruster_frame_ids: List[int]
     added_mass_local: List[np.ndarray]
+    #: the compiled M(q) (mass_kernel.py), built on first use; False: none (no C compiler)
+    _mass_fast: Any = field(default=None, init=False, repr=False, compare=False)
 
     @property
     def nq(self) -> int:
@@ -87,9 +89,20 @@ class AiauvModel:
             M += J.T @ MA @ J
         return M
 
-    def mass_matrix_q(self, joint_angles: np.ndarray,
-                      data: Optional[pin.Data] = None) -> np.ndarray:
-        """``M(q)`` from the joint angles only (base at the origin, identity attitude)."""
+    def mass_matrix_q(self, joint_angles: np.ndarray, data: Optional[pin.Data] = None,
+                      reference: bool = False) -> np.ndarray:
+        """``M(q)`` from the joint angles only (base at the origin, identity attitude).
+
+        The compiled CRBA of :mod:`.mass_kernel` (a few µs; equal to :meth:`mass_matrix` to
+        ~1e-15, tested to 1e-10), or with ``reference=True`` (or without a C compiler) the
+        Pinocchio reference :meth:`mass_matrix`.
+        """
+        if not reference:
+            if self._mass_fast is None:
+                from .mass_kernel import compiled_mass
+                self._mass_fast = compiled_mass(self) or False
+            if self._mass_fast:
+                return self._mass_fast(joint_angles)
         return self.mass_matrix(self.neutral(joint_angles, position=(0.0, 0.0, 0.0)), data)
 
 

@@ -35,6 +35,7 @@ the estimate. Users comparing ``x1_hat`` with another angle must wrap the differ
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Dict, Iterable, Optional, Sequence, Tuple, Union
@@ -52,6 +53,8 @@ from aiauv_description.rotations import (
     quat_to_euler,
     wrap_angle,
 )
+
+from .hosmo_kernel import compiled_hosmo
 
 GAIN_SETS = ('paper', 'homogeneous')
 DISCRETIZATIONS = ('euler', 'taylor')
@@ -146,6 +149,8 @@ class Hosmo:
         self.initialized = False
         self._meas: Optional[np.ndarray] = None
         self._mask = np.ones(self.n, dtype=bool)
+        self._all_valid = True
+        self._z_obs: Tuple[np.ndarray, ...] = ()
         self._pending = False
 
     def reset(self, x1, x2=None, x3=None) -> None:
@@ -167,9 +172,12 @@ class Hosmo:
         if x1_meas is None:
             zero = np.zeros(self.n)
             return zero, zero.copy(), zero.copy()
-        e1 = np.where(mask, self.error(x1_meas), 0.0)
+        e1 = self.error(x1_meas)
+        if not self._all_valid:
+            e1 = np.where(mask, e1, 0.0)
         a, sg = np.abs(e1), np.sign(e1)
-        return (self.k1 * np.cbrt(a) ** 2 * sg, self.k2 * np.cbrt(a) * sg, self.k3 * sg)
+        c = np.cbrt(a)
+        return (self.k1 * c ** 2 * sg, self.k2 * c * sg, self.k3 * sg)
 
     def observe(self, x1_meas: np.ndarray, valid: Optional[np.ndarray] = None) -> HosmoOutput:
         """The ``z``'s of tick k from the current state and the measurement ``x1`` of tick k.
@@ -187,11 +195,14 @@ class Hosmo:
             if not mask.all():
                 raise RuntimeError('hosmo: first measurement must be complete to initialise')
             self.reset(x1)
-        self._meas = np.where(mask, x1, 0.0)
+        self._all_valid = bool(mask.all())
+        self._meas = x1.copy() if self._all_valid else np.where(mask, x1, 0.0)
         self._mask = mask
         z1, z2, z3 = self._z(self._meas, mask)
+        self._z_obs = (z1, z2, z3)     # advance's first substep: the same state, the same z
         self._pending = True
-        return HosmoOutput(self.x1_hat.copy(), self.x2_hat.copy(), self.x3_hat.copy(), z1, z2, z3)
+        return HosmoOutput(self.x1_hat.copy(), self.x2_hat.copy(), self.x3_hat.copy(),
+                           z1.copy(), z2.copy(), z3.copy())
 
     def advance(self, input_term: np.ndarray) -> None:
         """Euler step(s) over ``h`` with the measurement of the last :meth:`observe` and
@@ -200,8 +211,8 @@ class Hosmo:
             raise RuntimeError('hosmo: advance() without a preceding observe()')
         u = np.asarray(input_term, dtype=float).reshape(self.n)
         dt = self.h / self.substeps
-        for _ in range(self.substeps):
-            z1, z2, z3 = self._z(self._meas, self._mask)
+        for i in range(self.substeps):
+            z1, z2, z3 = self._z_obs if i == 0 else self._z(self._meas, self._mask)
             x2 = self.x2_hat
             self.x1_hat = self.x1_hat + dt * (x2 + z1)
             if self.taylor:
@@ -279,7 +290,7 @@ def hosmo_input(am: AiauvModel, eta2: np.ndarray, joint_angles: np.ndarray,
     e = np.array(eta2, dtype=float)
     lim = np.arccos(cos_min)
     e[1] = np.clip(e[1], -lim, lim)
-    M = am.mass_matrix_q(np.asarray(joint_angles, dtype=float), data)
+    M = am.mass_matrix_q(np.asarray(joint_angles, dtype=float), data, reference=True)
     if joint_model == 'torque':
         return J_euler(e, nj) @ np.linalg.solve(M, tau)
     f_b = tau[0:6]
@@ -393,6 +404,8 @@ class HosmoEstimator:
                          self.params.control_period, self.params.wrap, self.params.substeps,
                          self.params.discretization)
         self._data = am.model.createData()
+        # the compiled per-tick math (hosmo_kernel.py); None: the numpy references
+        self._fast = compiled_hosmo(am, self.params.joint_model)
         self._tau_joint_prev: Optional[np.ndarray] = None
         self._tau_base_last = np.zeros(6)
         self._last_stamp: Optional[float] = None
@@ -434,9 +447,13 @@ class HosmoEstimator:
             if joint_accel_prev is not None:
                 a = np.asarray(joint_accel_prev, dtype=float).reshape(-1)
                 a_q = a if a.size == self.nj and np.isfinite(a).all() else None
-            u = hosmo_input(self.am, obs.x1_hat[3:6], obs.x1_hat[6:], self._tau_base_last,
-                            tau_q, self._data, joint_model=self.params.joint_model,
-                            joint_accel=a_q)
+            if self._fast is not None:
+                u = self._fast.input(obs.x1_hat[3:6], obs.x1_hat[6:], self._tau_base_last,
+                                     tau_q, a_q)
+            else:
+                u = hosmo_input(self.am, obs.x1_hat[3:6], obs.x1_hat[6:], self._tau_base_last,
+                                tau_q, self._data, joint_model=self.params.joint_model,
+                                joint_accel=a_q)
             obs.advance(u)
         if joint_torques is not None:
             jt = np.asarray(joint_torques, dtype=float).reshape(-1)
@@ -450,11 +467,12 @@ class HosmoEstimator:
             pos = np.asarray(pos, dtype=float).reshape(-1)
             quat = np.asarray(quat, dtype=float).reshape(-1)
             if (pos.size == 3 and quat.size == 4 and np.isfinite(pos).all()
-                    and np.isfinite(quat).all() and np.linalg.norm(quat) > 0.5
-                    and np.isfinite(stamp)
+                    and np.isfinite(quat).all() and np.isfinite(stamp)
                     and (self._last_stamp is None or stamp > self._last_stamp)):
-                self._last_stamp = float(stamp)
-                position, quat_xyzw = pos, quat / np.linalg.norm(quat)
+                norm = np.linalg.norm(quat)
+                if norm > 0.5:
+                    self._last_stamp = float(stamp)
+                    position, quat_xyzw = pos, quat / norm
         if joint_angles is not None:
             ja = np.asarray(joint_angles, dtype=float).reshape(-1)
             joint_angles = ja if ja.size == self.nj and np.isfinite(ja).all() else None
@@ -463,7 +481,8 @@ class HosmoEstimator:
         valid = np.zeros(self.n, dtype=bool)
         if position is not None and quat_xyzw is not None:
             x1[0:3] = position
-            x1[3:6] = quat_to_euler(np.asarray(quat_xyzw, dtype=float))
+            x1[3:6] = quat_to_euler(quat_xyzw) if self._fast is None else \
+                self._fast.euler(quat_xyzw)
             valid[0:6] = True
         if joint_angles is not None:
             x1[6:] = joint_angles
@@ -474,8 +493,10 @@ class HosmoEstimator:
                                  zero3.copy(), np.zeros(self.nj), None)
         out = obs.observe(x1, valid)
         eta2 = out.x1_hat[3:6]
-        singular = bool(abs(np.cos(eta2[1])) < EULER_SINGULAR_COS)
-        zeta = J_euler_inv(eta2, self.nj) @ out.x2_hat      # zeta = J^{-1} x2, defined everywhere
-        return HosmoEstimate(True, out.x1_hat[0:3].copy(), euler_to_quat(eta2), zeta[0:3].copy(),
-                             zeta[3:6].copy(), zeta[6:].copy(), out, singular,
-                             measured=bool(valid[0:6].all()))
+        singular = abs(math.cos(eta2[1])) < EULER_SINGULAR_COS
+        if self._fast is None:     # zeta = J^{-1} x2, defined everywhere
+            zeta, quat_hat = J_euler_inv(eta2, self.nj) @ out.x2_hat, euler_to_quat(eta2)
+        else:
+            zeta, quat_hat = self._fast.zeta(eta2, out.x2_hat)
+        return HosmoEstimate(True, out.x1_hat[0:3].copy(), quat_hat, zeta[0:3], zeta[3:6],
+                             zeta[6:], out, singular, measured=bool(valid[0:6].all()))
