@@ -67,6 +67,7 @@ class ControllerParams:
     euler_cos_min: float         # [-] law B
     use_joint_torque: bool       # law B
     joint_model: str             # JOINT_MODELS, law B
+    compiled_kernels: bool       # law B: law_b_kernel.py instead of the numpy references
 
     def validate(self, n_states: Optional[int] = None) -> None:
         """Ranges the file cannot state (gain lengths against ``n_states = 6+(n-1)`` once the
@@ -162,7 +163,7 @@ class Controller:
         else:
             self.law = GstaHosmoLaw(build_model(self.spec), p.k1, p.k2, p.beta, p.control_period,
                                     p.antiwindup, p.windup_threshold, p.euler_cos_min,
-                                    p.use_joint_torque, p.joint_model)
+                                    p.use_joint_torque, p.joint_model, p.compiled_kernels)
         self._last_good: Optional[ControlOutput] = None
         self._t_last_good: Optional[float] = None
         self._t_first: Optional[float] = None

@@ -145,7 +145,8 @@ class GstaHosmoLaw:
 
     def __init__(self, model: AiauvModel, k1, k2, beta, dt: float, antiwindup: bool = True,
                  windup_threshold: float = 0.01, cos_min: float = EULER_SINGULAR_COS,
-                 use_joint_torque: bool = True, joint_model: str = 'rigid'):
+                 use_joint_torque: bool = True, joint_model: str = 'rigid',
+                 compiled: bool = False):
         if joint_model not in JOINT_MODELS:
             raise ValueError(f'joint_model: expected one of {JOINT_MODELS}, got {joint_model!r}')
         self.joint_model = joint_model
@@ -159,7 +160,7 @@ class GstaHosmoLaw:
         self.cos_min = float(cos_min)
         self.use_joint_torque = bool(use_joint_torque)
         # the compiled desired_x and base gains (law_b_kernel.py); None: the numpy references
-        self._fast = compiled_law_b(model, joint_model)
+        self._fast = compiled_law_b(model, joint_model) if compiled else None
 
     def sigma_hat(self, hs: HosmoState, x1d: np.ndarray, x2d: np.ndarray) -> np.ndarray:
         """Eq. (32) with the Euler-angle rows of ``x1_hat - x1d`` wrapped."""
@@ -175,7 +176,7 @@ class GstaHosmoLaw:
         tau_q``); ``'rigid'``: ``S = M_bb``, ``K = 0``; ``'base_rows'``: ``S = M_bb``, ``K =
         M_bq`` (``x_q = w_q``, Eq. 34 read literally).
         """
-        M = self.am.mass_matrix_q(q, self._data, reference=True)
+        M = self.am.mass_matrix_q(q, self._data)
         Mbb, Mbq, Mqq = M[:6, :6], M[:6, 6:], M[6:, 6:]
         if self.joint_model == 'rigid':                        # joints held by the servos
             K = np.zeros((6, self.n_joints))

@@ -61,6 +61,10 @@
     # w_q the joint rows of w; one-process runs only, the hosmo node needs w_q).
     # 'rigid': with 'torque' the loop oscillated in yaw on the stiff Eelume joints (README).
     joint_model: rigid
+    # Law B: desired_x and the base gains (M(q), J_b, S) by the compiled kernels of
+    # law_b_kernel.py instead of the numpy references (as the HOSMO's compiled_kernels: false
+    # keeps the results bit for bit, true is faster and differs by floating-point reordering).
+    compiled_kernels: false
     # Lockstep watchdog [s of wall time]: waiting longer than this for a missing input after
     # the run started ends the node with an error naming the topic (30 s: far above a tick's
     # compute time on a busy machine, so only a dead peer trips it).

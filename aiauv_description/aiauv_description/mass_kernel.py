@@ -79,6 +79,11 @@ def mass_geometry(am) -> MassGeometry:
     return MassGeometry(tuple(parent), tuple(axis), tuple(placement), tuple(inertia))
 
 
+def geometry_digest(am) -> str:
+    """A digest of everything ``M(q)`` of ``am`` depends on (equal geometries, equal digest)."""
+    return codegen.source_key('mass-geometry', [], *mass_geometry(am).key_parts())
+
+
 # --- CasADi SX pieces (imported only when a library is generated) ----------------------------
 def _rot_axis(ca, axis: int, q):
     c, s = ca.cos(q), ca.sin(q)

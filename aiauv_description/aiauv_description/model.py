@@ -7,8 +7,10 @@ the paper's zeta of Eq. (3)); spatial vectors are ``[linear; angular]``.
 """
 from __future__ import annotations
 
+import functools
+import threading
 from dataclasses import dataclass, field
-from typing import Any, List, Optional
+from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
 import pinocchio as pin
@@ -55,6 +57,8 @@ class AiauvModel:
     added_mass_local: List[np.ndarray]
     #: the compiled M(q) (mass_kernel.py), built on first use; False: none (no C compiler)
     _mass_fast: Any = field(default=None, init=False, repr=False, compare=False)
+    #: digest of what M(q) depends on (mass_kernel.geometry_digest), the cache's key
+    _geometry: Optional[str] = field(default=None, init=False, repr=False, compare=False)
 
     @property
     def nq(self) -> int:
@@ -81,8 +85,11 @@ class AiauvModel:
         base pose (body-frame velocities), only on the joint angles. Fully submerged links.
         """
         data = data or self.model.createData()
-        M = pin.crba(self.model, data, q_pin)
-        M = np.triu(M) + np.triu(M, 1).T   # crba fills only the upper triangle
+        # crba fills only the upper triangle; "+ 0.0" copies (and turns -0.0 into 0.0, as
+        # np.triu(M) + np.triu(M, 1).T did: the same numbers bit for bit, 4x cheaper)
+        M = pin.crba(self.model, data, q_pin) + 0.0
+        lower = _lower_indices(M.shape[0])
+        M[lower] = M.T[lower]
         pin.computeJointJacobians(self.model, data, q_pin)
         for jid, MA in zip(self.link_joint_ids, self.added_mass_local):
             J = pin.getJointJacobian(self.model, data, jid, pin.ReferenceFrame.LOCAL)
@@ -90,20 +97,46 @@ class AiauvModel:
         return M
 
     def mass_matrix_q(self, joint_angles: np.ndarray, data: Optional[pin.Data] = None,
-                      reference: bool = False) -> np.ndarray:
-        """``M(q)`` from the joint angles only (base at the origin, identity attitude).
+                      compiled: bool = False) -> np.ndarray:
+        """``M(q)`` from the joint angles only (base at the origin, identity attitude); a new
+        array.
 
-        The compiled CRBA of :mod:`.mass_kernel` (a few µs; equal to :meth:`mass_matrix` to
-        ~1e-15, tested to 1e-10), or with ``reference=True`` (or without a C compiler) the
-        Pinocchio reference :meth:`mass_matrix`.
+        Default: :meth:`mass_matrix` (Pinocchio), remembered for the last few ``q`` of any
+        model of the same geometry, so the HOSMO's input term at tick k+1 reuses law B's
+        ``M(q_hat)`` of tick k (the same bytes of ``x1_hat``): the same numbers, once a tick.
+        ``compiled=True``: the compiled CRBA of :mod:`.mass_kernel` (a few µs; equal to the
+        reference to ~1e-15, tested to 1e-10; the reference without a C compiler).
         """
-        if not reference:
+        q = np.asarray(joint_angles, dtype=float)
+        if compiled:
             if self._mass_fast is None:
                 from .mass_kernel import compiled_mass
                 self._mass_fast = compiled_mass(self) or False
             if self._mass_fast:
-                return self._mass_fast(joint_angles)
-        return self.mass_matrix(self.neutral(joint_angles, position=(0.0, 0.0, 0.0)), data)
+                return self._mass_fast(q)
+        if self._geometry is None:
+            from .mass_kernel import geometry_digest
+            self._geometry = geometry_digest(self)
+        key = (self._geometry, q.tobytes())
+        M = _MASS_CACHE.get(key)
+        if M is None:
+            M = self.mass_matrix(self.neutral(q, position=(0.0, 0.0, 0.0)), data)
+            with _MASS_LOCK:
+                if len(_MASS_CACHE) >= _MASS_CACHE_SIZE:
+                    _MASS_CACHE.pop(next(iter(_MASS_CACHE)), None)   # the oldest entry
+                _MASS_CACHE[key] = M
+        return M.copy()
+
+
+#: M(q) of the last few (geometry, q) (AiauvModel.mass_matrix_q): entries never change
+_MASS_CACHE: Dict[Tuple[str, bytes], np.ndarray] = {}
+_MASS_CACHE_SIZE = 8
+_MASS_LOCK = threading.Lock()
+
+
+@functools.lru_cache(maxsize=None)
+def _lower_indices(n: int) -> Tuple[np.ndarray, np.ndarray]:
+    return np.tril_indices(n, -1)
 
 
 def build_model(spec: Optional[VehicleSpec] = None) -> AiauvModel:

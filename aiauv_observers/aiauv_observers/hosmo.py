@@ -290,7 +290,7 @@ def hosmo_input(am: AiauvModel, eta2: np.ndarray, joint_angles: np.ndarray,
     e = np.array(eta2, dtype=float)
     lim = np.arccos(cos_min)
     e[1] = np.clip(e[1], -lim, lim)
-    M = am.mass_matrix_q(np.asarray(joint_angles, dtype=float), data, reference=True)
+    M = am.mass_matrix_q(np.asarray(joint_angles, dtype=float), data)
     if joint_model == 'torque':
         return J_euler(e, nj) @ np.linalg.solve(M, tau)
     f_b = tau[0:6]
@@ -316,6 +316,7 @@ class HosmoParams:
     use_joint_torques: bool
     discretization: str          # DISCRETIZATIONS
     joint_model: str             # JOINT_MODELS
+    compiled_kernels: bool       # hosmo_kernel.py instead of the numpy references
 
     def validate(self, n_states: Optional[int] = None) -> None:
         """Ranges the file cannot state (with ``n_states = 6+(n-1)`` once the vehicle is
@@ -405,7 +406,8 @@ class HosmoEstimator:
                          self.params.discretization)
         self._data = am.model.createData()
         # the compiled per-tick math (hosmo_kernel.py); None: the numpy references
-        self._fast = compiled_hosmo(am, self.params.joint_model)
+        self._fast = compiled_hosmo(am, self.params.joint_model) \
+            if self.params.compiled_kernels else None
         self._tau_joint_prev: Optional[np.ndarray] = None
         self._tau_base_last = np.zeros(6)
         self._last_stamp: Optional[float] = None
