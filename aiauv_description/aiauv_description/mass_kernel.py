@@ -137,6 +137,9 @@ def crba_sx(geom: MassGeometry, q):
             Mji = s_t(j, F)
             M[block(j), block(i)] = Mji
             M[block(i), block(j)] = Mji.T
+    for r in range(nv):                 # exactly symmetric: the lower triangle from the upper
+        for c in range(r + 1, nv):
+            M[c, r] = M[r, c]
     return M
 
 
