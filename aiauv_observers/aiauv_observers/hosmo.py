@@ -35,6 +35,7 @@ the estimate. Users comparing ``x1_hat`` with another angle must wrap the differ
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -288,8 +289,8 @@ def hosmo_input(am: AiauvModel, eta2: np.ndarray, joint_angles: np.ndarray,
     if tau_joint is not None:
         tau[6:] = tau_joint
     e = np.array(eta2, dtype=float)
-    lim = np.arccos(cos_min)
-    e[1] = np.clip(e[1], -lim, lim)
+    lim = _pitch_limit(cos_min)
+    e[1] = min(max(e[1], -lim), lim)            # np.clip of one number, without its overhead
     M = am.mass_matrix_q(np.asarray(joint_angles, dtype=float), data)
     if joint_model == 'torque':
         return J_euler(e, nj) @ np.linalg.solve(M, tau)
@@ -299,6 +300,12 @@ def hosmo_input(am: AiauvModel, eta2: np.ndarray, joint_angles: np.ndarray,
     out = np.zeros(6 + nj)
     out[0:6] = J_euler(e, nj)[0:6, 0:6] @ np.linalg.solve(M[0:6, 0:6], f_b)
     return out
+
+
+@functools.lru_cache(maxsize=8)
+def _pitch_limit(cos_min: float) -> float:
+    """``acos(cos_min)`` [rad]: the largest ``|theta|`` used in ``J`` (np.arccos's value)."""
+    return float(np.arccos(cos_min))
 
 
 # --------------------------------------------------------------------------------------------
@@ -446,7 +453,7 @@ class HosmoEstimator:
         if obs._pending:
             tau_q = self._tau_joint_prev if self.params.use_joint_torques else None
             a_q = None
-            if joint_accel_prev is not None:
+            if joint_accel_prev is not None and self.params.joint_model == 'base_rows':
                 a = np.asarray(joint_accel_prev, dtype=float).reshape(-1)
                 a_q = a if a.size == self.nj and np.isfinite(a).all() else None
             if self._fast is not None:
