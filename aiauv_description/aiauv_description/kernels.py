@@ -73,37 +73,28 @@ def euler_to_quat_sx(e):
 
 
 def chol_solve_sx(A, B):
-    """``A^{-1} B`` for a symmetric positive definite SX ``A`` (unrolled Cholesky ``L L^T``);
-    ``B`` an SX matrix of right-hand sides."""
+    """``A^{-1} B`` for a symmetric positive definite SX ``A`` by an unrolled ``L D L^T``
+    factorisation (unit lower ``L``, no square roots); ``B`` an SX matrix of right-hand sides.
+    Reads the lower triangle of ``A`` only."""
     import casadi as ca
     n = A.shape[0]
-    L = [[None] * n for _ in range(n)]
+    L = [[ca.SX(1.0) if i == j else ca.SX(0.0) for j in range(n)] for i in range(n)]
+    d = [None] * n
     for j in range(n):
-        s = A[j, j]
-        for k in range(j):
-            s = s - L[j][k] * L[j][k]
-        L[j][j] = ca.sqrt(s)
+        d[j] = A[j, j] - sum((L[j][k] * L[j][k] * d[k] for k in range(j)), ca.SX(0.0))
         for i in range(j + 1, n):
-            s = A[i, j]
-            for k in range(j):
-                s = s - L[i][k] * L[j][k]
-            L[i][j] = s / L[j][j]
-    cols = []
+            L[i][j] = (A[i, j] - sum((L[i][k] * L[j][k] * d[k] for k in range(j)),
+                                     ca.SX(0.0))) / d[j]
+    out = []
     for c in range(B.shape[1]):
-        y = [None] * n
-        for i in range(n):
-            s = B[i, c]
-            for k in range(i):
-                s = s - L[i][k] * y[k]
-            y[i] = s / L[i][i]
+        y = []
+        for i in range(n):                      # L y = b
+            y.append(B[i, c] - sum((L[i][k] * y[k] for k in range(i)), ca.SX(0.0)))
         x = [None] * n
-        for i in reversed(range(n)):
-            s = y[i]
-            for k in range(i + 1, n):
-                s = s - L[k][i] * x[k]
-            x[i] = s / L[i][i]
-        cols.append(ca.vertcat(*x))
-    return ca.horzcat(*cols)
+        for i in reversed(range(n)):            # L^T x = D^{-1} y
+            x[i] = y[i] / d[i] - sum((L[k][i] * x[k] for k in range(i + 1, n)), ca.SX(0.0))
+        out.append(ca.vertcat(*x))
+    return ca.horzcat(*out)
 
 
 _LIBS: Dict[Path, ctypes.CDLL] = {}
