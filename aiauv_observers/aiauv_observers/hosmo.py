@@ -36,7 +36,6 @@ the estimate. Users comparing ``x1_hat`` with another angle must wrap the differ
 from __future__ import annotations
 
 import functools
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Dict, Iterable, Optional, Sequence, Tuple, Union
@@ -502,7 +501,7 @@ class HosmoEstimator:
                                  zero3.copy(), np.zeros(self.nj), None)
         out = obs.observe(x1, valid)
         eta2 = out.x1_hat[3:6]
-        singular = abs(math.cos(eta2[1])) < EULER_SINGULAR_COS
+        singular = bool(abs(np.cos(eta2[1])) < EULER_SINGULAR_COS)
         if self._fast is None:     # zeta = J^{-1} x2, defined everywhere
             zeta, quat_hat = J_euler_inv(eta2, self.nj) @ out.x2_hat, euler_to_quat(eta2)
         else:
