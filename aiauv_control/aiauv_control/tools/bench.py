@@ -106,6 +106,19 @@ def lockstep_factor(plant_log: Path) -> Tuple[float, float, float]:
     return t1 - t0, w1 - w0, (t1 - t0) / max(w1 - w0, 1e-9)
 
 
+def plant_log(run_dir: Path) -> Path:
+    """The log of the process hosting the plant (``logs/plant.log``, or its container's with
+    ``--compose``: the run's ``processes.yaml`` says which)."""
+    import yaml
+    run_dir = Path(run_dir)
+    try:
+        hosted = yaml.safe_load((run_dir / 'processes.yaml').read_text()) or {}
+    except OSError:
+        hosted = {}
+    proc = next((p for p, nodes in hosted.items() if 'plant' in nodes), 'plant')
+    return run_dir / 'logs' / f'{proc}.log'
+
+
 def realtime_latency(mcap: Path) -> dict:
     """Latency [ms] from each fresh mocap pose to the thruster command computed from it, and
     the recorder's drops, from a real-time recording.
@@ -216,7 +229,7 @@ def pipeline_main(argv: Optional[List[str]] = None) -> int:
         if rc != 0:
             print(f'bench_pipeline: lockstep run failed (exit code {rc})', file=sys.stderr)
             return rc
-        sim, wall, factor = lockstep_factor(d / 'logs' / 'plant.log')
+        sim, wall, factor = lockstep_factor(plant_log(d))
         lines.append(f'pipeline lockstep: {sim:g} s simulated in {wall:.1f} s after start-up, '
                      f'real-time factor {factor:.1f}x ({1e3 * wall / max(sim / 0.01, 1):.2f} ms '
                      f'per 0.01 s tick)')

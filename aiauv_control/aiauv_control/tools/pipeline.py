@@ -37,6 +37,7 @@ import yaml
 
 from aiauv_control.scenario import Scenario, ScenarioError, load_scenario, scenario_for
 
+from .composition import COMPOSE_CHOICES, CONTAINER_MODULE, failed_node, write_containers
 from .processes import DomainLease, ProcessGroup, node_command
 
 NAMESPACE = '/aiauv'
@@ -81,6 +82,10 @@ def build_parser(prog: str = 'run_pipeline.sh', with_mode: bool = True) -> argpa
     if with_mode:
         ap.add_argument('--restart', action='store_true',
                         help='real time: start a node that dies again (the plant excepted)')
+        ap.add_argument('--compose', nargs='?', const='split', choices=COMPOSE_CHOICES,
+                        help='host the nodes together in node containers, one executor each: '
+                             '"split" (default: the critical path in one process, recorder '
+                             '+ visualizer in another), "all" (one process)')
     return ap
 
 
@@ -275,10 +280,15 @@ class Pipeline:
     def __init__(self, sc: Scenario, mode: str, out: Path, python: str = sys.executable,
                  quiet: bool = False, visualizer: bool = True,
                  view_port: Optional[int] = None, restart: bool = False,
-                 domain: Optional[int] = None):
+                 domain: Optional[int] = None, compose: Optional[str] = None):
         if restart and mode != 'realtime':
             raise ValueError('--restart is for real time only: in lockstep a dead node ends '
                              'the run (determinism first)')
+        if restart and compose:
+            raise ValueError('--restart restarts one node process: not with --compose')
+        self.compose = compose     # None: one process per node; else a COMPOSE_CHOICES name
+        #: node -> the name of the process hosting it (itself, or its container)
+        self.process_of: Dict[str, str] = {}
         self.sc, self.mode, self.out, self.python, self.quiet = sc, mode, out, python, quiet
         self.visualizer = visualizer
         self.view_port = view_port   # None: no live view
@@ -321,22 +331,41 @@ class Pipeline:
                 if self.view_port is not None:
                     self._start_view()
                 self._t0 = time.monotonic()
-                for node in pipeline_nodes(sc, self.visualizer):
-                    self._argv[node] = self._command(node, files[node])
-                    group.start(node, self._argv[node])
+                self._start_nodes(files)
                 code = self._watch()
             finally:
                 # the recorder last, so it drains every message the others published
-                group.stop_all(last=['recorder'])
+                group.stop_all(last=[self.process_of.get('recorder', 'recorder')])
                 for s, h in old.items():
                     signal.signal(s, h)
         if self.restarts:
             (out / 'restarts.yaml').write_text(yaml.safe_dump(self.restarts, sort_keys=False))
-        rec = group.nodes.get('recorder')
+        rec = group.nodes.get(self.process_of.get('recorder', 'recorder'))
         if rec is not None and rec.returncode not in (0, None) and code == 0:
             self._print(f'pipeline: recorder exited with code {rec.returncode}:\n{rec.tail()}')
             code = 1
         return code
+
+    def _start_nodes(self, files: Dict[str, Path]) -> None:
+        """One process per node, or (``compose``) one per container of nodes."""
+        nodes = pipeline_nodes(self.sc, self.visualizer)
+        if not self.compose:
+            for node in nodes:
+                self.process_of[node] = node
+                self._argv[node] = self._command(node, files[node])
+                self.group.start(node, self._argv[node])
+        else:
+            commands = {n: self._command(n, files[n]) for n in nodes}
+            for proc, spec in write_containers(self.out, nodes, commands, self.compose).items():
+                for n in yaml.safe_load(spec.read_text())['nodes']:
+                    self.process_of[n['name']] = proc
+                self.group.start(proc, [self.python, '-m', CONTAINER_MODULE, str(spec)])
+        hosted: Dict[str, List[str]] = {}
+        for n, p in self.process_of.items():
+            hosted.setdefault(p, []).append(n)
+        (self.out / 'processes.yaml').write_text(
+            '# process (its log: logs/<process>.log) -> the nodes it hosts\n'
+            + yaml.safe_dump(hosted, sort_keys=False))
 
     def _start_view(self) -> None:
         """The live view in the run's domain (``--view``), started first so that it serves
@@ -399,7 +428,7 @@ class Pipeline:
             self.group.start(n.name, argv, log_name=f'{n.name}.{k}')
 
     def _watch(self) -> int:
-        group, plant = self.group, self.group.nodes['plant']
+        group, plant = self.group, self.group.nodes[self.process_of['plant']]
         t0 = time.monotonic()
         seen = 0
         self._view_reported = False
@@ -413,11 +442,16 @@ class Pipeline:
                 self._restart_dead()
             bad = group.failed(ignore=[LIVE_VIEW[0]])
             if bad is not None:
-                self._print(f'pipeline: node {bad.name} failed (exit code {bad.returncode}); '
-                            f'last lines of {bad.log_path}:\n{bad.tail()}')
+                if self.compose:      # a container: its log names the node
+                    name, lines = failed_node(bad.log_path)
+                    where = f', in composed process {bad.name}'
+                else:
+                    name, lines, where = bad.name, bad.tail(), ''
+                self._print(f'pipeline: node {name} failed (exit code {bad.returncode}{where}); '
+                            f'last lines of {bad.log_path}:\n{lines}')
                 return 1
             for n in group.nodes.values():
-                if n.name not in ('plant', LIVE_VIEW[0]) and n.returncode == 0:
+                if n.name not in (plant.name, LIVE_VIEW[0]) and n.returncode == 0:
                     self._print(f'pipeline: node {n.name} exited before the plant finished')
                     return 1
             seen = self._show_progress(plant, seen)
@@ -463,6 +497,10 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument('--view-port', type=int, default=8765, metavar='P',
                     help='port of the live view (default 8765; 0 = any free port)')
     ns = ap.parse_args(argv)
+    if ns.restart and ns.compose:
+        print('run_pipeline: --restart restarts one node process: not with --compose',
+              file=sys.stderr)
+        return 2
     if ns.restart and ns.mode != 'realtime':
         print('run_pipeline: --restart is for --mode realtime only (in lockstep a dead node '
               'ends the run, naming it)', file=sys.stderr)
@@ -480,7 +518,8 @@ def main(argv: Optional[List[str]] = None) -> int:
         print(f'run_pipeline: {exc}', file=sys.stderr)
         return 2
     code = Pipeline(sc, ns.mode, out, visualizer=not ns.no_visualizer,
-                    view_port=ns.view_port if ns.view else None, restart=ns.restart).run()
+                    view_port=ns.view_port if ns.view else None, restart=ns.restart,
+                    compose=ns.compose).run()
     mcap = out / 'run.mcap'
     if mcap.exists() and mcap.stat().st_size > 0:
         try:

@@ -57,6 +57,7 @@ from aiauv_description.ros.node import (
     contract_qos,
     declare_parameters,
     make_executor,
+    node_options,
 )
 from aiauv_description.ros.params import ParameterError, node_specs, require
 from aiauv_description.vehicle import package_config
@@ -163,7 +164,7 @@ class RecorderNode(Node):
     """Records the contract topics (see the module docstring)."""
 
     def __init__(self, **kwargs):
-        super().__init__('recorder', **kwargs)
+        super().__init__('recorder', **{**node_options(), **kwargs})   # a container's too
         self.last_rx = time.monotonic()   # wall time of the last message (drain on stop)
         p = declare_parameters(self, node_specs(package_config('aiauv_description',
                                                                'recorder.yaml'),

@@ -155,6 +155,14 @@ class LeanExecutor(Executor):
         self._waitables: list = []
         self._node_guards: list = []
         self._by_ptr: Dict[str, Dict[int, Any]] = {}
+        self._owner: Dict[int, Any] = {}   # id(entity) -> its node (a container hosts several)
+        self._current: Any = None          # the entity whose callback runs
+        #: The node whose callback raised out of the last :meth:`spin_once` (None: no callback
+        #: raised, e.g. an interrupt during the wait): a container names it.
+        self.failed_node = None
+        #: node name -> CPU seconds spent in its callbacks; None (default): not measured. A
+        #: container sets it to a dict for ``AIAUV_CPU_REPORT`` (two clock reads a callback).
+        self.cpu: Optional[Dict[str, float]] = None
 
     def wake(self) -> None:
         """An entity was created or destroyed (or shutdown): rebuild the wait set."""
@@ -186,6 +194,8 @@ class LeanExecutor(Executor):
         self._ws = _rclpy.WaitSet(count.num_subscriptions, count.num_guard_conditions,
                                   count.num_timers, count.num_clients, count.num_services,
                                   count.num_events, self._context.handle)
+        self._owner = {id(e): n for n in nodes for e in (
+            n, *n.subscriptions, *n.timers, *n.services, *n.clients, *n.guards, *n.waitables)}
         self._by_ptr = {
             'subscription': {s.handle.pointer: s for s in self._subs},
             'timer': {t.handle.pointer: t for t in self._timers},
@@ -198,16 +208,45 @@ class LeanExecutor(Executor):
             tasks = list(self._tasks)
         if not tasks:
             return
-        for task, _entity, _node in tasks:
+        for task, _entity, node in tasks:
             if not task.executing() and not task.done():
+                self._current = node
                 task()
                 if task.exception() is not None:
                     raise task.exception()
         with self._tasks_lock:
             self._tasks = [t for t in self._tasks if not t[0].done() and not t[0].cancelled()]
 
+    def owner(self, entity) -> Any:
+        """The node of ``entity`` (a subscription, timer, ... or a node itself), or None."""
+        return self._owner.get(id(entity))
+
+    def _call(self, entity, fn, *args) -> Any:
+        """Run the callback ``fn(*args)`` of ``entity`` (its node named if it raises)."""
+        self._current = entity
+        if self.cpu is None:
+            return _drive(fn(*args))
+        t0 = time.process_time()
+        try:
+            return _drive(fn(*args))
+        finally:
+            node = self.owner(entity)
+            key = node.get_name() if node is not None else ''
+            self.cpu[key] = self.cpu.get(key, 0.0) + time.process_time() - t0
+
     def spin_once(self, timeout_sec: Optional[float] = None) -> None:
-        """Wait (at most ``timeout_sec``; forever if None or < 0) and run all ready work."""
+        """Wait (at most ``timeout_sec``; forever if None or < 0) and run all ready work.
+
+        An exception of a callback propagates; :attr:`failed_node` names its node."""
+        self._current = self.failed_node = None
+        try:
+            self._spin_once(timeout_sec)
+        except BaseException:
+            if self._current is not None:
+                self.failed_node = self.owner(self._current)
+            raise
+
+    def _spin_once(self, timeout_sec: Optional[float]) -> None:
         if self._is_shutdown:
             return
         self._run_tasks()
@@ -263,7 +302,7 @@ class LeanExecutor(Executor):
                     tmr.handle.call_timer()
             except InvalidHandle:
                 continue
-            _drive(tmr.callback())
+            self._call(tmr, tmr.callback)
         for ptr in ready_subs:
             sub = self._by_ptr['subscription'].get(ptr)
             if sub is None:
@@ -277,7 +316,10 @@ class LeanExecutor(Executor):
                     break
                 if msg_info is None:
                     break
-                _drive(sub.callback(*msg_info) if with_info else sub.callback(msg_info[0]))
+                if with_info:
+                    self._call(sub, sub.callback, *msg_info)
+                else:
+                    self._call(sub, sub.callback, msg_info[0])
                 if self._dirty:  # the callback created or destroyed entities
                     break
         for ptr in ready_services:
@@ -290,7 +332,7 @@ class LeanExecutor(Executor):
             except InvalidHandle:
                 continue
             if header is not None:
-                response = _drive(srv.callback(request, srv.srv_type.Response()))
+                response = self._call(srv, srv.callback, request, srv.srv_type.Response())
                 srv.send_response(response, header)
         for ptr in ready_clients:
             cli = self._by_ptr['client'].get(ptr)
@@ -308,10 +350,11 @@ class LeanExecutor(Executor):
             except KeyError:  # the request was cancelled
                 continue
             future._set_executor(self)
+            self._current = cli
             future.set_result(response)
         for gc in self._node_guards:
             if gc.handle.pointer in ready_guards and gc.callback is not None:
-                _drive(gc.callback())
+                self._call(gc, gc.callback)
         for w in ready_waitables:
             try:
                 data = w.take_data()
@@ -319,7 +362,7 @@ class LeanExecutor(Executor):
                 continue
             for future in getattr(w, '_futures', ()):
                 future._set_executor(self)
-            _drive(w.execute(data))
+            self._call(w, w.execute, data)
 
     def spin_once_until_future_complete(self, future, timeout_sec=None) -> None:
         # (spin_until_future_complete has already asked the future to wake this executor)

@@ -38,6 +38,7 @@ import os
 import sys
 import threading
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any, Callable, Dict, Mapping, Optional, Sequence
 
@@ -127,7 +128,9 @@ def declare_parameters(node: Node, specs: Mapping[str, ParamSpec],
     node (e.g. a bare ``plant:``, which rcl reads as ``/plant``, given to ``/aiauv/plant``)
     is an error: rcl would silently leave the node on its defaults.
 """
-    for path in params_files(argv if argv is not None else _ARGV or sys.argv):
+    if argv is None:
+        argv = _BUILD_ARGS if _BUILD_ARGS is not None else _ARGV or sys.argv
+    for path in params_files(argv):
         node_values(path, node.get_fully_qualified_name())   # ParameterError if none matches
     return _declare(node, specs)
 
@@ -217,7 +220,7 @@ class TickNode(Node):
 
     def __init__(self, name: str, package: str, counters: Sequence[str] = (),
                  kinds: Optional[Mapping[str, str]] = None):
-        super().__init__(name)
+        super().__init__(name, **node_options())
         self.param_file = package_config(package, name + '.yaml')
         self.params = declare_parameters(
             self, node_specs(self.param_file, self.get_fully_qualified_name(), kinds))
@@ -447,6 +450,30 @@ class TickNode(Node):
 
 _REJECTED = object()
 _ARGV: Optional[list] = None     # the command line run() was given (None: sys.argv)
+#: The node's own ROS arguments while a container builds it (:func:`composed`), else None.
+_BUILD_ARGS: Optional[list] = None
+
+
+@contextmanager
+def composed(ros_args: Sequence[str]):
+    """Build a node of a container (:mod:`aiauv_description.ros.container`) with its own
+    command line: inside, :func:`node_options` gives ``ros_args`` as the node's ``cli_args``
+    (its namespace, ``--params-file``, ``-p``; no global arguments), as a component
+    container's ``LoadNode`` request does, and :func:`declare_parameters` checks those files."""
+    global _BUILD_ARGS
+    _BUILD_ARGS = list(ros_args)
+    try:
+        yield
+    finally:
+        _BUILD_ARGS = None
+
+
+def node_options() -> Dict[str, Any]:
+    """Keyword arguments of ``rclpy.node.Node`` for the node being built: its own command
+    line inside :func:`composed`, nothing (the process's arguments) otherwise."""
+    if _BUILD_ARGS is None:
+        return {}
+    return {'cli_args': list(_BUILD_ARGS), 'use_global_arguments': False}
 
 
 # --- main() -----------------------------------------------------------------------------------

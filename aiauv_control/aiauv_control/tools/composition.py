@@ -1,0 +1,80 @@
+"""``run_pipeline.sh --compose``: which nodes share a process, and the containers' spec files.
+
+The launcher side of :mod:`aiauv_description.ros.container` (no rclpy here). Each node keeps
+the command line it has as a process of its own (namespace, ``--params-file``); a container
+builds it from that, as a component container loads a component with its own arguments.
+
+Groupings (:data:`COMPOSE_CHOICES`), measured on this 2-core machine (README, "Speed"):
+
+* ``split`` (default): the critical path (plant, mocap, estimator, trajectory, controller,
+  allocator) in one process, the recorder and the visualizer (off the path, read in batches)
+  in another, so the recording runs on the second core beside the loop;
+* ``all``: every node in one process.
+"""
+from __future__ import annotations
+
+import re
+from pathlib import Path
+from typing import Dict, List, Sequence, Tuple
+
+import yaml
+
+CONTAINER_MODULE = 'aiauv_description.ros.container'
+COMPOSE_CHOICES = ('split', 'all')
+#: node name -> its class in the node's module (the module comes from its command line)
+CLASSES = {
+    'plant': 'PlantNode', 'mocap': 'MocapNode', 'trajectory': 'TrajectoryNode',
+    'gsta_controller': 'GstaControllerNode', 'allocator': 'AllocatorNode',
+    'recorder': 'RecorderNode', 'visualizer': 'VisualizerNode',
+    'ground_truth_relay': 'GroundTruthRelayNode', 'ekf': 'EkfNode', 'hosmo': 'HosmoNode',
+}
+#: Nodes the ``split`` grouping puts beside the recorder (off the critical path).
+_BESIDE_RECORDER = ('recorder', 'visualizer')
+_FAILED = re.compile(r'^container: node (\S+) failed')
+
+
+def groups(nodes: Sequence[str], how: str) -> Dict[str, List[str]]:
+    """Process name -> its nodes (in start order: ``nodes``' order), for grouping ``how``."""
+    if how == 'all':
+        return {'compose_all': list(nodes)}
+    if how == 'split':
+        off = [n for n in nodes if n in _BESIDE_RECORDER]
+        return {'compose_recorder': off, 'compose_nodes': [n for n in nodes if n not in off]}
+    raise ValueError(f'--compose: expected one of {COMPOSE_CHOICES}, got {how!r}')
+
+
+def write_containers(out: Path, nodes: Sequence[str], commands: Dict[str, List[str]],
+                     how: str) -> Dict[str, Path]:
+    """Write ``out/compose/<process>.yaml`` for each container; return process -> spec file.
+
+    ``commands``: node -> its own-process argv (``python -m module --ros-args ...``)."""
+    d = Path(out) / 'compose'
+    d.mkdir(parents=True, exist_ok=True)
+    specs = {}
+    for proc, members in groups(nodes, how).items():
+        entries = [{'name': n, 'class': f'{commands[n][2]}:{CLASSES[n]}',
+                    'args': [str(a) for a in commands[n][3:]]} for n in members]
+        specs[proc] = d / f'{proc}.yaml'
+        specs[proc].write_text(f'# node container {proc} (python -m {CONTAINER_MODULE} '
+                               'THIS_FILE), nodes in build order\n'
+                               + yaml.safe_dump({'nodes': entries}, sort_keys=False))
+    return specs
+
+
+def failed_node(log_path: Path, context: int = 40) -> Tuple[str, str]:
+    """The node a container's log names as failed, and the lines that tell why (its traceback
+    up to the ``container: node NAME failed`` line); ``('?', last lines)`` if none is named."""
+    try:
+        lines = Path(log_path).read_text(errors='replace').splitlines()
+    except OSError:
+        return '?', ''
+    for i in range(len(lines) - 1, -1, -1):
+        m = _FAILED.match(lines[i])
+        if m:
+            start = max(0, i - 15)
+            for j in range(i, max(-1, i - context), -1):
+                if lines[j].startswith('Traceback'):
+                    start = j
+                    break
+            return m.group(1), '\n'.join(lines[start:i + 1])
+    return '?', '\n'.join(lines[-15:])
