@@ -1,9 +1,10 @@
 """The ROS pipeline in lockstep gives the same result as the one-process run (to 1e-9).
 
-Each case runs ``scripts/run_pipeline.sh`` (seven real node processes, the recorder among them)
-and ``scripts/simulate.sh`` on the same scenario and seed for a few seconds of simulated time,
-then compares the two recordings message by message on every contract topic both write: same
-count per topic, same log times (the tick), and every number equal to 1e-9.
+Each case runs ``scripts/run_pipeline.sh`` (seven real node processes, the recorder among them;
+or, with ``--compose``, the same nodes hosted in node containers) and ``scripts/simulate.sh`` on
+the same scenario and seed for a few seconds of simulated time, then compares the two recordings
+message by message on every contract topic both write: same count per topic, same log times
+(the tick), and every number equal to 1e-9.
 """
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from aiauv_description.recording import read_topics
 
@@ -21,10 +23,13 @@ pytestmark = pytest.mark.ros
 
 ROOT = Path(__file__).resolve().parents[1]
 
-# (law, estimator, seconds). HOSMO and EKF exercise the mocap (noise, latency, no-data ticks)
-# and the previous-tick inputs (wrench to the HOSMO, allocation error to the controller).
-CASES = [('gsta', 'ground_truth', 3.0, False), ('gsta', 'ekf', 2.0, False),
-         ('gsta_hosmo', 'hosmo', 2.0, False), ('gsta', 'ground_truth', 2.0, True)]
+# (law, estimator, seconds, faults, compose). HOSMO and EKF exercise the mocap (noise, latency,
+# no-data ticks) and the previous-tick inputs (wrench to the HOSMO, allocation error to the
+# controller). The composed case: the HOSMO chain (every kind of input) in the default grouping,
+# the critical path in one container, recorder and visualizer in another.
+CASES = [('gsta', 'ground_truth', 3.0, False, None), ('gsta', 'ekf', 2.0, False, None),
+         ('gsta_hosmo', 'hosmo', 2.0, False, None), ('gsta', 'ground_truth', 2.0, True, None),
+         ('gsta_hosmo', 'hosmo', 2.0, False, 'split')]
 
 # The fault case: the plant applies each fault at the same tick in both runs, reports it in
 # thrusters/state (effectiveness) and thrusters/health, and the allocator re-solves with it from
@@ -74,13 +79,17 @@ def _run(script: str, args: list, out: Path) -> None:
     assert r.returncode == 0, f'{script} failed:\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}'
 
 
-@pytest.mark.parametrize('law, estimator, duration, faults', CASES)
-def test_pipeline_equals_one_process(tmp_path, law, estimator, duration, faults):
+@pytest.mark.parametrize('law, estimator, duration, faults, compose', CASES)
+def test_pipeline_equals_one_process(tmp_path, law, estimator, duration, faults, compose):
     args = ['--law', law, '--estimator', estimator, '--duration', str(duration), '--seed', '7']
     if faults:
         (tmp_path / 'faults.yaml').write_text(FAULTS)
         args += ['--scenario', str(tmp_path / 'faults.yaml')]
-    _run('run_pipeline.sh', args, tmp_path / 'pipeline')
+    _run('run_pipeline.sh', args + (['--compose', compose] if compose else []),
+         tmp_path / 'pipeline')
+    if compose:    # the nodes really shared processes
+        hosted = yaml.safe_load((tmp_path / 'pipeline' / 'processes.yaml').read_text())
+        assert len(hosted) == 2 and len(hosted['compose_nodes']) == 6, hosted
     _run('simulate.sh', args, tmp_path / 'simulate')
     topics = [f'/aiauv/{t}' for t in TOPICS] + ['/clock']
     a = read_topics(tmp_path / 'pipeline' / 'run.mcap', topics)

@@ -1,4 +1,4 @@
-"""A node container: several AIAUV nodes in one process, one executor (``run_pipeline.sh --compose``).
+"""A node container: several AIAUV nodes in one process, one executor (``--compose``).
 
 What a ROS 2 component container does for C++ components, for rclpy nodes: each node is still
 its own ``rclpy.node.Node`` with its own name, namespace, parameters (its own
@@ -196,8 +196,9 @@ class Container:
             try:
                 self.executor.spin_once(timeout_sec=0.02)
             except BaseException as exc:   # shutting down: another node's error changes nothing
-                print(f'container: during the drain, node {self._name_of(self.executor.failed_node)}'
-                      f' raised {type(exc).__name__}: {exc}', file=sys.stderr)
+                name = self._name_of(self.executor.failed_node)
+                print(f'container: during the drain, node {name} raised '
+                      f'{type(exc).__name__}: {exc}', file=sys.stderr)
                 break
 
     def close(self) -> None:
