@@ -97,7 +97,8 @@ def test_a_node_raising_in_a_shared_process_is_named_with_its_traceback(tmp_path
 
 def test_ctrl_c_stops_every_container_and_closes_the_recording(tmp_path):
     out = tmp_path / 'run'
-    p = _start(['--compose', '--duration', '600', '--out', str(out)])
+    # the recorder (with the visualizer) in a container of its own, stopped last
+    p = _start(['--compose', 'split', '--duration', '600', '--out', str(out)])
     try:
         _wait_for(lambda: len(_container_pids(out)) == 2, 60, 'two containers')
         log = out / 'logs' / 'compose_nodes.log'

@@ -26,10 +26,10 @@ ROOT = Path(__file__).resolve().parents[1]
 # (law, estimator, seconds, faults, compose). HOSMO and EKF exercise the mocap (noise, latency,
 # no-data ticks) and the previous-tick inputs (wrench to the HOSMO, allocation error to the
 # controller). The composed case: the HOSMO chain (every kind of input) in the default grouping,
-# the critical path in one container, recorder and visualizer in another.
+# every node in one container.
 CASES = [('gsta', 'ground_truth', 3.0, False, None), ('gsta', 'ekf', 2.0, False, None),
          ('gsta_hosmo', 'hosmo', 2.0, False, None), ('gsta', 'ground_truth', 2.0, True, None),
-         ('gsta_hosmo', 'hosmo', 2.0, False, 'split')]
+         ('gsta_hosmo', 'hosmo', 2.0, False, 'all')]
 
 # The fault case: the plant applies each fault at the same tick in both runs, reports it in
 # thrusters/state (effectiveness) and thrusters/health, and the allocator re-solves with it from
@@ -85,11 +85,10 @@ def test_pipeline_equals_one_process(tmp_path, law, estimator, duration, faults,
     if faults:
         (tmp_path / 'faults.yaml').write_text(FAULTS)
         args += ['--scenario', str(tmp_path / 'faults.yaml')]
-    _run('run_pipeline.sh', args + (['--compose', compose] if compose else []),
-         tmp_path / 'pipeline')
-    if compose:    # the nodes really shared processes
+    _run('run_pipeline.sh', args + (['--compose'] if compose else []), tmp_path / 'pipeline')
+    if compose:    # the nodes really shared one process (the default grouping)
         hosted = yaml.safe_load((tmp_path / 'pipeline' / 'processes.yaml').read_text())
-        assert len(hosted) == 2 and len(hosted['compose_nodes']) == 6, hosted
+        assert list(hosted) == ['compose_all'] and len(hosted['compose_all']) == 8, hosted
     _run('simulate.sh', args, tmp_path / 'simulate')
     topics = [f'/aiauv/{t}' for t in TOPICS] + ['/clock']
     a = read_topics(tmp_path / 'pipeline' / 'run.mcap', topics)

@@ -6,10 +6,14 @@ builds it from that, as a component container loads a component with its own arg
 
 Groupings (:data:`COMPOSE_CHOICES`), measured on this 2-core machine (README, "Speed"):
 
-* ``split`` (default): the critical path (plant, mocap, estimator, trajectory, controller,
-  allocator) in one process, the recorder and the visualizer (off the path, read in batches)
-  in another, so the recording runs on the second core beside the loop;
-* ``all``: every node in one process.
+* ``all`` (default): every node in one process. The cheapest: a delivery inside a process
+  costs its publisher ~5 us, one to another process ~20-45 us (Fast DDS over shared memory),
+  so the recorder beside the loop (its inputs read in batches, ``LeanExecutor(batch_nodes=
+  True)``) costs less than the deliveries to it from another process;
+* ``split``: the critical path (plant, mocap, estimator, trajectory, controller, allocator)
+  in one process, the recorder and the visualizer (off the path) in another, on the second
+  core beside the loop: more CPU in all (every message crosses to the recorder), faster only
+  when a core is free.
 """
 from __future__ import annotations
 
@@ -20,7 +24,7 @@ from typing import Dict, List, Sequence, Tuple
 import yaml
 
 CONTAINER_MODULE = 'aiauv_description.ros.container'
-COMPOSE_CHOICES = ('split', 'all')
+COMPOSE_CHOICES = ('all', 'split')
 #: node name -> its class in the node's module (the module comes from its command line)
 CLASSES = {
     'plant': 'PlantNode', 'mocap': 'MocapNode', 'trajectory': 'TrajectoryNode',

@@ -82,10 +82,10 @@ def build_parser(prog: str = 'run_pipeline.sh', with_mode: bool = True) -> argpa
     if with_mode:
         ap.add_argument('--restart', action='store_true',
                         help='real time: start a node that dies again (the plant excepted)')
-        ap.add_argument('--compose', nargs='?', const='split', choices=COMPOSE_CHOICES,
+        ap.add_argument('--compose', nargs='?', const='all', choices=COMPOSE_CHOICES,
                         help='host the nodes together in node containers, one executor each: '
-                             '"split" (default: the critical path in one process, recorder '
-                             '+ visualizer in another), "all" (one process)')
+                             '"all" (default: one process), "split" (the critical path in '
+                             'one, recorder + visualizer in another)')
     return ap
 
 

@@ -128,7 +128,8 @@ class Container:
 
     def __init__(self, spec: List[Dict[str, Any]], label: str):
         self.spec, self.label = spec, label
-        self.executor = make_executor()
+        # nodes off the critical path (recorder, visualizer) beside it are read in batches
+        self.executor = make_executor(batch_nodes=True)
         self.nodes: Dict[str, Any] = {}       # name -> node, in build order
         self._stop = False
 

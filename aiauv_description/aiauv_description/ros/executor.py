@@ -23,7 +23,11 @@ services), clients, guard conditions, waitables (the QoS event handlers), tasks 
   the recorder ~50) and the services (each node's seven parameter and type-description
   services) at most every ``event_period`` seconds instead of at every wake-up: their
   statuses and requests wait in the rmw until taken, so nothing is lost; an event is
-  reported, a ``ros2 param`` request answered, up to ``event_period`` later.
+  reported, a ``ros2 param`` request answered, up to ``event_period`` later;
+* polls the slow timers (period >= ``event_period``: watchdogs, graph watches, flushes, ready
+  reports) with them, so such a timer fires up to ``event_period`` late; faster timers (a
+  real-time tick) are in every wait. With several nodes in one process (a container) a wake-up
+  then costs a wait set of their subscriptions and fast timers alone.
 
 Callback groups are ignored (one thread: nothing runs concurrently anyway).
 
@@ -138,11 +142,21 @@ class LeanExecutor(Executor):
         Most messages taken from one subscription per wake-up (fairness between topics).
     event_period : float
         [s] of steady time between two polls of the waitables (QoS events) and services.
+    batch_nodes : bool
+        Read the subscriptions of the nodes that have a ``batch_period`` > 0 (off the critical
+        path: the recorder, the visualizer) at most every such period (the shortest), in one
+        go, instead of at every wake-up: what arrives meanwhile waits in the rmw (the
+        recorder's inputs are keep-all, the visualizer's keep-last ``input_depth`` ticks).
+        For a container that hosts them beside the nodes of the critical path, where they
+        cannot sleep between reads as in a process of their own.
     """
 
-    def __init__(self, *, context=None, burst: int = 64, event_period: float = 0.1) -> None:
+    def __init__(self, *, context=None, burst: int = 64, event_period: float = 0.1,
+                 batch_nodes: bool = False) -> None:
         super().__init__(context=context)
         self._burst = int(burst)
+        self._batch_nodes = bool(batch_nodes)
+        self._next_batch = 0.0
         self._event_period = float(event_period)
         self._next_event_poll = 0.0
         self._dirty = True
@@ -191,6 +205,27 @@ class LeanExecutor(Executor):
                                  len(self._clients), len(self._services))
         for w in self._waitables:
             count += w.get_num_entities()
+        slow = self._event_period * 1e9
+        self._slow_timers = [t for t in self._timers if t.timer_period_ns >= slow]
+        self._fast_handles = [t.handle for t in self._timers if t.timer_period_ns < slow]
+        self._slow_handles = [t.handle for t in self._slow_timers]
+        batched = {id(n): float(getattr(n, 'batch_period', 0.0) or 0.0) for n in nodes} \
+            if self._batch_nodes else {}
+        periods = [p for p in batched.values() if p > 0.0]
+        if periods and len(periods) == len(nodes):
+            batched = {}      # nothing but batched nodes: their process sleeps between reads
+        self._batch_period = min(periods) if batched and periods else 0.0
+        self._sub_handles = [s.handle for n in nodes if batched.get(id(n), 0.0) <= 0.0
+                             for s in n.subscriptions]
+        self._batched_handles = [s.handle for n in nodes if batched.get(id(n), 0.0) > 0.0
+                                 for s in n.subscriptions]
+        self._sub_entry = {
+            s.handle.pointer: (s, s.handle, s.msg_type, s.raw,
+                               s._callback_type is not Subscription.CallbackType.MessageOnly)
+            for s in self._subs}
+        self._client_handles = [c.handle for c in self._clients]
+        self._guard_handles = [g.handle for g in self._guards]
+        self._service_handles = [s.handle for s in self._services]
         self._ws = _rclpy.WaitSet(count.num_subscriptions, count.num_guard_conditions,
                                   count.num_timers, count.num_clients, count.num_services,
                                   count.num_events, self._context.handle)
@@ -225,7 +260,8 @@ class LeanExecutor(Executor):
         """Run the callback ``fn(*args)`` of ``entity`` (its node named if it raises)."""
         self._current = entity
         if self.cpu is None:
-            return _drive(fn(*args))
+            result = fn(*args)
+            return None if result is None else _drive(result)
         t0 = time.process_time()
         try:
             return _drive(fn(*args))
@@ -254,27 +290,38 @@ class LeanExecutor(Executor):
             self._rebuild()
         ws = self._ws
         ws.clear_entities()
-        for s in self._subs:
-            ws.add_subscription(s.handle)
-        for t in self._timers:
-            ws.add_timer(t.handle)
-        for c in self._clients:
-            ws.add_client(c.handle)
-        for g in self._guards:
-            ws.add_guard_condition(g.handle)
+        add = ws.add_subscription
+        for h in self._sub_handles:
+            add(h)
         now = time.monotonic()
-        polled = bool(self._waitables or self._services)
+        if self._batched_handles and now >= self._next_batch:
+            self._next_batch = now + self._batch_period
+            for h in self._batched_handles:
+                add(h)
+        add = ws.add_timer
+        for h in self._fast_handles:
+            add(h)
+        for h in self._client_handles:
+            ws.add_client(h)
+        add = ws.add_guard_condition
+        for h in self._guard_handles:
+            add(h)
+        polled = bool(self._waitables or self._services or self._slow_handles)
         poll_events = polled and now >= self._next_event_poll
         if poll_events:
             self._next_event_poll = now + self._event_period
-            for s in self._services:
-                ws.add_service(s.handle)
+            for h in self._slow_handles:
+                ws.add_timer(h)
+            for h in self._service_handles:
+                ws.add_service(h)
             for w in self._waitables:
                 w.add_to_wait_set(ws)
         if timeout_sec is None or timeout_sec < 0:
             timeout_sec = math.inf
         if polled:  # wake up for the next poll even when nothing arrives
             timeout_sec = min(timeout_sec, max(0.0, self._next_event_poll - now))
+        if self._batched_handles:   # and for the next batched read
+            timeout_sec = min(timeout_sec, max(0.0, self._next_batch - now))
         ws.wait(-1 if math.isinf(timeout_sec) else int(timeout_sec * 1e9))
         if self._is_shutdown:
             return
@@ -303,15 +350,16 @@ class LeanExecutor(Executor):
             except InvalidHandle:
                 continue
             self._call(tmr, tmr.callback)
+        entries = self._sub_entry
         for ptr in ready_subs:
-            sub = self._by_ptr['subscription'].get(ptr)
-            if sub is None:
+            entry = entries.get(ptr)
+            if entry is None:
                 continue
-            with_info = sub._callback_type is not Subscription.CallbackType.MessageOnly
+            sub, handle, msg_type, raw, with_info = entry
             for _ in range(self._burst):
                 try:
-                    with sub.handle:
-                        msg_info = sub.handle.take_message(sub.msg_type, sub.raw)
+                    with handle:
+                        msg_info = handle.take_message(msg_type, raw)
                 except InvalidHandle:
                     break
                 if msg_info is None:

@@ -486,8 +486,9 @@ PROFILE_ENV = 'AIAUV_PROFILE'
 CPU_REPORT_ENV = 'AIAUV_CPU_REPORT'
 
 
-def make_executor():
-    """The executor :func:`run` spins (see :data:`EXECUTOR_ENV`).
+def make_executor(batch_nodes: bool = False):
+    """The executor :func:`run` spins (see :data:`EXECUTOR_ENV`); ``batch_nodes``: see
+    :class:`~aiauv_description.ros.executor.LeanExecutor` (a container's).
 
     The lean executor relies on rclpy internals: when :func:`~aiauv_description.ros.executor.
     lean_problem` finds the version or a name different, rclpy's ``SingleThreadedExecutor``
@@ -501,7 +502,7 @@ def make_executor():
         except (ImportError, AttributeError) as exc:
             problem = f'{type(exc).__name__}: {exc}'
         if problem is None:
-            return LeanExecutor()
+            return LeanExecutor(batch_nodes=batch_nodes)
         import rclpy.logging
         rclpy.logging.get_logger('aiauv_executor').warning(
             f"lean executor disabled: {problem}; falling back to rclpy's "
