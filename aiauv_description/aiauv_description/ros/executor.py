@@ -148,7 +148,11 @@ class LeanExecutor(Executor):
         go, instead of at every wake-up: what arrives meanwhile waits in the rmw (the
         recorder's inputs are keep-all, the visualizer's keep-last ``input_depth`` ticks).
         For a container that hosts them beside the nodes of the critical path, where they
-        cannot sleep between reads as in a process of their own.
+        cannot sleep between reads as in a process of their own. The other nodes' subscriptions
+        are then taken one message per wake-up: in a container a lockstep input never holds
+        more than one (its next comes after the whole chain has run), so a second take would
+        only find the queue empty (a few us each, ~25 a tick); a message that does wait makes
+        the next wait return at once.
     """
 
     def __init__(self, *, context=None, burst: int = 64, event_period: float = 0.1,
@@ -219,10 +223,12 @@ class LeanExecutor(Executor):
                              for s in n.subscriptions]
         self._batched_handles = [s.handle for n in nodes if batched.get(id(n), 0.0) > 0.0
                                  for s in n.subscriptions]
+        one = 1 if self._batch_nodes and batched else self._burst   # see batch_nodes
         self._sub_entry = {
             s.handle.pointer: (s, s.handle, s.msg_type, s.raw,
-                               s._callback_type is not Subscription.CallbackType.MessageOnly)
-            for s in self._subs}
+                               s._callback_type is not Subscription.CallbackType.MessageOnly,
+                               self._burst if batched.get(id(n), 0.0) > 0.0 else one)
+            for n in nodes for s in n.subscriptions}
         self._client_handles = [c.handle for c in self._clients]
         self._guard_handles = [g.handle for g in self._guards]
         self._service_handles = [s.handle for s in self._services]
@@ -355,8 +361,8 @@ class LeanExecutor(Executor):
             entry = entries.get(ptr)
             if entry is None:
                 continue
-            sub, handle, msg_type, raw, with_info = entry
-            for _ in range(self._burst):
+            sub, handle, msg_type, raw, with_info, burst = entry
+            for _ in range(burst):
                 try:
                     with handle:
                         msg_info = handle.take_message(msg_type, raw)
