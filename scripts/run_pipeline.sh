@@ -4,7 +4,8 @@
 # DIR/report.md. Usage (INTERFACES.md):
 #   scripts/run_pipeline.sh [--shape c_shape|c_shape_moving_head|i_shape] [--law gsta|gsta_hosmo]
 #     [--estimator ekf|hosmo|ground_truth] [--duration S] [--mode lockstep|realtime]
-#     [--scenario FILE.yaml] [--seed N] [--out DIR] [--view [--view-port P]]
+#     [--scenario FILE.yaml] [--seed N] [--out DIR] [--view [--view-port P]] [--compose [all|split]]
+# --compose: the same nodes hosted in node containers (one process, or two with split).
 # --view: a live Foxglove WebSocket server (default ws://localhost:8765) in the run's domain.
 set -euo pipefail
 source "$(dirname "$0")/bootstrap.sh"

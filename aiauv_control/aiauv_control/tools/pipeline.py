@@ -7,6 +7,10 @@ discovery, shows progress, stops everything cleanly at the end or on Ctrl-C, and
 ``DIR/run.mcap``, ``DIR/report.md`` with its figures, ``DIR/scenario.yaml`` (the resolved
 scenario: ``--scenario DIR/scenario.yaml`` reproduces the run) and ``DIR/params/*.yaml``.
 
+``--compose [all|split]``: the same nodes hosted in node containers
+(:mod:`aiauv_description.ros.container`; groupings in :mod:`.composition`), one executor each;
+``DIR/processes.yaml`` lists which process hosts which node (also without ``--compose``).
+
 Exit codes: 0 success; 1 a node failed (named) or the run did not finish; 2 bad arguments,
 a malformed scenario (named key, before any node starts) or an unwritable ``--out``;
 130 interrupted.
