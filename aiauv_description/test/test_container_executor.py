@@ -17,7 +17,8 @@ from rclpy.serialization import serialize_message  # noqa: E402
 from std_msgs.msg import Int64  # noqa: E402
 
 from aiauv_description.ros.executor import LeanExecutor  # noqa: E402
-from aiauv_description.ros.node import composed, contract_qos, node_options  # noqa: E402
+from aiauv_description.ros.node import contract_qos  # noqa: E402
+from aiauv_description.ros.node_args import composed, node_options  # noqa: E402
 
 pytestmark = pytest.mark.ros
 

@@ -57,8 +57,8 @@ from aiauv_description.ros.node import (
     contract_qos,
     declare_parameters,
     make_executor,
-    node_options,
 )
+from aiauv_description.ros.node_args import node_options
 from aiauv_description.ros.params import ParameterError, node_specs, require
 from aiauv_description.vehicle import package_config
 

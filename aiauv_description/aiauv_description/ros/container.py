@@ -51,12 +51,8 @@ from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.signals import SignalHandlerOptions
 
-from aiauv_description.ros.node import (
-    CPU_REPORT_ENV,
-    PROFILE_ENV,
-    composed,
-    make_executor,
-)
+from aiauv_description.ros.node import CPU_REPORT_ENV, PROFILE_ENV, make_executor
+from aiauv_description.ros.node_args import composed
 from aiauv_description.ros.params import ParameterError
 
 #: Fault injection (tests): ``NAME:K`` makes node NAME's tick callback raise a RuntimeError at

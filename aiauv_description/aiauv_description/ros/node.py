@@ -38,7 +38,6 @@ import os
 import sys
 import threading
 import time
-from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any, Callable, Dict, Mapping, Optional, Sequence
 
@@ -53,6 +52,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from aiauv_description.ros import wire
 from aiauv_description.ros.diagnostics import Diagnostics
 from aiauv_description.ros.messages import TOPICS, InvalidMessage
+from aiauv_description.ros.node_args import build_args, node_options
 from aiauv_description.ros.params import (
     ROS_BUILTIN,
     ParameterError,
@@ -128,8 +128,9 @@ def declare_parameters(node: Node, specs: Mapping[str, ParamSpec],
     node (e.g. a bare ``plant:``, which rcl reads as ``/plant``, given to ``/aiauv/plant``)
     is an error: rcl would silently leave the node on its defaults.
 """
-    if argv is None:
-        argv = _BUILD_ARGS if _BUILD_ARGS is not None else _ARGV or sys.argv
+    if argv is None:      # a container's node: its own command line (ros.node_args)
+        argv = build_args()
+        argv = argv if argv is not None else _ARGV or sys.argv
     for path in params_files(argv):
         node_values(path, node.get_fully_qualified_name())   # ParameterError if none matches
     return _declare(node, specs)
@@ -450,30 +451,6 @@ class TickNode(Node):
 
 _REJECTED = object()
 _ARGV: Optional[list] = None     # the command line run() was given (None: sys.argv)
-#: The node's own ROS arguments while a container builds it (:func:`composed`), else None.
-_BUILD_ARGS: Optional[list] = None
-
-
-@contextmanager
-def composed(ros_args: Sequence[str]):
-    """Build a node of a container (:mod:`aiauv_description.ros.container`) with its own
-    command line: inside, :func:`node_options` gives ``ros_args`` as the node's ``cli_args``
-    (its namespace, ``--params-file``, ``-p``; no global arguments), as a component
-    container's ``LoadNode`` request does, and :func:`declare_parameters` checks those files."""
-    global _BUILD_ARGS
-    _BUILD_ARGS = list(ros_args)
-    try:
-        yield
-    finally:
-        _BUILD_ARGS = None
-
-
-def node_options() -> Dict[str, Any]:
-    """Keyword arguments of ``rclpy.node.Node`` for the node being built: its own command
-    line inside :func:`composed`, nothing (the process's arguments) otherwise."""
-    if _BUILD_ARGS is None:
-        return {}
-    return {'cli_args': list(_BUILD_ARGS), 'use_global_arguments': False}
 
 
 # --- main() -----------------------------------------------------------------------------------
