@@ -245,6 +245,8 @@ class LeanExecutor(Executor):
         }
 
     def _run_tasks(self) -> None:
+        if not self._tasks:      # the common case, without the lock (a list's truth is atomic)
+            return
         with self._tasks_lock:
             tasks = list(self._tasks)
         if not tasks:
@@ -334,9 +336,10 @@ class LeanExecutor(Executor):
         if not self._context.ok():
             raise ExternalShutdownException()
 
-        ready_timers = ws.get_ready_entities('timer')
+        ready_timers = ws.get_ready_entities('timer') if self._fast_handles or poll_events \
+            else ()
         ready_subs = ws.get_ready_entities('subscription')
-        ready_guards = ws.get_ready_entities('guard_condition')
+        ready_guards = ws.get_ready_entities('guard_condition') if self._node_guards else ()
         ready_services = ws.get_ready_entities('service') if poll_events and self._services \
             else ()
         ready_clients = ws.get_ready_entities('client') if self._clients else ()
