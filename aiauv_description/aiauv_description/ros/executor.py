@@ -23,7 +23,11 @@ services), clients, guard conditions, waitables (the QoS event handlers), tasks 
   the recorder ~50) and the services (each node's seven parameter and type-description
   services) at most every ``event_period`` seconds instead of at every wake-up: their
   statuses and requests wait in the rmw until taken, so nothing is lost; an event is
-  reported, a ``ros2 param`` request answered, up to ``event_period`` later.
+  reported, a ``ros2 param`` request answered, up to ``event_period`` later;
+* polls the slow timers (period >= ``event_period``: watchdogs, graph watches, flushes, ready
+  reports) with them, so such a timer fires up to ``event_period`` late; faster timers (a
+  real-time tick) are in every wait. With several nodes in one process (a container) a wake-up
+  then costs a wait set of their subscriptions and fast timers alone.
 
 Callback groups are ignored (one thread: nothing runs concurrently anyway).
 
@@ -138,11 +142,25 @@ class LeanExecutor(Executor):
         Most messages taken from one subscription per wake-up (fairness between topics).
     event_period : float
         [s] of steady time between two polls of the waitables (QoS events) and services.
+    batch_nodes : bool
+        Read the subscriptions of the nodes that have a ``batch_period`` > 0 (off the critical
+        path: the recorder, the visualizer) at most every such period (the shortest), in one
+        go, instead of at every wake-up: what arrives meanwhile waits in the rmw (the
+        recorder's inputs are keep-all, the visualizer's keep-last ``input_depth`` ticks).
+        For a container that hosts them beside the nodes of the critical path, where they
+        cannot sleep between reads as in a process of their own. The other nodes' subscriptions
+        are then taken one message per wake-up: in a container a lockstep input never holds
+        more than one (its next comes after the whole chain has run), so a second take would
+        only find the queue empty (a few us each, ~25 a tick); a message that does wait makes
+        the next wait return at once.
     """
 
-    def __init__(self, *, context=None, burst: int = 64, event_period: float = 0.1) -> None:
+    def __init__(self, *, context=None, burst: int = 64, event_period: float = 0.1,
+                 batch_nodes: bool = False) -> None:
         super().__init__(context=context)
         self._burst = int(burst)
+        self._batch_nodes = bool(batch_nodes)
+        self._next_batch = 0.0
         self._event_period = float(event_period)
         self._next_event_poll = 0.0
         self._dirty = True
@@ -155,6 +173,14 @@ class LeanExecutor(Executor):
         self._waitables: list = []
         self._node_guards: list = []
         self._by_ptr: Dict[str, Dict[int, Any]] = {}
+        self._owner: Dict[int, Any] = {}   # id(entity) -> its node (a container hosts several)
+        self._current: Any = None          # the entity whose callback runs
+        #: The node whose callback raised out of the last :meth:`spin_once` (None: no callback
+        #: raised, e.g. an interrupt during the wait): a container names it.
+        self.failed_node = None
+        #: node name -> CPU seconds spent in its callbacks; None (default): not measured. A
+        #: container sets it to a dict for ``AIAUV_CPU_REPORT`` (two clock reads a callback).
+        self.cpu: Optional[Dict[str, float]] = None
 
     def wake(self) -> None:
         """An entity was created or destroyed (or shutdown): rebuild the wait set."""
@@ -183,9 +209,34 @@ class LeanExecutor(Executor):
                                  len(self._clients), len(self._services))
         for w in self._waitables:
             count += w.get_num_entities()
+        slow = self._event_period * 1e9
+        self._slow_timers = [t for t in self._timers if t.timer_period_ns >= slow]
+        self._fast_handles = [t.handle for t in self._timers if t.timer_period_ns < slow]
+        self._slow_handles = [t.handle for t in self._slow_timers]
+        batched = {id(n): float(getattr(n, 'batch_period', 0.0) or 0.0) for n in nodes} \
+            if self._batch_nodes else {}
+        periods = [p for p in batched.values() if p > 0.0]
+        if periods and len(periods) == len(nodes):
+            batched = {}      # nothing but batched nodes: their process sleeps between reads
+        self._batch_period = min(periods) if batched and periods else 0.0
+        self._sub_handles = [s.handle for n in nodes if batched.get(id(n), 0.0) <= 0.0
+                             for s in n.subscriptions]
+        self._batched_handles = [s.handle for n in nodes if batched.get(id(n), 0.0) > 0.0
+                                 for s in n.subscriptions]
+        one = 1 if self._batch_nodes and batched else self._burst   # see batch_nodes
+        self._sub_entry = {
+            s.handle.pointer: (s, s.handle, s.msg_type, s.raw,
+                               s._callback_type is not Subscription.CallbackType.MessageOnly,
+                               self._burst if batched.get(id(n), 0.0) > 0.0 else one)
+            for n in nodes for s in n.subscriptions}
+        self._client_handles = [c.handle for c in self._clients]
+        self._guard_handles = [g.handle for g in self._guards]
+        self._service_handles = [s.handle for s in self._services]
         self._ws = _rclpy.WaitSet(count.num_subscriptions, count.num_guard_conditions,
                                   count.num_timers, count.num_clients, count.num_services,
                                   count.num_events, self._context.handle)
+        self._owner = {id(e): n for n in nodes for e in (
+            n, *n.subscriptions, *n.timers, *n.services, *n.clients, *n.guards, *n.waitables)}
         self._by_ptr = {
             'subscription': {s.handle.pointer: s for s in self._subs},
             'timer': {t.handle.pointer: t for t in self._timers},
@@ -194,20 +245,52 @@ class LeanExecutor(Executor):
         }
 
     def _run_tasks(self) -> None:
+        if not self._tasks:      # the common case, without the lock (a list's truth is atomic)
+            return
         with self._tasks_lock:
             tasks = list(self._tasks)
         if not tasks:
             return
-        for task, _entity, _node in tasks:
+        for task, _entity, node in tasks:
             if not task.executing() and not task.done():
+                self._current = node
                 task()
                 if task.exception() is not None:
                     raise task.exception()
         with self._tasks_lock:
             self._tasks = [t for t in self._tasks if not t[0].done() and not t[0].cancelled()]
 
+    def owner(self, entity) -> Any:
+        """The node of ``entity`` (a subscription, timer, ... or a node itself), or None."""
+        return self._owner.get(id(entity))
+
+    def _call(self, entity, fn, *args) -> Any:
+        """Run the callback ``fn(*args)`` of ``entity`` (its node named if it raises)."""
+        self._current = entity
+        if self.cpu is None:
+            result = fn(*args)
+            return None if result is None else _drive(result)
+        t0 = time.process_time()
+        try:
+            return _drive(fn(*args))
+        finally:
+            node = self.owner(entity)
+            key = node.get_name() if node is not None else ''
+            self.cpu[key] = self.cpu.get(key, 0.0) + time.process_time() - t0
+
     def spin_once(self, timeout_sec: Optional[float] = None) -> None:
-        """Wait (at most ``timeout_sec``; forever if None or < 0) and run all ready work."""
+        """Wait (at most ``timeout_sec``; forever if None or < 0) and run all ready work.
+
+        An exception of a callback propagates; :attr:`failed_node` names its node."""
+        self._current = self.failed_node = None
+        try:
+            self._spin_once(timeout_sec)
+        except BaseException:
+            if self._current is not None:
+                self.failed_node = self.owner(self._current)
+            raise
+
+    def _spin_once(self, timeout_sec: Optional[float]) -> None:
         if self._is_shutdown:
             return
         self._run_tasks()
@@ -215,36 +298,48 @@ class LeanExecutor(Executor):
             self._rebuild()
         ws = self._ws
         ws.clear_entities()
-        for s in self._subs:
-            ws.add_subscription(s.handle)
-        for t in self._timers:
-            ws.add_timer(t.handle)
-        for c in self._clients:
-            ws.add_client(c.handle)
-        for g in self._guards:
-            ws.add_guard_condition(g.handle)
+        add = ws.add_subscription
+        for h in self._sub_handles:
+            add(h)
         now = time.monotonic()
-        polled = bool(self._waitables or self._services)
+        if self._batched_handles and now >= self._next_batch:
+            self._next_batch = now + self._batch_period
+            for h in self._batched_handles:
+                add(h)
+        add = ws.add_timer
+        for h in self._fast_handles:
+            add(h)
+        for h in self._client_handles:
+            ws.add_client(h)
+        add = ws.add_guard_condition
+        for h in self._guard_handles:
+            add(h)
+        polled = bool(self._waitables or self._services or self._slow_handles)
         poll_events = polled and now >= self._next_event_poll
         if poll_events:
             self._next_event_poll = now + self._event_period
-            for s in self._services:
-                ws.add_service(s.handle)
+            for h in self._slow_handles:
+                ws.add_timer(h)
+            for h in self._service_handles:
+                ws.add_service(h)
             for w in self._waitables:
                 w.add_to_wait_set(ws)
         if timeout_sec is None or timeout_sec < 0:
             timeout_sec = math.inf
         if polled:  # wake up for the next poll even when nothing arrives
             timeout_sec = min(timeout_sec, max(0.0, self._next_event_poll - now))
+        if self._batched_handles:   # and for the next batched read
+            timeout_sec = min(timeout_sec, max(0.0, self._next_batch - now))
         ws.wait(-1 if math.isinf(timeout_sec) else int(timeout_sec * 1e9))
         if self._is_shutdown:
             return
         if not self._context.ok():
             raise ExternalShutdownException()
 
-        ready_timers = ws.get_ready_entities('timer')
+        ready_timers = ws.get_ready_entities('timer') if self._fast_handles or poll_events \
+            else ()
         ready_subs = ws.get_ready_entities('subscription')
-        ready_guards = ws.get_ready_entities('guard_condition')
+        ready_guards = ws.get_ready_entities('guard_condition') if self._node_guards else ()
         ready_services = ws.get_ready_entities('service') if poll_events and self._services \
             else ()
         ready_clients = ws.get_ready_entities('client') if self._clients else ()
@@ -263,21 +358,25 @@ class LeanExecutor(Executor):
                     tmr.handle.call_timer()
             except InvalidHandle:
                 continue
-            _drive(tmr.callback())
+            self._call(tmr, tmr.callback)
+        entries = self._sub_entry
         for ptr in ready_subs:
-            sub = self._by_ptr['subscription'].get(ptr)
-            if sub is None:
+            entry = entries.get(ptr)
+            if entry is None:
                 continue
-            with_info = sub._callback_type is not Subscription.CallbackType.MessageOnly
-            for _ in range(self._burst):
+            sub, handle, msg_type, raw, with_info, burst = entry
+            for _ in range(burst):
                 try:
-                    with sub.handle:
-                        msg_info = sub.handle.take_message(sub.msg_type, sub.raw)
+                    with handle:
+                        msg_info = handle.take_message(msg_type, raw)
                 except InvalidHandle:
                     break
                 if msg_info is None:
                     break
-                _drive(sub.callback(*msg_info) if with_info else sub.callback(msg_info[0]))
+                if with_info:
+                    self._call(sub, sub.callback, *msg_info)
+                else:
+                    self._call(sub, sub.callback, msg_info[0])
                 if self._dirty:  # the callback created or destroyed entities
                     break
         for ptr in ready_services:
@@ -290,7 +389,7 @@ class LeanExecutor(Executor):
             except InvalidHandle:
                 continue
             if header is not None:
-                response = _drive(srv.callback(request, srv.srv_type.Response()))
+                response = self._call(srv, srv.callback, request, srv.srv_type.Response())
                 srv.send_response(response, header)
         for ptr in ready_clients:
             cli = self._by_ptr['client'].get(ptr)
@@ -308,10 +407,11 @@ class LeanExecutor(Executor):
             except KeyError:  # the request was cancelled
                 continue
             future._set_executor(self)
+            self._current = cli
             future.set_result(response)
         for gc in self._node_guards:
             if gc.handle.pointer in ready_guards and gc.callback is not None:
-                _drive(gc.callback())
+                self._call(gc, gc.callback)
         for w in ready_waitables:
             try:
                 data = w.take_data()
@@ -319,7 +419,7 @@ class LeanExecutor(Executor):
                 continue
             for future in getattr(w, '_futures', ()):
                 future._set_executor(self)
-            _drive(w.execute(data))
+            self._call(w, w.execute, data)
 
     def spin_once_until_future_complete(self, future, timeout_sec=None) -> None:
         # (spin_until_future_complete has already asked the future to wake this executor)

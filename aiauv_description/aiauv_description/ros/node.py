@@ -52,6 +52,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from aiauv_description.ros import wire
 from aiauv_description.ros.diagnostics import Diagnostics
 from aiauv_description.ros.messages import TOPICS, InvalidMessage
+from aiauv_description.ros.node_args import build_args, node_options
 from aiauv_description.ros.params import (
     ROS_BUILTIN,
     ParameterError,
@@ -127,7 +128,10 @@ def declare_parameters(node: Node, specs: Mapping[str, ParamSpec],
     node (e.g. a bare ``plant:``, which rcl reads as ``/plant``, given to ``/aiauv/plant``)
     is an error: rcl would silently leave the node on its defaults.
 """
-    for path in params_files(argv if argv is not None else _ARGV or sys.argv):
+    if argv is None:      # a container's node: its own command line (ros.node_args)
+        argv = build_args()
+        argv = argv if argv is not None else _ARGV or sys.argv
+    for path in params_files(argv):
         node_values(path, node.get_fully_qualified_name())   # ParameterError if none matches
     return _declare(node, specs)
 
@@ -217,7 +221,7 @@ class TickNode(Node):
 
     def __init__(self, name: str, package: str, counters: Sequence[str] = (),
                  kinds: Optional[Mapping[str, str]] = None):
-        super().__init__(name)
+        super().__init__(name, **node_options())
         self.param_file = package_config(package, name + '.yaml')
         self.params = declare_parameters(
             self, node_specs(self.param_file, self.get_fully_qualified_name(), kinds))
@@ -459,8 +463,9 @@ PROFILE_ENV = 'AIAUV_PROFILE'
 CPU_REPORT_ENV = 'AIAUV_CPU_REPORT'
 
 
-def make_executor():
-    """The executor :func:`run` spins (see :data:`EXECUTOR_ENV`).
+def make_executor(batch_nodes: bool = False):
+    """The executor :func:`run` spins (see :data:`EXECUTOR_ENV`); ``batch_nodes``: see
+    :class:`~aiauv_description.ros.executor.LeanExecutor` (a container's).
 
     The lean executor relies on rclpy internals: when :func:`~aiauv_description.ros.executor.
     lean_problem` finds the version or a name different, rclpy's ``SingleThreadedExecutor``
@@ -474,7 +479,7 @@ def make_executor():
         except (ImportError, AttributeError) as exc:
             problem = f'{type(exc).__name__}: {exc}'
         if problem is None:
-            return LeanExecutor()
+            return LeanExecutor(batch_nodes=batch_nodes)
         import rclpy.logging
         rclpy.logging.get_logger('aiauv_executor').warning(
             f"lean executor disabled: {problem}; falling back to rclpy's "
