@@ -72,22 +72,35 @@ class ThrusterBank:
         self.r = np.zeros(self.m)                       # rate limiter output [N]
         self.f = np.zeros(self.m)                       # produced thrust [N]
 
-    def delayed(self, f_cmd: np.ndarray, n_steps: int) -> np.ndarray:
+    def delayed(self, f_cmd: np.ndarray, n_steps: int,
+                out: Optional[np.ndarray] = None) -> np.ndarray:
         """Push ``f_cmd`` (held ``n_steps`` steps) into the delay line; return what leaves it.
+
+        Parameters
+        ----------
+        f_cmd : (m,) ndarray
+            Commanded thrust [N].
+        n_steps : int
+        out : (n_steps, m) ndarray, optional
+            Where to write the result (the compiled path's input buffer), else a new array.
 
         Returns
         -------
         (n_steps, m) ndarray
             The delayed command of each step [N] (row k = step k), the input of the rate limiter.
         """
-        nd = self.n_delay
-        if nd == 0:
-            return np.broadcast_to(f_cmd, (n_steps, self.m))
-        u = np.empty((nd + n_steps, self.m))
-        u[:nd] = self.fifo
-        u[nd:] = f_cmd
-        self.fifo = u[n_steps:].copy()
-        return u[:n_steps]
+        nd, fifo = self.n_delay, self.fifo
+        if out is None:
+            out = np.empty((n_steps, self.m))
+        if n_steps <= nd:             # all from the line; it shifts by n_steps (oldest first)
+            out[:] = fifo[:n_steps]
+            fifo[:nd - n_steps] = fifo[n_steps:]
+            fifo[nd - n_steps:] = f_cmd
+        else:                         # the whole line, then the new command
+            out[:nd] = fifo
+            out[nd:] = f_cmd
+            fifo[:] = f_cmd
+        return out
 
     def respond(self, delayed: np.ndarray) -> np.ndarray:
         """Rate limit, lag and saturation over the delayed commands of ``len(delayed)`` steps.
@@ -144,7 +157,8 @@ def joint_servo_torque(q: np.ndarray, q_dot: np.ndarray, q_d: np.ndarray,
         Torque limit [N m].
     """
     qdd = 0.0 if q_d_dot is None else q_d_dot
-    return np.clip(kp * (q_d - q) + kd * (qdd - q_dot), -limit, limit)
+    # = np.clip(.., -limit, limit), without np.clip's few microseconds of overhead
+    return np.minimum(np.maximum(kp * (q_d - q) + kd * (qdd - q_dot), -limit), limit)
 
 
 # --- thruster faults ------------------------------------------------------------------------
@@ -261,9 +275,18 @@ class FaultSchedule:
         self.changes += started
         return started
 
-    def inputs(self, delayed: np.ndarray) -> np.ndarray:
-        """The delayed commands ``(n_steps, m)`` as the faulty thrusters take them."""
-        return delayed * self.a + self.b if self._next else delayed
+    def inputs(self, delayed: np.ndarray, in_place: bool = False) -> np.ndarray:
+        """The delayed commands ``(n_steps, m)`` as the faulty thrusters take them.
+
+        ``in_place``: overwrite ``delayed`` (the same values, ``a u + b``) and return it.
+        """
+        if not self._next:
+            return delayed
+        if not in_place:
+            return delayed * self.a + self.b
+        delayed *= self.a
+        delayed += self.b
+        return delayed
 
     def health(self, names: Sequence[str]) -> List[Tuple[int, str, str, List[Tuple[str, str]]]]:
         """One status per thruster for ``/aiauv/thrusters/health``:

@@ -130,18 +130,24 @@ class PlantState:
     effectiveness: np.ndarray  # (m,) produced / healthy thrust of each thruster [-] (faults)
 
 
+_F64 = np.dtype(float)
+
+
 def _vector(name: str, x, n: int) -> np.ndarray:
-    """A finite float vector of length n, else ValueError naming the input."""
-    try:
-        a = np.array(x, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f'{name}: expected {n} numbers, got {x!r}') from None
-    if a.shape != (n,):
-        a = a.reshape(-1)
-        if a.size != n:
-            raise ValueError(f'{name}: expected {n} values, got {a.size}')
-    # a NaN/inf makes the sum non-finite (fast path); an overflowing sum of finite values passes
-    if not math.isfinite(a.sum()) and not np.isfinite(a).all():
+    """A finite float vector of length n (a new array), else ValueError naming the input."""
+    if x.__class__ is np.ndarray and x.shape == (n,) and x.dtype == _F64:
+        a = x.copy()              # the loop's and the nodes' case, without the conversion
+    else:
+        try:
+            a = np.array(x, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f'{name}: expected {n} numbers, got {x!r}') from None
+        if a.shape != (n,):
+            a = a.reshape(-1)
+            if a.size != n:
+                raise ValueError(f'{name}: expected {n} values, got {a.size}')
+    # a NaN/inf makes a.a non-finite (fast path); an overflowing a.a of finite values passes
+    if not math.isfinite(a.dot(a)) and not np.isfinite(a).all():
         raise ValueError(f'{name}: non-finite value in {a.tolist()}')
     return a
 
@@ -187,6 +193,7 @@ class Plant:
                 warnings.warn(f'aiauv_sim.plant: compiled dynamics unavailable ({exc}); '
                               f'using the numpy + Pinocchio path (about 1-2x real time)',
                               RuntimeWarning, stacklevel=2)
+        self._last_duration = (math.nan, 0)     # (duration [s], steps) of the last advance
         self.reset(np.array([0.0, 0.0, -1.0]), np.array([0.0, 0.0, 0.0, 1.0]), np.zeros(self.nj))
 
     # -- state --------------------------------------------------------------------------------
@@ -283,16 +290,25 @@ class Plant:
         f = _vector('f_cmd', f_cmd, self.m)
         qd = _vector('q_d', q_d, self.nj)
         qdd = np.zeros(self.nj) if q_d_dot is None else _vector('q_d_dot', q_d_dot, self.nj)
-        n = self.steps_for(duration)
+        if duration.__class__ is float and duration == self._last_duration[0]:
+            n = self._last_duration[1]          # the control period of every tick
+        else:
+            n = self.steps_for(duration)
+            self._last_duration = (duration, n)
         self._q_d, self._q_d_dot = qd, qdd
         if n == 0:
             return
         tb = self.thrusters
-        if self.compiled is not None:
+        cd = self.compiled
+        if cd is not None:
             nq, nv, m = self.nq, self.nv, self.m
-            x = np.concatenate([self._q, self._v, tb.r, tb.f])
-            x = self.compiled.integrate(x, self.faults.inputs(tb.delayed(f, n)), qd, qdd)
-            if not math.isfinite(x.sum()):
+            if n == cd.batch:                   # one control period: one C call, no copies
+                self.faults.inputs(tb.delayed(f, n, out=cd.commands), in_place=True)
+                x = cd.integrate_period(self._q, self._v, tb.r, tb.f, qd, qdd)
+            else:
+                x = np.concatenate([self._q, self._v, tb.r, tb.f])
+                x = cd.integrate(x, self.faults.inputs(tb.delayed(f, n)), qd, qdd)
+            if not math.isfinite(x.dot(x)) and not np.isfinite(x).all():
                 raise FloatingPointError(f'plant: state became non-finite after t = '
                                          f'{self.t:.3f} s')
             self._q, self._v = x[:nq], x[nq:nq + nv]

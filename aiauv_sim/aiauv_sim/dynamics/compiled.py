@@ -1,32 +1,70 @@
 """The compiled fast path: C code generation, gcc, the on-disk cache, and the ctypes calls.
 
 One library per vehicle geometry and step (all that :class:`.symbolic_model.SymbolicModel`
-holds), cached on disk under a hash of it and of the source of this package and
-hydrodynamics.py (a code change recompiles, about 2 s). About 8 us per step, > 150x real time
-unloaded.
+holds), cached on disk under a hash of it, of the source of this package and hydrodynamics.py
+(a code change recompiles, about 2 s) and of the compiler flags and the host's instruction set.
+About 4.5 us per step unloaded (scripts/bench_plant.sh).
+
+Two things the generic :func:`aiauv_description.codegen.build_library` does not do, both
+bitwise neutral (every result equals the portable ``-O2`` build's, the tests check it):
+
+* ``acos`` of exactly -1 or +1 (a buoyancy slice fully submerged or emerged, almost every
+  slice of a submerged vehicle) returns its value without the libm call, ~15 % of a step;
+* ``-march=native`` with FMA contraction off (``-ffp-contract=off``: no fused multiply-add,
+  so no rounding changes), where the host's CPU flags can be read to key the cache on them.
 """
 from __future__ import annotations
 
 import ctypes
 import hashlib
+import os
+import platform
+import subprocess
+import tempfile
 from pathlib import Path
+from typing import List
 
 import numpy as np
 
-from aiauv_description.codegen import CFunction, build_library, default_cache_dir
+from aiauv_description.codegen import CFunction, compiler, default_cache_dir
 from aiauv_description.model import AiauvModel
 
 from ..hydrodynamics import HALF_HEIGHT_EPS, LinkHydro
 from .reference import DynamicsOptions
 from .symbolic_model import SymbolicModel, parameter_vector
 
-_CODE_VERSION = '1'
+_CODE_VERSION = '2'
+_PORTABLE_FLAGS = ['-O2', '-fPIC', '-shared', '-fno-math-errno']
+# native instruction set, but no fused multiply-add (which would change roundings)
+_NATIVE_FLAGS = ['-march=native', '-ffp-contract=off']
+# injected after the generated code's math.h: the exact acos of a clamped argument without
+# the libm call (acos(-1.0) is folded by the compiler to the correctly rounded pi, which is
+# what libm returns; acos(1) = 0 exactly)
+_C_PRELUDE = """
+static inline double aiauv_acos(double x) {
+  return x == -1.0 ? acos(-1.0) : (x == 1.0 ? 0.0 : acos(x));
+}
+#define acos(x) aiauv_acos(x)
+"""
 
 
-def _cache_key(sym: SymbolicModel) -> str:
-    """Hash of everything folded into the C code, and of the sources that generate it."""
+def _host_isa() -> str:
+    """The host's instruction-set identity for ``-march=native`` ('' = unknown: portable build)."""
+    try:
+        with open('/proc/cpuinfo', encoding='utf-8', errors='replace') as fh:
+            for line in fh:
+                if line.startswith(('flags', 'Features')):
+                    return platform.machine() + ':' + line.split(':', 1)[1].strip()
+    except OSError:
+        pass
+    return ''
+
+
+def _cache_key(sym: SymbolicModel, flags: List[str], isa: str, prelude: str) -> str:
+    """Hash of everything folded into the C code, the sources generating it, flags and host."""
     h = hashlib.sha256()
     h.update(_CODE_VERSION.encode())
+    h.update(repr((flags, isa, prelude)).encode())
     here = Path(__file__).parent
     for src in sorted(here.glob('*.py')):
         h.update(src.read_bytes())
@@ -68,6 +106,12 @@ class CompiledDynamics:
         self._batch = CFunction(lib, 'aiauv_batch', [nx, m * N, nj, nj, P.size], [nx])
         self._integ = CFunction(lib, 'aiauv_integrate', [nq, nv], [nq])
         self.set_parameters(self.P)
+        bi = self._batch.inp
+        #: (batch, m) view of the batch's input of delayed commands (row k = step k; C-order
+        #: rows are CasADi's columns): :meth:`integrate_period` integrates what is written here
+        self.commands = bi[1].reshape(N, m)
+        x = bi[0]
+        self._x_parts = (x[:nq], x[nq:nq + nv], x[nq + nv:nq + nv + m], x[nq + nv + m:])
 
     def set_parameters(self, P: np.ndarray) -> None:
         """Replace the run-time parameter vector (see :func:`parameter_vector`)."""
@@ -88,6 +132,19 @@ class CompiledDynamics:
         g.inp[0][:], g.inp[1][:] = q, theta
         g()
         return g.out[0].copy()
+
+    def integrate_period(self, q, v, r, f, q_d, q_d_dot) -> np.ndarray:
+        """One batch (``batch`` steps) from ``x = [q, v, r, f]`` with :attr:`commands` as input.
+
+        The plant's per-period call: the state goes straight into the C input buffers (no
+        concatenation). Returns the new extended state (a new array), as :meth:`integrate`.
+        """
+        xq, xv, xr, xf = self._x_parts
+        xq[:], xv[:], xr[:], xf[:] = q, v, r, f
+        bi = self._batch.inp
+        bi[2][:], bi[3][:] = q_d, q_d_dot
+        self._batch()
+        return self._batch.out[0].copy()
 
     def integrate(self, x: np.ndarray, delayed: np.ndarray, q_d, q_d_dot) -> np.ndarray:
         """Integrate ``len(delayed)`` steps of the extended state ``x = [q, v, r, f]``.
@@ -125,14 +182,42 @@ class CompiledDynamics:
         return x.copy()
 
 
-def _build_library(sym: SymbolicModel, path: Path) -> None:
+def _build_library(sym: SymbolicModel, path: Path, flags: List[str], prelude: str) -> None:
+    """Generate the C of :func:`.integrator.step_functions`, add ``prelude``, compile to ``path``.
+
+    As ``codegen.build_library`` (atomic, so concurrent builders never load a partial
+    library), with the prelude and ``flags``; when the native flags fail, the portable ones.
+    """
+    import casadi as ca
+
     from .integrator import step_functions
-    build_library(path, lambda: step_functions(sym), 'aiauv_dyn.c')
+    cc = compiler()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=path.parent) as tmp:
+        gen = ca.CodeGenerator('aiauv_dyn.c', {'with_header': False})
+        for fn in step_functions(sym):
+            gen.add(fn)
+        gen.generate(tmp + os.sep)
+        src = Path(tmp) / 'aiauv_dyn.c'
+        code = src.read_text()
+        if '#include <math.h>\n' not in code:
+            raise RuntimeError('compiled dynamics: unexpected generated C (no math.h include)')
+        src.write_text(code.replace('#include <math.h>\n', '#include <math.h>\n' + prelude, 1))
+        out = Path(tmp) / path.name
+        for fl in (flags, _PORTABLE_FLAGS):
+            cmd = [cc, *fl, str(src), '-o', str(out), '-lm']
+            res = subprocess.run(cmd, capture_output=True, text=True)
+            if res.returncode == 0:
+                break
+        else:
+            raise RuntimeError(f'C compilation failed ({" ".join(cmd)}): {res.stderr[-2000:]}')
+        os.replace(out, path)
 
 
 def compiled_dynamics(am: AiauvModel, lh: LinkHydro, options: DynamicsOptions, dt: float,
                       batch: int = 5, cache_dir=None,
-                      thruster=(1.0, np.inf, np.inf)) -> CompiledDynamics:
+                      thruster=(1.0, np.inf, np.inf), portable: bool = False
+                      ) -> CompiledDynamics:
     """The compiled dynamics of a vehicle, from the disk cache or freshly generated and compiled.
 
     Parameters
@@ -147,6 +232,8 @@ def compiled_dynamics(am: AiauvModel, lh: LinkHydro, options: DynamicsOptions, d
         (lag factor, rate limit per step [N], saturation [N]) of actuators.ThrusterBank.
     cache_dir : path-like, optional
         Default :func:`default_cache_dir`.
+    portable : bool
+        The plain build (``-O2``, libm's acos): the form the fast build is tested against.
 
     Raises
     ------
@@ -156,7 +243,10 @@ def compiled_dynamics(am: AiauvModel, lh: LinkHydro, options: DynamicsOptions, d
     sym = SymbolicModel(am, lh, dt, batch,
                         current=bool(np.any(np.asarray(options.current_world) != 0.0)))
     cache = Path(cache_dir) if cache_dir else default_cache_dir()
-    path = cache / f'aiauv_dyn_{_cache_key(sym)}.so'
+    isa = '' if portable else _host_isa()
+    flags = _PORTABLE_FLAGS + (_NATIVE_FLAGS if isa else [])
+    prelude = '' if portable else _C_PRELUDE
+    path = cache / f'aiauv_dyn_{_cache_key(sym, flags, isa, prelude)}.so'
     if not path.exists():
-        _build_library(sym, path)
+        _build_library(sym, path, flags, prelude)
     return CompiledDynamics(sym, path, parameter_vector(lh, options, thruster))
