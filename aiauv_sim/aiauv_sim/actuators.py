@@ -253,6 +253,7 @@ class FaultSchedule:
         self.a, self.b = np.ones(self.m), np.zeros(self.m)
         self.names = ['ok'] * self.m
         self._next = 0
+        self.pending = bool(self.faults)   # a fault still to start (update has work to do)
         self.changes = 0          # incremented whenever a fault starts (health to publish)
 
     @property
@@ -272,6 +273,7 @@ class FaultSchedule:
             bank.f[i] = a * bank.f[i] + b
             self._next += 1
             started = True
+        self.pending = self._next < len(self.faults)
         self.changes += started
         return started
 

@@ -210,6 +210,7 @@ class Plant:
             raise ValueError('quat_xyzw: zero quaternion')
         q = _vector('joint_angles', joint_angles, self.nj)
         self._q = np.concatenate([pos, quat / nrm, q])
+        self._x = None            # compiled path: [q, v, r, f] that q, v, r, f are views of
         self._v = np.zeros(self.nv) if v is None else _vector('v', v, self.nv)
         if not math.isfinite(t):
             raise ValueError(f't: non-finite {t!r}')
@@ -302,15 +303,20 @@ class Plant:
         cd = self.compiled
         if cd is not None:
             nq, nv, m = self.nq, self.nv, self.m
-            if n == cd.batch:                   # one control period: one C call, no copies
-                self.faults.inputs(tb.delayed(f, n, out=cd.commands), in_place=True)
-                x = cd.integrate_period(self._q, self._v, tb.r, tb.f, qd, qdd)
-            else:
+            x = self._x            # the extended state [q, v, r, f] of the last period
+            if x is None:
                 x = np.concatenate([self._q, self._v, tb.r, tb.f])
+            if n == cd.batch:      # one control period: one C call, commands written in place
+                self.faults.inputs(tb.delayed(f, n, out=cd.commands), in_place=True)
+                x = cd.integrate_period(x, qd, qdd)
+            else:
                 x = cd.integrate(x, self.faults.inputs(tb.delayed(f, n)), qd, qdd)
             if not math.isfinite(x.dot(x)) and not np.isfinite(x).all():
                 raise FloatingPointError(f'plant: state became non-finite after t = '
                                          f'{self.t:.3f} s')
+            # views of one array: a fault's in-place change of r, f (FaultSchedule.update)
+            # is in x as well, so the next period passes x as it is
+            self._x = x
             self._q, self._v = x[:nq], x[nq:nq + nv]
             tb.r, tb.f = x[nq + nv:nq + nv + m], x[nq + nv + m:]
         else:
@@ -324,4 +330,5 @@ class Plant:
                                          f'{self.t:.3f} s')
             self._q, self._v = q, v
         self._steps += n
-        self.faults.update(self.t, tb)    # faults due at the new tick act in its state
+        if self.faults.pending:
+            self.faults.update(self.t, tb)    # faults due at the new tick act in its state

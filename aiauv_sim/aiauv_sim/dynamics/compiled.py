@@ -110,8 +110,6 @@ class CompiledDynamics:
         #: (batch, m) view of the batch's input of delayed commands (row k = step k; C-order
         #: rows are CasADi's columns): :meth:`integrate_period` integrates what is written here
         self.commands = bi[1].reshape(N, m)
-        x = bi[0]
-        self._x_parts = (x[:nq], x[nq:nq + nv], x[nq + nv:nq + nv + m], x[nq + nv + m:])
 
     def set_parameters(self, P: np.ndarray) -> None:
         """Replace the run-time parameter vector (see :func:`parameter_vector`)."""
@@ -133,16 +131,14 @@ class CompiledDynamics:
         g()
         return g.out[0].copy()
 
-    def integrate_period(self, q, v, r, f, q_d, q_d_dot) -> np.ndarray:
-        """One batch (``batch`` steps) from ``x = [q, v, r, f]`` with :attr:`commands` as input.
+    def integrate_period(self, x: np.ndarray, q_d, q_d_dot) -> np.ndarray:
+        """One batch (``batch`` steps) of ``x = [q, v, r, f]`` with :attr:`commands` as input.
 
-        The plant's per-period call: the state goes straight into the C input buffers (no
-        concatenation). Returns the new extended state (a new array), as :meth:`integrate`.
+        The plant's per-period call (the commands are written in place). Returns the new
+        extended state (a new array), as :meth:`integrate`.
         """
-        xq, xv, xr, xf = self._x_parts
-        xq[:], xv[:], xr[:], xf[:] = q, v, r, f
         bi = self._batch.inp
-        bi[2][:], bi[3][:] = q_d, q_d_dot
+        bi[0][:], bi[2][:], bi[3][:] = x, q_d, q_d_dot
         self._batch()
         return self._batch.out[0].copy()
 
