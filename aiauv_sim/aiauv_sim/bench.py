@@ -5,7 +5,10 @@ thruster commands and a joint reference that change every 0.01 s (a 100 Hz contr
 thruster gets a zero-mean sum of two sines (up to +-70 N, so saturation and the rate limit are
 exercised), and the joint reference wobbles by +-5 deg about the C-shape, so the vehicle
 translates, rotates and bends. The plant is the one the nodes use (plant.yaml defaults). The
-last line printed is the contract's ``plant: 900 s simulated in W s, real-time factor Nx``.
+last line printed is the contract's ``plant: 900 s simulated in W s, real-time factor Nx``;
+the line before it gives the process's CPU time and the wall time per step (the machine is
+shared: CPU time is what a busy neighbour does not inflate). ``--breakdown`` then repeats a
+shorter run timing the C calls alone: C per step vs Python per control period around them.
 """
 from __future__ import annotations
 
@@ -13,7 +16,7 @@ import argparse
 import os
 import sys
 import time
-from typing import Optional, Sequence
+from typing import Dict, Optional, Sequence
 
 import numpy as np
 
@@ -29,9 +32,28 @@ def c_shape(n_joints: int) -> np.ndarray:
     return q
 
 
+class _TimedCall:
+    """A compiled function with the time spent in its calls summed (``--breakdown``)."""
+
+    def __init__(self, fn):
+        self.fn, self.inp, self.out = fn, fn.inp, fn.out
+        self.seconds, self.calls = 0.0, 0
+
+    def __call__(self) -> int:
+        t0 = time.perf_counter()
+        rc = self.fn()
+        self.seconds += time.perf_counter() - t0
+        self.calls += 1
+        return rc
+
+
 def run(duration: float = 900.0, compiled: bool = True, vehicle_file: Optional[str] = None,
-        seed: int = 0, verbose: bool = True):
-    """Simulate ``duration`` [s]; return (wall seconds, final PlantState, plant)."""
+        seed: int = 0, verbose: bool = True, timing: Optional[Dict[str, float]] = None):
+    """Simulate ``duration`` [s]; return (wall seconds, final PlantState, plant).
+
+    ``timing`` (a dict) receives ``cpu`` [s] of the loop, and with ``'c_calls'`` in it
+    beforehand, ``c_seconds`` and ``c_calls``: the compiled batch calls timed one by one.
+    """
     spec = load_vehicle(vehicle_file)
     params = load_plant_params(overrides={'compiled': compiled})
     t_build = time.perf_counter()
@@ -60,10 +82,17 @@ def run(duration: float = 900.0, compiled: bool = True, vehicle_file: Optional[s
         print(f'plant: {spec.name}, {spec.n_links} links, {m} thrusters, dt = {params.dt} s, '
               f'{"compiled" if plant.compiled is not None else "numpy + Pinocchio"} '
               f'(set-up {t_build:.2f} s, load average {os.getloadavg()[0]:.2f})')
-    t0 = time.perf_counter()
+    timed = None
+    if timing is not None and 'c_calls' in timing and plant.compiled is not None:
+        timed = plant.compiled._batch = _TimedCall(plant.compiled._batch)
+    c0, t0 = time.process_time(), time.perf_counter()
     for k in range(ticks):
         plant.advance(f_cmd[k], q_d[k], q_d_dot[k], period)
     wall = time.perf_counter() - t0
+    if timing is not None:
+        timing['cpu'] = time.process_time() - c0
+        if timed is not None:
+            timing['c_seconds'], timing['c_calls'] = timed.seconds, timed.calls
     return wall, plant.state(), plant
 
 
@@ -73,12 +102,26 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument('--reference', action='store_true',
                     help='measure the numpy + Pinocchio path instead of the compiled one')
     ap.add_argument('--vehicle', default=None, help='vehicle file (default: eelume.yaml)')
+    ap.add_argument('--breakdown', action='store_true',
+                    help='then a 60 s run timing the C calls: C per step, Python per period')
     a = ap.parse_args(argv)
-    wall, st, _ = run(a.duration, not a.reference, a.vehicle)
+    timing: Dict[str, float] = {}
+    wall, st, plant = run(a.duration, not a.reference, a.vehicle, timing=timing)
     print(f'final state: t = {st.t:.2f} s, base at {np.round(st.position, 3).tolist()} m, '
           f'|q - q_C| max {np.rad2deg(np.max(np.abs(st.q - c_shape(st.q.size)))):.1f} deg, '
           f'peak |thrust| {np.max(np.abs(st.thrust)):.1f} N, load average '
           f'{os.getloadavg()[0]:.2f}')
+    steps = round(st.t / plant.params.dt)
+    print(f'plant: {1e6 * wall / steps:.2f} us a {plant.params.dt} s step (wall), '
+          f'{1e6 * timing["cpu"] / steps:.2f} us (CPU: {timing["cpu"]:.2f} s)')
+    if a.breakdown and plant.compiled is not None:
+        bd: Dict[str, float] = {'c_calls': 0}
+        w2, st2, p2 = run(min(60.0, a.duration), True, a.vehicle, verbose=False, timing=bd)
+        periods, n = bd['c_calls'], p2.compiled.batch
+        c_us = 1e6 * bd['c_seconds'] / periods
+        print(f'breakdown ({st2.t:.0f} s): C {c_us:.1f} us a call of {n} steps '
+              f'({c_us / n:.2f} us a step), Python {1e6 * w2 / periods - c_us:.1f} us a '
+              f'control period around it (wall)')
     print(f'plant: {a.duration:.0f} s simulated in {wall:.1f} s, real-time factor '
           f'{a.duration / wall:.0f}x')
     return 0

@@ -3,13 +3,17 @@
 One library per vehicle geometry and step (all that :class:`.symbolic_model.SymbolicModel`
 holds), cached on disk under a hash of it, of the source of this package and hydrodynamics.py
 (a code change recompiles, about 2 s) and of the compiler flags and the host's instruction set.
-About 4.5 us per step unloaded (scripts/bench_plant.sh).
+About 3.5 us per step unloaded (scripts/bench_plant.sh).
 
-Two things the generic :func:`aiauv_description.codegen.build_library` does not do, both
-bitwise neutral (every result equals the portable ``-O2`` build's, the tests check it):
+What the generic :func:`aiauv_description.codegen.build_library` does not do, all bitwise
+neutral (every result equals the portable ``-O2`` build's, test_plant_fast_path.py checks it);
+together they take a batch of 5 steps from ~26 to ~16 us here:
 
+* ``-fno-semantic-interposition``, so that CasADi's global helpers (``casadi_sq``,
+  ``casadi_fmax``, ..) are inlined instead of called through the PLT;
+* ``fmin``/``fmax`` inline with libm's results (the clamps of the slices and the servos);
 * ``acos`` of exactly -1 or +1 (a buoyancy slice fully submerged or emerged, almost every
-  slice of a submerged vehicle) returns its value without the libm call, ~15 % of a step;
+  slice of a submerged vehicle) returns its value without the libm call;
 * ``-march=native`` with FMA contraction off (``-ffp-contract=off``: no fused multiply-add,
   so no rounding changes), where the host's CPU flags can be read to key the cache on them.
 """
@@ -35,16 +39,25 @@ from .symbolic_model import SymbolicModel, parameter_vector
 
 _CODE_VERSION = '2'
 _PORTABLE_FLAGS = ['-O2', '-fPIC', '-shared', '-fno-math-errno']
+# CasADi's helpers (casadi_sq, casadi_fmax, ..) are global functions: without this flag -fPIC
+# calls each through the PLT instead of inlining it
+_FAST_FLAGS = ['-fno-semantic-interposition']
 # native instruction set, but no fused multiply-add (which would change roundings)
 _NATIVE_FLAGS = ['-march=native', '-ffp-contract=off']
-# injected after the generated code's math.h: the exact acos of a clamped argument without
-# the libm call (acos(-1.0) is folded by the compiler to the correctly rounded pi, which is
-# what libm returns; acos(1) = 0 exactly)
+# injected after the generated code's math.h. acos: the exact value of a clamped argument
+# without the libm call (acos(-1.0) is folded by the compiler to the correctly rounded pi,
+# which is what libm returns; acos(1) = 0 exactly). fmin/fmax: inline, with libm's results
+# (glibc's x86-64 minsd/maxsd semantics, signed zeros included; the NaN-free argument if one
+# is NaN), instead of ~400 libm calls a step
 _C_PRELUDE = """
 static inline double aiauv_acos(double x) {
   return x == -1.0 ? acos(-1.0) : (x == 1.0 ? 0.0 : acos(x));
 }
+static inline double aiauv_fmax(double x, double y) { return x > y ? x : (y == y ? y : x); }
+static inline double aiauv_fmin(double x, double y) { return x < y ? x : (y == y ? y : x); }
 #define acos(x) aiauv_acos(x)
+#define fmax(x, y) aiauv_fmax(x, y)
+#define fmin(x, y) aiauv_fmin(x, y)
 """
 
 
@@ -182,7 +195,7 @@ def _build_library(sym: SymbolicModel, path: Path, flags: List[str], prelude: st
     """Generate the C of :func:`.integrator.step_functions`, add ``prelude``, compile to ``path``.
 
     As ``codegen.build_library`` (atomic, so concurrent builders never load a partial
-    library), with the prelude and ``flags``; when the native flags fail, the portable ones.
+    library), with the prelude and ``flags``; when those fail, with the portable flags.
     """
     import casadi as ca
 
@@ -240,7 +253,7 @@ def compiled_dynamics(am: AiauvModel, lh: LinkHydro, options: DynamicsOptions, d
                         current=bool(np.any(np.asarray(options.current_world) != 0.0)))
     cache = Path(cache_dir) if cache_dir else default_cache_dir()
     isa = '' if portable else _host_isa()
-    flags = _PORTABLE_FLAGS + (_NATIVE_FLAGS if isa else [])
+    flags = _PORTABLE_FLAGS + ([] if portable else _FAST_FLAGS) + (_NATIVE_FLAGS if isa else [])
     prelude = '' if portable else _C_PRELUDE
     path = cache / f'aiauv_dyn_{_cache_key(sym, flags, isa, prelude)}.so'
     if not path.exists():
