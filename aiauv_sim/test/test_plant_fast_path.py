@@ -84,3 +84,22 @@ def test_delay_line_is_a_shift_register(delay_steps):
     cmds, out = np.array(cmds), np.concatenate(out)
     np.testing.assert_array_equal(out[:delay_steps], 0.0)
     np.testing.assert_array_equal(out[delay_steps:], cmds[:len(cmds) - delay_steps])
+
+
+def test_fast_path_with_faults_equals_reference_plant():
+    """Faults map the thrusters' states in place at their tick (the fast path keeps them in its
+    one state array): the compiled plant still equals the numpy + Pinocchio plant to 1e-9."""
+    spec = load_vehicle(package_config('aiauv_description', 'eelume.yaml'))
+    faults = ['thruster_1 0.1 stuck_at 12.0', 'thruster_4 0.15 reversed']
+    a = Plant(spec, load_plant_params(overrides={'thruster_faults': faults}))
+    b = Plant(spec, load_plant_params(overrides={'thruster_faults': faults, 'compiled': False}))
+    q0 = np.tile([0.6, 0.1], a.nj // 2)
+    for pl in (a, b):
+        pl.reset([0.0, 0.0, -1.0], [0.0, 0.0, 0.0, 1.0], q0)
+    for tick in range(30):
+        f = 45.0 * np.sin(0.3 * tick + np.arange(a.m))
+        for pl in (a, b):
+            pl.advance(f, q0, None, 0.01)
+    assert a.faults.any and a.thrusters.f[0] == 12.0 and b.thrusters.f[0] == 12.0
+    assert np.abs(a.thrusters.f - b.thrusters.f).max() < 1e-12
+    assert np.abs(a.q_pin - b.q_pin).max() < 1e-9 and np.abs(a.v - b.v).max() < 1e-9
