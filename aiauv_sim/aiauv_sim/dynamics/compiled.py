@@ -14,8 +14,8 @@ together they take a batch of 5 steps from ~26 to ~16 us here:
 * ``fmin``/``fmax`` inline with libm's results (the clamps of the slices and the servos);
 * ``acos`` of exactly -1 or +1 (a buoyancy slice fully submerged or emerged, almost every
   slice of a submerged vehicle) returns its value without the libm call;
-* ``-march=native`` with FMA contraction off (``-ffp-contract=off``: no fused multiply-add,
-  so no rounding changes), where the host's CPU flags can be read to key the cache on them.
+* on x86-64, ``-march=native`` with FMA contraction off (``-ffp-contract=off``: no fused
+  multiply-add, so no rounding changes), the cache keyed on the host's CPU flags.
 """
 from __future__ import annotations
 
@@ -62,12 +62,19 @@ static inline double aiauv_fmin(double x, double y) { return x < y ? x : (y == y
 
 
 def _host_isa() -> str:
-    """The host's instruction-set identity for ``-march=native`` ('' = unknown: portable build)."""
+    """The x86-64 host's CPU flags for ``-march=native`` ('' = portable build).
+
+    x86-64 only: its baseline has no fused multiply-add, so the native build with contraction
+    off computes what the portable build does; elsewhere (aarch64: FMA in the baseline, which
+    the portable build contracts) the portable build stays.
+    """
+    if platform.machine() not in ('x86_64', 'AMD64'):
+        return ''
     try:
         with open('/proc/cpuinfo', encoding='utf-8', errors='replace') as fh:
             for line in fh:
-                if line.startswith(('flags', 'Features')):
-                    return platform.machine() + ':' + line.split(':', 1)[1].strip()
+                if line.startswith('flags'):
+                    return line.split(':', 1)[1].strip()
     except OSError:
         pass
     return ''
@@ -242,7 +249,8 @@ def compiled_dynamics(am: AiauvModel, lh: LinkHydro, options: DynamicsOptions, d
     cache_dir : path-like, optional
         Default :func:`default_cache_dir`.
     portable : bool
-        The plain build (``-O2``, libm's acos): the form the fast build is tested against.
+        The build as before the speed-up (``-O2``, libm's acos, fmin, fmax): the form the
+        fast build is tested against.
 
     Raises
     ------
