@@ -3,11 +3,11 @@
 One library per vehicle geometry and step (all that :class:`.symbolic_model.SymbolicModel`
 holds), cached on disk under a hash of it, of the source of this package and hydrodynamics.py
 (a code change recompiles, about 2 s) and of the compiler flags and the host's instruction set.
-About 3.5 us per step unloaded (scripts/bench_plant.sh).
+About 3.6 us a step here (a 5-step call with a bench run's inputs replayed: 18 us).
 
 What the generic :func:`aiauv_description.codegen.build_library` does not do, all bitwise
 neutral (every result equals the portable ``-O2`` build's, test_plant_fast_path.py checks it);
-together they take a batch of 5 steps from ~26 to ~16 us here:
+together they take that call from 29 to 18 us here:
 
 * ``-fno-semantic-interposition``, so that CasADi's global helpers (``casadi_sq``,
   ``casadi_fmax``, ..) are inlined instead of called through the PLT;
