@@ -6,9 +6,10 @@ thruster gets a zero-mean sum of two sines (up to +-70 N, so saturation and the 
 exercised), and the joint reference wobbles by +-5 deg about the C-shape, so the vehicle
 translates, rotates and bends. The plant is the one the nodes use (plant.yaml defaults). The
 last line printed is the contract's ``plant: 900 s simulated in W s, real-time factor Nx``;
-the line before it gives the process's CPU time and the wall time per step (the machine is
-shared: CPU time is what a busy neighbour does not inflate). ``--breakdown`` then repeats a
-shorter run timing the C calls alone: C per step vs Python per control period around them.
+a line before it gives the wall and the CPU time per step (the machine is shared: CPU time
+leaves out the time a busy neighbour holds the core, though not its slowing of a shared one).
+``--breakdown`` then repeats a shorter run timing the C calls alone: C per step vs Python per
+control period around them.
 """
 from __future__ import annotations
 
@@ -111,13 +112,13 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
           f'|q - q_C| max {np.rad2deg(np.max(np.abs(st.q - c_shape(st.q.size)))):.1f} deg, '
           f'peak |thrust| {np.max(np.abs(st.thrust)):.1f} N, load average '
           f'{os.getloadavg()[0]:.2f}')
-    steps = round(st.t / plant.params.dt)
+    steps = max(1, round(st.t / plant.params.dt))
     print(f'plant: {1e6 * wall / steps:.2f} us a {plant.params.dt} s step (wall), '
           f'{1e6 * timing["cpu"] / steps:.2f} us (CPU: {timing["cpu"]:.2f} s)')
     if a.breakdown and plant.compiled is not None:
         bd: Dict[str, float] = {'c_calls': 0}
         w2, st2, p2 = run(min(60.0, a.duration), True, a.vehicle, verbose=False, timing=bd)
-        periods, n = bd['c_calls'], p2.compiled.batch
+        periods, n = max(1, bd['c_calls']), p2.compiled.batch
         c_us = 1e6 * bd['c_seconds'] / periods
         print(f'breakdown ({st2.t:.0f} s): C {c_us:.1f} us a call of {n} steps '
               f'({c_us / n:.2f} us a step), Python {1e6 * w2 / periods - c_us:.1f} us a '
