@@ -1,32 +1,90 @@
 """The compiled fast path: C code generation, gcc, the on-disk cache, and the ctypes calls.
 
 One library per vehicle geometry and step (all that :class:`.symbolic_model.SymbolicModel`
-holds), cached on disk under a hash of it and of the source of this package and
-hydrodynamics.py (a code change recompiles, about 2 s). About 8 us per step, > 150x real time
-unloaded.
+holds), cached on disk under a hash of it, of the source of this package and hydrodynamics.py
+(a code change recompiles, about 2 s) and of the compiler flags and the host's instruction set.
+About 3.6 us a step here (a 5-step call with a bench run's inputs replayed: 18 us).
+
+What the generic :func:`aiauv_description.codegen.build_library` does not do, all bitwise
+neutral (every result equals the portable ``-O2`` build's, test_plant_fast_path.py checks it);
+together they take that call from 29 to 18 us here:
+
+* ``-fno-semantic-interposition``, so that CasADi's global helpers (``casadi_sq``,
+  ``casadi_fmax``, ..) are inlined instead of called through the PLT;
+* ``fmin``/``fmax`` inline with libm's results (the clamps of the slices and the servos);
+* ``acos`` of exactly -1 or +1 (a buoyancy slice fully submerged or emerged, almost every
+  slice of a submerged vehicle) returns its value without the libm call;
+* on x86-64, ``-march=native`` with FMA contraction off (``-ffp-contract=off``: no fused
+  multiply-add, so no rounding changes), the cache keyed on the host's CPU flags.
 """
 from __future__ import annotations
 
 import ctypes
 import hashlib
+import os
+import platform
+import subprocess
+import tempfile
 from pathlib import Path
+from typing import List
 
 import numpy as np
 
-from aiauv_description.codegen import CFunction, build_library, default_cache_dir
+from aiauv_description.codegen import CFunction, compiler, default_cache_dir
 from aiauv_description.model import AiauvModel
 
 from ..hydrodynamics import HALF_HEIGHT_EPS, LinkHydro
 from .reference import DynamicsOptions
 from .symbolic_model import SymbolicModel, parameter_vector
 
-_CODE_VERSION = '1'
+_CODE_VERSION = '2'
+_PORTABLE_FLAGS = ['-O2', '-fPIC', '-shared', '-fno-math-errno']
+# CasADi's helpers (casadi_sq, casadi_fmax, ..) are global functions: without this flag -fPIC
+# calls each through the PLT instead of inlining it
+_FAST_FLAGS = ['-fno-semantic-interposition']
+# native instruction set, but no fused multiply-add (which would change roundings)
+_NATIVE_FLAGS = ['-march=native', '-ffp-contract=off']
+# injected after the generated code's math.h. acos: the exact value of a clamped argument
+# without the libm call (acos(-1.0) is folded by the compiler to the correctly rounded pi,
+# which is what libm returns; acos(1) = 0 exactly). fmin/fmax: inline, with libm's results
+# (glibc's x86-64 minsd/maxsd semantics, signed zeros included; the NaN-free argument if one
+# is NaN), instead of ~400 libm calls a step
+_C_PRELUDE = """
+static inline double aiauv_acos(double x) {
+  return x == -1.0 ? acos(-1.0) : (x == 1.0 ? 0.0 : acos(x));
+}
+static inline double aiauv_fmax(double x, double y) { return x > y ? x : (y == y ? y : x); }
+static inline double aiauv_fmin(double x, double y) { return x < y ? x : (y == y ? y : x); }
+#define acos(x) aiauv_acos(x)
+#define fmax(x, y) aiauv_fmax(x, y)
+#define fmin(x, y) aiauv_fmin(x, y)
+"""
 
 
-def _cache_key(sym: SymbolicModel) -> str:
-    """Hash of everything folded into the C code, and of the sources that generate it."""
+def _host_isa() -> str:
+    """The x86-64 host's CPU flags for ``-march=native`` ('' = portable build).
+
+    x86-64 only: its baseline has no fused multiply-add, so the native build with contraction
+    off computes what the portable build does; elsewhere (aarch64: FMA in the baseline, which
+    the portable build contracts) the portable build stays.
+    """
+    if platform.machine() not in ('x86_64', 'AMD64'):
+        return ''
+    try:
+        with open('/proc/cpuinfo', encoding='utf-8', errors='replace') as fh:
+            for line in fh:
+                if line.startswith('flags'):
+                    return line.split(':', 1)[1].strip()
+    except OSError:
+        pass
+    return ''
+
+
+def _cache_key(sym: SymbolicModel, flags: List[str], isa: str, prelude: str) -> str:
+    """Hash of everything folded into the C code, the sources generating it, flags and host."""
     h = hashlib.sha256()
     h.update(_CODE_VERSION.encode())
+    h.update(repr((flags, isa, prelude)).encode())
     here = Path(__file__).parent
     for src in sorted(here.glob('*.py')):
         h.update(src.read_bytes())
@@ -68,6 +126,10 @@ class CompiledDynamics:
         self._batch = CFunction(lib, 'aiauv_batch', [nx, m * N, nj, nj, P.size], [nx])
         self._integ = CFunction(lib, 'aiauv_integrate', [nq, nv], [nq])
         self.set_parameters(self.P)
+        bi = self._batch.inp
+        #: (batch, m) view of the batch's input of delayed commands (row k = step k; C-order
+        #: rows are CasADi's columns): :meth:`integrate_period` integrates what is written here
+        self.commands = bi[1].reshape(N, m)
 
     def set_parameters(self, P: np.ndarray) -> None:
         """Replace the run-time parameter vector (see :func:`parameter_vector`)."""
@@ -88,6 +150,17 @@ class CompiledDynamics:
         g.inp[0][:], g.inp[1][:] = q, theta
         g()
         return g.out[0].copy()
+
+    def integrate_period(self, x: np.ndarray, q_d, q_d_dot) -> np.ndarray:
+        """One batch (``batch`` steps) of ``x = [q, v, r, f]`` with :attr:`commands` as input.
+
+        The plant's per-period call (the commands are written in place). Returns the new
+        extended state (a new array), as :meth:`integrate`.
+        """
+        bi = self._batch.inp
+        bi[0][:], bi[2][:], bi[3][:] = x, q_d, q_d_dot
+        self._batch()
+        return self._batch.out[0].copy()
 
     def integrate(self, x: np.ndarray, delayed: np.ndarray, q_d, q_d_dot) -> np.ndarray:
         """Integrate ``len(delayed)`` steps of the extended state ``x = [q, v, r, f]``.
@@ -125,14 +198,42 @@ class CompiledDynamics:
         return x.copy()
 
 
-def _build_library(sym: SymbolicModel, path: Path) -> None:
+def _build_library(sym: SymbolicModel, path: Path, flags: List[str], prelude: str) -> None:
+    """Generate the C of :func:`.integrator.step_functions`, add ``prelude``, compile to ``path``.
+
+    As ``codegen.build_library`` (atomic, so concurrent builders never load a partial
+    library), with the prelude and ``flags``; when those fail, with the portable flags.
+    """
+    import casadi as ca
+
     from .integrator import step_functions
-    build_library(path, lambda: step_functions(sym), 'aiauv_dyn.c')
+    cc = compiler()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=path.parent) as tmp:
+        gen = ca.CodeGenerator('aiauv_dyn.c', {'with_header': False})
+        for fn in step_functions(sym):
+            gen.add(fn)
+        gen.generate(tmp + os.sep)
+        src = Path(tmp) / 'aiauv_dyn.c'
+        code = src.read_text()
+        if '#include <math.h>\n' not in code:
+            raise RuntimeError('compiled dynamics: unexpected generated C (no math.h include)')
+        src.write_text(code.replace('#include <math.h>\n', '#include <math.h>\n' + prelude, 1))
+        out = Path(tmp) / path.name
+        for fl in (flags, _PORTABLE_FLAGS):
+            cmd = [cc, *fl, str(src), '-o', str(out), '-lm']
+            res = subprocess.run(cmd, capture_output=True, text=True)
+            if res.returncode == 0:
+                break
+        else:
+            raise RuntimeError(f'C compilation failed ({" ".join(cmd)}): {res.stderr[-2000:]}')
+        os.replace(out, path)
 
 
 def compiled_dynamics(am: AiauvModel, lh: LinkHydro, options: DynamicsOptions, dt: float,
                       batch: int = 5, cache_dir=None,
-                      thruster=(1.0, np.inf, np.inf)) -> CompiledDynamics:
+                      thruster=(1.0, np.inf, np.inf), portable: bool = False
+                      ) -> CompiledDynamics:
     """The compiled dynamics of a vehicle, from the disk cache or freshly generated and compiled.
 
     Parameters
@@ -147,6 +248,9 @@ def compiled_dynamics(am: AiauvModel, lh: LinkHydro, options: DynamicsOptions, d
         (lag factor, rate limit per step [N], saturation [N]) of actuators.ThrusterBank.
     cache_dir : path-like, optional
         Default :func:`default_cache_dir`.
+    portable : bool
+        The build as before the speed-up (``-O2``, libm's acos, fmin, fmax): the form the
+        fast build is tested against.
 
     Raises
     ------
@@ -156,7 +260,10 @@ def compiled_dynamics(am: AiauvModel, lh: LinkHydro, options: DynamicsOptions, d
     sym = SymbolicModel(am, lh, dt, batch,
                         current=bool(np.any(np.asarray(options.current_world) != 0.0)))
     cache = Path(cache_dir) if cache_dir else default_cache_dir()
-    path = cache / f'aiauv_dyn_{_cache_key(sym)}.so'
+    isa = '' if portable else _host_isa()
+    flags = _PORTABLE_FLAGS + ([] if portable else _FAST_FLAGS) + (_NATIVE_FLAGS if isa else [])
+    prelude = '' if portable else _C_PRELUDE
+    path = cache / f'aiauv_dyn_{_cache_key(sym, flags, isa, prelude)}.so'
     if not path.exists():
-        _build_library(sym, path)
+        _build_library(sym, path, flags, prelude)
     return CompiledDynamics(sym, path, parameter_vector(lh, options, thruster))
