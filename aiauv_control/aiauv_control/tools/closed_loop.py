@@ -65,6 +65,8 @@ from aiauv_observers.hosmo import HosmoEstimator, load_hosmo_params
 from aiauv_sim.mocap import Mocap, load_mocap_params
 from aiauv_sim.plant import Plant, load_plant_params
 
+from .loop_links import DirectLink, WireLink
+
 NS = '/aiauv'
 DIAGNOSTICS_TYPE = 'diagnostic_msgs/msg/DiagnosticArray'
 #: The URDF's frames at each drawn tick (one-process run only: rclpy has no tf2_msgs here)
@@ -161,59 +163,56 @@ class ClosedLoop:
         return [(m.CLOCK_TOPIC[0], m.type_name(m.CLOCK_TOPIC[1]))] + \
             [(_topic(k), m.type_name(m.TOPICS[k][1])) for k in keys]
 
-    # --- one node each (bytes in, bytes out, as the node's callbacks) ------------------------
-    def _mocap(self, gt: tuple) -> bytes:
+    # --- one node each (its inputs parsed, its outputs built, through the link) -------------
+    def _mocap(self, link, gt: tuple, parse: bool) -> Tuple[Optional[bytes], Optional[tuple]]:
+        """``mocap/pose`` and, if ``parse``, the estimator's view of it (None: no data)."""
         t_k, position, quat, _, _ = gt
-        out = self.mocap.step(t_k, position, quat)
-        if not out.has_data:
-            return wire.NO_POSE
-        return wire.pose_stamped(out.stamp, out.position, out.quat)
+        return link.pose(self.mocap.step(t_k, position, quat), parse)
 
-    def _estimate(self, t_k: float, gt: tuple, mocap: bytes, joints: Dict[str, Any]
-                  ) -> Tuple[bytes, Optional[bytes]]:
+    def _estimate(self, link, t_k: float, gt: tuple, meas: Optional[tuple],
+                  joints: Dict[str, Any]):
+        """``(estimate/odom bytes, its parse or None, estimate/hosmo bytes, its parse or None)``."""
         if self.estimator == 'ground_truth':
-            return wire.odometry(*gt), None
-        meas = None if wire.header(mocap)[1] == '' else wire.pose_stamped_to_arrays(mocap)
+            return (*link.odometry(*gt), None, None)
         if self.estimator == 'ekf':
             self._ekf_no_data += meas is None
             out = self.ekf.step(t_k, meas)
             if not out.has_estimate:
-                return wire.no_data_odometry(t_k), None
-            return wire.odometry(t_k, out.position, out.quat_xyzw, out.v_body, out.w_body,
-                                 out.P_pose, out.P_twist), None
+                return (*link.no_estimate(t_k), None, None)
+            return (*link.odometry(t_k, out.position, out.quat_xyzw, out.v_body, out.w_body,
+                                   out.P_pose, out.P_twist), None, None)
         est = self.hosmo.step(t_k, meas, joints['position'], joints['effort'], self._prev_tau,
                               self._prev_w_q)
         if not est.has_estimate:
-            return wire.no_data_odometry(t_k), wire.joint_trajectory(t_k, self.state_names, [])
+            return (*link.no_estimate(t_k),
+                    *link.joint_trajectory(t_k, self.state_names, [], 2, optional=True))
         h = est.hosmo
-        return (wire.odometry(t_k, est.position, est.quat_xyzw, est.v_body, est.w_body),
-                wire.joint_trajectory(t_k, self.state_names,
-                                      [(h.x1_hat, h.x2_hat, h.x3_hat), (h.z1, h.z2, h.z3)]))
+        return (*link.odometry(t_k, est.position, est.quat_xyzw, est.v_body, est.w_body),
+                *link.joint_trajectory(t_k, self.state_names,
+                                       [(h.x1_hat, h.x2_hat, h.x3_hat), (h.z1, h.z2, h.z3)], 2,
+                                       optional=True))
 
-    def _reference(self, clock: bytes) -> Tuple[bytes, bytes]:
-        t = wire.stamp(clock)
+    def _reference(self, link, t: float):
+        """``(reference bytes, BaseReference, joint_reference bytes, JointReference)``."""
         r = self.traj.sample(t)
-        return (wire.base_reference(t, r.position, r.quat_xyzw, r.zeta_d, r.zeta_d_dot),
-                wire.joint_trajectory(t, self.joint_names, [(r.q_d, r.q_d_dot, r.q_d_ddot)]))
+        ref, reference = link.base_reference(t, r.position, r.quat_xyzw, r.zeta_d, r.zeta_d_dot)
+        jref, (t_j, pts) = link.joint_trajectory(t, self.joint_names,
+                                                 [(r.q_d, r.q_d_dot, r.q_d_ddot)], 1)
+        return ref, BaseReference(*reference), jref, JointReference(t_j, *pts[0])
 
-    def _control(self, t_k: float, est: bytes, hosmo: Optional[bytes], ref: bytes, jref: bytes,
+    def _control(self, t_k: float, estimate: Optional[tuple], hosmo: Optional[tuple],
+                 reference: BaseReference, joint_reference: JointReference,
                  joints: Dict[str, Any]):
-        """The controller's step and the inputs it parsed (the loop reuses them)."""
-        estimate = None if wire.header(est)[1] == '' else Estimate(*wire.odometry_to_arrays(est))
-        reference = BaseReference(*wire.base_reference_to_arrays(ref))
-        t_j, pts = wire.joint_trajectory_to_arrays(jref, self.joint_names, 1)
-        joint_reference = JointReference(t_j, *pts[0])
+        """The controller's step on its parsed inputs, and the Estimate (the loop records it)."""
+        est = None if estimate is None else Estimate(*estimate)
         jm = JointMeasurement(t_k, joints['position'], joints['velocity'], joints['effort'])
         hs = None
         if hosmo is not None:
-            try:
-                t_h, hp = wire.joint_trajectory_to_arrays(hosmo, self.state_names, 2)
-                hs = HosmoState(t_h, hp[0][0], hp[0][1], hp[0][2], hp[1][0], hp[1][1])
-            except m.InvalidMessage:
-                pass                    # no estimate yet: a trajectory without points
-        step = self.controller.step(t_k, estimate, reference, joint_reference, jm, hs,
+            t_h, hp = hosmo
+            hs = HosmoState(t_h, hp[0][0], hp[0][1], hp[0][2], hp[1][0], hp[1][1])
+        step = self.controller.step(t_k, est, reference, joint_reference, jm, hs,
                                     self._prev_alloc_err)
-        return step, estimate, reference, joint_reference
+        return step, est
 
     def ekf_counters(self) -> Optional[Dict[str, int]]:
         """The EKF node's counters of this run (None without the EKF); ``poses`` = fresh poses
@@ -262,13 +261,22 @@ class ClosedLoop:
 
     # --- the loop ----------------------------------------------------------------------------
     def run(self, duration: Optional[float] = None, recorder=None,
-            progress: Optional[Callable[[float, float], None]] = None) -> RunResult:
+            progress: Optional[Callable[[float, float], None]] = None,
+            wire_path: Optional[bool] = None) -> RunResult:
         """Run ``duration`` [s] (default: the scenario's) and return the time series.
 
         ``recorder``: an :class:`aiauv_description.recording.McapRecorder`; every message's
         bytes are written with the tick as log time and the header stamp as publish time, as
-        the lockstep recorder does.
+        the lockstep recorder does. ``wire_path``: pass every value through its message's
+        bytes (default: only when recording; without, :class:`.loop_links.DirectLink` gives
+        the same numbers without converting). A run without recorder nor wire path skips the
+        mocap when nothing reads it (ground-truth estimator).
         """
+        if wire_path is None:
+            wire_path = recorder is not None
+        if recorder is not None and not wire_path:
+            raise ValueError('closed loop: a recording run passes its values through the wire')
+        link = WireLink() if wire_path else DirectLink()
         duration = self.sc.duration if duration is None else duration
         n_ticks = int(np.ceil(duration / self.dt - 1e-9))
         N = n_ticks + 1
@@ -290,43 +298,47 @@ class ClosedLoop:
             self._health_changes = -1
             if self.viz is not None:
                 self._start_visualization(recorder)
-        state_names, thruster_names = self.state_names, self.thruster_names
+        state_names, thruster_names, joint_names = \
+            self.state_names, self.thruster_names, self.joint_names
+        uses_pose = self.estimator != 'ground_truth'
+        run_mocap = uses_pose or wire_path
+        use_health = self.allocator.use_health
+        health_fields = ('position', 'effort') if use_health else ()
+        effort = ('effort',)
+        r_pos, r_quat, r_q, r_thrust = rows['position'], rows['quat'], rows['q'], rows['thrust']
+        r_pos_d, r_quat_d, r_cmd, r_err = (rows['position_d'], rows['quat_d'], rows['command'],
+                                           rows['alloc_error'])
+        r_tau, r_q_d, r_est = rows['tau'], rows['q_d'], rows['est_position']
 
         for k in range(N):
             t = k * self.dt
             s = self.plant.state()
-            clock = wire.clock(t)
-            gt = wire.odometry(t, s.position, s.quat_xyzw, s.v_body, s.w_body)
-            js = wire.joint_state(t, self.joint_names, s.q, s.q_dot, s.tau_joint)
-            t_k = wire.stamp(js)                      # the tick, as every node reads it
-            gt_arrays = wire.odometry_to_arrays(gt)   # mocap, ground-truth relay
-            joints = wire.joint_state_to_arrays(js, self.joint_names, required=('position',))
-            mocap = self._mocap(gt_arrays)
-            est, hosmo = self._estimate(t_k, gt_arrays, mocap, joints)
-            ref, jref = self._reference(clock)
-            step, estimate, reference, joint_reference = self._control(t_k, est, hosmo, ref,
-                                                                       jref, joints)
-            wrench = wire.wrench_stamped(step.t, step.output.tau_base)
-            tau = wire.wrench_to_array(wrench)[1]
-            ts = wire.joint_state(t, thruster_names, s.effectiveness, effort=s.thrust)
-            health = None
-            if self.allocator.use_health:   # the allocator node's third input: this tick's state
-                h = wire.joint_state_to_arrays(ts, thruster_names, fields=('position', 'effort'),
-                                               required=('position', 'effort'))
-                health = (h['position'], h['effort'])
-            alloc = self.allocator.step(tau, joints['position'], health)
-            cmd = wire.joint_state(t_k, thruster_names, effort=alloc.f)
-            err = wire.wrench_stamped(t_k, alloc.error)
-            f = wire.joint_state_to_arrays(cmd, thruster_names, fields=('effort',),
-                                           required=('effort',))['effort']     # the plant's
-            self._prev_tau, self._prev_alloc_err = tau, wire.wrench_to_array(err)[1]
+            clock, t_k = link.clock(t)                # the tick, as every node reads it
+            gt_b, gt = link.odometry(t, s.position, s.quat_xyzw, s.v_body, s.w_body)
+            js, joints = link.joint_state(t, joint_names, s.q, s.q_dot, s.tau_joint,
+                                          required=('position',))
+            mocap, meas = self._mocap(link, gt, uses_pose) if run_mocap else (None, None)
+            est_b, estimate, hosmo_b, hosmo = self._estimate(link, t_k, gt, meas, joints)
+            ref, reference, jref, joint_reference = self._reference(link, t_k)
+            step, est = self._control(t_k, estimate, hosmo, reference, joint_reference, joints)
+            wrench, tau = link.wrench(step.t, step.output.tau_base)
+            # the allocator node's third input: this tick's thruster state
+            ts, h = link.joint_state(t, thruster_names, s.effectiveness, effort=s.thrust,
+                                     fields=health_fields, required=health_fields)
+            alloc = self.allocator.step(tau, joints['position'],
+                                        (h['position'], h['effort']) if use_health else None)
+            cmd, f = link.joint_state(t_k, thruster_names, effort=alloc.f, fields=effort,
+                                      required=effort)           # the plant's
+            f = f['effort']
+            err, self._prev_alloc_err = link.wrench(t_k, alloc.error)
+            self._prev_tau = tau
             w = step.output.w
             self._prev_w_q = None if w is None else w[6:]
             if recorder is not None:   # in the order of self._topics()
                 out = step.output
-                msgs = [clock, gt, js, ts, mocap, est]
-                if hosmo is not None:
-                    msgs.append(hosmo)
+                msgs = [clock, gt_b, js, ts, mocap, est_b]
+                if hosmo_b is not None:
+                    msgs.append(hosmo_b)
                 msgs += [ref, jref, wrench, wire.joint_state(step.t, state_names, out.sigma,
                                                              out.z, out.u_gsta), cmd, err]
                 log_ns = wire.stamp_ns(clock)
@@ -338,17 +350,15 @@ class ClosedLoop:
                     recorder.write_raw(HEALTH_TOPIC, wire.diagnostic_array(
                         t, faults.health(thruster_names)), log_ns, log_ns)
                 if self.viz is not None and self.viz.draws(k):
-                    self._visualize(recorder, t_k, gt_arrays, joints, msgs[3], reference,
-                                    joint_reference)
+                    self._visualize(recorder, t_k, gt, joints, ts, reference, joint_reference)
 
             t_arr[k] = t
-            rows['position'][k], rows['quat'][k] = s.position, s.quat_xyzw
-            rows['q'][k], rows['thrust'][k] = s.q, s.thrust
-            rows['position_d'][k], rows['quat_d'][k] = reference.position, reference.quat_xyzw
-            rows['command'][k], rows['alloc_error'][k] = f, self._prev_alloc_err
-            rows['tau'][k], rows['q_d'][k] = tau, joint_reference.q_d
-            if estimate is not None:
-                rows['est_position'][k] = estimate.position
+            r_pos[k], r_quat[k], r_q[k], r_thrust[k] = s.position, s.quat_xyzw, s.q, s.thrust
+            r_pos_d[k], r_quat_d[k] = reference.position, reference.quat_xyzw
+            r_cmd[k], r_err[k], r_tau[k], r_q_d[k] = f, self._prev_alloc_err, tau, \
+                joint_reference.q_d
+            if est is not None:
+                r_est[k] = est.position
             # the plant keeps the last good q_d (it is always good here)
             self.q_d, self.q_d_dot = joint_reference.q_d, joint_reference.q_d_dot
             if k == n_ticks:

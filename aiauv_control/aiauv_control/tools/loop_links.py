@@ -1,0 +1,206 @@
+"""How the one-process loop hands a value from one core to the next: through the contract's
+CDR bytes (:class:`WireLink`, for a recording run) or directly (:class:`DirectLink`, for a run
+that records nothing and so converts nothing).
+
+A message's round trip through :mod:`aiauv_description.ros.wire` (build the bytes as its node
+publishes them, parse them as its subscriber does) changes values in a few places only, and
+:class:`DirectLink` repeats exactly those steps, so both links give bit-identical numbers
+(``test_loop_links.py``):
+
+* stamps are integer nanoseconds (``sec`` + ``nanosec``): ``t`` comes back as
+  ``sec + nanosec * 1e-9`` of ``round(t * 1e9)``;
+* a quaternion comes back divided by its norm (and refused unless 0.9 < norm < 1.1);
+* every float comes back as a float64 copy (float32 widened exactly), a fixed-size field
+  (Point, Quaternion, Twist, Wrench) takes the first 3, 4 or 6 values;
+* NaN or inf, a field of the wrong length and an empty required field raise
+  :class:`~aiauv_description.ros.wire.InvalidMessage`, as the parsers do;
+* the "no data" markers (the mocap's empty pose, an estimator's empty frame_id odometry, the
+  HOSMO's trajectory without points) come back as None.
+
+Each method returns ``(bytes or None, parsed value)``: the bytes only from :class:`WireLink`,
+for the recorder.
+"""
+from __future__ import annotations
+
+import math
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from aiauv_description.ros import wire
+from aiauv_description.ros.wire import InvalidMessage
+
+Fields = Sequence[str]
+_FIELDS = ('position', 'velocity', 'effort')
+
+
+class WireLink:
+    """Every value through its contract message's bytes (what the nodes and the recorder see)."""
+
+    records = True
+
+    def clock(self, t: float) -> Tuple[bytes, float]:
+        """``/clock`` at ``t`` and the tick as every node reads it from a stamp."""
+        b = wire.clock(t)
+        return b, wire.stamp(b)
+
+    def odometry(self, t: float, position, quat_xyzw, v_body, w_body, covariance_pose=None,
+                 covariance_twist=None) -> Tuple[bytes, tuple]:
+        b = wire.odometry(t, position, quat_xyzw, v_body, w_body, covariance_pose,
+                          covariance_twist)
+        return b, wire.odometry_to_arrays(b)
+
+    def no_estimate(self, t_k: float) -> Tuple[bytes, None]:
+        return wire.no_data_odometry(t_k), None
+
+    def joint_state(self, t: float, names: Sequence[str], position=None, velocity=None,
+                    effort=None, fields: Fields = _FIELDS, required: Fields = ()
+                    ) -> Tuple[bytes, Dict[str, Optional[np.ndarray]]]:
+        b = wire.joint_state(t, names, position, velocity, effort)
+        return b, wire.joint_state_to_arrays(b, names, fields, required)
+
+    def pose(self, out, parse: bool) -> Tuple[bytes, Optional[tuple]]:
+        """The mocap's output (a MocapOutput) as ``mocap/pose``; parsed only if ``parse``
+        (None: the no-data marker)."""
+        if not out.has_data:
+            return wire.NO_POSE, None
+        b = wire.pose_stamped(out.stamp, out.position, out.quat)
+        return b, (wire.pose_stamped_to_arrays(b) if parse else None)
+
+    def base_reference(self, t: float, position, quat_xyzw, zeta_d, zeta_d_dot
+                       ) -> Tuple[bytes, tuple]:
+        b = wire.base_reference(t, position, quat_xyzw, zeta_d, zeta_d_dot)
+        return b, wire.base_reference_to_arrays(b)
+
+    def joint_trajectory(self, t: float, names: Sequence[str], points, n_points: int,
+                         optional: bool = False) -> Tuple[bytes, Optional[tuple]]:
+        """``(t, [(pos, vel, acc), ...])``; ``optional``: an invalid one parses as None (the
+        controller's HOSMO input without points) instead of raising."""
+        b = wire.joint_trajectory(t, names, points)
+        try:
+            return b, wire.joint_trajectory_to_arrays(b, names, n_points)
+        except InvalidMessage:
+            if not optional:
+                raise
+            return b, None
+
+    def wrench(self, t: float, tau6) -> Tuple[bytes, np.ndarray]:
+        b = wire.wrench_stamped(t, tau6)
+        return b, wire.wrench_to_array(b)[1]
+
+
+# --- the same round trips without bytes -----------------------------------------------------
+def stamp_time(t: float) -> float:
+    """``t`` [s] as a stamp gives it back: ``sec + nanosec * 1e-9`` of ``round(t * 1e9)`` ns
+    (wire's ``_put_time`` and ``_sec``)."""
+    ns = int(round(float(t) * 1e9))
+    return ns // 1_000_000_000 + (ns % 1_000_000_000) * 1e-9
+
+
+def _finite(a: np.ndarray, what: str) -> np.ndarray:
+    """``a`` (float64), or InvalidMessage on NaN/inf (one sum first: the common case)."""
+    if not math.isfinite(a.sum()) and not np.isfinite(a).all():
+        raise InvalidMessage(f'{what}: NaN or inf')
+    return a
+
+
+def _fixed(v, n: int, what: str) -> np.ndarray:
+    """The first ``n`` values of a fixed-size field (a float64 copy), checked."""
+    if len(v) < n:        # the builder indexes v[0..n-1]
+        raise IndexError(f'{what}: {len(v)} values for a field of {n}')
+    return _finite(np.array(v[0:n], dtype=float), what)
+
+
+def _quat(v, what: str) -> np.ndarray:
+    """A Quaternion field: divided by its norm, refused far from 1 (wire's ``_quat_arr``)."""
+    p = _fixed(v, 4, what)
+    n = math.sqrt(p.dot(p))
+    if not 0.9 < n < 1.1:
+        raise InvalidMessage(f'{what}: quaternion norm {n:.3g} is not 1')
+    return p / n
+
+
+def _sequence(v) -> Optional[np.ndarray]:
+    """A float64[] field as a flat float64 copy (None: empty)."""
+    if v is None:
+        return None
+    a = np.array(v, dtype=float)
+    if a.ndim != 1:
+        a = a.reshape(-1)
+    return a if a.shape[0] else None
+
+
+class DirectLink:
+    """The values themselves, with exactly the changes of the wire round trip (module
+    docstring); no bytes (a run that records nothing)."""
+
+    records = False
+
+    def clock(self, t: float) -> Tuple[None, float]:
+        return None, stamp_time(t)
+
+    def odometry(self, t: float, position, quat_xyzw, v_body, w_body, covariance_pose=None,
+                 covariance_twist=None) -> Tuple[None, tuple]:
+        return None, (stamp_time(t), _fixed(position, 3, 'odometry position'),
+                      _quat(quat_xyzw, 'odometry orientation'),
+                      _fixed(v_body, 3, 'odometry linear twist'),
+                      _fixed(w_body, 3, 'odometry angular twist'))
+
+    def no_estimate(self, t_k: float) -> Tuple[None, None]:
+        return None, None
+
+    def joint_state(self, t: float, names: Sequence[str], position=None, velocity=None,
+                    effort=None, fields: Fields = _FIELDS, required: Fields = ()
+                    ) -> Tuple[None, Dict[str, Optional[np.ndarray]]]:
+        values = {'position': position, 'velocity': velocity, 'effort': effort}
+        out: Dict[str, Optional[np.ndarray]] = {}
+        n = len(names)
+        for f in fields:
+            a = _sequence(values[f])
+            if a is None:
+                if f in required:
+                    raise InvalidMessage(f'joint state: field {f} is empty')
+            elif a.shape[0] != n:
+                raise InvalidMessage(f'joint state: {f} has {a.shape[0]} values for {n} names')
+            else:
+                _finite(a, f'joint state {f}')
+            out[f] = a
+        return None, out
+
+    def pose(self, out, parse: bool) -> Tuple[None, Optional[tuple]]:
+        if not (out.has_data and parse):
+            return None, None
+        return None, (stamp_time(out.stamp), _fixed(out.position, 3, 'pose position'),
+                      _quat(out.quat, 'pose orientation'))
+
+    def base_reference(self, t: float, position, quat_xyzw, zeta_d, zeta_d_dot
+                       ) -> Tuple[None, tuple]:
+        return None, (stamp_time(t), _fixed(position, 3, 'reference position'),
+                      _quat(quat_xyzw, 'reference orientation'),
+                      _fixed(zeta_d, 6, 'reference velocity'),
+                      _fixed(zeta_d_dot, 6, 'reference acceleration'))
+
+    def joint_trajectory(self, t: float, names: Sequence[str], points, n_points: int,
+                         optional: bool = False) -> Tuple[None, Optional[tuple]]:
+        try:
+            if len(points) != n_points:
+                raise InvalidMessage(f'joint trajectory: expected {n_points} point(s), got '
+                                     f'{len(points)}')
+            n = len(names)
+            pts: List[Tuple[Any, ...]] = []
+            for k, point in enumerate(points):
+                arrs = []
+                for f, v in zip(('positions', 'velocities', 'accelerations'), point):
+                    a = _sequence(v)
+                    if (0 if a is None else a.shape[0]) != n:
+                        raise InvalidMessage(f'joint trajectory: point {k} {f} has wrong size')
+                    arrs.append(_finite(a, f'point {k} {f}'))
+                pts.append(tuple(arrs))
+        except InvalidMessage:
+            if not optional:
+                raise
+            return None, None
+        return None, (stamp_time(t), pts)
+
+    def wrench(self, t: float, tau6) -> Tuple[None, np.ndarray]:
+        return None, _fixed(tau6, 6, 'wrench')
