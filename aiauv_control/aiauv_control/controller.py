@@ -130,6 +130,12 @@ class ControllerStep:
     timeout_started: bool = False   # True on the first tick of a timeout (log an error once)
 
 
+def _finite(a: np.ndarray) -> bool:
+    """``np.isfinite(a).all()`` of a float array (a sum of Python floats first)."""
+    x = a.ravel().tolist()
+    return math.isfinite(sum(x)) or all(map(math.isfinite, x))
+
+
 def _vec(a, n: int, what: str) -> np.ndarray:
     a = np.asarray(a, dtype=float).reshape(-1)
     if a.size != n:
@@ -202,13 +208,21 @@ class Controller:
             items += [(estimate.position, 3), (estimate.v_body, 3), (estimate.w_body, 3)]
         if not items:
             return True
-        try:
-            arrs = [np.asarray(a, dtype=float).reshape(-1) for a, _ in items]
-        except (TypeError, ValueError):
-            return False
-        if any(a.size != n for a, (_, n) in zip(arrs, items)):
-            return False
-        return bool(np.isfinite(np.concatenate(arrs)).all())
+        vals: List[float] = []
+        for a, n in items:
+            if type(a) is np.ndarray and a.shape == (n,):    # the common case, no conversion
+                vals += a.tolist()
+                continue
+            try:
+                a = np.asarray(a, dtype=float).reshape(-1)
+            except (TypeError, ValueError):
+                return False
+            if a.size != n:
+                return False
+            vals += a.tolist()
+        # one sum of Python floats (cheaper than numpy here); an overflowing sum is checked
+        # value by value
+        return math.isfinite(sum(vals)) or all(map(math.isfinite, vals))
 
     def _check(self, t: float, estimate, ref, jref, joints, hosmo) -> List[str]:
         """Names of the inputs that are missing, stale or of the wrong size."""
@@ -285,7 +299,7 @@ class Controller:
             self._t_first = t
         if alloc_error is not None:
             alloc_error = np.asarray(alloc_error, dtype=float).reshape(-1)
-            if alloc_error.size != 6 or not np.isfinite(alloc_error).all():
+            if alloc_error.size != 6 or not _finite(alloc_error):
                 alloc_error = None
         problems = self._check(t, estimate, reference, joint_reference, joints, hosmo)
         out: Optional[ControlOutput] = None
@@ -293,7 +307,7 @@ class Controller:
             state = hosmo if self.needs_hosmo else estimate
             z_before = self.law.gsta.z.copy()
             out = self.law.compute(t, state, reference, joint_reference, joints, alloc_error)
-            if not all(np.isfinite(a).all() for a in (out.tau_base, out.sigma, out.u_gsta)):
+            if not all(_finite(a) for a in (out.tau_base, out.sigma, out.u_gsta)):
                 self.law.gsta.z = z_before                     # a non-finite tick changes nothing
                 problems = ['non_finite: the law produced NaN/inf']
                 out = None

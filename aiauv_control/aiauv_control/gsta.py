@@ -34,7 +34,8 @@ give, so it is not used.
 """
 from __future__ import annotations
 
-from typing import Optional, Sequence, Union
+import math
+from typing import Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -136,6 +137,9 @@ class Gsta:
         self.beta = broadcast_gain(beta, self.n, 'beta')
         self.dt = float(dt)
         self.z = np.zeros(self.n) if z0 is None else broadcast_gain_any(z0, self.n)
+        for g in (self.k1, self.k2, self.beta):
+            g.flags.writeable = False      # evaluate() caches products of these: set, not mutate
+        self._consts: Optional[tuple] = None   # gain products of evaluate(), per gain arrays
 
     def reset(self) -> None:
         """Integrator back to zero."""
@@ -148,6 +152,42 @@ class Gsta:
     def output(self, sigma: np.ndarray) -> np.ndarray:
         """``u_gsta = -k1 phi_1(sigma) + z`` with the current ``z`` (no state change)."""
         return -self.k1 * phi_1(np.asarray(sigma, dtype=float), self.beta) + self.z
+
+    def evaluate(self, sigma: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+        """``(u_gsta, z_dot)`` of :meth:`output` and :meth:`z_dot` at once (no state change).
+
+        The same operations in the same order, bit for bit, with ``[sigma]^(1/2)``,
+        ``sgn(sigma)`` and the gain products computed once (the per-tick path).
+        """
+        sigma = self._checked(sigma)
+        c = self._consts
+        if c is None or c[0] is not self.k1 or c[1] is not self.k2 or c[2] is not self.beta:
+            c = self._consts = (self.k1, self.k2, self.beta, -self.k1, -self.k2,
+                                1.5 * self.beta, self.beta ** 2)
+        _k1, _k2, beta, neg_k1, neg_k2, beta15, beta2 = c
+        sgn = np.sign(sigma)
+        half = np.abs(sigma) ** 0.5 * sgn                          # [sigma]^(1/2)
+        u = neg_k1 * (half + beta * sigma) + self.z                # Eq. (20)
+        z_dot = neg_k2 * (0.5 * sgn + beta15 * half + beta2 * sigma)
+        return u, z_dot
+
+    def advance(self, z_dot: np.ndarray, freeze_mask: Optional[np.ndarray] = None) -> None:
+        """``z_{k+1} = z_k + dt z_dot``, held on the ``freeze_mask`` rows (anti-windup)."""
+        dz = self.dt * z_dot
+        if freeze_mask is not None:
+            dz = np.where(np.asarray(freeze_mask, dtype=bool), 0.0, dz)
+        self.z = self.z + dz
+
+    def _checked(self, sigma) -> np.ndarray:
+        sigma = np.asarray(sigma, dtype=float)
+        if sigma.ndim != 1:
+            sigma = sigma.reshape(-1)
+        if sigma.shape[0] != self.n:
+            raise ValueError(f"GSTA: sigma has {sigma.size} values, expected {self.n}")
+        x = sigma.tolist()
+        if not (math.isfinite(sum(x)) or all(map(math.isfinite, x))):
+            raise ValueError("GSTA: sigma is not finite")
+        return sigma
 
     def step(self, sigma: np.ndarray, freeze_mask: Optional[np.ndarray] = None) -> np.ndarray:
         """One control tick: return ``u_k`` (Eq. 20), then advance ``z`` to ``z_{k+1}``.
@@ -164,16 +204,8 @@ class Gsta:
         (n,) ndarray
             ``u_gsta`` computed with ``z_k``.
         """
-        sigma = np.asarray(sigma, dtype=float).reshape(-1)
-        if sigma.size != self.n:
-            raise ValueError(f"GSTA: sigma has {sigma.size} values, expected {self.n}")
-        if not np.isfinite(sigma).all():
-            raise ValueError("GSTA: sigma is not finite")
-        u = self.output(sigma)
-        dz = self.dt * self.z_dot(sigma)
-        if freeze_mask is not None:
-            dz = np.where(np.asarray(freeze_mask, dtype=bool), 0.0, dz)
-        self.z = self.z + dz
+        u, z_dot = self.evaluate(sigma)
+        self.advance(z_dot, freeze_mask)
         return u
 
 

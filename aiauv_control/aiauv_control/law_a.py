@@ -13,7 +13,7 @@ from typing import List, Optional, Tuple
 
 import numpy as np
 
-from aiauv_description.rotations import quat_conj, quat_mul, quat_to_rot, skew
+from aiauv_description.rotations import quat_conj, quat_mul, quat_to_rot, quat_to_rot_rows, skew
 
 from .gsta import Gsta, saturated_part, windup_mask
 from .law_io import BaseReference, ControlOutput, Estimate, JointMeasurement, JointReference
@@ -22,6 +22,11 @@ from .law_io import BaseReference, ControlOutput, Estimate, JointMeasurement, Jo
 # for np.eye(3) and broadcasting for np.outer (same values, bit for bit).
 _I3 = np.eye(3)
 _I3.flags.writeable = False
+
+
+def _floats(a) -> List[float]:
+    """A short float vector as Python floats (an ndarray's ``tolist``)."""
+    return a.tolist() if isinstance(a, np.ndarray) else [float(x) for x in a]
 
 
 def error_quaternion(quat_xyzw: np.ndarray, quat_d_xyzw: np.ndarray) -> Tuple[np.ndarray, bool]:
@@ -127,7 +132,95 @@ class GstaLaw:
     def compute(self, t: float, est: Estimate, ref: BaseReference, jref: JointReference,
                 joints: JointMeasurement,
                 alloc_error: Optional[np.ndarray] = None) -> ControlOutput:
-        """One tick of law A (advances the GSTA integrator).
+        """One tick of law A (advances the GSTA integrator); the per-tick path.
+
+        :meth:`compute_reference` in plain floats on the 3-vectors (numpy's call overhead
+        dominates there): the same equations, so the same values up to rounding
+        (``test_law_a_fast_path_is_the_reference``). Parameters as there.
+        """
+        nj = self.n_joints
+        qx, qy, qz, qw = _floats(est.quat_xyzw)
+        dx, dy, dz, dw = _floats(ref.quat_xyzw)
+        # p_tilde = p_d* ⊗ p (Eq. 9), normalised, scalar part >= 0 (error_quaternion)
+        e0 = dw * qx - qw * dx + (dz * qy - dy * qz)
+        e1 = dw * qy - qw * dy + (dx * qz - dz * qx)
+        e2 = dw * qz - qw * dz + (dy * qx - dx * qy)
+        et = dw * qw + (dx * qx + dy * qy + dz * qz)
+        n = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2 + et * et)
+        flipped = et < 0.0
+        if flipped:
+            n = -n
+        e0, e1, e2, et = e0 / n, e1 / n, e2 / n, et / n
+        R = quat_to_rot_rows(qx, qy, qz, qw)
+        Rd = quat_to_rot_rows(dx, dy, dz, dw)
+        Rt = quat_to_rot_rows(e0, e1, e2, et)
+        v0, v1, v2 = _floats(est.v_body)
+        w0, w1, w2 = _floats(est.w_body)
+        p0, p1, p2 = _floats(est.position)
+        r0, r1, r2 = _floats(ref.position)
+        a0, a1, a2, b0, b1, b2 = _floats(ref.zeta_d)          # v_d, w_d
+        # w_tilde = w - R(p_tilde)^T w_d (both in base_link)
+        c0 = w0 - (Rt[0] * b0 + Rt[3] * b1 + Rt[6] * b2)
+        c1 = w1 - (Rt[1] * b0 + Rt[4] * b1 + Rt[7] * b2)
+        c2 = w2 - (Rt[2] * b0 + Rt[5] * b1 + Rt[8] * b2)
+        sigma = np.empty(self.nv)                              # Eq. (18): x1_tilde + x2_tilde
+        sigma[0:6] = (                                         # position: R v - R_d v_d
+            (p0 - r0) + ((R[0] * v0 + R[1] * v1 + R[2] * v2)
+                         - (Rd[0] * a0 + Rd[1] * a1 + Rd[2] * a2)),
+            (p1 - r1) + ((R[3] * v0 + R[4] * v1 + R[5] * v2)
+                         - (Rd[3] * a0 + Rd[4] * a1 + Rd[5] * a2)),
+            (p2 - r2) + ((R[6] * v0 + R[7] * v1 + R[8] * v2)
+                         - (Rd[6] * a0 + Rd[7] * a1 + Rd[8] * a2)),
+            e0 + 0.5 * (et * c0 + (e1 * c2 - e2 * c1)),        # 1/2 (eta I + S(eps)) w_tilde
+            e1 + 0.5 * (et * c1 + (e2 * c0 - e0 * c2)),
+            e2 + 0.5 * (et * c2 + (e0 * c1 - e1 * c0)))
+        if nj:
+            q_dot = joints.q_dot if joints.q_dot is not None else np.zeros(nj)
+            sigma[6:] = (np.asarray(joints.q) - np.asarray(jref.q_d)) + \
+                (np.asarray(q_dot) - np.asarray(jref.q_d_dot))
+        flags: List[str] = ['attitude_flip'] if flipped else []
+        if et < self.eta_min and not flipped:
+            flags.append('attitude_flip')
+        gsta = self.gsta
+        z = gsta.z.copy()
+        u, z_dot = gsta.evaluate(sigma)                        # Eq. (20)
+        freeze = None
+        if self.antiwindup and alloc_error is not None:
+            thr = self.windup_threshold
+            f0, f1, f2, g0, g1, g2 = [x if abs(x) > thr else 0.0 for x in _floats(alloc_error)]
+            if f0 or f1 or f2 or g0 or g1 or g2:               # shortfall T e, sigma_dot units
+                shortfall = np.zeros(self.nv)
+                shortfall[0:6] = (R[0] * f0 + R[1] * f1 + R[2] * f2,
+                                  R[3] * f0 + R[4] * f1 + R[5] * f2,
+                                  R[6] * f0 + R[7] * f1 + R[8] * f2,
+                                  0.5 * (et * g0 + (e1 * g2 - e2 * g1)),
+                                  0.5 * (et * g1 + (e2 * g0 - e0 * g2)),
+                                  0.5 * (et * g2 + (e0 * g1 - e1 * g0)))
+                freeze = windup_mask(shortfall, z_dot, 0.0)
+                if freeze.any():
+                    flags.append('antiwindup')
+        gsta.advance(z_dot, freeze)
+        u0, u1, u2, u3, u4, u5 = u[0:6].tolist()
+        # Eq. (25), base rows: R^T u_pos; (G/2)^{-1} u_att = 2 (eta^2 u - eta eps x u
+        # + eps (eps . u)) / eta, or 2 G^T u = 2 (eta u - eps x u) below eta_min
+        x0, x1, x2 = e1 * u5 - e2 * u4, e2 * u3 - e0 * u5, e0 * u4 - e1 * u3   # eps x u_att
+        if et >= self.eta_min:
+            d = e0 * u3 + e1 * u4 + e2 * u5
+            att = (2.0 * (et * et * u3 - et * x0 + e0 * d) / et,
+                   2.0 * (et * et * u4 - et * x1 + e1 * d) / et,
+                   2.0 * (et * et * u5 - et * x2 + e2 * d) / et)
+        else:
+            att = (2.0 * (et * u3 - x0), 2.0 * (et * u4 - x1), 2.0 * (et * u5 - x2))
+        tau = np.array((R[0] * u0 + R[3] * u1 + R[6] * u2,
+                        R[1] * u0 + R[4] * u1 + R[7] * u2,
+                        R[2] * u0 + R[5] * u1 + R[8] * u2) + att)
+        return ControlOutput(tau, sigma, z, u, tuple(flags))
+
+    def compute_reference(self, t: float, est: Estimate, ref: BaseReference, jref: JointReference,
+                joints: JointMeasurement,
+                alloc_error: Optional[np.ndarray] = None) -> ControlOutput:
+        """One tick of law A (advances the GSTA integrator): the readable reference, in the
+        paper's matrices; :meth:`compute` is the same law in plain floats (tested to 1e-10).
 
         Parameters
         ----------

@@ -136,6 +136,16 @@ def _step_sum(t: float, steps: Sequence[Tuple[float, float]], omega: float):
     return x, xd, xdd
 
 
+def _euler_quat(phi: float, theta: float, psi: float) -> np.ndarray:
+    """:func:`~aiauv_description.rotations.euler_to_quat` in plain floats (``w >= 0``)."""
+    cf, sf = math.cos(0.5 * phi), math.sin(0.5 * phi)
+    ct, st = math.cos(0.5 * theta), math.sin(0.5 * theta)
+    cp, sp = math.cos(0.5 * psi), math.sin(0.5 * psi)
+    q = (sf * ct * cp - cf * st * sp, cf * st * cp + sf * ct * sp,
+         cf * ct * sp - sf * st * cp, cf * ct * cp + sf * st * sp)
+    return np.array(q) if q[3] >= 0.0 else -np.array(q)
+
+
 class _Channel:
     """One filtered DOF: initial value, sorted setpoint changes, time constant."""
 
@@ -160,6 +170,10 @@ class _Channel:
 
     def sample(self, t: float):
         """``(r(t) - deficit, -d deficit, ...)``: value, rate, acceleration."""
+        times = self.times
+        if not times or t - _FORGET / self.omega > times[-1]:
+            # no step, or every step complete: the sum below would be empty, deficit 0
+            return (self.values[-1] if times else self.initial), 0.0, 0.0
         r = self.target(t)
         # start the sum where the steps are not complete yet
         i0 = bisect.bisect_left(self.times, t - _FORGET / self.omega)
@@ -232,11 +246,10 @@ class Trajectory:
         self._rebuild()
 
     def _joint_sample(self, t: float):
-        q = np.empty(self.n_joints)
-        qd = np.empty(self.n_joints)
-        qdd = np.empty(self.n_joints)
-        for j, ch in enumerate(self._joints):
-            q[j], qd[j], qdd[j] = ch.sample(t)
+        vals = [ch.sample(t) for ch in self._joints]
+        q = np.array([v[0] for v in vals], dtype=float)
+        qd = np.array([v[1] for v in vals], dtype=float)
+        qdd = np.array([v[2] for v in vals], dtype=float)
         head = self._head
         if head is None or t < head.start:
             return q, qd, qdd
@@ -255,7 +268,50 @@ class Trajectory:
         return q, qd, qdd
 
     def sample(self, t: float) -> Reference:
-        """The reference at ``t`` [s] (pure function of ``t``)."""
+        """The reference at ``t`` [s] (pure function of ``t``); the per-tick path.
+
+        :meth:`sample_reference` with ``R_d``, ``J_k,o`` and ``J_k,o_dot`` written out in plain
+        floats (numpy's call overhead dominates on 3x3): equal to rounding (tested).
+        """
+        t = float(t)
+        ((x0, x0d, x0dd), (x1, x1d, x1dd), (x2, x2d, x2dd), (f, fd, fdd), (th, thd, thdd),
+         (ps, psd, psdd)) = [ch.sample(t) for ch in self._pose]
+        cf, sf = math.cos(f), math.sin(f)
+        ct, st = math.cos(th), math.sin(th)
+        cp, sp = math.cos(ps), math.sin(ps)
+        # R_d = Rz Ry Rx (euler_to_rot), by columns
+        r00, r10, r20 = cp * ct, sp * ct, -st
+        r01, r11, r21 = -sp * cf + cp * st * sf, cp * cf + sf * st * sp, ct * sf
+        r02, r12, r22 = sp * sf + cp * cf * st, -cp * sf + st * sp * cf, ct * cf
+        # w_d = J_k,o eta2_dot; w_d_dot = J_k,o_dot eta2_dot + J_k,o eta2_ddot
+        w0 = fd - st * psd
+        w1 = cf * thd + ct * sf * psd
+        w2 = -sf * thd + ct * cf * psd
+        wd0 = -ct * thd * psd + (fdd - st * psdd)
+        wd1 = -sf * fd * thd + (-st * sf * thd + ct * cf * fd) * psd + \
+            (cf * thdd + ct * sf * psdd)
+        wd2 = -cf * fd * thd + (-st * cf * thd - ct * sf * fd) * psd + \
+            (-sf * thdd + ct * cf * psdd)
+        # v_d = R_d^T eta1_dot; v_d_dot = R_d^T eta1_ddot - S(w_d) v_d
+        v0 = r00 * x0d + r10 * x1d + r20 * x2d
+        v1 = r01 * x0d + r11 * x1d + r21 * x2d
+        v2 = r02 * x0d + r12 * x1d + r22 * x2d
+        vd0 = r00 * x0dd + r10 * x1dd + r20 * x2dd - (w1 * v2 - w2 * v1)
+        vd1 = r01 * x0dd + r11 * x1dd + r21 * x2dd - (w2 * v0 - w0 * v2)
+        vd2 = r02 * x0dd + r12 * x1dd + r22 * x2dd - (w0 * v1 - w1 * v0)
+        q, qd, qdd = self._joint_sample(t)
+        arr = np.array
+        return Reference(t=t, position=arr((x0, x1, x2)), quat_xyzw=_euler_quat(f, th, ps),
+                         zeta_d=arr((v0, v1, v2, w0, w1, w2)),
+                         zeta_d_dot=arr((vd0, vd1, vd2, wd0, wd1, wd2)),
+                         eta2_d=arr((f, th, ps)), eta2_d_dot=arr((fd, thd, psd)), q_d=q,
+                         q_d_dot=qd, q_d_ddot=qdd, eta1_d_dot=arr((x0d, x1d, x2d)),
+                         eta1_d_ddot=arr((x0dd, x1dd, x2dd)), eta2_d_ddot=arr((fdd, thdd, psdd)))
+
+    def sample_reference(self, t: float) -> Reference:
+        """The reference at ``t`` [s] (pure function of ``t``): the readable form, with the
+        rotation matrices of the module docstring; :meth:`sample` is the same in plain
+        floats."""
         t = float(t)
         vals = np.array([ch.sample(t) for ch in self._pose])      # (6, 3)
         eta1, eta1_dot, eta1_ddot = vals[0:3, 0], vals[0:3, 1], vals[0:3, 2]

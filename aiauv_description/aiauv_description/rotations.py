@@ -8,6 +8,7 @@ yaw with ``R = Rz(psi) Ry(theta) Rx(phi)``; ``R`` maps body (base_link) vectors 
 from __future__ import annotations
 
 import math
+from typing import Tuple
 
 import numpy as np
 
@@ -66,6 +67,18 @@ def quat_to_rot(p: np.ndarray) -> np.ndarray:
     eta = float(p[3])
     S = skew(eps)
     return _I3 + 2.0 * eta * S + 2.0 * S @ S
+
+
+def quat_to_rot_rows(x: float, y: float, z: float, w: float) -> Tuple[float, ...]:
+    """:func:`quat_to_rot` of ``(x, y, z, w)`` in plain floats, row-major ``(R00, R01, ...,
+    R22)``: ``I + 2 w S + 2 S^2`` written out (the per-tick fast path of law A and the
+    trajectory, where numpy's call overhead on 3x3 dominates; equal to rounding, tested)."""
+    xx, yy, zz = x * x, y * y, z * z
+    xy, xz, yz = x * y, x * z, y * z
+    wx, wy, wz = w * x, w * y, w * z
+    return (1.0 - 2.0 * (yy + zz), 2.0 * (xy - wz), 2.0 * (xz + wy),
+            2.0 * (xy + wz), 1.0 - 2.0 * (xx + zz), 2.0 * (yz - wx),
+            2.0 * (xz - wy), 2.0 * (yz + wx), 1.0 - 2.0 * (xx + yy))
 
 
 def rot_to_quat(R: np.ndarray) -> np.ndarray:

@@ -98,17 +98,21 @@ def stamp_time(t: float) -> float:
 
 
 def _finite(a: np.ndarray, what: str) -> np.ndarray:
-    """``a`` (float64), or InvalidMessage on NaN/inf (one sum first: the common case)."""
-    if not math.isfinite(a.sum()) and not np.isfinite(a).all():
+    """``a`` (float64), or InvalidMessage on NaN/inf (one sum of Python floats first, as
+    wire's ``_arr``: the common case, cheaper than numpy on a few values)."""
+    x = a.tolist()
+    if not (math.isfinite(sum(x)) or all(map(math.isfinite, x))):
         raise InvalidMessage(f'{what}: NaN or inf')
     return a
 
 
 def _fixed(v, n: int, what: str) -> np.ndarray:
     """The first ``n`` values of a fixed-size field (a float64 copy), checked."""
-    if len(v) < n:        # the builder indexes v[0..n-1]
-        raise IndexError(f'{what}: {len(v)} values for a field of {n}')
-    return _finite(np.array(v[0:n], dtype=float), what)
+    if len(v) != n:
+        if len(v) < n:        # the builder indexes v[0..n-1]
+            raise IndexError(f'{what}: {len(v)} values for a field of {n}')
+        v = v[0:n]
+    return _finite(np.array(v, dtype=float), what)
 
 
 def _quat(v, what: str) -> np.ndarray:
@@ -127,7 +131,7 @@ def _sequence(v) -> Optional[np.ndarray]:
     a = np.array(v, dtype=float)
     if a.ndim != 1:
         a = a.reshape(-1)
-    return a if a.shape[0] else None
+    return a if len(a) else None
 
 
 class DirectLink:

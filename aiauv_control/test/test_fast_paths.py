@@ -1,0 +1,97 @@
+"""The per-tick fast paths of the loop's cores equal their readable references.
+
+Law A in plain floats against its matrix form (Eqs. 9, 11, 15, 18, 20, 25), the GSTA's
+shared evaluation against Eqs. (20)-(21) term by term, the trajectory against its numpy form,
+R(p) written out against ``I + 2 eta S + 2 S^2``: over random states, including the branches
+(hemisphere flip, eta below eta_min, saturated allocation), to 1e-10 (rounding only).
+"""
+import numpy as np
+import pytest
+
+from aiauv_control.gsta import Gsta, phi_1, phi_2
+from aiauv_control.law_a import GstaLaw
+from aiauv_control.law_io import BaseReference, Estimate, JointMeasurement, JointReference
+from aiauv_description.rotations import quat_to_rot, quat_to_rot_rows
+
+NJ = 8
+TOL = 1e-10
+
+
+def _unit(rng, n=4):
+    q = rng.normal(size=n)
+    return q / np.linalg.norm(q)
+
+
+def test_rotation_rows_are_quat_to_rot():
+    rng = np.random.default_rng(0)
+    for _ in range(500):
+        q = _unit(rng) * rng.uniform(0.9, 1.1)       # R(p) is also defined off the unit sphere
+        assert np.allclose(np.reshape(quat_to_rot_rows(*q.tolist()), (3, 3)), quat_to_rot(q),
+                           rtol=0, atol=TOL)
+
+
+def test_gsta_evaluate_is_eqs_20_21():
+    rng = np.random.default_rng(1)
+    g = Gsta(rng.uniform(0.5, 2, 14), rng.uniform(0, 1e-3, 14), rng.uniform(1, 30, 14), 0.01)
+    g.z = rng.normal(size=14)
+    for _ in range(100):
+        s = rng.normal(size=14) * 10.0 ** rng.uniform(-6, 1, 14)
+        s[rng.integers(14)] = 0.0
+        u, z_dot = g.evaluate(s)
+        assert np.array_equal(u, -g.k1 * phi_1(s, g.beta) + g.z)      # bit for bit
+        assert np.array_equal(z_dot, -g.k2 * phi_2(s, g.beta))
+    with pytest.raises(ValueError):
+        g.evaluate(np.full(14, np.nan))
+
+
+def _inputs(rng, flip: bool, far: bool):
+    p, quat = rng.normal(size=3), _unit(rng)
+    qd = _unit(rng) if far else quat + 0.05 * rng.normal(size=4)
+    qd /= np.linalg.norm(qd)
+    if flip:
+        qd = -qd
+    est = Estimate(0.0, p, quat, rng.normal(size=3), rng.normal(size=3))
+    ref = BaseReference(0.0, p + 0.1 * rng.normal(size=3), qd, rng.normal(size=6),
+                        rng.normal(size=6))
+    jref = JointReference(0.0, rng.normal(size=NJ), rng.normal(size=NJ), rng.normal(size=NJ))
+    jm = JointMeasurement(0.0, rng.normal(size=NJ), rng.normal(size=NJ))
+    return est, ref, jref, jm
+
+
+@pytest.mark.parametrize('antiwindup', [True, False])
+def test_law_a_fast_path_is_the_reference(antiwindup):
+    """50 ticks per draw on two laws with the same gains: the same outputs and integrator."""
+    rng = np.random.default_rng(2)
+    seen = set()
+    for draw in range(40):
+        fast, ref_law = (GstaLaw(NJ, 1.0, 0.0006, 24.0, 0.01, antiwindup, 0.01, 0.1)
+                         for _ in range(2))
+        for _ in range(50):
+            est, ref, jref, jm = _inputs(rng, flip=draw % 2 == 1, far=draw % 4 >= 2)
+            err = rng.normal(size=6) * rng.choice([0.0, 0.005, 1.0], size=6)
+            a = fast.compute(0.0, est, ref, jref, jm, err if draw % 3 else None)
+            b = ref_law.compute_reference(0.0, est, ref, jref, jm, err if draw % 3 else None)
+            for x, y in ((a.tau_base, b.tau_base), (a.sigma, b.sigma), (a.z, b.z),
+                         (a.u_gsta, b.u_gsta), (fast.gsta.z, ref_law.gsta.z)):
+                assert np.allclose(x, y, rtol=TOL, atol=TOL)
+            assert a.flags == b.flags
+            seen.update(a.flags)
+    assert seen == ({'attitude_flip', 'antiwindup'} if antiwindup else {'attitude_flip'})
+
+
+def test_trajectory_fast_path_is_the_reference():
+    """Every field of the reference, across setpoint changes, the moving head's steps and a
+    run-time setpoint (a yaw turn the short way)."""
+    from aiauv_control.scenario import load_scenario, shipped_scenarios
+    from aiauv_control.trajectory import Trajectory
+    rng = np.random.default_rng(3)
+    for stem in ('c_shape_gsta', 'c_shape_moving_head_gsta', 'i_shape_gsta'):
+        sc = load_scenario([p for p in shipped_scenarios() if p.stem == stem][0])
+        traj = Trajectory(sc)
+        traj.set_setpoint(333.0, [1.0, -2.0, -0.5], [0.0, 0.3, 0.9, 0.3])
+        times = np.concatenate([rng.uniform(0, 900, 300), np.arange(95, 115, 0.37),
+                                [0.0, 100.0, 150.0, 333.0, 333.01, 899.99]])
+        for t in times:
+            a, b = traj.sample(t), traj.sample_reference(t)
+            for k, v in vars(b).items():
+                assert np.allclose(getattr(a, k), v, rtol=0, atol=TOL), (stem, t, k)
