@@ -95,3 +95,27 @@ def test_trajectory_fast_path_is_the_reference():
             a, b = traj.sample(t), traj.sample_reference(t)
             for k, v in vars(b).items():
                 assert np.allclose(getattr(a, k), v, rtol=0, atol=TOL), (stem, t, k)
+
+
+@pytest.mark.parametrize('overrides', [
+    {'outlier_probability': 0.3, 'sign_flip': True, 'latency': 0.02, 'rate': 50.0},
+    {'orientation_noise_std': 0.0, 'volume_enabled': False},      # the exp map's small branch
+])
+def test_mocap_fast_path_is_the_reference(overrides):
+    """The same frames (stamps, dropouts, outliers) and poses to rounding, in and out of the
+    working volume and the water."""
+    from aiauv_sim.mocap import Mocap, load_mocap_params
+    p = load_mocap_params(overrides=overrides)
+    fast, ref = Mocap(p, 7), Mocap(p, 7)
+    ref._measure = ref._measure_reference
+    rng = np.random.default_rng(4)
+    for k in range(3000):
+        pos = np.array([4.0 * np.sin(k / 300), 0.8 * np.cos(k / 200), -2.0 + 2.5 * np.sin(k / 500)])
+        q = _unit(rng)
+        a, b = fast.step(k * 0.01, pos, q), ref.step(k * 0.01, pos, q)
+        assert (a.fresh, a.stamp, a.has_data, a.outlier, a.dropout) == \
+            (b.fresh, b.stamp, b.has_data, b.outlier, b.dropout)
+        assert np.allclose(a.position, b.position, rtol=0, atol=TOL)
+        assert np.allclose(a.quat, b.quat, rtol=0, atol=TOL)
+    assert fast.dropouts == ref.dropouts > 100 and fast.outliers == ref.outliers
+    assert fast.outliers > 50 or overrides.get('outlier_probability') is None

@@ -183,6 +183,7 @@ class Mocap:
         # (tick of delivery, frame (stamp, position, quat, outlier) or None for a dropout)
         self._pending: Deque[Tuple[int, Optional[tuple]]] = deque()
         self._last: Optional[Tuple[float, np.ndarray, np.ndarray]] = None
+        self._volume = (tuple(params.volume_min.tolist()), tuple(params.volume_max.tolist()))
         self._k_last: Optional[int] = None
         self.frames = 0
         self.outliers = 0
@@ -201,7 +202,53 @@ class Mocap:
         return any(a - 1e-9 <= t < b - 1e-9 for a, b in zip(w[0::2], w[1::2]))
 
     def _measure(self, t: float, position: np.ndarray, quat: np.ndarray):
-        """Draw one frame (always the same 11 random numbers) -> (stamp, p, q, outlier) or None."""
+        """:meth:`_measure_reference` in plain floats (the per-tick path): the same random
+        numbers in the same order, the same frame up to rounding."""
+        p = self.params
+        rng = self._rng
+        n6 = rng.standard_normal(6).tolist()     # position noise, rotation noise
+        u_out = rng.random()
+        d_out = rng.standard_normal(3).tolist()
+        m_out = rng.random()
+        x, y, z = position.tolist()
+        lo, hi = self._volume
+        if z > p.surface_z or (p.volume_enabled and (x < lo[0] or y < lo[1] or z < lo[2] or
+                                                     x > hi[0] or y > hi[1] or z > hi[2])) \
+                or self._in_window(t):
+            return None
+        sd = p.position_noise_std
+        pos = [x + sd * n6[0], y + sd * n6[1], z + sd * n6[2]]
+        # Body-frame perturbation: R_meas = R exp(S(dtheta)), dq = exp(dtheta / 2)
+        so = p.orientation_noise_std
+        d0, d1, d2 = so * n6[3], so * n6[4], so * n6[5]
+        angle = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        if angle < 1e-12:
+            b0, b1, b2, bw = 0.5 * d0, 0.5 * d1, 0.5 * d2, 1.0
+            nb = math.sqrt(b0 * b0 + b1 * b1 + b2 * b2 + bw * bw)
+            b0, b1, b2, bw = b0 / nb, b1 / nb, b2 / nb, bw / nb
+        else:
+            sa = math.sin(0.5 * angle)
+            b0, b1, b2, bw = d0 / angle * sa, d1 / angle * sa, d2 / angle * sa, \
+                math.cos(0.5 * angle)
+        a0, a1, a2, aw = quat.tolist()
+        q = [aw * b0 + bw * a0 + (a1 * b2 - a2 * b1), aw * b1 + bw * a1 + (a2 * b0 - a0 * b2),
+             aw * b2 + bw * a2 + (a0 * b1 - a1 * b0), aw * bw - (a0 * b0 + a1 * b1 + a2 * b2)]
+        nq = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+        if p.sign_flip and self.frames % 2 == 0:
+            nq = -nq            # q and -q alternate: the same rotation (double cover)
+        q = np.array(q) / nq
+        outlier = bool(u_out < p.outlier_probability)
+        if outlier:
+            e0, e1, e2 = d_out
+            nd = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+            e0, e1, e2 = (e0 / nd, e1 / nd, e2 / nd) if nd > 1e-12 else (1.0, 0.0, 0.0)
+            mag = p.outlier_min + (p.outlier_max - p.outlier_min) * m_out
+            pos = [pos[0] + e0 * mag, pos[1] + e1 * mag, pos[2] + e2 * mag]
+        return (t, np.array(pos), q, outlier)
+
+    def _measure_reference(self, t: float, position: np.ndarray, quat: np.ndarray):
+        """Draw one frame (always the same 11 random numbers) -> (stamp, p, q, outlier) or None:
+        the readable form; :meth:`_measure` is the same in plain floats (tested)."""
         p = self.params
         rng = self._rng
         n_pos = rng.standard_normal(3)
@@ -251,13 +298,15 @@ class Mocap:
         if position.shape != (3,) or quat.shape != (4,):
             raise ValueError(f'mocap: expected position (3,) and quat (4,), got '
                              f'{position.shape} and {quat.shape}')
-        if not (math.isfinite(t_k) and np.isfinite(position).all() and np.isfinite(quat).all()):
+        vals = position.tolist() + quat.tolist()
+        if not (math.isfinite(t_k) and (math.isfinite(sum(vals))
+                                        or all(map(math.isfinite, vals)))):
             raise ValueError('mocap: NaN or inf in the ground truth')
         k = int(round(t_k / p.control_period))
         if self._k_last is not None and k <= self._k_last:
             raise ValueError(f'mocap: tick {k} (t = {t_k} s) does not follow tick {self._k_last}')
         self._k_last = k
-        quat = quat_normalize(quat)
+        quat = quat / math.sqrt(quat.dot(quat))         # quat_normalize, bit for bit
         if k % p.decimation == 0:
             self.frames += 1
             self._pending.append((k + p.latency_ticks, self._measure(t_k, position, quat)))
