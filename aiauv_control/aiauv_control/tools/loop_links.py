@@ -23,7 +23,7 @@ for the recorder.
 from __future__ import annotations
 
 import math
-from typing import Any, Dict, List, Optional, Sequence, Tuple
+from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -97,46 +97,50 @@ def stamp_time(t: float) -> float:
     return ns // 1_000_000_000 + (ns % 1_000_000_000) * 1e-9
 
 
-def _finite(a: np.ndarray, what: str) -> np.ndarray:
-    """``a`` (float64), or InvalidMessage on NaN/inf (one sum of Python floats first, as
-    wire's ``_arr``: the common case, cheaper than numpy on a few values)."""
-    x = a.tolist()
+def _values(v, n: Optional[int] = None) -> List[float]:
+    """The floats of a field as Python numbers (an ndarray's ``tolist``); a fixed-size field
+    (``n`` given) keeps its first ``n``, as the builder's ``v[0] .. v[n-1]``."""
+    x = v.tolist() if type(v) is np.ndarray else list(v)
+    if n is not None and len(x) != n:
+        if len(x) < n:
+            raise IndexError(f'{len(x)} values for a field of {n}')
+        x = x[0:n]
+    return x
+
+
+def _check(x: List[float], what: str) -> None:
+    """InvalidMessage on NaN/inf among ``x`` (one sum first, as wire's ``_arr``)."""
     if not (math.isfinite(sum(x)) or all(map(math.isfinite, x))):
         raise InvalidMessage(f'{what}: NaN or inf')
-    return a
+
+
+def _unit(q: np.ndarray, what: str) -> np.ndarray:
+    """A Quaternion field divided by its norm, refused far from 1 (wire's ``_quat_arr``)."""
+    n = math.sqrt(q.dot(q))
+    if not 0.9 < n < 1.1:
+        raise InvalidMessage(f'{what}: quaternion norm {n:.3g} is not 1')
+    return q / n
 
 
 def _fixed(v, n: int, what: str) -> np.ndarray:
-    """The first ``n`` values of a fixed-size field (a float64 copy), checked."""
-    if len(v) != n:
-        if len(v) < n:        # the builder indexes v[0..n-1]
-            raise IndexError(f'{what}: {len(v)} values for a field of {n}')
-        v = v[0:n]
-    return _finite(np.array(v, dtype=float), what)
+    """One fixed-size field as a checked float64 copy."""
+    x = _values(v, n)
+    _check(x, what)
+    return np.array(x, dtype=float)
 
 
-def _quat(v, what: str) -> np.ndarray:
-    """A Quaternion field: divided by its norm, refused far from 1 (wire's ``_quat_arr``)."""
-    p = _fixed(v, 4, what)
-    n = math.sqrt(p.dot(p))
-    if not 0.9 < n < 1.1:
-        raise InvalidMessage(f'{what}: quaternion norm {n:.3g} is not 1')
-    return p / n
-
-
-def _sequence(v) -> Optional[np.ndarray]:
-    """A float64[] field as a flat float64 copy (None: empty)."""
-    if v is None:
-        return None
-    a = np.array(v, dtype=float)
-    if a.ndim != 1:
-        a = a.reshape(-1)
-    return a if len(a) else None
+def _pose_twist(t: float, position, quat_xyzw, v_body, w_body, what: str) -> tuple:
+    """``(t, position, quat, v, w)`` of an Odometry: one array, its fields as views."""
+    x = _values(position, 3) + _values(quat_xyzw, 4) + _values(v_body, 3) + _values(w_body, 3)
+    _check(x, what)
+    a = np.array(x, dtype=float)
+    return stamp_time(t), a[0:3], _unit(a[3:7], f'{what} orientation'), a[7:10], a[10:13]
 
 
 class DirectLink:
     """The values themselves, with exactly the changes of the wire round trip (module
-    docstring); no bytes (a run that records nothing)."""
+    docstring); no bytes (a run that records nothing). Each message's floats become one
+    float64 array (its fields are views of it), checked with one sum."""
 
     records = False
 
@@ -145,10 +149,7 @@ class DirectLink:
 
     def odometry(self, t: float, position, quat_xyzw, v_body, w_body, covariance_pose=None,
                  covariance_twist=None) -> Tuple[None, tuple]:
-        return None, (stamp_time(t), _fixed(position, 3, 'odometry position'),
-                      _quat(quat_xyzw, 'odometry orientation'),
-                      _fixed(v_body, 3, 'odometry linear twist'),
-                      _fixed(w_body, 3, 'odometry angular twist'))
+        return None, _pose_twist(t, position, quat_xyzw, v_body, w_body, 'odometry')
 
     def no_estimate(self, t_k: float) -> Tuple[None, None]:
         return None, None
@@ -156,33 +157,46 @@ class DirectLink:
     def joint_state(self, t: float, names: Sequence[str], position=None, velocity=None,
                     effort=None, fields: Fields = _FIELDS, required: Fields = ()
                     ) -> Tuple[None, Dict[str, Optional[np.ndarray]]]:
+        if not fields:
+            return None, {}
         values = {'position': position, 'velocity': velocity, 'effort': effort}
-        out: Dict[str, Optional[np.ndarray]] = {}
         n = len(names)
+        present: List[str] = []
+        x: List[float] = []
         for f in fields:
-            a = _sequence(values[f])
-            if a is None:
+            v = values[f]
+            vals = [] if v is None else _values(v)
+            if not vals:
                 if f in required:
                     raise InvalidMessage(f'joint state: field {f} is empty')
-            elif a.shape[0] != n:
-                raise InvalidMessage(f'joint state: {f} has {a.shape[0]} values for {n} names')
-            else:
-                _finite(a, f'joint state {f}')
-            out[f] = a
+                continue
+            if len(vals) != n:
+                raise InvalidMessage(f'joint state: {f} has {len(vals)} values for {n} names')
+            present.append(f)
+            x += vals
+        _check(x, 'joint state')
+        a = np.array(x, dtype=float)
+        out: Dict[str, Optional[np.ndarray]] = dict.fromkeys(fields)
+        for i, f in enumerate(present):
+            out[f] = a[i * n:(i + 1) * n]
         return None, out
 
     def pose(self, out, parse: bool) -> Tuple[None, Optional[tuple]]:
         if not (out.has_data and parse):
             return None, None
-        return None, (stamp_time(out.stamp), _fixed(out.position, 3, 'pose position'),
-                      _quat(out.quat, 'pose orientation'))
+        x = _values(out.position, 3) + _values(out.quat, 4)
+        _check(x, 'pose')
+        a = np.array(x, dtype=float)
+        return None, (stamp_time(out.stamp), a[0:3], _unit(a[3:7], 'pose orientation'))
 
     def base_reference(self, t: float, position, quat_xyzw, zeta_d, zeta_d_dot
                        ) -> Tuple[None, tuple]:
-        return None, (stamp_time(t), _fixed(position, 3, 'reference position'),
-                      _quat(quat_xyzw, 'reference orientation'),
-                      _fixed(zeta_d, 6, 'reference velocity'),
-                      _fixed(zeta_d_dot, 6, 'reference acceleration'))
+        x = _values(position, 3) + _values(quat_xyzw, 4) + _values(zeta_d, 6) + \
+            _values(zeta_d_dot, 6)
+        _check(x, 'reference')
+        a = np.array(x, dtype=float)
+        return None, (stamp_time(t), a[0:3], _unit(a[3:7], 'reference orientation'), a[7:13],
+                      a[13:19])
 
     def joint_trajectory(self, t: float, names: Sequence[str], points, n_points: int,
                          optional: bool = False) -> Tuple[None, Optional[tuple]]:
@@ -191,20 +205,22 @@ class DirectLink:
                 raise InvalidMessage(f'joint trajectory: expected {n_points} point(s), got '
                                      f'{len(points)}')
             n = len(names)
-            pts: List[Tuple[Any, ...]] = []
+            x: List[float] = []
             for k, point in enumerate(points):
-                arrs = []
                 for f, v in zip(('positions', 'velocities', 'accelerations'), point):
-                    a = _sequence(v)
-                    if (0 if a is None else a.shape[0]) != n:
-                        raise InvalidMessage(f'joint trajectory: point {k} {f} has wrong size')
-                    arrs.append(_finite(a, f'point {k} {f}'))
-                pts.append(tuple(arrs))
+                    vals = [] if v is None else _values(v)
+                    if len(vals) != n:
+                        raise InvalidMessage(f'joint trajectory: point {k} {f} has '
+                                             f'{len(vals)} values')
+                    x += vals
+            _check(x, 'joint trajectory')
         except InvalidMessage:
             if not optional:
                 raise
             return None, None
-        return None, (stamp_time(t), pts)
+        a = np.array(x, dtype=float)
+        return None, (stamp_time(t), [tuple(a[(3 * k + i) * n:(3 * k + i + 1) * n]
+                                            for i in range(3)) for k in range(n_points)])
 
     def wrench(self, t: float, tau6) -> Tuple[None, np.ndarray]:
         return None, _fixed(tau6, 6, 'wrench')
