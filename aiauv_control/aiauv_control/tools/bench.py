@@ -37,6 +37,18 @@ import numpy as np
 # --------------------------------------------------------------------------------------------
 # one-process closed loop
 # --------------------------------------------------------------------------------------------
+def process_age() -> float:
+    """Seconds since this process started (Linux ``/proc``; 10 ms resolution): with the
+    benchmark scripts' ``exec`` it includes the bash bootstrap. NaN where /proc is missing."""
+    try:
+        stat = Path('/proc/self/stat').read_text()
+        start_ticks = int(stat[stat.rindex(')') + 2:].split()[19])    # field 22, starttime
+        uptime = float(Path('/proc/uptime').read_text().split()[0])
+        return uptime - start_ticks / os.sysconf('SC_CLK_TCK')
+    except (OSError, ValueError, IndexError):
+        return float('nan')
+
+
 def closed_loop_main(argv: Optional[List[str]] = None) -> int:
     from aiauv_control.scenario import ScenarioError
 
@@ -51,6 +63,8 @@ def closed_loop_main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument('--scenario', help='scenario YAML (flags override it)')
     ap.add_argument('--seed', type=int)
     ap.add_argument('--profile', action='store_true', help='print the 25 costliest functions')
+    ap.add_argument('--wire', action='store_true',
+                    help='pass every value through its CDR bytes, as a recording run does')
     ns = ap.parse_args(argv)
     try:
         sc = resolve_scenario(ns)
@@ -58,6 +72,7 @@ def closed_loop_main(argv: Optional[List[str]] = None) -> int:
         print(f'bench_closed_loop: malformed scenario: {exc}', file=sys.stderr)
         return 2
     loop = ClosedLoop(sc)
+    startup = process_age()        # bootstrap, imports, cores built (compiled code loaded)
     print(f'closed loop: {sc.name} ({sc.shape}, law {sc.law}, estimator {sc.estimator}, '
           f'allocation {loop.allocator.method}), {ns.duration:g} s, control period '
           f'{sc.control_period:g} s', flush=True)
@@ -67,12 +82,13 @@ def closed_loop_main(argv: Optional[List[str]] = None) -> int:
         prof = cProfile.Profile()
         prof.enable()
     t0 = time.perf_counter()
-    loop.run(duration=ns.duration)
+    loop.run(duration=ns.duration, wire_path=ns.wire)
     wall = time.perf_counter() - t0
     if ns.profile:
         prof.disable()
         pstats.Stats(prof).sort_stats('tottime').print_stats(25)
     ticks = int(np.ceil(ns.duration / sc.control_period - 1e-9))
+    print(f'closed loop: start-up {startup:.2f} s (process start to the first tick)')
     print(f'closed loop: {1e3 * wall / max(ticks, 1):.3f} ms per {sc.control_period:g} s tick')
     print(f'closed loop: {ns.duration:g} s simulated in {wall:.2f} s, '
           f'real-time factor {ns.duration / wall:.1f}x')

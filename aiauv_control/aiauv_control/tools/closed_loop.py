@@ -53,14 +53,12 @@ from aiauv_control.law_io import (
 )
 from aiauv_control.scenario import Scenario
 from aiauv_description.model import build_model
-from aiauv_description.recording.schemas import qos_profiles_yaml
 from aiauv_description.ros import messages as m
 from aiauv_description.ros import wire, wire_markers
 from aiauv_description.rotations import euler_to_quat
 from aiauv_description.urdf import vehicle_to_urdf
 from aiauv_description.vehicle import load_vehicle
 from aiauv_description.visualization import VehicleVisualizer, load_visualizer_params
-from aiauv_observers.ekf import Ekf, load_ekf_params
 from aiauv_observers.hosmo import HosmoEstimator, load_hosmo_params
 from aiauv_sim.mocap import Mocap, load_mocap_params
 from aiauv_sim.plant import Plant, load_plant_params
@@ -130,6 +128,8 @@ class ClosedLoop:
 
         self.estimator = sc.estimator
         if sc.estimator == 'ekf':
+            # imported here: filterpy brings scipy.stats (1.2 s of start-up the others skip)
+            from aiauv_observers.ekf import Ekf, load_ekf_params
             ev = sc.node_parameters('ekf')
             self.ekf = Ekf(load_ekf_params(overrides=ev))
         elif sc.estimator == 'hosmo':
@@ -238,6 +238,7 @@ class ClosedLoop:
 
     def _start_visualization(self, recorder) -> None:
         """The visualizer's topics, and the URDF at the run's start (tick 0)."""
+        from aiauv_description.recording.schemas import qos_profiles_yaml  # recording only
         name, typ = m.TOPICS['vehicle_markers']
         recorder.add_topic(f'{NS}/{name}', m.type_name(typ))
         topic, typ = m.ROBOT_DESCRIPTION_TOPIC

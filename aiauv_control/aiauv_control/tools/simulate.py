@@ -15,7 +15,6 @@ from typing import Any, Dict, List, Optional
 import yaml
 
 from aiauv_control.scenario import ScenarioError, load_scenario, scenario_for
-from aiauv_description.recording import McapRecorder, collect_provenance
 
 from .closed_loop import ClosedLoop, summarize
 from .pipeline import build_parser, prepare_output, resolve_scenario, resolved_scenario_dict
@@ -34,6 +33,7 @@ def run_one(sc, out: Path, record: bool = True, quiet: bool = False,
     loop = ClosedLoop(sc, visualize=visualize and record)
     recorder = None
     if record:
+        from aiauv_description.recording import McapRecorder, collect_provenance  # recording only
         meta = {'scenario': {k: v if isinstance(v, str) else json.dumps(v, default=str)
                              for k, v in scen['scenario'].items()},
                 'run': {'mode': 'one_process', 'seed': str(sc.seed)},
