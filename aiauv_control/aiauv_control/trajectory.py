@@ -213,6 +213,8 @@ class Trajectory:
         self._head = schedule.moving_head
         self._joints = [_Channel(schedule.joint_angles[j], [], p.time_constant_joints)
                         for j in range(self.n_joints)]
+        self._joints_at_rest = tuple(np.array([ch.sample(0.0)[i] for ch in self._joints],
+                                              dtype=float) for i in range(3))
         if self._head is not None:
             for j in self._head.joints:
                 if not 0 <= j < self.n_joints:
@@ -246,10 +248,9 @@ class Trajectory:
         self._rebuild()
 
     def _joint_sample(self, t: float):
-        vals = [ch.sample(t) for ch in self._joints]
-        q = np.array([v[0] for v in vals], dtype=float)
-        qd = np.array([v[1] for v in vals], dtype=float)
-        qdd = np.array([v[2] for v in vals], dtype=float)
+        # the joint channels never change (no steps: the shape's angles at rest); only the
+        # moving head's joints move, below
+        q, qd, qdd = (a.copy() for a in self._joints_at_rest)
         head = self._head
         if head is None or t < head.start:
             return q, qd, qdd

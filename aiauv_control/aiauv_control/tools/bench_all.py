@@ -10,7 +10,10 @@ last figure parsed):
   or busier sitting, so compare speed figures only at similar calibration figures.
 * ``load``: the 1-minute load average before and after the whole table (``os.getloadavg``).
 * ``plant``: ``scripts/bench_plant.sh`` (fixed workload: 900 s C-shape, 0.002 s step).
-* ``one-process <case>``: ``scripts/bench_closed_loop.sh`` without recording, per case.
+* ``one-process <case>``: ``scripts/bench_closed_loop.sh`` without recording, for the paper's
+  six cases and law A with the EKF: real-time factor, ms a tick, the start-up (process start to
+  the first tick: bootstrap, imports, cores built) and the 900 s case's wall time including the
+  start-up (measured at ``--duration 900``, else extrapolated from the duration run and said).
 * ``pipeline lockstep`` and ``pipeline realtime``: ``scripts/bench_pipeline.sh``.
 
 A benchmark, not a test: it prints figures and exits non-zero only when a benchmark fails.
@@ -31,12 +34,32 @@ import numpy as np
 
 _ROOT = Path(__file__).resolve().parents[3]   # tools/ -> package -> aiauv_control/ -> repo
 
-#: One-process cases of the table: (label, bench_closed_loop.sh flags).
-CASES: Tuple[Tuple[str, Tuple[str, ...]], ...] = (
-    ('C-shape, law A, ground truth', ('--law', 'gsta', '--estimator', 'ground_truth')),
-    ('C-shape, law B, HOSMO', ('--law', 'gsta_hosmo')),
-    ('C-shape, law A, EKF', ('--law', 'gsta', '--estimator', 'ekf')),
-)
+#: One-process cases of the table: (label, bench_closed_loop.sh flags): the paper's six cases
+#: (3 shapes x law A with ground truth, law B with the HOSMO) and law A with the EKF.
+CASES: Tuple[Tuple[str, Tuple[str, ...]], ...] = tuple(
+    (f'{shape}, law {"A, ground truth" if law == "gsta" else "B, HOSMO"}',
+     ('--shape', shape, '--law', law))
+    for shape in ('c_shape', 'c_shape_moving_head', 'i_shape') for law in ('gsta', 'gsta_hosmo')
+) + (('c_shape, law A, EKF', ('--law', 'gsta', '--estimator', 'ekf')),)
+
+#: The figure a user waits for: a 900 s case in one process, start-up included.
+FULL_S = 900.0
+
+
+def one_process_row(text: str, duration: float) -> Optional[str]:
+    """The row of one ``bench_closed_loop.sh`` output: real-time factor, ms a tick, start-up
+    and the 900 s wall time including start-up (measured when ``duration`` is 900 s, else
+    start-up + 900 s at the measured speed). None if a figure is missing."""
+    m = _find(r'simulated in ([0-9.]+) s, real-time factor ([0-9.]+)x', text)
+    t = _find(r'([0-9.]+) ms per', text)
+    s = _find(r'start-up ([0-9.]+) s', text)
+    if not (m and t and s):
+        return None
+    wall, startup = float(m.group(1)), float(s.group(1))
+    full = startup + wall * FULL_S / duration
+    how = 'measured' if abs(duration - FULL_S) < 1e-9 else f'from {duration:g} s'
+    return (f'{m.group(2)}x, {t.group(1)} ms a tick; start-up {startup:.1f} s; '
+            f'{FULL_S:g} s in {full:.1f} s incl. start-up ({how}), no recording')
 
 
 def calibration_ms(repeats: int = 5) -> float:
@@ -72,8 +95,9 @@ def _find(pattern: str, text: str) -> Optional[re.Match]:
 def main(argv: Optional[List[str]] = None) -> int:
     ap = argparse.ArgumentParser(prog='bench_all.sh', description=__doc__.split('\n\n')[0])
     ap.add_argument('--duration', type=float, default=900.0,
-                    help='simulated time of the one-process rows [s] (the plant row is always '
-                         'the fixed 900 s workload)')
+                    help='simulated time of each one-process row [s] (default 900: the figure '
+                         'measured; shorter: extrapolated to 900 s, said in the row; the plant '
+                         'row is always the fixed 900 s workload)')
     ap.add_argument('--pipeline-duration', type=float, default=120.0,
                     help='simulated time of the lockstep pipeline row [s] (0: skip)')
     ap.add_argument('--realtime-duration', type=float, default=30.0,
@@ -92,13 +116,9 @@ def main(argv: Optional[List[str]] = None) -> int:
 
     for label, flags in CASES:
         rc, out = _script('bench_closed_loop.sh', ['--duration', f'{ns.duration:g}', *flags])
-        m = _find(r'simulated in ([0-9.]+) s, real-time factor ([0-9.]+)x', out)
-        t = _find(r'([0-9.]+) ms per', out)
-        rows.append((f'one-process {label}',
-                     f'{m.group(2)}x ({ns.duration:g} s in {m.group(1)} s, '
-                     f'{t.group(1)} ms a tick, no recording)' if rc == 0 and m and t
-                     else f'FAILED (exit {rc})'))
-        failed += rc != 0
+        row = one_process_row(out, ns.duration) if rc == 0 else None
+        rows.append((f'one-process {label}', row or f'FAILED (exit {rc})'))
+        failed += row is None
 
     modes = []
     if ns.pipeline_duration > 0:
