@@ -28,6 +28,14 @@ def _norm(p: np.ndarray) -> float:
     return math.sqrt(x.dot(x))
 
 
+def _angles(a) -> list:
+    """Angles (or rates) as Python floats. numpy's float64 ``cos``/``sin`` are the C
+    library's, as ``math``'s are, so ``math.cos`` on these equals ``np.cos`` bit for bit
+    (tested) at a tenth of the call cost; numpy's ``tan``, ``arcsin`` and ``arctan2`` differ
+    from libm's in the last bit and stay numpy's."""
+    return a.tolist() if isinstance(a, np.ndarray) else [float(x) for x in a]
+
+
 def skew(a: np.ndarray) -> np.ndarray:
     """Cross-product operator ``S(a)`` with ``S(a) b = a x b`` (Fossen, Def. 2.2)."""
     a0, a1, a2 = float(a[0]), float(a[1]), float(a[2])
@@ -107,10 +115,10 @@ def rot_to_quat(R: np.ndarray) -> np.ndarray:
 
 def euler_to_rot(eta2: np.ndarray) -> np.ndarray:
     """``R = Rz(psi) Ry(theta) Rx(phi)`` for ``eta2 = [phi, theta, psi]`` [rad]."""
-    phi, theta, psi = eta2
-    cf, sf = np.cos(phi), np.sin(phi)
-    ct, st = np.cos(theta), np.sin(theta)
-    cp, sp = np.cos(psi), np.sin(psi)
+    phi, theta, psi = _angles(eta2)
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
+    cp, sp = math.cos(psi), math.sin(psi)
     return np.array([
         [cp * ct, -sp * cf + cp * st * sf, sp * sf + cp * cf * st],
         [sp * ct, cp * cf + sf * st * sp, -cp * sf + st * sp * cf],
@@ -119,10 +127,10 @@ def euler_to_rot(eta2: np.ndarray) -> np.ndarray:
 
 def rot_to_euler(R: np.ndarray) -> np.ndarray:
     """Roll, pitch, yaw [rad] of ``R = Rz Ry Rx``; pitch in [-pi/2, pi/2], others in (-pi, pi]."""
-    R = np.asarray(R, dtype=float)
-    theta = -np.arcsin(np.clip(R[2, 0], -1.0, 1.0))
-    phi = np.arctan2(R[2, 1], R[2, 2])
-    psi = np.arctan2(R[1, 0], R[0, 0])
+    (r00, _, _), (r10, _, _), (r20, r21, r22) = np.asarray(R, dtype=float).tolist()
+    theta = -np.arcsin(min(max(r20, -1.0), 1.0))          # = np.clip, on a float
+    phi = np.arctan2(r21, r22)
+    psi = np.arctan2(r10, r00)
     return np.array([phi, theta, psi])
 
 
@@ -133,10 +141,10 @@ def quat_to_euler(p: np.ndarray) -> np.ndarray:
 
 def euler_to_quat(eta2: np.ndarray) -> np.ndarray:
     """Quaternion (x, y, z, w), ``w >= 0``, of roll, pitch, yaw [rad]."""
-    phi, theta, psi = 0.5 * np.asarray(eta2, dtype=float)
-    cf, sf = np.cos(phi), np.sin(phi)
-    ct, st = np.cos(theta), np.sin(theta)
-    cp, sp = np.cos(psi), np.sin(psi)
+    phi, theta, psi = (0.5 * a for a in _angles(eta2))
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
+    cp, sp = math.cos(psi), math.sin(psi)
     q = np.array([sf * ct * cp - cf * st * sp,
                   cf * st * cp + sf * ct * sp,
                   cf * ct * sp - sf * st * cp,
@@ -161,9 +169,9 @@ def J_k_o_inv(eta2: np.ndarray) -> np.ndarray:
 
     Singular at ``theta = ±pi/2``; callers check :func:`euler_singular` first.
     """
-    phi, theta, _ = eta2
-    cf, sf = np.cos(phi), np.sin(phi)
-    ct, tt = np.cos(theta), np.tan(theta)
+    phi, theta, _ = _angles(eta2)
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, tt = math.cos(theta), float(np.tan(theta))   # numpy's tan (not always libm's)
     return np.array([[1.0, sf * tt, cf * tt],
                      [0.0, cf, -sf],
                      [0.0, sf / ct, cf / ct]])
@@ -171,9 +179,9 @@ def J_k_o_inv(eta2: np.ndarray) -> np.ndarray:
 
 def J_k_o(eta2: np.ndarray) -> np.ndarray:
     """``omega = J_k,o(eta2) eta2_dot``: the inverse of :func:`J_k_o_inv`, defined everywhere."""
-    phi, theta, _ = eta2
-    cf, sf = np.cos(phi), np.sin(phi)
-    ct, st = np.cos(theta), np.sin(theta)
+    phi, theta, _ = _angles(eta2)
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
     return np.array([[1.0, 0.0, -st],
                      [0.0, cf, ct * sf],
                      [0.0, -sf, ct * cf]])
@@ -192,10 +200,10 @@ def J_k_o_dot(eta2: np.ndarray, eta2_dot: np.ndarray) -> np.ndarray:
 
 def J_k_o_inv_dot(eta2: np.ndarray, eta2_dot: np.ndarray) -> np.ndarray:
     """Time derivative of :func:`J_k_o_inv` along ``eta2_dot`` [rad/s]."""
-    phi, theta, _ = eta2
-    dphi, dtheta, _ = eta2_dot
-    cf, sf = np.cos(phi), np.sin(phi)
-    ct, st, tt = np.cos(theta), np.sin(theta), np.tan(theta)
+    phi, theta, _ = _angles(eta2)
+    dphi, dtheta, _ = _angles(eta2_dot)
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st, tt = math.cos(theta), math.sin(theta), float(np.tan(theta))
     sec2 = 1.0 / ct ** 2
     return np.array([
         [0.0, cf * tt * dphi + sf * sec2 * dtheta, -sf * tt * dphi + cf * sec2 * dtheta],
@@ -205,7 +213,7 @@ def J_k_o_inv_dot(eta2: np.ndarray, eta2_dot: np.ndarray) -> np.ndarray:
 
 def euler_singular(eta2: np.ndarray, cos_min: float = EULER_SINGULAR_COS) -> bool:
     """True when ``|cos(theta)| < cos_min``: Eq. (13) is (nearly) singular."""
-    return abs(np.cos(eta2[1])) < cos_min
+    return abs(math.cos(eta2[1])) < cos_min
 
 
 def J_euler(eta2: np.ndarray, n_joints: int) -> np.ndarray:

@@ -119,3 +119,42 @@ def test_mocap_fast_path_is_the_reference(overrides):
         assert np.allclose(a.quat, b.quat, rtol=0, atol=TOL)
     assert fast.dropouts == ref.dropouts > 100 and fast.outliers == ref.outliers
     assert fast.outliers > 50 or overrides.get('outlier_probability') is None
+
+
+def test_rotations_equal_their_numpy_expressions_bit_for_bit():
+    """The Euler-angle functions on plain floats give numpy's numbers exactly (the observers,
+    law B and the trajectory call them every tick; their results must not move)."""
+    from aiauv_description import rotations as r
+    rng = np.random.default_rng(5)
+    for _ in range(2000):
+        e = rng.uniform(-3.2, 3.2, 3) * np.array([1.0, 0.5, 1.0])
+        ed = rng.normal(size=3)
+        phi, th, psi = e
+        cf, sf, ct, st, cp, sp = np.cos(phi), np.sin(phi), np.cos(th), np.sin(th), \
+            np.cos(psi), np.sin(psi)
+        tt = np.tan(th)
+        R = np.array([[cp * ct, -sp * cf + cp * st * sf, sp * sf + cp * cf * st],
+                      [sp * ct, cp * cf + sf * st * sp, -cp * sf + st * sp * cf],
+                      [-st, ct * sf, ct * cf]])
+        assert np.array_equal(r.euler_to_rot(e), R)
+        assert np.array_equal(r.J_k_o(e), np.array([[1.0, 0.0, -st], [0.0, cf, ct * sf],
+                                                   [0.0, -sf, ct * cf]]))
+        assert np.array_equal(r.J_k_o_inv(e), np.array([[1.0, sf * tt, cf * tt],
+                                                       [0.0, cf, -sf],
+                                                       [0.0, sf / ct, cf / ct]]))
+        sec2 = 1.0 / ct ** 2
+        dphi, dth = ed[0], ed[1]
+        assert np.array_equal(r.J_k_o_inv_dot(e, ed), np.array([
+            [0.0, cf * tt * dphi + sf * sec2 * dth, -sf * tt * dphi + cf * sec2 * dth],
+            [0.0, -sf * dphi, -cf * dphi],
+            [0.0, cf / ct * dphi + sf * st * sec2 * dth, -sf / ct * dphi + cf * st * sec2 * dth]]))
+        h = 0.5 * e
+        c1, s1, c2, s2, c3, s3 = np.cos(h[0]), np.sin(h[0]), np.cos(h[1]), np.sin(h[1]), \
+            np.cos(h[2]), np.sin(h[2])
+        q = np.array([s1 * c2 * c3 - c1 * s2 * s3, c1 * s2 * c3 + s1 * c2 * s3,
+                      c1 * c2 * s3 - s1 * s2 * c3, c1 * c2 * c3 + s1 * s2 * s3])
+        assert np.array_equal(r.euler_to_quat(e), q if q[3] >= 0.0 else -q)
+        assert np.array_equal(r.rot_to_euler(R), np.array([
+            np.arctan2(R[2, 1], R[2, 2]), -np.arcsin(np.clip(R[2, 0], -1.0, 1.0)),
+            np.arctan2(R[1, 0], R[0, 0])]))
+        assert r.euler_singular(e, 0.3) == (abs(np.cos(e[1])) < 0.3)
