@@ -2,11 +2,14 @@
 
 Calls the same cores in the same order as the lockstep pipeline (INTERFACES.md, "Lockstep";
 DESIGN.md, "The data, one control tick") and passes every value through the same contract
-messages and the same conversions the nodes use: each message is built as CDR bytes by
-:mod:`aiauv_description.ros.wire` (what its node publishes) and read back by wire's parsers
-(what its subscribers do), and a recorder writes those bytes unchanged. So a run here and a
-lockstep pipeline run of the same scenario and seed give the same numbers (tested to 1e-9) and
-the same recording. One tick k:
+messages and the same conversions the nodes use: when recording, each message is built as CDR
+bytes by :mod:`aiauv_description.ros.wire` (what its node publishes) and read back by wire's
+parsers (what its subscribers do), and a recorder writes those bytes unchanged. So a run here
+and a lockstep pipeline run of the same scenario and seed give the same numbers (tested to 1e-9)
+and the same recording. A run that records nothing converts nothing: :class:`.DirectLink`
+passes the values with exactly the round trip's effects (stamps to whole ns, quaternions
+normalised, NaN and no-data markers as the parsers treat them), the same numbers bit for bit
+(``test_loop_links.py``), and skips the mocap when no estimator reads it. One tick k:
 
 1. plant state → ``/clock``, ``ground_truth/odom``, ``joint_states``, ``thrusters/state``
 2. mocap core → ``mocap/pose`` (fresh, repeated with its old stamp, or the no-data marker)

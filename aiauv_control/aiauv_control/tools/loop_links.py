@@ -90,11 +90,20 @@ class WireLink:
 
 
 # --- the same round trips without bytes -----------------------------------------------------
+_STAMPS: Dict[float, float] = {}
+
+
 def stamp_time(t: float) -> float:
     """``t`` [s] as a stamp gives it back: ``sec + nanosec * 1e-9`` of ``round(t * 1e9)`` ns
-    (wire's ``_put_time`` and ``_sec``)."""
-    ns = int(round(float(t) * 1e9))
-    return ns // 1_000_000_000 + (ns % 1_000_000_000) * 1e-9
+    (wire's ``_put_time`` and ``_sec``). A tick asks for the same few times: cached."""
+    ts = _STAMPS.get(t)
+    if ts is None:
+        ns = int(round(float(t) * 1e9))
+        ts = ns // 1_000_000_000 + (ns % 1_000_000_000) * 1e-9
+        if len(_STAMPS) > 64:
+            _STAMPS.clear()
+        _STAMPS[t] = ts
+    return ts
 
 
 def _values(v, n: Optional[int] = None) -> List[float]:
@@ -159,26 +168,26 @@ class DirectLink:
                     ) -> Tuple[None, Dict[str, Optional[np.ndarray]]]:
         if not fields:
             return None, {}
-        values = {'position': position, 'velocity': velocity, 'effort': effort}
         n = len(names)
-        present: List[str] = []
+        out: Dict[str, Optional[np.ndarray]] = {}
         x: List[float] = []
         for f in fields:
-            v = values[f]
+            v = position if f == 'position' else velocity if f == 'velocity' else effort
             vals = [] if v is None else _values(v)
             if not vals:
                 if f in required:
                     raise InvalidMessage(f'joint state: field {f} is empty')
+                out[f] = None
                 continue
             if len(vals) != n:
                 raise InvalidMessage(f'joint state: {f} has {len(vals)} values for {n} names')
-            present.append(f)
+            out[f] = len(x)                          # where its values start in x
             x += vals
         _check(x, 'joint state')
         a = np.array(x, dtype=float)
-        out: Dict[str, Optional[np.ndarray]] = dict.fromkeys(fields)
-        for i, f in enumerate(present):
-            out[f] = a[i * n:(i + 1) * n]
+        for f, i in out.items():
+            if i is not None:
+                out[f] = a[i:i + n]
         return None, out
 
     def pose(self, out, parse: bool) -> Tuple[None, Optional[tuple]]:
