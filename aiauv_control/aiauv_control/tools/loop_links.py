@@ -168,27 +168,10 @@ class DirectLink:
                     ) -> Tuple[None, Dict[str, Optional[np.ndarray]]]:
         if not fields:
             return None, {}
-        n = len(names)
-        out: Dict[str, Optional[np.ndarray]] = {}
-        x: List[float] = []
-        for f in fields:
-            v = position if f == 'position' else velocity if f == 'velocity' else effort
-            vals = [] if v is None else _values(v)
-            if not vals:
-                if f in required:
-                    raise InvalidMessage(f'joint state: field {f} is empty')
-                out[f] = None
-                continue
-            if len(vals) != n:
-                raise InvalidMessage(f'joint state: {f} has {len(vals)} values for {n} names')
-            out[f] = len(x)                          # where its values start in x
-            x += vals
-        _check(x, 'joint state')
-        a = np.array(x, dtype=float)
-        for f, i in out.items():
-            if i is not None:
-                out[f] = a[i:i + n]
-        return None, out
+        values = {'position': position, 'velocity': velocity, 'effort': effort}
+        # the parser's own field checks (lengths, empty required fields, NaN), on the floats
+        return None, wire.joint_fields({f: () if values[f] is None else _values(values[f])
+                                        for f in fields}, len(names), None, fields, required)
 
     def pose(self, out, parse: bool) -> Tuple[None, Optional[tuple]]:
         if not (out.has_data and parse):
