@@ -158,3 +158,13 @@ def test_rotations_equal_their_numpy_expressions_bit_for_bit():
             np.arctan2(R[2, 1], R[2, 2]), -np.arcsin(np.clip(R[2, 0], -1.0, 1.0)),
             np.arctan2(R[1, 0], R[0, 0])]))
         assert r.euler_singular(e, 0.3) == (abs(np.cos(e[1])) < 0.3)
+
+
+def test_quat_to_rot_is_its_numpy_expression_bit_for_bit():
+    from aiauv_description import rotations as r
+    rng = np.random.default_rng(6)
+    for _ in range(2000):
+        p = _unit(rng) * rng.uniform(0.9, 1.1)
+        S = r.skew(p[:3])
+        assert np.array_equal(r.quat_to_rot(p), np.eye(3) + 2.0 * float(p[3]) * S + 2.0 * S @ S)
+        assert np.array_equal(r.quat_to_rot(list(p)), r.quat_to_rot(p))

@@ -28,8 +28,8 @@ def _norm(p: np.ndarray) -> float:
     return math.sqrt(x.dot(x))
 
 
-def _angles(a) -> list:
-    """Angles (or rates) as Python floats. numpy's float64 ``cos``/``sin`` are the C
+def _floats(a) -> list:
+    """Angles, rates or quaternions as Python floats. numpy's float64 ``cos``/``sin`` are the C
     library's, as ``math``'s are, so ``math.cos`` on these equals ``np.cos`` bit for bit
     (tested) at a tenth of the call cost; numpy's ``tan``, ``arcsin`` and ``arctan2`` differ
     from libm's in the last bit and stay numpy's."""
@@ -71,9 +71,10 @@ def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def quat_to_rot(p: np.ndarray) -> np.ndarray:
     """Rotation matrix ``R(p)`` (body → world) of a unit quaternion (x, y, z, w), Fossen (2.72)."""
-    eps = np.asarray(p[:3], dtype=float)
-    eta = float(p[3])
-    S = skew(eps)
+    x, y, z, eta = _floats(p[0:4])
+    S = np.array([[0.0, -z, y],            # skew(eps)
+                  [z, 0.0, -x],
+                  [-y, x, 0.0]])
     return _I3 + 2.0 * eta * S + 2.0 * S @ S
 
 
@@ -115,7 +116,7 @@ def rot_to_quat(R: np.ndarray) -> np.ndarray:
 
 def euler_to_rot(eta2: np.ndarray) -> np.ndarray:
     """``R = Rz(psi) Ry(theta) Rx(phi)`` for ``eta2 = [phi, theta, psi]`` [rad]."""
-    phi, theta, psi = _angles(eta2)
+    phi, theta, psi = _floats(eta2)
     cf, sf = math.cos(phi), math.sin(phi)
     ct, st = math.cos(theta), math.sin(theta)
     cp, sp = math.cos(psi), math.sin(psi)
@@ -141,7 +142,7 @@ def quat_to_euler(p: np.ndarray) -> np.ndarray:
 
 def euler_to_quat(eta2: np.ndarray) -> np.ndarray:
     """Quaternion (x, y, z, w), ``w >= 0``, of roll, pitch, yaw [rad]."""
-    phi, theta, psi = (0.5 * a for a in _angles(eta2))
+    phi, theta, psi = (0.5 * a for a in _floats(eta2))
     cf, sf = math.cos(phi), math.sin(phi)
     ct, st = math.cos(theta), math.sin(theta)
     cp, sp = math.cos(psi), math.sin(psi)
@@ -169,7 +170,7 @@ def J_k_o_inv(eta2: np.ndarray) -> np.ndarray:
 
     Singular at ``theta = ±pi/2``; callers check :func:`euler_singular` first.
     """
-    phi, theta, _ = _angles(eta2)
+    phi, theta, _ = _floats(eta2)
     cf, sf = math.cos(phi), math.sin(phi)
     ct, tt = math.cos(theta), float(np.tan(theta))   # numpy's tan (not always libm's)
     return np.array([[1.0, sf * tt, cf * tt],
@@ -179,7 +180,7 @@ def J_k_o_inv(eta2: np.ndarray) -> np.ndarray:
 
 def J_k_o(eta2: np.ndarray) -> np.ndarray:
     """``omega = J_k,o(eta2) eta2_dot``: the inverse of :func:`J_k_o_inv`, defined everywhere."""
-    phi, theta, _ = _angles(eta2)
+    phi, theta, _ = _floats(eta2)
     cf, sf = math.cos(phi), math.sin(phi)
     ct, st = math.cos(theta), math.sin(theta)
     return np.array([[1.0, 0.0, -st],
@@ -200,8 +201,8 @@ def J_k_o_dot(eta2: np.ndarray, eta2_dot: np.ndarray) -> np.ndarray:
 
 def J_k_o_inv_dot(eta2: np.ndarray, eta2_dot: np.ndarray) -> np.ndarray:
     """Time derivative of :func:`J_k_o_inv` along ``eta2_dot`` [rad/s]."""
-    phi, theta, _ = _angles(eta2)
-    dphi, dtheta, _ = _angles(eta2_dot)
+    phi, theta, _ = _floats(eta2)
+    dphi, dtheta, _ = _floats(eta2_dot)
     cf, sf = math.cos(phi), math.sin(phi)
     ct, st, tt = math.cos(theta), math.sin(theta), float(np.tan(theta))
     sec2 = 1.0 / ct ** 2
