@@ -171,13 +171,22 @@ class _Channel:
     def sample(self, t: float):
         """``(r(t) - deficit, -d deficit, ...)``: value, rate, acceleration."""
         times = self.times
-        if not times or t - _FORGET / self.omega > times[-1]:
+        omega = self.omega
+        if not times or t - _FORGET / omega > times[-1]:
             # no step, or every step complete: the sum below would be empty, deficit 0
             return (self.values[-1] if times else self.initial), 0.0, 0.0
-        r = self.target(t)
-        # start the sum where the steps are not complete yet
-        i0 = bisect.bisect_left(self.times, t - _FORGET / self.omega)
-        x, xd, xdd = _step_sum(t, self.steps[i0:], self.omega)
+        i = bisect.bisect_right(times, t)                 # steps at t_i <= t
+        r = self.initial if i == 0 else self.values[i - 1]
+        # the sum of _step_sum, from where the steps are not complete yet (inlined: per tick)
+        x = xd = xdd = 0.0
+        for ti, delta in self.steps[bisect.bisect_left(times, t - _FORGET / omega):i]:
+            a = omega * (t - ti)
+            if a > _FORGET:
+                continue
+            e = math.exp(-a)
+            x += delta * e * (1.0 + a + 0.5 * a * a)
+            xd += delta * omega * e * 0.5 * a * a
+            xdd += delta * omega * omega * e * (a - 0.5 * a * a)
         return r - x, xd, xdd
 
 
