@@ -109,7 +109,12 @@ def stamp_time(t: float) -> float:
 def _values(v, n: Optional[int] = None) -> List[float]:
     """The floats of a field as Python numbers (an ndarray's ``tolist``); a fixed-size field
     (``n`` given) keeps its first ``n``, as the builder's ``v[0] .. v[n-1]``."""
-    x = v.tolist() if type(v) is np.ndarray else list(v)
+    if type(v) is not np.ndarray:
+        x = list(v)
+    elif v.ndim == 1 or n is not None:
+        x = v.tolist()
+    else:
+        x = v.reshape(-1).tolist()        # a float64[] field: flattened, as _put_doubles does
     if n is not None and len(x) != n:
         if len(x) < n:
             raise IndexError(f'{len(x)} values for a field of {n}')
@@ -148,8 +153,9 @@ def _pose_twist(t: float, position, quat_xyzw, v_body, w_body, what: str) -> tup
 
 class DirectLink:
     """The values themselves, with exactly the changes of the wire round trip (module
-    docstring); no bytes (a run that records nothing). Each message's floats become one
-    float64 array (its fields are views of it), checked with one sum."""
+    docstring); no bytes (a run that records nothing). A message's floats become one
+    float64 array, its fields views of it, checked with one sum (a joint state: one array per
+    field, through the parser's own :func:`~aiauv_description.ros.wire.joint_fields`)."""
 
     records = False
 
