@@ -132,23 +132,30 @@ def _unit(q: np.ndarray, what: str) -> np.ndarray:
     """A Quaternion field divided by its norm, refused far from 1 (wire's ``_quat_arr``)."""
     n = math.sqrt(q.dot(q))
     if not 0.9 < n < 1.1:
-        raise InvalidMessage(f'{what}: quaternion norm {n:.3g} is not 1')
+        raise InvalidMessage(f'{what} orientation: quaternion norm {n:.3g} is not 1')
     return q / n
+
+
+def _gather(what: str, fields) -> np.ndarray:
+    """Fixed-size fields ``(value, n)`` as one checked float64 array (one copy, one sum; the
+    common case, an ndarray of the field's size, without further calls)."""
+    x: List[float] = []
+    for v, n in fields:
+        x += v.tolist() if type(v) is np.ndarray and v.shape == (n,) else _values(v, n)
+    if not (math.isfinite(sum(x)) or all(map(math.isfinite, x))):
+        raise InvalidMessage(f'{what}: NaN or inf')
+    return np.array(x, dtype=float)
 
 
 def _fixed(v, n: int, what: str) -> np.ndarray:
     """One fixed-size field as a checked float64 copy."""
-    x = _values(v, n)
-    _check(x, what)
-    return np.array(x, dtype=float)
+    return _gather(what, ((v, n),))
 
 
 def _pose_twist(t: float, position, quat_xyzw, v_body, w_body, what: str) -> tuple:
     """``(t, position, quat, v, w)`` of an Odometry: one array, its fields as views."""
-    x = _values(position, 3) + _values(quat_xyzw, 4) + _values(v_body, 3) + _values(w_body, 3)
-    _check(x, what)
-    a = np.array(x, dtype=float)
-    return stamp_time(t), a[0:3], _unit(a[3:7], f'{what} orientation'), a[7:10], a[10:13]
+    a = _gather(what, ((position, 3), (quat_xyzw, 4), (v_body, 3), (w_body, 3)))
+    return stamp_time(t), a[0:3], _unit(a[3:7], what), a[7:10], a[10:13]
 
 
 class DirectLink:
@@ -182,19 +189,13 @@ class DirectLink:
     def pose(self, out, parse: bool) -> Tuple[None, Optional[tuple]]:
         if not (out.has_data and parse):
             return None, None
-        x = _values(out.position, 3) + _values(out.quat, 4)
-        _check(x, 'pose')
-        a = np.array(x, dtype=float)
-        return None, (stamp_time(out.stamp), a[0:3], _unit(a[3:7], 'pose orientation'))
+        a = _gather('pose', ((out.position, 3), (out.quat, 4)))
+        return None, (stamp_time(out.stamp), a[0:3], _unit(a[3:7], 'pose'))
 
     def base_reference(self, t: float, position, quat_xyzw, zeta_d, zeta_d_dot
                        ) -> Tuple[None, tuple]:
-        x = _values(position, 3) + _values(quat_xyzw, 4) + _values(zeta_d, 6) + \
-            _values(zeta_d_dot, 6)
-        _check(x, 'reference')
-        a = np.array(x, dtype=float)
-        return None, (stamp_time(t), a[0:3], _unit(a[3:7], 'reference orientation'), a[7:13],
-                      a[13:19])
+        a = _gather('reference', ((position, 3), (quat_xyzw, 4), (zeta_d, 6), (zeta_d_dot, 6)))
+        return None, (stamp_time(t), a[0:3], _unit(a[3:7], 'reference'), a[7:13], a[13:19])
 
     def joint_trajectory(self, t: float, names: Sequence[str], points, n_points: int,
                          optional: bool = False) -> Tuple[None, Optional[tuple]]:
@@ -206,7 +207,8 @@ class DirectLink:
             x: List[float] = []
             for k, point in enumerate(points):
                 for f, v in zip(('positions', 'velocities', 'accelerations'), point):
-                    vals = [] if v is None else _values(v)
+                    vals = v.tolist() if type(v) is np.ndarray and v.ndim == 1 else \
+                        [] if v is None else _values(v)
                     if len(vals) != n:
                         raise InvalidMessage(f'joint trajectory: point {k} {f} has '
                                              f'{len(vals)} values')
