@@ -177,16 +177,9 @@ class _Channel:
             return (self.values[-1] if times else self.initial), 0.0, 0.0
         i = bisect.bisect_right(times, t)                 # steps at t_i <= t
         r = self.initial if i == 0 else self.values[i - 1]
-        # the sum of _step_sum, from where the steps are not complete yet (inlined: per tick)
-        x = xd = xdd = 0.0
-        for ti, delta in self.steps[bisect.bisect_left(times, t - _FORGET / omega):i]:
-            a = omega * (t - ti)
-            if a > _FORGET:
-                continue
-            e = math.exp(-a)
-            x += delta * e * (1.0 + a + 0.5 * a * a)
-            xd += delta * omega * e * 0.5 * a * a
-            xdd += delta * omega * omega * e * (a - 0.5 * a * a)
+        # from where the steps are not complete yet, up to t
+        x, xd, xdd = _step_sum(t, self.steps[bisect.bisect_left(times, t - _FORGET / omega):i],
+                               omega)
         return r - x, xd, xdd
 
 
