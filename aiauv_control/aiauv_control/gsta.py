@@ -66,7 +66,7 @@ def broadcast_gain(value: ArrayLike, n: int, name: str) -> np.ndarray:
     ValueError
         Naming the gain, on a wrong length, a non-finite or a negative value.
     """
-    a = np.atleast_1d(np.asarray(value, dtype=float)).reshape(-1)
+    a = np.atleast_1d(np.array(value, dtype=float)).reshape(-1)   # a copy: the GSTA's own
     if a.size == 1:
         a = np.full(n, float(a[0]))
     if a.size != n:
