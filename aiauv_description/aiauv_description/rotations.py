@@ -8,6 +8,7 @@ yaw with ``R = Rz(psi) Ry(theta) Rx(phi)``; ``R`` maps body (base_link) vectors 
 from __future__ import annotations
 
 import math
+from typing import Tuple
 
 import numpy as np
 
@@ -25,6 +26,14 @@ def _norm(p: np.ndarray) -> float:
     """``np.linalg.norm(p)`` for a float array, bit for bit (it is ``sqrt(x . x)``)."""
     x = p.ravel()
     return math.sqrt(x.dot(x))
+
+
+def _floats(a) -> list:
+    """Angles, rates or quaternions as Python floats. numpy's float64 ``cos``/``sin`` are the C
+    library's, as ``math``'s are, so ``math.cos`` on these equals ``np.cos`` bit for bit
+    (tested) at a tenth of the call cost; numpy's ``tan``, ``arcsin`` and ``arctan2`` differ
+    from libm's in the last bit and stay numpy's."""
+    return a.tolist() if isinstance(a, np.ndarray) else [float(x) for x in a]
 
 
 def skew(a: np.ndarray) -> np.ndarray:
@@ -62,10 +71,23 @@ def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def quat_to_rot(p: np.ndarray) -> np.ndarray:
     """Rotation matrix ``R(p)`` (body → world) of a unit quaternion (x, y, z, w), Fossen (2.72)."""
-    eps = np.asarray(p[:3], dtype=float)
-    eta = float(p[3])
-    S = skew(eps)
+    x, y, z, eta = _floats(p[0:4])
+    S = np.array([[0.0, -z, y],            # skew(eps)
+                  [z, 0.0, -x],
+                  [-y, x, 0.0]])
     return _I3 + 2.0 * eta * S + 2.0 * S @ S
+
+
+def quat_to_rot_rows(x: float, y: float, z: float, w: float) -> Tuple[float, ...]:
+    """:func:`quat_to_rot` of ``(x, y, z, w)`` in plain floats, row-major ``(R00, R01, ...,
+    R22)``: ``I + 2 w S + 2 S^2`` written out (the per-tick fast path of law A and the
+    trajectory, where numpy's call overhead on 3x3 dominates; equal to rounding, tested)."""
+    xx, yy, zz = x * x, y * y, z * z
+    xy, xz, yz = x * y, x * z, y * z
+    wx, wy, wz = w * x, w * y, w * z
+    return (1.0 - 2.0 * (yy + zz), 2.0 * (xy - wz), 2.0 * (xz + wy),
+            2.0 * (xy + wz), 1.0 - 2.0 * (xx + zz), 2.0 * (yz - wx),
+            2.0 * (xz - wy), 2.0 * (yz + wx), 1.0 - 2.0 * (xx + yy))
 
 
 def rot_to_quat(R: np.ndarray) -> np.ndarray:
@@ -94,10 +116,10 @@ def rot_to_quat(R: np.ndarray) -> np.ndarray:
 
 def euler_to_rot(eta2: np.ndarray) -> np.ndarray:
     """``R = Rz(psi) Ry(theta) Rx(phi)`` for ``eta2 = [phi, theta, psi]`` [rad]."""
-    phi, theta, psi = eta2
-    cf, sf = np.cos(phi), np.sin(phi)
-    ct, st = np.cos(theta), np.sin(theta)
-    cp, sp = np.cos(psi), np.sin(psi)
+    phi, theta, psi = _floats(eta2)
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
+    cp, sp = math.cos(psi), math.sin(psi)
     return np.array([
         [cp * ct, -sp * cf + cp * st * sf, sp * sf + cp * cf * st],
         [sp * ct, cp * cf + sf * st * sp, -cp * sf + st * sp * cf],
@@ -106,10 +128,10 @@ def euler_to_rot(eta2: np.ndarray) -> np.ndarray:
 
 def rot_to_euler(R: np.ndarray) -> np.ndarray:
     """Roll, pitch, yaw [rad] of ``R = Rz Ry Rx``; pitch in [-pi/2, pi/2], others in (-pi, pi]."""
-    R = np.asarray(R, dtype=float)
-    theta = -np.arcsin(np.clip(R[2, 0], -1.0, 1.0))
-    phi = np.arctan2(R[2, 1], R[2, 2])
-    psi = np.arctan2(R[1, 0], R[0, 0])
+    (r00, _, _), (r10, _, _), (r20, r21, r22) = np.asarray(R, dtype=float).tolist()
+    theta = -np.arcsin(min(max(r20, -1.0), 1.0))          # = np.clip, on a float
+    phi = np.arctan2(r21, r22)
+    psi = np.arctan2(r10, r00)
     return np.array([phi, theta, psi])
 
 
@@ -120,10 +142,10 @@ def quat_to_euler(p: np.ndarray) -> np.ndarray:
 
 def euler_to_quat(eta2: np.ndarray) -> np.ndarray:
     """Quaternion (x, y, z, w), ``w >= 0``, of roll, pitch, yaw [rad]."""
-    phi, theta, psi = 0.5 * np.asarray(eta2, dtype=float)
-    cf, sf = np.cos(phi), np.sin(phi)
-    ct, st = np.cos(theta), np.sin(theta)
-    cp, sp = np.cos(psi), np.sin(psi)
+    phi, theta, psi = (0.5 * a for a in _floats(eta2))
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
+    cp, sp = math.cos(psi), math.sin(psi)
     q = np.array([sf * ct * cp - cf * st * sp,
                   cf * st * cp + sf * ct * sp,
                   cf * ct * sp - sf * st * cp,
@@ -148,9 +170,9 @@ def J_k_o_inv(eta2: np.ndarray) -> np.ndarray:
 
     Singular at ``theta = ±pi/2``; callers check :func:`euler_singular` first.
     """
-    phi, theta, _ = eta2
-    cf, sf = np.cos(phi), np.sin(phi)
-    ct, tt = np.cos(theta), np.tan(theta)
+    phi, theta, _ = _floats(eta2)
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, tt = math.cos(theta), float(np.tan(theta))   # numpy's tan (not always libm's)
     return np.array([[1.0, sf * tt, cf * tt],
                      [0.0, cf, -sf],
                      [0.0, sf / ct, cf / ct]])
@@ -158,9 +180,9 @@ def J_k_o_inv(eta2: np.ndarray) -> np.ndarray:
 
 def J_k_o(eta2: np.ndarray) -> np.ndarray:
     """``omega = J_k,o(eta2) eta2_dot``: the inverse of :func:`J_k_o_inv`, defined everywhere."""
-    phi, theta, _ = eta2
-    cf, sf = np.cos(phi), np.sin(phi)
-    ct, st = np.cos(theta), np.sin(theta)
+    phi, theta, _ = _floats(eta2)
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
     return np.array([[1.0, 0.0, -st],
                      [0.0, cf, ct * sf],
                      [0.0, -sf, ct * cf]])
@@ -179,10 +201,10 @@ def J_k_o_dot(eta2: np.ndarray, eta2_dot: np.ndarray) -> np.ndarray:
 
 def J_k_o_inv_dot(eta2: np.ndarray, eta2_dot: np.ndarray) -> np.ndarray:
     """Time derivative of :func:`J_k_o_inv` along ``eta2_dot`` [rad/s]."""
-    phi, theta, _ = eta2
-    dphi, dtheta, _ = eta2_dot
-    cf, sf = np.cos(phi), np.sin(phi)
-    ct, st, tt = np.cos(theta), np.sin(theta), np.tan(theta)
+    phi, theta, _ = _floats(eta2)
+    dphi, dtheta, _ = _floats(eta2_dot)
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st, tt = math.cos(theta), math.sin(theta), float(np.tan(theta))
     sec2 = 1.0 / ct ** 2
     return np.array([
         [0.0, cf * tt * dphi + sf * sec2 * dtheta, -sf * tt * dphi + cf * sec2 * dtheta],
@@ -192,7 +214,7 @@ def J_k_o_inv_dot(eta2: np.ndarray, eta2_dot: np.ndarray) -> np.ndarray:
 
 def euler_singular(eta2: np.ndarray, cos_min: float = EULER_SINGULAR_COS) -> bool:
     """True when ``|cos(theta)| < cos_min``: Eq. (13) is (nearly) singular."""
-    return abs(np.cos(eta2[1])) < cos_min
+    return abs(math.cos(eta2[1])) < cos_min
 
 
 def J_euler(eta2: np.ndarray, n_joints: int) -> np.ndarray:
