@@ -22,6 +22,12 @@ from typing import Callable, Iterable, Sequence
 
 import numpy as np
 
+#: -fno-semantic-interposition lets gcc inline CasADi's small global helpers (casadi_sq, ...)
+#: instead of calling them through the PLT (measured on the plant: its largest single gain);
+#: -ffp-contract=off: no fused multiply-add, so an FMA machine computes what numpy does.
+CFLAGS = ('-O2', '-fPIC', '-shared', '-fno-math-errno', '-fno-semantic-interposition',
+          '-ffp-contract=off')
+
 
 def default_cache_dir() -> Path:
     """``$AIAUV_CACHE`` (scripts/bootstrap.sh sets the repo's .cache) or ``~/.cache/aiauv``."""
@@ -49,6 +55,7 @@ def source_key(version: str, sources: Iterable[Path], *parts: object) -> str:
     ``parts`` may be numpy arrays (their float64 bytes) or anything with a stable ``repr``.
     """
     h = hashlib.sha256(version.encode())
+    h.update(Path(__file__).read_bytes())     # the compiler flags below: a change rebuilds all
     for src in sorted(Path(s) for s in sources):
         h.update(src.read_bytes())
     for p in parts:
@@ -84,8 +91,7 @@ def build_library(path: Path, functions: Callable[[], Sequence[object]],
             gen.add(fn)
         gen.generate(tmp + os.sep)
         out = Path(tmp) / path.name
-        cmd = [cc, '-O2', '-fPIC', '-shared', '-fno-math-errno', str(Path(tmp) / c_name),
-               '-o', str(out), '-lm']
+        cmd = [cc, *CFLAGS, str(Path(tmp) / c_name), '-o', str(out), '-lm']
         res = subprocess.run(cmd, capture_output=True, text=True)
         if res.returncode != 0:
             raise RuntimeError(f'C compilation failed ({" ".join(cmd)}): {res.stderr[-2000:]}')

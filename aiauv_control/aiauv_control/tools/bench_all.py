@@ -14,7 +14,8 @@ last figure parsed):
   six cases and law A with the EKF: real-time factor, ms a tick, the start-up (process start to
   the first tick: bootstrap, imports, cores built) and the 900 s case's wall time including the
   start-up (measured at ``--duration 900``, else extrapolated from the duration run and said).
-* ``pipeline lockstep`` and ``pipeline realtime``: ``scripts/bench_pipeline.sh``.
+* ``pipeline lockstep`` and ``pipeline realtime``: ``scripts/bench_pipeline.sh``, with the
+  default separate processes and composed (``-- --compose``: every node in one process).
 
 A benchmark, not a test: it prints figures and exits non-zero only when a benchmark fails.
 """
@@ -127,12 +128,13 @@ def main(argv: Optional[List[str]] = None) -> int:
     if ns.realtime_duration > 0:
         modes.append(('realtime', ['--mode', 'realtime', '--realtime-duration',
                                    f'{ns.realtime_duration:g}']))
-    for mode, args in modes:
-        rc, out = _script('bench_pipeline.sh', args)
+    # each mode twice: the default separate processes, then composed (one process, --compose)
+    for (mode, args), extra in [(m, x) for m in modes for x in ([], ['--', '--compose'])]:
+        rc, out = _script('bench_pipeline.sh', args + extra)
         lines = [ln.split(': ', 1)[1] for ln in out.splitlines()
                  if ln.startswith(f'pipeline {mode}: ')]
-        rows.append((f'pipeline {mode}', '; '.join(lines) if rc == 0 and lines
-                     else f'FAILED (exit {rc})'))
+        label = f'pipeline {mode}' + (', composed' if extra else ', separate processes')
+        rows.append((label, '; '.join(lines) if rc == 0 and lines else f'FAILED (exit {rc})'))
         failed += rc != 0
 
     rows.insert(1, ('load (1 min average)', f'{load0:.2f} before, {os.getloadavg()[0]:.2f} '
