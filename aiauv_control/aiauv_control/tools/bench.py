@@ -65,12 +65,18 @@ def closed_loop_main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument('--profile', action='store_true', help='print the 25 costliest functions')
     ap.add_argument('--wire', action='store_true',
                     help='pass every value through its CDR bytes, as a recording run does')
+    ap.add_argument('--compiled-kernels', action='store_true',
+                    help="law B and the HOSMO on their compiled kernels (the opt-in "
+                         "compiled_kernels of hosmo.yaml and gsta_controller.yaml)")
     ns = ap.parse_args(argv)
     try:
         sc = resolve_scenario(ns)
     except ScenarioError as exc:
         print(f'bench_closed_loop: malformed scenario: {exc}', file=sys.stderr)
         return 2
+    if ns.compiled_kernels:
+        for node in ('hosmo', 'gsta_controller'):
+            sc.overrides.setdefault(node, {})['compiled_kernels'] = True
     loop = ClosedLoop(sc)
     startup = process_age()        # bootstrap, imports, cores built (compiled code loaded)
     print(f'closed loop: {sc.name} ({sc.shape}, law {sc.law}, estimator {sc.estimator}, '
@@ -217,6 +223,9 @@ def node_cpu(log_dir: Path) -> dict:
 
 
 def _run_pipeline(args: List[str], out: Path, root: Path, env: Optional[dict] = None) -> int:
+    # a fresh directory: an earlier run's node logs (separate processes) would otherwise be read
+    # as this run's CPU figures (a composed run writes one log per container)
+    shutil.rmtree(out, ignore_errors=True)
     cmd = [str(root / 'scripts' / 'run_pipeline.sh'), '--out', str(out)] + args
     print('bench_pipeline: ' + ' '.join(cmd), flush=True)
     return subprocess.call(cmd, env=None if env is None else dict(os.environ, **env))

@@ -36,12 +36,15 @@ import numpy as np
 _ROOT = Path(__file__).resolve().parents[3]   # tools/ -> package -> aiauv_control/ -> repo
 
 #: One-process cases of the table: (label, bench_closed_loop.sh flags): the paper's six cases
-#: (3 shapes x law A with ground truth, law B with the HOSMO) and law A with the EKF.
+#: (3 shapes x law A with ground truth, law B with the HOSMO), law A with the EKF, and law B
+#: on its opt-in compiled kernels (not bit for bit: README, "Law B and the HOSMO per tick").
 CASES: Tuple[Tuple[str, Tuple[str, ...]], ...] = tuple(
     (f'{shape}, law {"A, ground truth" if law == "gsta" else "B, HOSMO"}',
      ('--shape', shape, '--law', law))
     for shape in ('c_shape', 'c_shape_moving_head', 'i_shape') for law in ('gsta', 'gsta_hosmo')
-) + (('c_shape, law A, EKF', ('--law', 'gsta', '--estimator', 'ekf')),)
+) + (('c_shape, law A, EKF', ('--law', 'gsta', '--estimator', 'ekf')),
+       ('c_shape, law B, HOSMO, compiled kernels (opt-in)',
+        ('--law', 'gsta_hosmo', '--compiled-kernels')))
 
 #: The figure a user waits for: a 900 s case in one process, start-up included.
 FULL_S = 900.0
