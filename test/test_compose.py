@@ -16,6 +16,7 @@ import yaml
 from mcap.reader import make_reader
 
 from aiauv_description.recording import iter_messages
+from aiauv_description.ros.testing import pids_with_argument, wait_for
 
 pytestmark = pytest.mark.ros
 
@@ -33,29 +34,7 @@ def _start(args, env=None):
 
 def _container_pids(out: Path) -> dict:
     """pid of each container process of the run whose output directory is ``out``."""
-    pids = {}
-    for d in Path('/proc').iterdir():
-        if not d.name.isdigit():
-            continue
-        try:
-            argv = [a.decode(errors='replace')
-                    for a in (d / 'cmdline').read_bytes().split(b'\0')]
-        except OSError:
-            continue
-        for a in argv:
-            if a.startswith(str(out / 'compose')) and a.endswith('.yaml'):
-                pids[Path(a).stem] = int(d.name)
-    return pids
-
-
-def _wait_for(pred, timeout: float, what: str):
-    t0 = time.monotonic()
-    while time.monotonic() - t0 < timeout:
-        v = pred()
-        if v:
-            return v
-        time.sleep(0.2)
-    raise AssertionError(f'timed out waiting for {what}')
+    return pids_with_argument(out / 'compose')
 
 
 def _closed(mcap: Path) -> int:
@@ -86,7 +65,7 @@ def test_a_node_raising_in_a_shared_process_is_named_with_its_traceback(tmp_path
     assert yaml.safe_load((out / 'processes.yaml').read_text()) == {'compose_all': [
         'recorder', 'visualizer', 'ground_truth_relay', 'allocator', 'gsta_controller',
         'trajectory', 'mocap', 'plant']}
-    _wait_for(lambda: not _container_pids(out), 20, 'the container to end')
+    wait_for(lambda: not _container_pids(out), 20, 'the container to end')
     # the recording up to the failure is there and closed: the controller's 49 ticks
     # (0..48; tick 49 raised) and the plant's ticks up to the one waiting for it
     assert _closed(out / 'run.mcap') > 0
@@ -100,9 +79,9 @@ def test_ctrl_c_stops_every_container_and_closes_the_recording(tmp_path):
     # the recorder (with the visualizer) in a container of its own, stopped last
     p = _start(['--compose', 'split', '--duration', '600', '--out', str(out)])
     try:
-        _wait_for(lambda: len(_container_pids(out)) == 2, 60, 'two containers')
+        wait_for(lambda: len(_container_pids(out)) == 2, 60, 'two containers')
         log = out / 'logs' / 'compose_nodes.log'
-        _wait_for(lambda: log.exists() and 'ready barrier passed' in log.read_text(), 120,
+        wait_for(lambda: log.exists() and 'ready barrier passed' in log.read_text(), 120,
                   'tick 0')
         time.sleep(1.0)
         os.killpg(p.pid, signal.SIGINT)             # a terminal's Ctrl-C: the whole group
@@ -111,5 +90,5 @@ def test_ctrl_c_stops_every_container_and_closes_the_recording(tmp_path):
         if p.poll() is None:
             os.killpg(p.pid, signal.SIGKILL)
     assert p.returncode == 130, text
-    _wait_for(lambda: not _container_pids(out), 20, 'every container to end')
+    wait_for(lambda: not _container_pids(out), 20, 'every container to end')
     assert _closed(out / 'run.mcap') > 100

@@ -12,6 +12,7 @@ import pytest
 import yaml
 
 from aiauv_description.recording import iter_messages
+from aiauv_description.ros.testing import pids_with_argument, wait_for
 
 pytestmark = pytest.mark.ros
 
@@ -26,29 +27,7 @@ def _start(args, **kw):
 
 def _node_pids(out: Path) -> dict:
     """pid of each node process of the run whose output directory is ``out``."""
-    pids = {}
-    for d in Path('/proc').iterdir():
-        if not d.name.isdigit():
-            continue
-        try:
-            argv = (d / 'cmdline').read_bytes().split(b'\0')
-        except OSError:
-            continue
-        text = [a.decode(errors='replace') for a in argv]
-        for a in text:
-            if a.startswith(str(out / 'params')) and a.endswith('.yaml'):
-                pids[Path(a).stem] = int(d.name)
-    return pids
-
-
-def _wait_for(pred, timeout: float, what: str):
-    t0 = time.monotonic()
-    while time.monotonic() - t0 < timeout:
-        v = pred()
-        if v:
-            return v
-        time.sleep(0.2)
-    raise AssertionError(f'timed out waiting for {what}')
+    return pids_with_argument(out / 'params')
 
 
 def test_malformed_scenario_stops_before_any_node(tmp_path):
@@ -92,8 +71,8 @@ def test_dead_node_is_named_and_recording_kept(tmp_path):
     p = _start(['--duration', '600', '--out', str(out)])
     try:
         # wait until the run is ticking (the recorder has written a chunk with ground truth)
-        _wait_for(lambda: 'allocator' in _node_pids(out), 60, 'the node processes')
-        _wait_for(lambda: (out / 'logs' / 'plant.log').exists()
+        wait_for(lambda: 'allocator' in _node_pids(out), 60, 'the node processes')
+        wait_for(lambda: (out / 'logs' / 'plant.log').exists()
                   and 'ready barrier passed' in (out / 'logs' / 'plant.log').read_text(),
                   120, 'tick 0')
         time.sleep(2.0)
@@ -105,7 +84,7 @@ def test_dead_node_is_named_and_recording_kept(tmp_path):
     assert p.returncode == 1
     assert 'node allocator failed' in text
     # nothing is left behind
-    _wait_for(lambda: not _node_pids(out), 20, 'every node process to end')
+    wait_for(lambda: not _node_pids(out), 20, 'every node process to end')
     # the recording up to the crash is readable and closed
     n = sum(1 for m in iter_messages(out / 'run.mcap', ['/aiauv/ground_truth/odom']))
     assert n > 10
@@ -115,8 +94,8 @@ def test_ctrl_c_stops_every_process(tmp_path):
     out = tmp_path / 'run'
     p = _start(['--duration', '600', '--out', str(out)])
     try:
-        _wait_for(lambda: len(_node_pids(out)) == 8, 60, 'eight node processes (visualizer)')
-        _wait_for(lambda: 'ready barrier passed' in (out / 'logs' / 'plant.log').read_text(),
+        wait_for(lambda: len(_node_pids(out)) == 8, 60, 'eight node processes (visualizer)')
+        wait_for(lambda: 'ready barrier passed' in (out / 'logs' / 'plant.log').read_text(),
                   120, 'tick 0')
         time.sleep(1.0)
         os.killpg(p.pid, signal.SIGINT)             # a terminal's Ctrl-C: the whole group
@@ -125,7 +104,7 @@ def test_ctrl_c_stops_every_process(tmp_path):
         if p.poll() is None:
             os.killpg(p.pid, signal.SIGKILL)
     assert p.returncode == 130, text
-    _wait_for(lambda: not _node_pids(out), 20, 'every node process to end')
+    wait_for(lambda: not _node_pids(out), 20, 'every node process to end')
     # the recorder closed its file properly: it has a summary (an indexed reader opens it)
     from mcap.reader import make_reader
     with open(out / 'run.mcap', 'rb') as f:

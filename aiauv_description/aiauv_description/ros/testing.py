@@ -57,6 +57,37 @@ SPIN_SLICE = 0.02
 TopicKey = Union[str, Tuple[str, type]]
 
 
+def pids_with_argument(prefix: Path, suffix: str = '.yaml') -> Dict[str, int]:
+    """pid of each process on this machine with an argument ``prefix/.../NAME<suffix>``, by
+    NAME: the launcher's processes of one run, found by the run's output directory in their
+    command line (each node's ``params/<node>.yaml``, each container's ``compose/<name>.yaml``).
+    """
+    pids = {}
+    for d in Path('/proc').iterdir():
+        if not d.name.isdigit():
+            continue
+        try:
+            argv = (d / 'cmdline').read_bytes().split(b'\0')
+        except OSError:
+            continue
+        for a in (x.decode(errors='replace') for x in argv):
+            if a.startswith(str(prefix)) and a.endswith(suffix):
+                pids[Path(a).stem] = int(d.name)
+    return pids
+
+
+def wait_for(pred: Callable[[], Any], timeout: float, what: str) -> Any:
+    """Poll ``pred`` every 0.2 s until it is truthy (returned) or ``timeout`` [s] passes
+    (AssertionError naming ``what``)."""
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        v = pred()
+        if v:
+            return v
+        time.sleep(0.2)
+    raise AssertionError(f'timed out waiting for {what}')
+
+
 def node_env(domain: int, extra: Optional[Dict[str, str]] = None) -> Dict[str, str]:
     """Environment of a node subprocess.
 
