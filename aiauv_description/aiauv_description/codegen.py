@@ -67,17 +67,26 @@ def source_key(version: str, sources: Iterable[Path], *parts: object) -> str:
 
 
 def build_library(path: Path, functions: Callable[[], Sequence[object]],
-                  c_name: str = 'aiauv_gen.c') -> Path:
+                  c_name: str = 'aiauv_gen.c',
+                  flags: Sequence[Sequence[str]] = (CFLAGS,), prelude: str = '') -> Path:
     """Generate C for the CasADi functions ``functions()`` returns and compile it to ``path``.
 
     Does nothing when ``path`` exists (the cache). ``functions`` is only called on a miss, so
     a cached library loads without CasADi building anything. The file appears atomically, so
     concurrent builders (sweep workers) never load a partial library.
 
+    Parameters
+    ----------
+    flags
+        Compiler flag sets, tried in order until one compiles (a fast set, then a portable
+        one). Flags that change the C the library computes belong in the caller's cache key.
+    prelude
+        C inserted after the generated code's ``#include <math.h>`` (e.g. inline helpers).
+
     Raises
     ------
     RuntimeError
-        No C compiler, or the compilation failed.
+        No C compiler, or the compilation failed with every flag set.
     """
     path = Path(path)
     if path.exists():
@@ -90,10 +99,20 @@ def build_library(path: Path, functions: Callable[[], Sequence[object]],
         for fn in functions():
             gen.add(fn)
         gen.generate(tmp + os.sep)
+        src = Path(tmp) / c_name
+        if prelude:
+            code = src.read_text()
+            if '#include <math.h>\n' not in code:
+                raise RuntimeError(f'{c_name}: unexpected generated C (no math.h include)')
+            src.write_text(code.replace('#include <math.h>\n', '#include <math.h>\n' + prelude,
+                                        1))
         out = Path(tmp) / path.name
-        cmd = [cc, *CFLAGS, str(Path(tmp) / c_name), '-o', str(out), '-lm']
-        res = subprocess.run(cmd, capture_output=True, text=True)
-        if res.returncode != 0:
+        for fl in flags:
+            cmd = [cc, *fl, str(src), '-o', str(out), '-lm']
+            res = subprocess.run(cmd, capture_output=True, text=True)
+            if res.returncode == 0:
+                break
+        else:
             raise RuntimeError(f'C compilation failed ({" ".join(cmd)}): {res.stderr[-2000:]}')
         os.replace(out, path)
     return path

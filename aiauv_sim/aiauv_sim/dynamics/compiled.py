@@ -5,7 +5,8 @@ holds), cached on disk under a hash of it, of the source of this package and hyd
 (a code change recompiles, about 2 s) and of the compiler flags and the host's instruction set.
 About 3.6 us a step here (a 5-step call with a bench run's inputs replayed: 18 us).
 
-What the generic :func:`aiauv_description.codegen.build_library` does not do, all bitwise
+What the plant passes to :func:`aiauv_description.codegen.build_library` beyond its
+defaults, all bitwise
 neutral (every result equals the portable ``-O2`` build's, test_plant_fast_path.py checks it);
 together they take that call from 29 to 18 us here:
 
@@ -21,16 +22,13 @@ from __future__ import annotations
 
 import ctypes
 import hashlib
-import os
 import platform
-import subprocess
-import tempfile
 from pathlib import Path
 from typing import List
 
 import numpy as np
 
-from aiauv_description.codegen import CFunction, compiler, default_cache_dir
+from aiauv_description.codegen import CFunction, build_library, default_cache_dir
 from aiauv_description.model import AiauvModel
 
 from ..hydrodynamics import HALF_HEIGHT_EPS, LinkHydro
@@ -199,35 +197,11 @@ class CompiledDynamics:
 
 
 def _build_library(sym: SymbolicModel, path: Path, flags: List[str], prelude: str) -> None:
-    """Generate the C of :func:`.integrator.step_functions`, add ``prelude``, compile to ``path``.
-
-    As ``codegen.build_library`` (atomic, so concurrent builders never load a partial
-    library), with the prelude and ``flags``; when those fail, with the portable flags.
-    """
-    import casadi as ca
-
+    """The C of :func:`.integrator.step_functions` with ``prelude``, compiled to ``path`` with
+    ``flags`` (when those fail, with the portable flags)."""
     from .integrator import step_functions
-    cc = compiler()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=path.parent) as tmp:
-        gen = ca.CodeGenerator('aiauv_dyn.c', {'with_header': False})
-        for fn in step_functions(sym):
-            gen.add(fn)
-        gen.generate(tmp + os.sep)
-        src = Path(tmp) / 'aiauv_dyn.c'
-        code = src.read_text()
-        if '#include <math.h>\n' not in code:
-            raise RuntimeError('compiled dynamics: unexpected generated C (no math.h include)')
-        src.write_text(code.replace('#include <math.h>\n', '#include <math.h>\n' + prelude, 1))
-        out = Path(tmp) / path.name
-        for fl in (flags, _PORTABLE_FLAGS):
-            cmd = [cc, *fl, str(src), '-o', str(out), '-lm']
-            res = subprocess.run(cmd, capture_output=True, text=True)
-            if res.returncode == 0:
-                break
-        else:
-            raise RuntimeError(f'C compilation failed ({" ".join(cmd)}): {res.stderr[-2000:]}')
-        os.replace(out, path)
+    build_library(path, lambda: step_functions(sym), 'aiauv_dyn.c',
+                  flags=(flags, _PORTABLE_FLAGS), prelude=prelude)
 
 
 def compiled_dynamics(am: AiauvModel, lh: LinkHydro, options: DynamicsOptions, dt: float,
