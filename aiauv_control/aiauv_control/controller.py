@@ -1,35 +1,42 @@
-"""The per-tick controller core around the two laws of Sec. III, and its parameters.
+"""The per-tick controller core around a control law of the registry, and its parameters.
 
 * :class:`Controller` — what the ``gsta_controller`` node and the one-process run call once per
-  control tick: input validation (stale / missing inputs), hold-last-output on a short glitch,
-  zero wrench past ``input_timeout``, anti-windup from the previous tick's allocation error;
-  law A (:class:`~aiauv_control.law_a.GstaLaw`) or law B
-  (:class:`~aiauv_control.law_b.GstaHosmoLaw`) inside.
-* :func:`load_controller_params` — ``config/gsta_controller.yaml`` + a Table II gains file,
-  through the one parameter layer (:mod:`aiauv_description.ros.params`).
+  control tick: the guard around the law (:mod:`aiauv_control.laws`): input validation (stale /
+  missing inputs, of the topics the law reads), hold-last-output on a short glitch, zero wrench
+  past ``input_timeout``, a tick that gives NaN changes nothing; the anti-windup input (the
+  previous tick's allocation error) passed to the law.
+* :func:`load_controller_params` — ``config/gsta_controller.yaml`` (the guard's keys), the law's
+  own ``config/laws/<law>.yaml``, a Table II gains file, through the one parameter layer
+  (:mod:`aiauv_description.ros.params`).
 
 Only the 6 base components of ``tau`` leave the controller (``ControlOutput.tau_base``): the
-joints are not torque-controlled by this law. They follow ``q_d`` through the vehicle's own
-position servos (Sec. V-A, Sec. VI-A), so the joint rows of ``sigma`` / ``u_gsta`` are computed
-and published for monitoring but never applied.
+joints are not torque-controlled by the paper's laws. They follow ``q_d`` through the vehicle's
+own position servos (Sec. V-A, Sec. VI-A).
 
 No rclpy here (pure core).
 """
 from __future__ import annotations
 
+import copy
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Tuple, Union
+from typing import Any, Dict, List, Optional, Tuple, Type, Union
 
 import numpy as np
 
-from aiauv_description.model import build_model
-from aiauv_description.ros.params import NAMESPACE, build, load, require
+from aiauv_description.ros.params import (
+    NAMESPACE,
+    ParameterError,
+    ParamSpec,
+    build,
+    node_specs,
+    node_values,
+    require,
+    resolve,
+)
 from aiauv_description.vehicle import VehicleSpec, load_vehicle, package_config
 
-from .law_a import GstaLaw
-from .law_b import JOINT_MODELS, GstaHosmoLaw
 from .law_io import (
     BaseReference,
     ControlOutput,
@@ -38,54 +45,34 @@ from .law_io import (
     JointMeasurement,
     JointReference,
 )
+from .laws import Law, LawInputs, RegistryError, law_class, law_params_file
 
-LAWS = ('gsta', 'gsta_hosmo')
-
-#: Types of ``config/gsta_controller.yaml`` keys that the file's value cannot say: a GSTA gain is
-#: one number for all 6+(n-1) states or one per state; a gains file may write ``k1: 1.0``.
-PARAM_KINDS = {'k1': 'double_or_array', 'k2': 'double_or_array', 'beta': 'double_or_array'}
+#: The controller node's fully qualified name, as the cores read its files.
+FQN = f'{NAMESPACE}/gsta_controller'
 
 
 # --------------------------------------------------------------------------------------------
-# Parameters (config/gsta_controller.yaml, section /**/gsta_controller)
+# Parameters (config/gsta_controller.yaml + config/laws/<law>.yaml, section /**/gsta_controller)
 # --------------------------------------------------------------------------------------------
 @dataclass
 class ControllerParams:
-    """The core's keys of ``config/gsta_controller.yaml`` (values, units and reasons are there)."""
+    """The guard's keys of ``config/gsta_controller.yaml`` (values, units and reasons are
+    there) and the law's own parameters (``law_params``, the keys of its file)."""
 
-    law: str                     # LAWS
-    k1: List[float]              # Eq. (20); 1 value or 6+(n-1)
-    k2: List[float]              # Eq. (20); 1 value or 6+(n-1)
-    beta: List[float]            # Eq. (21); 1 value or 6+(n-1)
+    law: str                     # a name of the law registry
     control_period: float        # [s] h
     vehicle_file: str            # '' = eelume.yaml
-    antiwindup: bool
-    windup_threshold: float      # [N, N m]
     input_timeout: float         # [s] tick time
     max_input_age: float         # [s]
-    attitude_eta_min: float      # [-] law A
-    euler_cos_min: float         # [-] law B
-    use_joint_torque: bool       # law B
-    joint_model: str             # JOINT_MODELS, law B
-    compiled_kernels: bool       # law B: law_b_kernel.py instead of the numpy references
+    law_params: Dict[str, Any] = field(default_factory=dict)
 
     def validate(self, n_states: Optional[int] = None) -> None:
-        """Ranges the file cannot state (gain lengths against ``n_states = 6+(n-1)`` once the
-        vehicle is known); ParameterError naming the key."""
-        n = n_states
-        gain = (lambda v: 0 < len(v) and len(v) in (1, n or len(v))
-                and all(0.0 <= x < math.inf for x in v),
-                f"must be 1 or {n or '6+(n-1)'} finite numbers >= 0")
+        """Ranges the files cannot state (the law's gain lengths against ``n_states =
+        6+(n-1)`` once the vehicle is known); ParameterError naming the key."""
         positive = (lambda v: 0.0 < v < math.inf, 'must be > 0 and finite')
-        require(vars(self), {
-            'law': (lambda v: v in LAWS, f'is not one of {LAWS}'),
-            'k1': gain, 'k2': gain, 'beta': gain,
-            'control_period': positive, 'input_timeout': positive, 'max_input_age': positive,
-            'windup_threshold': (lambda v: 0.0 <= v < math.inf, 'must be >= 0 and finite'),
-            'attitude_eta_min': (lambda v: 0.0 < v < 1.0, 'must be in (0, 1)'),
-            'euler_cos_min': (lambda v: 0.0 < v < 1.0, 'must be in (0, 1)'),
-            'joint_model': (lambda v: v in JOINT_MODELS, f'is not one of {JOINT_MODELS}'),
-        })
+        require(vars(self), {'control_period': positive, 'input_timeout': positive,
+                             'max_input_age': positive})
+        law_class(self.law).validate(self.law_params, n_states)
 
 
 def default_controller_file() -> Path:
@@ -93,21 +80,57 @@ def default_controller_file() -> Path:
     return package_config('aiauv_control', 'gsta_controller.yaml')
 
 
+def _law(name: Any) -> Type[Law]:
+    try:
+        return law_class(name)
+    except RegistryError as exc:
+        raise ParameterError(f"parameter 'law': {exc}") from None
+
+
+def controller_specs(law: str, path: Union[str, Path, None] = None, fqn: str = FQN
+                     ) -> Tuple[Dict[str, ParamSpec], Tuple[str, ...]]:
+    """The controller node's parameters when it runs ``law``: the guard's file, then the
+    law's own; and the names of the law's keys.
+
+    Raises
+    ------
+    ParameterError
+        Unknown law, or a law key that is also a guard key.
+    """
+    cls = _law(law)
+    specs = node_specs(path or default_controller_file(), fqn)
+    law_file = law_params_file(cls)
+    own = node_specs(law_file, fqn, cls.param_kinds)
+    clash = sorted(set(own) & set(specs))
+    if clash:
+        raise ParameterError(f'{law_file}: law {law!r} declares the guard\'s keys {clash}')
+    specs.update(own)
+    return specs, tuple(own)
+
+
 def load_controller_params(path: Union[str, Path, None] = None,
                            overrides: Optional[Dict[str, Any]] = None,
                            gains_file: Union[str, Path, None] = None) -> ControllerParams:
-    """Controller parameters: ``gsta_controller.yaml``, then a Table II gains file, then
-    ``overrides`` (any key of the node's file; the node's own keys are checked and left to the
+    """Controller parameters: ``gsta_controller.yaml`` and the law's file, then a gains file,
+    then ``overrides`` (any key of the node; the node's own keys are checked and left to the
     node). Gain lengths are checked against the vehicle by :class:`Controller`.
 
     Raises
     ------
     ParameterError
-        Unknown key, wrong type or out of range; the message names the key (and the file).
+        Unknown key or law, wrong type or out of range; the message names the key (and the
+        file).
     """
-    values = load(path or default_controller_file(), f'{NAMESPACE}/gsta_controller', overrides,
-                  files=[gains_file] if gains_file else (), kinds=PARAM_KINDS)
-    p = build(ControllerParams, values)
+    path = path or default_controller_file()
+    law = dict(node_values(path, FQN)).get('law')
+    if overrides and 'law' in overrides:
+        law = overrides['law']
+    specs, own = controller_specs(law, path)
+    values = resolve(specs, None)
+    if gains_file:
+        values = resolve(specs, node_values(gains_file, FQN), str(gains_file), values)
+    values = resolve(specs, overrides, 'the overrides', values)
+    p = build(ControllerParams, {**values, 'law_params': {k: values[k] for k in own}})
     p.validate()
     return p
 
@@ -162,29 +185,20 @@ class Controller:
         params.validate(self.spec.nv)
         self.nv = self.spec.nv
         self.n_joints = self.spec.n_joints
-        p = params
-        if p.law == 'gsta':
-            self.law = GstaLaw(self.n_joints, p.k1, p.k2, p.beta, p.control_period, p.antiwindup,
-                               p.windup_threshold, p.attitude_eta_min)
-        else:
-            self.law = GstaHosmoLaw(build_model(self.spec), p.k1, p.k2, p.beta, p.control_period,
-                                    p.antiwindup, p.windup_threshold, p.euler_cos_min,
-                                    p.use_joint_torque, p.joint_model, p.compiled_kernels)
+        cls = law_class(params.law)
+        self.law: Law = cls.from_params(params.law_params, self.spec, params.control_period)
+        #: the state topics the law reads ('estimate', 'hosmo'), checked each tick
+        self.reads = cls.reads
+        self._est, self._hosmo = 'estimate' in cls.reads, 'hosmo' in cls.reads
+        self._qdot = cls.needs_joint_velocity
         self._last_good: Optional[ControlOutput] = None
         self._t_last_good: Optional[float] = None
         self._t_first: Optional[float] = None
         self._t_prev: Optional[float] = None
         self._in_timeout = False
 
-    @property
-    def needs_hosmo(self) -> bool:
-        return self.params.law == 'gsta_hosmo'
-
     def _zero(self, flags) -> ControlOutput:
-        last = self._last_good
-        nv = self.nv
-        return ControlOutput(np.zeros(6), last.sigma.copy() if last else np.zeros(nv),
-                             self.law.gsta.z.copy(), np.zeros(nv), tuple(flags))
+        return self.law.idle(self._last_good, tuple(flags))
 
     def _arrays_ok(self, estimate, ref, jref, joints, hosmo) -> bool:
         """True if every array input :meth:`_check` validates has its size and is finite
@@ -200,12 +214,12 @@ class Controller:
                 items.append((joints.q_dot, nj))
             if joints.tau is not None:
                 items.append((joints.tau, nj))
-        if self.needs_hosmo and hosmo is not None:
+        if self._hosmo and hosmo is not None:
             items += [(hosmo.x1_hat, nv), (hosmo.x2_hat, nv), (hosmo.x3_hat, nv),
                       (hosmo.z1, nv), (hosmo.z2, nv)]
         if ref is not None:
             items += [(ref.position, 3), (ref.zeta_d, 6), (ref.zeta_d_dot, 6)]
-        if not self.needs_hosmo and estimate is not None:
+        if self._est and estimate is not None:
             items += [(estimate.position, 3), (estimate.v_body, 3), (estimate.w_body, 3)]
         if not items:
             return True
@@ -231,7 +245,10 @@ class Controller:
         age = self.params.max_input_age
         bad: List[str] = []
         stamped = [('reference', ref), ('joint_reference', jref)]
-        stamped.append(('hosmo', hosmo) if self.needs_hosmo else ('estimate', estimate))
+        if self._hosmo:
+            stamped.append(('hosmo', hosmo))
+        if self._est:
+            stamped.append(('estimate', estimate))
         for name, item in stamped:
             if item is None:
                 bad.append(f'{name}: missing or invalid')
@@ -240,7 +257,7 @@ class Controller:
         if joints is None:
             bad.append('joint_states: missing or invalid')
         if self._arrays_ok(estimate, ref, jref, joints, hosmo):
-            if joints is not None and joints.q_dot is None and not self.needs_hosmo:
+            if joints is not None and joints.q_dot is None and self._qdot:
                 bad.append('joint_states: no velocity')
             return bad
         try:
@@ -251,18 +268,18 @@ class Controller:
                 _vec(joints.q, nj, 'joint_states.position')
                 if joints.q_dot is not None:
                     _vec(joints.q_dot, nj, 'joint_states.velocity')
-                elif not self.needs_hosmo:
+                elif self._qdot:
                     bad.append('joint_states: no velocity')
                 if joints.tau is not None:
                     _vec(joints.tau, nj, 'joint_states.effort')
-            if self.needs_hosmo and hosmo is not None:
+            if self._hosmo and hosmo is not None:
                 for a in (hosmo.x1_hat, hosmo.x2_hat, hosmo.x3_hat, hosmo.z1, hosmo.z2):
                     _vec(a, nv, 'hosmo')
             if ref is not None:
                 _vec(ref.position, 3, 'reference.position')
                 _vec(ref.zeta_d, 6, 'reference.zeta_d')
                 _vec(ref.zeta_d_dot, 6, 'reference.zeta_d_dot')
-            if not self.needs_hosmo and estimate is not None:
+            if self._est and estimate is not None:
                 _vec(estimate.position, 3, 'estimate.position')
                 _vec(estimate.v_body, 3, 'estimate.v_body')
                 _vec(estimate.w_body, 3, 'estimate.w_body')
@@ -282,8 +299,8 @@ class Controller:
             Tick time [s] (the plant's joint_states stamp); None (its message was invalid):
             the previous tick time plus ``control_period``.
         estimate, reference, joint_reference, joints, hosmo
-            This tick's inputs; None where the message was rejected (InvalidMessage). ``hosmo``
-            is used (and required) by law ``gsta_hosmo`` only, ``estimate`` by law ``gsta``.
+            This tick's inputs; None where the message was rejected (InvalidMessage).
+            ``estimate`` and ``hosmo`` are used (and required) where the law reads them.
         alloc_error : (6,) ndarray, optional
             Previous tick's allocation error (anti-windup); None or non-finite = unknown.
 
@@ -305,11 +322,12 @@ class Controller:
         problems = self._check(t, estimate, reference, joint_reference, joints, hosmo)
         out: Optional[ControlOutput] = None
         if not problems:
-            state = hosmo if self.needs_hosmo else estimate
-            z_before = self.law.gsta.z.copy()
-            out = self.law.compute(t, state, reference, joint_reference, joints, alloc_error)
-            if not all(_finite(a) for a in (out.tau_base, out.sigma, out.u_gsta)):
-                self.law.gsta.z = z_before                     # a non-finite tick changes nothing
+            saved = self.law.save()
+            out = self.law.step(t, LawInputs(estimate, hosmo, reference, joint_reference, joints,
+                                             alloc_error))
+            if not (_finite(out.tau_base) and all(_finite(np.asarray(a, dtype=float))
+                                                  for a in out.diagnostics.values())):
+                self.law.restore(saved)                        # a non-finite tick changes nothing
                 problems = ['non_finite: the law produced NaN/inf']
                 out = None
         if out is not None:
@@ -324,5 +342,6 @@ class Controller:
                                   started)
         if self._last_good is None:
             return ControllerStep(t, self._zero(('no_data',)), 'no_data', tuple(problems))
-        held = replace(self._last_good, flags=('held',))
+        held = copy.copy(self._last_good)
+        held.flags = ('held',)
         return ControllerStep(t, held, 'held', tuple(problems))

@@ -1,21 +1,25 @@
-"""ROS 2 node ``gsta_controller``: the GSTA laws of Sec. III (thin wrapper of
-:class:`aiauv_control.controller.Controller`).
+"""ROS 2 node ``gsta_controller``: a control law of the registry (:mod:`aiauv_control.laws`;
+the paper's GSTA laws of Sec. III by default), thin wrapper of
+:class:`aiauv_control.controller.Controller`.
 
-Inputs per tick (INTERFACES.md "Lockstep", step 5): ``estimate/odom``, ``reference``,
-``joint_reference``, ``joint_states`` (its stamp is the tick time), with law ``gsta_hosmo`` also
-``estimate/hosmo``, and ``allocation/error`` of tick k-1 (a zero wrench for tick 0, stamp not
-checked; used only for the anti-windup). Outputs, stamped t_k: ``control/wrench`` (6 base DOF in
-``base_link``; the joints follow q_d through the vehicle's own servos, Sec. V-A) and
-``control/sliding_surface`` (JointState: name = the state components, position = sigma,
-velocity = the GSTA integrator z, effort = u_gsta; with law ``gsta`` the attitude rows are
-quaternion-error components).
+Parameters: the guard's (``config/gsta_controller.yaml``) and those of the law named by
+``law`` (``config/laws/<law>.yaml``, declared for that law only). Inputs per tick (the topic
+table's "Lockstep" order, step 5): ``reference``, ``joint_reference``, ``joint_states`` (its
+stamp is the tick time), ``allocation/error`` of tick k-1 (a zero wrench for tick 0, stamp not
+checked; used only for the anti-windup), and what the law reads: ``estimate/odom``
+(``estimate``) and/or ``estimate/hosmo`` (``hosmo``). Outputs, stamped t_k: ``control/wrench``
+(6 base DOF in ``base_link``; the joints follow q_d through the vehicle's own servos, Sec. V-A)
+and the law's diagnostics: ``control/sliding_surface`` for the GSTA laws (JointState: name =
+the state components, position = sigma, velocity = the GSTA integrator z, effort = u_gsta; with
+law ``gsta`` the attitude rows are quaternion-error components), ``control/law_state`` for any
+other law (name = its diagnostics, position = their values).
 
 A rejected message (NaN, wrong length, names; counted ``rejected_<input>``) or an estimate with
 the "no data" marker (empty frame_id) is passed to the core as missing: the core holds its last
 good output (``held``; ``no_data`` before the first), and past ``input_timeout`` (tick time) it
 outputs a zero wrench (``timeout``, an error logged once). The per-tick
 computation is ONE call, :meth:`~aiauv_control.controller.Controller.step`. Real time: the
-trigger is ``estimate/odom`` (law ``gsta``) or ``estimate/hosmo`` (law ``gsta_hosmo``).
+trigger is the last state topic the law reads (``estimate/hosmo`` before ``estimate/odom``).
 """
 from __future__ import annotations
 
@@ -27,7 +31,7 @@ import numpy as np
 from aiauv_description.ros import wire
 from aiauv_description.ros.node import Input, TickNode, as_parameter_error, run, vehicle_or_error
 
-from .controller import PARAM_KINDS, Controller, load_controller_params
+from .controller import Controller, controller_specs, load_controller_params
 from .law_io import BaseReference, Estimate, HosmoState, JointMeasurement, JointReference
 
 
@@ -40,30 +44,38 @@ class GstaControllerNode(TickNode):
     """The ``gsta_controller`` node (see the module docstring)."""
 
     def __init__(self):
-        super().__init__('gsta_controller', 'aiauv_control', kinds=PARAM_KINDS, counters=(
+        super().__init__('gsta_controller', 'aiauv_control', counters=(
             'held', 'timeout', 'no_data', 'stale', 'antiwindup', 'euler_singular',
-            'rejected_estimate', 'rejected_reference', 'rejected_joint_reference',
-            'rejected_joint_states', 'rejected_allocation_error'))
+            'rejected_reference', 'rejected_joint_reference', 'rejected_joint_states',
+            'rejected_allocation_error'),
+            specs=lambda given: as_parameter_error(lambda: self._specs(given)))
         spec = vehicle_or_error(self.params['vehicle_file'])
         # the core checks the gain lengths against the vehicle's 6+(n-1) states
         self.core = as_parameter_error(
             lambda: Controller(load_controller_params(overrides=self.params), spec))
         self.joint_names, self.state_names = spec.joint_names, spec.state_names
         self.pub_wrench = self.publisher('wrench')
-        self.pub_sigma = self.publisher('sliding_surface')
-        law_b = self.core.needs_hosmo
+        self.pub_diag = self.publisher(self.core.law.diagnostics_topic)
+        reads = self.core.reads
         inputs = [
-            Input('estimate', parse_estimate, trigger=not law_b),
             Input('reference', lambda b: BaseReference(*wire.base_reference_to_arrays(b))),
             Input('joint_reference', self._joint_reference),
             Input('joint_states', self._joint_states),
             Input('allocation_error', lambda b: wire.wrench_to_array(b)[1], stamped=False,
                   prefill=wire.wrench_stamped(0.0, np.zeros(6))),
         ]
-        if law_b:
-            self.diag.count('rejected_hosmo', 0)       # listed from the start, as the others
-            inputs.append(Input('hosmo', self._hosmo, trigger=True))
+        parsers = {'estimate': parse_estimate, 'hosmo': self._hosmo}
+        trigger = 'hosmo' if 'hosmo' in reads else 'estimate'
+        for key in reads:
+            self.diag.count(f'rejected_{key}', 0)      # listed from the start, as the others
+            inputs.insert(0, Input(key, parsers[key], trigger=key == trigger))
         self.add_inputs(inputs, self.on_tick, clock='joint_states')
+
+    def _specs(self, given):
+        law = given('law')
+        if law is None:
+            law = load_controller_params().law     # the file's default
+        return controller_specs(law, fqn=self.get_fully_qualified_name())[0]
 
     # --- CDR -> core inputs (raise InvalidMessage to reject) --------------------------------
     def _joint_reference(self, data: bytes) -> JointReference:
@@ -81,7 +93,7 @@ class GstaControllerNode(TickNode):
     def on_tick(self, t_k: float, x: Dict[str, Any]) -> None:
         # a rejected joint_states: the core takes the previous tick time + control_period
         t = t_k if x['joint_states'] is not None else None
-        step = self.core.step(t, x['estimate'], x['reference'], x['joint_reference'],
+        step = self.core.step(t, x.get('estimate'), x['reference'], x['joint_reference'],
                               x['joint_states'], x.get('hosmo'), x['allocation_error'])
         out = step.output
         if step.status != 'ok':
@@ -98,8 +110,8 @@ class GstaControllerNode(TickNode):
         if 'euler_singular' in out.flags:
             self.warn('euler_singular', 'law B: J(eta2) near theta = +-90 deg, pitch clamped')
         self.pub_wrench.publish(wire.wrench_stamped(step.t, out.tau_base))
-        self.pub_sigma.publish(wire.joint_state(step.t, self.state_names, out.sigma, out.z,
-                                                out.u_gsta))
+        self.pub_diag.publish(wire.joint_state(
+            step.t, *self.core.law.diagnostics_message(out, self.state_names)))
         self.done(step.t)
 
 

@@ -13,10 +13,19 @@ from typing import List, Optional, Tuple
 
 import numpy as np
 
+from aiauv_description.ros.params import require
 from aiauv_description.rotations import quat_conj, quat_mul, quat_to_rot, quat_to_rot_rows, skew
 
 from .gsta import Gsta, saturated_part, windup_mask
-from .law_io import BaseReference, ControlOutput, Estimate, JointMeasurement, JointReference
+from .law_io import (
+    BaseReference,
+    ControlOutput,
+    Estimate,
+    GstaOutput,
+    JointMeasurement,
+    JointReference,
+)
+from .laws import GstaLawBase, LawInputs
 
 # Per-tick code runs on 3-vectors, where numpy's call overhead dominates: it uses this constant
 # for np.eye(3) and broadcasting for np.outer (same values, bit for bit).
@@ -92,7 +101,7 @@ def _law_a_errors(position, quat_xyzw, v_body, w_body, q, q_dot,
     return x1, x2, p_t, flipped, R
 
 
-class GstaLaw:
+class GstaLaw(GstaLawBase):
     """Law A, Sec. III-A: ``sigma = x1_tilde + x2_tilde`` (Eq. 18), ``tau = T^-1 u_gsta`` (Eq. 25).
 
     ``T`` is the matrix through which the base acceleration enters ``d x2_tilde / dt`` for the
@@ -119,6 +128,32 @@ class GstaLaw:
     eta_min : float
         Scalar part of the error quaternion below which the transpose replaces the inverse.
     """
+
+    name = 'gsta'
+    description = 'law A, Sec. III-A: GSTA on quaternion errors, measured or EKF velocities'
+    reads = ('estimate',)
+    default_estimator = 'ground_truth'
+    params_file = ('aiauv_control', 'laws/gsta.yaml')
+    param_kinds = {'k1': 'double_or_array', 'k2': 'double_or_array', 'beta': 'double_or_array'}
+    gains = {'c_shape': 'gains/c_shape.yaml', 'c_shape_moving_head': 'gains/c_shape.yaml',
+             'i_shape': 'gains/i_shape_gsta.yaml'}
+    needs_joint_velocity = True
+
+    @classmethod
+    def from_params(cls, params, spec, control_period: float) -> 'GstaLaw':
+        p = params
+        return cls(spec.n_joints, p['k1'], p['k2'], p['beta'], control_period, p['antiwindup'],
+                   p['windup_threshold'], p['attitude_eta_min'])
+
+    @classmethod
+    def validate(cls, params, n_states=None) -> None:
+        super().validate(params, n_states)
+        require(params, {'attitude_eta_min': (lambda v: 0.0 < v < 1.0, 'must be in (0, 1)')})
+
+    def step(self, t: float, inputs: LawInputs) -> ControlOutput:
+        i = inputs
+        return self.compute(t, i.estimate, i.reference, i.joint_reference, i.joints,
+                            i.alloc_error)
 
     def __init__(self, n_joints: int, k1, k2, beta, dt: float, antiwindup: bool = True,
                  windup_threshold: float = 0.01, eta_min: float = 0.1):
@@ -214,7 +249,7 @@ class GstaLaw:
         tau = np.array((R[0] * u0 + R[3] * u1 + R[6] * u2,
                         R[1] * u0 + R[4] * u1 + R[7] * u2,
                         R[2] * u0 + R[5] * u1 + R[8] * u2) + att)
-        return ControlOutput(tau, sigma, z, u, tuple(flags))
+        return GstaOutput(tau, sigma, z, u, tuple(flags))
 
     def compute_reference(self, t: float, est: Estimate, ref: BaseReference, jref: JointReference,
                 joints: JointMeasurement,
@@ -260,4 +295,4 @@ class GstaLaw:
         z = self.gsta.z.copy()
         u = self.gsta.step(sigma, freeze)                      # Eq. (20)
         tau = np.concatenate([R.T @ u[0:3], G_half_inv @ u[3:6]])  # Eq. (25), base rows
-        return ControlOutput(tau, sigma, z, u, tuple(flags))
+        return GstaOutput(tau, sigma, z, u, tuple(flags))

@@ -13,7 +13,8 @@ from typing import List, Optional, Tuple
 
 import numpy as np
 
-from aiauv_description.model import AiauvModel
+from aiauv_description.model import AiauvModel, build_model
+from aiauv_description.ros.params import require
 from aiauv_description.rotations import (
     EULER_SINGULAR_COS,
     J_k_o,
@@ -28,7 +29,15 @@ from aiauv_description.rotations import (
 
 from .gsta import Gsta, saturated_part, windup_mask
 from .law_b_kernel import compiled_law_b
-from .law_io import BaseReference, ControlOutput, HosmoState, JointMeasurement, JointReference
+from .law_io import (
+    BaseReference,
+    ControlOutput,
+    GstaOutput,
+    HosmoState,
+    JointMeasurement,
+    JointReference,
+)
+from .laws import GstaLawBase, LawInputs
 
 #: How law B's model treats the joints (see :class:`GstaHosmoLaw`); the same values as
 #: ``aiauv_observers.hosmo.JOINT_MODELS``, whose input term must match the law's (Eq. 35).
@@ -78,7 +87,7 @@ def desired_x(ref: BaseReference, jref: JointReference, cos_min: float = EULER_S
     return x1d, x2d, x2d_dot, singular
 
 
-class GstaHosmoLaw:
+class GstaHosmoLaw(GstaLawBase):
     """Law B, Sec. III-B: ``sigma_hat`` of Eq. (32) and the base wrench that gives Eq. (35).
 
     Derivation implemented (departs from the printed Eqs. (26), (33), (34)). With
@@ -142,6 +151,33 @@ class GstaHosmoLaw:
         base input ``J_b M_bb^{-1} (tau_b - M_bq w_q)`` with the law's ``w_q`` of the tick
         (:attr:`ControlOutput.w`, passed on by the loop); ``S = M_bb`` for the anti-windup.
     """
+
+    name = 'gsta_hosmo'
+    description = 'law B, Sec. III-B: GSTA on Euler-angle errors with the HOSMO\'s estimates'
+    reads = ('hosmo',)
+    default_estimator = 'hosmo'
+    params_file = ('aiauv_control', 'laws/gsta_hosmo.yaml')
+    param_kinds = {'k1': 'double_or_array', 'k2': 'double_or_array', 'beta': 'double_or_array'}
+    gains = {'c_shape': 'gains/c_shape.yaml', 'c_shape_moving_head': 'gains/c_shape.yaml',
+             'i_shape': 'gains/i_shape_gsta_hosmo.yaml'}
+
+    @classmethod
+    def from_params(cls, params, spec, control_period: float) -> 'GstaHosmoLaw':
+        p = params
+        return cls(build_model(spec), p['k1'], p['k2'], p['beta'], control_period,
+                   p['antiwindup'], p['windup_threshold'], p['euler_cos_min'],
+                   p['use_joint_torque'], p['joint_model'], p['compiled_kernels'])
+
+    @classmethod
+    def validate(cls, params, n_states=None) -> None:
+        super().validate(params, n_states)
+        require(params, {
+            'euler_cos_min': (lambda v: 0.0 < v < 1.0, 'must be in (0, 1)'),
+            'joint_model': (lambda v: v in JOINT_MODELS, f'is not one of {JOINT_MODELS}')})
+
+    def step(self, t: float, inputs: LawInputs) -> ControlOutput:
+        i = inputs
+        return self.compute(t, i.hosmo, i.reference, i.joint_reference, i.joints, i.alloc_error)
 
     def __init__(self, model: AiauvModel, k1, k2, beta, dt: float, antiwindup: bool = True,
                  windup_threshold: float = 0.01, cos_min: float = EULER_SINGULAR_COS,
@@ -237,4 +273,4 @@ class GstaHosmoLaw:
         else:
             x_q = np.zeros(self.n_joints)
         tau_b = (gains[1] @ w[0:6] if gains is not None else S @ (Jb_inv @ w[0:6])) + K @ x_q
-        return ControlOutput(tau_b, sigma, z, u, tuple(flags), w)
+        return GstaOutput(tau_b, sigma, z, u, tuple(flags), w)

@@ -7,8 +7,8 @@ its types. No rclpy here (pure core).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Optional, Tuple
+from dataclasses import dataclass, field
+from typing import Dict, Optional, Tuple
 
 import numpy as np
 
@@ -21,29 +21,44 @@ class ControlOutput:
     ----------
     tau_base : (6,) ndarray
         Desired base wrench ``[F; M]`` in ``base_link`` [N, N m] (to allocation).
-    sigma : (nv,) ndarray
-        Sliding variable, Eq. (18) (law A: attitude rows = quaternion-error components) or
-        ``sigma_hat``, Eq. (32) (law B).
-    z : (nv,) ndarray
-        GSTA integrator state used in this tick's ``u_gsta`` (Eq. 20).
-    u_gsta : (nv,) ndarray
-        Eq. (20). Joint rows are not applied (the joint servos follow ``q_d``).
     flags : tuple of str
         Events of this tick: ``'antiwindup'`` (an integrator row was held), ``'euler_singular'``
         (law B near theta = +-90 deg), ``'attitude_flip'`` (law A near a 180 deg error),
         ``'held'``, ``'timeout'``, ``'no_data'``, ``'non_finite'``.
+    diagnostics : dict of str -> ndarray
+        The law's own named values of this tick (published on its ``diagnostics_topic``,
+        checked finite by the guard).
     w : (nv,) ndarray or None
         Law B: ``w`` of Eq. (34) (corrected), ``J M^{-1} tau`` asked of the observer's model
         [m/s^2, rad/s^2]; with ``joint_model='base_rows'`` its joint rows ``w_q`` enter the
-        HOSMO's input term of the next step (Eq. 35). None: law A, or a zero wrench.
+        HOSMO's input term of the next step (Eq. 35). None: any other law, or a zero wrench.
     """
 
     tau_base: np.ndarray
-    sigma: np.ndarray
-    z: np.ndarray
-    u_gsta: np.ndarray
     flags: Tuple[str, ...] = ()
+    diagnostics: Dict[str, np.ndarray] = field(default_factory=dict)
     w: Optional[np.ndarray] = None
+
+
+class GstaOutput(ControlOutput):
+    """A GSTA law's tick: the diagnostics ``sigma`` (Eq. 18 / Eq. 32), ``z`` (the integrator
+    state used in this tick's ``u_gsta``) and ``u_gsta`` (Eq. 20; joint rows not applied)."""
+
+    def __init__(self, tau_base: np.ndarray, sigma: np.ndarray, z: np.ndarray,
+                 u_gsta: np.ndarray, flags: Tuple[str, ...] = (), w: Optional[np.ndarray] = None):
+        super().__init__(tau_base, flags, {'sigma': sigma, 'z': z, 'u_gsta': u_gsta}, w)
+
+    @property
+    def sigma(self) -> np.ndarray:
+        return self.diagnostics['sigma']
+
+    @property
+    def z(self) -> np.ndarray:
+        return self.diagnostics['z']
+
+    @property
+    def u_gsta(self) -> np.ndarray:
+        return self.diagnostics['u_gsta']
 
 
 @dataclass

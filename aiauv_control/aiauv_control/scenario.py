@@ -60,27 +60,52 @@ import yaml
 from aiauv_description.ros.params import NAMESPACE, check_sections, match_section, read_sections
 from aiauv_description.rotations import euler_to_quat
 from aiauv_description.vehicle import load_vehicle, package_config
+from aiauv_observers.estimators import estimator_class, estimator_names, load_params, node_names
 
-from .controller import LAWS, ControllerParams, load_controller_params
+from .controller import ControllerParams, load_controller_params
+from .laws import RegistryError, check_pair, law_class, law_names
 from .trajectory import MovingHead, ReferenceSchedule, Trajectory, load_trajectory_params
 
-SHAPES = ('c_shape', 'c_shape_moving_head', 'i_shape')
-ESTIMATORS = ('ground_truth', 'ekf', 'hosmo')
-#: Nodes whose parameters a scenario may override.
-NODES = ('plant', 'mocap', 'ekf', 'hosmo', 'ground_truth_relay', 'allocator', 'gsta_controller',
-         'trajectory')
+#: The paper's vehicle shapes (Sec. V-B): name -> (its base scenario, a description). A case is
+#: a shape and a law: its scenario is ``<shape>_<law>.yaml`` where the paper's case needs one of
+#: its own (law B's moving-head schedule), else the shape's base with the law's registry gains.
+SHAPES: Dict[str, Tuple[str, str]] = {
+    'c_shape': ('_sec_v.yaml', 'C-shape'),
+    'c_shape_moving_head': ('_c_shape_moving_head.yaml', 'C-shape with moving head'),
+    'i_shape': ('_i_shape.yaml', 'I-shape'),
+}
+#: The paper's two laws (law A, Sec. III-A; law B, Sec. III-B), the ones its Sec. V cases run.
+PAPER_LAWS: Dict[str, str] = {'gsta': 'A', 'gsta_hosmo': 'B'}
+#: The paper's six Sec. V cases: every shape with both laws, as (shape, law).
+PAPER_CASES: Tuple[Tuple[str, str], ...] = tuple((s, law) for s in SHAPES for law in PAPER_LAWS)
+#: Nodes (besides the estimators of the registry) whose parameters a scenario may override.
+FIXED_NODES = ('plant', 'mocap', 'allocator', 'gsta_controller', 'trajectory')
+
+
+def nodes() -> Tuple[str, ...]:
+    """Every node whose parameters a scenario may override (the estimators' from the
+    registry)."""
+    return FIXED_NODES[:2] + node_names() + FIXED_NODES[2:]
 #: The EKF's measurement-noise keys, named as the mocap's noise keys they must equal.
 EKF_NOISE_KEYS = ('position_noise_std', 'orientation_noise_std')
 #: Relative tolerance between an explicit EKF measurement noise and the mocap's [-]: 10 %
 #: changes the gate's normalised innovation by ~20 %, far from the 2x that rejected a quarter
 #: of the good poses in the lab variant before the link.
 EKF_NOISE_REL_TOL = 0.1
-#: Nodes a gains file holds sections for (as the cores name them).
-GAINS_NODES = (f'{NAMESPACE}/gsta_controller', f'{NAMESPACE}/hosmo')
+
+
+def gains_nodes() -> Tuple[str, ...]:
+    """Nodes a gains file may hold sections for (as the cores name them): the controller and
+    the estimators."""
+    return tuple(f'{NAMESPACE}/{n}' for n in ('gsta_controller',) + node_names())
 
 
 class ScenarioError(ValueError):
     """A malformed scenario; the message names the key."""
+
+
+class PairError(ScenarioError):
+    """A law with an estimator that does not give what it reads; the message names both."""
 
 
 @dataclass
@@ -109,7 +134,7 @@ class Scenario:
     seed: int
     control_period: float
     vehicle_file: str
-    gains_file: Path
+    gains_file: Optional[Path]
     reference: ReferenceSchedule
     initial_state: InitialState
     plant_perturbation: Dict[str, float]
@@ -123,30 +148,37 @@ class Scenario:
     faults_detected: Optional[bool] = None
 
     def gains(self) -> Dict[str, Dict[str, Any]]:
-        """What the gains file gives ``gsta_controller`` and ``hosmo`` (rcl matching; none: {})."""
-        sections = read_sections(self.gains_file)
+        """What the gains file gives the controller and each estimator node (rcl matching;
+        none, or no gains file: {})."""
+        sections = read_sections(self.gains_file) if self.gains_file is not None else []
         return {fqn.rsplit('/', 1)[1]: {k: v for name, vals in sections if match_section(name, fqn)
-                          for k, v in vals.items()} for fqn in GAINS_NODES}
+                          for k, v in vals.items()} for fqn in gains_nodes()}
 
     def node_parameters(self, node: str) -> Dict[str, Any]:
         """Parameters this scenario sets for ``node`` (on top of the node's config YAML).
 
         gsta_controller: law, control_period, vehicle_file, the gains file's section, overrides;
-        hosmo: control_period, vehicle_file, the gains file's section, overrides; plant:
-        control_period, initial_position / initial_rpy / initial_joint_angles, the perturbation
-        (added_mass_scale, drag_scale), overrides; trajectory: scenario_file, overrides; mocap:
-        control_period, overrides; others: overrides.
+        an estimator's node: control_period and vehicle_file (where its file has them), the
+        gains file's section, overrides; plant: control_period, initial_position / initial_rpy /
+        initial_joint_angles, the perturbation (added_mass_scale, drag_scale), overrides;
+        trajectory: scenario_file, overrides; mocap: control_period, overrides; others:
+        overrides.
         """
-        if node not in NODES:
-            raise ScenarioError(f'node_parameters: unknown node {node!r}; one of {NODES}')
+        if node not in nodes():
+            raise ScenarioError(f'node_parameters: unknown node {node!r}; one of {nodes()}')
         out: Dict[str, Any] = {}
         if node == 'gsta_controller':
             out.update(law=self.law, control_period=self.control_period,
                        vehicle_file=self.vehicle_file)
             out.update(self.gains()['gsta_controller'])
-        elif node == 'hosmo':
-            out.update(control_period=self.control_period, vehicle_file=self.vehicle_file)
-            out.update(self.gains()['hosmo'])
+        elif node in node_names():
+            cls = next(estimator_class(n) for n in estimator_names()
+                       if estimator_class(n).node == node)
+            keys = load_params(cls)
+            out.update({k: v for k, v in (('control_period', self.control_period),
+                                          ('vehicle_file', self.vehicle_file))
+                        if k in keys})
+            out.update(self.gains()[node])
         elif node == 'plant':
             s = self.initial_state
             out.update(control_period=self.control_period,
@@ -305,7 +337,8 @@ def _resolve_gains(value: Any, scenario_dir: Optional[Path], where: str) -> Path
 
 
 def load_scenario(path: Union[str, Path, None] = None,
-                  overrides: Optional[Dict[str, Any]] = None) -> Scenario:
+                  overrides: Optional[Dict[str, Any]] = None, base_ok: bool = False
+                  ) -> Scenario:
     """Load and validate a scenario file.
 
     Parameters
@@ -315,27 +348,30 @@ def load_scenario(path: Union[str, Path, None] = None,
     overrides : dict, optional
         Keys of the ``scenario`` mapping that win over the file (deep-merged), e.g.
         ``{'duration': 60.0, 'seed': 3, 'estimator': 'ekf'}`` from command-line flags.
+    base_ok : bool
+        Accept a base file (``_*.yaml``; :func:`case` completes one into a case).
 
     Raises
     ------
     ScenarioError
-        Naming the key. Law ``gsta_hosmo`` requires estimator ``hosmo``.
+        Naming the key; a law with an estimator that does not give what it reads (law
+        ``gsta_hosmo`` needs ``hosmo``).
     """
     path = Path(path) if path is not None else _shipped_dir() / 'c_shape_gsta.yaml'
-    if path.name.startswith('_'):
+    if path.name.startswith('_') and not base_ok:
         raise ScenarioError(f'{path}: a base scenario (name starts with _), not a runnable case')
     s = _read_mapping(path)
     if overrides:
         s = _deep_merge(s, overrides)
     W = 'scenario'
-    _map(s, W, _TOP, required=('shape', 'law', 'estimator', 'duration', 'gains_file',
-                               'reference'))
+    _map(s, W, _TOP, required=('shape', 'law', 'estimator', 'duration', 'reference'))
     shape = _choice(s['shape'], f'{W}.shape', SHAPES)
-    law = _choice(s['law'], f'{W}.law', LAWS)
-    estimator = _choice(s['estimator'], f'{W}.estimator', ESTIMATORS)
-    if law == 'gsta_hosmo' and estimator != 'hosmo':
-        raise ScenarioError(f"{W}.estimator: law 'gsta_hosmo' needs estimator 'hosmo' (its "
-                            f"sigma_hat uses the observer's z1, z2, x3_hat), got {estimator!r}")
+    law = _choice(s['law'], f'{W}.law', law_names())
+    estimator = _choice(s['estimator'], f'{W}.estimator', estimator_names())
+    try:
+        check_pair(law, estimator)
+    except RegistryError as exc:
+        raise PairError(f'{path}: {W}.estimator: {exc}') from None
     duration = _num(s['duration'], f'{W}.duration', positive=True)
     seed = s.get('seed', 0)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
@@ -350,11 +386,14 @@ def load_scenario(path: Union[str, Path, None] = None,
         raise ScenarioError(f'{W}.vehicle_file: {exc}') from exc
     nj = spec.n_joints
     scen_dir = Path(path).resolve().parent
-    gains_file = _resolve_gains(s['gains_file'], scen_dir, f'{W}.gains_file')
-    try:   # a misspelt section would otherwise leave its node on the defaults, silently
-        check_sections(gains_file, GAINS_NODES)
-    except ValueError as exc:
-        raise ScenarioError(f'{W}.gains_file: {exc}') from exc
+    # the scenario's gains file, else the law's for the shape (none: the law's own defaults)
+    gains = s.get('gains_file') or law_class(law).gains.get(shape)
+    gains_file = _resolve_gains(gains, scen_dir, f'{W}.gains_file') if gains else None
+    if gains_file is not None:
+        try:   # a misspelt section would otherwise leave its node on the defaults, silently
+            check_sections(gains_file, gains_nodes())
+        except ValueError as exc:
+            raise ScenarioError(f'{W}.gains_file: {exc}') from exc
 
     pf = _map(s.get('paper_frame'), f'{W}.paper_frame', ('d0',))
     paper_frame = {k: _num(v, f'{W}.paper_frame.{k}') for k, v in pf.items()}
@@ -417,7 +456,7 @@ def load_scenario(path: Union[str, Path, None] = None,
     met = _map(s.get('metrics'), f'{W}.metrics', ('transient_s',))
     transient = _num(met.get('transient_s', 20.0), f'{W}.metrics.transient_s', nonneg=True)
     faults, detected = _thruster_faults(s.get('thruster_faults'), spec, f'{W}.thruster_faults')
-    ov = _map(s.get('overrides'), f'{W}.overrides', NODES)
+    ov = _map(s.get('overrides'), f'{W}.overrides', nodes())
     overrides_n = {}
     for node, vals in ov.items():
         vals = _map(vals, f'{W}.overrides.{node}')
@@ -528,25 +567,40 @@ def _is_param_value(v: Any) -> bool:
     return False
 
 
-def scenario_for(shape: str, law: str, estimator: Optional[str] = None) -> Path:
-    """The shipped scenario file of a paper case: ``scenarios/<shape>_<law>.yaml``.
+def case(shape: str, law: str, estimator: Optional[str] = None,
+         overrides: Optional[Dict[str, Any]] = None) -> Scenario:
+    """The paper's Sec. V case of ``shape`` with ``law`` (and ``estimator``; default: the
+    scenario's, else the law's default), e.g. ``case('i_shape', 'gsta')``.
 
-    ``estimator`` is only validated here (law ``gsta_hosmo`` refuses anything but ``hosmo``);
-    pass it to :func:`load_scenario` as ``overrides={'estimator': ...}`` to use it.
+    Its scenario is the shipped ``scenarios/<shape>_<law>.yaml`` where the case has one (the
+    paper's cases that need their own reference or name), else the shape's base with the law,
+    its default estimator and its registry gains for the shape, named ``<shape>_<law>``.
+    ``overrides`` as :func:`load_scenario`.
 
     Raises
     ------
     ScenarioError
-        Unknown shape / law / estimator, or a refused combination.
+        Unknown shape / law / estimator, or a pair the registry refuses (naming both).
     """
-    _choice(shape, 'shape', SHAPES)
-    _choice(law, 'law', LAWS)
+    _choice(shape, 'shape', tuple(SHAPES))
+    _choice(law, 'law', law_names())
+    cls = law_class(law)
+    ov: Dict[str, Any] = {}
+    path = _shipped_dir() / f'{shape}_{law}.yaml'
+    if not path.is_file():
+        base, what = SHAPES[shape]
+        path = _shipped_dir() / base
+        ov.update(name=f'{shape}_{law}', description=f'{what}, law {law}, Sec. V', law=law,
+                  estimator=cls.default_estimator)
     if estimator is not None:
-        _choice(estimator, 'estimator', ESTIMATORS)
-        if law == 'gsta_hosmo' and estimator != 'hosmo':
-            raise ScenarioError(f"estimator: law 'gsta_hosmo' needs estimator 'hosmo', "
-                                f"got {estimator!r}")
-    return package_config('aiauv_control', f'scenarios/{shape}_{law}.yaml')
+        _choice(estimator, 'estimator', estimator_names())
+        ov['estimator'] = estimator
+    return load_scenario(path, _deep_merge(ov, overrides or {}), base_ok=True)
+
+
+def shipped_dir() -> Path:
+    """``aiauv_control/config/scenarios``."""
+    return _shipped_dir()
 
 
 def shipped_scenarios() -> List[Path]:

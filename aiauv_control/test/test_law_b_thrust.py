@@ -38,7 +38,7 @@ from typing import List, Tuple
 import numpy as np
 import pytest
 
-from aiauv_control.scenario import load_scenario, scenario_for
+from aiauv_control.scenario import load_scenario, shipped_dir
 from aiauv_control.tools.closed_loop import ClosedLoop, summarize
 from aiauv_control.tools.metrics import band_crossings
 
@@ -87,7 +87,7 @@ def measure(path: Path) -> Measured:
 @pytest.fixture(scope='module', params=sorted(TRACKED_DOF))
 def law_b(request) -> Tuple[str, Measured]:
     """One run per shape of its shipped default law-B case, shared by the tests below."""
-    return request.param, measure(scenario_for(request.param, 'gsta_hosmo'))
+    return request.param, measure(shipped_dir() / f'{request.param}_gsta_hosmo.yaml')
 
 
 def test_band_crossings_counts_full_swings_only():
@@ -132,6 +132,6 @@ def test_table2_c_shape_does_not_meet_the_property():
     """The documented finding: Table II's HOSMO (printed gains, L = 0.1) chatters here. Both
     thrust criteria fail by a wide margin (measured: RMS 36 N, 3.4-6.2 swings per thruster and
     second, 29 % of the thruster samples at the 50 N limit), while the base tracks to ~1 mm."""
-    m = measure(Path(scenario_for('c_shape', 'gsta')).parent / 'table2_c_shape_gsta_hosmo.yaml')
+    m = measure(shipped_dir() / 'table2_c_shape_gsta_hosmo.yaml')
     assert m.rms_n > 2 * RMS_MAX_N, f'thrust RMS {m.rms_n:.1f} N'
     assert m.swings_per_s.min() > 2 * CROSSINGS_MAX_PER_S, f'swings per s {m.swings_per_s}'

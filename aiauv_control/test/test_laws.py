@@ -328,7 +328,7 @@ def test_bad_parameter_names_the_key():
 
 def test_gains_are_one_value_or_one_per_state():
     """k1, k2, beta: one number (or a one-element list) for all states, or 6+(n-1)."""
-    assert load_controller_params(overrides={'k1': 2.0}).k1 == [2.0]
+    assert load_controller_params(overrides={'k1': 2.0}).law_params['k1'] == [2.0]
     spec = load_vehicle()
     per_state = load_controller_params(overrides={'beta': [3.0] * spec.nv})
     assert np.array_equal(Controller(per_state, spec).law.gsta.beta, np.full(spec.nv, 3.0))

@@ -2,14 +2,14 @@
 import numpy as np
 import pytest
 
-from aiauv_control.scenario import load_scenario, scenario_for
+from aiauv_control.scenario import case
 from aiauv_control.tools.roundoff import perturbed_run
 
 
 @pytest.fixture(scope='module')
 def scenario():
-    return load_scenario(scenario_for('c_shape', 'gsta_hosmo', None),
-                         {'duration': 3.0, 'metrics': {'transient_s': 0.5}})
+    return case('c_shape', 'gsta_hosmo',
+                overrides={'duration': 3.0, 'metrics': {'transient_s': 0.5}})
 
 
 def test_zero_perturbation_is_the_shipped_run(scenario):

@@ -89,7 +89,7 @@ def _law_b_tick(c, k, pitch):
 
 def test_law_b_reference_at_85_deg_pitch_is_flagged_clamped_and_finite():
     p = load_controller_params(overrides={'law': 'gsta_hosmo'})
-    assert np.cos(np.radians(85.0)) < p.euler_cos_min < np.cos(np.radians(80.0))
+    assert np.cos(np.radians(85.0)) < p.law_params['euler_cos_min'] < np.cos(np.radians(80.0))
     c = Controller(p)
     taus = []
     for k in range(100):
@@ -103,7 +103,7 @@ def test_law_b_reference_at_85_deg_pitch_is_flagged_clamped_and_finite():
     # clamped run is within 1.7 % of the run at the limit, an unclamped one (euler_cos_min
     # 0.001) 20.7 % off: 5 % tells them apart with margin (20 % did so by a hair)
     c_limit = Controller(load_controller_params(overrides={'law': 'gsta_hosmo'}))
-    limit = np.arccos(p.euler_cos_min)
+    limit = np.arccos(p.law_params['euler_cos_min'])
     ref_tau = [_law_b_tick(c_limit, k, limit).output.tau_base for k in range(100)]
     assert np.allclose(taus, ref_tau, rtol=0.05, atol=1e-9)
     # 80 deg is not singular: no flag

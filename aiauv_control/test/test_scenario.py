@@ -6,7 +6,13 @@ import pinocchio as pin
 import pytest
 import yaml
 
-from aiauv_control.scenario import ScenarioError, load_scenario, scenario_for, shipped_scenarios
+from aiauv_control.scenario import (
+    ScenarioError,
+    case,
+    load_scenario,
+    shipped_dir,
+    shipped_scenarios,
+)
 from aiauv_description.model import build_model
 from aiauv_description.vehicle import load_vehicle
 from aiauv_observers.hosmo import load_hosmo_params
@@ -31,15 +37,16 @@ TABLE_II_HOSMO = {'gains': 'paper', 'L': [0.1]}
 HOSMO_DEPARTURE = {'gains': 'homogeneous', 'L': [0.01]}
 
 
-@pytest.mark.parametrize('case', sorted(TABLE_II_GSTA))
-def test_paper_cases_ship_with_table2_gsta_gains(case):
-    shape, law = case
-    s = load_scenario(scenario_for(shape, law))
-    assert (s.shape, s.law) == case
+@pytest.mark.parametrize('pair', sorted(TABLE_II_GSTA))
+def test_paper_cases_ship_with_table2_gsta_gains(pair):
+    shape, law = pair
+    s = case(shape, law)
+    assert (s.shape, s.law) == pair
     assert s.estimator == ('hosmo' if law == 'gsta_hosmo' else 'ground_truth')
     assert s.duration == 900.0 and s.control_period == 0.01
     cp = s.controller_params()
-    assert (cp.k1, cp.k2, cp.beta) == tuple([v] for v in TABLE_II_GSTA[case])
+    lp = cp.law_params
+    assert (lp['k1'], lp['k2'], lp['beta']) == tuple([v] for v in TABLE_II_GSTA[pair])
     assert s.node_parameters('gsta_controller')['law'] == law
 
 
@@ -47,7 +54,7 @@ def test_paper_cases_ship_with_table2_gsta_gains(case):
 def test_law_b_cases_depart_from_table2_hosmo(shape):
     """A departure, stated as one: the shipped law-B cases do not run Table II's HOSMO (the
     observer's parameters as resolved: hosmo.yaml + gains file + overrides)."""
-    sc = load_scenario(scenario_for(shape, 'gsta_hosmo'))
+    sc = case(shape, 'gsta_hosmo')
     hp = load_hosmo_params(overrides=sc.node_parameters('hosmo'))
     runs = {'gains': hp.gains, 'L': list(hp.L)}
     assert runs == HOSMO_DEPARTURE
@@ -81,7 +88,7 @@ def test_every_shipped_scenario_keeps_the_vehicle_under_water():
 
 def test_i_shape_head_rises_at_nose_up_pitch():
     """The paper's theta = +10 deg nose up is -10 deg in FLU: the head is ~0.5 m above the base."""
-    s = load_scenario(scenario_for('i_shape', 'gsta'))
+    s = case('i_shape', 'gsta')
     spec = load_vehicle()
     am = build_model(spec)
     data = am.model.createData()
@@ -93,19 +100,19 @@ def test_i_shape_head_rises_at_nose_up_pitch():
 
 def test_hosmo_law_needs_hosmo_estimator():
     with pytest.raises(ScenarioError, match='estimator'):
-        load_scenario(scenario_for('c_shape', 'gsta_hosmo'), {'estimator': 'ekf'})
+        case('c_shape', 'gsta_hosmo', overrides={'estimator': 'ekf'})
     with pytest.raises(ScenarioError, match='estimator'):
-        scenario_for('c_shape', 'gsta_hosmo', 'ground_truth')
-    s = load_scenario(scenario_for('c_shape', 'gsta'), {'estimator': 'ekf', 'duration': 30.0})
+        case('c_shape', 'gsta_hosmo', 'ground_truth')
+    s = case('c_shape', 'gsta', overrides={'estimator': 'ekf', 'duration': 30.0})
     assert s.estimator == 'ekf' and s.duration == 30.0
 
 
 def test_lab_and_robustness_variants():
-    lab = load_scenario(Path(scenario_for('c_shape', 'gsta')).parent / 'lab_c_shape_gsta_ekf.yaml')
+    lab = load_scenario(shipped_dir() / 'lab_c_shape_gsta_ekf.yaml')
     assert lab.estimator == 'ekf' and lab.law == 'gsta'
     assert lab.node_parameters('plant')['thruster_delay'] > 0
     assert lab.node_parameters('hosmo')['L'] == [0.01]          # Sec. VI-D experiments' value
-    rob = load_scenario(Path(scenario_for('c_shape', 'gsta')).parent / 'robust_c_shape_gsta.yaml')
+    rob = load_scenario(shipped_dir() / 'robust_c_shape_gsta.yaml')
     pp = rob.node_parameters('plant')
     assert pp['added_mass_scale'] == pytest.approx(1.2) and pp['drag_scale'] == pytest.approx(1.2)
     assert len(pp['initial_joint_angles']) == 8
@@ -123,7 +130,7 @@ def test_lab_and_robustness_variants():
     (lambda s: s['reference']['moving_head'].update(joints=[7, 12]), 'moving_head.joints'),
 ])
 def test_malformed_scenario_names_the_key(tmp_path, edit, key):
-    data = {'scenario': load_scenario(scenario_for('c_shape_moving_head', 'gsta')).raw}
+    data = {'scenario': case('c_shape_moving_head', 'gsta').raw}
     edit(data['scenario'])
     f = tmp_path / 'bad.yaml'
     f.write_text(yaml.safe_dump(data))
@@ -135,7 +142,7 @@ def test_bad_gain_in_gains_file_names_the_key(tmp_path):
     g = tmp_path / 'g.yaml'
     g.write_text('/**/gsta_controller:\n  ros__parameters:\n'
                  '    k1: [1.0, 2.0, 3.0]\n    kk2: [1.0]\n')
-    data = yaml.safe_load(Path(scenario_for('c_shape', 'gsta')).read_text())
+    data = yaml.safe_load((shipped_dir() / 'c_shape_gsta.yaml').read_text())
     data['scenario']['gains_file'] = str(g)
     f = tmp_path / 's.yaml'
     f.write_text(yaml.safe_dump(data))
@@ -153,7 +160,7 @@ def test_gains_file_section_matching_no_node_is_an_error_naming_it(tmp_path, sec
     g.write_text(yaml.safe_dump({'/**/gsta_controller': {'ros__parameters': {'k1': 1.0}},
                                  '/aiauv/hosmo': {'ros__parameters': {'L': 0.01}},
                                  section: {'ros__parameters': {'beta': [3.0]}}}))
-    data = yaml.safe_load(Path(scenario_for('c_shape', 'gsta')).read_text())
+    data = yaml.safe_load((shipped_dir() / 'c_shape_gsta.yaml').read_text())
     data['scenario']['gains_file'] = str(g)
     f = tmp_path / 's.yaml'
     f.write_text(yaml.safe_dump(data))
@@ -164,14 +171,14 @@ def test_gains_file_section_matching_no_node_is_an_error_naming_it(tmp_path, sec
     g.write_text(yaml.safe_dump({'/**/gsta_controller': {'ros__parameters': {'k1': 1.0}},
                                  '/aiauv/hosmo': {'ros__parameters': {'L': 0.01}}}))
     s = load_scenario(_write(tmp_path / 'ok.yaml', {
-        'extends': str(scenario_for('c_shape', 'gsta')), 'gains_file': str(g)}))
-    assert s.controller_params().k1 == [1.0] and s.gains()['hosmo'] == {'L': 0.01}
+        'extends': str(shipped_dir() / 'c_shape_gsta.yaml'), 'gains_file': str(g)}))
+    assert s.controller_params().law_params['k1'] == [1.0] and s.gains()['hosmo'] == {'L': 0.01}
 
 
 def test_gain_length_must_fit_the_vehicle(tmp_path):
     g = tmp_path / 'g.yaml'
     g.write_text('/**/gsta_controller:\n  ros__parameters:\n    beta: [1.0, 2.0, 3.0]\n')
-    f = _write(tmp_path / 's.yaml', {'extends': str(scenario_for('c_shape', 'gsta')),
+    f = _write(tmp_path / 's.yaml', {'extends': str(shipped_dir() / 'c_shape_gsta.yaml'),
                                      'gains_file': str(g)})
     with pytest.raises(ScenarioError, match=r"parameter 'beta': .* must be 1 or 14 "):
         load_scenario(f)
@@ -194,7 +201,7 @@ def test_extends_merges_mappings_and_replaces_lists(tmp_path):
         'overrides': {'mocap': {'latency': 0.02}}})
     f = _write(tmp_path / 'case.yaml', {'extends': '_mine.yaml', 'name': 'case', 'seed': 7})
     s = load_scenario(f)
-    base = load_scenario(scenario_for('c_shape', 'gsta'))
+    base = case('c_shape', 'gsta')
     assert 'extends' not in s.raw and s.name == 'case' and s.seed == 7
     assert s.reference.initial_pose[2] == -0.8
     assert np.array_equal(s.reference.initial_pose[[0, 1, 3, 4, 5]],
@@ -226,16 +233,17 @@ def test_extends_cycle_is_an_error_naming_the_files(tmp_path):
     ({'metrics': {'transient_s': 'long'}}, 'metrics.transient_s'),
 ])
 def test_key_unknown_to_the_base_is_still_rejected(tmp_path, child, key):
-    f = _write(tmp_path / 'bad.yaml', {'extends': str(scenario_for('c_shape', 'gsta')), **child})
+    f = _write(tmp_path / 'bad.yaml',
+               {'extends': str(shipped_dir() / 'c_shape_gsta.yaml'), **child})
     with pytest.raises(ScenarioError, match=key):
         load_scenario(f)
 
 
 def test_bases_are_neither_listed_nor_loadable():
-    shipped_dir = Path(scenario_for('c_shape', 'gsta')).parent
-    bases = sorted(shipped_dir.glob('_*.yaml'))
+    shipped = shipped_dir()
+    bases = sorted(shipped.glob('_*.yaml'))
     assert bases and not set(bases) & set(shipped_scenarios())
-    assert set(shipped_scenarios()) == set(shipped_dir.glob('*.yaml')) - set(bases)
+    assert set(shipped_scenarios()) == set(shipped.glob('*.yaml')) - set(bases)
     from aiauv_control.tools import suite
     assert not any(n.startswith('_') for n, _ in suite.LAB)
     for b in bases:

@@ -3,7 +3,7 @@ the criteria, the choice and the table (a diverged run is a row)."""
 import numpy as np
 import pytest
 
-from aiauv_control.scenario import load_scenario, scenario_for
+from aiauv_control.scenario import case
 from aiauv_control.tools import study_law_b as S
 from aiauv_control.tools.metrics import band_crossings
 
@@ -35,7 +35,7 @@ def test_grid_is_one_factor_at_a_time_around_both_centres():
 @pytest.mark.parametrize('cfg', [S.Config(gains='homogeneous', L=0.03, period=0.002,
                                           servo='P', joint_model='base_rows')])
 def test_overrides_reach_the_cores(cfg):
-    sc = load_scenario(scenario_for('c_shape', 'gsta_hosmo'), cfg.overrides(150.0))
+    sc = case('c_shape', 'gsta_hosmo', overrides=cfg.overrides(150.0))
     h = sc.node_parameters('hosmo')
     assert (h['gains'], h['L'], h['joint_model'], h['control_period']) == \
         ('homogeneous', [0.03], 'base_rows', 0.002)
@@ -44,7 +44,8 @@ def test_overrides_reach_the_cores(cfg):
         (500.0, 0.0, 0.002, 1)
     assert sc.node_parameters('mocap')['rate'] == pytest.approx(500.0)
     cp = sc.controller_params()
-    assert (cp.joint_model, cp.control_period, sc.duration) == ('base_rows', 0.002, 150.0)
+    assert (cp.law_params['joint_model'], cp.control_period, sc.duration) == \
+        ('base_rows', 0.002, 150.0)
 
 
 def _result(shape, cfg, rms_n, swings, dof_rms, diverged=False):

@@ -16,7 +16,7 @@ from typing import Any, Dict
 import pytest
 import yaml
 
-from aiauv_control.scenario import Scenario, load_scenario, scenario_for, shipped_scenarios
+from aiauv_control.scenario import Scenario, case, load_scenario, shipped_dir, shipped_scenarios
 from aiauv_control.tools import simulate, suite
 from aiauv_control.tools.pipeline import build_parser, resolve_scenario, write_run_files
 from aiauv_observers.hosmo import load_hosmo_params
@@ -40,7 +40,7 @@ LAW_A_COLUMNS = {'c_shape': 1, 'c_shape_moving_head': 2, 'i_shape': 3}
 
 
 def _table2_file(name: str) -> Path:
-    return Path(scenario_for('c_shape', 'gsta')).parent / f'{name}.yaml'
+    return shipped_dir() / f'{name}.yaml'
 
 
 def _assert_gsta_gains(sc: Scenario, column: int) -> None:
@@ -48,7 +48,8 @@ def _assert_gsta_gains(sc: Scenario, column: int) -> None:
     one value, broadcast to every state, as Table II gives one per column."""
     col = TABLE_II[column]
     cp = sc.controller_params()
-    assert (cp.k1, cp.k2, cp.beta) == ([col['k1']], [col['k2']], [col['beta']]), (
+    lp = cp.law_params
+    assert (lp['k1'], lp['k2'], lp['beta']) == ([col['k1']], [col['k2']], [col['beta']]), (
         f'{sc.name}: Table II column {column} ({col["header"]})')
 
 
@@ -82,14 +83,14 @@ def test_table2_scenario_is_the_default_case_but_for_the_gains(column):
                             if k not in ('hosmo', 'gsta_controller')}
         return raw
     t2 = load_scenario(_table2_file(name))
-    default = load_scenario(scenario_for(shape, 'gsta_hosmo'))
+    default = case(shape, 'gsta_hosmo')
     assert comparable(t2) == comparable(default)
     assert t2.description and t2.description != default.description
     assert t2.gains_file != default.gains_file
 
 
 def test_column_3_is_the_shipped_i_shape_law_a_case():
-    sc = load_scenario(scenario_for('i_shape', 'gsta'))
+    sc = case('i_shape', 'gsta')
     assert (sc.law, sc.estimator) == ('gsta', 'ground_truth')
     _assert_gsta_gains(sc, 3)
     assert sc.gains()['hosmo'] == {}, '"HOSMO not used": no hosmo section in its gains file'
@@ -99,7 +100,7 @@ def test_column_3_is_the_shipped_i_shape_law_a_case():
 def test_law_a_cases_hold_their_columns_gsta_gains(shape):
     """The C-shapes' law-A cases hold columns 1 and 2 (the same GSTA gains as the C-shapes' law
     B: one column per shape, both laws); the I-shape's law A holds column 3."""
-    _assert_gsta_gains(load_scenario(scenario_for(shape, 'gsta')), LAW_A_COLUMNS[shape])
+    _assert_gsta_gains(case(shape, 'gsta'), LAW_A_COLUMNS[shape])
 
 
 def test_table2_scenarios_are_shipped_and_in_the_suite():

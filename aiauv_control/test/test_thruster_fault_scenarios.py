@@ -7,10 +7,10 @@ import sys
 import numpy as np
 import pytest
 
-from aiauv_control.scenario import ScenarioError, load_scenario, scenario_for
+from aiauv_control.scenario import ScenarioError, load_scenario, shipped_dir
 from aiauv_control.tools.closed_loop import ClosedLoop
 
-C_SHAPE = scenario_for('c_shape', 'gsta')
+C_SHAPE = shipped_dir() / 'c_shape_gsta.yaml'
 
 
 def _faults(events, **extra):

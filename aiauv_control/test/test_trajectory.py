@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from aiauv_control.scenario import load_scenario, scenario_for
+from aiauv_control.scenario import case
 from aiauv_control.trajectory import (
     ReferenceSchedule,
     Trajectory,
@@ -16,7 +16,7 @@ from aiauv_description.rotations import quat_to_rot
 
 @pytest.fixture(scope='module')
 def c_traj():
-    return load_scenario(scenario_for('c_shape', 'gsta')).trajectory()
+    return case('c_shape', 'gsta').trajectory()
 
 
 def test_closed_form_equals_the_third_order_reference_model_ode():
@@ -94,7 +94,7 @@ def test_sample_is_a_pure_function_of_t(c_traj):
 def test_moving_head_cycle():
     """Sec. V-B2: q7, q8 start at the C-shape values, step every 50 s from 50 s through their
     four setpoints (repeated); the other joints stay; rates are finite differences of q."""
-    tr = load_scenario(scenario_for('c_shape_moving_head', 'gsta')).trajectory()
+    tr = case('c_shape_moving_head', 'gsta').trajectory()
     sp = np.array([[0.0, -45.0], [-45.0, 0.0], [0.0, 45.0], [45.0, 0.0]])
     assert np.allclose(np.degrees(tr.sample(49.9).q_d), [-45, 0, -45, 0, -45, 0, -45, 0])
     for k in range(10):

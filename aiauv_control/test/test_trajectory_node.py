@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import yaml
 
-from aiauv_control.scenario import load_scenario, scenario_for
+from aiauv_control.scenario import case, load_scenario, shipped_dir
 from aiauv_description.ros import messages as m
 from aiauv_description.ros.node import contract_qos
 from aiauv_description.ros.testing import NodeProcess, PeerNode, diagnostics_counters
@@ -23,7 +23,7 @@ def _params(tmp_path, params):
 
 def test_one_reference_per_clock_matching_the_core_and_runtime_setpoint(tmp_path):
     domain = 45
-    scen = scenario_for('c_shape_moving_head', 'gsta')
+    scen = shipped_dir() / 'c_shape_moving_head_gsta.yaml'
     proc = NodeProcess('aiauv_control.trajectory_node', domain,
                        params_file=_params(tmp_path, {'scenario_file': str(scen),
                                                       'lockstep_timeout': 10.0}))
@@ -93,7 +93,7 @@ def test_one_reference_per_clock_matching_the_core_and_runtime_setpoint(tmp_path
 
 
 def test_bad_scenario_fails_naming_the_key(tmp_path):
-    data = {'scenario': load_scenario(scenario_for('c_shape', 'gsta')).raw}   # resolved
+    data = {'scenario': case('c_shape', 'gsta').raw}   # resolved
     data['scenario']['reference']['changes'][0]['yaw_dgr'] = 1.0
     bad = tmp_path / 'bad_scenario.yaml'
     bad.write_text(yaml.safe_dump(data))
@@ -118,7 +118,7 @@ def test_realtime_setpoint_applies_at_the_next_clock_and_a_bad_clock_starts_noth
         assert h.spin_until(lambda: clock.get_subscription_count() > 0 and
                             setpoint.get_subscription_count() > 0), proc.output()
         h.spin_until(lambda: False, 0.5)
-        local = load_scenario(scenario_for('c_shape', 'gsta')).trajectory()
+        local = case('c_shape', 'gsta').trajectory()
         clock.publish(m.clock(1.0))            # no setpoint yet: the tick runs without one
         assert h.spin_until(lambda: len(refs) == 1), proc.output()
         sp_pos, sp_quat = [0.3, 0.4, -1.1], euler_to_quat([0.0, 0.0, 0.5])
@@ -148,7 +148,7 @@ def _gains_with_misspelt_section(tmp_path) -> Path:
     """A scenario whose gains file names a node that does not exist (`gsta_controler`)."""
     gains = tmp_path / 'gains.yaml'
     gains.write_text('/**/gsta_controler:\n  ros__parameters:\n    k1: [1.0]\n')
-    data = {'scenario': load_scenario(scenario_for('c_shape', 'gsta')).raw}
+    data = {'scenario': case('c_shape', 'gsta').raw}
     data['scenario']['gains_file'] = str(gains)
     f = tmp_path / 'scenario.yaml'
     f.write_text(yaml.safe_dump(data))

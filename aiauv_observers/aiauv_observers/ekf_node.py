@@ -17,7 +17,7 @@ import numpy as np
 
 from aiauv_description.ros import wire
 from aiauv_description.ros.node import Input, TickNode, as_parameter_error, run, vehicle_or_error
-from aiauv_observers.ekf import Ekf, load_ekf_params
+from aiauv_observers.estimators import estimator_class, params_file
 
 #: Parsed mocap/pose "no data" marker (a valid message: the estimator predicts).
 NO_DATA = object()
@@ -41,13 +41,17 @@ def finite(*arrays) -> bool:
 
 
 class EkfNode(TickNode):
-    """The ``ekf`` node (see the module docstring)."""
+    """The ``ekf`` node (see the module docstring); a subclass with another ``ESTIMATOR``
+    runs that estimator of the registry (an EKF variant: its node name and parameter file)."""
+
+    ESTIMATOR = 'ekf'
 
     def __init__(self):
-        super().__init__('ekf', 'aiauv_observers',
+        cls = estimator_class(self.ESTIMATOR)
+        super().__init__(cls.node, 'aiauv_observers', param_file=params_file(cls),
                          counters=('no_data', 'rejected_invalid', 'rejected_joint_states',
                                    'rejected_outlier', 'resets', 'nonfinite_output'))
-        self.core = Ekf(as_parameter_error(lambda: load_ekf_params(overrides=self.params)))
+        self.core = as_parameter_error(lambda: cls.from_params(self.params, None)).ekf
         self.pub = self.publisher('estimate')
         names = vehicle_or_error(self.params['vehicle_file']).joint_names
 

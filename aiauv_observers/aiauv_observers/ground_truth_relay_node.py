@@ -6,7 +6,8 @@ estimate with its stamp and content, parsed and rebuilt through
 :mod:`aiauv_description.ros.wire`. An invalid one (NaN, bad quaternion) is rejected
 (``rejected_invalid``): in lockstep the tick is still served with the last good estimate
 (before the first: the "no estimate" Odometry), in real time it publishes nothing. No
-computation: nothing for a core to hold.
+computation; the core (:class:`aiauv_observers.cores.GroundTruthEstimator`) holds the last
+good one.
 """
 from __future__ import annotations
 
@@ -14,24 +15,28 @@ import sys
 from typing import Any, Dict
 
 from aiauv_description.ros import wire
-from aiauv_description.ros.node import Input, TickNode, run
+from aiauv_description.ros.node import Input, TickNode, as_parameter_error, run
+from aiauv_observers.estimators import EstimatorInputs, estimator_class, params_file
 
 
 class GroundTruthRelayNode(TickNode):
     """The ``ground_truth_relay`` node (see the module docstring)."""
 
+    ESTIMATOR = 'ground_truth'
+
     def __init__(self):
-        super().__init__('ground_truth_relay', 'aiauv_observers', counters=('rejected_invalid',))
+        cls = estimator_class(self.ESTIMATOR)
+        super().__init__(cls.node, 'aiauv_observers', param_file=params_file(cls),
+                         counters=('rejected_invalid',))
+        self.core = as_parameter_error(lambda: cls.from_params(self.params, None))
         self.pub = self.publisher('estimate')
-        self._last = None            # (position, quat_xyzw, v_body, w_body) of the last good one
         self.add_inputs([Input('ground_truth', wire.odometry_to_arrays, trigger=True,
                                counter='rejected_invalid')], self.on_tick, clock='ground_truth')
 
     def on_tick(self, t_k: float, x: Dict[str, Any]) -> None:
-        if x['ground_truth'] is not None:
-            self._last = x['ground_truth'][1:]
-        self.pub.publish(wire.no_data_odometry(t_k) if self._last is None
-                         else wire.odometry(t_k, *self._last))
+        out = self.core.step(t_k, EstimatorInputs(ground_truth=x['ground_truth']))
+        self.pub.publish(wire.odometry(t_k, out.position, out.quat_xyzw, out.v_body, out.w_body)
+                         if out.has_estimate else wire.no_data_odometry(t_k))
         self.done(t_k)
 
 

@@ -32,14 +32,19 @@ from aiauv_description.ros.node import (
 )
 from aiauv_description.ros.params import ParameterError
 from aiauv_observers.ekf_node import NO_DATA, finite, mocap_input
-from aiauv_observers.hosmo import PARAM_KINDS, HosmoEstimator, load_hosmo_params
+from aiauv_observers.estimators import estimator_class, params_file
 
 
 class HosmoNode(TickNode):
-    """The ``hosmo`` node (see the module docstring)."""
+    """The ``hosmo`` node (see the module docstring); a subclass with another ``ESTIMATOR``
+    runs that estimator of the registry (a HOSMO variant)."""
+
+    ESTIMATOR = 'hosmo'
 
     def __init__(self):
-        super().__init__('hosmo', 'aiauv_observers', kinds=PARAM_KINDS,
+        cls = estimator_class(self.ESTIMATOR)
+        super().__init__(cls.node, 'aiauv_observers', kinds=cls.param_kinds,
+                         param_file=params_file(cls),
                          counters=('no_data', 'rejected_invalid', 'rejected_joint_states',
                                    'rejected_wrench', 'singular', 'nonfinite_output'))
         if self.params['joint_model'] == 'base_rows':
@@ -48,8 +53,8 @@ class HosmoNode(TickNode):
                                  'which no topic carries: one-process runs only')
         spec = vehicle_or_error(self.params['vehicle_file'])
         # the estimator checks L and wrap against the vehicle's 6+(n-1) states
-        self.core = as_parameter_error(lambda: HosmoEstimator(
-            build_model(spec), load_hosmo_params(overrides=self.params)))
+        self.core = as_parameter_error(
+            lambda: cls.from_params(self.params, build_model(spec))).hosmo
         self.state_names, joints = spec.state_names, spec.joint_names
         self.pub_odom = self.publisher('estimate')
         self.pub_hosmo = self.publisher('hosmo')

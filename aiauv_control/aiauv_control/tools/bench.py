@@ -53,12 +53,10 @@ def closed_loop_main(argv: Optional[List[str]] = None) -> int:
     from aiauv_control.scenario import ScenarioError
 
     from .closed_loop import ClosedLoop
-    from .pipeline import resolve_scenario
+    from .pipeline import add_case_arguments, resolve_scenario
     ap = argparse.ArgumentParser(prog='bench_closed_loop.sh',
                                  description='one-process closed loop speed (no recording)')
-    ap.add_argument('--shape', choices=['c_shape', 'c_shape_moving_head', 'i_shape'])
-    ap.add_argument('--law', choices=['gsta', 'gsta_hosmo'])
-    ap.add_argument('--estimator', choices=['ekf', 'hosmo', 'ground_truth'])
+    add_case_arguments(ap)
     ap.add_argument('--duration', type=float, default=120.0, help='simulated time [s]')
     ap.add_argument('--scenario', help='scenario YAML (flags override it)')
     ap.add_argument('--seed', type=int)

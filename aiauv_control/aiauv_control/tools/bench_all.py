@@ -33,6 +33,8 @@ from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from aiauv_control.scenario import PAPER_CASES
+
 _ROOT = Path(__file__).resolve().parents[3]   # tools/ -> package -> aiauv_control/ -> repo
 
 #: One-process cases of the table: (label, bench_closed_loop.sh flags): the paper's six cases
@@ -41,7 +43,7 @@ _ROOT = Path(__file__).resolve().parents[3]   # tools/ -> package -> aiauv_contr
 CASES: Tuple[Tuple[str, Tuple[str, ...]], ...] = tuple(
     (f'{shape}, law {"A, ground truth" if law == "gsta" else "B, HOSMO"}',
      ('--shape', shape, '--law', law))
-    for shape in ('c_shape', 'c_shape_moving_head', 'i_shape') for law in ('gsta', 'gsta_hosmo')
+    for shape, law in PAPER_CASES
 ) + (('c_shape, law A, EKF', ('--law', 'gsta', '--estimator', 'ekf')),
        ('c_shape, law B, HOSMO, compiled kernels (opt-in)',
         ('--law', 'gsta_hosmo', '--compiled-kernels')))

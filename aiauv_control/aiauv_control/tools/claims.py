@@ -61,9 +61,12 @@ import math
 from dataclasses import dataclass
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
-SHAPES = ('c_shape', 'c_shape_moving_head', 'i_shape')
+from aiauv_control.scenario import PAPER_LAWS
+from aiauv_control.scenario import SHAPES as SHAPE_REGISTRY
+
+SHAPES = tuple(SHAPE_REGISTRY)
 C_SHAPES = ('c_shape', 'c_shape_moving_head')
-LAWS = (('gsta', 'A'), ('gsta_hosmo', 'B'))
+LAWS = tuple(PAPER_LAWS.items())
 POS = ('x', 'y', 'z')
 ATT = ('roll', 'pitch', 'yaw')
 

@@ -13,8 +13,8 @@ normalised, NaN and no-data markers as the parsers treat them), the same numbers
 
 1. plant state → ``/clock``, ``ground_truth/odom``, ``joint_states``, ``thrusters/state``
 2. mocap core → ``mocap/pose`` (fresh, repeated with its old stamp, or the no-data marker)
-3. estimator core (ground-truth relay, EKF or HOSMO with the wrench of tick k−1) →
-   ``estimate/odom`` (+ ``estimate/hosmo``)
+3. estimator core (of the registry: ground truth, EKF, HOSMO, ...; with the wrench of tick
+   k−1) → ``estimate/odom`` (+ its state topic, ``estimate/hosmo`` for the HOSMO)
 4. trajectory core → ``reference``, ``joint_reference``
 5. controller core (with the allocation error of tick k−1) → ``control/wrench``,
    ``control/sliding_surface``
@@ -62,7 +62,7 @@ from aiauv_description.rotations import euler_to_quat
 from aiauv_description.urdf import vehicle_to_urdf
 from aiauv_description.vehicle import load_vehicle
 from aiauv_description.visualization import VehicleVisualizer, load_visualizer_params
-from aiauv_observers.hosmo import HosmoEstimator, load_hosmo_params
+from aiauv_observers.estimators import EstimatorInputs, estimator_class, load_params
 from aiauv_sim.mocap import Mocap, load_mocap_params
 from aiauv_sim.plant import Plant, load_plant_params
 
@@ -129,15 +129,14 @@ class ClosedLoop:
         self.mocap = Mocap(load_mocap_params(None, mv),
                            int(mv.get('seed', sc.seed)))
 
+        # the estimator of the registry, its node's parameters as the pipeline gives them
         self.estimator = sc.estimator
-        if sc.estimator == 'ekf':
-            # imported here: filterpy brings scipy.stats (1.2 s of start-up the others skip)
-            from aiauv_observers.ekf import Ekf, load_ekf_params
-            ev = sc.node_parameters('ekf')
-            self.ekf = Ekf(load_ekf_params(overrides=ev))
-        elif sc.estimator == 'hosmo':
-            hv = sc.node_parameters('hosmo')
-            self.hosmo = HosmoEstimator(self.am, load_hosmo_params(overrides=hv))
+        cls = estimator_class(sc.estimator)
+        self.est_cls = cls
+        self.est = cls.from_params(load_params(cls, sc.node_parameters(cls.node)),
+                                   self.am if cls.uses_model else None)
+        #: the estimator's state topic (e.g. 'hosmo'), if it publishes one
+        self.state_topic = next((k for k in cls.publishes if k != 'estimate'), None)
 
         self.traj = sc.trajectory()
         self.controller = Controller(sc.controller_params(), self.spec)
@@ -147,7 +146,6 @@ class ClosedLoop:
         # tick -1's wrench (HOSMO input) and allocation error (anti-windup): zero, as the
         # nodes' prefilled messages
         self._prev_tau, self._prev_alloc_err = np.zeros(6), np.zeros(6)
-        self._ekf_no_data = 0
         # law B's w_q of tick k-1 (Eq. 34): the HOSMO's input with joint_model 'base_rows' only,
         # passed as a value (no contract message carries it; the hosmo node refuses that model)
         self._prev_w_q: Optional[np.ndarray] = None
@@ -160,7 +158,7 @@ class ClosedLoop:
     def _topics(self) -> List[Tuple[str, str]]:
         """(topic, type) of every message of a tick, in the order :meth:`run` records them."""
         keys = ['ground_truth', 'joint_states', 'thruster_state', 'mocap', 'estimate'] + \
-            (['hosmo'] if self.estimator == 'hosmo' else []) + \
+            ([self.state_topic] if self.state_topic else []) + \
             ['reference', 'joint_reference', 'wrench', 'sliding_surface', 'thruster_command',
              'allocation_error']
         return [(m.CLOCK_TOPIC[0], m.type_name(m.CLOCK_TOPIC[1]))] + \
@@ -174,26 +172,20 @@ class ClosedLoop:
 
     def _estimate(self, link, t_k: float, gt: tuple, meas: Optional[tuple],
                   joints: Dict[str, Any]):
-        """``(estimate/odom bytes, its parse or None, estimate/hosmo bytes, its parse or None)``."""
-        if self.estimator == 'ground_truth':
-            return (*link.odometry(*gt), None, None)
-        if self.estimator == 'ekf':
-            self._ekf_no_data += meas is None
-            out = self.ekf.step(t_k, meas)
-            if not out.has_estimate:
-                return (*link.no_estimate(t_k), None, None)
-            return (*link.odometry(t_k, out.position, out.quat_xyzw, out.v_body, out.w_body,
-                                   out.P_pose, out.P_twist), None, None)
-        est = self.hosmo.step(t_k, meas, joints['position'], joints['effort'], self._prev_tau,
-                              self._prev_w_q)
-        if not est.has_estimate:
-            return (*link.no_estimate(t_k),
-                    *link.joint_trajectory(t_k, self.state_names, [], 2, optional=True))
-        h = est.hosmo
-        return (*link.odometry(t_k, est.position, est.quat_xyzw, est.v_body, est.w_body),
-                *link.joint_trajectory(t_k, self.state_names,
-                                       [(h.x1_hat, h.x2_hat, h.x3_hat), (h.z1, h.z2, h.z3)], 2,
-                                       optional=True))
+        """``(estimate/odom bytes, its parse or None, state-topic bytes, its parse or None)``."""
+        out = self.est.step(t_k, EstimatorInputs(gt, meas, joints, self._prev_tau,
+                                                 self._prev_w_q))
+        if not out.has_estimate:
+            odom = link.no_estimate(t_k)
+        elif out.P_pose is None:
+            odom = link.odometry(t_k, out.position, out.quat_xyzw, out.v_body, out.w_body)
+        else:
+            odom = link.odometry(t_k, out.position, out.quat_xyzw, out.v_body, out.w_body,
+                                 out.P_pose, out.P_twist)
+        if self.state_topic is None:
+            return (*odom, None, None)
+        return (*odom, *link.joint_trajectory(t_k, self.state_names, out.state or [], 2,
+                                              optional=True))
 
     def _reference(self, link, t: float):
         """``(reference bytes, BaseReference, joint_reference bytes, JointReference)``."""
@@ -218,22 +210,19 @@ class ClosedLoop:
         return step, est
 
     def ekf_counters(self) -> Optional[Dict[str, int]]:
-        """The EKF node's counters of this run (None without the EKF); ``poses`` = fresh poses
-        the filter gated (accepted + rejected)."""
-        if self.estimator != 'ekf':
-            return None
-        c = self.ekf.counters
-        return {'rejected_outlier': c['rejected'], 'resets': c['resets'],
-                'no_data': self._ekf_no_data, 'poses': c['accepted'] + c['rejected']}
+        """The estimator node's counters of this run that a report reads (the EKF's: outliers,
+        resets, no data, and ``poses`` = fresh poses the filter gated); None: it has none."""
+        return self.est.counters()
 
     def _write_ekf_diagnostics(self, recorder, t: float) -> None:
-        """The EKF node's last ``/diagnostics`` status (its counters at the end of the run)."""
+        """The estimator node's last ``/diagnostics`` status (its counters at the end)."""
         from aiauv_description.recording.schemas import encoder
         c = self.ekf_counters()
         c.pop('poses')                     # not a node counter: the report counts the poses
         sec, ns = divmod(wire.stamp_ns(wire.clock(t)), 1_000_000_000)
         msg = {'header': {'stamp': {'sec': sec, 'nanosec': ns}, 'frame_id': ''},
-               'status': [{'level': 1 if any(c.values()) else 0, 'name': f'{NS}/ekf',
+               'status': [{'level': 1 if any(c.values()) else 0,
+                           'name': f'{NS}/{self.est_cls.node}',
                            'message': 'counters', 'hardware_id': 'aiauv',
                            'values': [{'key': k, 'value': str(v)} for k, v in sorted(c.items())]}]}
         log_ns = wire.stamp_ns(wire.clock(t))
@@ -296,7 +285,7 @@ class ClosedLoop:
         if recorder is not None:
             for topic, type_name in self._topics():
                 recorder.add_topic(topic, type_name)
-            if self.estimator == 'ekf':
+            if self.ekf_counters() is not None:
                 recorder.add_topic(m.DIAGNOSTICS_TOPIC[0], DIAGNOSTICS_TYPE)
             recorder.add_topic(HEALTH_TOPIC, DIAGNOSTICS_TYPE)
             self._health_changes = -1
@@ -304,7 +293,7 @@ class ClosedLoop:
                 self._start_visualization(recorder)
         state_names, thruster_names, joint_names = \
             self.state_names, self.thruster_names, self.joint_names
-        uses_pose = self.estimator != 'ground_truth'
+        uses_pose = 'mocap' in self.est_cls.reads
         run_mocap = uses_pose or wire_path
         use_health = self.allocator.use_health
         health_fields = ('position', 'effort') if use_health else ()
@@ -371,7 +360,7 @@ class ClosedLoop:
             if progress is not None and t + self.dt >= next_progress - 1e-9:
                 next_progress += 10.0
                 progress(t + self.dt, time.monotonic() - wall0)
-        if recorder is not None and self.estimator == 'ekf':
+        if recorder is not None and self.ekf_counters() is not None:
             self._write_ekf_diagnostics(recorder, t_arr[-1])
         res = RunResult(t=t_arr, **rows, ekf_counters=self.ekf_counters())
         res.wall_time = time.monotonic() - wall0

@@ -23,15 +23,27 @@ from typing import Dict, List, Sequence, Tuple
 
 import yaml
 
+from aiauv_observers.estimators import registry
+
 CONTAINER_MODULE = 'aiauv_description.ros.container'
 COMPOSE_CHOICES = ('all', 'split')
-#: node name -> its class in the node's module (the module comes from its command line)
+#: node name -> its class in the node's module (the module comes from its command line); the
+#: estimators' nodes come from their registry entries (:func:`node_class`)
 CLASSES = {
     'plant': 'PlantNode', 'mocap': 'MocapNode', 'trajectory': 'TrajectoryNode',
     'gsta_controller': 'GstaControllerNode', 'allocator': 'AllocatorNode',
     'recorder': 'RecorderNode', 'visualizer': 'VisualizerNode',
-    'ground_truth_relay': 'GroundTruthRelayNode', 'ekf': 'EkfNode', 'hosmo': 'HosmoNode',
 }
+
+
+def node_class(node: str) -> str:
+    """The class of ``node`` in its module."""
+    if node in CLASSES:
+        return CLASSES[node]
+    for cls in registry().values():
+        if cls.node == node:
+            return cls.node_class.partition(':')[2]
+    raise ValueError(f'no node class known for node {node!r}')
 #: Nodes the ``split`` grouping puts beside the recorder (off the critical path).
 _BESIDE_RECORDER = ('recorder', 'visualizer')
 _FAILED = re.compile(r'^container: node (\S+) failed')
@@ -56,7 +68,7 @@ def write_containers(out: Path, nodes: Sequence[str], commands: Dict[str, List[s
     d.mkdir(parents=True, exist_ok=True)
     specs = {}
     for proc, members in groups(nodes, how).items():
-        entries = [{'name': n, 'class': f'{commands[n][2]}:{CLASSES[n]}',
+        entries = [{'name': n, 'class': f'{commands[n][2]}:{node_class(n)}',
                     'args': [str(a) for a in commands[n][3:]]} for n in members]
         specs[proc] = d / f'{proc}.yaml'
         specs[proc].write_text(f'# node container {proc} (python -m {CONTAINER_MODULE} '

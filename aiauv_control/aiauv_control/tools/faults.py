@@ -85,13 +85,13 @@ def tracking_after(t: np.ndarray, p: np.ndarray, q: np.ndarray, p_d: np.ndarray,
 def run_thruster_case(fault: str, law: str, events: Sequence[Dict[str, Any]], duration: float,
                       t_fault: float, t_from: float, detected: bool = True) -> Row:
     """One-process C-shape run with ``events`` (scenario ``thruster_faults.events``)."""
-    from aiauv_control.scenario import load_scenario, scenario_for
+    from aiauv_control.scenario import case
 
     from .closed_loop import ClosedLoop
     over: Dict[str, Any] = {'duration': float(duration)}
     if events:
         over['thruster_faults'] = {'detected': detected, 'events': list(events)}
-    sc = load_scenario(scenario_for('c_shape', law), over)
+    sc = case('c_shape', law, overrides=over)
     row: Row = {'fault': fault, 'law': law, 'lost': '—', 'error_after': None,
                 'max_after': None, 'note': ''}
     wall = time.monotonic()

@@ -36,7 +36,7 @@ from typing import Any, Callable, Dict, Iterable, List, Optional, Sequence, Tupl
 
 import numpy as np
 
-from aiauv_control.scenario import Scenario, load_scenario, scenario_for
+from aiauv_control.scenario import Scenario, load_scenario, shipped_dir
 from aiauv_control.tools import metrics as M
 from aiauv_control.tools.report import _align, _odom, _reference
 from aiauv_description import recording
@@ -59,7 +59,7 @@ def lab_scenario(duration: float = DURATION_S, mocap: Optional[Dict[str, Any]] =
     over: Dict[str, Any] = {'duration': float(duration)}
     if mocap:
         over['overrides'] = {'mocap': dict(mocap)}
-    return load_scenario(scenario_for('c_shape', 'gsta').parent / 'lab_c_shape_gsta_ekf.yaml',
+    return load_scenario(shipped_dir() / 'lab_c_shape_gsta_ekf.yaml',
                          over)
 
 

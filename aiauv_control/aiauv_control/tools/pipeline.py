@@ -39,7 +39,12 @@ from typing import Any, Dict, List, Optional, Tuple
 
 import yaml
 
-from aiauv_control.scenario import Scenario, ScenarioError, load_scenario, scenario_for
+from aiauv_control.laws import help_lines as law_help
+from aiauv_control.laws import law_class, law_names
+from aiauv_control.scenario import SHAPES, PairError, Scenario, ScenarioError, case, load_scenario
+from aiauv_description.ros.topics import TABLE, produced, subscribers
+from aiauv_observers.estimators import estimator_class, estimator_names
+from aiauv_observers.estimators import help_lines as estimator_help
 
 from .composition import COMPOSE_CHOICES, CONTAINER_MODULE, failed_node, write_containers
 from .processes import DomainLease, ProcessGroup, node_command
@@ -47,13 +52,11 @@ from .processes import DomainLease, ProcessGroup, node_command
 NAMESPACE = '/aiauv'
 #: = aiauv_description.ros.node.READY_ENV (not imported: the launcher runs without rclpy)
 READY_ENV = 'AIAUV_READY'
+#: = aiauv_description.ros.node.MODES (lockstep first: the default)
+MODES = ('lockstep', 'realtime')
+#: The law of a run that names none: the paper's law A.
+DEFAULT_LAW = 'gsta'
 
-#: estimator name -> (module, node name)
-ESTIMATORS = {
-    'ground_truth': ('aiauv_observers.ground_truth_relay_node', 'ground_truth_relay'),
-    'ekf': ('aiauv_observers.ekf_node', 'ekf'),
-    'hosmo': ('aiauv_observers.hosmo_node', 'hosmo'),
-}
 MODULES = {
     'plant': 'aiauv_sim.plant_node',
     'mocap': 'aiauv_sim.mocap_node',
@@ -72,14 +75,13 @@ LIVE_VIEW = ('live_view', 'aiauv_description.live_view_node')
 
 
 def build_parser(prog: str = 'run_pipeline.sh', with_mode: bool = True) -> argparse.ArgumentParser:
-    """The contract's command line (INTERFACES.md, "Scripts")."""
+    """The command line of the scripts that run a scenario (shapes, laws, estimators and modes
+    from the registries; ``--help`` lists each law and estimator with its description)."""
     ap = argparse.ArgumentParser(prog=prog, description=__doc__.splitlines()[0])
-    ap.add_argument('--shape', choices=['c_shape', 'c_shape_moving_head', 'i_shape'])
-    ap.add_argument('--law', choices=['gsta', 'gsta_hosmo'])
-    ap.add_argument('--estimator', choices=['ekf', 'hosmo', 'ground_truth'])
+    add_case_arguments(ap)
     ap.add_argument('--duration', type=float, help='simulated time [s] (default 900)')
     if with_mode:
-        ap.add_argument('--mode', choices=['lockstep', 'realtime'], default='lockstep')
+        ap.add_argument('--mode', choices=MODES, default=MODES[0])
     ap.add_argument('--scenario', help='scenario YAML; flags given here override it')
     ap.add_argument('--seed', type=int)
     ap.add_argument('--out', help='output directory (default runs/<scenario>-<time>)')
@@ -93,30 +95,45 @@ def build_parser(prog: str = 'run_pipeline.sh', with_mode: bool = True) -> argpa
     return ap
 
 
+def add_case_arguments(ap: argparse.ArgumentParser) -> None:
+    """``--shape``, ``--law``, ``--estimator`` with the registries' names and descriptions."""
+    ap.add_argument('--shape', choices=tuple(SHAPES), help='; '.join(
+        f'{k}: {v[1]}' for k, v in SHAPES.items()) + ' (default c_shape)')
+    ap.add_argument('--law', choices=law_names(),
+                    help=f'{law_help()} (default {DEFAULT_LAW})'.replace('%', '%%'))
+    ap.add_argument('--estimator', choices=estimator_names(),
+                    help=f"{estimator_help()} (default: the scenario's, else the law's)"
+                    .replace('%', '%%'))
+
+
 def resolve_scenario(ns: argparse.Namespace) -> Scenario:
     """Scenario file + flags → validated :class:`Scenario` (raises ScenarioError naming the key).
 
-    Without ``--scenario`` the shipped paper case of ``--shape`` × ``--law`` is used (defaults:
-    the Sec. V simulation, C-shape, law ``gsta``, ground-truth velocities, 900 s). ``--law
-    gsta_hosmo`` defaults to ``--estimator hosmo`` and refuses any other.
+    Without ``--scenario`` the case of ``--shape`` × ``--law`` (:func:`aiauv_control.scenario.
+    case`; defaults: the Sec. V simulation, C-shape, law ``gsta``, ground-truth velocities,
+    900 s). ``--law`` without ``--estimator`` keeps the scenario's estimator where the law
+    accepts it, else takes the law's default; an estimator the law refuses is an error naming
+    both.
     """
     overrides: Dict[str, Any] = {}
-    if ns.scenario:
-        path = Path(ns.scenario)
-        for key in ('shape', 'law'):
-            if getattr(ns, key) is not None:
-                overrides[key] = getattr(ns, key)
-    else:
-        path = scenario_for(ns.shape or 'c_shape', ns.law or 'gsta', ns.estimator)
     if ns.estimator is not None:
         overrides['estimator'] = ns.estimator
-    elif (ns.law or '') == 'gsta_hosmo':
-        overrides['estimator'] = 'hosmo'
     if ns.duration is not None:
         overrides['duration'] = float(ns.duration)
     if ns.seed is not None:
         overrides['seed'] = int(ns.seed)
-    return load_scenario(path, overrides or None)
+    if not ns.scenario:
+        return case(ns.shape or 'c_shape', ns.law or DEFAULT_LAW, overrides=overrides or None)
+    for key in ('shape', 'law'):
+        if getattr(ns, key) is not None:
+            overrides[key] = getattr(ns, key)
+    try:
+        return load_scenario(Path(ns.scenario), overrides or None)
+    except PairError:
+        if ns.law is None or ns.estimator is not None:
+            raise
+        overrides['estimator'] = law_class(ns.law).default_estimator
+        return load_scenario(Path(ns.scenario), overrides)
 
 
 def resolved_scenario_dict(sc: Scenario) -> Dict[str, Any]:
@@ -133,9 +150,14 @@ def resolved_scenario_dict(sc: Scenario) -> Dict[str, Any]:
 def pipeline_nodes(sc: Scenario, visualizer: bool = True) -> List[str]:
     """Node names of this run, in start order (the plant last: its barrier waits for all but
     the :data:`OFF_PATH` nodes)."""
-    est = ESTIMATORS[sc.estimator][1]
+    est = estimator_class(sc.estimator).node
     return ['recorder'] + (['visualizer'] if visualizer else []) + \
         [est, 'allocator', 'gsta_controller', 'trajectory', 'mocap', 'plant']
+
+
+def node_module(sc: Scenario, node: str) -> str:
+    """The module that runs ``node`` of this run (the estimator's from its registry entry)."""
+    return MODULES.get(node) or estimator_class(sc.estimator).node_class.partition(':')[0]
 
 
 #: The nodes are driven by their inputs and take every time from message stamps, never from
@@ -148,28 +170,19 @@ USE_SIM_TIME = False
 
 
 def _subscribers(sc: Scenario) -> Dict[str, List[str]]:
-    """Contract topic (relative; /clock absolute) -> the nodes of this run subscribing to it."""
-    est = ESTIMATORS[sc.estimator][1]
-    measured = sc.estimator != 'ground_truth'
-    sub = {
-        # the trajectory is driven by /clock; a node on simulated time subscribes to it too
-        '/clock': ['trajectory', 'recorder'] + (
-            ['mocap', est, 'gsta_controller', 'allocator'] if USE_SIM_TIME else []),
-        'ground_truth/odom': ['mocap', 'recorder'] + ([] if measured else [est]),
-        'joint_states': ['gsta_controller', 'allocator', 'recorder'] + ([est] if measured else []),
-        'thrusters/state': ['recorder'] + (['allocator'] if _allocator_uses_health(sc) else []),
-        'thrusters/health': ['recorder'],
-        'mocap/pose': ['recorder'] + ([est] if measured else []),
-        'estimate/odom': ['gsta_controller', 'recorder'],
-        'reference': ['gsta_controller', 'recorder'],
-        'joint_reference': ['plant', 'gsta_controller', 'recorder'],
-        'control/wrench': ['allocator', 'recorder'] + (['hosmo'] if est == 'hosmo' else []),
-        'control/sliding_surface': ['recorder'],
-        'thrusters/command': ['plant', 'recorder'],
-        'allocation/error': ['gsta_controller', 'recorder'],
-    }
-    if est == 'hosmo':
-        sub['estimate/hosmo'] = ['gsta_controller', 'recorder']
+    """Topic of the critical path (relative; /clock absolute) -> the nodes of this run
+    subscribing to it, from the topic table and the law's and estimator's registry entries."""
+    est, law = estimator_class(sc.estimator), law_class(sc.law)
+    health = _allocator_uses_health(sc)
+    sub: Dict[str, List[str]] = {}
+    for t in TABLE:
+        if t.qos != 'contract' or t.producer == 'any' or not produced(t, est.publishes) \
+                or (t.key in ('sliding_surface', 'law_state') and t.key != law.diagnostics_topic):
+            continue
+        nodes = subscribers(t, (est.node, est.reads), law.reads, allocator_health=health)
+        if t.key == 'clock' and USE_SIM_TIME:   # a node on simulated time subscribes to it too
+            nodes += ['mocap', est.node, 'gsta_controller', 'allocator']
+        sub[t.name] = nodes
     return sub
 
 
@@ -404,8 +417,7 @@ class Pipeline:
                         f'on without it. Last lines of {view.log_path}:\n{view.tail(5)}')
 
     def _command(self, node: str, params_file: Path) -> List[str]:
-        module = MODULES.get(node) or ESTIMATORS[self.sc.estimator][0]
-        return node_command(self.python, module, [params_file], NAMESPACE,
+        return node_command(self.python, node_module(self.sc, node), [params_file], NAMESPACE,
                             use_sim_time=USE_SIM_TIME)
 
     def _restart_dead(self) -> None:

@@ -24,7 +24,7 @@ import numpy as np
 from aiauv_control.scenario import ScenarioError
 
 from .closed_loop import ClosedLoop, summarize
-from .pipeline import resolve_scenario
+from .pipeline import add_case_arguments, resolve_scenario
 from .simulate import table
 
 
@@ -68,9 +68,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap = argparse.ArgumentParser(
         prog='roundoff.sh',
         description="the spread of a case's figures under round-off-sized perturbations")
-    ap.add_argument('--shape', choices=['c_shape', 'c_shape_moving_head', 'i_shape'])
-    ap.add_argument('--law', choices=['gsta', 'gsta_hosmo'])
-    ap.add_argument('--estimator', choices=['ekf', 'hosmo', 'ground_truth'])
+    add_case_arguments(ap)
     ap.add_argument('--scenario', help='scenario YAML (flags override it)')
     ap.add_argument('--duration', type=float, help='simulated time [s] (default 900)')
     ap.add_argument('--seed', type=int, help="the scenario's own seed (mocap noise)")

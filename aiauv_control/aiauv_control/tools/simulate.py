@@ -14,13 +14,10 @@ from typing import Any, Dict, List, Optional
 
 import yaml
 
-from aiauv_control.scenario import ScenarioError, load_scenario, scenario_for
+from aiauv_control.scenario import PAPER_CASES, ScenarioError, case
 
 from .closed_loop import ClosedLoop, summarize
 from .pipeline import build_parser, prepare_output, resolve_scenario, resolved_scenario_dict
-
-PAPER_CASES = [(shape, law) for shape in ('c_shape', 'c_shape_moving_head', 'i_shape')
-               for law in ('gsta', 'gsta_hosmo')]
 
 
 def run_one(sc, out: Path, record: bool = True, quiet: bool = False,
@@ -100,7 +97,7 @@ def main(argv: Optional[List[str]] = None) -> int:
                     ov['duration'] = ns.duration
                 if ns.seed is not None:
                     ov['seed'] = ns.seed
-                scenarios.append(load_scenario(scenario_for(shape, law), ov or None))
+                scenarios.append(case(shape, law, overrides=ov or None))
         else:
             scenarios = [resolve_scenario(ns)]
     except ScenarioError as exc:

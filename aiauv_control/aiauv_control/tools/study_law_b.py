@@ -193,7 +193,7 @@ def grid(full: bool, with_pairs: bool = False) -> List[Config]:
 # --------------------------------------------------------------------------------------------
 def run_job(job: Job, duration: float) -> Dict[str, Any]:
     """Run ``job`` for ``duration`` [s]; its metrics, or ``diverged`` with the reason."""
-    from aiauv_control.scenario import load_scenario, scenario_for
+    from aiauv_control.scenario import case
 
     from .closed_loop import ClosedLoop, summarize
     from .metrics import band_crossings
@@ -204,10 +204,9 @@ def run_job(job: Job, duration: float) -> Dict[str, Any]:
     wall0 = time.monotonic()
     try:
         if job.config is None:
-            sc = load_scenario(scenario_for(job.shape, 'gsta'), {'duration': float(duration)})
+            sc = case(job.shape, 'gsta', overrides={'duration': float(duration)})
         else:
-            sc = load_scenario(scenario_for(job.shape, 'gsta_hosmo'),
-                               job.config.overrides(duration))
+            sc = case(job.shape, 'gsta_hosmo', overrides=job.config.overrides(duration))
         loop = ClosedLoop(sc)
         res = loop.run()
         keep = res.t >= sc.transient_s - 1e-9

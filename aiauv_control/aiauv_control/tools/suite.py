@@ -22,13 +22,11 @@ import sys
 from pathlib import Path
 from typing import Any, Dict, List, Optional
 
-from aiauv_control.scenario import load_scenario, scenario_for
+from aiauv_control.scenario import PAPER_CASES, case, load_scenario
 
 from .claims import SETS, check_claims, claims_markdown, headline
 
-CASES = [('c_shape', 'gsta'), ('c_shape', 'gsta_hosmo'),
-         ('c_shape_moving_head', 'gsta'), ('c_shape_moving_head', 'gsta_hosmo'),
-         ('i_shape', 'gsta'), ('i_shape', 'gsta_hosmo')]
+CASES = PAPER_CASES
 #: Sec. VI lab variants: (scenario file, overrides). The same file gives both laws (its
 #: hosmo section holds the experiments' L = 0.01).
 LAB = [('lab_c_shape_gsta_ekf', {}),
@@ -57,7 +55,7 @@ def _scenarios(duration: Optional[float], seed: Optional[int],
         ov['duration'] = float(duration)
     if seed is not None:
         ov['seed'] = int(seed)
-    out = [load_scenario(scenario_for(s, l), ov or None) for s, l in CASES]
+    out = [case(s, l, overrides=ov or None) for s, l in CASES]
     from aiauv_description.vehicle import package_config
     for name, extra in LAB + TABLE2:
         try:

@@ -49,14 +49,15 @@ from typing import Any, Dict, List, Optional, Tuple
 import numpy as np
 import yaml
 
-from aiauv_control.controller import LAWS
+from aiauv_control.laws import law_class, law_names
 from aiauv_control.scenario import (
     EKF_NOISE_KEYS,
-    ESTIMATORS,
+    PairError,
     ScenarioError,
     load_scenario,
 )
 from aiauv_description.vehicle import package_config
+from aiauv_observers.estimators import estimator_names
 
 #: Swept parameters: name -> (unit, domain). Domains: 'pos' > 0, 'nonneg' >= 0, 'prob' in
 #: [0, 1], 'real', 'int' (an integer >= 0). Where each goes: :func:`apply_parameters`.
@@ -231,20 +232,24 @@ def _case(entry: Any, spec_dir: Path, where: str, duration: Optional[float]) -> 
     path = _scenario_path(entry.get('scenario'), spec_dir, f'{where}.scenario')
     ov: Dict[str, Any] = {}
     if 'law' in entry:
-        if entry['law'] not in LAWS:
-            raise SpecError(f'{where}.law: expected one of {LAWS}, got {entry["law"]!r}')
+        if entry['law'] not in law_names():
+            raise SpecError(f'{where}.law: expected one of {law_names()}, got {entry["law"]!r}')
         ov['law'] = entry['law']
-        if entry['law'] == 'gsta_hosmo':
-            ov['estimator'] = 'hosmo'
     if 'estimator' in entry:
-        if entry['estimator'] not in ESTIMATORS:
-            raise SpecError(f'{where}.estimator: expected one of {ESTIMATORS}, '
+        if entry['estimator'] not in estimator_names():
+            raise SpecError(f'{where}.estimator: expected one of {estimator_names()}, '
                             f'got {entry["estimator"]!r}')
         ov['estimator'] = entry['estimator']
     if duration is not None:
         ov['duration'] = duration
     try:
-        sc = load_scenario(path, ov or None)
+        try:
+            sc = load_scenario(path, ov or None)
+        except PairError:    # a law without an estimator: the law's default if the file's fails
+            if 'law' not in entry or 'estimator' in entry:
+                raise
+            ov['estimator'] = law_class(entry['law']).default_estimator
+            sc = load_scenario(path, ov)
     except ScenarioError as exc:
         raise SpecError(f'{where}: {exc}') from exc
     name = entry.get('name') or sc.name + ''.join(

@@ -23,9 +23,10 @@
 scenario:
   # c_shape | c_shape_moving_head | i_shape (Sec. V-B)
   shape: c_shape
-  # gsta = law A (Sec. III-A) | gsta_hosmo = law B (Sec. III-B)
+  # A name of the law registry: gsta = law A (Sec. III-A) | gsta_hosmo = law B (Sec. III-B)
   law: gsta
-  # ground_truth (the paper's simulations: measured velocities) | ekf | hosmo
+  # A name of the estimator registry: ground_truth (the paper's simulations: measured
+  # velocities) | ekf | hosmo
   estimator: ground_truth
   # Simulated time [s]: the 900 s of Fig. 1.
   duration: 900.0
@@ -35,8 +36,8 @@ scenario:
   control_period: 0.01
   # Controller's / HOSMO's model and the plant's nominal vehicle ('' = eelume.yaml).
   vehicle_file: ''
-  # Table II gains (relative to aiauv_control/config/).
-  gains_file: gains/c_shape.yaml
+  # No gains_file: the law's Table II gains for the shape come from the law registry
+  # (aiauv_control.laws; a case file may still name one, relative to aiauv_control/config/).
   paper_frame: {d0: 1.6}
   # Tracking metrics skip the first transient_s seconds.
   metrics: {transient_s: 20.0}

@@ -3,4 +3,3 @@ scenario:
   extends: _i_shape.yaml
   name: i_shape_gsta
   description: "I-shape, law gsta, Sec. V"
-  gains_file: gains/i_shape_gsta.yaml

@@ -5,4 +5,3 @@ scenario:
   description: "I-shape, law gsta_hosmo, Sec. V"
   law: gsta_hosmo
   estimator: hosmo
-  gains_file: gains/i_shape_gsta_hosmo.yaml

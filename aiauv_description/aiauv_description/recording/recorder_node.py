@@ -60,42 +60,27 @@ from aiauv_description.ros.node import (
 )
 from aiauv_description.ros.node_args import node_options
 from aiauv_description.ros.params import ParameterError, node_specs, require
+from aiauv_description.ros.topics import TABLE
 from aiauv_description.vehicle import package_config
 
-#: Contract topics relative to the vehicle namespace (INTERFACES.md, "Topics").
-NAMESPACED_TOPICS: Dict[str, str] = {
-    'ground_truth/odom': 'nav_msgs/msg/Odometry',
-    'joint_states': 'sensor_msgs/msg/JointState',
-    'thrusters/state': 'sensor_msgs/msg/JointState',
-    'mocap/pose': 'geometry_msgs/msg/PoseStamped',
-    'estimate/odom': 'nav_msgs/msg/Odometry',
-    'estimate/hosmo': 'trajectory_msgs/msg/JointTrajectory',
-    'reference': 'trajectory_msgs/msg/MultiDOFJointTrajectory',
-    'joint_reference': 'trajectory_msgs/msg/JointTrajectory',
-    'control/wrench': 'geometry_msgs/msg/WrenchStamped',
-    'control/sliding_surface': 'sensor_msgs/msg/JointState',
-    'thrusters/command': 'sensor_msgs/msg/JointState',
-    'allocation/error': 'geometry_msgs/msg/WrenchStamped',
-    'thrusters/health': 'diagnostic_msgs/msg/DiagnosticArray',
-    'setpoint': 'geometry_msgs/msg/PoseStamped',
-    'visualization/vehicle': 'visualization_msgs/msg/MarkerArray',
-}
-#: Global contract topics.
-GLOBAL_TOPICS: Dict[str, str] = {
-    '/clock': 'rosgraph_msgs/msg/Clock',
-    '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
-    '/robot_description': 'std_msgs/msg/String',
-}
-#: Topics logged at their header stamp in lockstep (not one per tick: no tick pairing).
-STAMP_TOPICS_RELATIVE = ('visualization/vehicle',)
+#: Recorded topics relative to the vehicle namespace, from the topic table: name -> type.
+NAMESPACED_TOPICS: Dict[str, str] = {t.name: t.type for t in TABLE
+                                     if t.recorded and not t.name.startswith('/')}
+#: Global recorded topics.
+GLOBAL_TOPICS: Dict[str, str] = {t.name: t.type for t in TABLE
+                                 if t.recorded and t.name.startswith('/')}
+#: Topics logged at their header stamp in lockstep (keep-last, off the critical path: no tick
+#: pairing).
+STAMP_TOPICS_RELATIVE = tuple(t.name for t in TABLE if t.log_time == 'stamp' and t.qos == 'view')
 #: The latched URDF (transient local; logged at the run's start).
-DESCRIPTION_TOPIC = '/robot_description'
+DESCRIPTION_TOPIC = next(t.name for t in TABLE if t.log_time == 'start')
 #: Topics not published once per tick (their lockstep log time is the latest /clock).
-FREE_TOPICS_RELATIVE = ('setpoint',)
+FREE_TOPICS = tuple(t.name for t in TABLE if t.log_time == 'clock')
 #: Event topics stamped with the tick they are published at (the plant's thruster health: at
 #: tick 0 and when a fault starts): their lockstep log time is their stamp, so the recording
 #: does not depend on whether the tick's /clock arrived first (and equals the one-process run's).
-EVENT_TOPICS_RELATIVE = ('thrusters/health',)
+EVENT_TOPICS_RELATIVE = tuple(t.name for t in TABLE
+                              if t.log_time == 'stamp' and t.qos == 'contract')
 
 
 def contract_topics(namespace: str = '/aiauv') -> Dict[str, str]:
@@ -181,7 +166,7 @@ class RecorderNode(Node):
                                 'log_time': 'tick (n-th message of a topic = tick n)'
                                 if self.mode == 'lockstep' else 'wall-clock receive time'}
         ns = '/' + namespace.strip('/') if namespace.strip('/') else ''
-        free = {'/diagnostics'} | {f'{ns}/{r}' for r in FREE_TOPICS_RELATIVE}
+        free = {r if r.startswith('/') else f'{ns}/{r}' for r in FREE_TOPICS}
         self._stamp_topics = {f'{ns}/{r}' for r in STAMP_TOPICS_RELATIVE}
         self._start_ns = time.time_ns()        # real time: the run's start for the URDF
         self._held_description: Optional[bytes] = None   # lockstep: until the first /clock

@@ -1,4 +1,4 @@
-"""The contract's topics (INTERFACES.md, "Topics"), frames, stamps, and message objects.
+"""The topics' message classes (from the topic table), frames, stamps, and message objects.
 
 The conversions themselves live in one place, :mod:`aiauv_description.ros.wire` (CDR bytes ↔
 numpy), used by the nodes and the one-process run alike. The object forms here (``odometry``,
@@ -22,6 +22,7 @@ from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from aiauv_description.ros import wire
+from aiauv_description.ros.topics import BY_KEY, TABLE
 from aiauv_description.ros.wire import BASE_FRAME, WORLD_FRAME, InvalidMessage
 
 __all__ = ['BASE_FRAME', 'WORLD_FRAME', 'InvalidMessage', 'TOPICS', 'CLOCK_TOPIC',
@@ -32,30 +33,19 @@ __all__ = ['BASE_FRAME', 'WORLD_FRAME', 'InvalidMessage', 'TOPICS', 'CLOCK_TOPIC
            'joint_state_to_arrays', 'wrench_to_array', 'base_reference_to_arrays',
            'joint_trajectory_to_arrays']
 
-#: Contract topics relative to the vehicle namespace (default ``/aiauv``): key → (name, type).
-TOPICS: Dict[str, Tuple[str, type]] = {
-    'ground_truth': ('ground_truth/odom', Odometry),
-    'joint_states': ('joint_states', JointState),
-    'thruster_state': ('thrusters/state', JointState),
-    'mocap': ('mocap/pose', PoseStamped),
-    'estimate': ('estimate/odom', Odometry),
-    'hosmo': ('estimate/hosmo', JointTrajectory),
-    'reference': ('reference', MultiDOFJointTrajectory),
-    'joint_reference': ('joint_reference', JointTrajectory),
-    'wrench': ('control/wrench', WrenchStamped),
-    'sliding_surface': ('control/sliding_surface', JointState),
-    'thruster_command': ('thrusters/command', JointState),
-    'allocation_error': ('allocation/error', WrenchStamped),
-    'thruster_health': ('thrusters/health', DiagnosticArray),   # when it changes (and tick 0)
-    'setpoint': ('setpoint', PoseStamped),
-    # README "Additions to the interface contract": the visualizer's scene
-    'vehicle_markers': ('visualization/vehicle', MarkerArray),
-}
+#: Message classes of the topic table's types.
+_CLASSES = {f'{c.__module__.split(".")[0]}/msg/{c.__name__}': c for c in (
+    Odometry, JointState, PoseStamped, JointTrajectory, MultiDOFJointTrajectory, WrenchStamped,
+    DiagnosticArray, MarkerArray, Clock, String)}
+#: Topics relative to the vehicle namespace (default ``/aiauv``), from the topic table
+#: (:mod:`aiauv_description.ros.topics`): key → (name, type).
+TOPICS: Dict[str, Tuple[str, type]] = {t.key: (t.name, _CLASSES[t.type]) for t in TABLE
+                                       if not t.name.startswith('/')}
 #: Global topics.
-CLOCK_TOPIC = ('/clock', Clock)
-DIAGNOSTICS_TOPIC = ('/diagnostics', DiagnosticArray)
+CLOCK_TOPIC = (BY_KEY['clock'].name, Clock)
+DIAGNOSTICS_TOPIC = (BY_KEY['diagnostics'].name, DiagnosticArray)
 #: The URDF, once, transient local (as robot_state_publisher publishes it).
-ROBOT_DESCRIPTION_TOPIC = ('/robot_description', String)
+ROBOT_DESCRIPTION_TOPIC = (BY_KEY['robot_description'].name, String)
 
 
 def type_name(msg_type: type) -> str:

@@ -39,6 +39,7 @@ import sys
 import threading
 import time
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Callable, Dict, Mapping, Optional, Sequence
 
 import rclpy
@@ -220,11 +221,16 @@ class TickNode(Node):
     """
 
     def __init__(self, name: str, package: str, counters: Sequence[str] = (),
-                 kinds: Optional[Mapping[str, str]] = None):
+                 kinds: Optional[Mapping[str, str]] = None,
+                 param_file: Optional[Path] = None,
+                 specs: Optional[Callable[[Callable[[str], Any]], Mapping[str, ParamSpec]]] = None):
         super().__init__(name, **node_options())
-        self.param_file = package_config(package, name + '.yaml')
-        self.params = declare_parameters(
-            self, node_specs(self.param_file, self.get_fully_qualified_name(), kinds))
+        self.param_file = param_file or package_config(package, name + '.yaml')
+        if specs is None:
+            declared = node_specs(self.param_file, self.get_fully_qualified_name(), kinds)
+        else:    # the declarations depend on a value given (the controller's law)
+            declared = specs(self.given)
+        self.params = declare_parameters(self, declared)
         self.mode = self.params.get('mode', 'lockstep')
         self.qos = contract_qos(self.mode)
         if 'lockstep_timeout' in self.params:
@@ -242,6 +248,12 @@ class TickNode(Node):
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
 
     # --- helpers ------------------------------------------------------------------------------
+    def given(self, name: str) -> Any:
+        """The value of parameter ``name`` given on the command line or in a parameter file
+        (before it is declared); None if not given."""
+        p = self._parameter_overrides.get(name)
+        return None if p is None else p.value
+
     def warn(self, key: str, text: str, period: float = _WARN_PERIOD) -> None:
         """Warn, at most once per ``period`` s of wall time per ``key``."""
         now = time.monotonic()

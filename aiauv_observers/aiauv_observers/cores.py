@@ -1,0 +1,106 @@
+"""The shipped estimators of the registry (:mod:`aiauv_observers.estimators`): each its core
+behind the one step signature. No rclpy here.
+
+* ``ground_truth``: the true base pose and twist are the estimate (the paper's simulations
+  "with measured velocities", Sec. V);
+* ``ekf``: :class:`aiauv_observers.ekf.Ekf` on the mocap pose (Sec. VI-B's velocity source);
+* ``hosmo``: :class:`aiauv_observers.hosmo.HosmoEstimator`, Eq. (28), with its state on
+  ``estimate/hosmo`` (law B's input).
+"""
+from __future__ import annotations
+
+from typing import Any, Dict, Mapping, Optional
+
+from aiauv_description.model import AiauvModel
+from aiauv_description.ros.params import build
+
+from .estimators import Estimator, EstimatorInputs, EstimatorOutput, no_estimate
+from .hosmo import PARAM_KINDS, HosmoEstimator, HosmoParams
+
+
+class GroundTruthEstimator(Estimator):
+    """``ground_truth``: ``estimate/odom`` = ``ground_truth/odom`` (the last good one)."""
+
+    name = 'ground_truth'
+    description = 'the true base pose and body twist (the paper\'s simulations, Sec. V)'
+    reads = ('ground_truth',)
+    node = 'ground_truth_relay'
+    node_class = 'aiauv_observers.ground_truth_relay_node:GroundTruthRelayNode'
+    params_file = ('aiauv_observers', 'ground_truth_relay.yaml')
+    uses_model = False
+
+    def __init__(self, params: Mapping[str, Any], model: Optional[AiauvModel]):
+        super().__init__(params, model)
+        self._last: Optional[tuple] = None      # (position, quat_xyzw, v_body, w_body)
+
+    def step(self, t_k: float, inputs: EstimatorInputs) -> EstimatorOutput:
+        if inputs.ground_truth is not None:
+            self._last = tuple(inputs.ground_truth[1:])
+        if self._last is None:
+            return no_estimate()
+        return EstimatorOutput(True, *self._last)
+
+
+class EkfEstimator(Estimator):
+    """``ekf``: the multiplicative EKF on the mocap pose (:mod:`aiauv_observers.ekf`)."""
+
+    name = 'ekf'
+    description = 'multiplicative EKF on the mocap pose, velocities estimated (Sec. VI-B)'
+    reads = ('mocap', 'joint_states')
+    node = 'ekf'
+    node_class = 'aiauv_observers.ekf_node:EkfNode'
+    params_file = ('aiauv_observers', 'ekf.yaml')
+    uses_model = False
+
+    def __init__(self, params: Mapping[str, Any], model: Optional[AiauvModel]):
+        super().__init__(params, model)
+        # imported here: filterpy brings scipy.stats (1.2 s of start-up the others skip)
+        from .ekf import Ekf, EkfParams
+        p = build(EkfParams, params)
+        p.validate()
+        self.ekf = Ekf(p)
+        self._no_data = 0
+
+    def step(self, t_k: float, inputs: EstimatorInputs) -> EstimatorOutput:
+        self._no_data += inputs.pose is None
+        out = self.ekf.step(t_k, inputs.pose)
+        if not out.has_estimate:
+            return EstimatorOutput(False, out.position, out.quat_xyzw, out.v_body, out.w_body,
+                                   core=out)
+        return EstimatorOutput(True, out.position, out.quat_xyzw, out.v_body, out.w_body,
+                               out.P_pose, out.P_twist, core=out)
+
+    def counters(self) -> Dict[str, int]:
+        """The node's counters (``rejected_outlier``, ``resets``, ``no_data``) and ``poses``
+        (fresh poses gated: accepted + rejected)."""
+        c = self.ekf.counters
+        return {'rejected_outlier': c['rejected'], 'resets': c['resets'],
+                'no_data': self._no_data, 'poses': c['accepted'] + c['rejected']}
+
+
+class HosmoEstimatorEntry(Estimator):
+    """``hosmo``: the higher-order sliding-mode observer of Eq. (28) on Euler angles."""
+
+    name = 'hosmo'
+    description = 'higher-order sliding-mode observer, Eq. (28), Euler angles (law B\'s)'
+    reads = ('mocap', 'joint_states', 'wrench')
+    publishes = ('estimate', 'hosmo')
+    node = 'hosmo'
+    node_class = 'aiauv_observers.hosmo_node:HosmoNode'
+    params_file = ('aiauv_observers', 'hosmo.yaml')
+    param_kinds = PARAM_KINDS
+
+    def __init__(self, params: Mapping[str, Any], model: Optional[AiauvModel]):
+        super().__init__(params, model)
+        self.hosmo = HosmoEstimator(model, build(HosmoParams, params))
+
+    def step(self, t_k: float, inputs: EstimatorInputs) -> EstimatorOutput:
+        j = inputs.joints or {'position': None, 'effort': None}
+        est = self.hosmo.step(t_k, inputs.pose, j['position'], j['effort'], inputs.wrench_prev,
+                              inputs.joint_accel_prev)
+        if not est.has_estimate:
+            return no_estimate(state=None)
+        h = est.hosmo
+        return EstimatorOutput(True, est.position, est.quat_xyzw, est.v_body, est.w_body,
+                               state=[(h.x1_hat, h.x2_hat, h.x3_hat), (h.z1, h.z2, h.z3)],
+                               core=est)
