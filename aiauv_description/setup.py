@@ -28,7 +28,7 @@ setup(
             'recorder = aiauv_description.recording.recorder_node:main',
             'replayer = aiauv_description.recording.replay_node:main',
             'urdf_generator = aiauv_description.urdf:main',
-            'visualizer = aiauv_description.visualizer_node:main',
+            'visualizer = aiauv_description.visualization.visualizer_node:main',
         ],
     },
 )

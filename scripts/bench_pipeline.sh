@@ -8,4 +8,4 @@
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 source scripts/bootstrap.sh
-exec "$AIAUV_PYTHON_BIN" -m aiauv_control.tools.bench pipeline "$@"
+exec "$AIAUV_PYTHON_BIN" -m aiauv_control.tools.bench.runs pipeline "$@"

@@ -5,4 +5,4 @@
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 source scripts/bootstrap.sh
-exec "$AIAUV_PYTHON_BIN" -m aiauv_control.tools.bench view "$@"
+exec "$AIAUV_PYTHON_BIN" -m aiauv_control.tools.bench.runs view "$@"

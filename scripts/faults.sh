@@ -12,4 +12,4 @@
 # about 5 minutes). Neither flag: both groups, one table.
 set -euo pipefail
 source "$(dirname "$0")/bootstrap.sh"
-exec "$AIAUV_PYTHON_BIN" -m aiauv_control.tools.faults "$@"
+exec "$AIAUV_PYTHON_BIN" -m aiauv_control.tools.studies.faults "$@"

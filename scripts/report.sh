@@ -4,4 +4,4 @@
 #        (default DIR: next to FILE; --no-animation skips vehicle.gif)
 set -euo pipefail
 source "$(dirname "$0")/bootstrap.sh"
-exec "$AIAUV_PYTHON_BIN" -m aiauv_control.tools.report "$@"
+exec "$AIAUV_PYTHON_BIN" -m aiauv_control.tools.report.recording "$@"

@@ -9,4 +9,4 @@
 # --view: a live Foxglove WebSocket server (default ws://localhost:8765) in the run's domain.
 set -euo pipefail
 source "$(dirname "$0")/bootstrap.sh"
-exec "$AIAUV_PYTHON_BIN" -m aiauv_control.tools.pipeline "$@"
+exec "$AIAUV_PYTHON_BIN" -m aiauv_control.tools.run.pipeline "$@"

@@ -6,4 +6,4 @@
 # DIR/summary.json; --cases runs the paper's six cases and prints one table.
 set -euo pipefail
 source "$(dirname "$0")/bootstrap.sh"
-exec "$AIAUV_PYTHON_BIN" -m aiauv_control.tools.simulate "$@"
+exec "$AIAUV_PYTHON_BIN" -m aiauv_control.tools.run.simulate "$@"

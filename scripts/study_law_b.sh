@@ -8,4 +8,4 @@
 # (~10 minutes more); --full runs the whole factorial grid (hours).
 set -euo pipefail
 source "$(dirname "$0")/bootstrap.sh"
-exec "$AIAUV_PYTHON_BIN" -m aiauv_control.tools.study_law_b "$@"
+exec "$AIAUV_PYTHON_BIN" -m aiauv_control.tools.studies.law_b "$@"

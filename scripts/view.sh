@@ -28,4 +28,4 @@ case "${domain:-$caller_domain}" in
 esac
 source "$(dirname "$0")/bootstrap.sh"
 export ROS_DOMAIN_ID="${domain:-$caller_domain}"
-exec "$AIAUV_PYTHON_BIN" -m aiauv_description.live_view_node --ros-args -r __ns:=/aiauv "${args[@]}"
+exec "$AIAUV_PYTHON_BIN" -m aiauv_description.visualization.live_view_node --ros-args -r __ns:=/aiauv "${args[@]}"

@@ -51,7 +51,7 @@ ENTRY_POINTS = entry_points()
 
 # --- what each executable is sent and must answer ------------------------------------------
 def _inputs():
-    from aiauv_description.ros import messages as M
+    from aiauv_description.messages import objects as M
     from aiauv_description.vehicle import load_vehicle
     spec = load_vehicle()
     zj = np.zeros(spec.n_joints)
@@ -160,7 +160,7 @@ def runs(install, tmp_path_factory):
     from rclpy.node import Node
     from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-    from aiauv_description.ros import messages as M
+    from aiauv_description.messages import objects as M
 
     work = tmp_path_factory.mktemp('runs')
     recording = work / 'clock.mcap'

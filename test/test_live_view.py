@@ -12,9 +12,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from aiauv_control.tools.bench import lockstep_factor
-from aiauv_control.tools.pipeline import Pipeline, build_parser, resolve_scenario
-from aiauv_control.tools.view_client import ViewClient
+from aiauv_control.tools.bench.runs import lockstep_factor
+from aiauv_control.tools.bench.view_client import ViewClient
+from aiauv_control.tools.run.pipeline import Pipeline, build_parser, resolve_scenario
 from aiauv_description.recording import read_topics
 
 
@@ -34,9 +34,9 @@ def _wait(pred, timeout=10.0):
 
 
 def test_bridge_serves_cdr_with_its_schema_and_a_stalled_client_blocks_nothing():
-    from aiauv_description.live_view import LiveBridge
+    from aiauv_description.messages import wire
     from aiauv_description.recording.schemas import encoder
-    from aiauv_description.ros import wire
+    from aiauv_description.visualization.live_view import LiveBridge
     bridge = LiveBridge(port=0, backlog=64)
     try:
         bridge.advertise('/aiauv/ground_truth/odom', 'nav_msgs/msg/Odometry')
@@ -156,7 +156,7 @@ def test_live_view_serves_the_run_and_a_stalled_viewer_costs_nothing(tmp_path):
         # skip changes every later trail, so those are compared by the ticks drawn
         if t not in ('/diagnostics', markers):
             assert [m.msg for m in a[t]] == [m.msg for m in b[t]], t
-    from aiauv_description.visualization import load_visualizer_params
+    from aiauv_description.visualization.scene import load_visualizer_params
     drawn = len(a['/aiauv/ground_truth/odom'][::load_visualizer_params().every_n_ticks])
     for run in (a, b):
         assert 0.8 * drawn <= len(run[markers]) <= drawn, (len(run[markers]), drawn)
@@ -171,7 +171,7 @@ def test_view_node_reads_a_topic_only_while_a_client_wants_it():
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
     from std_msgs.msg import String
 
-    from aiauv_description.ros import messages as M
+    from aiauv_description.messages import objects as M
     from aiauv_description.ros.testing import NodeProcess, PeerNode
     peer = PeerNode(12)
     latched = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
@@ -181,7 +181,7 @@ def test_view_node_reads_a_topic_only_while_a_client_wants_it():
     peer.publisher('urdf', String, '/robot_description', latched)
     peer.publisher('bad', String, '/aiauv/reference')          # the contract says otherwise
     peer.publish('urdf', String(data='<robot name="eelume"/>'))
-    view = NodeProcess('aiauv_description.live_view_node', 12,
+    view = NodeProcess('aiauv_description.visualization.live_view_node', 12,
                        ['-p', 'port:=0', '-p', 'linger_s:=1.0', '-p', 'graph_period_s:=0.2'])
     client = None
     try:

@@ -14,8 +14,8 @@ from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.srv import SetParameters
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from aiauv_description.ros import wire
-from aiauv_description.ros.messages import TOPICS
+from aiauv_description.messages import wire
+from aiauv_description.messages.objects import TOPICS
 from aiauv_description.ros.node import contract_qos
 from aiauv_description.ros.testing import NodeProcess, PeerNode, diagnostics_counters
 from aiauv_description.vehicle import load_vehicle

@@ -18,11 +18,11 @@ import collections
 import numpy as np
 import pytest
 
-from aiauv_control.tools import faults_runtime as F
-from aiauv_control.tools.pipeline import _subscribers, main
-from aiauv_control.tools.report import make_report, node_counters
+from aiauv_control.tools.report.recording import make_report, node_counters
+from aiauv_control.tools.run.pipeline import _subscribers, main
+from aiauv_control.tools.studies import faults_runtime as F
 from aiauv_description import recording
-from aiauv_description.ros import wire
+from aiauv_description.messages import wire
 from aiauv_description.ros.flood import flood_topics
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]

@@ -16,7 +16,7 @@ import pytest
 from rosbags.highlevel import AnyReader
 
 from aiauv_description.vehicle import load_vehicle
-from aiauv_description.visualization import load_visualizer_params
+from aiauv_description.visualization.scene import load_visualizer_params
 
 pytestmark = pytest.mark.ros
 

@@ -27,8 +27,8 @@ Methods (parameter ``method``)
     any achievable wrench); only a saturating demand runs the QP.
 
 Speed: with ``compiled`` (the default) :meth:`Allocator.allocate` and :meth:`Allocator.step`
-run the compiled kernels of :mod:`aiauv_allocation.compiled` (``T(q)`` and everything but the
-SVD in C, numpy's own LAPACK SVD in between); :meth:`Allocator.allocate_reference` is the
+run the compiled kernels of :mod:`aiauv_allocation.allocation_compiled` (``T(q)`` and everything but
+the SVD in C, numpy's own LAPACK SVD in between); :meth:`Allocator.allocate_reference` is the
 readable numpy reference they are tested against (to 1e-10), and the fallback, with one
 warning, when no C compiler exists.
 
@@ -185,8 +185,8 @@ class Allocator:
     use_thruster_health : bool
         Allocate with the effectiveness :meth:`step` gets (a detected fault).
     compiled : bool
-        Use the compiled kernels (:mod:`aiauv_allocation.compiled`); without a C compiler the
-        numpy reference, with one warning.
+        Use the compiled kernels (:mod:`aiauv_allocation.allocation_compiled`); without a C compiler
+        the numpy reference, with one warning.
     """
 
     def __init__(self, am: AiauvModel, method: str = 'qp', max_thrust: Optional[float] = None,
@@ -222,7 +222,7 @@ class Allocator:
             self._sense = np.zeros(self.m, dtype=np.int32)
 
     def _build_kernels(self):
-        from .compiled import allocation_kernels
+        from .allocation_compiled import allocation_kernels
         try:
             k = allocation_kernels(self.am)
         except (RuntimeError, ValueError, OSError, ImportError) as exc:
@@ -286,7 +286,7 @@ class Allocator:
         return tau, q
 
     def _finish(self, effectiveness=None, thrust=None) -> AllocationOutput:
-        """The SVD and the post kernel on the pre kernel's result (see compiled.py)."""
+        """The SVD and the post kernel on the pre kernel's result (see allocation_compiled.py)."""
         k = self.kernels
         if not k.svd():       # non-finite or no convergence: the reference raises as numpy
             return self.allocate_reference(k.tau.copy(), k.q.copy(), effectiveness, thrust)

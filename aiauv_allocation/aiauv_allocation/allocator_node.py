@@ -30,9 +30,9 @@ from typing import Any, Dict
 import numpy as np
 
 from aiauv_allocation.allocation import Allocator, degraded_status, load_allocator_params
+from aiauv_description.messages import wire
+from aiauv_description.messages.objects import InvalidMessage
 from aiauv_description.model import build_model
-from aiauv_description.ros import wire
-from aiauv_description.ros.messages import InvalidMessage
 from aiauv_description.ros.node import Input, TickNode, as_parameter_error, run, vehicle_or_error
 from aiauv_description.ros.params import ParameterError
 

@@ -39,6 +39,6 @@
     # does not subscribe to thrusters/state). Scenarios set it from thruster_faults.detected.
     use_thruster_health: true
     # true: T(q) and the allocation's algebra run as compiled C kernels around numpy's LAPACK SVD
-    # (aiauv_allocation/compiled.py, cached in $AIAUV_CACHE; the same results as the numpy
+    # (aiauv_allocation/allocation_compiled.py, cached in $AIAUV_CACHE; the same results as the numpy
     # reference to 1e-10, about 4x faster a tick); false, or no C compiler (one warning): numpy.
     compiled: true

@@ -67,7 +67,7 @@ class ControllerParams:
     euler_cos_min: float         # [-] law B
     use_joint_torque: bool       # law B
     joint_model: str             # JOINT_MODELS, law B
-    compiled_kernels: bool       # law B: law_b_kernel.py instead of the numpy references
+    compiled_kernels: bool       # law B: law_b_compiled.py instead of the numpy references
 
     def validate(self, n_states: Optional[int] = None) -> None:
         """Ranges the file cannot state (gain lengths against ``n_states = 6+(n-1)`` once the

@@ -24,7 +24,7 @@ from typing import Any, Dict, Optional
 
 import numpy as np
 
-from aiauv_description.ros import wire
+from aiauv_description.messages import wire
 from aiauv_description.ros.node import Input, TickNode, as_parameter_error, run, vehicle_or_error
 
 from .controller import PARAM_KINDS, Controller, load_controller_params

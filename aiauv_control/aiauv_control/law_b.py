@@ -27,7 +27,7 @@ from aiauv_description.rotations import (
 )
 
 from .gsta import Gsta, saturated_part, windup_mask
-from .law_b_kernel import compiled_law_b
+from .law_b_compiled import compiled_law_b
 from .law_io import BaseReference, ControlOutput, HosmoState, JointMeasurement, JointReference
 
 #: How law B's model treats the joints (see :class:`GstaHosmoLaw`); the same values as
@@ -159,7 +159,7 @@ class GstaHosmoLaw:
         self.windup_threshold = float(windup_threshold)
         self.cos_min = float(cos_min)
         self.use_joint_torque = bool(use_joint_torque)
-        # the compiled desired_x and base gains (law_b_kernel.py); None: the numpy references
+        # the compiled desired_x and base gains (law_b_compiled.py); None: the numpy references
         self._fast = compiled_law_b(model, joint_model) if compiled else None
 
     def sigma_hat(self, hs: HosmoState, x1d: np.ndarray, x2d: np.ndarray) -> np.ndarray:

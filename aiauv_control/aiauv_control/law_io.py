@@ -1,6 +1,6 @@
 """What the laws and the controller exchange each tick: plain numpy dataclasses.
 
-The ``gsta_controller`` node fills the inputs from ``aiauv_description.ros.messages``'s parsers,
+The ``gsta_controller`` node fills the inputs from ``aiauv_description.messages.objects``'s parsers,
 the one-process run from the cores; :class:`ControlOutput` is what a law returns (Sec. III).
 Below both laws (``law_a``, ``law_b``) and the controller, so that none imports another for
 its types. No rclpy here (pure core).

@@ -18,8 +18,8 @@ from __future__ import annotations
 import sys
 from typing import Any, Dict
 
-from aiauv_description.ros import wire
-from aiauv_description.ros.messages import CLOCK_TOPIC
+from aiauv_description.messages import wire
+from aiauv_description.messages.objects import CLOCK_TOPIC
 from aiauv_description.ros.node import Input, TickNode, as_parameter_error, run, vehicle_or_error
 from aiauv_description.ros.params import ParameterError
 

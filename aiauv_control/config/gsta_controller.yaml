@@ -62,7 +62,7 @@
     # 'rigid': with 'torque' the loop oscillated in yaw on the stiff Eelume joints (README).
     joint_model: rigid
     # Law B: desired_x and the base gains (M(q), J_b, S) by the compiled kernels of
-    # law_b_kernel.py instead of the numpy references (as the HOSMO's compiled_kernels: false
+    # law_b_compiled.py instead of the numpy references (as the HOSMO's compiled_kernels: false
     # keeps the results bit for bit, true is faster and differs by floating-point reordering).
     compiled_kernels: false
     # Lockstep watchdog [s of wall time]: waiting longer than this for a missing input after

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from aiauv_control.scenario import load_scenario, shipped_scenarios
-from aiauv_control.tools.closed_loop import ClosedLoop, summarize
+from aiauv_control.tools.run.closed_loop import ClosedLoop, summarize
 
 
 @pytest.mark.parametrize('path', shipped_scenarios(), ids=lambda p: p.stem)

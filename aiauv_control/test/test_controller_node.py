@@ -7,7 +7,7 @@ import yaml
 
 from aiauv_control.controller import Controller, load_controller_params
 from aiauv_control.law_io import BaseReference, Estimate, JointMeasurement, JointReference
-from aiauv_description.ros import messages as m
+from aiauv_description.messages import objects as m
 from aiauv_description.ros.testing import NodeProcess, PeerNode
 from aiauv_description.rotations import euler_to_quat
 from aiauv_description.vehicle import load_vehicle

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from aiauv_control.tools.faults import table, tracking_after
+from aiauv_control.tools.studies.faults import table, tracking_after
 from aiauv_description.rotations import euler_to_quat
 
 

@@ -39,8 +39,8 @@ import numpy as np
 import pytest
 
 from aiauv_control.scenario import load_scenario, scenario_for
-from aiauv_control.tools.closed_loop import ClosedLoop, summarize
-from aiauv_control.tools.metrics import band_crossings
+from aiauv_control.tools.report.metrics import band_crossings
+from aiauv_control.tools.run.closed_loop import ClosedLoop, summarize
 
 TRANSIENT_S = 20.0
 #: >= 150 s: the first reference change (100 s) and 60 s after it.

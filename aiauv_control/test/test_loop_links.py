@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 
 from aiauv_control.scenario import load_scenario, shipped_scenarios
-from aiauv_control.tools.closed_loop import ClosedLoop
-from aiauv_control.tools.loop_links import DirectLink, WireLink, stamp_time
-from aiauv_description.ros.wire import InvalidMessage
+from aiauv_control.tools.run.closed_loop import ClosedLoop
+from aiauv_control.tools.run.links import DirectLink, WireLink, stamp_time
+from aiauv_description.messages.wire import InvalidMessage
 
 SERIES = ('t', 'position', 'quat', 'position_d', 'quat_d', 'q', 'q_d', 'thrust', 'command',
           'alloc_error', 'tau', 'est_position')

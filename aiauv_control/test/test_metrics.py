@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from aiauv_control.tools import metrics as M
+from aiauv_control.tools.report import metrics as M
 
 
 def _quat_axis(axis, angle):

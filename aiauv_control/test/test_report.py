@@ -18,7 +18,7 @@ from trajectory_msgs.msg import (
     MultiDOFJointTrajectoryPoint,
 )
 
-from aiauv_control.tools.report import make_report
+from aiauv_control.tools.report.recording import make_report
 from aiauv_description import recording as rec
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -208,7 +208,7 @@ def test_report_pictures_of_the_vehicle(tmp_path):
     md = (out / 'report.md').read_text()
     assert '](vehicle_3d.png)' in md and '](vehicle.gif)' in md
     # scenario.yaml beside the recording wins over the metadata
-    from aiauv_control.tools.report_vehicle import scenario_changes
+    from aiauv_control.tools.report.vehicle import scenario_changes
     from aiauv_description.recording import read_metadata
     (tmp_path / 'scenario.yaml').write_text(
         'scenario:\n  reference:\n    changes:\n'

@@ -1,9 +1,9 @@
-"""The round-off study (tools/roundoff.py): its hook perturbs only the thrust command."""
+"""The round-off study (tools/studies/roundoff.py): its hook perturbs only the thrust command."""
 import numpy as np
 import pytest
 
 from aiauv_control.scenario import load_scenario, scenario_for
-from aiauv_control.tools.roundoff import perturbed_run
+from aiauv_control.tools.studies.roundoff import perturbed_run
 
 
 @pytest.fixture(scope='module')

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from aiauv_control.scenario import load_scenario, scenario_for
-from aiauv_control.tools import study_law_b as S
-from aiauv_control.tools.metrics import band_crossings
+from aiauv_control.tools.report.metrics import band_crossings
+from aiauv_control.tools.studies import law_b as S
 
 
 def test_band_crossings_counts_full_swings_only():

@@ -1,5 +1,5 @@
-"""The suite's claims (aiauv_control.tools.claims) on synthetic rows: every Sec. V-D claim is
-listed per set, a claim that fails says "no" with its figure and "not explained", a suite too
+"""The suite's claims (aiauv_control.tools.studies.claims) on synthetic rows: every Sec. V-D claim
+is listed per set, a claim that fails says "no" with its figure and "not explained", a suite too
 short for a manoeuvre says "not judged", a missing case "not run", a measured cause is given
 where the data measure one; and the script runs end to end (one-process mode, short runs)."""
 import copy
@@ -7,8 +7,8 @@ import json
 
 import pytest
 
-from aiauv_control.tools import claims as C
-from aiauv_control.tools import suite
+from aiauv_control.tools.studies import claims as C
+from aiauv_control.tools.studies import suite
 
 DOFS = ('x', 'y', 'z', 'roll', 'pitch', 'yaw')
 IDS = {'tracking', 'theta', 'psi100', 'psi600', 'head', 'below50', 'alloc', 'better',

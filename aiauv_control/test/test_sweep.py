@@ -1,4 +1,4 @@
-"""Monte Carlo sweeps (tools/sweep.py): the same rows on a LocalCluster and on a localhost
+"""Monte Carlo sweeps (tools/sweep/engine.py): the same rows on a LocalCluster and on a localhost
 scheduler with two worker processes; an interrupted sweep resumes with every sample exactly
 once; a killed worker's sample is retried; a malformed spec fails before any run, naming the
 key; a diverging sample is a failed row and the sweep finishes. Short samples (25-40 s with
@@ -20,8 +20,9 @@ import pytest
 import yaml
 
 from aiauv_control.scenario import load_scenario
-from aiauv_control.tools import simulate, sweep
-from aiauv_control.tools.sweep_spec import SpecError, apply_parameters, draws, load_spec, tasks
+from aiauv_control.tools.run import simulate
+from aiauv_control.tools.sweep import engine as sweep
+from aiauv_control.tools.sweep.spec import SpecError, apply_parameters, draws, load_spec, tasks
 
 VOLATILE = ('wall_time_s', 'cpu_time_s', 'host', 'pid')
 
@@ -161,7 +162,7 @@ def test_interrupted_sweep_resumes_every_sample_once(tmp_path, scheduler):
     f = _spec(tmp_path, cases=['c_shape_gsta.yaml'], samples=3, duration=25.0)
     out = tmp_path / 'out'
     env = dict(os.environ)
-    p = subprocess.Popen([sys.executable, '-m', 'aiauv_control.tools.sweep', str(f),
+    p = subprocess.Popen([sys.executable, '-m', 'aiauv_control.tools.sweep.engine', str(f),
                           '--scheduler', scheduler, '--out', str(out), '--no-progress'],
                          env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     res = out / 'results.jsonl'

@@ -17,8 +17,9 @@ import pytest
 import yaml
 
 from aiauv_control.scenario import Scenario, load_scenario, scenario_for, shipped_scenarios
-from aiauv_control.tools import simulate, suite
-from aiauv_control.tools.pipeline import build_parser, resolve_scenario, write_run_files
+from aiauv_control.tools.run import simulate
+from aiauv_control.tools.run.pipeline import build_parser, resolve_scenario, write_run_files
+from aiauv_control.tools.studies import suite
 from aiauv_observers.hosmo import load_hosmo_params
 
 #: Table II as printed, one entry per column: k1, k2 (Eq. 20), beta (Eq. 21), L (Eq. 28;

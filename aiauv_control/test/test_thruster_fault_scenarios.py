@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from aiauv_control.scenario import ScenarioError, load_scenario, scenario_for
-from aiauv_control.tools.closed_loop import ClosedLoop
+from aiauv_control.tools.run.closed_loop import ClosedLoop
 
 C_SHAPE = scenario_for('c_shape', 'gsta')
 
@@ -52,7 +52,7 @@ def test_simulate_refuses_a_malformed_fault_with_exit_2(tmp_path):
     bad = tmp_path / 'bad.yaml'
     bad.write_text('scenario:\n  extends: c_shape_gsta.yaml\n  thruster_faults:\n'
                    '    events: [{thruster: 1, t: 1.0, kind: loss, value: 2.0}]\n')
-    r = subprocess.run([sys.executable, '-m', 'aiauv_control.tools.simulate', '--scenario',
+    r = subprocess.run([sys.executable, '-m', 'aiauv_control.tools.run.simulate', '--scenario',
                         str(bad), '--out', str(tmp_path / 'out')], capture_output=True,
                        text=True, timeout=120)
     assert r.returncode == 2 and 'thruster_faults.events[0]' in r.stderr, r.stderr

@@ -6,7 +6,7 @@ import pytest
 import yaml
 
 from aiauv_control.scenario import load_scenario, scenario_for
-from aiauv_description.ros import messages as m
+from aiauv_description.messages import objects as m
 from aiauv_description.ros.node import contract_qos
 from aiauv_description.ros.testing import NodeProcess, PeerNode, diagnostics_counters
 from aiauv_description.rotations import euler_to_quat

@@ -55,9 +55,9 @@ class AiauvModel:
     link_frame_ids: List[int]
     thruster_frame_ids: List[int]
     added_mass_local: List[np.ndarray]
-    #: the compiled M(q) (mass_kernel.py), built on first use; False: none (no C compiler)
+    #: the compiled M(q) (model_compiled.py), built on first use; False: none (no C compiler)
     _mass_fast: Any = field(default=None, init=False, repr=False, compare=False)
-    #: digest of what M(q) depends on (mass_kernel.geometry_digest), the cache's key
+    #: digest of what M(q) depends on (model_compiled.geometry_digest), the cache's key
     _geometry: Optional[str] = field(default=None, init=False, repr=False, compare=False)
 
     @property
@@ -104,18 +104,18 @@ class AiauvModel:
         Default: :meth:`mass_matrix` (Pinocchio), remembered for the last few ``q`` of any
         model of the same geometry, so the HOSMO's input term at tick k+1 reuses law B's
         ``M(q_hat)`` of tick k (the same bytes of ``x1_hat``): the same numbers, once a tick.
-        ``compiled=True``: the compiled CRBA of :mod:`.mass_kernel` (a few µs; equal to the
+        ``compiled=True``: the compiled CRBA of :mod:`.model_compiled` (a few µs; equal to the
         reference to ~1e-15, tested to 1e-10; the reference without a C compiler).
         """
         q = np.asarray(joint_angles, dtype=float)
         if compiled:
             if self._mass_fast is None:
-                from .mass_kernel import compiled_mass
+                from .model_compiled import compiled_mass
                 self._mass_fast = compiled_mass(self) or False
             if self._mass_fast:
                 return self._mass_fast(q)
         if self._geometry is None:
-            from .mass_kernel import geometry_digest
+            from .model_compiled import geometry_digest
             self._geometry = geometry_digest(self)
         key = (self._geometry, q.tobytes())
         M = _MASS_CACHE.get(key)

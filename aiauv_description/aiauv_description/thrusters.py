@@ -84,8 +84,8 @@ def thruster_configuration_symbolic(am: AiauvModel, q):
 
     The same forward kinematics as :func:`thruster_configuration` (``oMi = oMparent *
     jointPlacement * R_axis(q_i)``, then ``oMf = oMi * iMf``, ``t_j = [d_j; r_j x d_j]``), with
-    the model's numbers folded in; compiled by :mod:`aiauv_allocation.compiled`, which tests
-    it against the numpy function (to 1e-10).
+    the model's numbers folded in; compiled by :mod:`aiauv_allocation.allocation_compiled`, which
+    tests it against the numpy function (to 1e-10).
 
     Returns
     -------

@@ -1,4 +1,4 @@
-# Parameters of the live view (aiauv_description/live_view_node.py; scripts/view.sh,
+# Parameters of the live view (aiauv_description/visualization/live_view_node.py; scripts/view.sh,
 # scripts/run_pipeline.sh --view): a Foxglove WebSocket server fed from the ROS graph.
 # Start: scripts/view.sh [--domain N] [--port P]
 /**/live_view:

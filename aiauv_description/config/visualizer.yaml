@@ -1,5 +1,5 @@
-# Parameters of the vehicle visualizer (aiauv_description/visualizer_node.py, executable
-# `visualizer`; core aiauv_description.visualization). It draws the vehicle as
+# Parameters of the vehicle visualizer (aiauv_description/visualization/visualizer_node.py, executable
+# `visualizer`; core aiauv_description.visualization.scene). It draws the vehicle as
 # visualization_msgs/MarkerArray on /aiauv/visualization/vehicle and publishes the URDF once on
 # /robot_description. Off the critical path: keep-last inputs paired by stamp, it may skip ticks
 # and never paces a run; not in the lockstep ready barrier.

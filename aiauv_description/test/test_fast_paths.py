@@ -4,7 +4,7 @@
   numpy.cross, bit for bit, on both vehicles;
 * quat_mul without np.cross == the numpy expression, bit for bit.
 
-(The message conversions' fast path, aiauv_description.ros.wire, is tested in test_wire.py.)
+(The message conversions' fast path, aiauv_description.messages.wire, is tested in test_wire.py.)
 """
 import numpy as np
 import pinocchio as pin

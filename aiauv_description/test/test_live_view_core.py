@@ -8,10 +8,10 @@ import re
 import numpy as np
 import pytest
 
-from aiauv_description import live_view
+from aiauv_description.messages import wire
 from aiauv_description.recording.schemas import DEFINITION_SEPARATOR, encoder, full_definition
-from aiauv_description.ros import wire
 from aiauv_description.vehicle import package_config
+from aiauv_description.visualization import live_view
 
 LAYOUT = package_config('aiauv_description', 'foxglove_layout.json')
 _PRIMITIVES = {'bool', 'byte', 'char', 'float32', 'float64', 'int8', 'uint8', 'int16', 'uint16',

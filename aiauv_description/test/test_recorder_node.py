@@ -37,7 +37,7 @@ class _Publisher:
         from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import JointState
 
-        from aiauv_description.ros.messages import DIAGNOSTICS_TOPIC
+        from aiauv_description.messages.objects import DIAGNOSTICS_TOPIC
         from aiauv_description.ros.node import contract_qos
         self.peer = PeerNode(DOMAIN_ID, name=f'test_pub_{mode}', namespace='/')
         q = contract_qos(mode)

@@ -10,7 +10,7 @@ import pytest
 from aiauv_description.model import build_model
 from aiauv_description.urdf import vehicle_to_urdf
 from aiauv_description.vehicle import load_vehicle, package_config
-from aiauv_description.visualization import (
+from aiauv_description.visualization.scene import (
     ARROW,
     CYLINDER,
     LINE_STRIP,

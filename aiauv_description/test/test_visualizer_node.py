@@ -9,14 +9,14 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from aiauv_description.ros import messages as M
+from aiauv_description.messages import objects as M
 from aiauv_description.ros.node import LATCHED_QOS
 from aiauv_description.ros.testing import NodeProcess, PeerNode, diagnostics_counters
 from aiauv_description.urdf import vehicle_to_urdf
 from aiauv_description.vehicle import load_vehicle
 
 pytestmark = pytest.mark.ros
-MODULE = 'aiauv_description.visualizer_node'
+MODULE = 'aiauv_description.visualization.visualizer_node'
 DT = 0.01
 SPEC = load_vehicle()
 BAD = {20: 'nan_pose', 30: 'seven_joints', 40: 'unknown_name'}

@@ -1,10 +1,10 @@
-"""aiauv_description.ros.wire: the one message layer must be the standard serialization.
+"""aiauv_description.messages.wire: the one message layer must be the standard serialization.
 
 Each case builds the same message twice: as wire's bytes, and as a message object field by
 field with the generated constructors (the oracle, here in the test). Checked against two
 independent implementations: rclpy's own (de)serialization (rmw_fastrtps) both ways, and
 mcap_ros2's dynamic encoder (the one behind ``recording.serialize``), byte for byte; the parsers
-return the numbers the oracle was built from. The object forms of ``ros.messages`` are wire
+return the numbers the oracle was built from. The object forms of ``messages.objects`` are wire
 behind rclpy's serialization: checked against the same oracles.
 """
 import math
@@ -38,9 +38,9 @@ from trajectory_msgs.msg import (
 )
 
 from aiauv_description import recording as R
-from aiauv_description.ros import messages as M
-from aiauv_description.ros import wire as W
-from aiauv_description.ros import wire_fields as WF
+from aiauv_description.messages import fields as WF
+from aiauv_description.messages import objects as M
+from aiauv_description.messages import wire as W
 
 JOINTS = [f'joint_{i}' for i in range(1, 9)]
 THRUSTERS = [f'thruster_{i}' for i in range(1, 8)]
@@ -185,7 +185,7 @@ def test_bytes_equal_the_standard_serialization_both_ways(seed):
 
 
 def test_message_objects_are_wire_behind_rclpy():
-    """ros.messages' object forms: the oracle's message, and the oracle's numbers."""
+    """messages.objects' object forms: the oracle's message, and the oracle's numbers."""
     rng = np.random.default_rng(9)
     forms = {'odometry': (M.odometry, M.odometry_to_arrays),
              'pose': (M.pose_stamped, M.pose_stamped_to_arrays),

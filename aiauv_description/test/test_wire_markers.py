@@ -1,4 +1,4 @@
-"""aiauv_description.ros.wire_markers: the visualization topics' bytes are the standard
+"""aiauv_description.messages.markers: the visualization topics' bytes are the standard
 serialization of message objects built field by field here (the oracle): equal to mcap_ros2's
 encoder byte for byte, read back by rclpy (rmw_fastrtps) as the oracle, and equal to rclpy's
 own serialization in every byte rmw initialises (it leaves padding uninitialised)."""
@@ -11,10 +11,10 @@ from std_msgs.msg import ColorRGBA, Header, String
 from visualization_msgs.msg import Marker, MarkerArray
 
 from aiauv_description import recording as R
-from aiauv_description.ros import wire as W
-from aiauv_description.ros import wire_markers as WM
-from aiauv_description.visualization import ARROW, CYLINDER, LINE_STRIP
-from aiauv_description.visualization import Marker as Mk
+from aiauv_description.messages import markers as WM
+from aiauv_description.messages import wire as W
+from aiauv_description.visualization.scene import ARROW, CYLINDER, LINE_STRIP
+from aiauv_description.visualization.scene import Marker as Mk
 
 
 def _f32(v):

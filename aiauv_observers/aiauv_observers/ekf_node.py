@@ -6,7 +6,7 @@ A pose with an empty frame_id is the mocap's valid "no data" marker: the filter 
 without a measurement (``no_data``). An invalid pose (NaN, bad quaternion) is rejected
 (``rejected_invalid``): in lockstep the tick is still served as "no data", in real time it
 starts nothing. Before the first pose the output is the "no estimate" Odometry (empty
-frame_id, :func:`~aiauv_description.ros.wire.no_data_odometry`).
+frame_id, :func:`~aiauv_description.messages.wire.no_data_odometry`).
 """
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ from typing import Any, Dict
 
 import numpy as np
 
-from aiauv_description.ros import wire
+from aiauv_description.messages import wire
 from aiauv_description.ros.node import Input, TickNode, as_parameter_error, run, vehicle_or_error
 from aiauv_observers.ekf import Ekf, load_ekf_params
 

@@ -3,7 +3,7 @@
 The paper's simulations "with measured velocities" (Sec. V): the true base pose and body
 twist are the estimate. Each ground-truth message (the trigger and the clock) gives one
 estimate with its stamp and content, parsed and rebuilt through
-:mod:`aiauv_description.ros.wire`. An invalid one (NaN, bad quaternion) is rejected
+:mod:`aiauv_description.messages.wire`. An invalid one (NaN, bad quaternion) is rejected
 (``rejected_invalid``): in lockstep the tick is still served with the last good estimate
 (before the first: the "no estimate" Odometry), in real time it publishes nothing. No
 computation: nothing for a core to hold.
@@ -13,7 +13,7 @@ from __future__ import annotations
 import sys
 from typing import Any, Dict
 
-from aiauv_description.ros import wire
+from aiauv_description.messages import wire
 from aiauv_description.ros.node import Input, TickNode, run
 
 

@@ -54,7 +54,7 @@ from aiauv_description.rotations import (
     wrap_angle,
 )
 
-from .hosmo_kernel import compiled_hosmo
+from .hosmo_compiled import compiled_hosmo
 
 GAIN_SETS = ('paper', 'homogeneous')
 DISCRETIZATIONS = ('euler', 'taylor')
@@ -322,7 +322,7 @@ class HosmoParams:
     use_joint_torques: bool
     discretization: str          # DISCRETIZATIONS
     joint_model: str             # JOINT_MODELS
-    compiled_kernels: bool       # hosmo_kernel.py instead of the numpy references
+    compiled_kernels: bool       # hosmo_compiled.py instead of the numpy references
 
     def validate(self, n_states: Optional[int] = None) -> None:
         """Ranges the file cannot state (with ``n_states = 6+(n-1)`` once the vehicle is
@@ -411,7 +411,7 @@ class HosmoEstimator:
                          self.params.control_period, self.params.wrap, self.params.substeps,
                          self.params.discretization)
         self._data = am.model.createData()
-        # the compiled per-tick math (hosmo_kernel.py); None: the numpy references
+        # the compiled per-tick math (hosmo_compiled.py); None: the numpy references
         self._fast = compiled_hosmo(am, self.params.joint_model) \
             if self.params.compiled_kernels else None
         self._tau_joint_prev: Optional[np.ndarray] = None

@@ -21,8 +21,8 @@ from typing import Any, Dict
 
 import numpy as np
 
+from aiauv_description.messages import wire
 from aiauv_description.model import build_model
-from aiauv_description.ros import wire
 from aiauv_description.ros.node import (
     Input,
     TickNode,

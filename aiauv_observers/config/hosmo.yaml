@@ -47,7 +47,7 @@
     # yaw (see README).
     joint_model: rigid
     # Compute the per-tick math (the input term J M^-1 tau, the measured Euler angles, zeta and
-    # the estimate's quaternion) with the compiled kernels of hosmo_kernel.py (~4x faster)
+    # the estimate's quaternion) with the compiled kernels of hosmo_compiled.py (~4x faster)
     # instead of the numpy references. false: results bit for bit as before; true: they differ
     # by floating-point reordering (~1e-15 a tick), which the chattering law-B loop amplifies
     # to about 1-5 % of the summary's tracking figures (README, "Speed").

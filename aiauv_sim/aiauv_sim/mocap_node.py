@@ -21,7 +21,7 @@ from __future__ import annotations
 import sys
 from typing import Any, Dict, Optional
 
-from aiauv_description.ros import wire
+from aiauv_description.messages import wire
 from aiauv_description.ros.node import Input, TickNode, as_parameter_error, run
 from aiauv_description.ros.params import require
 from aiauv_sim.mocap import KINDS, Mocap, MocapOutput, load_mocap_params

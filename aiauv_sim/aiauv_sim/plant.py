@@ -7,8 +7,8 @@ Per tick, :meth:`Plant.advance` holds the thruster command and the joint referen
 whole period (zero-order hold, as the lab's UDP chain delivers them), runs the thruster chain
 of :mod:`aiauv_sim.actuators` step by step, and integrates ``duration / dt`` RK4 steps on the
 Lie group (:mod:`aiauv_sim.dynamics`), with the compiled CasADi right-hand side when
-``compiled`` is true (:mod:`aiauv_sim.dynamics.compiled`), else numpy + Pinocchio. Everything is
-deterministic: there is no randomness in the plant.
+``compiled`` is true (:mod:`aiauv_sim.dynamics.reference_compiled`), else numpy + Pinocchio.
+Everything is deterministic: there is no randomness in the plant.
 """
 from __future__ import annotations
 

@@ -7,7 +7,7 @@ thrust produced, position = each thruster's effectiveness, -1..1: see ``aiauv_si
 and ``thrusters/health`` (DiagnosticArray, one status per thruster, message = fault name) at
 tick 0 and at every tick a fault starts. It takes ``thrusters/command`` (JointState, effort =
 thrust [N] per thruster name) and ``joint_reference`` (JointTrajectory, one point q_d,
-q_d_dot, q_d_ddot for the joint servos), raw CDR through ``aiauv_description.ros.wire``. The
+q_d_dot, q_d_ddot for the joint servos), raw CDR through ``aiauv_description.messages.wire``. The
 per-tick computation is one core call, ``Plant.advance(f, q_d, q_d_dot, control_period)``, so
 the one-process run gives the same numbers. Parameters: ``config/plant.yaml``
 (:class:`~aiauv_description.ros.node.TickNode`).
@@ -61,8 +61,8 @@ from typing import Any, Dict
 import numpy as np
 from rclpy.duration import Duration
 
-from aiauv_description.ros import messages as M
-from aiauv_description.ros import wire
+from aiauv_description.messages import objects as M
+from aiauv_description.messages import wire
 from aiauv_description.ros.diagnostics import ReadyBarrier, ready_spec
 from aiauv_description.ros.node import Input, TickNode, as_parameter_error, run, vehicle_or_error
 from aiauv_description.ros.params import require

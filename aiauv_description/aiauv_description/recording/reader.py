@@ -1,7 +1,7 @@
 """Reading recordings: streaming, so a killed (truncated) file reads up to its last chunk.
 
 :func:`iter_raw` gives the CDR bytes (parse the hot topics with
-:mod:`aiauv_description.ros.wire`), :func:`iter_messages` objects decoded by mcap_ros2 from the
+:mod:`aiauv_description.messages.wire`), :func:`iter_messages` objects decoded by mcap_ros2 from the
 schemas in the file; :func:`read_topics` groups either by topic.
 """
 from __future__ import annotations
@@ -128,7 +128,7 @@ def iter_messages(path: os.PathLike | str, topics: Optional[Iterable[str]] = Non
 def iter_raw(path: os.PathLike | str, topics: Optional[Iterable[str]] = None
              ) -> Iterator[RecordedMessage]:
     """Like :func:`iter_messages`, but ``msg`` is the message's CDR bytes, undecoded (fast:
-    parse what is needed with :mod:`aiauv_description.ros.wire`)."""
+    parse what is needed with :mod:`aiauv_description.messages.wire`)."""
     wanted = set(topics) if topics is not None else None
     contents = StreamContents({}, {}, [], [], False, '')
     for rec in iter_records(path, contents):

@@ -46,10 +46,11 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from aiauv_description import recording
+from aiauv_description.messages import markers as wire_markers
+from aiauv_description.messages import wire
+from aiauv_description.messages.objects import InvalidMessage
 from aiauv_description.recording.sequence import SequenceGaps
-from aiauv_description.ros import wire, wire_markers
 from aiauv_description.ros.diagnostics import Diagnostics
-from aiauv_description.ros.messages import InvalidMessage
 from aiauv_description.ros.node import (
     CPU_REPORT_ENV,
     LATCHED_QOS,

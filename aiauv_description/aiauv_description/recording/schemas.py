@@ -209,7 +209,7 @@ def qos_profiles_yaml(mode: str = 'lockstep', depth: Optional[int] = None,
 
 # --------------------------------------------------------------------------------------------
 # CDR of message objects (for messages that exist as objects: tests, tools; the hot topics'
-# bytes come from aiauv_description.ros.wire)
+# bytes come from aiauv_description.messages.wire)
 # --------------------------------------------------------------------------------------------
 _ENCODERS: Dict[str, Callable[[Any], bytes]] = {}
 

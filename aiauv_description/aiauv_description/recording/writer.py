@@ -1,7 +1,7 @@
 """MCAP writer: files as rosbag2's MCAP storage writes them (pure core, no rclpy).
 
 One writer serves the recorder node (raw CDR bytes taken off the wire) and the one-process
-simulation (the bytes of :mod:`aiauv_description.ros.wire`, as the nodes publish them), so both
+simulation (the bytes of :mod:`aiauv_description.messages.wire`, as the nodes publish them), so both
 produce files that ``ros2 bag info``, Foxglove, ``rosbags`` and the ``mcap`` tools open
 unchanged (INTERFACES.md, "Recordings"):
 

@@ -1,2 +1,3 @@
-"""ROS 2 node plumbing shared by every AIAUV node: node base, executor, wire format (CDR <-> numpy),
-QoS, diagnostics and the one parameter layer. The cores never import this subpackage."""
+"""ROS 2 node runtime shared by every AIAUV node: node base, executor, container, QoS,
+diagnostics, stamps and the one parameter layer (the message bytes are in
+:mod:`aiauv_description.messages`). The cores never import this subpackage."""

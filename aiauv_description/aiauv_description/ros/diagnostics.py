@@ -21,7 +21,7 @@ from rclpy.expand_topic_name import expand_topic_name
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from aiauv_description.ros.messages import DIAGNOSTICS_TOPIC, to_stamp
+from aiauv_description.messages.objects import DIAGNOSTICS_TOPIC, to_stamp
 from aiauv_description.ros.params import ParameterError
 
 #: Environment variable with the lockstep ready handshake of a pipeline run (set by the

@@ -17,8 +17,8 @@ from typing import Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 
-from aiauv_description.ros import wire
-from aiauv_description.ros.messages import CLOCK_TOPIC, DIAGNOSTICS_TOPIC, TOPICS
+from aiauv_description.messages import wire
+from aiauv_description.messages.objects import CLOCK_TOPIC, DIAGNOSTICS_TOPIC, TOPICS
 
 NS = '/aiauv'
 #: Seconds a "past" stamp lies before the flood's latest /clock (older than anything accepted).

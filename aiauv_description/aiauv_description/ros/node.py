@@ -49,9 +49,9 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from aiauv_description.ros import wire
+from aiauv_description.messages import wire
+from aiauv_description.messages.objects import TOPICS, InvalidMessage
 from aiauv_description.ros.diagnostics import Diagnostics
-from aiauv_description.ros.messages import TOPICS, InvalidMessage
 from aiauv_description.ros.node_args import build_args, node_options
 from aiauv_description.ros.params import (
     ROS_BUILTIN,
@@ -173,7 +173,7 @@ class Input:
     Attributes
     ----------
     key : str
-        Key of :data:`aiauv_description.ros.messages.TOPICS` (or any name, with ``topic``).
+        Key of :data:`aiauv_description.messages.objects.TOPICS` (or any name, with ``topic``).
     parse : callable(bytes) -> value
         CDR bytes -> the core's input; raises :class:`InvalidMessage` to reject.
     trigger : bool

@@ -33,7 +33,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 
-from aiauv_description.ros import messages
+from aiauv_description.messages import objects as messages
 from aiauv_description.ros.node import contract_qos
 
 #: Repository root: ``$AIAUV_ROOT`` (scripts/bootstrap.sh) or the source tree of this file.
@@ -52,8 +52,8 @@ NS = '/aiauv'
 #: re-checked often, long enough not to busy-loop on a shared 2-core machine.
 SPIN_SLICE = 0.02
 
-#: A topic given as a key of :data:`aiauv_description.ros.messages.TOPICS` (``'wrench'``) or as a
-#: ``(topic, message type)`` pair such as :data:`~aiauv_description.ros.messages.CLOCK_TOPIC`.
+#: A topic given as a key of :data:`aiauv_description.messages.objects.TOPICS` (``'wrench'``) or as
+#: a ``(topic, message type)`` pair such as :data:`~aiauv_description.messages.objects.CLOCK_TOPIC`.
 TopicKey = Union[str, Tuple[str, type]]
 
 
@@ -258,7 +258,7 @@ def resolve_topic(key: TopicKey, msg_type: Optional[type] = None,
     Parameters
     ----------
     key : str or (str, type)
-        Key of :data:`aiauv_description.ros.messages.TOPICS` or a ``(topic, type)`` pair; only
+        Key of :data:`aiauv_description.messages.objects.TOPICS` or a ``(topic, type)`` pair; only
         used when ``msg_type`` and ``topic`` are not both given.
     msg_type : type, optional
         Message class.

@@ -6,7 +6,7 @@ Two implementations of the same forward dynamics, with the same per-link wrenche
 
 * :class:`ReferenceDynamics` (:mod:`.reference`) — numpy + Pinocchio (``crba``, ``rnea`` with
   the added-mass terms as external forces) and :func:`rk4_step`; the reference of the tests.
-* :class:`CompiledDynamics` (built by :func:`compiled_dynamics`, :mod:`.compiled`) — the
+* :class:`CompiledDynamics` (built by :func:`compiled_dynamics`, :mod:`.reference_compiled`) — the
   articulated-body algorithm (Featherstone, :mod:`.aba`) in CasADi over the same Pinocchio
   tree, each link's 6x6 spatial inertia = rigid body + ``s_i M_A,i``, code-generated to C
   together with the RK4 step and the thruster response (:mod:`.integrator`), compiled with the
@@ -17,8 +17,8 @@ Two implementations of the same forward dynamics, with the same per-link wrenche
 Departures from the printed Eq. (1): none in structure; the paper gives no hydrodynamic
 coefficients (the vehicle file chooses them) and no surface model (hydrodynamics.py).
 """
-from .compiled import CompiledDynamics, compiled_dynamics, default_cache_dir
 from .reference import DynamicsOptions, ReferenceDynamics, rk4_step
+from .reference_compiled import CompiledDynamics, compiled_dynamics, default_cache_dir
 from .symbolic_model import parameter_vector
 
 __all__ = ['CompiledDynamics', 'DynamicsOptions', 'ReferenceDynamics', 'compiled_dynamics',

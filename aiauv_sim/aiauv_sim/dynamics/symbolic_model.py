@@ -77,7 +77,7 @@ def rigid_inertia(m: float, c: np.ndarray, Ic: np.ndarray) -> np.ndarray:
 class SymbolicModel:
     """One vehicle geometry as the compiled functions see it: tree, inertias, hydro constants.
 
-    Every field is folded into the C code (and into its cache key, compiled.py).
+    Every field is folded into the C code (and into its cache key, reference_compiled.py).
     """
 
     def __init__(self, am: AiauvModel, lh: LinkHydro, dt: float, batch: int,

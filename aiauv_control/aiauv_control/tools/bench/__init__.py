@@ -1,0 +1,1 @@
+"""Benchmarks: the one-process loop, the pipeline and the live view, their table."""

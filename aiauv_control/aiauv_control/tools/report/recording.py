@@ -1,0 +1,628 @@
+"""Report of a recording (``scripts/report.sh FILE.mcap [--out DIR]``): metrics and figures.
+
+Reads the recording (pipeline or one-process run; a truncated file up to its last chunk),
+aligns the topics by log time (the tick), computes
+:func:`aiauv_control.tools.report.metrics.tracking_metrics` and writes ``DIR/metrics.json``,
+``DIR/report.md`` and PNG figures in the style of the paper:
+
+- ``pose.png``: x, y, z [m] and roll, pitch, yaw [deg] vs the reference (Fig. 4/5 a, c, e);
+- ``thrusters.png``: thrust produced (and commanded) per thruster with the ±50 N limit
+  (Fig. 4/5 b, d, f);
+- ``allocation_error.png``: desired minus achievable base wrench (Fig. 6);
+- ``estimator_error.png``: estimate minus ground truth (Fig. 13-like);
+- ``joints.png``: joint angles vs their references; ``sliding_surface.png``: σ.
+
+Besides the tracking metrics: the errors around each reference change of the scenario (from the
+recording's ``scenario`` metadata), the desired wrench ``control/wrench`` against ``T(q)`` at the
+recorded joint angles (:mod:`aiauv_control.tools.report.demand`: the unconstrained thrust, which can
+exceed 50 N where the produced thrust cannot), and with the EKF the share of mocap poses it
+rejected as outliers (:func:`ekf_outliers`).
+
+A figure whose topics are absent from the recording is skipped and the report says so.
+Only matplotlib (Agg backend) and numpy besides the project's pure cores.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from aiauv_control.tools.report import metrics as M
+from aiauv_control.tools.report.markdown import markdown
+from aiauv_description import recording
+from aiauv_description.messages import fields as wire_fields
+from aiauv_description.messages import wire
+
+NS = '/aiauv'
+TOPICS = {
+    'gt': 'ground_truth/odom', 'ref': 'reference', 'thr_state': 'thrusters/state',
+    'thr_cmd': 'thrusters/command', 'alloc': 'allocation/error', 'est': 'estimate/odom',
+    'joints': 'joint_states', 'joint_ref': 'joint_reference',
+    'sigma': 'control/sliding_surface', 'wrench': 'control/wrench', 'mocap': 'mocap/pose',
+}
+
+
+# --------------------------------------------------------------------------------------------
+# Extraction: raw CDR messages → arrays keyed by tick (publish time = header stamp, integer ns)
+# --------------------------------------------------------------------------------------------
+# The recording is read undecoded (recording.read_topics(raw=True)) and the few fields needed
+# are unpacked with aiauv_description.messages.wire, unchecked (NaN rows are kept here and counted
+# by the callers): a 900 s recording has ~1.2 million messages, which mcap_ros2's decoder turned
+# into message objects in minutes and gigabytes. Unreadable messages are skipped and counted.
+_UNREADABLE: Dict[str, int] = {}
+
+
+def _rows(msgs, parse, what: str):
+    out = []
+    for m in msgs:
+        try:
+            out.append((m.publish_time_ns, parse(m.msg)))
+        except wire.InvalidMessage:
+            _UNREADABLE[what] = _UNREADABLE.get(what, 0) + 1
+    return out
+
+
+def _pose_rows(rows, what: str) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(t, p, q) of pose rows; a zero quaternion (a foreign message: no node publishes one)
+    is no attitude, so its row is skipped and counted as unreadable (NaN rows are kept)."""
+    t = np.array([r[0] for r in rows], dtype=np.int64)
+    pq = np.array([r[1] for r in rows], dtype=float).reshape(-1, 7)
+    zero = np.linalg.norm(pq[:, 3:7], axis=1) < 1e-9
+    if zero.any():
+        _UNREADABLE[what] = _UNREADABLE.get(what, 0) + int(zero.sum())
+        t, pq = t[~zero], pq[~zero]
+    return t, pq[:, 0:3], pq[:, 3:7]
+
+
+def _odom(msgs) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    return _pose_rows(_rows(msgs, lambda b: wire_fields.odometry_pose(b)[1], 'odometry'),
+                      'odometry')
+
+
+def _reference(msgs) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """transforms[0] of points[0] = desired base pose in world (contract)."""
+    rows = [r for r in _rows(msgs, lambda b: wire_fields.base_reference_pose(b)[1], 'reference')
+            if r[1] is not None]
+    return _pose_rows(rows, 'reference')
+
+
+_FIELD = {'position': 2, 'velocity': 3, 'effort': 4}
+
+
+def _joint_state(msgs, field: str) -> Tuple[np.ndarray, List[str], np.ndarray]:
+    """A JointState field as (t, names, values (N, n)); rows with another length dropped."""
+    rows = _rows(msgs, wire_fields.joint_state_fields, 'joint state')
+    if not rows:
+        return np.zeros(0, dtype=np.int64), [], np.zeros((0, 0))
+    names = list(rows[-1][1][1])
+    k = _FIELD[field]
+    keep = [(t, f[k]) for t, f in rows if len(f[k]) == len(names) and f[1] == names]
+    return (np.array([r[0] for r in keep], dtype=np.int64), names,
+            np.array([r[1] for r in keep], dtype=float).reshape(-1, len(names)))
+
+
+def _wrench(msgs) -> Tuple[np.ndarray, np.ndarray]:
+    rows = _rows(msgs, lambda b: wire_fields.wrench_values(b)[1], 'wrench')
+    return (np.array([r[0] for r in rows], dtype=np.int64),
+            np.array([r[1] for r in rows], dtype=float).reshape(-1, 6))
+
+
+def _joint_reference(msgs) -> Tuple[np.ndarray, List[str], np.ndarray]:
+    rows = [(t, f) for t, f in _rows(msgs, wire_fields.joint_trajectory_positions,
+                                     'joint reference')
+            if f[2] is not None and len(f[2]) == len(f[1])]
+    if not rows:
+        return np.zeros(0, dtype=np.int64), [], np.zeros((0, 0))
+    names = list(rows[-1][1][1])
+    keep = [(t, f[2]) for t, f in rows if f[1] == names]
+    return (np.array([r[0] for r in keep], dtype=np.int64), names,
+            np.array([r[1] for r in keep], dtype=float).reshape(-1, len(names)))
+
+
+#: Node counters that mean something went wrong (a warning in the report when > 0).
+PROBLEM_COUNTERS = ('stamp_mismatch', 'lost_events', 'sequence_gaps', 'stale', 'timeout',
+                    'overrun', 'nonfinite_output', 'resyncs', 'degraded', 'unactuated')
+
+
+def thruster_faults(health) -> List[str]:
+    """The faults in the plant's last ``/aiauv/thrusters/health`` message (None: none):
+    ``'thruster_3 stuck_zero from 150 s (effectiveness 0)'`` per faulty thruster."""
+    out = []
+    for st in (health.status if health is not None else []):
+        vals = {kv.key: kv.value for kv in st.values}
+        if st.message != 'ok':
+            out.append(f"{st.name} {st.message} from {float(vals.get('since', 'nan')):g} s "
+                       f"(effectiveness {float(vals.get('effectiveness', 'nan')):g})")
+    return out
+
+
+def node_counters(path: Path, stamps: Optional[Dict[str, int]] = None,
+                  restarts: Optional[Dict[str, int]] = None,
+                  undecodable: Optional[List[str]] = None,
+                  health: Optional[list] = None) -> Dict[str, Dict[str, int]]:
+    """The last counters each node published on ``/diagnostics`` (ready reports skipped),
+    over every part of the recording (:func:`~aiauv_description.recording.recording_parts`).
+    A restarted node counts from zero again: when a counter goes down, the node's counts so
+    far are added to what it counts afterwards (``restarts``, if given, receives the number
+    of such resets per node). ``stamps``, if given, receives each node's header stamp of those
+    counters [ns]. A ``/diagnostics`` message that does not decode (another process's garbage)
+    is skipped, its topic appended to ``undecodable``. ``health``, if given, receives the last
+    ``/aiauv/thrusters/health`` message (same pass over the file)."""
+    out: Dict[str, Dict[str, int]] = {}
+    base: Dict[str, Dict[str, int]] = {}
+    bad = undecodable if undecodable is not None else []
+    last: Dict[str, Dict[str, int]] = {}
+    for part in recording.recording_parts(path):
+        for m in recording.iter_messages(part, ['/diagnostics', '/aiauv/thrusters/health'], bad):
+            if m.topic != '/diagnostics':
+                if health is not None:
+                    health[:] = [m.msg]
+                continue
+            for st in m.msg.status:
+                vals = {kv.key: kv.value for kv in st.values}
+                if 'ready' in vals:
+                    continue
+                try:
+                    c = {k: int(v) for k, v in vals.items()}
+                except ValueError:
+                    continue
+                prev = last.get(st.name)
+                if prev is not None and any(c.get(k, 0) < v for k, v in prev.items()):
+                    b = base.setdefault(st.name, {})
+                    for k, v in prev.items():
+                        b[k] = b.get(k, 0) + v
+                    if restarts is not None:
+                        restarts[st.name] = restarts.get(st.name, 0) + 1
+                last[st.name] = c
+                b = base.get(st.name, {})
+                out[st.name] = {k: c.get(k, 0) + b.get(k, 0) for k in {*c, *b}}
+                if stamps is not None:
+                    stamps[st.name] = m.msg.header.stamp.sec * 1_000_000_000 + \
+                        m.msg.header.stamp.nanosec
+    return out
+
+
+#: A recorded per-tick topic whose stamps jump by more than this [s] (and 10 of its median
+#: steps) has a gap: its publisher was down, or the recorder was.
+GAP_S = 0.25
+
+
+def recording_gaps(data: Dict[str, list], t0_ns: int) -> List[Dict[str, Any]]:
+    """Gaps in the stamps (publish times) of every topic with 20 messages or more
+    (``/diagnostics`` and the setpoint, not periodic, left out): ``{topic, from_s, length_s}``,
+    times from ``t0_ns``."""
+    gaps = []
+    for topic, msgs in sorted(data.items()):
+        if len(msgs) < 20 or topic == '/diagnostics' or topic.endswith('/setpoint'):
+            continue
+        t = np.unique(np.array([m.publish_time_ns for m in msgs], dtype=np.int64))
+        if t.size < 20:
+            continue
+        d = np.diff(t)
+        limit = max(GAP_S * 1e9, 10.0 * float(np.median(d)))
+        for i in np.flatnonzero(d > limit):
+            gaps.append({'topic': topic, 'from_s': round((int(t[i]) - t0_ns) * 1e-9, 3),
+                         'length_s': round(int(d[i]) * 1e-9, 3)})
+    return gaps
+
+
+def ekf_outliers(mocap_msgs, counters: Dict[str, Dict[str, int]], stamps: Dict[str, int],
+                 namespace: str = NS) -> Optional[Dict[str, Any]]:
+    """Share of the mocap poses the EKF rejected as outliers (None: no EKF in the run).
+
+    Numerator: the ``rejected_outlier`` counter of the EKF node's last ``/diagnostics``;
+    denominator: the fresh poses on ``mocap/pose`` up to that status' stamp (not the "no data"
+    marker, not a repeated stamp), i.e. the poses the filter gated.
+    """
+    node = f'{namespace}/ekf'
+    if node not in counters or 'rejected_outlier' not in counters[node]:
+        return None
+    upto = stamps.get(node)
+    poses, last = 0, None
+    for m in mocap_msgs:
+        try:
+            ns, frame, _ = wire.header(m.msg)
+        except wire.InvalidMessage:
+            continue
+        if frame == '' or (last is not None and ns <= last):
+            continue
+        if upto is not None and m.log_time_ns > upto:
+            break
+        last = ns
+        poses += 1
+    k = counters[node]['rejected_outlier']
+    return {'poses': poses, 'rejected_outlier': k, 'share': k / poses if poses else None}
+
+
+def _scenario_value(meta: Dict[str, Dict[str, str]], key: str, default: Any = None) -> Any:
+    """A value of the recording's ``scenario`` metadata (JSON-decoded where it was encoded)."""
+    v = meta.get('scenario', {}).get(key)
+    if v is None:
+        return default
+    try:
+        return json.loads(v)
+    except ValueError:
+        return v
+
+
+def change_times(meta: Dict[str, Dict[str, str]]) -> List[float]:
+    """The scenario's reference change times [s] from the recording's metadata ([] if none)."""
+    ref = _scenario_value(meta, 'reference', {})
+    try:
+        return sorted(float(c['t']) for c in (ref.get('changes') or []))
+    except (AttributeError, KeyError, TypeError, ValueError):
+        return []
+
+
+def _problems(counters: Dict[str, Dict[str, int]]) -> List[str]:
+    return [f'{node}: {k} = {v}' for node, c in sorted(counters.items())
+            for k, v in sorted(c.items()) if v > 0 and (k in PROBLEM_COUNTERS
+                                                        or k.startswith('rejected'))]
+
+
+def _align(ta: np.ndarray, tb: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Common ticks of two series: (ticks, index into a, index into b); the last sample of
+    a tick wins if a topic has several."""
+    ua, ia = np.unique(ta[::-1], return_index=True)
+    ia = len(ta) - 1 - ia
+    ub, ib = np.unique(tb[::-1], return_index=True)
+    ib = len(tb) - 1 - ib
+    common, ja, jb = np.intersect1d(ua, ub, assume_unique=True, return_indices=True)
+    return common, ia[ja], ib[jb]
+
+
+def _finite_rows(*arrays: np.ndarray) -> np.ndarray:
+    ok = np.ones(arrays[0].shape[0], dtype=bool)
+    for a in arrays:
+        ok &= np.all(np.isfinite(a.reshape(a.shape[0], -1)), axis=1)
+    return ok
+
+
+# --------------------------------------------------------------------------------------------
+# Figures
+# --------------------------------------------------------------------------------------------
+def _plt():
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def _fig_pose(path: Path, t, p, rpy, p_d, rpy_d) -> None:
+    plt = _plt()
+    # unwrap yaw so that a turn through ±180° plots as a continuous line
+    rpy, rpy_d = rpy.copy(), rpy_d.copy()
+    rpy[:, 2], rpy_d[:, 2] = np.unwrap(rpy[:, 2]), np.unwrap(rpy_d[:, 2])
+    fig, ax = plt.subplots(3, 2, figsize=(11, 8), sharex=True)
+    labels = [('x [m]', 'roll [deg]'), ('y [m]', 'pitch [deg]'), ('z [m]', 'yaw [deg]')]
+    for i in range(3):
+        ax[i, 0].plot(t, p[:, i], label='actual')
+        ax[i, 0].plot(t, p_d[:, i], '--', label='reference')
+        ax[i, 0].set_ylabel(labels[i][0])
+        ax[i, 1].plot(t, np.degrees(rpy[:, i]), label='actual')
+        ax[i, 1].plot(t, np.degrees(rpy_d[:, i]), '--', label='reference')
+        ax[i, 1].set_ylabel(labels[i][1])
+    for a in ax.ravel():
+        a.grid(True, alpha=0.3)
+    ax[0, 0].legend(loc='best')
+    ax[2, 0].set_xlabel('time [s]')
+    ax[2, 1].set_xlabel('time [s]')
+    fig.suptitle('Base pose vs reference (cf. Fig. 4/5 a, c, e)')
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _fig_thrusters(path: Path, t, f, names, limit, t_cmd=None, f_cmd=None) -> None:
+    plt = _plt()
+    m = f.shape[1]
+    fig, ax = plt.subplots(m, 1, figsize=(9, 1.6 * m + 1), sharex=True, squeeze=False)
+    for i in range(m):
+        a = ax[i, 0]
+        a.plot(t, f[:, i], label='produced')
+        if f_cmd is not None and f_cmd.shape[1] == m:
+            a.plot(t_cmd, f_cmd[:, i], ':', label='commanded')
+        a.axhline(limit, color='r', lw=0.8)
+        a.axhline(-limit, color='r', lw=0.8)
+        a.set_ylabel(f'{names[i]}\n[N]')
+        a.set_ylim(-1.15 * limit, 1.15 * limit)
+        a.grid(True, alpha=0.3)
+    ax[0, 0].legend(loc='upper right')
+    ax[-1, 0].set_xlabel('time [s]')
+    fig.suptitle(f'Thruster forces, ±{limit:g} N limit (cf. Fig. 4/5 b, d, f)')
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _fig_series(path: Path, t, y, labels, title, ylabel, t_ref=None, y_ref=None) -> None:
+    plt = _plt()
+    n = y.shape[1]
+    fig, ax = plt.subplots(n, 1, figsize=(9, 1.5 * n + 1), sharex=True, squeeze=False)
+    for i in range(n):
+        ax[i, 0].plot(t, y[:, i], label='actual' if y_ref is not None else None)
+        if y_ref is not None:
+            ax[i, 0].plot(t_ref, y_ref[:, i], '--', label='reference')
+        ax[i, 0].set_ylabel(f'{labels[i]}\n{ylabel}')
+        ax[i, 0].grid(True, alpha=0.3)
+    if y_ref is not None:
+        ax[0, 0].legend(loc='best')
+    ax[-1, 0].set_xlabel('time [s]')
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+# --------------------------------------------------------------------------------------------
+# The report
+# --------------------------------------------------------------------------------------------
+def transient_from_metadata(meta: Dict[str, Dict[str, str]]) -> Optional[float]:
+    """``metrics.transient_s`` of the scenario metadata record, if the recording has it."""
+    scen = meta.get('scenario', {})
+    for key in ('metrics.transient_s', 'transient_s'):
+        if key in scen:
+            try:
+                return float(scen[key])
+            except ValueError:
+                pass
+    if 'metrics' in scen:
+        try:
+            return float(json.loads(scen['metrics']).get('transient_s'))
+        except (ValueError, TypeError, AttributeError):
+            pass
+    return None
+
+
+def make_report(mcap_path: str, out_dir: Optional[str] = None,
+                transient_s: Optional[float] = None, namespace: str = NS,
+                thrust_limit_n: float = M.DEFAULT_THRUST_LIMIT_N,
+                animate: bool = True) -> Dict[str, Any]:
+    """Write ``report.md``, ``metrics.json`` and the figures; returns the metrics dict.
+
+    Parameters
+    ----------
+    mcap_path : str
+        The recording.
+    out_dir : str, optional
+        Output directory (default: the recording's directory).
+    transient_s : float, optional
+        Transient [s] left out of RMS/max; default the scenario's ``metrics.transient_s``
+        from the file metadata, else 20 s.
+    animate : bool
+        Also write ``vehicle.gif`` (a few seconds for a 900 s run).
+    """
+    src = Path(mcap_path)
+    out = Path(out_dir) if out_dir else src.parent
+    out.mkdir(parents=True, exist_ok=True)
+    ns = '/' + namespace.strip('/')
+    topic = {k: f'{ns}/{v}' for k, v in TOPICS.items()}
+    data = recording.read_parts(src, list(topic.values()), raw=True)
+    _UNREADABLE.clear()
+    meta = recording.read_metadata(src)
+    if transient_s is None:
+        transient_s = transient_from_metadata(meta)
+    if transient_s is None:
+        transient_s = M.DEFAULT_TRANSIENT_S
+    get = lambda k: data.get(topic[k], [])  # noqa: E731
+    figures: List[Tuple[str, str]] = []
+    notes: List[str] = []
+    result: Dict[str, Any] = {'recording': str(src), 'transient_s': transient_s,
+                              'parts': [p.name for p in recording.recording_parts(src)],
+                              'topics': {t: len(v) for t, v in sorted(data.items())}}
+
+    # Tracking (needs ground truth and reference on common ticks).
+    gt, ref = get('gt'), get('ref')
+    t0_ns = None
+    if gt and ref:
+        tg, pg, qg = _odom(gt)
+        tr, pr, qr = _reference(ref)
+        ticks, ig, ir = _align(tg, tr)
+        ok = _finite_rows(pg[ig], qg[ig], pr[ir], qr[ir])
+        if not np.all(ok):
+            notes.append(f'{int(np.count_nonzero(~ok))} ticks with NaN pose or reference '
+                         'left out of the metrics.')
+        ticks, ig, ir = ticks[ok], ig[ok], ir[ok]
+        if ticks.size:
+            t0_ns = int(ticks[0])
+            t = (ticks - t0_ns) * 1e-9
+            kw: Dict[str, Any] = {}
+            ts, names, f = _joint_state(get('thr_state'), 'effort')
+            if f.size:
+                fin = _finite_rows(f)
+                kw.update(thrust=f[fin], t_thrust=(ts[fin] - t0_ns) * 1e-9, thruster_names=names)
+            ta, wa = _wrench(get('alloc'))
+            if wa.size:
+                fin = _finite_rows(wa)
+                kw.update(alloc_error=wa[fin], t_alloc=(ta[fin] - t0_ns) * 1e-9)
+            result['tracking'] = M.tracking_metrics(
+                t + 0.0, pg[ig], qg[ig], pr[ir], qr[ir], transient_s=transient_s,
+                thrust_limit_n=thrust_limit_n,
+                change_times=[c - t0_ns * 1e-9 for c in change_times(meta)], **kw)
+            result['tracking'].update(_demand(get('wrench'), get('joints'), t0_ns, meta,
+                                              transient_s, thrust_limit_n, notes))
+            # the metrics' time origin is the first common tick
+            result['tracking']['t_start'] = t0_ns * 1e-9
+            result['tracking']['t_end'] = int(ticks[-1]) * 1e-9
+            _fig_pose(out / 'pose.png', t, pg[ig], M.rpy_from_quat(qg[ig]), pr[ir],
+                      M.rpy_from_quat(qr[ir]))
+            figures.append(('Base pose vs reference', 'pose.png'))
+        else:
+            notes.append('ground truth and reference share no tick: no tracking metrics.')
+    else:
+        notes.append('no tracking metrics: '
+                     + ', '.join(f'`{topic[k]}` absent' for k in ('gt', 'ref') if not get(k)))
+    tbase = t0_ns if t0_ns is not None else min(
+        [v[0].publish_time_ns for v in data.values() if v] or [0])
+
+    # Thrusters.
+    ts, names, f = _joint_state(get('thr_state'), 'effort')
+    if f.size:
+        tc, names_c, fc = _joint_state(get('thr_cmd'), 'effort')
+        _fig_thrusters(out / 'thrusters.png', (ts - tbase) * 1e-9, f, names, thrust_limit_n,
+                       (tc - tbase) * 1e-9 if fc.size else None,
+                       fc if fc.size and names_c == names else None)
+        figures.append(('Thruster forces', 'thrusters.png'))
+        if 'tracking' not in result:
+            result['thrust'] = {'peak_N': float(np.nanmax(np.abs(f)))}
+    else:
+        notes.append(f'`{topic["thr_state"]}` absent: no thruster figure.')
+
+    # Allocation error (Fig. 6).
+    ta, wa = _wrench(get('alloc'))
+    if wa.size:
+        _fig_series(out / 'allocation_error.png', (ta - tbase) * 1e-9, wa,
+                    ['f_x', 'f_y', 'f_z', 't_x', 't_y', 't_z'],
+                    'Allocation error: desired − achievable wrench (cf. Fig. 6)', '[N, N·m]')
+        figures.append(('Allocation error', 'allocation_error.png'))
+    else:
+        notes.append(f'`{topic["alloc"]}` absent: no allocation-error figure.')
+
+    # Estimator error where ground truth exists (Fig. 13-like).
+    est = get('est')
+    if est and gt:
+        te, pe, qe = _odom(est)
+        tg, pg, qg = _odom(gt)
+        ticks, ie, ig = _align(te, tg)
+        ok = _finite_rows(pe[ie], qe[ie], pg[ig], qg[ig])
+        ticks, ie, ig = ticks[ok], ie[ok], ig[ok]
+        if ticks.size:
+            tt = (ticks - tbase) * 1e-9
+            result['estimation'] = M.estimation_metrics(tt, pg[ig], qg[ig], pe[ie], qe[ie],
+                                                        transient_s=0.0)
+            err = np.hstack([pe[ie] - pg[ig], np.degrees(M.attitude_error_rpy(qe[ie], qg[ig]))])
+            _fig_series(out / 'estimator_error.png', tt, err,
+                        ['x [m]', 'y [m]', 'z [m]', 'roll [deg]', 'pitch [deg]', 'yaw [deg]'],
+                        'Estimator error: estimate − ground truth (cf. Fig. 13)', '')
+            figures.append(('Estimator error', 'estimator_error.png'))
+    else:
+        notes.append('no estimator-error figure: '
+                     + ', '.join(f'`{topic[k]}` absent' for k in ('est', 'gt') if not get(k)))
+
+    # Joints vs reference.
+    tj, jn, qj = _joint_state(get('joints'), 'position')
+    if qj.size:
+        trj, rn, qrj = _joint_reference(get('joint_ref'))
+        yref = None
+        if qrj.size:
+            idx = [rn.index(n) if n in rn else None for n in jn]
+            if all(i is not None for i in idx):
+                yref = qrj[:, idx]
+                ticks, ia, ib = _align(tj, trj)
+                e = np.degrees(qj[ia] - yref[ib])
+                keep = (ticks - tbase) * 1e-9 >= transient_s - 1e-9
+                result['joint_error_deg'] = {n: M.rms_max(e[keep, i]) for i, n in enumerate(jn)}
+        _fig_series(out / 'joints.png', (tj - tbase) * 1e-9, np.degrees(qj), jn,
+                    'Joint angles vs reference', '[deg]',
+                    (trj - tbase) * 1e-9 if yref is not None else None,
+                    np.degrees(yref) if yref is not None else None)
+        figures.append(('Joint angles', 'joints.png'))
+    else:
+        notes.append(f'`{topic["joints"]}` absent: no joint figure.')
+
+    # The vehicle itself: shape at the reference changes, animation (report/vehicle.py).
+    if gt and get('joints'):
+        from aiauv_control.tools.report.vehicle import make_pictures
+        figures.extend(make_pictures(src, out, meta, get, tbase, animate, result, notes))
+    else:
+        notes.append('no vehicle pictures: ' + ', '.join(
+            f'`{topic[k]}` absent' for k in ('gt', 'joints') if not get(k)))
+
+    # Sliding surface σ.
+    tsig, sn, sig = _joint_state(get('sigma'), 'position')
+    if sig.size:
+        _fig_series(out / 'sliding_surface.png', (tsig - tbase) * 1e-9, sig, sn,
+                    'Sliding surface σ', '')
+        figures.append(('Sliding surface', 'sliding_surface.png'))
+
+    stamps: Dict[str, int] = {}
+    restarts: Dict[str, int] = {}
+    undecodable: List[str] = []
+    health: list = []
+    counters = node_counters(src, stamps, restarts, undecodable, health)
+    if undecodable:
+        notes.append(f'{len(undecodable)} `/diagnostics` messages that do not decode as '
+                     'DiagnosticArray (not from a node of the run), skipped')
+    result['counters'] = counters
+    result['restarts'] = restarts
+    result['gaps'] = recording_gaps(data, tbase)
+    if len(result['parts']) > 1:
+        notes.append(f"the recording has {len(result['parts'])} parts (a restarted recorder): "
+                     + ', '.join(result['parts']))
+    if restarts:
+        notes.append('restarted nodes (their counters added up over the restarts): '
+                     + ', '.join(f'{n} {k}x' for n, k in sorted(restarts.items())))
+    result['ekf_outliers'] = ekf_outliers(get('mocap'), counters, stamps, ns)
+    if result['ekf_outliers'] is None and _scenario_value(meta, 'estimator') == 'ekf':
+        notes.append('no `rejected_outlier` counter of the EKF in `/diagnostics`: '
+                     'outlier share unknown.')
+    faults = thruster_faults(health[0] if health else None)
+    if faults:
+        notes.append('thruster faults (the plant\'s /aiauv/thrusters/health): ' + '; '.join(faults))
+    problems = _problems(counters)
+    if problems:
+        notes.append('node counters that say something went wrong (last /diagnostics): '
+                     + '; '.join(problems))
+    if _UNREADABLE:
+        notes.append('messages that are not little-endian CDR of their type, skipped: ' +
+                     ', '.join(f'{k} {v}' for k, v in sorted(_UNREADABLE.items())))
+    result['figures'] = [f for _, f in figures]
+    result['notes'] = notes
+    (out / 'metrics.json').write_text(json.dumps(result, indent=2, sort_keys=True))
+    (out / 'report.md').write_text(markdown(src, meta, result, figures, notes))
+    return result
+
+
+def _demand(wrench, joints, t0_ns: int, meta: Dict[str, Dict[str, str]], transient_s: float,
+            limit: float, notes: List[str]) -> Dict[str, Any]:
+    """The desired wrench against T(q) at the recorded joint angles (same ticks)."""
+    from aiauv_description.vehicle import load_vehicle
+    vehicle_file = _scenario_value(meta, 'vehicle_file', '') or ''
+    tw, w = _wrench(wrench)
+    tj, names, qj = _joint_state(joints, 'position')
+    order = load_vehicle(vehicle_file or None).joint_names     # T(q) takes the model's order
+    if qj.size:
+        if sorted(names) != sorted(order):
+            notes.append(f'joint_states names {names} are not the vehicle\'s {order}: '
+                         'no unconstrained thrust.')
+            return {}
+        qj = qj[:, [names.index(n) for n in order]]
+    ticks, iw, ij = _align(tw, tj)
+    ok = _finite_rows(w[iw], qj[ij]) if ticks.size else np.zeros(0, dtype=bool)
+    if not np.any(ok):
+        notes.append('no desired wrench (`control/wrench`) and joint angles on common ticks: '
+                     'no unconstrained thrust.')
+        return {}
+    from aiauv_control.tools.report.demand import demand_summary
+    overrides = _scenario_value(meta, 'overrides', {}) or {}
+    return demand_summary((ticks[ok] - t0_ns) * 1e-9, w[iw][ok], qj[ij][ok], transient_s,
+                          t0=0.0, vehicle_file=vehicle_file,
+                          allocator_overrides=overrides.get('allocator') if isinstance(
+                              overrides, dict) else None, thrust_limit_n=limit)
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    p = argparse.ArgumentParser(prog='report.sh', description='Metrics and plots of a recording.')
+    p.add_argument('file', help='the .mcap recording')
+    p.add_argument('--out', default=None, help='output directory (default: next to FILE)')
+    p.add_argument('--transient', type=float, default=None,
+                   help='transient [s] left out of RMS/max (default: scenario, else 20)')
+    p.add_argument('--namespace', default=NS, help='vehicle namespace (default /aiauv)')
+    p.add_argument('--no-animation', action='store_true',
+                   help='skip vehicle.gif (the rest of the report is unchanged)')
+    a = p.parse_args(argv)
+    if not Path(a.file).is_file():
+        print(f'error: {a.file}: no such file', file=sys.stderr)
+        return 2
+    r = make_report(a.file, a.out, a.transient, a.namespace, animate=not a.no_animation)
+    out = Path(a.out) if a.out else Path(a.file).parent
+    print(f"wrote {out / 'report.md'}, {out / 'metrics.json'} and {len(r['figures'])} figures")
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,414 @@
+"""The whole closed loop in one process, without ROS: fast scenario sweeps.
+
+Calls the same cores in the same order as the lockstep pipeline (INTERFACES.md, "Lockstep";
+DESIGN.md, "The data, one control tick") and passes every value through the same contract
+messages and the same conversions the nodes use: when recording, each message is built as CDR
+bytes by :mod:`aiauv_description.messages.wire` (what its node publishes) and read back by wire's
+parsers (what its subscribers do), and a recorder writes those bytes unchanged. So a run here
+and a lockstep pipeline run of the same scenario and seed give the same numbers (tested to 1e-9)
+and the same recording. A run that records nothing converts nothing: :class:`.DirectLink`
+passes the values with exactly the round trip's effects (stamps to whole ns, quaternions
+normalised, NaN and no-data markers as the parsers treat them), the same numbers bit for bit
+(``test_loop_links.py``), and skips the mocap when no estimator reads it. One tick k:
+
+1. plant state → ``/clock``, ``ground_truth/odom``, ``joint_states``, ``thrusters/state``
+2. mocap core → ``mocap/pose`` (fresh, repeated with its old stamp, or the no-data marker)
+3. estimator core (ground-truth relay, EKF or HOSMO with the wrench of tick k−1) →
+   ``estimate/odom`` (+ ``estimate/hosmo``)
+4. trajectory core → ``reference``, ``joint_reference``
+5. controller core (with the allocation error of tick k−1) → ``control/wrench``,
+   ``control/sliding_surface``
+6. allocation core → ``thrusters/command``, ``allocation/error``
+7. plant core integrates t_k → t_k+1 with the command and q_d.
+
+A message several nodes parse alike (joint states: estimator, controller, allocator) is parsed
+once: the same bytes through the same function give the same numbers. Messages only the
+recorder reads (``control/sliding_surface``, ``thrusters/health``) are built only when recording;
+``thrusters/state`` is built every tick (the fault-tolerant allocator reads its effectiveness, as
+the allocator node does, unless ``use_thruster_health`` is false).
+With the EKF, the recording ends with one ``/diagnostics`` status of ``/aiauv/ekf`` holding the
+core's counters under the node's names (``rejected_outlier``, ``resets``, ``no_data``), so a
+report reads the outlier share of a one-process run as it reads a pipeline's.
+With ``visualize``, every ``every_n_ticks``-th tick also records the visualizer's MarkerArray
+(the same core on the same parsed inputs, the same bytes, log time = its stamp) and the run
+starts with the URDF on ``/robot_description``, as the pipeline's visualizer and recorder do;
+``/tf`` (the URDF's joint frames at the drawn ticks, so that Foxglove poses the URDF) is
+written here only: tf2_msgs is not on PyPI, so no node can publish it.
+Only the 6 base components of τ go to allocation; the joints follow q_d through the plant's
+own servos (paper Sec. V-A).
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from aiauv_allocation.allocation import Allocator, load_allocator_params
+from aiauv_control.controller import Controller
+from aiauv_control.law_io import (
+    BaseReference,
+    Estimate,
+    HosmoState,
+    JointMeasurement,
+    JointReference,
+)
+from aiauv_control.scenario import Scenario
+from aiauv_control.tools.run.links import DirectLink, WireLink
+from aiauv_description.messages import markers as wire_markers
+from aiauv_description.messages import objects as m
+from aiauv_description.messages import wire
+from aiauv_description.model import build_model
+from aiauv_description.rotations import euler_to_quat
+from aiauv_description.urdf import vehicle_to_urdf
+from aiauv_description.vehicle import load_vehicle
+from aiauv_description.visualization.scene import VehicleVisualizer, load_visualizer_params
+from aiauv_observers.hosmo import HosmoEstimator, load_hosmo_params
+from aiauv_sim.mocap import Mocap, load_mocap_params
+from aiauv_sim.plant import Plant, load_plant_params
+
+NS = '/aiauv'
+DIAGNOSTICS_TYPE = 'diagnostic_msgs/msg/DiagnosticArray'
+#: The URDF's frames at each drawn tick (one-process run only: rclpy has no tf2_msgs here)
+TF_TOPIC = '/tf'
+
+
+def _topic(key: str) -> str:
+    return f'{NS}/{m.TOPICS[key][0]}'
+
+
+#: The plant's thruster health (event-driven: at tick 0 and when a fault starts).
+HEALTH_TOPIC = _topic('thruster_health')
+
+
+@dataclass
+class RunResult:
+    """Time series of a run (one row per tick) and its summary."""
+
+    t: np.ndarray
+    position: np.ndarray          # (N, 3) true base position, world [m]
+    quat: np.ndarray              # (N, 4) true base attitude (x, y, z, w)
+    position_d: np.ndarray        # (N, 3) reference position
+    quat_d: np.ndarray            # (N, 4) reference attitude
+    q: np.ndarray                 # (N, n-1) joint angles [rad]
+    q_d: np.ndarray               # (N, n-1) joint references [rad]
+    thrust: np.ndarray            # (N, m) produced thrust [N]
+    command: np.ndarray           # (N, m) commanded thrust [N]
+    alloc_error: np.ndarray       # (N, 6) desired minus achievable wrench
+    tau: np.ndarray               # (N, 6) desired base wrench
+    est_position: np.ndarray      # (N, 3) estimated position (NaN: no estimate)
+    summary: Dict[str, Any] = field(default_factory=dict)
+    #: the EKF's counters as its node names them, plus ``poses`` (fresh poses it filtered)
+    ekf_counters: Optional[Dict[str, int]] = None
+    wall_time: float = float('nan')
+
+
+class ClosedLoop:
+    """Cores of every node of the pipeline, wired as the lockstep pipeline wires them."""
+
+    def __init__(self, sc: Scenario, vehicle_file: Optional[str] = None,
+                 visualize: bool = False):
+        self.sc = sc
+        vf = vehicle_file if vehicle_file is not None else (sc.vehicle_file or None)
+        self.spec = load_vehicle(vf)
+        self.am = build_model(self.spec)
+        self.dt = sc.control_period
+        self.joint_names = self.spec.joint_names
+        self.thruster_names = self.spec.thruster_names
+        self.state_names = self.spec.state_names
+
+        pv = sc.node_parameters('plant')
+        self.plant = Plant(self.spec, load_plant_params(overrides=pv))
+        q0 = np.asarray(pv.get('initial_joint_angles') or np.zeros(self.spec.n_joints), float)
+        self.plant.reset(np.asarray(pv['initial_position'], float),
+                         euler_to_quat(np.asarray(pv['initial_rpy'], float)), q0)
+        self.q_d, self.q_d_dot = q0.copy(), np.zeros(self.spec.n_joints)
+
+        mv = sc.node_parameters('mocap')
+        self.mocap = Mocap(load_mocap_params(None, mv),
+                           int(mv.get('seed', sc.seed)))
+
+        self.estimator = sc.estimator
+        if sc.estimator == 'ekf':
+            # imported here: filterpy brings scipy.stats (1.2 s of start-up the others skip)
+            from aiauv_observers.ekf import Ekf, load_ekf_params
+            ev = sc.node_parameters('ekf')
+            self.ekf = Ekf(load_ekf_params(overrides=ev))
+        elif sc.estimator == 'hosmo':
+            hv = sc.node_parameters('hosmo')
+            self.hosmo = HosmoEstimator(self.am, load_hosmo_params(overrides=hv))
+
+        self.traj = sc.trajectory()
+        self.controller = Controller(sc.controller_params(), self.spec)
+        av = sc.node_parameters('allocator')
+        self.allocator = Allocator.from_params(
+            self.am, load_allocator_params(overrides=av))
+        # tick -1's wrench (HOSMO input) and allocation error (anti-windup): zero, as the
+        # nodes' prefilled messages
+        self._prev_tau, self._prev_alloc_err = np.zeros(6), np.zeros(6)
+        self._ekf_no_data = 0
+        # law B's w_q of tick k-1 (Eq. 34): the HOSMO's input with joint_model 'base_rows' only,
+        # passed as a value (no contract message carries it; the hosmo node refuses that model)
+        self._prev_w_q: Optional[np.ndarray] = None
+        # the visualizer node's core with its file's parameters and the plant's saturation, as
+        # the pipeline gives them; recorded only
+        self.viz = VehicleVisualizer(self.am, load_visualizer_params(overrides={
+            'max_thrust': float(sc.node_parameters('plant').get('max_thrust', 0.0))})) \
+            if visualize else None
+
+    def _topics(self) -> List[Tuple[str, str]]:
+        """(topic, type) of every message of a tick, in the order :meth:`run` records them."""
+        keys = ['ground_truth', 'joint_states', 'thruster_state', 'mocap', 'estimate'] + \
+            (['hosmo'] if self.estimator == 'hosmo' else []) + \
+            ['reference', 'joint_reference', 'wrench', 'sliding_surface', 'thruster_command',
+             'allocation_error']
+        return [(m.CLOCK_TOPIC[0], m.type_name(m.CLOCK_TOPIC[1]))] + \
+            [(_topic(k), m.type_name(m.TOPICS[k][1])) for k in keys]
+
+    # --- one node each (its inputs parsed, its outputs built, through the link) -------------
+    def _mocap(self, link, gt: tuple, parse: bool) -> Tuple[Optional[bytes], Optional[tuple]]:
+        """``mocap/pose`` and, if ``parse``, the estimator's view of it (None: no data)."""
+        t_k, position, quat, _, _ = gt
+        return link.pose(self.mocap.step(t_k, position, quat), parse)
+
+    def _estimate(self, link, t_k: float, gt: tuple, meas: Optional[tuple],
+                  joints: Dict[str, Any]):
+        """``(estimate/odom bytes, its parse or None, estimate/hosmo bytes, its parse or None)``."""
+        if self.estimator == 'ground_truth':
+            return (*link.odometry(*gt), None, None)
+        if self.estimator == 'ekf':
+            self._ekf_no_data += meas is None
+            out = self.ekf.step(t_k, meas)
+            if not out.has_estimate:
+                return (*link.no_estimate(t_k), None, None)
+            return (*link.odometry(t_k, out.position, out.quat_xyzw, out.v_body, out.w_body,
+                                   out.P_pose, out.P_twist), None, None)
+        est = self.hosmo.step(t_k, meas, joints['position'], joints['effort'], self._prev_tau,
+                              self._prev_w_q)
+        if not est.has_estimate:
+            return (*link.no_estimate(t_k),
+                    *link.joint_trajectory(t_k, self.state_names, [], 2, optional=True))
+        h = est.hosmo
+        return (*link.odometry(t_k, est.position, est.quat_xyzw, est.v_body, est.w_body),
+                *link.joint_trajectory(t_k, self.state_names,
+                                       [(h.x1_hat, h.x2_hat, h.x3_hat), (h.z1, h.z2, h.z3)], 2,
+                                       optional=True))
+
+    def _reference(self, link, t: float):
+        """``(reference bytes, BaseReference, joint_reference bytes, JointReference)``."""
+        r = self.traj.sample(t)
+        ref, reference = link.base_reference(t, r.position, r.quat_xyzw, r.zeta_d, r.zeta_d_dot)
+        jref, (t_j, pts) = link.joint_trajectory(t, self.joint_names,
+                                                 [(r.q_d, r.q_d_dot, r.q_d_ddot)], 1)
+        return ref, BaseReference(*reference), jref, JointReference(t_j, *pts[0])
+
+    def _control(self, t_k: float, estimate: Optional[tuple], hosmo: Optional[tuple],
+                 reference: BaseReference, joint_reference: JointReference,
+                 joints: Dict[str, Any]):
+        """The controller's step on its parsed inputs, and the Estimate (the loop records it)."""
+        est = None if estimate is None else Estimate(*estimate)
+        jm = JointMeasurement(t_k, joints['position'], joints['velocity'], joints['effort'])
+        hs = None
+        if hosmo is not None:
+            t_h, hp = hosmo
+            hs = HosmoState(t_h, hp[0][0], hp[0][1], hp[0][2], hp[1][0], hp[1][1])
+        step = self.controller.step(t_k, est, reference, joint_reference, jm, hs,
+                                    self._prev_alloc_err)
+        return step, est
+
+    def ekf_counters(self) -> Optional[Dict[str, int]]:
+        """The EKF node's counters of this run (None without the EKF); ``poses`` = fresh poses
+        the filter gated (accepted + rejected)."""
+        if self.estimator != 'ekf':
+            return None
+        c = self.ekf.counters
+        return {'rejected_outlier': c['rejected'], 'resets': c['resets'],
+                'no_data': self._ekf_no_data, 'poses': c['accepted'] + c['rejected']}
+
+    def _write_ekf_diagnostics(self, recorder, t: float) -> None:
+        """The EKF node's last ``/diagnostics`` status (its counters at the end of the run)."""
+        from aiauv_description.recording.schemas import encoder
+        c = self.ekf_counters()
+        c.pop('poses')                     # not a node counter: the report counts the poses
+        sec, ns = divmod(wire.stamp_ns(wire.clock(t)), 1_000_000_000)
+        msg = {'header': {'stamp': {'sec': sec, 'nanosec': ns}, 'frame_id': ''},
+               'status': [{'level': 1 if any(c.values()) else 0, 'name': f'{NS}/ekf',
+                           'message': 'counters', 'hardware_id': 'aiauv',
+                           'values': [{'key': k, 'value': str(v)} for k, v in sorted(c.items())]}]}
+        log_ns = wire.stamp_ns(wire.clock(t))
+        recorder.write_raw(m.DIAGNOSTICS_TOPIC[0], encoder(DIAGNOSTICS_TYPE)(msg), log_ns, log_ns)
+
+    def _start_visualization(self, recorder) -> None:
+        """The visualizer's topics, and the URDF at the run's start (tick 0)."""
+        from aiauv_description.recording.schemas import qos_profiles_yaml  # recording only
+        name, typ = m.TOPICS['vehicle_markers']
+        recorder.add_topic(f'{NS}/{name}', m.type_name(typ))
+        topic, typ = m.ROBOT_DESCRIPTION_TOPIC
+        recorder.add_topic(topic, m.type_name(typ),
+                           qos_profiles_yaml('realtime', depth=1, durability='transient_local'))
+        recorder.write_raw(topic, wire_markers.string(vehicle_to_urdf(self.spec)), 0, 0)
+        recorder.add_topic(TF_TOPIC, 'tf2_msgs/msg/TFMessage')   # schema by hand (not on PyPI)
+
+    def _visualize(self, recorder, t_k: float, gt: tuple, joints: Dict[str, Any],
+                   thruster_state: bytes, reference: BaseReference,
+                   joint_reference: JointReference) -> None:
+        """The visualizer node's tick: its inputs parsed as it parses them, one MarkerArray."""
+        f = wire.joint_state_to_arrays(thruster_state, self.thruster_names, fields=('effort',),
+                                       required=('effort',))['effort']
+        markers = self.viz.draw(gt[1], gt[2], joints['position'], f, reference.position,
+                                reference.quat_xyzw, joint_reference.q_d)
+        data = wire_markers.marker_array(t_k, markers)
+        ns = wire_markers.marker_array_stamp_ns(data)
+        recorder.write_raw(f"{NS}/{m.TOPICS['vehicle_markers'][0]}", data, ns, ns)
+        recorder.write_raw(TF_TOPIC, wire_markers.tf_message(t_k, self.viz.transforms()), ns, ns)
+
+    # --- the loop ----------------------------------------------------------------------------
+    def run(self, duration: Optional[float] = None, recorder=None,
+            progress: Optional[Callable[[float, float], None]] = None,
+            wire_path: Optional[bool] = None) -> RunResult:
+        """Run ``duration`` [s] (default: the scenario's) and return the time series.
+
+        ``recorder``: an :class:`aiauv_description.recording.McapRecorder`; every message's
+        bytes are written with the tick as log time and the header stamp as publish time, as
+        the lockstep recorder does. ``wire_path``: pass every value through its message's
+        bytes (default: only when recording; without, :class:`.links.DirectLink` gives
+        the same numbers without converting). A run without recorder nor wire path skips the
+        mocap when nothing reads it (ground-truth estimator).
+        """
+        if wire_path is None:
+            wire_path = recorder is not None
+        if recorder is not None and not wire_path:
+            raise ValueError('closed loop: a recording run passes its values through the wire')
+        link = WireLink() if wire_path else DirectLink()
+        duration = self.sc.duration if duration is None else duration
+        n_ticks = int(np.ceil(duration / self.dt - 1e-9))
+        N = n_ticks + 1
+        nj, nm = self.spec.n_joints, self.spec.n_thrusters
+        rows = {k: np.full((N, w), np.nan) for k, w in (
+            ('position', 3), ('quat', 4), ('position_d', 3), ('quat_d', 4), ('q', nj),
+            ('q_d', nj), ('thrust', nm), ('command', nm), ('alloc_error', 6), ('tau', 6),
+            ('est_position', 3))}
+        t_arr = np.zeros(N)
+        wall0 = time.monotonic()
+        next_progress = 10.0
+        topics: Sequence[str] = [t for t, _ in self._topics()]
+        if recorder is not None:
+            for topic, type_name in self._topics():
+                recorder.add_topic(topic, type_name)
+            if self.estimator == 'ekf':
+                recorder.add_topic(m.DIAGNOSTICS_TOPIC[0], DIAGNOSTICS_TYPE)
+            recorder.add_topic(HEALTH_TOPIC, DIAGNOSTICS_TYPE)
+            self._health_changes = -1
+            if self.viz is not None:
+                self._start_visualization(recorder)
+        state_names, thruster_names, joint_names = \
+            self.state_names, self.thruster_names, self.joint_names
+        uses_pose = self.estimator != 'ground_truth'
+        run_mocap = uses_pose or wire_path
+        use_health = self.allocator.use_health
+        health_fields = ('position', 'effort') if use_health else ()
+        effort = ('effort',)
+        r_pos, r_quat, r_q, r_thrust = rows['position'], rows['quat'], rows['q'], rows['thrust']
+        r_pos_d, r_quat_d, r_cmd, r_err = (rows['position_d'], rows['quat_d'], rows['command'],
+                                           rows['alloc_error'])
+        r_tau, r_q_d, r_est = rows['tau'], rows['q_d'], rows['est_position']
+
+        for k in range(N):
+            t = k * self.dt
+            s = self.plant.state()
+            clock, t_k = link.clock(t)                # the tick, as every node reads it
+            gt_b, gt = link.odometry(t, s.position, s.quat_xyzw, s.v_body, s.w_body)
+            js, joints = link.joint_state(t, joint_names, s.q, s.q_dot, s.tau_joint,
+                                          required=('position',))
+            mocap, meas = self._mocap(link, gt, uses_pose) if run_mocap else (None, None)
+            est_b, estimate, hosmo_b, hosmo = self._estimate(link, t_k, gt, meas, joints)
+            ref, reference, jref, joint_reference = self._reference(link, t_k)
+            step, est = self._control(t_k, estimate, hosmo, reference, joint_reference, joints)
+            wrench, tau = link.wrench(step.t, step.output.tau_base)
+            # the allocator node's third input: this tick's thruster state
+            ts, h = link.joint_state(t, thruster_names, s.effectiveness, effort=s.thrust,
+                                     fields=health_fields, required=health_fields)
+            alloc = self.allocator.step(tau, joints['position'],
+                                        (h['position'], h['effort']) if use_health else None)
+            cmd, f = link.joint_state(t_k, thruster_names, effort=alloc.f, fields=effort,
+                                      required=effort)           # the plant's
+            f = f['effort']
+            err, self._prev_alloc_err = link.wrench(t_k, alloc.error)
+            self._prev_tau = tau
+            w = step.output.w
+            self._prev_w_q = None if w is None else w[6:]
+            if recorder is not None:   # in the order of self._topics()
+                out = step.output
+                msgs = [clock, gt_b, js, ts, mocap, est_b]
+                if hosmo_b is not None:
+                    msgs.append(hosmo_b)
+                msgs += [ref, jref, wrench, wire.joint_state(step.t, state_names, out.sigma,
+                                                             out.z, out.u_gsta), cmd, err]
+                log_ns = wire.stamp_ns(clock)
+                for topic, data in zip(topics, msgs):
+                    recorder.write_raw(topic, data, log_ns, wire.stamp_ns(data))
+                faults = self.plant.faults
+                if faults.changes != self._health_changes:   # as the plant node: tick 0, changes
+                    self._health_changes = faults.changes
+                    recorder.write_raw(HEALTH_TOPIC, wire.diagnostic_array(
+                        t, faults.health(thruster_names)), log_ns, log_ns)
+                if self.viz is not None and self.viz.draws(k):
+                    self._visualize(recorder, t_k, gt, joints, ts, reference, joint_reference)
+
+            t_arr[k] = t
+            r_pos[k], r_quat[k], r_q[k], r_thrust[k] = s.position, s.quat_xyzw, s.q, s.thrust
+            r_pos_d[k], r_quat_d[k] = reference.position, reference.quat_xyzw
+            r_cmd[k], r_err[k], r_tau[k], r_q_d[k] = f, self._prev_alloc_err, tau, \
+                joint_reference.q_d
+            if est is not None:
+                r_est[k] = est.position
+            # the plant keeps the last good q_d (it is always good here)
+            self.q_d, self.q_d_dot = joint_reference.q_d, joint_reference.q_d_dot
+            if k == n_ticks:
+                break   # the last tick is computed by every node, but not integrated
+            self.plant.advance(f, self.q_d, self.q_d_dot, self.dt)
+            if progress is not None and t + self.dt >= next_progress - 1e-9:
+                next_progress += 10.0
+                progress(t + self.dt, time.monotonic() - wall0)
+        if recorder is not None and self.estimator == 'ekf':
+            self._write_ekf_diagnostics(recorder, t_arr[-1])
+        res = RunResult(t=t_arr, **rows, ekf_counters=self.ekf_counters())
+        res.wall_time = time.monotonic() - wall0
+        return res
+
+
+def summarize(res: RunResult, transient_s: float, sc: Optional[Scenario] = None
+              ) -> Dict[str, Any]:
+    """``summary.json``: per-DOF RMS/max tracking error after the transient (and around each
+    reference change of ``sc``), thrust, allocation error, the desired wrench against T(q)
+    (:mod:`aiauv_control.tools.report.demand`) and the EKF's outlier share (the same functions as
+    the reports).
+
+    ``sc``: the run's scenario, for its change times, vehicle file and allocator overrides
+    (without it: no change windows, the Eelume and allocator.yaml).
+    """
+    from aiauv_control.tools.report.demand import demand_summary
+    from aiauv_control.tools.report.metrics import tracking_metrics
+    ok = ~np.isnan(res.position_d[:, 0])
+    changes = [c[0] for c in sc.reference.changes] if sc is not None else []
+    out = tracking_metrics(res.t[ok], res.position[ok], res.quat[ok], res.position_d[ok],
+                           res.quat_d[ok], transient_s=transient_s, thrust=res.thrust,
+                           t_thrust=res.t, alloc_error=res.alloc_error[ok], t_alloc=res.t[ok],
+                           change_times=changes)
+    fin = np.all(np.isfinite(res.tau), axis=1) & np.all(np.isfinite(res.q), axis=1)
+    out.update(demand_summary(res.t[fin], res.tau[fin], res.q[fin], transient_s,
+                              t0=float(res.t[ok][0]) if ok.any() else None,
+                              vehicle_file=sc.vehicle_file if sc is not None else '',
+                              allocator_overrides=(sc.overrides.get('allocator')
+                                                   if sc is not None else None)))
+    out['ekf_outliers'] = ekf_outlier_share(res.ekf_counters)
+    return out
+
+
+def ekf_outlier_share(counters: Optional[Dict[str, int]]) -> Optional[Dict[str, Any]]:
+    """``{'poses', 'rejected_outlier', 'share'}`` from the EKF's counters (None: no EKF)."""
+    if counters is None:
+        return None
+    n, k = int(counters['poses']), int(counters['rejected_outlier'])
+    return {'poses': n, 'rejected_outlier': k, 'share': k / n if n else None}

@@ -1,0 +1,222 @@
+"""``scripts/suite.sh``: the paper's six cases, Table II's printed law-B cases and the Sec. VI
+lab variants through the ROS pipeline (or, with ``--one-process``, the same cores in one
+process), one summary table, and every claim of the paper's Sec. V-D judged.
+
+The claims and how each is judged are in :mod:`aiauv_control.tools.studies.claims`: per set of cases
+(the six shipped cases; Table II's law-B cases against the shipped law-A cases), each claim
+holds ``yes`` or ``no`` with its measured figure, is ``not judged`` when the runs end before
+the manoeuvre it is about, or ``not run`` when a case of its set has no row (a scenario file
+absent, or its run failed). A cause is given only where the run's own data measure one.
+
+The lab rows (EKF) also show the share of mocap poses the EKF rejected as outliers, checked
+against the mocap's injected outlier rate + :data:`OUTLIER_MARGIN`.
+
+Exit code 0 when every run completed (claims that do not hold included), 1 if a run failed.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import sys
+from pathlib import Path
+from typing import Any, Dict, List, Optional
+
+from aiauv_control.scenario import load_scenario, scenario_for
+from aiauv_control.tools.studies.claims import SETS, check_claims, claims_markdown, headline
+
+CASES = [('c_shape', 'gsta'), ('c_shape', 'gsta_hosmo'),
+         ('c_shape_moving_head', 'gsta'), ('c_shape_moving_head', 'gsta_hosmo'),
+         ('i_shape', 'gsta'), ('i_shape', 'gsta_hosmo')]
+#: Sec. VI lab variants: (scenario file, overrides). The same file gives both laws (its
+#: hosmo section holds the experiments' L = 0.01).
+LAB = [('lab_c_shape_gsta_ekf', {}),
+       ('lab_c_shape_gsta_ekf', {'law': 'gsta_hosmo', 'estimator': 'hosmo',
+                                 'name': 'lab_c_shape_gsta_hosmo'}),
+       # robustness: the plant's added mass and drag +20 % against the nominal model
+       ('robust_c_shape_gsta', {}),
+       ('robust_c_shape_gsta', {'law': 'gsta_hosmo', 'estimator': 'hosmo',
+                                'name': 'robust_c_shape_gsta_hosmo'})]
+#: Table II as printed (the paper's HOSMO gains, L = 0.1; law B, Sec. V conditions):
+#: (scenario file, overrides), loaded after the cases and LAB, each a row of its own.
+TABLE2 = [('table2_c_shape_gsta_hosmo', {}),
+          ('table2_c_shape_moving_head_gsta_hosmo', {}),
+          ('table2_i_shape_gsta_hosmo', {})]
+#: The EKF may reject at most the injected outlier rate plus this share of the poses [-]
+#: (good poses gated out: 1e-4 by the gate's design, ekf.yaml gate_probability).
+OUTLIER_MARGIN = 0.01
+
+
+def _scenarios(duration: Optional[float], seed: Optional[int],
+               absent: Optional[List[str]] = None):
+    """The suite's scenarios; a LAB or TABLE2 file that is not there is skipped and its name
+    appended to ``absent`` (its claims then say "not run")."""
+    ov: Dict[str, Any] = {}
+    if duration is not None:
+        ov['duration'] = float(duration)
+    if seed is not None:
+        ov['seed'] = int(seed)
+    out = [load_scenario(scenario_for(s, l), ov or None) for s, l in CASES]
+    from aiauv_description.vehicle import package_config
+    for name, extra in LAB + TABLE2:
+        try:
+            path = package_config('aiauv_control', f'scenarios/{name}.yaml')
+        except FileNotFoundError:
+            path = None
+        if path is None or not Path(path).is_file():
+            if absent is not None:
+                absent.append(name)
+            continue
+        out.append(load_scenario(path, {**ov, **extra}))
+    return out
+
+
+def _run_pipeline(sc, out: Path) -> Dict[str, Any]:
+    from aiauv_control.tools.report.recording import make_report
+    from aiauv_control.tools.run.pipeline import Pipeline, prepare_output
+    prepare_output(out)
+    code = Pipeline(sc, 'lockstep', out, quiet=True).run()
+    if code != 0:
+        raise RuntimeError(f'pipeline exited with code {code} (logs in {out / "logs"})')
+    rep = make_report(str(out / 'run.mcap'), str(out))
+    return dict(rep.get('tracking') or {}, ekf_outliers=rep.get('ekf_outliers'))
+
+
+def _run_one_process(sc, out: Path) -> Dict[str, Any]:
+    from aiauv_control.tools.run.simulate import run_one
+    return run_one(sc, out, record=True, quiet=True)
+
+
+def _outlier_probability(sc) -> float:
+    """The mocap's injected outlier rate of a scenario (mocap.yaml + its overrides)."""
+    from aiauv_sim.mocap import load_mocap_params
+    return float(load_mocap_params(None, sc.node_parameters('mocap')).outlier_probability)
+
+
+def _rms(d: Dict[str, Any], key: str, dof: str) -> Optional[float]:
+    v = (d.get(key) or {}).get(dof) or {}
+    return v.get('rms')
+
+
+def _outlier_cell(r: Dict[str, Any]) -> str:
+    eo = r['metrics'].get('ekf_outliers')
+    if not eo or eo.get('share') is None:
+        return '—'
+    return f"{100 * eo['share']:.2g} % ({eo['rejected_outlier']}/{eo['poses']})"
+
+
+def table(rows: List[Dict[str, Any]]) -> str:
+    """Per case: RMS after the transient per DOF, peak thrust, unconstrained peak, allocation
+    error, EKF outlier share."""
+    lines = [('| case | x | y | z | roll | pitch | yaw | peak thrust | unconstrained peak | '
+              'alloc. err. (RMS, max comp.) | EKF outliers rejected |'),
+             '|---|---|---|---|---|---|---|---|---|---|---|']
+    for r in rows:
+        m = r['metrics']
+        cells = []
+        for d in ('x', 'y', 'z'):
+            v = _rms(m, 'position_error_m', d)
+            cells.append('—' if v is None else f'{100 * v:.2f} cm')
+        for d in ('roll', 'pitch', 'yaw'):
+            v = _rms(m, 'attitude_error_deg', d)
+            cells.append('—' if v is None else f'{v:.2f}°')
+        peak = (m.get('thrust') or {}).get('peak_N')
+        un = (m.get('unconstrained_thrust') or {}).get('peak_N')
+        ae = m.get('allocation_error') or {}
+        al = max(((v or {}).get('rms') or 0.0) for v in ae.values()) if ae else float('nan')
+        lines.append(f"| {r['name']} ({r['estimator']}) | " + ' | '.join(cells)
+                     + f" | {'—' if peak is None else f'{peak:.1f} N'} | "
+                     + f"{'—' if un is None else f'{un:.1f} N'} | {al:.3g} | "
+                     + f'{_outlier_cell(r)} |')
+    return '\n'.join(lines)
+
+
+def outlier_checks(rows: List[Dict[str, Any]]) -> List[Dict[str, Any]]:
+    """Per EKF row: the rejected share against the injected outlier rate + the margin."""
+    out = []
+    for r in rows:
+        eo = r['metrics'].get('ekf_outliers')
+        if not eo or eo.get('share') is None or r.get('outlier_probability') is None:
+            continue
+        bound = r['outlier_probability'] + OUTLIER_MARGIN
+        out.append(dict(name=r['name'], share=eo['share'], injected=r['outlier_probability'],
+                        bound=bound, holds=eo['share'] <= bound))
+    return out
+
+
+def _short_note(rows: List[Dict[str, Any]]) -> List[str]:
+    """A line saying the suite ends before its schedule's last change, if it does."""
+    ends = [(float(r['metrics'].get('t_end', 0.0)) - float(r['metrics'].get('t_start', 0.0)),
+             (r['metrics'].get('windows') or [{}])[-1]) for r in rows]
+    short = [(e, w) for e, w in ends if w and not w.get('complete', True)]
+    if not short:
+        return []
+    e, w = min(short, key=lambda x: x[0])
+    return [f"**The runs end at {e:g} s, before the end of the window after the schedule's "
+            f"last change ({w['t_change']:g}–{w['t_stop']:g} s): the claims about the whole "
+            'schedule are not judged.**', '']
+
+
+def summary_markdown(rows: List[Dict[str, Any]], claims: List[Dict[str, str]],
+                     failed: List[str], absent: List[str]) -> str:
+    text = ['## Cases (RMS after the transient; attitude error = roll, pitch, yaw of R_d^T R)',
+            '', table(rows), '',
+            'Unconstrained peak: the largest |f| of the allocator\'s pseudo-inverse of T(q) '
+            'applied to the desired wrench, before the 50 N limit (the produced thrust is '
+            'clipped at 50 N, so it cannot show a demand above it).', '']
+    checks = outlier_checks(rows)
+    if checks:
+        text += ['## EKF outlier gate', '',
+                 f'| case | rejected | injected outlier rate | bound (+{100 * OUTLIER_MARGIN:g} %)'
+                 ' | within |', '|---|---|---|---|---|']
+        text += [f"| {c['name']} | {100 * c['share']:.3g} % | {100 * c['injected']:.3g} % | "
+                 f"{100 * c['bound']:.3g} % | {'yes' if c['holds'] else '**no**'} |"
+                 for c in checks] + ['']
+    text += ["## The paper's claims (Sec. V-D)", '',
+             ' '.join(headline(claims, cs.name) + '.' for cs in SETS), '']
+    text += _short_note(rows)
+    text += claims_markdown(claims)
+    if absent:
+        text += [f'Scenario files absent (not run): {", ".join(absent)}', '']
+    if failed:
+        text += [f'Runs that failed: {", ".join(failed)}', '']
+    return '\n'.join(text)
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    ap = argparse.ArgumentParser(prog='suite.sh', description=__doc__.splitlines()[0])
+    ap.add_argument('--duration', type=float, help='simulated time per case [s] (default 900)')
+    ap.add_argument('--seed', type=int)
+    ap.add_argument('--out', help='output directory (default runs/suite-<time>)')
+    ap.add_argument('--one-process', action='store_true',
+                    help='run the cores in one process (simulate.sh) instead of the pipeline')
+    ns = ap.parse_args(argv)
+    out = (Path(ns.out) if ns.out
+           else Path('runs') / f'suite-{datetime.datetime.now():%Y%m%d-%H%M%S}')
+    out.mkdir(parents=True, exist_ok=True)
+    rows, failed, absent = [], [], []
+    for sc in _scenarios(ns.duration, ns.seed, absent):
+        d = out / sc.name
+        print(f'suite: {sc.name} ({sc.duration:g} s) ...', flush=True)
+        try:
+            metrics = (_run_one_process if ns.one_process else _run_pipeline)(sc, d)
+        except Exception as exc:
+            print(f'suite: {sc.name} FAILED: {exc}', flush=True)
+            failed.append(sc.name)
+            continue
+        rows.append(dict(name=sc.name, shape=sc.shape, law=sc.law, estimator=sc.estimator,
+                         lab=sc.name.startswith(('lab_', 'robust_')), duration=sc.duration,
+                         outlier_probability=(_outlier_probability(sc)
+                                              if sc.estimator == 'ekf' else None),
+                         metrics=metrics))
+    claims = check_claims(rows)
+    md = summary_markdown(rows, claims, failed, absent)
+    (out / 'summary.md').write_text(md)
+    (out / 'summary.json').write_text(json.dumps(rows, indent=2, default=str))
+    (out / 'claims.json').write_text(json.dumps(claims, indent=2))
+    print(md)
+    return 1 if failed else 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Message bytes: CDR <-> numpy, unchecked field readers, marker bytes, objects, topics."""

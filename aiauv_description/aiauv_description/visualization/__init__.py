@@ -1,0 +1,1 @@
+"""Visualization: the vehicle markers (scene), the visualizer node, the Foxglove live view."""
