@@ -32,9 +32,10 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from aiauv_control.tools.report import metrics as M
+from aiauv_control.tools.report import series
 from aiauv_control.tools.report.markdown import markdown
+from aiauv_control.tools.report.vehicle import make_pictures
 from aiauv_description import recording
-from aiauv_description.messages import fields as wire_fields
 from aiauv_description.messages import wire
 
 NS = '/aiauv'
@@ -44,83 +45,6 @@ TOPICS = {
     'joints': 'joint_states', 'joint_ref': 'joint_reference',
     'sigma': 'control/sliding_surface', 'wrench': 'control/wrench', 'mocap': 'mocap/pose',
 }
-
-
-# --------------------------------------------------------------------------------------------
-# Extraction: raw CDR messages → arrays keyed by tick (publish time = header stamp, integer ns)
-# --------------------------------------------------------------------------------------------
-# The recording is read undecoded (recording.read_topics(raw=True)) and the few fields needed
-# are unpacked with aiauv_description.messages.wire, unchecked (NaN rows are kept here and counted
-# by the callers): a 900 s recording has ~1.2 million messages, which mcap_ros2's decoder turned
-# into message objects in minutes and gigabytes. Unreadable messages are skipped and counted.
-_UNREADABLE: Dict[str, int] = {}
-
-
-def _rows(msgs, parse, what: str):
-    out = []
-    for m in msgs:
-        try:
-            out.append((m.publish_time_ns, parse(m.msg)))
-        except wire.InvalidMessage:
-            _UNREADABLE[what] = _UNREADABLE.get(what, 0) + 1
-    return out
-
-
-def _pose_rows(rows, what: str) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(t, p, q) of pose rows; a zero quaternion (a foreign message: no node publishes one)
-    is no attitude, so its row is skipped and counted as unreadable (NaN rows are kept)."""
-    t = np.array([r[0] for r in rows], dtype=np.int64)
-    pq = np.array([r[1] for r in rows], dtype=float).reshape(-1, 7)
-    zero = np.linalg.norm(pq[:, 3:7], axis=1) < 1e-9
-    if zero.any():
-        _UNREADABLE[what] = _UNREADABLE.get(what, 0) + int(zero.sum())
-        t, pq = t[~zero], pq[~zero]
-    return t, pq[:, 0:3], pq[:, 3:7]
-
-
-def _odom(msgs) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
-    return _pose_rows(_rows(msgs, lambda b: wire_fields.odometry_pose(b)[1], 'odometry'),
-                      'odometry')
-
-
-def _reference(msgs) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """transforms[0] of points[0] = desired base pose in world (contract)."""
-    rows = [r for r in _rows(msgs, lambda b: wire_fields.base_reference_pose(b)[1], 'reference')
-            if r[1] is not None]
-    return _pose_rows(rows, 'reference')
-
-
-_FIELD = {'position': 2, 'velocity': 3, 'effort': 4}
-
-
-def _joint_state(msgs, field: str) -> Tuple[np.ndarray, List[str], np.ndarray]:
-    """A JointState field as (t, names, values (N, n)); rows with another length dropped."""
-    rows = _rows(msgs, wire_fields.joint_state_fields, 'joint state')
-    if not rows:
-        return np.zeros(0, dtype=np.int64), [], np.zeros((0, 0))
-    names = list(rows[-1][1][1])
-    k = _FIELD[field]
-    keep = [(t, f[k]) for t, f in rows if len(f[k]) == len(names) and f[1] == names]
-    return (np.array([r[0] for r in keep], dtype=np.int64), names,
-            np.array([r[1] for r in keep], dtype=float).reshape(-1, len(names)))
-
-
-def _wrench(msgs) -> Tuple[np.ndarray, np.ndarray]:
-    rows = _rows(msgs, lambda b: wire_fields.wrench_values(b)[1], 'wrench')
-    return (np.array([r[0] for r in rows], dtype=np.int64),
-            np.array([r[1] for r in rows], dtype=float).reshape(-1, 6))
-
-
-def _joint_reference(msgs) -> Tuple[np.ndarray, List[str], np.ndarray]:
-    rows = [(t, f) for t, f in _rows(msgs, wire_fields.joint_trajectory_positions,
-                                     'joint reference')
-            if f[2] is not None and len(f[2]) == len(f[1])]
-    if not rows:
-        return np.zeros(0, dtype=np.int64), [], np.zeros((0, 0))
-    names = list(rows[-1][1][1])
-    keep = [(t, f[2]) for t, f in rows if f[1] == names]
-    return (np.array([r[0] for r in keep], dtype=np.int64), names,
-            np.array([r[1] for r in keep], dtype=float).reshape(-1, len(names)))
 
 
 #: Node counters that mean something went wrong (a warning in the report when > 0).
@@ -238,48 +162,10 @@ def ekf_outliers(mocap_msgs, counters: Dict[str, Dict[str, int]], stamps: Dict[s
     return {'poses': poses, 'rejected_outlier': k, 'share': k / poses if poses else None}
 
 
-def _scenario_value(meta: Dict[str, Dict[str, str]], key: str, default: Any = None) -> Any:
-    """A value of the recording's ``scenario`` metadata (JSON-decoded where it was encoded)."""
-    v = meta.get('scenario', {}).get(key)
-    if v is None:
-        return default
-    try:
-        return json.loads(v)
-    except ValueError:
-        return v
-
-
-def change_times(meta: Dict[str, Dict[str, str]]) -> List[float]:
-    """The scenario's reference change times [s] from the recording's metadata ([] if none)."""
-    ref = _scenario_value(meta, 'reference', {})
-    try:
-        return sorted(float(c['t']) for c in (ref.get('changes') or []))
-    except (AttributeError, KeyError, TypeError, ValueError):
-        return []
-
-
 def _problems(counters: Dict[str, Dict[str, int]]) -> List[str]:
     return [f'{node}: {k} = {v}' for node, c in sorted(counters.items())
             for k, v in sorted(c.items()) if v > 0 and (k in PROBLEM_COUNTERS
                                                         or k.startswith('rejected'))]
-
-
-def _align(ta: np.ndarray, tb: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Common ticks of two series: (ticks, index into a, index into b); the last sample of
-    a tick wins if a topic has several."""
-    ua, ia = np.unique(ta[::-1], return_index=True)
-    ia = len(ta) - 1 - ia
-    ub, ib = np.unique(tb[::-1], return_index=True)
-    ib = len(tb) - 1 - ib
-    common, ja, jb = np.intersect1d(ua, ub, assume_unique=True, return_indices=True)
-    return common, ia[ja], ib[jb]
-
-
-def _finite_rows(*arrays: np.ndarray) -> np.ndarray:
-    ok = np.ones(arrays[0].shape[0], dtype=bool)
-    for a in arrays:
-        ok &= np.all(np.isfinite(a.reshape(a.shape[0], -1)), axis=1)
-    return ok
 
 
 # --------------------------------------------------------------------------------------------
@@ -402,7 +288,7 @@ def make_report(mcap_path: str, out_dir: Optional[str] = None,
     ns = '/' + namespace.strip('/')
     topic = {k: f'{ns}/{v}' for k, v in TOPICS.items()}
     data = recording.read_parts(src, list(topic.values()), raw=True)
-    _UNREADABLE.clear()
+    series.UNREADABLE.clear()
     meta = recording.read_metadata(src)
     if transient_s is None:
         transient_s = transient_from_metadata(meta)
@@ -419,10 +305,10 @@ def make_report(mcap_path: str, out_dir: Optional[str] = None,
     gt, ref = get('gt'), get('ref')
     t0_ns = None
     if gt and ref:
-        tg, pg, qg = _odom(gt)
-        tr, pr, qr = _reference(ref)
-        ticks, ig, ir = _align(tg, tr)
-        ok = _finite_rows(pg[ig], qg[ig], pr[ir], qr[ir])
+        tg, pg, qg = series.odom(gt)
+        tr, pr, qr = series.reference(ref)
+        ticks, ig, ir = series.align(tg, tr)
+        ok = series.finite_rows(pg[ig], qg[ig], pr[ir], qr[ir])
         if not np.all(ok):
             notes.append(f'{int(np.count_nonzero(~ok))} ticks with NaN pose or reference '
                          'left out of the metrics.')
@@ -431,18 +317,18 @@ def make_report(mcap_path: str, out_dir: Optional[str] = None,
             t0_ns = int(ticks[0])
             t = (ticks - t0_ns) * 1e-9
             kw: Dict[str, Any] = {}
-            ts, names, f = _joint_state(get('thr_state'), 'effort')
+            ts, names, f = series.joint_state(get('thr_state'), 'effort')
             if f.size:
-                fin = _finite_rows(f)
+                fin = series.finite_rows(f)
                 kw.update(thrust=f[fin], t_thrust=(ts[fin] - t0_ns) * 1e-9, thruster_names=names)
-            ta, wa = _wrench(get('alloc'))
+            ta, wa = series.wrench(get('alloc'))
             if wa.size:
-                fin = _finite_rows(wa)
+                fin = series.finite_rows(wa)
                 kw.update(alloc_error=wa[fin], t_alloc=(ta[fin] - t0_ns) * 1e-9)
             result['tracking'] = M.tracking_metrics(
                 t + 0.0, pg[ig], qg[ig], pr[ir], qr[ir], transient_s=transient_s,
                 thrust_limit_n=thrust_limit_n,
-                change_times=[c - t0_ns * 1e-9 for c in change_times(meta)], **kw)
+                change_times=[c - t0_ns * 1e-9 for c in series.change_times(meta)], **kw)
             result['tracking'].update(_demand(get('wrench'), get('joints'), t0_ns, meta,
                                               transient_s, thrust_limit_n, notes))
             # the metrics' time origin is the first common tick
@@ -460,9 +346,9 @@ def make_report(mcap_path: str, out_dir: Optional[str] = None,
         [v[0].publish_time_ns for v in data.values() if v] or [0])
 
     # Thrusters.
-    ts, names, f = _joint_state(get('thr_state'), 'effort')
+    ts, names, f = series.joint_state(get('thr_state'), 'effort')
     if f.size:
-        tc, names_c, fc = _joint_state(get('thr_cmd'), 'effort')
+        tc, names_c, fc = series.joint_state(get('thr_cmd'), 'effort')
         _fig_thrusters(out / 'thrusters.png', (ts - tbase) * 1e-9, f, names, thrust_limit_n,
                        (tc - tbase) * 1e-9 if fc.size else None,
                        fc if fc.size and names_c == names else None)
@@ -473,7 +359,7 @@ def make_report(mcap_path: str, out_dir: Optional[str] = None,
         notes.append(f'`{topic["thr_state"]}` absent: no thruster figure.')
 
     # Allocation error (Fig. 6).
-    ta, wa = _wrench(get('alloc'))
+    ta, wa = series.wrench(get('alloc'))
     if wa.size:
         _fig_series(out / 'allocation_error.png', (ta - tbase) * 1e-9, wa,
                     ['f_x', 'f_y', 'f_z', 't_x', 't_y', 't_z'],
@@ -485,10 +371,10 @@ def make_report(mcap_path: str, out_dir: Optional[str] = None,
     # Estimator error where ground truth exists (Fig. 13-like).
     est = get('est')
     if est and gt:
-        te, pe, qe = _odom(est)
-        tg, pg, qg = _odom(gt)
-        ticks, ie, ig = _align(te, tg)
-        ok = _finite_rows(pe[ie], qe[ie], pg[ig], qg[ig])
+        te, pe, qe = series.odom(est)
+        tg, pg, qg = series.odom(gt)
+        ticks, ie, ig = series.align(te, tg)
+        ok = series.finite_rows(pe[ie], qe[ie], pg[ig], qg[ig])
         ticks, ie, ig = ticks[ok], ie[ok], ig[ok]
         if ticks.size:
             tt = (ticks - tbase) * 1e-9
@@ -504,15 +390,15 @@ def make_report(mcap_path: str, out_dir: Optional[str] = None,
                      + ', '.join(f'`{topic[k]}` absent' for k in ('est', 'gt') if not get(k)))
 
     # Joints vs reference.
-    tj, jn, qj = _joint_state(get('joints'), 'position')
+    tj, jn, qj = series.joint_state(get('joints'), 'position')
     if qj.size:
-        trj, rn, qrj = _joint_reference(get('joint_ref'))
+        trj, rn, qrj = series.joint_reference(get('joint_ref'))
         yref = None
         if qrj.size:
             idx = [rn.index(n) if n in rn else None for n in jn]
             if all(i is not None for i in idx):
                 yref = qrj[:, idx]
-                ticks, ia, ib = _align(tj, trj)
+                ticks, ia, ib = series.align(tj, trj)
                 e = np.degrees(qj[ia] - yref[ib])
                 keep = (ticks - tbase) * 1e-9 >= transient_s - 1e-9
                 result['joint_error_deg'] = {n: M.rms_max(e[keep, i]) for i, n in enumerate(jn)}
@@ -526,14 +412,13 @@ def make_report(mcap_path: str, out_dir: Optional[str] = None,
 
     # The vehicle itself: shape at the reference changes, animation (report/vehicle.py).
     if gt and get('joints'):
-        from aiauv_control.tools.report.vehicle import make_pictures
         figures.extend(make_pictures(src, out, meta, get, tbase, animate, result, notes))
     else:
         notes.append('no vehicle pictures: ' + ', '.join(
             f'`{topic[k]}` absent' for k in ('gt', 'joints') if not get(k)))
 
     # Sliding surface σ.
-    tsig, sn, sig = _joint_state(get('sigma'), 'position')
+    tsig, sn, sig = series.joint_state(get('sigma'), 'position')
     if sig.size:
         _fig_series(out / 'sliding_surface.png', (tsig - tbase) * 1e-9, sig, sn,
                     'Sliding surface σ', '')
@@ -557,7 +442,7 @@ def make_report(mcap_path: str, out_dir: Optional[str] = None,
         notes.append('restarted nodes (their counters added up over the restarts): '
                      + ', '.join(f'{n} {k}x' for n, k in sorted(restarts.items())))
     result['ekf_outliers'] = ekf_outliers(get('mocap'), counters, stamps, ns)
-    if result['ekf_outliers'] is None and _scenario_value(meta, 'estimator') == 'ekf':
+    if result['ekf_outliers'] is None and series.scenario_value(meta, 'estimator') == 'ekf':
         notes.append('no `rejected_outlier` counter of the EKF in `/diagnostics`: '
                      'outlier share unknown.')
     faults = thruster_faults(health[0] if health else None)
@@ -567,9 +452,9 @@ def make_report(mcap_path: str, out_dir: Optional[str] = None,
     if problems:
         notes.append('node counters that say something went wrong (last /diagnostics): '
                      + '; '.join(problems))
-    if _UNREADABLE:
+    if series.UNREADABLE:
         notes.append('messages that are not little-endian CDR of their type, skipped: ' +
-                     ', '.join(f'{k} {v}' for k, v in sorted(_UNREADABLE.items())))
+                     ', '.join(f'{k} {v}' for k, v in sorted(series.UNREADABLE.items())))
     result['figures'] = [f for _, f in figures]
     result['notes'] = notes
     (out / 'metrics.json').write_text(json.dumps(result, indent=2, sort_keys=True))
@@ -581,9 +466,9 @@ def _demand(wrench, joints, t0_ns: int, meta: Dict[str, Dict[str, str]], transie
             limit: float, notes: List[str]) -> Dict[str, Any]:
     """The desired wrench against T(q) at the recorded joint angles (same ticks)."""
     from aiauv_description.vehicle import load_vehicle
-    vehicle_file = _scenario_value(meta, 'vehicle_file', '') or ''
-    tw, w = _wrench(wrench)
-    tj, names, qj = _joint_state(joints, 'position')
+    vehicle_file = series.scenario_value(meta, 'vehicle_file', '') or ''
+    tw, w = series.wrench(wrench)
+    tj, names, qj = series.joint_state(joints, 'position')
     order = load_vehicle(vehicle_file or None).joint_names     # T(q) takes the model's order
     if qj.size:
         if sorted(names) != sorted(order):
@@ -591,14 +476,14 @@ def _demand(wrench, joints, t0_ns: int, meta: Dict[str, Dict[str, str]], transie
                          'no unconstrained thrust.')
             return {}
         qj = qj[:, [names.index(n) for n in order]]
-    ticks, iw, ij = _align(tw, tj)
-    ok = _finite_rows(w[iw], qj[ij]) if ticks.size else np.zeros(0, dtype=bool)
+    ticks, iw, ij = series.align(tw, tj)
+    ok = series.finite_rows(w[iw], qj[ij]) if ticks.size else np.zeros(0, dtype=bool)
     if not np.any(ok):
         notes.append('no desired wrench (`control/wrench`) and joint angles on common ticks: '
                      'no unconstrained thrust.')
         return {}
     from aiauv_control.tools.report.demand import demand_summary
-    overrides = _scenario_value(meta, 'overrides', {}) or {}
+    overrides = series.scenario_value(meta, 'overrides', {}) or {}
     return demand_summary((ticks[ok] - t0_ns) * 1e-9, w[iw][ok], qj[ij][ok], transient_s,
                           t0=0.0, vehicle_file=vehicle_file,
                           allocator_overrides=overrides.get('allocator') if isinstance(

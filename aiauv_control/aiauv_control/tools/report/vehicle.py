@@ -15,6 +15,8 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from aiauv_control.tools.report import series
+
 #: Frames of the animation at most, and its playback rate [frames per wall second]: 120
 #: frames of a 320x400 px figure keep a 900 s run's GIF near 1 MB and its drawing to seconds.
 MAX_FRAMES = 120
@@ -220,8 +222,7 @@ def scenario_changes(src: Path, meta: Dict[str, Dict[str, str]]) -> List[float]:
             return sorted(float(c['t']) for c in (ref or {}).get('changes') or [])
         except (yaml.YAMLError, AttributeError, KeyError, TypeError, ValueError):
             pass
-    from aiauv_control.tools.report.recording import change_times
-    return change_times(meta)
+    return series.change_times(meta)
 
 
 def make_pictures(src: Path, out: Path, meta, get, tbase: int, animate: bool,
@@ -232,33 +233,24 @@ def make_pictures(src: Path, out: Path, meta, get, tbase: int, animate: bool,
     and the animation's cost."""
     import time
 
-    # the report's extraction helpers (imported here: report imports this module)
-    from aiauv_control.tools.report.recording import (
-        _align,
-        _finite_rows,
-        _joint_state,
-        _odom,
-        _reference,
-        _scenario_value,
-    )
     from aiauv_description.model import build_model
     from aiauv_description.vehicle import load_vehicle
-    tg, pg, qg = _odom(get('gt'))
-    tj, names, qj = _joint_state(get('joints'), 'position')
-    spec = load_vehicle(_scenario_value(meta, 'vehicle_file', '') or None)
+    tg, pg, qg = series.odom(get('gt'))
+    tj, names, qj = series.joint_state(get('joints'), 'position')
+    spec = load_vehicle(series.scenario_value(meta, 'vehicle_file', '') or None)
     if sorted(names) != sorted(spec.joint_names):
         notes.append(f'joint_states names {names} are not the vehicle\'s: no vehicle pictures.')
         return []
     qj = qj[:, [names.index(n) for n in spec.joint_names]]
-    ticks, ig, ij = _align(tg, tj)
-    ok = _finite_rows(pg[ig], qg[ig], qj[ij])
+    ticks, ig, ij = series.align(tg, tj)
+    ok = series.finite_rows(pg[ig], qg[ig], qj[ij])
     ticks, ig, ij = ticks[ok], ig[ok], ij[ok]
     if ticks.size < 2:
         notes.append('fewer than two ticks with a pose and joint angles: no vehicle pictures.')
         return []
     track = VehicleTrack(t=(ticks - tbase) * 1e-9, p=pg[ig], quat=qg[ig], q=qj[ij])
     if get('ref'):
-        tr, pr, qr = _reference(get('ref'))
+        tr, pr, qr = series.reference(get('ref'))
         k = np.clip(np.searchsorted(tr, ticks), 0, tr.size - 1)   # reference of the tick
         track.p_ref, track.quat_ref = pr[k], qr[k]
     model = build_model(spec)

@@ -39,7 +39,7 @@ import numpy as np
 
 from aiauv_control.scenario import Scenario, load_scenario, scenario_for
 from aiauv_control.tools.report import metrics as M
-from aiauv_control.tools.report.recording import _align, _odom, _reference
+from aiauv_control.tools.report import series
 from aiauv_description import recording
 from aiauv_description.vehicle import load_vehicle
 
@@ -131,9 +131,9 @@ def recording_errors(mcap: Path, exclude: Iterable[bytes] = ()
     data = recording.read_parts(mcap, [f'{NS}/ground_truth/odom', f'{NS}/reference'], raw=True)
     gt = [m for m in data.get(f'{NS}/ground_truth/odom', []) if m.msg not in skip]
     ref = [m for m in data.get(f'{NS}/reference', []) if m.msg not in skip]
-    tg, pg, qg = _odom(gt)
-    tr, pr, qr = _reference(ref)
-    ticks, ig, ir = _align(tg, tr)
+    tg, pg, qg = series.odom(gt)
+    tr, pr, qr = series.reference(ref)
+    ticks, ig, ir = series.align(tg, tr)
     pos, att = errors(pg[ig], qg[ig], pr[ir], qr[ir])
     return ticks * 1e-9, pos, att
 
