@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from aiauv_control.tools.report.recording import make_report, node_counters
-from aiauv_control.tools.run.pipeline import _subscribers, main
+from aiauv_control.tools.run.pipeline import main, subscribers
 from aiauv_control.tools.studies import faults_runtime as F
 from aiauv_description import recording
 from aiauv_description.messages import wire
@@ -69,7 +69,7 @@ def test_realtime_flood_is_rejected_counted_recorded_and_survived(flooded):
     assert sum(map(len, sent.values())) > 2000 and len(run.flood.kinds) == 10, run.flood.kinds
     # rejected and counted, node by node: every foreign message on its inputs
     counters = node_counters(run.mcap)
-    subs = _subscribers(run.sc)
+    subs = subscribers(run.sc)
     for node in ('plant', 'mocap', 'ekf', 'trajectory', 'gsta_controller', 'allocator'):
         topics = [t for t, nodes in subs.items() if node in nodes]
         topics += ['setpoint'] if node == 'trajectory' else []

@@ -53,7 +53,7 @@ from aiauv_description.vehicle import package_config
 POSE_DOF = ('x', 'y', 'z', 'roll', 'pitch', 'yaw')
 
 #: Steps older than this many time constants are treated as complete (g(60) ~ 1e-23).
-_FORGET = 60.0
+FORGET = 60.0
 
 
 @dataclass
@@ -120,14 +120,14 @@ class Reference:
     eta2_d_ddot: np.ndarray = field(default_factory=lambda: np.zeros(3))   # [rad/s^2]
 
 
-def _step_sum(t: float, steps: Sequence[Tuple[float, float]], omega: float):
+def step_sum(t: float, steps: Sequence[Tuple[float, float]], omega: float):
     """Filter deficit ``sum_i Delta_i g(a_i)`` and its two derivatives (steps at ``t_i <= t``)."""
     x = xd = xdd = 0.0
     for ti, delta in steps:
         if ti > t:
             break
         a = omega * (t - ti)
-        if a > _FORGET:
+        if a > FORGET:
             continue
         e = math.exp(-a)
         x += delta * e * (1.0 + a + 0.5 * a * a)
@@ -146,7 +146,7 @@ def _euler_quat(phi: float, theta: float, psi: float) -> np.ndarray:
     return np.array(q) if q[3] >= 0.0 else -np.array(q)
 
 
-class _Channel:
+class Channel:
     """One filtered DOF: initial value, sorted setpoint changes, time constant."""
 
     def __init__(self, initial: float, changes: List[Tuple[float, float]], tc: float):
@@ -172,13 +172,13 @@ class _Channel:
         """``(r(t) - deficit, -d deficit, ...)``: value, rate, acceleration."""
         times = self.times
         omega = self.omega
-        if not times or t - _FORGET / omega > times[-1]:
+        if not times or t - FORGET / omega > times[-1]:
             # no step, or every step complete: the sum below would be empty, deficit 0
             return (self.values[-1] if times else self.initial), 0.0, 0.0
         i = bisect.bisect_right(times, t)                 # steps at t_i <= t
         r = self.initial if i == 0 else self.values[i - 1]
         # from where the steps are not complete yet, up to t
-        x, xd, xdd = _step_sum(t, self.steps[bisect.bisect_left(times, t - _FORGET / omega):i],
+        x, xd, xdd = step_sum(t, self.steps[bisect.bisect_left(times, t - FORGET / omega):i],
                                omega)
         return r - x, xd, xdd
 
@@ -210,10 +210,10 @@ class Trajectory:
         self.n_joints = len(schedule.joint_angles)
         self._pose_changes: List[Tuple[float, Dict[int, float]]] = list(schedule.changes)
         tcs = [p.time_constant_position] * 3 + [p.time_constant_attitude] * 3
-        self._pose = [_Channel(schedule.initial_pose[i], [], tcs[i]) for i in range(6)]
+        self._pose = [Channel(schedule.initial_pose[i], [], tcs[i]) for i in range(6)]
         self._rebuild()
         self._head = schedule.moving_head
-        self._joints = [_Channel(schedule.joint_angles[j], [], p.time_constant_joints)
+        self._joints = [Channel(schedule.joint_angles[j], [], p.time_constant_joints)
                         for j in range(self.n_joints)]
         self._joints_at_rest = tuple(np.array([ch.sample(0.0)[i] for ch in self._joints],
                                               dtype=float) for i in range(3))
@@ -259,14 +259,14 @@ class Trajectory:
         K = len(head.setpoints)
         omega = 1.0 / self.params.time_constant_joints
         k_last = int(math.floor((t - head.start) / head.period + 1e-12))
-        k_first = max(0, int(math.ceil((t - head.start - _FORGET / omega) / head.period)))
+        k_first = max(0, int(math.ceil((t - head.start - FORGET / omega) / head.period)))
         for col, j in enumerate(head.joints):
             target = head.setpoints[k_last % K, col]
             steps = []
             for k in range(k_first, k_last + 1):
                 prev = self.schedule.joint_angles[j] if k == 0 else head.setpoints[(k - 1) % K, col]
                 steps.append((head.start + k * head.period, head.setpoints[k % K, col] - prev))
-            x, xd, xdd = _step_sum(t, steps, omega)
+            x, xd, xdd = step_sum(t, steps, omega)
             q[j], qd[j], qdd[j] = target - x, xd, xdd
         return q, qd, qdd
 

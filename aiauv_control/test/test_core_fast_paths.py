@@ -172,16 +172,16 @@ def test_quat_to_rot_is_its_numpy_expression_bit_for_bit():
 
 def test_filter_channel_is_the_step_sum_bit_for_bit():
     """A channel's value, rate and acceleration are r(t) minus Fossen's step-response deficit
-    summed over its steps (``_step_sum``), exactly, before, between, at and long after them."""
-    from aiauv_control.trajectory import _FORGET, _Channel, _step_sum
+    summed over its steps (``step_sum``), exactly, before, between, at and long after them."""
+    from aiauv_control.trajectory import FORGET, Channel, step_sum
     rng = np.random.default_rng(7)
     changes = sorted((float(t), float(v)) for t, v in zip(rng.uniform(0, 500, 12),
                                                           rng.normal(size=12)))
-    ch = _Channel(0.3, changes, 4.0)
+    ch = Channel(0.3, changes, 4.0)
     for t in np.concatenate([rng.uniform(-10, 900, 2000), [c[0] for c in changes]]):
         i = sum(1 for c in changes if c[0] <= t)
         r = 0.3 if i == 0 else changes[i - 1][1]
-        x, xd, xdd = _step_sum(t, ch.steps, ch.omega)
+        x, xd, xdd = step_sum(t, ch.steps, ch.omega)
         assert ch.sample(t) == (r - x, xd, xdd)
     assert ch.sample(500 + 60 * 4.0 + 1.0) == (changes[-1][1], 0.0, 0.0)
-    assert _FORGET == 60.0
+    assert FORGET == 60.0

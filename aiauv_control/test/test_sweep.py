@@ -286,12 +286,12 @@ def test_a_sample_the_cluster_cancelled_is_no_result_and_the_resume_runs_it(
     ids = [t['id'] for t in tasks(load_spec(f))]
     first = _Cluster(cancel=set(ids[1:]))
     monkeypatch.setattr(dask.distributed, 'as_completed', lambda futs: list(futs))
-    monkeypatch.setattr(sweep, '_cluster', lambda ns: (first, None))
+    monkeypatch.setattr(sweep, 'dask_client', lambda ns: (first, None))
     out = tmp_path / 'out'
     assert sweep.main([str(f), '--out', str(out), '--no-progress']) == 1
     assert [r['id'] for r in _rows(out)] == ids[:1]
     again = _Cluster(cancel=set())
-    monkeypatch.setattr(sweep, '_cluster', lambda ns: (again, None))
+    monkeypatch.setattr(sweep, 'dask_client', lambda ns: (again, None))
     sweep.main([str(f), '--out', str(out), '--no-progress'])
     assert again.submitted == ids[1:]
     assert sorted(r['id'] for r in _rows(out)) == sorted(ids)

@@ -108,7 +108,7 @@ def test_table2_scenarios_are_shipped_and_in_the_suite():
     table2 = {name for name, _ in LAW_B_COLUMNS.values()}
     assert table2 <= names
     assert {name for name, _ in suite.TABLE2} == table2
-    assert {sc.name for sc in suite._scenarios(1.0, None)} >= table2
+    assert {sc.name for sc in suite.scenarios(1.0, None)} >= table2
 
 
 @pytest.mark.parametrize('column', sorted(LAW_B_COLUMNS))

@@ -170,7 +170,7 @@ def build_model(spec: Optional[VehicleSpec] = None) -> AiauvModel:
     thruster_frame_ids = []
     for th in spec.thrusters:
         jid = link_joint_ids[th.link]
-        R = _rotation_with_x(th.direction)
+        R = rotation_with_x(th.direction)
         fid = model.addFrame(pin.Frame(th.name, jid, 0, pin.SE3(R, th.position),
                                        pin.FrameType.OP_FRAME))
         thruster_frame_ids.append(fid)
@@ -184,7 +184,7 @@ def build_model(spec: Optional[VehicleSpec] = None) -> AiauvModel:
                       added_mass_local=added_local)
 
 
-def _rotation_with_x(d: np.ndarray) -> np.ndarray:
+def rotation_with_x(d: np.ndarray) -> np.ndarray:
     """A rotation whose x axis is the unit vector ``d``."""
     d = d / np.linalg.norm(d)
     helper = np.array([0.0, 0.0, 1.0]) if abs(d[2]) < 0.9 else np.array([1.0, 0.0, 0.0])

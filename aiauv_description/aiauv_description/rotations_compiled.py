@@ -98,7 +98,7 @@ def chol_solve_sx(A, B):
 
 
 _LIBS: Dict[Path, ctypes.CDLL] = {}
-_WARNED: set = set()
+WARNED: set = set()
 
 
 def load_kernels(stem: str, key_parts: Sequence[object], sources: Sequence[Path],
@@ -120,8 +120,8 @@ def load_kernels(stem: str, key_parts: Sequence[object], sources: Sequence[Path]
             codegen.build_library(path, functions, f'aiauv_{stem}.c')
             lib = _LIBS.setdefault(path, ctypes.CDLL(str(path)))
     except (RuntimeError, OSError) as exc:
-        if stem not in _WARNED:
-            _WARNED.add(stem)
+        if stem not in WARNED:
+            WARNED.add(stem)
             warnings.warn(f'{stem}: compiled kernel unavailable ({exc}); using the numpy '
                           'reference (slower, same results)', RuntimeWarning, stacklevel=2)
         return None

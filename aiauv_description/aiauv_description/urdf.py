@@ -13,7 +13,7 @@ import sys
 from typing import Optional
 from xml.sax.saxutils import escape
 
-from .model import _rotation_with_x
+from .model import rotation_with_x
 from .rotations import rot_to_euler
 from .vehicle import VehicleSpec, load_vehicle
 
@@ -67,7 +67,7 @@ def vehicle_to_urdf(spec: VehicleSpec) -> str:
             '  </joint>']
     for th in spec.thrusters:
         parent = 'base_link' if th.link == 0 else spec.links[th.link].name
-        rpy = rot_to_euler(_rotation_with_x(th.direction))
+        rpy = rot_to_euler(rotation_with_x(th.direction))
         out += [
             f'  <link name="{th.name}"/>',
             f'  <joint name="{th.name}_mount" type="fixed">',

@@ -11,6 +11,7 @@ os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 import rclpy  # noqa: E402
 from rclpy.event_handler import SubscriptionEventCallbacks  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.impl.implementation_singleton import rclpy_implementation  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 from std_msgs.msg import Int64  # noqa: E402
 
@@ -32,9 +33,9 @@ def test_installed_rclpy_passes_the_guard(default_context):
 
 
 @pytest.mark.parametrize('break_it, named', [
-    (lambda mp: mp.setattr(lean, '_rclpy_version', lambda: '8.0.2'), 'rclpy 8.0.2'),
+    (lambda mp: mp.setattr(lean, 'rclpy_version', lambda: '8.0.2'), 'rclpy 8.0.2'),
     (lambda mp: mp.delattr(rclpy.task.Future, '_set_executor'), 'Future._set_executor'),
-    (lambda mp: mp.delattr(lean._rclpy.WaitSet, 'get_ready_entities'),
+    (lambda mp: mp.delattr(rclpy_implementation.WaitSet, 'get_ready_entities'),
      'WaitSet.get_ready_entities'),
     (lambda mp: mp.setattr(lean, 'inspect', _no_source), 'Executor._sigint_gc'),
 ])

@@ -77,7 +77,7 @@ def test_no_compiler_falls_back_to_the_reference_with_one_warning(monkeypatch, t
     def no_cc():
         raise RuntimeError('no C compiler found')
     monkeypatch.setattr(codegen, 'compiler', no_cc)
-    monkeypatch.setattr(rotations_compiled, '_WARNED', set())
+    monkeypatch.setattr(rotations_compiled, 'WARNED', set())
     am = build_model()
     with pytest.warns(RuntimeWarning, match='numpy reference'):
         assert compiled_mass(am, cache_dir=tmp_path) is None

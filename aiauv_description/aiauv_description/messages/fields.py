@@ -10,15 +10,15 @@ import struct
 from typing import List, Optional, Tuple
 
 from aiauv_description.messages.wire import (  # the CDR layout helpers of the one conversion module
-    _D6,
-    _D7,
-    _NAMES,
-    _U32,
-    _al,
-    _get_doubles,
-    _get_string,
-    _malformed,
+    D6,
+    D7,
+    NAMES,
+    U32,
+    align,
+    get_doubles,
+    get_string,
     header,
+    malformed,
 )
 
 
@@ -29,31 +29,31 @@ def odometry_pose(b) -> Tuple[int, tuple]:
     """``(stamp [ns], (x, y, z, qx, qy, qz, qw))`` of an Odometry, unchecked."""
     ns, _frame, o = header(b)
     try:
-        _child, o = _get_string(b, o)
-        return ns, _D7.unpack_from(b, _al(o, 8))
+        _child, o = get_string(b, o)
+        return ns, D7.unpack_from(b, align(o, 8))
     except (struct.error, UnicodeDecodeError, IndexError) as exc:
-        raise _malformed('odometry', exc) from exc
+        raise malformed('odometry', exc) from exc
 
 
 def wrench_values(b) -> Tuple[int, tuple]:
     """``(stamp [ns], (Fx, Fy, Fz, Mx, My, Mz))`` of a WrenchStamped, unchecked."""
     ns, _frame, o = header(b)
     try:
-        return ns, _D6.unpack_from(b, _al(o, 8))
+        return ns, D6.unpack_from(b, align(o, 8))
     except struct.error as exc:
-        raise _malformed('wrench', exc) from exc
+        raise malformed('wrench', exc) from exc
 
 
 def joint_state_fields(b) -> Tuple[int, List[str], tuple, tuple, tuple]:
     """``(stamp [ns], names, position, velocity, effort)`` of a JointState, unchecked."""
     ns, _frame, o = header(b)
     try:
-        names, o = _NAMES.get(b, o)
-        position, o = _get_doubles(b, o)
-        velocity, o = _get_doubles(b, o)
-        effort, o = _get_doubles(b, o)
+        names, o = NAMES.get(b, o)
+        position, o = get_doubles(b, o)
+        velocity, o = get_doubles(b, o)
+        effort, o = get_doubles(b, o)
     except (struct.error, UnicodeDecodeError, IndexError) as exc:
-        raise _malformed('joint state', exc) from exc
+        raise malformed('joint state', exc) from exc
     return ns, names, position, velocity, effort
 
 
@@ -62,17 +62,17 @@ def base_reference_pose(b) -> Tuple[int, Optional[tuple]]:
     of a MultiDOFJointTrajectory (None if there is none), unchecked."""
     ns, _frame, o = header(b)
     try:
-        _names, o = _NAMES.get(b, o)
-        o = _al(o, 4)
-        (n_points,) = _U32.unpack_from(b, o)
+        _names, o = NAMES.get(b, o)
+        o = align(o, 4)
+        (n_points,) = U32.unpack_from(b, o)
         if n_points == 0:
             return ns, None
-        (n_tf,) = _U32.unpack_from(b, o + 4)
+        (n_tf,) = U32.unpack_from(b, o + 4)
         if n_tf == 0:
             return ns, None
-        return ns, _D7.unpack_from(b, _al(o + 8, 8))
+        return ns, D7.unpack_from(b, align(o + 8, 8))
     except (struct.error, UnicodeDecodeError, IndexError) as exc:
-        raise _malformed('reference', exc) from exc
+        raise malformed('reference', exc) from exc
 
 
 def joint_trajectory_positions(b) -> Tuple[int, List[str], Optional[tuple]]:
@@ -80,12 +80,12 @@ def joint_trajectory_positions(b) -> Tuple[int, List[str], Optional[tuple]]:
     unchecked."""
     ns, _frame, o = header(b)
     try:
-        names, o = _NAMES.get(b, o)
-        o = _al(o, 4)
-        (n,) = _U32.unpack_from(b, o)
+        names, o = NAMES.get(b, o)
+        o = align(o, 4)
+        (n,) = U32.unpack_from(b, o)
         if n == 0:
             return ns, names, None
-        positions, _o = _get_doubles(b, o + 4)
+        positions, _o = get_doubles(b, o + 4)
     except (struct.error, UnicodeDecodeError, IndexError) as exc:
-        raise _malformed('joint trajectory', exc) from exc
+        raise malformed('joint trajectory', exc) from exc
     return ns, names, positions

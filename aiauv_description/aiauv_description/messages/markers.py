@@ -17,7 +17,7 @@ from typing import Dict, Optional, Sequence, Tuple
 import numpy as np
 
 from ..rotations import rot_to_quat
-from .wire import _ENCAP, _TIME, _U32, WORLD_FRAME, InvalidMessage, _pad, _put_string, _put_time
+from .wire import ENCAP, TIME, U32, WORLD_FRAME, InvalidMessage, pad, put_string, put_time
 
 _I3 = struct.Struct('<3i')
 _D7 = struct.Struct('<7d')
@@ -31,19 +31,19 @@ def _tail() -> bytes:
 
     They start 4-aligned and hold nothing wider than 4 bytes, so their bytes do not depend
     on where they start: built once."""
-    buf = bytearray(_ENCAP)
-    _put_string(buf, '')                 # texture_resource
-    _put_time(buf, 0.0)                  # texture.header.stamp
-    _put_string(buf, '')                 # texture.header.frame_id
-    _put_string(buf, '')                 # texture.format
-    _pad(buf, 4)
-    buf += _U32.pack(0)                  # texture.data
-    buf += _U32.pack(0)                  # uv_coordinates
-    _put_string(buf, '')                 # text
-    _put_string(buf, '')                 # mesh_resource
-    _put_string(buf, '')                 # mesh_file.filename
-    _pad(buf, 4)
-    buf += _U32.pack(0)                  # mesh_file.data
+    buf = bytearray(ENCAP)
+    put_string(buf, '')                 # texture_resource
+    put_time(buf, 0.0)                  # texture.header.stamp
+    put_string(buf, '')                 # texture.header.frame_id
+    put_string(buf, '')                 # texture.format
+    pad(buf, 4)
+    buf += U32.pack(0)                  # texture.data
+    buf += U32.pack(0)                  # uv_coordinates
+    put_string(buf, '')                 # text
+    put_string(buf, '')                 # mesh_resource
+    put_string(buf, '')                 # mesh_file.filename
+    pad(buf, 4)
+    buf += U32.pack(0)                  # mesh_file.data
     buf += b'\x00'                       # mesh_use_embedded_materials
     return bytes(buf[4:])
 
@@ -60,10 +60,10 @@ def _ident(frame_id: str, ns: str, mid: int, mtype: int) -> bytes:
     key = (frame_id, ns, mid, mtype)
     blob = _IDENT.get(key)
     if blob is None:
-        tmp = bytearray(_ENCAP)
-        _put_string(tmp, frame_id)
-        _put_string(tmp, ns)
-        _pad(tmp, 4)
+        tmp = bytearray(ENCAP)
+        put_string(tmp, frame_id)
+        put_string(tmp, ns)
+        pad(tmp, 4)
         tmp += _I3.pack(mid, mtype, 0)
         blob = bytes(tmp[4:])
         if len(_IDENT) > 1024:
@@ -76,26 +76,26 @@ def marker_array(t: float, markers: Sequence, frame_id: str = WORLD_FRAME) -> by
     """``visualization_msgs/MarkerArray`` of :class:`aiauv_description.visualization.scene.Marker`
     objects, every header stamped ``t`` [s] in ``frame_id``; action ADD, lifetime 0 (until
     replaced), not frame-locked."""
-    buf = bytearray(_ENCAP)
-    buf += _U32.pack(len(markers))
+    buf = bytearray(ENCAP)
+    buf += U32.pack(len(markers))
     for mk in markers:
-        _put_time(buf, t)
+        put_time(buf, t)
         buf += _ident(frame_id, mk.ns, int(mk.id), int(mk.type))
-        _pad(buf, 8)
+        pad(buf, 8)
         buf += _D7.pack(*[float(x) for x in mk.pose[0:7]])
         buf += _D3.pack(*[float(x) for x in mk.scale[0:3]])
         buf += _F4.pack(*[float(x) for x in mk.color[0:4]])
         buf += bytes(8)                                        # lifetime 0
         buf += b'\x00'                                         # frame_locked
         pts = mk.points
-        _pad(buf, 4)
-        buf += _U32.pack(0 if pts is None else len(pts))
+        pad(buf, 4)
+        buf += U32.pack(0 if pts is None else len(pts))
         if pts is not None and len(pts):
-            _pad(buf, 8)
+            pad(buf, 8)
             buf += np.ascontiguousarray(pts, dtype='<f8').reshape(-1, 3).tobytes()
         cols = mk.colors
-        _pad(buf, 4)
-        buf += _U32.pack(0 if cols is None else len(cols))
+        pad(buf, 4)
+        buf += U32.pack(0 if cols is None else len(cols))
         if cols is not None and len(cols):
             buf += np.ascontiguousarray(cols, dtype='<f4').reshape(-1, 4).tobytes()
         buf += _TAIL
@@ -105,13 +105,13 @@ def marker_array(t: float, markers: Sequence, frame_id: str = WORLD_FRAME) -> by
 def tf_message(t: float, transforms: Sequence) -> bytes:
     """``tf2_msgs/TFMessage`` of ``(parent, child, parent_T_child 4x4)`` triples, all stamped
     ``t`` [s] (its schema is written by hand: ``recording.schemas.HAND_DEFINITIONS``)."""
-    buf = bytearray(_ENCAP)
-    buf += _U32.pack(len(transforms))
+    buf = bytearray(ENCAP)
+    buf += U32.pack(len(transforms))
     for parent, child, T in transforms:
-        _put_time(buf, t)
-        _put_string(buf, parent)
-        _put_string(buf, child)
-        _pad(buf, 8)
+        put_time(buf, t)
+        put_string(buf, parent)
+        put_string(buf, child)
+        pad(buf, 8)
         buf += _D3.pack(*[float(x) for x in T[0:3, 3]])
         buf += struct.pack('<4d', *[float(x) for x in rot_to_quat(T[0:3, 0:3])])
     return bytes(buf)
@@ -123,10 +123,10 @@ def marker_array_stamp_ns(b) -> Optional[int]:
     try:
         if len(b) < 8 or b[0] != 0 or b[1] != 1:
             raise InvalidMessage('not little-endian CDR (encapsulation header)')
-        (n,) = _U32.unpack_from(b, 4)
+        (n,) = U32.unpack_from(b, 4)
         if n == 0:
             return None
-        sec, nsec = _TIME.unpack_from(b, 8)
+        sec, nsec = TIME.unpack_from(b, 8)
     except struct.error as exc:
         raise InvalidMessage(f'marker array: malformed CDR ({exc})') from exc
     return sec * 1_000_000_000 + nsec
@@ -134,6 +134,6 @@ def marker_array_stamp_ns(b) -> Optional[int]:
 
 def string(text: str) -> bytes:
     """``std_msgs/String``."""
-    buf = bytearray(_ENCAP)
-    _put_string(buf, text)
+    buf = bytearray(ENCAP)
+    put_string(buf, text)
     return bytes(buf)

@@ -42,39 +42,39 @@ class InvalidMessage(ValueError):
     the text says how."""
 
 
-_ENCAP = b'\x00\x01\x00\x00'
-_U32 = struct.Struct('<I')
-_TIME = struct.Struct('<iI')
+ENCAP = b'\x00\x01\x00\x00'
+U32 = struct.Struct('<I')
+TIME = struct.Struct('<iI')
 _D3 = struct.Struct('<3d')
-_D6 = struct.Struct('<6d')
-_D7 = struct.Struct('<7d')
+D6 = struct.Struct('<6d')
+D7 = struct.Struct('<7d')
 _ZEROS = bytes(8)
 _ZERO36 = bytes(36 * 8)
 
 
 # --- low level ----------------------------------------------------------------------------
-def _pad(buf: bytearray, n: int) -> None:
+def pad(buf: bytearray, n: int) -> None:
     r = (len(buf) - 4) % n
     if r:
         buf += _ZEROS[:n - r]
 
 
-def _al(o: int, n: int) -> int:
+def align(o: int, n: int) -> int:
     """Offset ``o`` (from the buffer start) aligned to ``n`` relative to the body start."""
     r = (o - 4) % n
     return o + (n - r) if r else o
 
 
-def _put_time(buf: bytearray, t: float) -> None:
+def put_time(buf: bytearray, t: float) -> None:
     ns = int(round(float(t) * 1e9))
-    _pad(buf, 4)
-    buf += _TIME.pack(ns // 1_000_000_000, ns % 1_000_000_000)
+    pad(buf, 4)
+    buf += TIME.pack(ns // 1_000_000_000, ns % 1_000_000_000)
 
 
-def _put_string(buf: bytearray, s: str) -> None:
+def put_string(buf: bytearray, s: str) -> None:
     b = s.encode('utf-8')
-    _pad(buf, 4)
-    buf += _U32.pack(len(b) + 1)
+    pad(buf, 4)
+    buf += U32.pack(len(b) + 1)
     buf += b
     buf += b'\x00'
 
@@ -84,14 +84,14 @@ _STRSEQ_CACHE: Dict[Tuple[str, ...], bytes] = {}
 
 def _put_strings(buf: bytearray, names: Sequence[str]) -> None:
     """A string sequence (4-aligned; its bytes do not depend on where it starts: cached)."""
-    _pad(buf, 4)
+    pad(buf, 4)
     key = tuple(names)
     blob = _STRSEQ_CACHE.get(key)
     if blob is None:
-        tmp = bytearray(_ENCAP)
-        tmp += _U32.pack(len(names))
+        tmp = bytearray(ENCAP)
+        tmp += U32.pack(len(names))
         for s in names:
-            _put_string(tmp, s)
+            put_string(tmp, s)
         blob = bytes(tmp[4:])
         if len(_STRSEQ_CACHE) > 256:
             _STRSEQ_CACHE.clear()
@@ -101,29 +101,29 @@ def _put_strings(buf: bytearray, names: Sequence[str]) -> None:
 
 def _put_doubles(buf: bytearray, v) -> None:
     """A float64 sequence (None or empty: count 0, no alignment)."""
-    _pad(buf, 4)
+    pad(buf, 4)
     if v is None:
-        buf += _U32.pack(0)
+        buf += U32.pack(0)
         return
     a = np.ascontiguousarray(v, dtype='<f8')
     if a.ndim != 1:
         a = a.reshape(-1)
-    buf += _U32.pack(a.shape[0])
+    buf += U32.pack(a.shape[0])
     if a.shape[0]:
-        _pad(buf, 8)
+        pad(buf, 8)
         buf += a.tobytes()
 
 
 def _header_bytes(t: float, frame_id: str) -> bytearray:
-    buf = bytearray(_ENCAP)
-    _put_time(buf, t)
-    _put_string(buf, frame_id)
+    buf = bytearray(ENCAP)
+    put_time(buf, t)
+    put_string(buf, frame_id)
     return buf
 
 
-def _get_string(b, o: int) -> Tuple[str, int]:
-    o = _al(o, 4)
-    (n,) = _U32.unpack_from(b, o)
+def get_string(b, o: int) -> Tuple[str, int]:
+    o = align(o, 4)
+    (n,) = U32.unpack_from(b, o)
     o += 4
     if n == 0 or o + n > len(b) or b[o + n - 1] != 0:
         raise InvalidMessage('malformed CDR string')
@@ -131,25 +131,25 @@ def _get_string(b, o: int) -> Tuple[str, int]:
 
 
 def _get_strings(b, o: int) -> Tuple[List[str], int]:
-    o = _al(o, 4)
-    (n,) = _U32.unpack_from(b, o)
+    o = align(o, 4)
+    (n,) = U32.unpack_from(b, o)
     if n > (len(b) - o) // 5:  # each string takes at least 5 bytes: a corrupt count
         raise InvalidMessage(f'malformed CDR: {n} strings in {len(b)} bytes')
     o += 4
     out = []
     for _ in range(n):
-        s, o = _get_string(b, o)
+        s, o = get_string(b, o)
         out.append(s)
     return out, o
 
 
-def _get_doubles(b, o: int) -> Tuple[tuple, int]:
-    o = _al(o, 4)
-    (n,) = _U32.unpack_from(b, o)
+def get_doubles(b, o: int) -> Tuple[tuple, int]:
+    o = align(o, 4)
+    (n,) = U32.unpack_from(b, o)
     o += 4
     if n == 0:
         return (), o
-    o = _al(o, 8)
+    o = align(o, 8)
     if o + 8 * n > len(b):
         raise InvalidMessage(f'malformed CDR: {n} doubles past the end of {len(b)} bytes')
     return struct.unpack_from(f'<{n}d', b, o), o + 8 * n
@@ -170,8 +170,8 @@ def header(b) -> Tuple[int, str, int]:
     """
     try:
         _check(b)
-        sec, nsec = _TIME.unpack_from(b, 4)
-        frame, o = _get_string(b, 12)
+        sec, nsec = TIME.unpack_from(b, 4)
+        frame, o = get_string(b, 12)
     except (struct.error, UnicodeDecodeError, IndexError) as exc:
         raise InvalidMessage(f'malformed CDR header: {exc}') from exc
     return sec * 1_000_000_000 + nsec, frame, o
@@ -181,7 +181,7 @@ def stamp_ns(b) -> int:
     """Header stamp [ns] of a message with a Header first (or of a ``rosgraph_msgs/Clock``)."""
     try:
         _check(b)
-        sec, nsec = _TIME.unpack_from(b, 4)
+        sec, nsec = TIME.unpack_from(b, 4)
     except struct.error as exc:
         raise InvalidMessage(f'malformed CDR header: {exc}') from exc
     if nsec >= 1_000_000_000:
@@ -222,15 +222,15 @@ def _quat_arr(vals, what: str) -> np.ndarray:
     return p / n
 
 
-def _malformed(what: str, exc: Exception) -> InvalidMessage:
+def malformed(what: str, exc: Exception) -> InvalidMessage:
     return InvalidMessage(f'{what}: malformed CDR ({type(exc).__name__}: {exc})')
 
 
 # --- builders (bytes) -----------------------------------------------------------------------
 def clock(t: float) -> bytes:
     """``rosgraph_msgs/Clock`` at ``t`` [s]."""
-    buf = bytearray(_ENCAP)
-    _put_time(buf, t)
+    buf = bytearray(ENCAP)
+    put_time(buf, t)
     return bytes(buf)
 
 
@@ -240,14 +240,14 @@ def odometry(t: float, position, quat_xyzw, v_body, w_body, covariance_pose=None
     """``nav_msgs/Odometry``: base pose in ``world``, body twist in ``base_link``; covariances
     (36 values, row-major) zero when None."""
     buf = _header_bytes(t, frame_id)
-    _put_string(buf, child_frame_id)
-    _pad(buf, 8)
+    put_string(buf, child_frame_id)
+    pad(buf, 8)
     p, q = position, quat_xyzw
-    buf += _D7.pack(float(p[0]), float(p[1]), float(p[2]),
+    buf += D7.pack(float(p[0]), float(p[1]), float(p[2]),
                     float(q[0]), float(q[1]), float(q[2]), float(q[3]))
     buf += _ZERO36 if covariance_pose is None else \
         np.asarray(covariance_pose, dtype='<f8').reshape(36).tobytes()
-    buf += _D6.pack(float(v_body[0]), float(v_body[1]), float(v_body[2]),
+    buf += D6.pack(float(v_body[0]), float(v_body[1]), float(v_body[2]),
                     float(w_body[0]), float(w_body[1]), float(w_body[2]))
     buf += _ZERO36 if covariance_twist is None else \
         np.asarray(covariance_twist, dtype='<f8').reshape(36).tobytes()
@@ -257,9 +257,9 @@ def odometry(t: float, position, quat_xyzw, v_body, w_body, covariance_pose=None
 def pose_stamped(t: float, position, quat_xyzw, frame_id: str = WORLD_FRAME) -> bytes:
     """``geometry_msgs/PoseStamped``."""
     buf = _header_bytes(t, frame_id)
-    _pad(buf, 8)
+    pad(buf, 8)
     p, q = position, quat_xyzw
-    buf += _D7.pack(float(p[0]), float(p[1]), float(p[2]),
+    buf += D7.pack(float(p[0]), float(p[1]), float(p[2]),
                     float(q[0]), float(q[1]), float(q[2]), float(q[3]))
     return bytes(buf)
 
@@ -290,25 +290,25 @@ def diagnostic_array(t: float, statuses) -> bytes:
     """``diagnostic_msgs/DiagnosticArray`` from ``(level, name, message, [(key, value)])``
     tuples (hardware_id ``aiauv``), e.g. the plant's ``thrusters/health``."""
     buf = _header_bytes(t, '')
-    _pad(buf, 4)
-    buf += _U32.pack(len(statuses))
+    pad(buf, 4)
+    buf += U32.pack(len(statuses))
     for level, name, message, values in statuses:
         buf += bytes((int(level),))
         for text in (name, message, 'aiauv'):
-            _put_string(buf, text)
-        _pad(buf, 4)
-        buf += _U32.pack(len(values))
+            put_string(buf, text)
+        pad(buf, 4)
+        buf += U32.pack(len(values))
         for k, v in values:
-            _put_string(buf, k)
-            _put_string(buf, v)
+            put_string(buf, k)
+            put_string(buf, v)
     return bytes(buf)
 
 
 def wrench_stamped(t: float, tau6, frame_id: str = BASE_FRAME) -> bytes:
     """``geometry_msgs/WrenchStamped`` from ``[Fx, Fy, Fz, Mx, My, Mz]`` [N, N m]."""
     buf = _header_bytes(t, frame_id)
-    _pad(buf, 8)
-    buf += _D6.pack(*[float(x) for x in tau6[0:6]])
+    pad(buf, 8)
+    buf += D6.pack(*[float(x) for x in tau6[0:6]])
     return bytes(buf)
 
 
@@ -316,20 +316,20 @@ def base_reference(t: float, position, quat_xyzw, zeta_d, zeta_d_dot) -> bytes:
     """``trajectory_msgs/MultiDOFJointTrajectory`` of ``/aiauv/reference`` (one point)."""
     buf = _header_bytes(t, WORLD_FRAME)
     _put_strings(buf, (BASE_FRAME,))
-    _pad(buf, 4)
-    buf += _U32.pack(1)          # one point
-    buf += _U32.pack(1)          # transforms: one
-    _pad(buf, 8)
+    pad(buf, 4)
+    buf += U32.pack(1)          # one point
+    buf += U32.pack(1)          # transforms: one
+    pad(buf, 8)
     p, q = position, quat_xyzw
-    buf += _D7.pack(float(p[0]), float(p[1]), float(p[2]),
+    buf += D7.pack(float(p[0]), float(p[1]), float(p[2]),
                     float(q[0]), float(q[1]), float(q[2]), float(q[3]))
-    buf += _U32.pack(1)          # velocities: one Twist
-    _pad(buf, 8)
-    buf += _D6.pack(*[float(x) for x in zeta_d[0:6]])
-    buf += _U32.pack(1)          # accelerations: one Twist
-    _pad(buf, 8)
-    buf += _D6.pack(*[float(x) for x in zeta_d_dot[0:6]])
-    buf += _TIME.pack(0, 0)      # time_from_start
+    buf += U32.pack(1)          # velocities: one Twist
+    pad(buf, 8)
+    buf += D6.pack(*[float(x) for x in zeta_d[0:6]])
+    buf += U32.pack(1)          # accelerations: one Twist
+    pad(buf, 8)
+    buf += D6.pack(*[float(x) for x in zeta_d_dot[0:6]])
+    buf += TIME.pack(0, 0)      # time_from_start
     return bytes(buf)
 
 
@@ -338,15 +338,15 @@ def joint_trajectory(t: float, names: Sequence[str], points) -> bytes:
     ``time_from_start = 0`` and empty ``effort``."""
     buf = _header_bytes(t, '')
     _put_strings(buf, names)
-    _pad(buf, 4)
-    buf += _U32.pack(len(points))
+    pad(buf, 4)
+    buf += U32.pack(len(points))
     for pos, vel, acc in points:
         _put_doubles(buf, pos)
         _put_doubles(buf, vel)
         _put_doubles(buf, acc)
         _put_doubles(buf, None)  # effort
-        _pad(buf, 4)
-        buf += _TIME.pack(0, 0)
+        pad(buf, 4)
+        buf += TIME.pack(0, 0)
     return bytes(buf)
 
 
@@ -355,14 +355,14 @@ def odometry_to_arrays(b):
     """``(t, position, quat_xyzw, v_body, w_body)``; raises InvalidMessage."""
     ns, _frame, o = header(b)
     try:
-        _child, o = _get_string(b, o)
-        o = _al(o, 8)
-        pq = _D7.unpack_from(b, o)
-        tw = _D6.unpack_from(b, o + 7 * 8 + 36 * 8)
+        _child, o = get_string(b, o)
+        o = align(o, 8)
+        pq = D7.unpack_from(b, o)
+        tw = D6.unpack_from(b, o + 7 * 8 + 36 * 8)
         if len(b) < o + (7 + 36 + 6 + 36) * 8:
             raise InvalidMessage('odometry: truncated')
     except (struct.error, UnicodeDecodeError, IndexError) as exc:
-        raise _malformed('odometry', exc) from exc
+        raise malformed('odometry', exc) from exc
     return (_sec(ns), _arr(pq[0:3], 'odometry position'),
             _quat_arr(pq[3:7], 'odometry orientation'),
             _arr(tw[0:3], 'odometry linear twist'), _arr(tw[3:6], 'odometry angular twist'))
@@ -372,12 +372,12 @@ def odometry_covariances(b) -> Tuple[np.ndarray, np.ndarray]:
     """The pose and twist covariances (6x6 each) of an Odometry."""
     _ns, _frame, o = header(b)
     try:
-        _child, o = _get_string(b, o)
-        o = _al(o, 8)
+        _child, o = get_string(b, o)
+        o = align(o, 8)
         cp = np.frombuffer(b, dtype='<f8', count=36, offset=o + 7 * 8)
         ct = np.frombuffer(b, dtype='<f8', count=36, offset=o + 7 * 8 + 36 * 8 + 6 * 8)
     except (ValueError, UnicodeDecodeError, IndexError, struct.error) as exc:
-        raise _malformed('odometry', exc) from exc
+        raise malformed('odometry', exc) from exc
     return cp.reshape(6, 6).copy(), ct.reshape(6, 6).copy()
 
 
@@ -385,9 +385,9 @@ def pose_stamped_to_arrays(b):
     """``(t, position, quat_xyzw)``; raises InvalidMessage."""
     ns, _frame, o = header(b)
     try:
-        pq = _D7.unpack_from(b, _al(o, 8))
+        pq = D7.unpack_from(b, align(o, 8))
     except struct.error as exc:
-        raise _malformed('pose', exc) from exc
+        raise malformed('pose', exc) from exc
     return _sec(ns), _arr(pq[0:3], 'pose position'), _quat_arr(pq[3:7], 'pose orientation')
 
 
@@ -395,9 +395,9 @@ def wrench_to_array(b) -> Tuple[float, np.ndarray]:
     """``(t, [Fx, Fy, Fz, Mx, My, Mz])``; raises InvalidMessage."""
     ns, _frame, o = header(b)
     try:
-        w = _D6.unpack_from(b, _al(o, 8))
+        w = D6.unpack_from(b, align(o, 8))
     except struct.error as exc:
-        raise _malformed('wrench', exc) from exc
+        raise malformed('wrench', exc) from exc
     return _sec(ns), _arr(w, 'wrench')
 
 
@@ -462,7 +462,7 @@ class _Names:
         self.blocks: Dict[Tuple[int, int], Tuple[bytes, List[str]]] = {}
 
     def get(self, b, o: int) -> Tuple[List[str], int]:
-        o = _al(o, 4)
+        o = align(o, 4)
         hit = self.blocks.get((o, len(b)))
         if hit is not None and b[o:o + len(hit[0])] == hit[0]:
             return hit[1], o + len(hit[0])
@@ -473,7 +473,7 @@ class _Names:
         return names, end
 
 
-_NAMES = _Names()
+NAMES = _Names()
 
 
 def joint_state_to_arrays(b, names: Sequence[str],
@@ -486,13 +486,13 @@ def joint_state_to_arrays(b, names: Sequence[str],
     """
     _ns, _frame, o = header(b)
     try:
-        got, o = _NAMES.get(b, o)
+        got, o = NAMES.get(b, o)
         order = name_order(got, names, 'joint state')
-        position, o = _get_doubles(b, o)
-        velocity, o = _get_doubles(b, o)
-        effort, o = _get_doubles(b, o)
+        position, o = get_doubles(b, o)
+        velocity, o = get_doubles(b, o)
+        effort, o = get_doubles(b, o)
     except (struct.error, UnicodeDecodeError, IndexError) as exc:
-        raise _malformed('joint state', exc) from exc
+        raise malformed('joint state', exc) from exc
     return joint_fields({'position': position, 'velocity': velocity, 'effort': effort},
                         len(got), order, fields, required)
 
@@ -501,30 +501,30 @@ def base_reference_to_arrays(b):
     """``(t, position, quat_xyzw, zeta_d[6], zeta_d_dot[6])``; raises InvalidMessage."""
     ns, _frame, o = header(b)
     try:
-        _names, o = _NAMES.get(b, o)
-        o = _al(o, 4)
-        (n_points,) = _U32.unpack_from(b, o)
-        (n_tf,) = _U32.unpack_from(b, o + 4)
+        _names, o = NAMES.get(b, o)
+        o = align(o, 4)
+        (n_points,) = U32.unpack_from(b, o)
+        (n_tf,) = U32.unpack_from(b, o + 4)
         if n_points != 1 or n_tf != 1:
             raise InvalidMessage('reference: expected one point with one transform')
-        o = _al(o + 8, 8)
-        pq = _D7.unpack_from(b, o)
+        o = align(o + 8, 8)
+        pq = D7.unpack_from(b, o)
         o += 56
-        (n_v,) = _U32.unpack_from(b, o)
+        (n_v,) = U32.unpack_from(b, o)
         if n_v != 1:
             raise InvalidMessage('reference: expected one velocity and one acceleration')
-        o = _al(o + 4, 8)
-        v = _D6.unpack_from(b, o)
+        o = align(o + 4, 8)
+        v = D6.unpack_from(b, o)
         o += 48
-        (n_a,) = _U32.unpack_from(b, o)
+        (n_a,) = U32.unpack_from(b, o)
         if n_a != 1:
             raise InvalidMessage('reference: expected one velocity and one acceleration')
-        o = _al(o + 4, 8)
-        a = _D6.unpack_from(b, o)
-        if _al(o + 48, 4) + 8 > len(b):  # time_from_start
+        o = align(o + 4, 8)
+        a = D6.unpack_from(b, o)
+        if align(o + 48, 4) + 8 > len(b):  # time_from_start
             raise InvalidMessage('reference: truncated')
     except (struct.error, UnicodeDecodeError, IndexError) as exc:
-        raise _malformed('reference', exc) from exc
+        raise malformed('reference', exc) from exc
     return (_sec(ns), _arr(pq[0:3], 'reference position'),
             _quat_arr(pq[3:7], 'reference orientation'), _arr(v, 'reference velocity'),
             _arr(a, 'reference acceleration'))
@@ -534,10 +534,10 @@ def joint_trajectory_to_arrays(b, names: Sequence[str], n_points: int = 1):
     """``(t, [(pos, vel, acc), ...])`` reordered to ``names``; raises InvalidMessage."""
     ns, _frame, o = header(b)
     try:
-        got, o = _NAMES.get(b, o)
+        got, o = NAMES.get(b, o)
         order = name_order(got, names, 'joint trajectory')
-        o = _al(o, 4)
-        (n,) = _U32.unpack_from(b, o)
+        o = align(o, 4)
+        (n,) = U32.unpack_from(b, o)
         o += 4
         if n != n_points:
             raise InvalidMessage(f'joint trajectory: expected {n_points} point(s), got {n}')
@@ -546,17 +546,17 @@ def joint_trajectory_to_arrays(b, names: Sequence[str], n_points: int = 1):
         for k in range(n):
             arrs = []
             for f in ('positions', 'velocities', 'accelerations'):
-                vals, o = _get_doubles(b, o)
+                vals, o = get_doubles(b, o)
                 if len(vals) != n_got:
                     raise InvalidMessage(f'joint trajectory: point {k} {f} has {len(vals)} '
                                          f'values')
                 a = _arr(vals, f'point {k} {f}')
                 arrs.append(a if order is None else a[order])
-            _effort, o = _get_doubles(b, o)
-            o = _al(o, 4) + 8  # time_from_start
+            _effort, o = get_doubles(b, o)
+            o = align(o, 4) + 8  # time_from_start
             pts.append(tuple(arrs))
         if o > len(b):
             raise InvalidMessage('joint trajectory: truncated')
     except (struct.error, UnicodeDecodeError, IndexError) as exc:
-        raise _malformed('joint trajectory', exc) from exc
+        raise malformed('joint trajectory', exc) from exc
     return _sec(ns), pts

@@ -69,7 +69,7 @@ _REQUIRED: tuple = (
 )
 
 
-def _rclpy_version() -> str:
+def rclpy_version() -> str:
     from importlib import metadata
     for dist in ('rclpy', 'ros-jazzy-rclpy', 'ros_rclpy'):
         try:
@@ -90,7 +90,7 @@ def lean_problem() -> Optional[str]:
     """
     from rclpy.client import Client
     from rclpy.task import Future
-    version = _rclpy_version()
+    version = rclpy_version()
     if not any(version == v or version.startswith(v + '.') for v in SUPPORTED_RCLPY):
         return f'rclpy {version} (the lean executor is written for {", ".join(SUPPORTED_RCLPY)})'
     missing = [f'{o.__name__}.{a}' for o, a in ((Future, '_set_executor'),

@@ -151,7 +151,7 @@ def pipeline_nodes(sc: Scenario, visualizer: bool = True) -> List[str]:
 USE_SIM_TIME = False
 
 
-def _subscribers(sc: Scenario) -> Dict[str, List[str]]:
+def subscribers(sc: Scenario) -> Dict[str, List[str]]:
     """Contract topic (relative; /clock absolute) -> the nodes of this run subscribing to it."""
     est = ESTIMATORS[sc.estimator][1]
     measured = sc.estimator != 'ground_truth'
@@ -186,7 +186,7 @@ def _allocator_uses_health(sc: Scenario) -> bool:
 def ready_topics(sc: Scenario) -> List[str]:
     """Topics the plant's ready barrier waits for in the graph, as ``topic:N`` (N subscribers,
     the recorder counted)."""
-    return [f'{t}:{len(s)}' for t, s in _subscribers(sc).items()]
+    return [f'{t}:{len(s)}' for t, s in subscribers(sc).items()]
 
 
 def ready_handshake(sc: Scenario) -> Dict[str, Any]:
@@ -195,7 +195,7 @@ def ready_handshake(sc: Scenario) -> Dict[str, Any]:
     subscriptions its publisher, and the plant sends tick 0 only when all have."""
     def absolute(t: str) -> str:
         return t if t.startswith('/') else f'{NAMESPACE}/{t}'
-    sub = _subscribers(sc)
+    sub = subscribers(sc)
     return {'subscribers': {absolute(t): len(s) for t, s in sub.items()},
             'publishers': {absolute(t): 1 for t in sub},
             'nodes': [f'{NAMESPACE}/{n}' for n in pipeline_nodes(sc)

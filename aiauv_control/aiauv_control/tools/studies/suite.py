@@ -47,7 +47,7 @@ TABLE2 = [('table2_c_shape_gsta_hosmo', {}),
 OUTLIER_MARGIN = 0.01
 
 
-def _scenarios(duration: Optional[float], seed: Optional[int],
+def scenarios(duration: Optional[float], seed: Optional[int],
                absent: Optional[List[str]] = None):
     """The suite's scenarios; a LAB or TABLE2 file that is not there is skipped and its name
     appended to ``absent`` (its claims then say "not run")."""
@@ -195,7 +195,7 @@ def main(argv: Optional[List[str]] = None) -> int:
            else Path('runs') / f'suite-{datetime.datetime.now():%Y%m%d-%H%M%S}')
     out.mkdir(parents=True, exist_ok=True)
     rows, failed, absent = [], [], []
-    for sc in _scenarios(ns.duration, ns.seed, absent):
+    for sc in scenarios(ns.duration, ns.seed, absent):
         d = out / sc.name
         print(f'suite: {sc.name} ({sc.duration:g} s) ...', flush=True)
         try:

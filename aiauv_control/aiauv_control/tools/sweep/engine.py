@@ -110,7 +110,7 @@ def prepare_dir(out: Path, spec: Spec, restart: bool) -> None:
     os.replace(tmp, guard)
 
 
-def _cluster(ns: argparse.Namespace):
+def dask_client(ns: argparse.Namespace):
     """A Dask client: of ``--scheduler``, or of a new LocalCluster (closed with it)."""
     import dask
     from dask.distributed import Client, LocalCluster
@@ -166,7 +166,7 @@ def run_sweep(spec: Spec, out: Path, ns: argparse.Namespace) -> int:
           f'{spec.per_case}), {len(have)} done, {len(todo)} to run -> {out}', flush=True)
     failed = sum(r['status'] != 'ok' for r in rows)
     if todo:
-        client, cluster = _cluster(ns)
+        client, cluster = dask_client(ns)
         t0 = time.monotonic()
         lost: List[str] = []
         try:
