@@ -28,7 +28,7 @@ from typing import Any, Dict, Optional
 
 import numpy as np
 
-from aiauv_description.ros import wire
+from aiauv_description.messages import wire
 from aiauv_description.ros.node import Input, TickNode, as_parameter_error, run, vehicle_or_error
 
 from .controller import Controller, controller_specs, load_controller_params

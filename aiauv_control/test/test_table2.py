@@ -17,8 +17,9 @@ import pytest
 import yaml
 
 from aiauv_control.scenario import Scenario, case, load_scenario, shipped_dir, shipped_scenarios
-from aiauv_control.tools import simulate, suite
-from aiauv_control.tools.pipeline import build_parser, resolve_scenario, write_run_files
+from aiauv_control.tools.run import simulate
+from aiauv_control.tools.run.pipeline import build_parser, resolve_scenario, write_run_files
+from aiauv_control.tools.studies import suite
 from aiauv_observers.hosmo import load_hosmo_params
 
 #: Table II as printed, one entry per column: k1, k2 (Eq. 20), beta (Eq. 21), L (Eq. 28;
@@ -108,7 +109,7 @@ def test_table2_scenarios_are_shipped_and_in_the_suite():
     table2 = {name for name, _ in LAW_B_COLUMNS.values()}
     assert table2 <= names
     assert {name for name, _ in suite.TABLE2} == table2
-    assert {sc.name for sc in suite._scenarios(1.0, None)} >= table2
+    assert {sc.name for sc in suite.scenarios(1.0, None)} >= table2
 
 
 @pytest.mark.parametrize('column', sorted(LAW_B_COLUMNS))

@@ -46,10 +46,12 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from aiauv_description import recording
+from aiauv_description.messages import markers as wire_markers
+from aiauv_description.messages import wire
+from aiauv_description.messages.objects import InvalidMessage
+from aiauv_description.messages.topics import TABLE
 from aiauv_description.recording.sequence import SequenceGaps
-from aiauv_description.ros import wire, wire_markers
 from aiauv_description.ros.diagnostics import Diagnostics
-from aiauv_description.ros.messages import InvalidMessage
 from aiauv_description.ros.node import (
     CPU_REPORT_ENV,
     LATCHED_QOS,
@@ -60,7 +62,6 @@ from aiauv_description.ros.node import (
 )
 from aiauv_description.ros.node_args import node_options
 from aiauv_description.ros.params import ParameterError, node_specs, require
-from aiauv_description.ros.topics import TABLE
 from aiauv_description.vehicle import package_config
 
 #: Recorded topics relative to the vehicle namespace, from the topic table: name -> type.
