@@ -110,7 +110,9 @@ def test_lockstep_one_wrench_per_tick_matches_core_and_holds_on_nan(tmp_path):
     ({'input_timeout': 'soon'}, "parameter 'input_timeout': expected a number"),  # wrong type
     ({'antiwindup': 1}, "parameter 'antiwindup': expected true/false"),
     ({'law': 'pid'}, "parameter 'law'"),
-    ({'euler_cos_min': 0.0}, "parameter 'euler_cos_min'"),
+    ({'law': 'gsta_hosmo', 'euler_cos_min': 0.0}, "parameter 'euler_cos_min'"),
+    # a parameter of another law than the one the node runs (law B's, law gsta here)
+    ({'euler_cos_min': 0.1}, "unknown parameter(s) ['euler_cos_min']"),
 ])
 def test_bad_parameter_file_fails_naming_the_key(tmp_path, params, text):
     proc = NodeProcess('aiauv_control.gsta_controller_node', 42,
