@@ -17,19 +17,23 @@ import numpy as np
 import pytest
 import yaml
 
+from aiauv_control.laws import accepts, law_class, law_names
+from aiauv_description.messages.topics import TABLE, produced
 from aiauv_description.recording import read_topics
+from aiauv_observers.estimators import estimator_class, estimator_names
 
 pytestmark = pytest.mark.ros
 
 ROOT = Path(__file__).resolve().parents[1]
 
-# (law, estimator, seconds, faults, compose). HOSMO and EKF exercise the mocap (noise, latency,
-# no-data ticks) and the previous-tick inputs (wrench to the HOSMO, allocation error to the
-# controller). The composed case: the HOSMO chain (every kind of input) in the default grouping,
+# (law, estimator, seconds, faults, compose): every law of the registry with every estimator it
+# accepts. HOSMO and EKF exercise the mocap (noise, latency, no-data ticks) and the
+# previous-tick inputs (wrench to the HOSMO, allocation error to the controller). The fault
+# case below; the composed case: the HOSMO chain (every kind of input) in the default grouping,
 # every node in one container.
-CASES = [('gsta', 'ground_truth', 3.0, False, None), ('gsta', 'ekf', 2.0, False, None),
-         ('gsta_hosmo', 'hosmo', 2.0, False, None), ('gsta', 'ground_truth', 2.0, True, None),
-         ('gsta_hosmo', 'hosmo', 2.0, False, 'all')]
+CASES = [(law, est, 2.0, False, None) for law in law_names() for est in estimator_names()
+         if accepts(law, est)] + \
+    [('gsta', 'ground_truth', 2.0, True, None), ('gsta_hosmo', 'hosmo', 2.0, False, 'all')]
 
 # The fault case: the plant applies each fault at the same tick in both runs, reports it in
 # thrusters/state (effectiveness) and thrusters/health, and the allocator re-solves with it from
@@ -45,9 +49,8 @@ FAULTS = '''scenario:
       - {thruster: 7, t: 1.5, kind: reversed}
 '''
 
-TOPICS = ['ground_truth/odom', 'joint_states', 'thrusters/state', 'mocap/pose',
-          'estimate/odom', 'estimate/hosmo', 'reference', 'joint_reference', 'control/wrench',
-          'control/sliding_surface', 'thrusters/command', 'allocation/error', 'thrusters/health']
+#: Every topic of the critical path (the topic table's contract topics with one producer).
+TOPICS = [t for t in TABLE if t.qos == 'contract' and t.producer != 'any']
 
 
 def _numbers(obj, out: list) -> list:
@@ -90,7 +93,10 @@ def test_pipeline_equals_one_process(tmp_path, law, estimator, duration, faults,
         hosted = yaml.safe_load((tmp_path / 'pipeline' / 'processes.yaml').read_text())
         assert list(hosted) == ['compose_all'] and len(hosted['compose_all']) == 8, hosted
     _run('simulate.sh', args, tmp_path / 'simulate')
-    topics = [f'/aiauv/{t}' for t in TOPICS] + ['/clock']
+    est, law_cls = estimator_class(estimator), law_class(law)
+    topics = [t.absolute() for t in TOPICS]
+    absent = {t.absolute() for t in TOPICS if not produced(t, est.publishes)
+              or (t.key in ('sliding_surface', 'law_state') and t.key != law_cls.diagnostics_topic)}
     a = read_topics(tmp_path / 'pipeline' / 'run.mcap', topics)
     b = read_topics(tmp_path / 'simulate' / 'run.mcap', topics)
     n_ticks = int(round(duration / 0.01))
@@ -98,8 +104,8 @@ def test_pipeline_equals_one_process(tmp_path, law, estimator, duration, faults,
     compared = 0
     for topic in topics:
         ra, rb = a.get(topic, []), b.get(topic, [])
-        if estimator != 'hosmo' and topic.endswith('estimate/hosmo'):
-            assert not ra and not rb
+        if topic in absent:       # not published in this run (law or estimator)
+            assert not ra and not rb, topic
             continue
         assert len(ra) == len(rb) > 0, f'{topic}: {len(ra)} vs {len(rb)} messages'
         for k, (ma, mb) in enumerate(zip(ra, rb)):

@@ -41,7 +41,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 
@@ -58,7 +58,7 @@ from aiauv_control.scenario import Scenario
 from aiauv_control.tools.run.links import DirectLink, WireLink
 from aiauv_description.messages import markers as wire_markers
 from aiauv_description.messages import objects as m
-from aiauv_description.messages import wire
+from aiauv_description.messages import topics, wire
 from aiauv_description.model import build_model
 from aiauv_description.rotations import euler_to_quat
 from aiauv_description.urdf import vehicle_to_urdf
@@ -155,14 +155,11 @@ class ClosedLoop:
             'max_thrust': float(sc.node_parameters('plant').get('max_thrust', 0.0))})) \
             if visualize else None
 
-    def _topics(self) -> List[Tuple[str, str]]:
-        """(topic, type) of every message of a tick, in the order :meth:`run` records them."""
-        keys = ['ground_truth', 'joint_states', 'thruster_state', 'mocap', 'estimate'] + \
-            ([self.state_topic] if self.state_topic else []) + \
-            ['reference', 'joint_reference', 'wrench', 'sliding_surface', 'thruster_command',
-             'allocation_error']
-        return [(m.CLOCK_TOPIC[0], m.type_name(m.CLOCK_TOPIC[1]))] + \
-            [(_topic(k), m.type_name(m.TOPICS[k][1])) for k in keys]
+    def _topics(self) -> List[topics.Topic]:
+        """The topic table's per-tick topics of this run (its estimator's, its law's), in the
+        order :meth:`run` records them."""
+        return topics.lockstep_tick_topics(self.est_cls.publishes,
+                                           self.controller.law.diagnostics_topic)
 
     # --- one node each (its inputs parsed, its outputs built, through the link) -------------
     def _mocap(self, link, gt: tuple, parse: bool) -> Tuple[Optional[bytes], Optional[tuple]]:
@@ -281,10 +278,10 @@ class ClosedLoop:
         t_arr = np.zeros(N)
         wall0 = time.monotonic()
         next_progress = 10.0
-        topics: Sequence[str] = [t for t, _ in self._topics()]
+        tick_topics = self._topics()
         if recorder is not None:
-            for topic, type_name in self._topics():
-                recorder.add_topic(topic, type_name)
+            for t in tick_topics:
+                recorder.add_topic(t.absolute(NS), t.type)
             if self.ekf_counters() is not None:
                 recorder.add_topic(m.DIAGNOSTICS_TOPIC[0], DIAGNOSTICS_TYPE)
             recorder.add_topic(HEALTH_TOPIC, DIAGNOSTICS_TYPE)
@@ -293,6 +290,8 @@ class ClosedLoop:
                 self._start_visualization(recorder)
         state_names, thruster_names, joint_names = \
             self.state_names, self.thruster_names, self.joint_names
+        law = self.controller.law
+        diag_topic = law.diagnostics_topic
         uses_pose = 'mocap' in self.est_cls.reads
         run_mocap = uses_pose or wire_path
         use_health = self.allocator.use_health
@@ -327,16 +326,17 @@ class ClosedLoop:
             self._prev_tau = tau
             w = step.output.w
             self._prev_w_q = None if w is None else w[6:]
-            if recorder is not None:   # in the order of self._topics()
-                out = step.output
-                msgs = [clock, gt_b, js, ts, mocap, est_b]
-                if hosmo_b is not None:
-                    msgs.append(hosmo_b)
-                msgs += [ref, jref, wrench, wire.joint_state(step.t, state_names, out.sigma,
-                                                             out.z, out.u_gsta), cmd, err]
+            if recorder is not None:   # in the order of the topic table
+                msgs = {'clock': clock, 'ground_truth': gt_b, 'joint_states': js,
+                        'thruster_state': ts, 'mocap': mocap, 'estimate': est_b,
+                        self.state_topic: hosmo_b, 'reference': ref, 'joint_reference': jref,
+                        'wrench': wrench, diag_topic: wire.joint_state(
+                            step.t, *law.diagnostics_message(step.output, state_names)),
+                        'thruster_command': cmd, 'allocation_error': err}
                 log_ns = wire.stamp_ns(clock)
-                for topic, data in zip(topics, msgs):
-                    recorder.write_raw(topic, data, log_ns, wire.stamp_ns(data))
+                for tp in tick_topics:
+                    data = msgs[tp.key]
+                    recorder.write_raw(tp.absolute(NS), data, log_ns, wire.stamp_ns(data))
                 faults = self.plant.faults
                 if faults.changes != self._health_changes:   # as the plant node: tick 0, changes
                     self._health_changes = faults.changes
