@@ -2,9 +2,10 @@
 # The main job: the paper's system as separate ROS 2 processes (plant, mocap, estimator,
 # trajectory, controller, allocator, recorder), recorded to DIR/run.mcap, reported to
 # DIR/report.md. Usage (INTERFACES.md):
-#   scripts/run_pipeline.sh [--shape c_shape|c_shape_moving_head|i_shape] [--law gsta|gsta_hosmo]
-#     [--estimator ekf|hosmo|ground_truth] [--duration S] [--mode lockstep|realtime]
-#     [--scenario FILE.yaml] [--seed N] [--out DIR] [--view [--view-port P]] [--compose [all|split]]
+#   scripts/run_pipeline.sh [--shape SHAPE] [--law LAW] [--estimator ESTIMATOR] [--duration S]
+#     [--mode lockstep|realtime] [--scenario FILE.yaml] [--seed N] [--out DIR]
+#     [--view [--view-port P]] [--compose [all|split]]
+# Shapes, laws and estimators come from the registries: --help lists each with its description.
 # --compose: the same nodes hosted in node containers (one process, or two with split).
 # --view: a live Foxglove WebSocket server (default ws://localhost:8765) in the run's domain.
 set -euo pipefail

@@ -78,10 +78,11 @@ OFF_PATH = ('visualizer',)
 LIVE_VIEW = ('live_view', 'aiauv_description.visualization.live_view_node')
 
 
-def build_parser(prog: str = 'run_pipeline.sh', with_mode: bool = True) -> argparse.ArgumentParser:
+def build_parser(prog: str = 'run_pipeline.sh', with_mode: bool = True,
+                 description: Optional[str] = None) -> argparse.ArgumentParser:
     """The command line of the scripts that run a scenario (shapes, laws, estimators and modes
     from the registries; ``--help`` lists each law and estimator with its description)."""
-    ap = argparse.ArgumentParser(prog=prog, description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog=prog, description=description or __doc__.splitlines()[0])
     add_case_arguments(ap)
     ap.add_argument('--duration', type=float, help='simulated time [s] (default 900)')
     if with_mode:

@@ -82,7 +82,9 @@ def table(rows: List[Dict[str, Any]]) -> str:
 
 
 def main(argv: Optional[List[str]] = None) -> int:
-    ap = build_parser('simulate.sh', with_mode=False)
+    ap = build_parser('simulate.sh', with_mode=False,
+                      description='One scenario in one process without ROS: the same cores as '
+                      'the pipeline, recorded to the same topics (DIR/run.mcap, summary.json).')
     ap.add_argument('--cases', action='store_true',
                     help="the paper's six cases (3 shapes x 2 laws), one table")
     ap.add_argument('--no-record', action='store_true', help='skip run.mcap (faster sweeps)')

@@ -38,6 +38,10 @@ from typing import Any, Callable, Dict, List, Optional, Sequence
 
 import numpy as np
 
+from aiauv_control.laws import help_lines as law_help
+from aiauv_control.laws import law_names
+from aiauv_control.scenario import PAPER_LAWS
+
 #: Survival limits from the fault to the end of the run: 0.25 m [m], 10 deg [rad].
 SURVIVE_POSITION = 0.25
 SURVIVE_ATTITUDE = math.radians(10.0)
@@ -222,7 +226,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help='the allocator is not told (use_thruster_health: false)')
     ap.add_argument('--sets', default='', help="thrusters failed together, e.g. '0,1,5,1+5' "
                     '(0: fault-free; default: none, each one, and the pairs)')
-    ap.add_argument('--laws', default='gsta,gsta_hosmo', help='laws to run (comma-separated)')
+    ap.add_argument('--laws', default=','.join(PAPER_LAWS),
+                    help=f'laws to run (comma-separated; {law_help()})'.replace('%', '%%'))
     ap.add_argument('--workers', type=int, default=2, help='parallel run processes')
     ap.add_argument('--out', default='', help='directory of the runtime group\'s real-time runs '
                     '(default: a temporary one)')
@@ -231,6 +236,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Optional[List[str]] = None) -> int:
     ns = build_parser().parse_args(argv)
+    unknown = [law for law in ns.laws.split(',') if law not in law_names()]
+    if unknown:
+        build_parser().error(f'--laws: unknown law(s) {unknown}; one of {", ".join(law_names())}')
     groups = [g for g in GROUPS if getattr(ns, g)] or list(GROUPS)
     if not ns.error_from >= ns.fault_time or not ns.duration > ns.error_from:
         print('faults: need --fault-time <= --error-from < --duration', file=sys.stderr)
