@@ -145,8 +145,10 @@ def resolved_scenario_dict(sc: Scenario) -> Dict[str, Any]:
     """The scenario as run, self-contained (absolute gains/vehicle paths)."""
     raw = dict(sc.raw)
     raw.update(name=sc.name, shape=sc.shape, law=sc.law, estimator=sc.estimator,
-               duration=sc.duration, seed=sc.seed, control_period=sc.control_period,
-               gains_file=str(sc.gains_file))
+               duration=sc.duration, seed=sc.seed, control_period=sc.control_period)
+    raw.pop('gains_file', None)
+    if sc.gains_file is not None:     # none: the law has no gains for the shape (so again)
+        raw['gains_file'] = str(sc.gains_file)
     if sc.vehicle_file:
         raw['vehicle_file'] = str(Path(sc.vehicle_file).resolve())
     return {'scenario': raw}
