@@ -148,7 +148,8 @@ def test_load_applies_files_in_order_then_overrides(tmp_path):
     base = tmp_path / 'n.yaml'
     base.write_text('/**/n:\n  ros__parameters:\n    a: 1.0  # [s] a\n    b: 1.0  # [s] b\n')
     gains = tmp_path / 'g.yaml'
-    gains.write_text('/**/n:\n  ros__parameters: {a: 2.0}\n/**/other:\n  ros__parameters: {z: 1}\n')
+    # a section for another node of the project is not this node's
+    gains.write_text('/**/n:\n  ros__parameters: {a: 2.0}\n/**/hosmo:\n  ros__parameters: {z: 1}\n')
     assert P.load(base, '/n', files=[gains], overrides={'b': 3}) == {'a': 2.0, 'b': 3.0}
     gains.write_text('/**/n:\n  ros__parameters: {c: 2.0}\n')
     with pytest.raises(P.ParameterError, match=f"unknown parameter 'c' in {gains}"):

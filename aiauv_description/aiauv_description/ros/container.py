@@ -71,15 +71,24 @@ class NodeFailed(Exception):
 
 
 def load_spec(path: str) -> List[Dict[str, Any]]:
-    """The ``nodes`` of a container spec file (module docstring), checked."""
+    """The ``nodes`` of a container spec file (module docstring), checked (a key it does not
+    know is an error naming it)."""
     data = yaml.safe_load(Path(path).read_text())
     nodes = data.get('nodes') if isinstance(data, dict) else None
     if not isinstance(nodes, list) or not nodes:
         raise ParameterError(f'{path}: expected a non-empty list "nodes"')
-    for e in nodes:
+    for k in data:
+        if k != 'nodes':
+            raise ParameterError(f'{path}: top-level key {k!r}: unknown (a container spec holds '
+                                 'only "nodes")')
+    for i, e in enumerate(nodes):
         if not (isinstance(e, dict) and isinstance(e.get('name'), str)
                 and ':' in str(e.get('class', '')) and isinstance(e.get('args', []), list)):
             raise ParameterError(f'{path}: each node needs name, class (module:Class), args')
+        for k in e:
+            if k not in ('name', 'class', 'args'):
+                raise ParameterError(f'{path}: nodes[{i}].{k}: unknown key (allowed: name, '
+                                     'class, args)')
     return nodes
 
 

@@ -57,8 +57,8 @@ from aiauv_description.ros.params import (
     ROS_BUILTIN,
     ParameterError,
     ParamSpec,
+    check_file,
     node_specs,
-    node_values,
     require,
 )
 from aiauv_description.ros.stamp_sync import StampSync, TickSync
@@ -126,13 +126,15 @@ def declare_parameters(node: Node, specs: Mapping[str, ParamSpec],
 
     A ``--params-file`` of ``argv`` (default ``sys.argv``) without a section that matches the
     node (e.g. a bare ``plant:``, which rcl reads as ``/plant``, given to ``/aiauv/plant``)
-    is an error: rcl would silently leave the node on its defaults.
+    is an error: rcl would silently leave the node on its defaults; so are a section for no
+    node of the project and a key the node does not have (:func:`~aiauv_description.ros.
+    params.check_file`: the message names the file).
 """
     if argv is None:      # a container's node: its own command line (ros.node_args)
         argv = build_args()
         argv = argv if argv is not None else _ARGV or sys.argv
-    for path in params_files(argv):
-        node_values(path, node.get_fully_qualified_name())   # ParameterError if none matches
+    for path in params_files(argv):     # ParameterError naming the file, section and key
+        check_file(path, node.get_fully_qualified_name(), specs)
     return _declare(node, specs)
 
 

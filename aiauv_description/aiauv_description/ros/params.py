@@ -31,6 +31,13 @@ NAMESPACE = '/aiauv'
 #: Parameters every rclpy node declares itself; accepted in any file, never validated here.
 ROS_BUILTIN = ('use_sim_time',)
 
+#: The project's node names. A parameter-file section applies to a node when its name matches
+#: (rcl); one whose last name token is none of these (nor ``*`` / ``**``) matches no node of
+#: the project: a typo that rcl would silently ignore, refused by :func:`check_known_sections`.
+NODE_NAMES = ('plant', 'mocap', 'ekf', 'hosmo', 'ground_truth_relay', 'allocator',
+              'gsta_controller', 'trajectory', 'recorder', 'visualizer', 'live_view',
+              'replayer')
+
 #: ROS 2 parameter types of the values a parameter file can hold (rcl_interfaces/ParameterType).
 KINDS = ('bool', 'integer', 'double', 'string',
          'bool_array', 'integer_array', 'double_array', 'string_array')
@@ -161,6 +168,10 @@ def read_sections(path: PathLike) -> List[Tuple[str, Dict[str, Any]]]:
     out = []
     for name, sec in data.items():
         match_section(str(name), '/')    # a malformed section name fails here, as in rcl
+        extra = [k for k in sec if k != 'ros__parameters'] if isinstance(sec, dict) else []
+        if extra:      # a misspelt 'ros__parameters:', or a parameter a level too high
+            raise ParameterError(f"parameter file {path}: section {name!r}: unknown key "
+                                 f"{extra[0]!r} (a section holds only 'ros__parameters:')")
         if not isinstance(name, str) or not isinstance(sec, dict) \
                 or not isinstance(sec.get('ros__parameters'), dict) or len(sec) != 1:
             raise ParameterError(f"parameter file {path}: section {name!r} must hold only "
@@ -197,6 +208,42 @@ def check_sections(path: PathLike, fqns: Iterable[str]) -> None:
         if not any(match_section(name, f) for f in fqns):
             raise ParameterError(f"parameter file {path}: section {name!r} matches none of the "
                                  f"nodes {sorted(fqns)}")
+
+
+def check_known_sections(path: PathLike, fqn: str = '') -> None:
+    """Every section of ``path`` must name a node of the project (:data:`NODE_NAMES`, or the
+    node ``fqn`` reading it; in any namespace) or be a wildcard: ``/**/plnat:`` would
+    otherwise be silently ignored."""
+    known = NODE_NAMES + (fqn.rsplit('/', 1)[-1],) if fqn else NODE_NAMES
+    for name, _ in read_sections(path):
+        last = name.rstrip('/').rsplit('/', 1)[-1]
+        if last not in ('*', '**') and last not in known:
+            raise ParameterError(f"parameter file {path}: section {name!r} names no node of "
+                                 f"this project (nodes: {', '.join(NODE_NAMES)}; or '/**')")
+
+
+def check_file(path: PathLike, fqn: str, specs: Mapping[str, ParamSpec]) -> Dict[str, Any]:
+    """What parameter file ``path`` gives node ``fqn`` (:func:`node_values`), refusing first
+    what rcl would silently ignore: a section for no node of the project, a file without a
+    section for ``fqn``, and a key of a section for ``fqn`` that the node does not have (named
+    with the file and the section).
+
+    Raises
+    ------
+    ParameterError
+        Naming the file, the section and the key.
+    """
+    check_known_sections(path, fqn)
+    values = node_values(path, fqn)
+    for name, params in read_sections(path):
+        if not match_section(name, fqn):
+            continue
+        unknown = sorted(k for k in params if k not in specs and k not in ROS_BUILTIN)
+        if unknown:
+            raise ParameterError(f"parameter file {path}: section {name!r}: unknown "
+                                 f"parameter(s) {unknown} of node '{fqn}'; known: "
+                                 f"{', '.join(sorted(specs))}")
+    return values
 
 
 _KEY = re.compile(r'^\s+([A-Za-z_][A-Za-z0-9_]*)\s*:[^#]*(?:#\s*(.*))?$')
@@ -286,11 +333,12 @@ def load(path: PathLike, fqn: str, overrides: Optional[Mapping[str, Any]] = None
          files: Sequence[PathLike] = (), kinds: Optional[Mapping[str, str]] = None
          ) -> Dict[str, Any]:
     """A core's parameters: the node file's defaults, then each of ``files`` (sections that
-    match ``fqn``), then ``overrides``; typed and checked as the node would (see
-    :func:`resolve`)."""
+    match ``fqn``; a section for no node is an error, :func:`check_known_sections`), then
+    ``overrides``; typed and checked as the node would (see :func:`resolve`)."""
     specs = node_specs(path, fqn, kinds)
     values = resolve(specs, None)
     for f in files:
+        check_known_sections(f, fqn)
         values = resolve(specs, node_values(f, fqn), str(f), values)
     return resolve(specs, overrides, 'the overrides', values)
 
