@@ -197,17 +197,55 @@ def _strings(d, key, where, n=None, allowed=None) -> List[str]:
     return list(raw)
 
 
+#: The keys of a vehicle file, per mapping (anything else is refused, naming it).
+_KEYS = {
+    'vehicle': ('name', 'water_density', 'gravity', 'links', 'joints', 'thrusters',
+                'hydrodynamics'),
+    'vehicle.links': ('names', 'length', 'volume', 'cg_below_cb'),
+    'vehicle.joints': ('names', 'axis', 'lower_limit', 'upper_limit'),
+    'vehicle.thrusters': ('names', 'link', 'direction', 'position_x', 'position_y', 'position_z',
+                          'max_thrust'),
+    'vehicle.hydrodynamics': ('added_mass_lateral_coefficient', 'added_mass_axial_ratio',
+                              'drag_cross_flow_coefficient', 'drag_axial_coefficient',
+                              'linear_drag_speed'),
+}
+
+
+def _known_keys(d: Any, where: str) -> None:
+    """A key of mapping ``where`` that :data:`_KEYS` does not list is an error naming it."""
+    if isinstance(d, dict):
+        for k in d:
+            if k not in _KEYS[where]:
+                raise VehicleFileError(f'{where}.{k}: unknown key (allowed: '
+                                       f'{", ".join(_KEYS[where])})')
+
+
 def _vehicle_dict(data: Dict[str, Any]) -> Dict[str, Any]:
-    """Accept the ROS 2 parameter-file layout (``/**: ros__parameters: vehicle:``) or a bare one."""
+    """Accept the ROS 2 parameter-file layout (``/**: ros__parameters: vehicle:``, one section
+    holding only that) or a bare one (``vehicle:`` alone); any other key is an error naming it."""
     if not isinstance(data, dict):
         raise VehicleFileError('vehicle file: top level must be a mapping')
-    for node in data.values():
-        if isinstance(node, dict) and 'ros__parameters' in node:
-            params = node['ros__parameters']
-            if isinstance(params, dict) and 'vehicle' in params:
-                return params['vehicle']
     if 'vehicle' in data:
+        for k in data:
+            if k != 'vehicle':
+                raise VehicleFileError(f"top-level key {k!r}: unknown (a bare vehicle file "
+                                       "holds only 'vehicle:')")
         return data['vehicle']
+    for i, (name, node) in enumerate(data.items()):
+        if i > 0 or not isinstance(node, dict) or 'ros__parameters' not in node:
+            raise VehicleFileError(f"top-level key {name!r}: unknown (a vehicle file holds one "
+                                   "section, /**: ros__parameters: vehicle:)")
+        for k in node:
+            if k != 'ros__parameters':
+                raise VehicleFileError(f"{name}.{k}: unknown key (a section holds only "
+                                       "'ros__parameters:')")
+        for k in node['ros__parameters'] if isinstance(node['ros__parameters'], dict) else ():
+            if k != 'vehicle':
+                raise VehicleFileError(f"{name}.ros__parameters.{k}: unknown key (only "
+                                       "'vehicle:')")
+    params = next(iter(data.values()), {}).get('ros__parameters')
+    if isinstance(params, dict) and 'vehicle' in params:
+        return params['vehicle']
     raise VehicleFileError("vehicle file: no 'vehicle' key "
                            "(expected /**: ros__parameters: vehicle:)")
 
@@ -230,7 +268,8 @@ def load_vehicle(path: Union[str, os.PathLike, None] = None,
     Raises
     ------
     VehicleFileError
-        Naming the key (``vehicle.links.volume: expected 9 values, got 8``).
+        Naming the key and the file (``eelume.yaml: vehicle.links.volume: expected 9 values,
+        got 8``); a key the layout does not have, at any level, is one.
     """
     if data is None:
         path = Path(path) if path is not None else default_vehicle_file()
@@ -238,8 +277,20 @@ def load_vehicle(path: Union[str, os.PathLike, None] = None,
             data = yaml.safe_load(Path(path).read_text())
         except yaml.YAMLError as exc:
             raise VehicleFileError(f'{path}: not valid YAML: {exc}') from exc
-    v = _vehicle_dict(data)
+    try:
+        return _vehicle_spec(_vehicle_dict(data), path)
+    except VehicleFileError as exc:
+        if path is None:
+            raise
+        raise VehicleFileError(f'{path}: {exc}') from None
+
+
+def _vehicle_spec(v: Dict[str, Any], path: Any) -> VehicleSpec:
+    """:func:`load_vehicle` of the ``vehicle`` mapping ``v``."""
     W = 'vehicle'
+    _known_keys(v, W)
+    for sub in ('links', 'joints', 'thrusters', 'hydrodynamics'):
+        _known_keys(v.get(sub) if isinstance(v, dict) else None, f'{W}.{sub}')
     rho = _float(v, 'water_density', W)
     grav = _float(v, 'gravity', W)
 

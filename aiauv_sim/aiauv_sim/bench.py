@@ -21,7 +21,7 @@ from typing import Dict, Optional, Sequence
 
 import numpy as np
 
-from aiauv_description.vehicle import load_vehicle
+from aiauv_description.vehicle import VehicleFileError, load_vehicle
 
 from .plant import Plant, load_plant_params
 
@@ -106,6 +106,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument('--breakdown', action='store_true',
                     help='then a 60 s run timing the C calls: C per step, Python per period')
     a = ap.parse_args(argv)
+    try:                                     # a malformed file: exit 2 naming the key
+        load_vehicle(a.vehicle)
+    except (OSError, VehicleFileError) as exc:
+        print(f'bench_plant: vehicle file: {exc}', file=sys.stderr)
+        return 2
     timing: Dict[str, float] = {}
     wall, st, plant = run(a.duration, not a.reference, a.vehicle, timing=timing)
     print(f'final state: t = {st.t:.2f} s, base at {np.round(st.position, 3).tolist()} m, '
