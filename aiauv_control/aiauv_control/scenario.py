@@ -3,8 +3,10 @@
 A scenario names the shape, the law, the estimator, the duration, the seed, the control period,
 the Table II gains file, the reference schedule (already converted to ``world`` ENU / FLU, the
 conversion written in the file), the initial state, a plant perturbation and per-node parameter
-overrides. :func:`load_scenario` validates it and fails naming the key
-(``scenario.reference.changes[2].yaw_deg: expected a number``).
+overrides. :func:`load_scenario` validates it and fails naming the file and the key
+(``case.yaml: scenario.reference.changes[2].yaw_deg: expected a number``); a key it does not
+know is refused at every level (beside ``scenario:`` too, in a base file, in a node's
+overrides: the node's parameters, and in the gains file's sections).
 
 Layout (plain YAML, top key ``scenario``)::
 
@@ -49,7 +51,9 @@ No rclpy here.
 from __future__ import annotations
 
 import copy
+import functools
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Tuple, Union
@@ -57,7 +61,14 @@ from typing import Any, Dict, List, Optional, Tuple, Union
 import numpy as np
 import yaml
 
-from aiauv_description.ros.params import NAMESPACE, check_sections, match_section, read_sections
+from aiauv_description.ros.params import (
+    NAMESPACE,
+    ROS_BUILTIN,
+    check_sections,
+    match_section,
+    node_values,
+    read_sections,
+)
 from aiauv_description.rotations import euler_to_quat
 from aiauv_description.vehicle import load_vehicle, package_config
 
@@ -69,6 +80,12 @@ ESTIMATORS = ('ground_truth', 'ekf', 'hosmo')
 #: Nodes whose parameters a scenario may override.
 NODES = ('plant', 'mocap', 'ekf', 'hosmo', 'ground_truth_relay', 'allocator', 'gsta_controller',
          'trajectory')
+#: The package whose ``config/<node>.yaml`` declares each node's parameters (the keys an
+#: override or a gains-file section may set).
+NODE_PACKAGES = {'plant': 'aiauv_sim', 'mocap': 'aiauv_sim', 'ekf': 'aiauv_observers',
+                 'hosmo': 'aiauv_observers', 'ground_truth_relay': 'aiauv_observers',
+                 'allocator': 'aiauv_allocation', 'gsta_controller': 'aiauv_control',
+                 'trajectory': 'aiauv_control'}
 #: The EKF's measurement-noise keys, named as the mocap's noise keys they must equal.
 EKF_NOISE_KEYS = ('position_noise_std', 'orientation_noise_std')
 #: Relative tolerance between an explicit EKF measurement noise and the mocap's [-]: 10 %
@@ -267,14 +284,19 @@ def _read_mapping(path: Path, chain: Tuple[Path, ...] = ()) -> Dict[str, Any]:
     except (OSError, yaml.YAMLError) as exc:
         raise ScenarioError(f'{path}: cannot read scenario: {exc}') from exc
     if not isinstance(data, dict) or not isinstance(data.get('scenario'), dict):
-        raise ScenarioError(f'{path}: scenario: missing (top-level key `scenario:` expected)')
+        raise ScenarioError(f'{path}: scenario: missing (top-level key `scenario:` expected' + (
+            f', found {", ".join(map(repr, data))})' if isinstance(data, dict) and data else ')'))
+    for k in data:
+        if k != 'scenario':
+            raise ScenarioError(f'{path}: top-level key {k!r}: unknown (a scenario file holds '
+                                'only `scenario:`)')
     s = dict(data['scenario'])
     base = s.pop('extends', None)
     if base is None:
         return s
     if not isinstance(base, str) or not base:
         raise ScenarioError(f'{path}: scenario.extends: expected a file name, got {base!r}')
-    found = [d / base for d in (path.parent, _shipped_dir()) if (d / base).is_file()]
+    found = _extends(path, base)
     if not found:
         raise ScenarioError(f'{path}: scenario.extends: file {base!r} not found')
     chain += (path.resolve(),)
@@ -284,6 +306,111 @@ def _read_mapping(path: Path, chain: Tuple[Path, ...] = ()) -> Dict[str, Any]:
     s = _deep_merge(_read_mapping(found[0], chain), s)
     # layout order, so that a resolved file reads like a hand-written one
     return dict(sorted(s.items(), key=lambda kv: _TOP.index(kv[0]) if kv[0] in _TOP else 99))
+
+
+def _extends(path: Path, base: str) -> List[Path]:
+    """Where ``extends: base`` of ``path`` may be: this file's directory, else the shipped one."""
+    return [d / base for d in (path.parent, _shipped_dir()) if (d / base).is_file()]
+
+
+def _chain(path: Path) -> List[Tuple[Path, Dict[str, Any]]]:
+    """``[(file, its own scenario mapping), ...]`` of ``path`` and its ``extends`` chain, the
+    file first (as far as the files read; for naming the file of an error)."""
+    out: List[Tuple[Path, Dict[str, Any]]] = []
+    while len(out) < 50:
+        try:
+            s = yaml.safe_load(path.read_text())['scenario']
+        except Exception:
+            break
+        if not isinstance(s, dict):
+            break
+        out.append((path, s))
+        base = s.get('extends')
+        found = _extends(path, base) if isinstance(base, str) and base else []
+        if not found or any(found[0].resolve() == f.resolve() for f, _ in out):
+            break
+        path = found[0]
+    return out
+
+
+_KEY_PATH = re.compile(r'scenario((?:\.[^.\[\]:\s]+|\[\d+\])*)(?=:|\s|$)')
+
+
+def _has(d: Any, tokens: List[str]) -> bool:
+    for t in tokens:
+        if isinstance(d, dict) and t in d:
+            d = d[t]
+        elif isinstance(d, list) and t.isdigit() and int(t) < len(d):
+            d = d[int(t)]
+        else:
+            return False
+    return True
+
+
+def _error_file(path: Path, overrides: Optional[Dict[str, Any]], msg: str) -> Optional[str]:
+    """The file an error of :func:`load_scenario` comes from, for a message that names only a
+    key (``scenario.metrics.transient: unknown key``): the most derived file of the ``extends``
+    chain that has that key, else ``path``. None if the message already names a file."""
+    chain = _chain(path)
+    files = {str(f) for f, _ in chain} | {str(f.resolve()) for f, _ in chain} | {
+        str(path), str(path.resolve())}
+    if any(msg.startswith(f'{f}:') for f in files):
+        return None
+    m = _KEY_PATH.match(msg)
+    if m is None:
+        return None
+    tokens = re.findall(r'\.([^.\[\]:\s]+)|\[(\d+)\]', m.group(1))
+    tokens = [a or b for a, b in tokens]
+    if overrides and _has(overrides, tokens):
+        return f'{path} (as overridden: {", ".join(sorted(overrides))})'
+    for f, own in chain:
+        if _has(own, tokens):
+            return str(path) if f == path else f'{f} (a base of {path}, by extends)'
+    return str(path)
+
+
+def _names_the_file(load):
+    """:func:`load_scenario`'s errors name the file (:func:`_error_file`) before the key."""
+    @functools.wraps(load)
+    def wrapper(path: Union[str, Path, None] = None,
+                overrides: Optional[Dict[str, Any]] = None) -> 'Scenario':
+        try:
+            return load(path, overrides)
+        except ScenarioError as exc:
+            p = Path(path) if path is not None else _shipped_dir() / 'c_shape_gsta.yaml'
+            where = _error_file(p, overrides, str(exc))
+            if where is None:
+                raise
+            raise ScenarioError(f'{where}: {exc}') from exc
+    return wrapper
+
+
+@functools.lru_cache(maxsize=None)
+def _node_keys(node: str) -> Tuple[str, ...]:
+    """The parameters node ``node`` declares (its ``config/<node>.yaml``), and rclpy's own."""
+    f = package_config(NODE_PACKAGES[node], f'{node}.yaml')
+    return tuple(node_values(f, f'{NAMESPACE}/{node}')) + ROS_BUILTIN
+
+
+def _check_node_keys(node: str, values: Dict[str, Any], where: str) -> None:
+    """An override key that ``node`` does not declare is an error naming node and key (rcl
+    passes it on; the node would refuse it at start-up, after the run had begun)."""
+    for k in values:
+        if k not in _node_keys(node):
+            raise ScenarioError(f'{where}.{k}: unknown parameter of node {node} (known: '
+                                f'{", ".join(sorted(_node_keys(node)))})')
+
+
+def _check_gains_keys(gains_file: Path, where: str) -> None:
+    """Every key of a gains-file section is a parameter of each node the section matches."""
+    for name, values in read_sections(gains_file):
+        for fqn in GAINS_NODES:
+            node = fqn.rsplit('/', 1)[1]
+            for k in values if match_section(name, fqn) else ():
+                if k not in _node_keys(node):
+                    raise ScenarioError(
+                        f'{where}: {gains_file}: section {name!r}: unknown parameter {k!r} of '
+                        f'node {node} (known: {", ".join(sorted(_node_keys(node)))})')
 
 
 def _resolve_gains(value: Any, scenario_dir: Optional[Path], where: str) -> Path:
@@ -304,6 +431,7 @@ def _resolve_gains(value: Any, scenario_dir: Optional[Path], where: str) -> Path
     raise ScenarioError(f'{where}: file {value!r} not found')
 
 
+@_names_the_file
 def load_scenario(path: Union[str, Path, None] = None,
                   overrides: Optional[Dict[str, Any]] = None) -> Scenario:
     """Load and validate a scenario file.
@@ -319,7 +447,9 @@ def load_scenario(path: Union[str, Path, None] = None,
     Raises
     ------
     ScenarioError
-        Naming the key. Law ``gsta_hosmo`` requires estimator ``hosmo``.
+        Naming the file and the key (a key unknown at any level, also in a base file, beside
+        ``scenario:``, of a node's overrides or a gains-file section). Law ``gsta_hosmo``
+        requires estimator ``hosmo``.
     """
     path = Path(path) if path is not None else _shipped_dir() / 'c_shape_gsta.yaml'
     if path.name.startswith('_'):
@@ -355,6 +485,7 @@ def load_scenario(path: Union[str, Path, None] = None,
         check_sections(gains_file, GAINS_NODES)
     except ValueError as exc:
         raise ScenarioError(f'{W}.gains_file: {exc}') from exc
+    _check_gains_keys(gains_file, f'{W}.gains_file')
 
     pf = _map(s.get('paper_frame'), f'{W}.paper_frame', ('d0',))
     paper_frame = {k: _num(v, f'{W}.paper_frame.{k}') for k, v in pf.items()}
@@ -425,6 +556,7 @@ def load_scenario(path: Union[str, Path, None] = None,
             if not isinstance(k, str) or not _is_param_value(v):
                 raise ScenarioError(f'{W}.overrides.{node}.{k}: expected a ROS parameter value '
                                     f'(number, bool, string or list of one type), got {v!r}')
+        _check_node_keys(node, vals, f'{W}.overrides.{node}')
         overrides_n[node] = dict(vals)
     _link_ekf_noise(overrides_n, s, f'{W}.overrides')
     name = s.get('name', Path(path).stem)
