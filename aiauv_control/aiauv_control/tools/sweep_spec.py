@@ -28,11 +28,13 @@ grid point and ``j`` the draw. Draw ``j`` is the same in every case and at every
 from ``SeedSequence([seed, j])`` alone; with ``lhs`` row ``j`` of one design of ``samples``
 rows seeded by ``seed`` (so it depends on the sample count, which the sweep's guard fixes).
 The run seed (mocap noise, outliers) of draw ``j`` is ``SeedSequence([seed, j])``'s unless
-``seed`` is a swept parameter. :class:`SpecError` names the key of a malformed spec.
+``seed`` is a swept parameter. :class:`SpecError` names the file and the key of a malformed
+spec; a key it does not know is refused at every level.
 """
 from __future__ import annotations
 
 import copy
+import functools
 import hashlib
 import itertools
 import json
@@ -157,6 +159,10 @@ def _distribution(name: str, d: Any, where: str) -> Dict[str, Any]:
         v = _number(d, where)
         _in_domain(v, domain, where)
         return {'constant': v}
+    for k in d:
+        if k not in DISTRIBUTIONS:
+            raise SpecError(f'{where}.{k}: unknown distribution (known: '
+                            f'{", ".join(DISTRIBUTIONS)})')
     if len(d) != 1 or next(iter(d)) not in DISTRIBUTIONS:
         raise SpecError(f'{where}: expected one of {{{", ".join(DISTRIBUTIONS)}: ...}} or a '
                         f'number, got {d!r}')
@@ -260,6 +266,21 @@ def _case(entry: Any, spec_dir: Path, where: str, duration: Optional[float]) -> 
                 estimator=sc.estimator, transient_s=sc.transient_s)
 
 
+def _names_the_file(load):
+    """:func:`load_spec`'s errors name the spec file before the key."""
+    @functools.wraps(load)
+    def wrapper(path: Any, samples: Optional[int] = None, duration: Optional[float] = None
+                ) -> Spec:
+        try:
+            return load(path, samples, duration)
+        except SpecError as exc:
+            if str(exc).startswith(f'{path}:'):
+                raise
+            raise SpecError(f'{path}: {exc}') from exc
+    return wrapper
+
+
+@_names_the_file
 def load_spec(path: Any, samples: Optional[int] = None, duration: Optional[float] = None
               ) -> Spec:
     """Load and validate a sweep spec; ``samples`` / ``duration`` override it.
@@ -267,7 +288,8 @@ def load_spec(path: Any, samples: Optional[int] = None, duration: Optional[float
     Raises
     ------
     SpecError
-        Naming the key (unknown parameter, empty range, negative count, a duration not longer
+        Naming the file and the key (a key unknown at any level, beside ``sweep:`` too, an
+        unknown parameter or distribution, empty range, negative count, a duration not longer
         than a case's ``metrics.transient_s``, a case scenario that does not load).
     """
     path = Path(path)
@@ -276,7 +298,11 @@ def load_spec(path: Any, samples: Optional[int] = None, duration: Optional[float
     except (OSError, yaml.YAMLError) as exc:
         raise SpecError(f'{path}: cannot read spec: {exc}') from exc
     if not isinstance(data, dict) or not isinstance(data.get('sweep'), dict):
-        raise SpecError(f'{path}: sweep: missing (top-level key `sweep:` expected)')
+        raise SpecError(f'{path}: sweep: missing (top-level key `sweep:` expected' + (
+            f', found {", ".join(map(repr, data))})' if isinstance(data, dict) and data else ')'))
+    for k in data:
+        if k != 'sweep':
+            raise SpecError(f'top-level key {k!r}: unknown (a sweep spec holds only `sweep:`)')
     s = dict(data['sweep'])
     W = 'sweep'
     for k in s:
