@@ -236,6 +236,17 @@ def main(argv: Optional[List[str]] = None) -> int:
     if not ns.error_from >= ns.fault_time or not ns.duration > ns.error_from:
         print('faults: need --fault-time <= --error-from < --duration', file=sys.stderr)
         return 2
+    from aiauv_control.scenario import ScenarioError, load_scenario, scenario_for
+    try:       # the scenario files the groups run: a malformed one is exit 2 before any run
+        files = [scenario_for('c_shape', law) for law in ns.laws.split(',')
+                 if 'thrusters' in groups]
+        if 'runtime' in groups:
+            files.append(scenario_for('c_shape', 'gsta').parent / 'lab_c_shape_gsta_ekf.yaml')
+        for f in files:
+            load_scenario(f)
+    except ScenarioError as exc:
+        print(f'faults: malformed scenario: {exc}', file=sys.stderr)
+        return 2
     cases = [c for g in groups for c in GROUPS[g](ns)]
     print(f'faults: {len(cases)} cases ({", ".join(groups)}), {ns.workers} workers', flush=True)
     wall = time.monotonic()

@@ -489,6 +489,14 @@ def main(argv: Optional[List[str]] = None) -> int:
     if ns.workers < 1:
         print('study_law_b: --workers must be >= 1', file=sys.stderr)
         return 2
+    from aiauv_control.scenario import ScenarioError, load_scenario, scenario_for
+    try:       # the scenario files the study runs: a malformed one is exit 2 before any run
+        for shape in SHAPES:
+            for law in ('gsta', 'gsta_hosmo'):
+                load_scenario(scenario_for(shape, law))
+    except ScenarioError as exc:
+        print(f'study_law_b: malformed scenario: {exc}', file=sys.stderr)
+        return 2
     out = Path(ns.out) if ns.out else \
         Path('runs') / f'study_law_b-{datetime.datetime.now():%Y%m%d-%H%M%S}'
     out.mkdir(parents=True, exist_ok=True)

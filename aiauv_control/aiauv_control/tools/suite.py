@@ -22,7 +22,7 @@ import sys
 from pathlib import Path
 from typing import Any, Dict, List, Optional
 
-from aiauv_control.scenario import load_scenario, scenario_for
+from aiauv_control.scenario import ScenarioError, load_scenario, scenario_for
 
 from .claims import SETS, check_claims, claims_markdown, headline
 
@@ -194,9 +194,14 @@ def main(argv: Optional[List[str]] = None) -> int:
     ns = ap.parse_args(argv)
     out = (Path(ns.out) if ns.out
            else Path('runs') / f'suite-{datetime.datetime.now():%Y%m%d-%H%M%S}')
-    out.mkdir(parents=True, exist_ok=True)
     rows, failed, absent = [], [], []
-    for sc in _scenarios(ns.duration, ns.seed, absent):
+    try:                                     # every case resolves before any run
+        scenarios = _scenarios(ns.duration, ns.seed, absent)
+    except ScenarioError as exc:
+        print(f'suite: malformed scenario: {exc}', file=sys.stderr)
+        return 2
+    out.mkdir(parents=True, exist_ok=True)
+    for sc in scenarios:
         d = out / sc.name
         print(f'suite: {sc.name} ({sc.duration:g} s) ...', flush=True)
         try:
