@@ -18,7 +18,7 @@ import pytest
 import yaml
 
 from aiauv_control.scenario import NODES, ScenarioError, load_scenario, scenario_for
-from aiauv_control.tools.sweep_spec import SpecError, load_spec
+from aiauv_control.tools.sweep_spec import SpecError, load_spec, tasks
 from aiauv_description.ros import params as P
 from aiauv_description.ros.container import load_spec as load_container_spec
 from aiauv_description.vehicle import VehicleFileError, load_vehicle, package_config
@@ -74,6 +74,11 @@ def test_sweep_spec_refuses_an_unknown_key_at_every_level(tmp_path, edit, key):
     edit(d)
     f = _dump(tmp_path / 'spec.yaml', d)
     _raises(SpecError, key, f, call=lambda: load_spec(f))
+
+
+@pytest.mark.parametrize('path', sorted((CONFIG / 'sweeps').glob('*.yaml')), ids=lambda p: p.stem)
+def test_every_shipped_sweep_spec_still_loads(path):
+    assert tasks(load_spec(path))
 
 
 def test_sweep_spec_names_a_case_scenarios_key_and_both_files(tmp_path):
