@@ -243,6 +243,15 @@ def main(argv: Optional[List[str]] = None) -> int:
     if not ns.error_from >= ns.fault_time or not ns.duration > ns.error_from:
         print('faults: need --fault-time <= --error-from < --duration', file=sys.stderr)
         return 2
+    from aiauv_control.scenario import ScenarioError, case, load_scenario, shipped_dir
+    try:       # the scenarios the groups run: a malformed one is exit 2 before any run
+        for law in ns.laws.split(',') if 'thrusters' in groups else ():
+            case('c_shape', law)
+        if 'runtime' in groups:
+            load_scenario(shipped_dir() / 'lab_c_shape_gsta_ekf.yaml')
+    except ScenarioError as exc:
+        print(f'faults: malformed scenario: {exc}', file=sys.stderr)
+        return 2
     cases = [c for g in groups for c in GROUPS[g](ns)]
     print(f'faults: {len(cases)} cases ({", ".join(groups)}), {ns.workers} workers', flush=True)
     wall = time.monotonic()
