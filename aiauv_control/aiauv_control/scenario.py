@@ -402,15 +402,16 @@ def _names_the_file(load):
     """:func:`load_scenario`'s errors name the file (:func:`_error_file`) before the key."""
     @functools.wraps(load)
     def wrapper(path: Union[str, Path, None] = None,
-                overrides: Optional[Dict[str, Any]] = None) -> 'Scenario':
+                overrides: Optional[Dict[str, Any]] = None, base_ok: bool = False
+                ) -> 'Scenario':
         try:
-            return load(path, overrides)
+            return load(path, overrides, base_ok)
         except ScenarioError as exc:
             p = Path(path) if path is not None else _shipped_dir() / 'c_shape_gsta.yaml'
             where = _error_file(p, overrides, str(exc))
             if where is None:
                 raise
-            raise ScenarioError(f'{where}: {exc}') from exc
+            raise type(exc)(f'{where}: {exc}') from exc     # a PairError stays one
     return wrapper
 
 
@@ -512,7 +513,7 @@ def load_scenario(path: Union[str, Path, None] = None,
     try:
         check_pair(law, estimator)
     except RegistryError as exc:
-        raise PairError(f'{path}: {W}.estimator: {exc}') from None
+        raise PairError(f'{W}.estimator: {exc}') from None
     duration = _num(s['duration'], f'{W}.duration', positive=True)
     seed = s.get('seed', 0)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
