@@ -151,22 +151,8 @@ def install(tmp_path_factory):
     return base / 'install'
 
 
-@pytest.fixture(scope='module')
-def runs(install, tmp_path_factory):
-    """Start every node executable from the install space at once; send, await, SIGINT."""
-    import rclpy
-    from rclpy.context import Context
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.node import Node
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
-
-    from aiauv_description.messages import objects as M
-
-    work = tmp_path_factory.mktemp('runs')
-    recording = work / 'clock.mcap'
-    _write_clock_recording(recording)
-    inputs = _inputs()
-    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+def _start_nodes(install: Path, work: Path, recording: Path) -> dict:
+    """Every node executable of :data:`PLAN` from the install space, each in its namespace."""
     started = {}
     for pkg, exe, _ in ENTRY_POINTS:
         if exe in CLI or exe not in PLAN:
@@ -180,6 +166,15 @@ def runs(install, tmp_path_factory):
             extra = extra + ['-p', 'lockstep_timeout:=600.0']
         started[exe] = Started(install, pkg, exe, pre + ['--ros-args', '-r', f'__ns:={ns}',
                                                         *extra], domain)
+    return started
+
+
+def _peer_nodes(started: dict) -> dict:
+    """One peer node (context, node, executor) in each ROS domain of the started nodes."""
+    import rclpy  # lazy: rclpy only for the ros tests (the module is collected without it)
+    from rclpy.context import Context  # lazy: as rclpy
+    from rclpy.executors import SingleThreadedExecutor  # lazy: as rclpy
+    from rclpy.node import Node  # lazy: as rclpy
     peers = {}
     for d in sorted({s.domain for s in started.values()}):
         ctx = Context()
@@ -188,65 +183,111 @@ def runs(install, tmp_path_factory):
         ex = SingleThreadedExecutor(context=ctx)
         ex.add_node(node)
         peers[d] = (ctx, node, ex)
+    return peers
+
+
+def _topic(M, key: str, ns: str):
+    """``(topic, type)`` of a contract topic key in namespace ``ns`` (``/clock`` is global)."""
+    if key == 'clock':
+        return M.CLOCK_TOPIC
+    name, typ = M.TOPICS[key]
+    return f'{ns}/{name}', typ
+
+
+def _wiring(started: dict, peers: dict, inputs: dict) -> dict:
+    """Per node: the peer's publishers of its inputs and its subscription to the answer."""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy  # lazy: as rclpy
+
+    from aiauv_description.messages import objects as M  # lazy: message types need ROS
+    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
     wiring = {}
     for exe, s in started.items():
         _, node, _ = peers[s.domain]
         _, _, send, expect = PLAN[exe]
-
-        def topic(key, ns=f'/t_{exe}'):
-            if key == 'clock':
-                return M.CLOCK_TOPIC
-            name, typ = M.TOPICS[key]
-            return f'{ns}/{name}', typ
-        pubs = [(node.create_publisher(topic(k)[1], topic(k)[0], qos), inputs[k]) for k in send]
+        ns = f'/t_{exe}'
+        pubs = [(node.create_publisher(_topic(M, k, ns)[1], _topic(M, k, ns)[0], qos),
+                 inputs[k]) for k in send]
         sub = None
         if expect is not None:
-            name, typ = topic(expect)
+            name, typ = _topic(M, expect, ns)
             sub = node.create_subscription(
                 typ, name, lambda m, s=s: setattr(s, 'answered', True), qos)
         wiring[exe] = (pubs, sub)
+    return wiring
+
+
+def _send(s: Started, pubs, sub, now: float) -> None:
+    """A running node's inputs, once its topics matched, again every 2 s until it answers."""
+    if s.proc.poll() is not None:
+        return
+    ready = all(p.get_subscription_count() > 0 for p, _ in pubs) and (
+        sub is None or sub.get_publisher_count() > 0)
+    if ready and not s.answered and now - s.sent > 2.0:  # resend until answered
+        for p, build in pubs:
+            p.publish(build())
+        s.sent = now
+        if sub is None and pubs:
+            s.answered = True   # recorder: checked in its file after SIGINT
+
+
+def _send_until_answered(started: dict, peers: dict, wiring: dict) -> None:
+    """Send and spin until every node answered (or ended) and spun MIN_SPIN, at most
+    ANSWER_TIMEOUT; then hand over the last samples."""
     deadline = time.monotonic() + ANSWER_TIMEOUT
+    while time.monotonic() < deadline:
+        for _, _, ex in peers.values():
+            ex.spin_once(timeout_sec=0.01)
+        now = time.monotonic()
+        for exe, s in started.items():
+            _send(s, *wiring[exe], now)
+        if all(s.answered or s.proc.poll() is not None for s in started.values()) and \
+                all(now - s.t0 > MIN_SPIN for s in started.values()):
+            break
+    for _ in range(20):  # hand over the last samples
+        for _, _, ex in peers.values():
+            ex.spin_once(timeout_sec=0.01)
+
+
+def _interrupt(started: dict) -> None:
+    """SIGINT to every node still running; its exit code (or 'hung after SIGINT')."""
+    for s in started.values():
+        s.alive_after_spin = s.proc.poll() is None and time.monotonic() - s.t0 > MIN_SPIN
+        if s.proc.poll() is None:
+            s.proc.send_signal(signal.SIGINT)  # bash exec'd the node: the signal is its own
+    for s in started.values():
+        try:
+            s.rc = s.proc.wait(timeout=15.0)
+        except subprocess.TimeoutExpired:
+            s.proc.kill()
+            s.rc = 'hung after SIGINT'
+
+
+def _clean_up(started: dict, peers: dict) -> None:
+    import rclpy  # lazy: as in _peer_nodes
+    for ctx, node, ex in peers.values():
+        ex.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+    for s in started.values():
+        if s.proc.poll() is None:
+            s.proc.kill()
+
+
+@pytest.fixture(scope='module')
+def runs(install, tmp_path_factory):
+    """Start every node executable from the install space at once; send, await, SIGINT."""
+    work = tmp_path_factory.mktemp('runs')
+    recording = work / 'clock.mcap'
+    _write_clock_recording(recording)
+    inputs = _inputs()
+    started = _start_nodes(install, work, recording)
+    peers = _peer_nodes(started)
+    wiring = _wiring(started, peers, inputs)
     try:
-        while time.monotonic() < deadline:
-            for _, _, ex in peers.values():
-                ex.spin_once(timeout_sec=0.01)
-            now = time.monotonic()
-            for exe, s in started.items():
-                pubs, sub = wiring[exe]
-                if s.proc.poll() is not None:
-                    continue
-                ready = all(p.get_subscription_count() > 0 for p, _ in pubs) and (
-                    sub is None or sub.get_publisher_count() > 0)
-                if ready and not s.answered and now - s.sent > 2.0:  # resend until answered
-                    for p, build in pubs:
-                        p.publish(build())
-                    s.sent = now
-                    if sub is None and pubs:
-                        s.answered = True   # recorder: checked in its file after SIGINT
-            if all(s.answered or s.proc.poll() is not None for s in started.values()) and \
-                    all(now - s.t0 > MIN_SPIN for s in started.values()):
-                break
-        for _ in range(20):  # hand over the last samples
-            for _, _, ex in peers.values():
-                ex.spin_once(timeout_sec=0.01)
-        for s in started.values():
-            s.alive_after_spin = s.proc.poll() is None and time.monotonic() - s.t0 > MIN_SPIN
-            if s.proc.poll() is None:
-                s.proc.send_signal(signal.SIGINT)  # bash exec'd the node: the signal is its own
-        for s in started.values():
-            try:
-                s.rc = s.proc.wait(timeout=15.0)
-            except subprocess.TimeoutExpired:
-                s.proc.kill()
-                s.rc = 'hung after SIGINT'
+        _send_until_answered(started, peers, wiring)
+        _interrupt(started)
     finally:
-        for ctx, node, ex in peers.values():
-            ex.shutdown()
-            node.destroy_node()
-            rclpy.try_shutdown(context=ctx)
-        for s in started.values():
-            if s.proc.poll() is None:
-                s.proc.kill()
+        _clean_up(started, peers)
     started['_work'] = work
     return started
 

@@ -190,23 +190,7 @@ class Controller:
         """True if every array input :meth:`_check` validates has its size and is finite
         (the common case: one finiteness test on all of them; else :meth:`_check` runs the
         checks one by one to name the first bad input)."""
-        nj, nv = self.n_joints, self.nv
-        items = []
-        if jref is not None:
-            items += [(jref.q_d, nj), (jref.q_d_dot, nj), (jref.q_d_ddot, nj)]
-        if joints is not None:
-            items.append((joints.q, nj))
-            if joints.q_dot is not None:
-                items.append((joints.q_dot, nj))
-            if joints.tau is not None:
-                items.append((joints.tau, nj))
-        if self.needs_hosmo and hosmo is not None:
-            items += [(hosmo.x1_hat, nv), (hosmo.x2_hat, nv), (hosmo.x3_hat, nv),
-                      (hosmo.z1, nv), (hosmo.z2, nv)]
-        if ref is not None:
-            items += [(ref.position, 3), (ref.zeta_d, 6), (ref.zeta_d_dot, 6)]
-        if not self.needs_hosmo and estimate is not None:
-            items += [(estimate.position, 3), (estimate.v_body, 3), (estimate.w_body, 3)]
+        items = self._array_items(estimate, ref, jref, joints, hosmo)
         if not items:
             return True
         vals: List[float] = []
@@ -225,9 +209,29 @@ class Controller:
         # value by value
         return math.isfinite(sum(vals)) or all(map(math.isfinite, vals))
 
+    def _array_items(self, estimate, ref, jref, joints, hosmo) -> List[Tuple[Any, int]]:
+        """``(array, expected size)`` of every array input :meth:`_check` validates."""
+        nj, nv = self.n_joints, self.nv
+        items = []
+        if jref is not None:
+            items += [(jref.q_d, nj), (jref.q_d_dot, nj), (jref.q_d_ddot, nj)]
+        if joints is not None:
+            items.append((joints.q, nj))
+            if joints.q_dot is not None:
+                items.append((joints.q_dot, nj))
+            if joints.tau is not None:
+                items.append((joints.tau, nj))
+        if self.needs_hosmo and hosmo is not None:
+            items += [(hosmo.x1_hat, nv), (hosmo.x2_hat, nv), (hosmo.x3_hat, nv),
+                      (hosmo.z1, nv), (hosmo.z2, nv)]
+        if ref is not None:
+            items += [(ref.position, 3), (ref.zeta_d, 6), (ref.zeta_d_dot, 6)]
+        if not self.needs_hosmo and estimate is not None:
+            items += [(estimate.position, 3), (estimate.v_body, 3), (estimate.w_body, 3)]
+        return items
+
     def _check(self, t: float, estimate, ref, jref, joints, hosmo) -> List[str]:
         """Names of the inputs that are missing, stale or of the wrong size."""
-        nj, nv = self.n_joints, self.nv
         age = self.params.max_input_age
         bad: List[str] = []
         stamped = [('reference', ref), ('joint_reference', jref)]
@@ -244,31 +248,43 @@ class Controller:
                 bad.append('joint_states: no velocity')
             return bad
         try:
-            if jref is not None:
-                for a in (jref.q_d, jref.q_d_dot, jref.q_d_ddot):
-                    _vec(a, nj, 'joint_reference')
-            if joints is not None:
-                _vec(joints.q, nj, 'joint_states.position')
-                if joints.q_dot is not None:
-                    _vec(joints.q_dot, nj, 'joint_states.velocity')
-                elif not self.needs_hosmo:
-                    bad.append('joint_states: no velocity')
-                if joints.tau is not None:
-                    _vec(joints.tau, nj, 'joint_states.effort')
-            if self.needs_hosmo and hosmo is not None:
-                for a in (hosmo.x1_hat, hosmo.x2_hat, hosmo.x3_hat, hosmo.z1, hosmo.z2):
-                    _vec(a, nv, 'hosmo')
-            if ref is not None:
-                _vec(ref.position, 3, 'reference.position')
-                _vec(ref.zeta_d, 6, 'reference.zeta_d')
-                _vec(ref.zeta_d_dot, 6, 'reference.zeta_d_dot')
-            if not self.needs_hosmo and estimate is not None:
-                _vec(estimate.position, 3, 'estimate.position')
-                _vec(estimate.v_body, 3, 'estimate.v_body')
-                _vec(estimate.w_body, 3, 'estimate.w_body')
+            self._check_joint_arrays(jref, joints, bad)
+            self._check_state_arrays(estimate, ref, hosmo)
         except ValueError as exc:
             bad.append(str(exc))
         return bad
+
+    def _check_joint_arrays(self, jref, joints, bad: List[str]) -> None:
+        """The joint reference's and the joint states' arrays, one by one (ValueError naming
+        the first bad one); a missing velocity is appended to ``bad``."""
+        nj = self.n_joints
+        if jref is not None:
+            for a in (jref.q_d, jref.q_d_dot, jref.q_d_ddot):
+                _vec(a, nj, 'joint_reference')
+        if joints is not None:
+            _vec(joints.q, nj, 'joint_states.position')
+            if joints.q_dot is not None:
+                _vec(joints.q_dot, nj, 'joint_states.velocity')
+            elif not self.needs_hosmo:
+                bad.append('joint_states: no velocity')
+            if joints.tau is not None:
+                _vec(joints.tau, nj, 'joint_states.effort')
+
+    def _check_state_arrays(self, estimate, ref, hosmo) -> None:
+        """The HOSMO's (or the estimate's) and the reference's arrays, one by one (ValueError
+        naming the first bad one)."""
+        nv = self.nv
+        if self.needs_hosmo and hosmo is not None:
+            for a in (hosmo.x1_hat, hosmo.x2_hat, hosmo.x3_hat, hosmo.z1, hosmo.z2):
+                _vec(a, nv, 'hosmo')
+        if ref is not None:
+            _vec(ref.position, 3, 'reference.position')
+            _vec(ref.zeta_d, 6, 'reference.zeta_d')
+            _vec(ref.zeta_d_dot, 6, 'reference.zeta_d_dot')
+        if not self.needs_hosmo and estimate is not None:
+            _vec(estimate.position, 3, 'estimate.position')
+            _vec(estimate.v_body, 3, 'estimate.v_body')
+            _vec(estimate.w_body, 3, 'estimate.w_body')
 
     def step(self, t: Optional[float], estimate: Optional[Estimate],
              reference: Optional[BaseReference], joint_reference: Optional[JointReference],

@@ -304,6 +304,112 @@ def _resolve_gains(value: Any, scenario_dir: Optional[Path], where: str) -> Path
     raise ScenarioError(f'{where}: file {value!r} not found')
 
 
+def _seed(seed: Any, where: str) -> int:
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ScenarioError(f'{where}: expected an integer >= 0, got {seed!r}')
+    return seed
+
+
+def _vehicle(vehicle_file: Any, where: str):
+    """``(vehicle_file, its spec)`` (the default vehicle for an empty name)."""
+    if not isinstance(vehicle_file, str):
+        raise ScenarioError(f'{where}: expected a file name, got {vehicle_file!r}')
+    try:
+        return vehicle_file, load_vehicle(vehicle_file or None)
+    except (OSError, ValueError) as exc:
+        raise ScenarioError(f'{where}: {exc}') from exc
+
+
+def _gains(value: Any, scen_dir: Path, where: str) -> Path:
+    """The gains file, resolved, its node sections checked."""
+    gains_file = _resolve_gains(value, scen_dir, where)
+    try:   # a misspelt section would otherwise leave its node on the defaults, silently
+        check_sections(gains_file, GAINS_NODES)
+    except ValueError as exc:
+        raise ScenarioError(f'{where}: {exc}') from exc
+    return gains_file
+
+
+def _reference_schedule(value: Any, nj: int, where: str) -> ReferenceSchedule:
+    """``reference``: the initial pose, its changes, the joint angles, the moving head."""
+    R = _map(value, where, ('initial', 'changes', 'joint_angles_deg', 'moving_head'),
+             required=('initial', 'joint_angles_deg'))
+    ini = _map(R['initial'], f'{where}.initial', _POSE_KEYS, required=_POSE_KEYS)
+    initial_pose = np.zeros(6)
+    for i, v in _pose_values(ini, f'{where}.initial').items():
+        initial_pose[i] = v
+    changes = _reference_changes(R.get('changes') or [], f'{where}.changes')
+    q_shape = np.radians(_nums(R['joint_angles_deg'], f'{where}.joint_angles_deg', nj))
+    head = None
+    if R.get('moving_head') is not None:
+        head = _moving_head(R['moving_head'], nj, f'{where}.moving_head')
+    return ReferenceSchedule(initial_pose=initial_pose, changes=changes,
+                             joint_angles=q_shape, moving_head=head)
+
+
+def _reference_changes(ch_list: Any, where: str) -> List:
+    """``reference.changes``: ``[(t, {pose index: value})]``."""
+    changes: List = []
+    if not isinstance(ch_list, list):
+        raise ScenarioError(f'{where}: expected a list')
+    for k, ch in enumerate(ch_list):
+        w = f'{where}[{k}]'
+        ch = _map(ch, w, ('t',) + _POSE_KEYS, required=('t',))
+        t = _num(ch['t'], f'{w}.t', nonneg=True)
+        vals = _pose_values(ch, w)
+        if not vals:
+            raise ScenarioError(f'{w}: names no setpoint (one of {", ".join(_POSE_KEYS)})')
+        changes.append((t, vals))
+    return changes
+
+
+def _moving_head(value: Any, nj: int, w: str) -> MovingHead:
+    """``reference.moving_head``: joints 1..nj, start, period, the setpoints [deg]."""
+    mh = _map(value, w, ('joints', 'start', 'period', 'setpoints_deg'),
+              required=('joints', 'start', 'period', 'setpoints_deg'))
+    joints = mh['joints']
+    if not isinstance(joints, list) or not joints or any(
+            isinstance(j, bool) or not isinstance(j, int) or not 1 <= j <= nj for j in joints):
+        raise ScenarioError(f'{w}.joints: expected joint numbers 1..{nj}, got {joints!r}')
+    sps = mh['setpoints_deg']
+    if not isinstance(sps, list) or not sps:
+        raise ScenarioError(f'{w}.setpoints_deg: expected a list of setpoints')
+    sp = np.radians(np.array([_nums(r, f'{w}.setpoints_deg[{i}]', len(joints))
+                              for i, r in enumerate(sps)]))
+    return MovingHead(joints=[j - 1 for j in joints],
+                      start=_num(mh['start'], f'{w}.start', nonneg=True),
+                      period=_num(mh['period'], f'{w}.period', positive=True), setpoints=sp)
+
+
+def _initial_state(value: Any, schedule: ReferenceSchedule, nj: int, where: str
+                   ) -> InitialState:
+    """``initial_state``; a key it leaves out is the reference's initial value."""
+    ist = _map(value, where, ('position', 'rpy_deg', 'joint_angles_deg'))
+    initial_pose, q_shape = schedule.initial_pose, schedule.joint_angles
+    return InitialState(
+        position=(_nums(ist['position'], f'{where}.position', 3)
+                  if 'position' in ist else initial_pose[0:3].copy()),
+        rpy=(np.radians(_nums(ist['rpy_deg'], f'{where}.rpy_deg', 3))
+             if 'rpy_deg' in ist else initial_pose[3:6].copy()),
+        joint_angles=(np.radians(_nums(ist['joint_angles_deg'],
+                                       f'{where}.joint_angles_deg', nj))
+                      if 'joint_angles_deg' in ist else q_shape.copy()))
+
+
+def _node_overrides(value: Any, where: str) -> Dict[str, Dict[str, Any]]:
+    """``overrides``: per node, ROS parameter values."""
+    ov = _map(value, where, NODES)
+    overrides_n = {}
+    for node, vals in ov.items():
+        vals = _map(vals, f'{where}.{node}')
+        for k, v in vals.items():
+            if not isinstance(k, str) or not _is_param_value(v):
+                raise ScenarioError(f'{where}.{node}.{k}: expected a ROS parameter value '
+                                    f'(number, bool, string or list of one type), got {v!r}')
+        overrides_n[node] = dict(vals)
+    return overrides_n
+
+
 def load_scenario(path: Union[str, Path, None] = None,
                   overrides: Optional[Dict[str, Any]] = None) -> Scenario:
     """Load and validate a scenario file.
@@ -337,78 +443,18 @@ def load_scenario(path: Union[str, Path, None] = None,
         raise ScenarioError(f"{W}.estimator: law 'gsta_hosmo' needs estimator 'hosmo' (its "
                             f"sigma_hat uses the observer's z1, z2, x3_hat), got {estimator!r}")
     duration = _num(s['duration'], f'{W}.duration', positive=True)
-    seed = s.get('seed', 0)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ScenarioError(f'{W}.seed: expected an integer >= 0, got {seed!r}')
+    seed = _seed(s.get('seed', 0), f'{W}.seed')
     dt = _num(s.get('control_period', 0.01), f'{W}.control_period', positive=True)
-    vehicle_file = s.get('vehicle_file', '') or ''
-    if not isinstance(vehicle_file, str):
-        raise ScenarioError(f'{W}.vehicle_file: expected a file name, got {vehicle_file!r}')
-    try:
-        spec = load_vehicle(vehicle_file or None)
-    except (OSError, ValueError) as exc:
-        raise ScenarioError(f'{W}.vehicle_file: {exc}') from exc
+    vehicle_file, spec = _vehicle(s.get('vehicle_file', '') or '', f'{W}.vehicle_file')
     nj = spec.n_joints
     scen_dir = Path(path).resolve().parent
-    gains_file = _resolve_gains(s['gains_file'], scen_dir, f'{W}.gains_file')
-    try:   # a misspelt section would otherwise leave its node on the defaults, silently
-        check_sections(gains_file, GAINS_NODES)
-    except ValueError as exc:
-        raise ScenarioError(f'{W}.gains_file: {exc}') from exc
+    gains_file = _gains(s['gains_file'], scen_dir, f'{W}.gains_file')
 
     pf = _map(s.get('paper_frame'), f'{W}.paper_frame', ('d0',))
     paper_frame = {k: _num(v, f'{W}.paper_frame.{k}') for k, v in pf.items()}
 
-    R = _map(s['reference'], f'{W}.reference',
-             ('initial', 'changes', 'joint_angles_deg', 'moving_head'),
-             required=('initial', 'joint_angles_deg'))
-    ini = _map(R['initial'], f'{W}.reference.initial', _POSE_KEYS, required=_POSE_KEYS)
-    initial_pose = np.zeros(6)
-    for i, v in _pose_values(ini, f'{W}.reference.initial').items():
-        initial_pose[i] = v
-    changes: List = []
-    ch_list = R.get('changes') or []
-    if not isinstance(ch_list, list):
-        raise ScenarioError(f'{W}.reference.changes: expected a list')
-    for k, ch in enumerate(ch_list):
-        w = f'{W}.reference.changes[{k}]'
-        ch = _map(ch, w, ('t',) + _POSE_KEYS, required=('t',))
-        t = _num(ch['t'], f'{w}.t', nonneg=True)
-        vals = _pose_values(ch, w)
-        if not vals:
-            raise ScenarioError(f'{w}: names no setpoint (one of {", ".join(_POSE_KEYS)})')
-        changes.append((t, vals))
-    q_shape = np.radians(_nums(R['joint_angles_deg'], f'{W}.reference.joint_angles_deg', nj))
-    head = None
-    if R.get('moving_head') is not None:
-        w = f'{W}.reference.moving_head'
-        mh = _map(R['moving_head'], w, ('joints', 'start', 'period', 'setpoints_deg'),
-                  required=('joints', 'start', 'period', 'setpoints_deg'))
-        joints = mh['joints']
-        if not isinstance(joints, list) or not joints or any(
-                isinstance(j, bool) or not isinstance(j, int) or not 1 <= j <= nj for j in joints):
-            raise ScenarioError(f'{w}.joints: expected joint numbers 1..{nj}, got {joints!r}')
-        sps = mh['setpoints_deg']
-        if not isinstance(sps, list) or not sps:
-            raise ScenarioError(f'{w}.setpoints_deg: expected a list of setpoints')
-        sp = np.radians(np.array([_nums(r, f'{w}.setpoints_deg[{i}]', len(joints))
-                                  for i, r in enumerate(sps)]))
-        head = MovingHead(joints=[j - 1 for j in joints],
-                          start=_num(mh['start'], f'{w}.start', nonneg=True),
-                          period=_num(mh['period'], f'{w}.period', positive=True), setpoints=sp)
-    schedule = ReferenceSchedule(initial_pose=initial_pose, changes=changes,
-                                 joint_angles=q_shape, moving_head=head)
-
-    ist = _map(s.get('initial_state'), f'{W}.initial_state',
-               ('position', 'rpy_deg', 'joint_angles_deg'))
-    init = InitialState(
-        position=(_nums(ist['position'], f'{W}.initial_state.position', 3)
-                  if 'position' in ist else initial_pose[0:3].copy()),
-        rpy=(np.radians(_nums(ist['rpy_deg'], f'{W}.initial_state.rpy_deg', 3))
-             if 'rpy_deg' in ist else initial_pose[3:6].copy()),
-        joint_angles=(np.radians(_nums(ist['joint_angles_deg'],
-                                       f'{W}.initial_state.joint_angles_deg', nj))
-                      if 'joint_angles_deg' in ist else q_shape.copy()))
+    schedule = _reference_schedule(s['reference'], nj, f'{W}.reference')
+    init = _initial_state(s.get('initial_state'), schedule, nj, f'{W}.initial_state')
 
     pp = _map(s.get('plant_perturbation'), f'{W}.plant_perturbation',
               ('added_mass_scale', 'drag_scale'))
@@ -417,15 +463,7 @@ def load_scenario(path: Union[str, Path, None] = None,
     met = _map(s.get('metrics'), f'{W}.metrics', ('transient_s',))
     transient = _num(met.get('transient_s', 20.0), f'{W}.metrics.transient_s', nonneg=True)
     faults, detected = _thruster_faults(s.get('thruster_faults'), spec, f'{W}.thruster_faults')
-    ov = _map(s.get('overrides'), f'{W}.overrides', NODES)
-    overrides_n = {}
-    for node, vals in ov.items():
-        vals = _map(vals, f'{W}.overrides.{node}')
-        for k, v in vals.items():
-            if not isinstance(k, str) or not _is_param_value(v):
-                raise ScenarioError(f'{W}.overrides.{node}.{k}: expected a ROS parameter value '
-                                    f'(number, bool, string or list of one type), got {v!r}')
-        overrides_n[node] = dict(vals)
+    overrides_n = _node_overrides(s.get('overrides'), f'{W}.overrides')
     _link_ekf_noise(overrides_n, s, f'{W}.overrides')
     name = s.get('name', Path(path).stem)
     if not isinstance(name, str):

@@ -31,99 +31,125 @@ _CODE_VERSION = '1'
 NX = 13 + 144
 
 
-def _functions():
-    import casadi as ca
+def _cholesky_inverse(S):
+    """``(S^-1, L^-1)`` of an SX SPD matrix ``S = L L^T``, unrolled (no pivoting)."""
+    import casadi as ca  # lazy: CasADi only when a library is generated
+    n = S.shape[0]
+    L = [[None] * n for _ in range(n)]
+    for j in range(n):
+        d = S[j, j] - sum(L[j][k] * L[j][k] for k in range(j))
+        L[j][j] = ca.sqrt(d)
+        for i in range(j + 1, n):
+            L[i][j] = (S[i, j] - sum(L[i][k] * L[j][k] for k in range(j))) / L[j][j]
+    Li = [[0.0] * n for _ in range(n)]                       # L^-1, lower triangular
+    for i in range(n):
+        Li[i][i] = 1.0 / L[i][i]
+        for j in range(i):
+            Li[i][j] = -sum(L[i][k] * Li[k][j] for k in range(j, i)) / L[i][i]
+    Li = ca.vertcat(*[ca.horzcat(*row) for row in Li])
+    return Li.T @ Li, Li
+
+
+def _vec(*xs):
+    import casadi as ca  # lazy: CasADi only when a library is generated
+    return ca.vertcat(*xs)
+
+
+def _skew(a):
+    import casadi as ca  # lazy: CasADi only when a library is generated
+    return ca.vertcat(ca.horzcat(0.0, -a[2], a[1]), ca.horzcat(a[2], 0.0, -a[0]),
+                      ca.horzcat(-a[1], a[0], 0.0))
+
+
+def _norm(a):
+    import casadi as ca  # lazy: CasADi only when a library is generated
+    return ca.sqrt(ca.dot(a, a))
+
+
+def _qmul(a, b):
+    import casadi as ca  # lazy: CasADi only when a library is generated
+    av, bv = a[0:3], b[0:3]
+    return _vec(a[3] * b[0] + b[3] * a[0] + (a[1] * b[2] - a[2] * b[1]),
+                a[3] * b[1] + b[3] * a[1] + (a[2] * b[0] - a[0] * b[2]),
+                a[3] * b[2] + b[3] * a[2] + (a[0] * b[1] - a[1] * b[0]),
+                a[3] * b[3] - ca.dot(av, bv))
+
+
+def _qrot(p):
+    import casadi as ca  # lazy: CasADi only when a library is generated
+    S = _skew(p[0:3])
+    return ca.SX.eye(3) + 2.0 * p[3] * S + 2.0 * (S @ S)
+
+
+def _qexp(phi):
+    import casadi as ca  # lazy: CasADi only when a library is generated
+    a = _norm(phi)
+    small = _vec(0.5 * phi, 1.0)
+    small = small / _norm(small)
+    s = ca.sin(0.5 * a) / a
+    return ca.if_else(a < 1e-9, small, _vec(phi * s, ca.cos(0.5 * a)))
+
+
+def _qlog(p):
+    import casadi as ca  # lazy: CasADi only when a library is generated
+    p = ca.if_else(p[3] < 0.0, -p, p)
+    vn = _norm(p[0:3])
+    return ca.if_else(vn < 1e-12, 2.0 * p[0:3], 2.0 * ca.atan2(vn, p[3]) * p[0:3] / vn)
+
+
+def _unpack(X):
+    import casadi as ca  # lazy: CasADi only when a library is generated
+    return X[0:3], X[3:7], X[7:10], X[10:13], ca.reshape(X[13:], 12, 12).T
+
+
+def _pack(p, q, v, w, P):
+    import casadi as ca  # lazy: CasADi only when a library is generated
+    return _vec(p, q, v, w, ca.reshape(P.T, 144, 1))
+
+
+def _transition(q, v, w, dt, qa, qw):
+    import casadi as ca  # lazy: CasADi only when a library is generated
     SX = ca.SX
+    R = _qrot(q)
+    I3, Z3 = SX.eye(3), SX.zeros(3, 3)
+    F = ca.blockcat([[I3, -(R @ _skew(v)) * dt, R * dt, Z3],
+                     [Z3, I3 - _skew(w) * dt, Z3, I3 * dt],
+                     [Z3, Z3, I3, Z3], [Z3, Z3, Z3, I3]])
+    d3, d2 = dt ** 3 / 3.0, dt ** 2 / 2.0
+    Q = ca.blockcat([[qa * d3 * I3, Z3, qa * d2 * R, Z3],
+                     [Z3, qw * d3 * I3, Z3, qw * d2 * I3],
+                     [qa * d2 * R.T, Z3, qa * dt * I3, Z3],
+                     [Z3, qw * d2 * I3, Z3, qw * dt * I3]])
+    return F, Q
 
-    def vec(*xs):
-        return ca.vertcat(*xs)
 
-    def skew(a):
-        return ca.vertcat(ca.horzcat(0.0, -a[2], a[1]), ca.horzcat(a[2], 0.0, -a[0]),
-                          ca.horzcat(-a[1], a[0], 0.0))
+def _propagate(p, q, v, w, dt):
+    q_mid = _qmul(q, _qexp(0.5 * dt * w))
+    p_new = p + (_qrot(q_mid) @ v) * dt
+    q_new = _qmul(q, _qexp(dt * w))
+    return p_new, q_new / _norm(q_new)
 
-    def norm(a):
-        return ca.sqrt(ca.dot(a, a))
 
-    def qmul(a, b):
-        av, bv = a[0:3], b[0:3]
-        return vec(a[3] * b[0] + b[3] * a[0] + (a[1] * b[2] - a[2] * b[1]),
-                   a[3] * b[1] + b[3] * a[1] + (a[2] * b[0] - a[0] * b[2]),
-                   a[3] * b[2] + b[3] * a[2] + (a[0] * b[1] - a[1] * b[0]),
-                   a[3] * b[3] - ca.dot(av, bv))
+def _predicted(X, dt, qa, qw):
+    import casadi as ca  # lazy: CasADi only when a library is generated
+    p, q, v, w, P = _unpack(X)
+    F, Q = _transition(q, v, w, dt, qa, qw)
+    p1, q1 = _propagate(p, q, v, w, dt)
+    return ca.if_else(dt > 0.0, _pack(p1, q1, v, w, (F @ P) @ F.T + Q), X)
 
-    def qrot(p):
-        S = skew(p[0:3])
-        return SX.eye(3) + 2.0 * p[3] * S + 2.0 * (S @ S)
 
-    def qexp(phi):
-        a = norm(phi)
-        small = vec(0.5 * phi, 1.0)
-        small = small / norm(small)
-        s = ca.sin(0.5 * a) / a
-        return ca.if_else(a < 1e-9, small, vec(phi * s, ca.cos(0.5 * a)))
-
-    def qlog(p):
-        p = ca.if_else(p[3] < 0.0, -p, p)
-        vn = norm(p[0:3])
-        return ca.if_else(vn < 1e-12, 2.0 * p[0:3], 2.0 * ca.atan2(vn, p[3]) * p[0:3] / vn)
-
-    def unpack(X):
-        return X[0:3], X[3:7], X[7:10], X[10:13], ca.reshape(X[13:], 12, 12).T
-
-    def pack(p, q, v, w, P):
-        return vec(p, q, v, w, ca.reshape(P.T, 144, 1))
-
-    def transition(q, v, w, dt, qa, qw):
-        R = qrot(q)
-        I3, Z3 = SX.eye(3), SX.zeros(3, 3)
-        F = ca.blockcat([[I3, -(R @ skew(v)) * dt, R * dt, Z3],
-                         [Z3, I3 - skew(w) * dt, Z3, I3 * dt],
-                         [Z3, Z3, I3, Z3], [Z3, Z3, Z3, I3]])
-        d3, d2 = dt ** 3 / 3.0, dt ** 2 / 2.0
-        Q = ca.blockcat([[qa * d3 * I3, Z3, qa * d2 * R, Z3],
-                         [Z3, qw * d3 * I3, Z3, qw * d2 * I3],
-                         [qa * d2 * R.T, Z3, qa * dt * I3, Z3],
-                         [Z3, qw * d2 * I3, Z3, qw * dt * I3]])
-        return F, Q
-
-    def propagate(p, q, v, w, dt):
-        q_mid = qmul(q, qexp(0.5 * dt * w))
-        p_new = p + (qrot(q_mid) @ v) * dt
-        q_new = qmul(q, qexp(dt * w))
-        return p_new, q_new / norm(q_new)
-
-    def predicted(X, dt, qa, qw):
-        p, q, v, w, P = unpack(X)
-        F, Q = transition(q, v, w, dt, qa, qw)
-        p1, q1 = propagate(p, q, v, w, dt)
-        return ca.if_else(dt > 0.0, pack(p1, q1, v, w, (F @ P) @ F.T + Q), X)
-
-    def cholesky_inverse(S):
-        n = S.shape[0]
-        L = [[None] * n for _ in range(n)]
-        for j in range(n):
-            d = S[j, j] - sum(L[j][k] * L[j][k] for k in range(j))
-            L[j][j] = ca.sqrt(d)
-            for i in range(j + 1, n):
-                L[i][j] = (S[i, j] - sum(L[i][k] * L[j][k] for k in range(j))) / L[j][j]
-        Li = [[0.0] * n for _ in range(n)]                       # L^-1, lower triangular
-        for i in range(n):
-            Li[i][i] = 1.0 / L[i][i]
-            for j in range(i):
-                Li[i][j] = -sum(L[i][k] * Li[k][j] for k in range(j, i)) / L[i][i]
-        Li = ca.vertcat(*[ca.horzcat(*row) for row in Li])
-        return Li.T @ Li, Li
-
+def _functions():
+    import casadi as ca  # lazy: CasADi only when a library is generated
+    SX = ca.SX
     X, dt, z, par = SX.sym('X', NX), SX.sym('dt'), SX.sym('z', 7), SX.sym('par', 8)
     Rm, qa, qw = ca.diag(par[0:6]), par[6], par[7]
-    Xp = predicted(X, dt, qa, qw)
-    p, q, v, w, P = unpack(Xp)
-    zq = z[3:7] / norm(z[3:7])
-    qc = vec(-q[0], -q[1], -q[2], q[3])
-    y = vec(z[0:3] - p, qlog(qmul(qc, zq)))
+    Xp = _predicted(X, dt, qa, qw)
+    p, q, v, w, P = _unpack(Xp)
+    zq = z[3:7] / _norm(z[3:7])
+    qc = _vec(-q[0], -q[1], -q[2], q[3])
+    y = _vec(z[0:3] - p, _qlog(_qmul(qc, zq)))
     S = P[0:6, 0:6] + Rm
-    SI, Li = cholesky_inverse(S)
+    SI, Li = _cholesky_inverse(S)
     r = Li @ y
     nis = ca.dot(r, r)
     K = P[:, 0:6] @ SI
@@ -131,16 +157,16 @@ def _functions():
     I_KH = SX.eye(12) - ca.horzcat(K, SX.zeros(12, 6))
     Pu = (I_KH @ P) @ I_KH.T + (K @ Rm) @ K.T
     G = SX.eye(12)
-    G[3:6, 3:6] = G[3:6, 3:6] - 0.5 * skew(dx[3:6])
-    qn = qmul(q, qexp(dx[3:6]))
-    Xu = pack(p + dx[0:3], qn / norm(qn), v + dx[6:9], w + dx[9:12], (G @ Pu) @ G.T)
+    G[3:6, 3:6] = G[3:6, 3:6] - 0.5 * _skew(dx[3:6])
+    qn = _qmul(q, _qexp(dx[3:6]))
+    Xu = _pack(p + dx[0:3], qn / _norm(qn), v + dx[6:9], w + dx[9:12], (G @ Pu) @ G.T)
     fuse = ca.Function('ekf_fuse', [X, dt, z, par], [Xp, y, nis, Xu])
 
     X, dt, par = SX.sym('X', NX), SX.sym('dt'), SX.sym('par', 8)
-    Xo = predicted(X, dt, par[6], par[7])
-    p, q, v, w, P = unpack(Xo)
+    Xo = _predicted(X, dt, par[6], par[7])
+    p, q, v, w, P = _unpack(Xo)
     P = 0.5 * (P + P.T)
-    Tm = ca.diagcat(SX.eye(3), qrot(q))
+    Tm = ca.diagcat(SX.eye(3), _qrot(q))
     P_pose = (Tm @ P[0:6, 0:6]) @ Tm.T
     output = ca.Function('ekf_output', [X, dt, par],
                          [Xo[0:13], ca.reshape(P_pose.T, 36, 1),

@@ -450,37 +450,14 @@ class HosmoEstimator:
             if tb.size == 6 and np.isfinite(tb).all():
                 self._tau_base_last = tb.copy()
         if obs._pending:
-            tau_q = self._tau_joint_prev if self.params.use_joint_torques else None
-            a_q = None
-            if joint_accel_prev is not None and self.params.joint_model == 'base_rows':
-                a = np.asarray(joint_accel_prev, dtype=float).reshape(-1)
-                a_q = a if a.size == self.nj and np.isfinite(a).all() else None
-            if self._fast is not None:
-                u = self._fast.input(obs.x1_hat[3:6], obs.x1_hat[6:], self._tau_base_last,
-                                     tau_q, a_q)
-            else:
-                u = hosmo_input(self.am, obs.x1_hat[3:6], obs.x1_hat[6:], self._tau_base_last,
-                                tau_q, self._data, joint_model=self.params.joint_model,
-                                joint_accel=a_q)
-            obs.advance(u)
+            obs.advance(self._input(joint_accel_prev))
         if joint_torques is not None:
             jt = np.asarray(joint_torques, dtype=float).reshape(-1)
             self._tau_joint_prev = jt.copy() if jt.size == self.nj and np.isfinite(jt).all() \
                 else None
         else:
             self._tau_joint_prev = None
-        position = quat_xyzw = None
-        if measurement is not None:
-            stamp, pos, quat = measurement
-            pos = np.asarray(pos, dtype=float).reshape(-1)
-            quat = np.asarray(quat, dtype=float).reshape(-1)
-            if (pos.size == 3 and quat.size == 4 and np.isfinite(pos).all()
-                    and np.isfinite(quat).all() and np.isfinite(stamp)
-                    and (self._last_stamp is None or stamp > self._last_stamp)):
-                norm = np.linalg.norm(quat)
-                if norm > 0.5:
-                    self._last_stamp = float(stamp)
-                    position, quat_xyzw = pos, quat / norm
+        position, quat_xyzw = self._new_pose(measurement)
         if joint_angles is not None:
             ja = np.asarray(joint_angles, dtype=float).reshape(-1)
             joint_angles = ja if ja.size == self.nj and np.isfinite(ja).all() else None
@@ -508,3 +485,36 @@ class HosmoEstimator:
             zeta, quat_hat = self._fast.zeta(eta2, out.x2_hat)
         return HosmoEstimate(True, out.x1_hat[0:3].copy(), quat_hat, zeta[0:3], zeta[3:6],
                              zeta[6:], out, singular, measured=bool(valid[0:6].all()))
+
+    def _input(self, joint_accel_prev: Optional[np.ndarray]) -> np.ndarray:
+        """The input term ``u`` of the pending step (the controller's last good wrench, the
+        previous joint torques, law B's joint rows with ``joint_model='base_rows'``)."""
+        obs = self.obs
+        tau_q = self._tau_joint_prev if self.params.use_joint_torques else None
+        a_q = None
+        if joint_accel_prev is not None and self.params.joint_model == 'base_rows':
+            a = np.asarray(joint_accel_prev, dtype=float).reshape(-1)
+            a_q = a if a.size == self.nj and np.isfinite(a).all() else None
+        if self._fast is not None:
+            return self._fast.input(obs.x1_hat[3:6], obs.x1_hat[6:], self._tau_base_last,
+                                    tau_q, a_q)
+        return hosmo_input(self.am, obs.x1_hat[3:6], obs.x1_hat[6:], self._tau_base_last,
+                           tau_q, self._data, joint_model=self.params.joint_model,
+                           joint_accel=a_q)
+
+    def _new_pose(self, measurement) -> Tuple[Optional[np.ndarray], Optional[np.ndarray]]:
+        """``(position, unit quaternion)`` of a new, finite mocap pose; ``(None, None)`` for
+        none, a non-finite one or a stamp not newer than the last one seen."""
+        if measurement is None:
+            return None, None
+        stamp, pos, quat = measurement
+        pos = np.asarray(pos, dtype=float).reshape(-1)
+        quat = np.asarray(quat, dtype=float).reshape(-1)
+        if (pos.size == 3 and quat.size == 4 and np.isfinite(pos).all()
+                and np.isfinite(quat).all() and np.isfinite(stamp)
+                and (self._last_stamp is None or stamp > self._last_stamp)):
+            norm = np.linalg.norm(quat)
+            if norm > 0.5:
+                self._last_stamp = float(stamp)
+                return pos, quat / norm
+        return None, None

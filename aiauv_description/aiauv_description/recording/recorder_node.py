@@ -234,30 +234,39 @@ class RecorderNode(Node):
                 self._check_sequence(topic, info)
             stamp = _stamp(data, by_stamp)
             if self.mode == 'realtime':
-                # the rmw's reception time of the sample (wall clock), not the moment this
-                # callback runs: batched reads (batch_period_s) do not shift the log times
-                rx = info.get('received_timestamp') if isinstance(info, dict) else None
-                self._write(topic, data, rx if rx else time.time_ns(), stamp)
-                if is_clock and stamp is not None:
-                    self._clock_seen = True
-                    self.diag.tick(stamp * 1e-9)
-                return
-            if by_stamp:
-                self._write(topic, data, stamp or 0, stamp or 0)
-                return
-            if is_clock:
-                if stamp is None:
-                    return
-                ready = [(topic, data, stamp, stamp)] + self.aligner.on_clock(stamp)
-                if self._held_description is not None:
-                    self._write(DESCRIPTION_TOPIC, self._held_description, stamp, stamp)
-                    self._held_description = None
-                self.diag.tick(stamp * 1e-9)
+                self._write_realtime(topic, data, info, stamp, is_clock)
             else:
-                ready = self.aligner.on_message(topic, data, stamp)
-            for t, d, log, pub in ready:
-                self._write(t, d, log, pub)
+                self._write_lockstep(topic, data, stamp, by_stamp, is_clock)
         return cb
+
+    def _write_realtime(self, topic: str, data: bytes, info, stamp: Optional[int],
+                        is_clock: bool) -> None:
+        # the rmw's reception time of the sample (wall clock), not the moment this
+        # callback runs: batched reads (batch_period_s) do not shift the log times
+        rx = info.get('received_timestamp') if isinstance(info, dict) else None
+        self._write(topic, data, rx if rx else time.time_ns(), stamp)
+        if is_clock and stamp is not None:
+            self._clock_seen = True
+            self.diag.tick(stamp * 1e-9)
+
+    def _write_lockstep(self, topic: str, data: bytes, stamp: Optional[int], by_stamp: bool,
+                        is_clock: bool) -> None:
+        """Log time = the tick: a message waits for its tick's ``/clock`` (the aligner)."""
+        if by_stamp:
+            self._write(topic, data, stamp or 0, stamp or 0)
+            return
+        if is_clock:
+            if stamp is None:
+                return
+            ready = [(topic, data, stamp, stamp)] + self.aligner.on_clock(stamp)
+            if self._held_description is not None:
+                self._write(DESCRIPTION_TOPIC, self._held_description, stamp, stamp)
+                self._held_description = None
+            self.diag.tick(stamp * 1e-9)
+        else:
+            ready = self.aligner.on_message(topic, data, stamp)
+        for t, d, log, pub in ready:
+            self._write(t, d, log, pub)
 
     def _on_description(self, data: bytes, info) -> None:
         """The URDF (no header): logged at the run's start, the first tick in lockstep."""
@@ -326,6 +335,41 @@ def _stamp(data: bytes, markers: bool = False) -> Optional[int]:
     return ns if ns >= 0 else None
 
 
+def _spin(executor, node: RecorderNode, stop: dict, profiler) -> None:
+    """Spin until a signal, then drain what is still queued."""
+    import gc  # see ros.node.run: keep start-up objects out of full collections
+    gc.collect()
+    gc.freeze()
+    # only an executor that drains every queue per wake-up may sleep between them (rclpy's
+    # own runs one callback per spin_once)
+    from aiauv_description.ros.executor import LeanExecutor
+    batched = node.batch_period > 0.0 and isinstance(executor, LeanExecutor)
+    if profiler is not None:
+        profiler.enable()
+    while not stop['flag'] and rclpy.ok():
+        executor.spin_once(timeout_sec=0.1)
+        if batched:
+            time.sleep(node.batch_period)  # batch what arrives meanwhile (see the YAML)
+    # Drain what is still queued: a lagging recorder may hold a backlog in its DDS reader
+    # when the run ends, so keep reading until the topics have been quiet for 0.5 s
+    # (bounded by 60 s, after which the rest is lost and the file is closed anyway).
+    t_cap = time.monotonic() + 60.0
+    while rclpy.ok() and time.monotonic() < t_cap and \
+            time.monotonic() - max(node.last_rx, 0.0) < 0.5:
+        executor.spin_once(timeout_sec=0.02)
+
+
+def _report_cpu_and_profile(node: Optional[RecorderNode], cpu0: float, profiler) -> None:
+    """The ``cpu:`` line (``AIAUV_CPU_REPORT``) and the profile (``AIAUV_PROFILE``)."""
+    if node is not None and os.environ.get(CPU_REPORT_ENV):
+        print(f'cpu: {node.get_name()} {time.process_time() - cpu0:.3f} s', file=sys.stderr,
+              flush=True)
+    if profiler is not None:
+        profiler.disable()
+        os.makedirs(os.environ[PROFILE_ENV], exist_ok=True)
+        profiler.dump_stats(os.path.join(os.environ[PROFILE_ENV], 'recorder.prof'))
+
+
 def main(args: Optional[List[str]] = None) -> int:
     """ros2/demos-style main, with our own SIGINT/SIGTERM handling so the file is always
     finished (rclpy's default handler would stop the spin, but not necessarily before a
@@ -349,39 +393,14 @@ def main(args: Optional[List[str]] = None) -> int:
     try:
         node = RecorderNode()
         executor.add_node(node)
-        import gc  # see ros.node.run: keep start-up objects out of full collections
-        gc.collect()
-        gc.freeze()
-        # only an executor that drains every queue per wake-up may sleep between them (rclpy's
-        # own runs one callback per spin_once)
-        from aiauv_description.ros.executor import LeanExecutor
-        batched = node.batch_period > 0.0 and isinstance(executor, LeanExecutor)
-        if profiler is not None:
-            profiler.enable()
-        while not stop['flag'] and rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
-            if batched:
-                time.sleep(node.batch_period)  # batch what arrives meanwhile (see the YAML)
-        # Drain what is still queued: a lagging recorder may hold a backlog in its DDS reader
-        # when the run ends, so keep reading until the topics have been quiet for 0.5 s
-        # (bounded by 60 s, after which the rest is lost and the file is closed anyway).
-        t_cap = time.monotonic() + 60.0
-        while rclpy.ok() and time.monotonic() < t_cap and \
-                time.monotonic() - max(node.last_rx, 0.0) < 0.5:
-            executor.spin_once(timeout_sec=0.02)
+        _spin(executor, node, stop, profiler)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ParameterError as exc:
         print(f'error: {exc}', file=sys.stderr)
         code = 2
     finally:
-        if node is not None and os.environ.get(CPU_REPORT_ENV):
-            print(f'cpu: {node.get_name()} {time.process_time() - cpu0:.3f} s', file=sys.stderr,
-                  flush=True)
-        if profiler is not None:
-            profiler.disable()
-            os.makedirs(os.environ[PROFILE_ENV], exist_ok=True)
-            profiler.dump_stats(os.path.join(os.environ[PROFILE_ENV], 'recorder.prof'))
+        _report_cpu_and_profile(node, cpu0, profiler)
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
         if node is not None:

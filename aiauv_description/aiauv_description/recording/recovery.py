@@ -13,6 +13,13 @@ from .reader import StreamContents, iter_records
 from .writer import COMPRESSION, ROSBAG2_METADATA_NAME
 
 
+def _copy_metadata(w: Writer, records) -> None:
+    """Metadata records, but rosbag2's (the writer adds its own)."""
+    for m in records:
+        if m.name != ROSBAG2_METADATA_NAME:
+            w.add_metadata(m.name, dict(m.metadata))
+
+
 def recover(in_path: os.PathLike | str, out_path: Optional[os.PathLike | str] = None,
             compression: str = 'zstd') -> Dict[str, Any]:
     """Rewrite a truncated (killed) recording with a full summary and index.
@@ -52,9 +59,7 @@ def recover(in_path: os.PathLike | str, out_path: Optional[os.PathLike | str] = 
         t_last: Optional[int] = None
         for rec in iter_records(in_path, contents):
             # metadata seen so far (they precede the messages in our files)
-            for m in contents.metadata[written_meta:]:
-                if m.name != ROSBAG2_METADATA_NAME:
-                    w.add_metadata(m.name, dict(m.metadata))
+            _copy_metadata(w, contents.metadata[written_meta:])
             written_meta = len(contents.metadata)
             cid = channel_map.get(rec.channel_id)
             if cid is None:
@@ -68,9 +73,7 @@ def recover(in_path: os.PathLike | str, out_path: Optional[os.PathLike | str] = 
             t_first = rec.log_time if t_first is None else min(t_first, rec.log_time)
             t_last = rec.log_time if t_last is None else max(t_last, rec.log_time)
             n += 1
-        for m in contents.metadata[written_meta:]:
-            if m.name != ROSBAG2_METADATA_NAME:
-                w.add_metadata(m.name, dict(m.metadata))
+        _copy_metadata(w, contents.metadata[written_meta:])
         # channels that never got a message still belong in the file
         for old_id, ch in sorted(contents.channels.items()):
             if old_id not in channel_map:

@@ -217,6 +217,16 @@ class Container:
         self.executor.shutdown()
 
 
+def _report_cpu(label: str, cpu: Dict[str, float], spin: float) -> None:
+    """``cpu:`` lines: each node's callbacks, and the rest of the ``spin`` CPU seconds (the
+    executor's own)."""
+    for name, s in cpu.items():
+        if name:
+            print(f'cpu: {name} {s:.3f} s', file=sys.stderr)
+    rest = spin - sum(cpu.values())
+    print(f'cpu: {label}/executor {rest:.3f} s', file=sys.stderr, flush=True)
+
+
 def main(argv: Optional[List[str]] = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if len(argv) != 1:
@@ -271,11 +281,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         try:
             box.drain(without=ended)
             if report:     # the spin's CPU (not start-up, not the drain)
-                for name, s in cpu.items():
-                    if name:
-                        print(f'cpu: {name} {s:.3f} s', file=sys.stderr)
-                rest = cpu1 - cpu0 - sum(cpu.values())
-                print(f'cpu: {label}/executor {rest:.3f} s', file=sys.stderr, flush=True)
+                _report_cpu(label, cpu, cpu1 - cpu0)
             box.close()
             rclpy.try_shutdown()
         finally:

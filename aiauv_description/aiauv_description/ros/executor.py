@@ -43,7 +43,7 @@ from __future__ import annotations
 import inspect
 import math
 import time
-from typing import Any, Dict, List, Optional
+from typing import Any, Dict, List, Optional, Tuple
 
 from rclpy.exceptions import InvalidHandle
 from rclpy.executors import Executor, ExternalShutdownException
@@ -297,6 +297,29 @@ class LeanExecutor(Executor):
         if self._dirty or self._ws is None:
             self._rebuild()
         ws = self._ws
+        now, polled, poll_events = self._fill_wait_set(ws)
+        ws.wait(self._timeout_ns(timeout_sec, now, polled))
+        if self._is_shutdown:
+            return
+        if not self._context.ok():
+            raise ExternalShutdownException()
+        timers, subs, guards, services, clients, waitables = self._ready(ws, poll_events)
+        # An entity destroyed by an earlier callback of this pass has an invalid handle: it
+        # is skipped (InvalidHandle), as rclpy's executor does.
+        self._run_timers(timers)
+        self._run_subscriptions(subs)
+        self._run_services(services)
+        self._run_clients(clients)
+        for gc in self._node_guards:
+            if gc.handle.pointer in guards and gc.callback is not None:
+                self._call(gc, gc.callback)
+        self._run_waitables(waitables)
+
+    def _fill_wait_set(self, ws) -> Tuple[float, bool, bool]:
+        """This pass's wait set: every subscription (the batched ones once a batch period),
+        the fast timers, clients and guards; the slow timers, services and waitables once an
+        event period. ``(now, polled, poll_events)``: the time, whether there is anything
+        polled, whether this pass polls it."""
         ws.clear_entities()
         add = ws.add_subscription
         for h in self._sub_handles:
@@ -317,37 +340,42 @@ class LeanExecutor(Executor):
         polled = bool(self._waitables or self._services or self._slow_handles)
         poll_events = polled and now >= self._next_event_poll
         if poll_events:
-            self._next_event_poll = now + self._event_period
-            for h in self._slow_handles:
-                ws.add_timer(h)
-            for h in self._service_handles:
-                ws.add_service(h)
-            for w in self._waitables:
-                w.add_to_wait_set(ws)
+            self._add_polled(ws, now)
+        return now, polled, poll_events
+
+    def _add_polled(self, ws, now: float) -> None:
+        """The slow timers, services and waitables, polled once an event period."""
+        self._next_event_poll = now + self._event_period
+        for h in self._slow_handles:
+            ws.add_timer(h)
+        for h in self._service_handles:
+            ws.add_service(h)
+        for w in self._waitables:
+            w.add_to_wait_set(ws)
+
+    def _timeout_ns(self, timeout_sec: Optional[float], now: float, polled: bool) -> int:
+        """The wait's timeout [ns] (-1: forever): ``timeout_sec`` (forever if None or < 0),
+        at most until the next poll and the next batched read."""
         if timeout_sec is None or timeout_sec < 0:
             timeout_sec = math.inf
         if polled:  # wake up for the next poll even when nothing arrives
             timeout_sec = min(timeout_sec, max(0.0, self._next_event_poll - now))
         if self._batched_handles:   # and for the next batched read
             timeout_sec = min(timeout_sec, max(0.0, self._next_batch - now))
-        ws.wait(-1 if math.isinf(timeout_sec) else int(timeout_sec * 1e9))
-        if self._is_shutdown:
-            return
-        if not self._context.ok():
-            raise ExternalShutdownException()
+        return -1 if math.isinf(timeout_sec) else int(timeout_sec * 1e9)
 
-        ready_timers = ws.get_ready_entities('timer') if self._fast_handles or poll_events \
-            else ()
-        ready_subs = ws.get_ready_entities('subscription')
-        ready_guards = ws.get_ready_entities('guard_condition') if self._node_guards else ()
-        ready_services = ws.get_ready_entities('service') if poll_events and self._services \
-            else ()
-        ready_clients = ws.get_ready_entities('client') if self._clients else ()
-        ready_waitables = [w for w in self._waitables if w.is_ready(ws)] if poll_events else ()
+    def _ready(self, ws, poll_events: bool) -> tuple:
+        """The ready timers, subscriptions, guards, services, clients and waitables (read
+        before any callback runs)."""
+        return (ws.get_ready_entities('timer') if self._fast_handles or poll_events else (),
+                ws.get_ready_entities('subscription'),
+                ws.get_ready_entities('guard_condition') if self._node_guards else (),
+                ws.get_ready_entities('service') if poll_events and self._services else (),
+                ws.get_ready_entities('client') if self._clients else (),
+                [w for w in self._waitables if w.is_ready(ws)] if poll_events else ())
 
-        # An entity destroyed by an earlier callback of this pass has an invalid handle: it
-        # is skipped (InvalidHandle), as rclpy's executor does.
-        for ptr in ready_timers:
+    def _run_timers(self, ready) -> None:
+        for ptr in ready:
             tmr = self._by_ptr['timer'].get(ptr)
             if tmr is None:
                 continue
@@ -359,8 +387,12 @@ class LeanExecutor(Executor):
             except InvalidHandle:
                 continue
             self._call(tmr, tmr.callback)
+
+    def _run_subscriptions(self, ready) -> None:
+        """Up to each subscription's burst of messages (fewer once a callback created or
+        destroyed entities)."""
         entries = self._sub_entry
-        for ptr in ready_subs:
+        for ptr in ready:
             entry = entries.get(ptr)
             if entry is None:
                 continue
@@ -379,7 +411,9 @@ class LeanExecutor(Executor):
                     self._call(sub, sub.callback, msg_info[0])
                 if self._dirty:  # the callback created or destroyed entities
                     break
-        for ptr in ready_services:
+
+    def _run_services(self, ready) -> None:
+        for ptr in ready:
             srv = self._by_ptr['service'].get(ptr)
             if srv is None:
                 continue
@@ -391,7 +425,9 @@ class LeanExecutor(Executor):
             if header is not None:
                 response = self._call(srv, srv.callback, request, srv.srv_type.Response())
                 srv.send_response(response, header)
-        for ptr in ready_clients:
+
+    def _run_clients(self, ready) -> None:
+        for ptr in ready:
             cli = self._by_ptr['client'].get(ptr)
             if cli is None:
                 continue
@@ -409,10 +445,9 @@ class LeanExecutor(Executor):
             future._set_executor(self)
             self._current = cli
             future.set_result(response)
-        for gc in self._node_guards:
-            if gc.handle.pointer in ready_guards and gc.callback is not None:
-                self._call(gc, gc.callback)
-        for w in ready_waitables:
+
+    def _run_waitables(self, ready) -> None:
+        for w in ready:
             try:
                 data = w.take_data()
             except InvalidHandle:

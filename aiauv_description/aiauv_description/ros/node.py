@@ -342,14 +342,7 @@ class TickNode(Node):
                 self._latest[key] = (value, time.monotonic())
             return
         if self.sync is not None:
-            self._started = True
-            self.sync.push(key, data)
-            pending = self.sync.pending()
-            if self.sync.ticks != self._ticks_seen:
-                self._ticks_seen = self.sync.ticks
-                self._waiting_since = time.monotonic() if pending or self._is_clock else None
-            elif pending and self._waiting_since is None:
-                self._waiting_since = time.monotonic()
+            self._push_sync(key, data)
             return
         value = self._parse(key, data)
         if value is _REJECTED or not self._stamp_ok(key, data):
@@ -361,6 +354,17 @@ class TickNode(Node):
                                              if k not in self._unpaired):
             self._on_tick(self.t_k, self._with_unpaired({k: v[0] for k, v in
                                                          self._latest.items()}))
+
+    def _push_sync(self, key: str, data: bytes) -> None:
+        """Lockstep: the message to the tick pairing; since when the tick waits (watchdog)."""
+        self._started = True
+        self.sync.push(key, data)
+        pending = self.sync.pending()
+        if self.sync.ticks != self._ticks_seen:
+            self._ticks_seen = self.sync.ticks
+            self._waiting_since = time.monotonic() if pending or self._is_clock else None
+        elif pending and self._waiting_since is None:
+            self._waiting_since = time.monotonic()
 
     def _stamp_ok(self, key: str, data: bytes, unpaired: bool = False) -> bool:
         """Real time: :class:`~aiauv_description.ros.stamps.StampGuard`; a refused stamp is

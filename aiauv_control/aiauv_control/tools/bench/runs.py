@@ -153,10 +153,24 @@ def realtime_latency(mcap: Path) -> dict:
     ends. Poses before the first command (start-up) are left out. Drops: the recorder's
     ``lost_events`` + ``sequence_gaps`` (last /diagnostics values).
     """
-    from aiauv_description.recording import iter_messages
+    poses, cmds, drops = _latency_events(mcap)
+    lat_a = np.asarray(_latencies(poses, cmds))
+    have = lat_a.size > 0
+    return {'n': int(lat_a.size),
+            'p50_ms': float(np.percentile(lat_a, 50)) if have else float('nan'),
+            'p99_ms': float(np.percentile(lat_a, 99)) if have else float('nan'),
+            'max_ms': float(lat_a.max()) if have else float('nan'),
+            'drops': drops}
 
-    def ns(stamp) -> int:
-        return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+def _stamp_ns(stamp) -> int:
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def _latency_events(mcap: Path):
+    """The fresh-pose candidates ``(stamp, log, newest joint_states stamp)``, the commands
+    ``(log, stamp)`` and the recorder's drops of a real-time recording."""
+    from aiauv_description.recording import iter_messages
     poses: List[Tuple[int, int, int]] = []      # (stamp, log, newest joint_states stamp)
     cmds: List[Tuple[int, int]] = []            # (log, stamp)
     drops: dict = {}
@@ -169,18 +183,31 @@ def realtime_latency(mcap: Path) -> dict:
     for rm in events:
         msg = rm.msg
         if rm.topic == '/aiauv/joint_states':
-            js_stamp = max(js_stamp, ns(msg.header.stamp))
+            js_stamp = max(js_stamp, _stamp_ns(msg.header.stamp))
         elif rm.topic == '/aiauv/mocap/pose':
             if msg.header.frame_id:
-                poses.append((ns(msg.header.stamp), rm.log_time_ns, js_stamp))
+                poses.append((_stamp_ns(msg.header.stamp), rm.log_time_ns, js_stamp))
         elif rm.topic == '/aiauv/thrusters/command':
-            cmds.append((rm.log_time_ns, ns(msg.header.stamp)))
+            cmds.append((rm.log_time_ns, _stamp_ns(msg.header.stamp)))
         else:
-            for st in msg.status:
-                if st.name.endswith('recorder'):
-                    for kv in st.values:
-                        if kv.key in DROP_KEYS:
-                            drops[kv.key] = int(kv.value)
+            drops.update(_recorder_drops(msg))
+    return poses, cmds, drops
+
+
+def _recorder_drops(msg) -> dict:
+    """The recorder's drop counters in one ``/diagnostics`` message."""
+    drops = {}
+    for st in msg.status:
+        if st.name.endswith('recorder'):
+            for kv in st.values:
+                if kv.key in DROP_KEYS:
+                    drops[kv.key] = int(kv.value)
+    return drops
+
+
+def _latencies(poses: List[Tuple[int, int, int]], cmds: List[Tuple[int, int]]) -> List[float]:
+    """Each fresh pose's latency [ms] to the command computed from it (the rule in
+    :func:`realtime_latency`)."""
     cmds.sort()
     cmd_log = np.asarray([c[0] for c in cmds], dtype=np.int64)
     cmd_stamp = [c[1] for c in cmds]
@@ -197,13 +224,7 @@ def realtime_latency(mcap: Path) -> dict:
             i += 1
         if i < len(cmds):
             lat.append((int(cmd_log[i]) - log_ns) * 1e-6)
-    lat_a = np.asarray(lat)
-    have = lat_a.size > 0
-    return {'n': int(lat_a.size),
-            'p50_ms': float(np.percentile(lat_a, 50)) if have else float('nan'),
-            'p99_ms': float(np.percentile(lat_a, 99)) if have else float('nan'),
-            'max_ms': float(lat_a.max()) if have else float('nan'),
-            'drops': drops}
+    return lat
 
 
 _CPU = re.compile(r'^cpu: (\S+) ([0-9.eE+-]+) s$')
@@ -287,13 +308,27 @@ def pipeline_main(argv: Optional[List[str]] = None) -> int:
     return code
 
 
+def _attach_view_client(out: Path, clients: list, topics) -> None:
+    """Connect a :class:`ViewClient` to the run's live view once its log names the port
+    (within 60 s), appended to ``clients``."""
+    from aiauv_control.tools.bench.view_client import ViewClient
+    log = out / 'logs' / 'live_view.log'
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 60:
+        m = re.search(r'ws://[\d.]+:(\d+)', log.read_text() if log.exists() else '')
+        if m:
+            clients.append(ViewClient(f'ws://127.0.0.1:{m.group(1)}', min_channels=10,
+                                      topics=topics).start())
+            return
+        time.sleep(0.1)
+
+
 def view_main(argv: Optional[List[str]] = None) -> int:
     """``--view`` with a connected client against no view: interleaved lockstep runs, the
     median real-time factor of each (the machine is shared: the spread is printed too)."""
     import json
     import threading
 
-    from aiauv_control.tools.bench.view_client import ViewClient
     from aiauv_control.tools.run.pipeline import Pipeline, build_parser, resolve_scenario
     ap = argparse.ArgumentParser(prog='bench_view.sh',
                                  description='lockstep speed with --view and a client vs without')
@@ -321,18 +356,8 @@ def view_main(argv: Optional[List[str]] = None) -> int:
             out.mkdir(parents=True)
             clients: list = []
             if kind == 'with':
-                def attach(out=out, clients=clients):
-                    log = out / 'logs' / 'live_view.log'
-                    t0 = time.monotonic()
-                    while time.monotonic() - t0 < 60:
-                        m = re.search(r'ws://[\d.]+:(\d+)',
-                                      log.read_text() if log.exists() else '')
-                        if m:
-                            clients.append(ViewClient(f'ws://127.0.0.1:{m.group(1)}',
-                                                      min_channels=10, topics=topics).start())
-                            return
-                        time.sleep(0.1)
-                threading.Thread(target=attach, daemon=True).start()
+                threading.Thread(target=_attach_view_client, args=(out, clients, topics),
+                                 daemon=True).start()
             code = Pipeline(sc, 'lockstep', out, quiet=True,
                             view_port=0 if kind == 'with' else None).run()
             received = 0

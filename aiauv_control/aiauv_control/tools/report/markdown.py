@@ -61,12 +61,10 @@ def _wrench_table(tr: Dict[str, Any]) -> List[str]:
                 'T(q) (unactuated directions), which no allocation can produce.', '']
 
 
-def markdown(src: Path, meta: Dict[str, Dict[str, str]], result: Dict[str, Any],
-             figures: List[Tuple[str, str]], notes: List[str]) -> str:
-    """``report.md`` of the recording ``src`` (metadata ``meta``, metrics ``result``)."""
-    L = [f'# Report: `{src.name}`', '']
+def _scenario_lines(meta: Dict[str, Dict[str, str]]) -> List[str]:
+    """The scenario's metadata as a table, then the seed and provenance."""
+    L = ['## Scenario', '']
     scen = meta.get('scenario')
-    L += ['## Scenario', '']
     if scen:
         L += ['| key | value |', '|---|---|'] + [f'| {k} | `{v}` |' for k, v in
                                                   sorted(scen.items())] + ['']
@@ -77,39 +75,53 @@ def markdown(src: Path, meta: Dict[str, Dict[str, str]], result: Dict[str, Any],
             items = ', '.join(f'{k}={v}' for k, v in sorted(meta[name].items())
                               if not k.startswith('version.'))
             L += [f'- **{name}**: {items}']
+    return L
+
+
+def _tracking_lines(tr: Dict[str, Any]) -> List[str]:
+    """Tracking error, thrust, the desired wrench against T(q) and the allocation error."""
+    L = ['## Tracking error', '',
+         f"Ticks {tr['t_start']:.3f}–{tr['t_end']:.3f} s, {tr['samples']} samples "
+         'after the transient. Attitude error = roll, pitch, yaw of R_dᵀR.', '']
+    L += _stats_table('position', tr['position_error_m'], 'm')
+    L += _stats_table('attitude', tr['attitude_error_deg'], 'deg')
+    L += _windows_lines(tr)
+    th = tr.get('thrust')
+    if th:
+        sat, sat_t = th['saturated_fraction'], th.get('saturated_tick_fraction')
+        L += ['## Thrust', '', f"Peak |thrust| {_fmt(th['peak_N'])} N (after the transient "
+              f"{_fmt(th['peak_after_transient_N'])} N), RMS {_fmt(th.get('rms_N'))} N "
+              f"after the transient; at the ±{th['limit_N']:g} N limit "
+              f"{_fmt(100 * sat if sat is not None else None)}"
+              ' % of the thruster samples, '
+              f"{_fmt(100 * sat_t if sat_t is not None else None)} % of the ticks (any "
+              'thruster).', '']
+    un = tr.get('unconstrained_thrust')
+    if un:
+        rk = tr.get('thruster_rank') or {}
+        L += ['## Desired wrench against T(q)', '',
+              'Unconstrained thrust (the allocator\'s pseudo-inverse of T(q), relative '
+              f"cut-off {un['rank_rel_tol']:g}, before any limit): peak "
+              f"{_fmt(un['peak_N'])} N (after the transient "
+              f"{_fmt(un['peak_after_transient_N'])} N), above {un['limit_N']:g} N in "
+              f"{_fmt(100 * un['over_limit_tick_fraction'])} % of the ticks. "
+              f"Rank of T(q): {rk.get('min')}–{rk.get('max')}.", '']
+        L += _wrench_table(tr)
+    if tr.get('allocation_error'):
+        L += ['## Allocation error', '']
+        L += _stats_table('component', tr['allocation_error'], 'N or N·m')
+    return L
+
+
+def markdown(src: Path, meta: Dict[str, Dict[str, str]], result: Dict[str, Any],
+             figures: List[Tuple[str, str]], notes: List[str]) -> str:
+    """``report.md`` of the recording ``src`` (metadata ``meta``, metrics ``result``)."""
+    L = [f'# Report: `{src.name}`', '']
+    L += _scenario_lines(meta)
     L += ['', f"Transient left out of RMS/max: {result['transient_s']:g} s.", '']
     tr = result.get('tracking')
     if tr:
-        L += ['## Tracking error', '',
-              f"Ticks {tr['t_start']:.3f}–{tr['t_end']:.3f} s, {tr['samples']} samples "
-              'after the transient. Attitude error = roll, pitch, yaw of R_dᵀR.', '']
-        L += _stats_table('position', tr['position_error_m'], 'm')
-        L += _stats_table('attitude', tr['attitude_error_deg'], 'deg')
-        L += _windows_lines(tr)
-        th = tr.get('thrust')
-        if th:
-            sat, sat_t = th['saturated_fraction'], th.get('saturated_tick_fraction')
-            L += ['## Thrust', '', f"Peak |thrust| {_fmt(th['peak_N'])} N (after the transient "
-                  f"{_fmt(th['peak_after_transient_N'])} N), RMS {_fmt(th.get('rms_N'))} N "
-                  f"after the transient; at the ±{th['limit_N']:g} N limit "
-                  f"{_fmt(100 * sat if sat is not None else None)}"
-                  ' % of the thruster samples, '
-                  f"{_fmt(100 * sat_t if sat_t is not None else None)} % of the ticks (any "
-                  'thruster).', '']
-        un = tr.get('unconstrained_thrust')
-        if un:
-            rk = tr.get('thruster_rank') or {}
-            L += ['## Desired wrench against T(q)', '',
-                  'Unconstrained thrust (the allocator\'s pseudo-inverse of T(q), relative '
-                  f"cut-off {un['rank_rel_tol']:g}, before any limit): peak "
-                  f"{_fmt(un['peak_N'])} N (after the transient "
-                  f"{_fmt(un['peak_after_transient_N'])} N), above {un['limit_N']:g} N in "
-                  f"{_fmt(100 * un['over_limit_tick_fraction'])} % of the ticks. "
-                  f"Rank of T(q): {rk.get('min')}–{rk.get('max')}.", '']
-            L += _wrench_table(tr)
-        if tr.get('allocation_error'):
-            L += ['## Allocation error', '']
-            L += _stats_table('component', tr['allocation_error'], 'N or N·m')
+        L += _tracking_lines(tr)
     if result.get('estimation'):
         es = result['estimation']
         L += ['## Estimator error (estimate − ground truth)', '']

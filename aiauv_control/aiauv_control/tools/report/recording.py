@@ -26,6 +26,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
@@ -87,27 +88,42 @@ def node_counters(path: Path, stamps: Optional[Dict[str, int]] = None,
                     health[:] = [m.msg]
                 continue
             for st in m.msg.status:
-                vals = {kv.key: kv.value for kv in st.values}
-                if 'ready' in vals:
+                c = _status_counters(st)
+                if c is None:
                     continue
-                try:
-                    c = {k: int(v) for k, v in vals.items()}
-                except ValueError:
-                    continue
-                prev = last.get(st.name)
-                if prev is not None and any(c.get(k, 0) < v for k, v in prev.items()):
-                    b = base.setdefault(st.name, {})
-                    for k, v in prev.items():
-                        b[k] = b.get(k, 0) + v
-                    if restarts is not None:
-                        restarts[st.name] = restarts.get(st.name, 0) + 1
-                last[st.name] = c
-                b = base.get(st.name, {})
-                out[st.name] = {k: c.get(k, 0) + b.get(k, 0) for k in {*c, *b}}
+                _add_counters(st.name, c, out, base, last, restarts)
                 if stamps is not None:
                     stamps[st.name] = m.msg.header.stamp.sec * 1_000_000_000 + \
                         m.msg.header.stamp.nanosec
     return out
+
+
+def _status_counters(st) -> Optional[Dict[str, int]]:
+    """A node's counters in one DiagnosticStatus; None for a ready report or non-counters."""
+    vals = {kv.key: kv.value for kv in st.values}
+    if 'ready' in vals:
+        return None
+    try:
+        return {k: int(v) for k, v in vals.items()}
+    except ValueError:
+        return None
+
+
+def _add_counters(name: str, c: Dict[str, int], out: Dict[str, Dict[str, int]],
+                  base: Dict[str, Dict[str, int]], last: Dict[str, Dict[str, int]],
+                  restarts: Optional[Dict[str, int]]) -> None:
+    """``out[name]``: the counters ``c`` plus what the node counted before its restarts (a
+    counter that went down since ``last`` is a restart: what it had counted joins ``base``)."""
+    prev = last.get(name)
+    if prev is not None and any(c.get(k, 0) < v for k, v in prev.items()):
+        b = base.setdefault(name, {})
+        for k, v in prev.items():
+            b[k] = b.get(k, 0) + v
+        if restarts is not None:
+            restarts[name] = restarts.get(name, 0) + 1
+    last[name] = c
+    b = base.get(name, {})
+    out[name] = {k: c.get(k, 0) + b.get(k, 0) for k in {*c, *b}}
 
 
 #: A recorded per-tick topic whose stamps jump by more than this [s] (and 10 of its median
@@ -264,6 +280,30 @@ def transient_from_metadata(meta: Dict[str, Dict[str, str]]) -> Optional[float]:
     return None
 
 
+@dataclass
+class _Report:
+    """What the sections of one report share: the recording, where to write, the options, and
+    what the sections add (figures, notes, the metrics dict), in the report's order."""
+    src: Path
+    out: Path
+    topic: Dict[str, str]
+    data: Dict[str, list]
+    meta: Dict[str, Dict[str, str]]
+    transient_s: float
+    thrust_limit_n: float
+    result: Dict[str, Any]
+    figures: List[Tuple[str, str]] = field(default_factory=list)
+    notes: List[str] = field(default_factory=list)
+    tbase: int = 0
+
+    def get(self, k: str) -> list:
+        """The raw messages of the topic of key ``k`` ([] if absent)."""
+        return self.data.get(self.topic[k], [])
+
+    def absent(self, keys: Sequence[str]) -> str:
+        return ', '.join(f'`{self.topic[k]}` absent' for k in keys if not self.get(k))
+
+
 def make_report(mcap_path: str, out_dir: Optional[str] = None,
                 transient_s: Optional[float] = None, namespace: str = NS,
                 thrust_limit_n: float = M.DEFAULT_THRUST_LIMIT_N,
@@ -294,155 +334,180 @@ def make_report(mcap_path: str, out_dir: Optional[str] = None,
         transient_s = transient_from_metadata(meta)
     if transient_s is None:
         transient_s = M.DEFAULT_TRANSIENT_S
-    get = lambda k: data.get(topic[k], [])  # noqa: E731
-    figures: List[Tuple[str, str]] = []
-    notes: List[str] = []
-    result: Dict[str, Any] = {'recording': str(src), 'transient_s': transient_s,
-                              'parts': [p.name for p in recording.recording_parts(src)],
-                              'topics': {t: len(v) for t, v in sorted(data.items())}}
-
-    # Tracking (needs ground truth and reference on common ticks).
-    gt, ref = get('gt'), get('ref')
-    t0_ns = None
-    if gt and ref:
-        tg, pg, qg = series.odom(gt)
-        tr, pr, qr = series.reference(ref)
-        ticks, ig, ir = series.align(tg, tr)
-        ok = series.finite_rows(pg[ig], qg[ig], pr[ir], qr[ir])
-        if not np.all(ok):
-            notes.append(f'{int(np.count_nonzero(~ok))} ticks with NaN pose or reference '
-                         'left out of the metrics.')
-        ticks, ig, ir = ticks[ok], ig[ok], ir[ok]
-        if ticks.size:
-            t0_ns = int(ticks[0])
-            t = (ticks - t0_ns) * 1e-9
-            kw: Dict[str, Any] = {}
-            ts, names, f = series.joint_state(get('thr_state'), 'effort')
-            if f.size:
-                fin = series.finite_rows(f)
-                kw.update(thrust=f[fin], t_thrust=(ts[fin] - t0_ns) * 1e-9, thruster_names=names)
-            ta, wa = series.wrench(get('alloc'))
-            if wa.size:
-                fin = series.finite_rows(wa)
-                kw.update(alloc_error=wa[fin], t_alloc=(ta[fin] - t0_ns) * 1e-9)
-            result['tracking'] = M.tracking_metrics(
-                t + 0.0, pg[ig], qg[ig], pr[ir], qr[ir], transient_s=transient_s,
-                thrust_limit_n=thrust_limit_n,
-                change_times=[c - t0_ns * 1e-9 for c in series.change_times(meta)], **kw)
-            result['tracking'].update(_demand(get('wrench'), get('joints'), t0_ns, meta,
-                                              transient_s, thrust_limit_n, notes))
-            # the metrics' time origin is the first common tick
-            result['tracking']['t_start'] = t0_ns * 1e-9
-            result['tracking']['t_end'] = int(ticks[-1]) * 1e-9
-            _fig_pose(out / 'pose.png', t, pg[ig], M.rpy_from_quat(qg[ig]), pr[ir],
-                      M.rpy_from_quat(qr[ir]))
-            figures.append(('Base pose vs reference', 'pose.png'))
-        else:
-            notes.append('ground truth and reference share no tick: no tracking metrics.')
-    else:
-        notes.append('no tracking metrics: '
-                     + ', '.join(f'`{topic[k]}` absent' for k in ('gt', 'ref') if not get(k)))
-    tbase = t0_ns if t0_ns is not None else min(
+    r = _Report(src, out, topic, data, meta, transient_s, thrust_limit_n,
+                {'recording': str(src), 'transient_s': transient_s,
+                 'parts': [p.name for p in recording.recording_parts(src)],
+                 'topics': {t: len(v) for t, v in sorted(data.items())}})
+    t0_ns = _tracking(r)
+    r.tbase = t0_ns if t0_ns is not None else min(
         [v[0].publish_time_ns for v in data.values() if v] or [0])
-
-    # Thrusters.
-    ts, names, f = series.joint_state(get('thr_state'), 'effort')
-    if f.size:
-        tc, names_c, fc = series.joint_state(get('thr_cmd'), 'effort')
-        _fig_thrusters(out / 'thrusters.png', (ts - tbase) * 1e-9, f, names, thrust_limit_n,
-                       (tc - tbase) * 1e-9 if fc.size else None,
-                       fc if fc.size and names_c == names else None)
-        figures.append(('Thruster forces', 'thrusters.png'))
-        if 'tracking' not in result:
-            result['thrust'] = {'peak_N': float(np.nanmax(np.abs(f)))}
-    else:
-        notes.append(f'`{topic["thr_state"]}` absent: no thruster figure.')
-
-    # Allocation error (Fig. 6).
-    ta, wa = series.wrench(get('alloc'))
-    if wa.size:
-        _fig_series(out / 'allocation_error.png', (ta - tbase) * 1e-9, wa,
-                    ['f_x', 'f_y', 'f_z', 't_x', 't_y', 't_z'],
-                    'Allocation error: desired − achievable wrench (cf. Fig. 6)', '[N, N·m]')
-        figures.append(('Allocation error', 'allocation_error.png'))
-    else:
-        notes.append(f'`{topic["alloc"]}` absent: no allocation-error figure.')
-
-    # Estimator error where ground truth exists (Fig. 13-like).
-    est = get('est')
-    if est and gt:
-        te, pe, qe = series.odom(est)
-        tg, pg, qg = series.odom(gt)
-        ticks, ie, ig = series.align(te, tg)
-        ok = series.finite_rows(pe[ie], qe[ie], pg[ig], qg[ig])
-        ticks, ie, ig = ticks[ok], ie[ok], ig[ok]
-        if ticks.size:
-            tt = (ticks - tbase) * 1e-9
-            result['estimation'] = M.estimation_metrics(tt, pg[ig], qg[ig], pe[ie], qe[ie],
-                                                        transient_s=0.0)
-            err = np.hstack([pe[ie] - pg[ig], np.degrees(M.attitude_error_rpy(qe[ie], qg[ig]))])
-            _fig_series(out / 'estimator_error.png', tt, err,
-                        ['x [m]', 'y [m]', 'z [m]', 'roll [deg]', 'pitch [deg]', 'yaw [deg]'],
-                        'Estimator error: estimate − ground truth (cf. Fig. 13)', '')
-            figures.append(('Estimator error', 'estimator_error.png'))
-    else:
-        notes.append('no estimator-error figure: '
-                     + ', '.join(f'`{topic[k]}` absent' for k in ('est', 'gt') if not get(k)))
-
-    # Joints vs reference.
-    tj, jn, qj = series.joint_state(get('joints'), 'position')
-    if qj.size:
-        trj, rn, qrj = series.joint_reference(get('joint_ref'))
-        yref = None
-        if qrj.size:
-            idx = [rn.index(n) if n in rn else None for n in jn]
-            if all(i is not None for i in idx):
-                yref = qrj[:, idx]
-                ticks, ia, ib = series.align(tj, trj)
-                e = np.degrees(qj[ia] - yref[ib])
-                keep = (ticks - tbase) * 1e-9 >= transient_s - 1e-9
-                result['joint_error_deg'] = {n: M.rms_max(e[keep, i]) for i, n in enumerate(jn)}
-        _fig_series(out / 'joints.png', (tj - tbase) * 1e-9, np.degrees(qj), jn,
-                    'Joint angles vs reference', '[deg]',
-                    (trj - tbase) * 1e-9 if yref is not None else None,
-                    np.degrees(yref) if yref is not None else None)
-        figures.append(('Joint angles', 'joints.png'))
-    else:
-        notes.append(f'`{topic["joints"]}` absent: no joint figure.')
-
+    _thrusters(r)
+    _allocation_error(r)
+    _estimator_error(r)
+    _joints(r)
     # The vehicle itself: shape at the reference changes, animation (report/vehicle.py).
-    if gt and get('joints'):
-        figures.extend(make_pictures(src, out, meta, get, tbase, animate, result, notes))
+    if r.get('gt') and r.get('joints'):
+        r.figures.extend(make_pictures(src, out, meta, r.get, r.tbase, animate, r.result,
+                                       r.notes))
     else:
-        notes.append('no vehicle pictures: ' + ', '.join(
-            f'`{topic[k]}` absent' for k in ('gt', 'joints') if not get(k)))
+        r.notes.append('no vehicle pictures: ' + r.absent(('gt', 'joints')))
+    _sliding_surface(r)
+    _run_health(r, ns)
+    r.result['figures'] = [f for _, f in r.figures]
+    r.result['notes'] = r.notes
+    (out / 'metrics.json').write_text(json.dumps(r.result, indent=2, sort_keys=True))
+    (out / 'report.md').write_text(markdown(src, meta, r.result, r.figures, r.notes))
+    return r.result
 
-    # Sliding surface σ.
-    tsig, sn, sig = series.joint_state(get('sigma'), 'position')
+
+def _tracking(r: _Report) -> Optional[int]:
+    """Tracking (needs ground truth and reference on common ticks); the first common tick
+    [ns], the metrics' time origin (None without one)."""
+    gt, ref = r.get('gt'), r.get('ref')
+    if not (gt and ref):
+        r.notes.append('no tracking metrics: ' + r.absent(('gt', 'ref')))
+        return None
+    tg, pg, qg = series.odom(gt)
+    tr, pr, qr = series.reference(ref)
+    ticks, ig, ir = series.align(tg, tr)
+    ok = series.finite_rows(pg[ig], qg[ig], pr[ir], qr[ir])
+    if not np.all(ok):
+        r.notes.append(f'{int(np.count_nonzero(~ok))} ticks with NaN pose or reference '
+                       'left out of the metrics.')
+    ticks, ig, ir = ticks[ok], ig[ok], ir[ok]
+    if not ticks.size:
+        r.notes.append('ground truth and reference share no tick: no tracking metrics.')
+        return None
+    t0_ns = int(ticks[0])
+    t = (ticks - t0_ns) * 1e-9
+    kw: Dict[str, Any] = {}
+    ts, names, f = series.joint_state(r.get('thr_state'), 'effort')
+    if f.size:
+        fin = series.finite_rows(f)
+        kw.update(thrust=f[fin], t_thrust=(ts[fin] - t0_ns) * 1e-9, thruster_names=names)
+    ta, wa = series.wrench(r.get('alloc'))
+    if wa.size:
+        fin = series.finite_rows(wa)
+        kw.update(alloc_error=wa[fin], t_alloc=(ta[fin] - t0_ns) * 1e-9)
+    tracking = r.result['tracking'] = M.tracking_metrics(
+        t + 0.0, pg[ig], qg[ig], pr[ir], qr[ir], transient_s=r.transient_s,
+        thrust_limit_n=r.thrust_limit_n,
+        change_times=[c - t0_ns * 1e-9 for c in series.change_times(r.meta)], **kw)
+    tracking.update(_demand(r.get('wrench'), r.get('joints'), t0_ns, r.meta, r.transient_s,
+                            r.thrust_limit_n, r.notes))
+    # the metrics' time origin is the first common tick
+    tracking['t_start'] = t0_ns * 1e-9
+    tracking['t_end'] = int(ticks[-1]) * 1e-9
+    _fig_pose(r.out / 'pose.png', t, pg[ig], M.rpy_from_quat(qg[ig]), pr[ir],
+              M.rpy_from_quat(qr[ir]))
+    r.figures.append(('Base pose vs reference', 'pose.png'))
+    return t0_ns
+
+
+def _thrusters(r: _Report) -> None:
+    ts, names, f = series.joint_state(r.get('thr_state'), 'effort')
+    if not f.size:
+        r.notes.append(f'`{r.topic["thr_state"]}` absent: no thruster figure.')
+        return
+    tc, names_c, fc = series.joint_state(r.get('thr_cmd'), 'effort')
+    _fig_thrusters(r.out / 'thrusters.png', (ts - r.tbase) * 1e-9, f, names, r.thrust_limit_n,
+                   (tc - r.tbase) * 1e-9 if fc.size else None,
+                   fc if fc.size and names_c == names else None)
+    r.figures.append(('Thruster forces', 'thrusters.png'))
+    if 'tracking' not in r.result:
+        r.result['thrust'] = {'peak_N': float(np.nanmax(np.abs(f)))}
+
+
+def _allocation_error(r: _Report) -> None:
+    """Allocation error (Fig. 6)."""
+    ta, wa = series.wrench(r.get('alloc'))
+    if not wa.size:
+        r.notes.append(f'`{r.topic["alloc"]}` absent: no allocation-error figure.')
+        return
+    _fig_series(r.out / 'allocation_error.png', (ta - r.tbase) * 1e-9, wa,
+                ['f_x', 'f_y', 'f_z', 't_x', 't_y', 't_z'],
+                'Allocation error: desired − achievable wrench (cf. Fig. 6)', '[N, N·m]')
+    r.figures.append(('Allocation error', 'allocation_error.png'))
+
+
+def _estimator_error(r: _Report) -> None:
+    """Estimator error where ground truth exists (Fig. 13-like)."""
+    est, gt = r.get('est'), r.get('gt')
+    if not (est and gt):
+        r.notes.append('no estimator-error figure: ' + r.absent(('est', 'gt')))
+        return
+    te, pe, qe = series.odom(est)
+    tg, pg, qg = series.odom(gt)
+    ticks, ie, ig = series.align(te, tg)
+    ok = series.finite_rows(pe[ie], qe[ie], pg[ig], qg[ig])
+    ticks, ie, ig = ticks[ok], ie[ok], ig[ok]
+    if not ticks.size:
+        return
+    tt = (ticks - r.tbase) * 1e-9
+    r.result['estimation'] = M.estimation_metrics(tt, pg[ig], qg[ig], pe[ie], qe[ie],
+                                                  transient_s=0.0)
+    err = np.hstack([pe[ie] - pg[ig], np.degrees(M.attitude_error_rpy(qe[ie], qg[ig]))])
+    _fig_series(r.out / 'estimator_error.png', tt, err,
+                ['x [m]', 'y [m]', 'z [m]', 'roll [deg]', 'pitch [deg]', 'yaw [deg]'],
+                'Estimator error: estimate − ground truth (cf. Fig. 13)', '')
+    r.figures.append(('Estimator error', 'estimator_error.png'))
+
+
+def _joints(r: _Report) -> None:
+    """Joints vs reference."""
+    tj, jn, qj = series.joint_state(r.get('joints'), 'position')
+    if not qj.size:
+        r.notes.append(f'`{r.topic["joints"]}` absent: no joint figure.')
+        return
+    trj, rn, qrj = series.joint_reference(r.get('joint_ref'))
+    yref = None
+    if qrj.size:
+        idx = [rn.index(n) if n in rn else None for n in jn]
+        if all(i is not None for i in idx):
+            yref = qrj[:, idx]
+            ticks, ia, ib = series.align(tj, trj)
+            e = np.degrees(qj[ia] - yref[ib])
+            keep = (ticks - r.tbase) * 1e-9 >= r.transient_s - 1e-9
+            r.result['joint_error_deg'] = {n: M.rms_max(e[keep, i]) for i, n in enumerate(jn)}
+    _fig_series(r.out / 'joints.png', (tj - r.tbase) * 1e-9, np.degrees(qj), jn,
+                'Joint angles vs reference', '[deg]',
+                (trj - r.tbase) * 1e-9 if yref is not None else None,
+                np.degrees(yref) if yref is not None else None)
+    r.figures.append(('Joint angles', 'joints.png'))
+
+
+def _sliding_surface(r: _Report) -> None:
+    """Sliding surface σ."""
+    tsig, sn, sig = series.joint_state(r.get('sigma'), 'position')
     if sig.size:
-        _fig_series(out / 'sliding_surface.png', (tsig - tbase) * 1e-9, sig, sn,
+        _fig_series(r.out / 'sliding_surface.png', (tsig - r.tbase) * 1e-9, sig, sn,
                     'Sliding surface σ', '')
-        figures.append(('Sliding surface', 'sliding_surface.png'))
+        r.figures.append(('Sliding surface', 'sliding_surface.png'))
 
+
+def _run_health(r: _Report, ns: str) -> None:
+    """The nodes' counters, restarts, gaps, EKF outliers, thruster faults and unreadable
+    messages, with a note for each that says something went wrong."""
+    notes, result = r.notes, r.result
     stamps: Dict[str, int] = {}
     restarts: Dict[str, int] = {}
     undecodable: List[str] = []
     health: list = []
-    counters = node_counters(src, stamps, restarts, undecodable, health)
+    counters = node_counters(r.src, stamps, restarts, undecodable, health)
     if undecodable:
         notes.append(f'{len(undecodable)} `/diagnostics` messages that do not decode as '
                      'DiagnosticArray (not from a node of the run), skipped')
     result['counters'] = counters
     result['restarts'] = restarts
-    result['gaps'] = recording_gaps(data, tbase)
+    result['gaps'] = recording_gaps(r.data, r.tbase)
     if len(result['parts']) > 1:
         notes.append(f"the recording has {len(result['parts'])} parts (a restarted recorder): "
                      + ', '.join(result['parts']))
     if restarts:
         notes.append('restarted nodes (their counters added up over the restarts): '
                      + ', '.join(f'{n} {k}x' for n, k in sorted(restarts.items())))
-    result['ekf_outliers'] = ekf_outliers(get('mocap'), counters, stamps, ns)
-    if result['ekf_outliers'] is None and series.scenario_value(meta, 'estimator') == 'ekf':
+    result['ekf_outliers'] = ekf_outliers(r.get('mocap'), counters, stamps, ns)
+    if result['ekf_outliers'] is None and series.scenario_value(r.meta, 'estimator') == 'ekf':
         notes.append('no `rejected_outlier` counter of the EKF in `/diagnostics`: '
                      'outlier share unknown.')
     faults = thruster_faults(health[0] if health else None)
@@ -455,11 +520,6 @@ def make_report(mcap_path: str, out_dir: Optional[str] = None,
     if series.UNREADABLE:
         notes.append('messages that are not little-endian CDR of their type, skipped: ' +
                      ', '.join(f'{k} {v}' for k, v in sorted(series.UNREADABLE.items())))
-    result['figures'] = [f for _, f in figures]
-    result['notes'] = notes
-    (out / 'metrics.json').write_text(json.dumps(result, indent=2, sort_keys=True))
-    (out / 'report.md').write_text(markdown(src, meta, result, figures, notes))
-    return result
 
 
 def _demand(wrench, joints, t0_ns: int, meta: Dict[str, Dict[str, str]], transient_s: float,

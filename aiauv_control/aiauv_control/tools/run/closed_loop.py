@@ -263,6 +263,45 @@ class ClosedLoop:
         recorder.write_raw(f"{NS}/{m.TOPICS['vehicle_markers'][0]}", data, ns, ns)
         recorder.write_raw(TF_TOPIC, wire_markers.tf_message(t_k, self.viz.transforms()), ns, ns)
 
+    @staticmethod
+    def _link(recorder, wire_path: Optional[bool]):
+        """``(wire_path, link)``: through the bytes by default when recording (and always)."""
+        if wire_path is None:
+            wire_path = recorder is not None
+        if recorder is not None and not wire_path:
+            raise ValueError('closed loop: a recording run passes its values through the wire')
+        return wire_path, (WireLink() if wire_path else DirectLink())
+
+    def _start_recording(self, recorder) -> None:
+        """The run's topics, in the order of :meth:`_topics`, then the EKF's diagnostics, the
+        plant's thruster health and the visualizer's topics."""
+        for topic, type_name in self._topics():
+            recorder.add_topic(topic, type_name)
+        if self.estimator == 'ekf':
+            recorder.add_topic(m.DIAGNOSTICS_TOPIC[0], DIAGNOSTICS_TYPE)
+        recorder.add_topic(HEALTH_TOPIC, DIAGNOSTICS_TYPE)
+        self._health_changes = -1
+        if self.viz is not None:
+            self._start_visualization(recorder)
+
+    def _record_tick(self, recorder, topics: Sequence[str], msgs: List[bytes], k: int,
+                     t: float, t_k: float, gt: tuple, joints: Dict[str, Any],
+                     thruster_state: bytes, reference: BaseReference,
+                     joint_reference: JointReference) -> None:
+        """Tick ``k``'s messages (``msgs[0]`` the clock; the tick is their log time), the
+        plant's thruster health at tick 0 and when it changes, the visualizer's markers."""
+        log_ns = wire.stamp_ns(msgs[0])
+        for topic, data in zip(topics, msgs):
+            recorder.write_raw(topic, data, log_ns, wire.stamp_ns(data))
+        faults = self.plant.faults
+        if faults.changes != self._health_changes:   # as the plant node: tick 0, changes
+            self._health_changes = faults.changes
+            recorder.write_raw(HEALTH_TOPIC, wire.diagnostic_array(
+                t, faults.health(self.thruster_names)), log_ns, log_ns)
+        if self.viz is not None and self.viz.draws(k):
+            self._visualize(recorder, t_k, gt, joints, thruster_state, reference,
+                            joint_reference)
+
     # --- the loop ----------------------------------------------------------------------------
     def run(self, duration: Optional[float] = None, recorder=None,
             progress: Optional[Callable[[float, float], None]] = None,
@@ -276,11 +315,7 @@ class ClosedLoop:
         the same numbers without converting). A run without recorder nor wire path skips the
         mocap when nothing reads it (ground-truth estimator).
         """
-        if wire_path is None:
-            wire_path = recorder is not None
-        if recorder is not None and not wire_path:
-            raise ValueError('closed loop: a recording run passes its values through the wire')
-        link = WireLink() if wire_path else DirectLink()
+        wire_path, link = self._link(recorder, wire_path)
         duration = self.sc.duration if duration is None else duration
         n_ticks = int(np.ceil(duration / self.dt - 1e-9))
         N = n_ticks + 1
@@ -294,14 +329,7 @@ class ClosedLoop:
         next_progress = 10.0
         topics: Sequence[str] = [t for t, _ in self._topics()]
         if recorder is not None:
-            for topic, type_name in self._topics():
-                recorder.add_topic(topic, type_name)
-            if self.estimator == 'ekf':
-                recorder.add_topic(m.DIAGNOSTICS_TOPIC[0], DIAGNOSTICS_TYPE)
-            recorder.add_topic(HEALTH_TOPIC, DIAGNOSTICS_TYPE)
-            self._health_changes = -1
-            if self.viz is not None:
-                self._start_visualization(recorder)
+            self._start_recording(recorder)
         state_names, thruster_names, joint_names = \
             self.state_names, self.thruster_names, self.joint_names
         uses_pose = self.estimator != 'ground_truth'
@@ -345,16 +373,8 @@ class ClosedLoop:
                     msgs.append(hosmo_b)
                 msgs += [ref, jref, wrench, wire.joint_state(step.t, state_names, out.sigma,
                                                              out.z, out.u_gsta), cmd, err]
-                log_ns = wire.stamp_ns(clock)
-                for topic, data in zip(topics, msgs):
-                    recorder.write_raw(topic, data, log_ns, wire.stamp_ns(data))
-                faults = self.plant.faults
-                if faults.changes != self._health_changes:   # as the plant node: tick 0, changes
-                    self._health_changes = faults.changes
-                    recorder.write_raw(HEALTH_TOPIC, wire.diagnostic_array(
-                        t, faults.health(thruster_names)), log_ns, log_ns)
-                if self.viz is not None and self.viz.draws(k):
-                    self._visualize(recorder, t_k, gt, joints, ts, reference, joint_reference)
+                self._record_tick(recorder, topics, msgs, k, t, t_k, gt, joints, ts, reference,
+                                  joint_reference)
 
             t_arr[k] = t
             r_pos[k], r_quat[k], r_q[k], r_thrust[k] = s.position, s.quat_xyzw, s.q, s.thrust

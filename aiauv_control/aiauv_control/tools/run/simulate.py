@@ -14,7 +14,7 @@ from typing import Any, Dict, List, Optional
 
 import yaml
 
-from aiauv_control.scenario import ScenarioError, load_scenario, scenario_for
+from aiauv_control.scenario import Scenario, ScenarioError, load_scenario, scenario_for
 from aiauv_control.tools.run.closed_loop import ClosedLoop, summarize
 from aiauv_control.tools.run.pipeline import (
     build_parser,
@@ -84,6 +84,19 @@ def table(rows: List[Dict[str, Any]]) -> str:
     return '\n'.join(lines)
 
 
+def _paper_cases(ns) -> List[Scenario]:
+    """The paper's six cases with the command line's duration and seed."""
+    scenarios = []
+    for shape, law in PAPER_CASES:
+        ov: Dict[str, Any] = {}
+        if ns.duration is not None:
+            ov['duration'] = ns.duration
+        if ns.seed is not None:
+            ov['seed'] = ns.seed
+        scenarios.append(load_scenario(scenario_for(shape, law), ov or None))
+    return scenarios
+
+
 def main(argv: Optional[List[str]] = None) -> int:
     ap = build_parser('simulate.sh', with_mode=False)
     ap.add_argument('--cases', action='store_true',
@@ -96,17 +109,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         ap.error('--visualize writes into run.mcap: not with --no-record')
     stamp = f'{datetime.datetime.now():%Y%m%d-%H%M%S}'
     try:
-        if ns.cases:
-            scenarios = []
-            for shape, law in PAPER_CASES:
-                ov: Dict[str, Any] = {}
-                if ns.duration is not None:
-                    ov['duration'] = ns.duration
-                if ns.seed is not None:
-                    ov['seed'] = ns.seed
-                scenarios.append(load_scenario(scenario_for(shape, law), ov or None))
-        else:
-            scenarios = [resolve_scenario(ns)]
+        scenarios = _paper_cases(ns) if ns.cases else [resolve_scenario(ns)]
     except ScenarioError as exc:
         print(f'simulate: malformed scenario: {exc}', file=sys.stderr)
         return 2

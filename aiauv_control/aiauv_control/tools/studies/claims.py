@@ -399,22 +399,29 @@ _PAIRWISE = (('better', C_SHAPES), ('forces_up', C_SHAPES), ('forces_down', ('i_
              ('i_worse', ('i_shape',)))
 
 
+def _finished(c: Dict[str, str], cs: ClaimSet, rows: Sequence[Dict], need: str,
+              causes: Dict[str, str]) -> Dict[str, str]:
+    """Claim ``c`` of set ``cs``: not judged on rows that have not seen the manoeuvre, a
+    failure's cause from ``causes`` where the rows do not explain it."""
+    c['set'] = cs.name
+    nj = _not_judged(rows, need)
+    if nj is not None:      # never a yes/no on a run that has not seen the manoeuvre
+        # the figures of a whole-run claim so far; a window not reached has none
+        so_far = (need == 'last' and c['holds'] in ('yes', 'no')
+                  and 'n/a' not in c['measured'])
+        c.update(holds='not judged', cause='',
+                 measured=nj + (f"; so far: {c['measured']}" if so_far else ''))
+    if c['holds'] == 'no' and c['cause'] == NOT_EXPLAINED and causes.get(c['id']):
+        c['cause'] = causes[c['id']]
+    return c
+
+
 def _set_claims(cs: ClaimSet, by: Dict[str, Dict[str, Any]],
                 causes: Dict[str, str]) -> List[Dict[str, str]]:
     out: List[Dict[str, str]] = []
 
     def finish(c: Dict[str, str], rows: Sequence[Dict], need: str) -> None:
-        c['set'] = cs.name
-        nj = _not_judged(rows, need)
-        if nj is not None:      # never a yes/no on a run that has not seen the manoeuvre
-            # the figures of a whole-run claim so far; a window not reached has none
-            so_far = (need == 'last' and c['holds'] in ('yes', 'no')
-                      and 'n/a' not in c['measured'])
-            c.update(holds='not judged', cause='',
-                     measured=nj + (f"; so far: {c['measured']}" if so_far else ''))
-        if c['holds'] == 'no' and c['cause'] == NOT_EXPLAINED and causes.get(c['id']):
-            c['cause'] = causes[c['id']]
-        out.append(c)
+        out.append(_finished(c, cs, rows, need, causes))
 
     def missing(names: Sequence[str]) -> List[str]:
         return [n for n in names if n not in by]

@@ -303,6 +303,23 @@ def _mark(v: Optional[bool]) -> str:
     return '—' if v is None else ('yes' if v else 'no')
 
 
+def _table_row(shape: str, centre: str, factor: str, value: str, r: Dict[str, Any]) -> str:
+    """One run's row of :func:`table`."""
+    if r['law'] == 'gsta':
+        ch, tok, trk = '(law A)', '', ''
+    else:
+        ch = ', '.join(Config(**r['config']).changes()) or 'none'
+        tok, trk = _mark(r.get('thrust_ok')), _mark(r.get('tracking_ok'))
+    if r.get('diverged'):
+        cells = ['diverged: ' + r.get('error', '')[:60]] + [''] * 10
+    else:
+        cells = [_fmt(r['thrust_rms_N']), _fmt(r['saturated_fraction'], 2),
+                 _fmt(r['swings_per_s']), _fmt(r['peak_hz'], 2)] + \
+            [_fmt(r['rms'][d]) for d in DOFS]
+    return ('| ' + ' | '.join([shape, centre, factor, value, ch] + cells
+                              + [tok, trk, _fmt(r['wall_s'])]) + ' |')
+
+
 def table(results: Dict[str, Dict[str, Any]], full: bool) -> str:
     """One markdown table: per shape, law A, each centre's rows, the two-factor changes from
     the print (if run), then (--full) the rest."""
@@ -310,44 +327,28 @@ def table(results: Dict[str, Dict[str, Any]], full: bool) -> str:
             '| swings/s | peak f [Hz] | x [mm] | y [mm] | z [mm] | roll [°] | pitch [°] | yaw [°] '
             '| thrust ok | tracking ≤ A | wall [s] |\n' + '|---' * 18 + '|')
     lines = [head]
-
-    def row(shape: str, centre: str, factor: str, value: str, r: Dict[str, Any]) -> str:
-        if r['law'] == 'gsta':
-            ch, tok, trk = '(law A)', '', ''
-        else:
-            ch = ', '.join(Config(**r['config']).changes()) or 'none'
-            tok, trk = _mark(r.get('thrust_ok')), _mark(r.get('tracking_ok'))
-        if r.get('diverged'):
-            cells = ['diverged: ' + r.get('error', '')[:60]] + [''] * 10
-        else:
-            cells = [_fmt(r['thrust_rms_N']), _fmt(r['saturated_fraction'], 2),
-                     _fmt(r['swings_per_s']), _fmt(r['peak_hz'], 2)] + \
-                [_fmt(r['rms'][d]) for d in DOFS]
-        return ('| ' + ' | '.join([shape, centre, factor, value, ch] + cells
-                                  + [tok, trk, _fmt(r['wall_s'])]) + ' |')
-
     shown = set()
     for shape in SHAPES:
         a = results.get(Job(shape, None).id)
         if a is not None:
-            lines.append(row(shape, '—', 'law A', 'gsta', a))
+            lines.append(_table_row(shape, '—', 'law A', 'gsta', a))
         for centre, factor, cfg in ofat(full):
             r = results.get(Job(shape, cfg).id)
             if r is None:
                 continue
             shown.add(r['id'])
             val = '' if factor == 'centre' else str(getattr(cfg, factor))
-            lines.append(row(shape, centre, factor, val, r))
+            lines.append(_table_row(shape, centre, factor, val, r))
         for factors, cfg in pairs():
             r = results.get(Job(shape, cfg).id)
             if r is None or r['id'] in shown:
                 continue
             shown.add(r['id'])
-            lines.append(row(shape, 'print', factors, ', '.join(
+            lines.append(_table_row(shape, 'print', factors, ', '.join(
                 str(getattr(cfg, f)) for f in factors.split(' + ')), r))
         for r in sorted(results.values(), key=lambda r: r['id']):
             if r['shape'] == shape and r['law'] == 'gsta_hosmo' and r['id'] not in shown:
-                lines.append(row(shape, 'grid', '—', Config(**r['config']).key(), r))
+                lines.append(_table_row(shape, 'grid', '—', Config(**r['config']).key(), r))
     return '\n'.join(lines)
 
 

@@ -143,6 +143,28 @@ def _record_worst(spec: Spec, out: Path, rows: List[Dict[str, Any]], k: int) -> 
     return done
 
 
+def _write_samples(out: Path, todo_all: List[Dict[str, Any]]) -> None:
+    """``DIR/samples/<id>.yaml``: each sample's resolved scenario (kept if already there)."""
+    (out / 'samples').mkdir(exist_ok=True)
+    for t in todo_all:
+        f = out / 'samples' / f"{t['id']}.yaml"
+        if not f.exists():
+            f.write_text(yaml.safe_dump(t['scenario'], sort_keys=False))
+
+
+def _sample_row(fut, t: Dict[str, Any]) -> Optional[Dict[str, Any]]:
+    """The result row of a finished task ``t``; None if the cluster cancelled it."""
+    try:
+        return fut.result()
+    except CancelledError:
+        return None
+    except Exception as exc:   # the task was lost: every retry's worker died
+        row = {k: t[k] for k in ('id', 'case', 'index', 'shape', 'law', 'estimator', 'params')}
+        row.update(status='failed', diverged=False, metrics=None,
+                   error=f'{type(exc).__name__}: {exc}', wall_time_s=None)
+        return row
+
+
 def run_sweep(spec: Spec, out: Path, ns: argparse.Namespace) -> int:
     """Run what is missing in ``out``; write the report. Returns the exit code."""
     from dask.distributed import as_completed
@@ -156,11 +178,7 @@ def run_sweep(spec: Spec, out: Path, ns: argparse.Namespace) -> int:
     if dropped:
         print(f'sweep: dropped {dropped} unreadable line(s) of {results} (rerun)', flush=True)
     have = {r['id'] for r in rows}
-    (out / 'samples').mkdir(exist_ok=True)
-    for t in todo_all:
-        f = out / 'samples' / f"{t['id']}.yaml"
-        if not f.exists():
-            f.write_text(yaml.safe_dump(t['scenario'], sort_keys=False))
+    _write_samples(out, todo_all)
     todo = [t for t in todo_all if t['id'] not in have]
     print(f'sweep: {spec.name}: {len(todo_all)} samples ({len(spec.cases)} case(s) x '
           f'{spec.per_case}), {len(have)} done, {len(todo)} to run -> {out}', flush=True)
@@ -178,16 +196,10 @@ def run_sweep(spec: Spec, out: Path, ns: argparse.Namespace) -> int:
             with results.open('a') as fh:
                 for fut in as_completed(futures):
                     t = futures.pop(fut)
-                    try:
-                        row = fut.result()
-                    except CancelledError:     # the cluster dropped it (scheduler lost): not
+                    row = _sample_row(fut, t)
+                    if row is None:            # the cluster dropped it (scheduler lost): not
                         lost.append(t['id'])   # the sample's failure; left for the resume
                         continue
-                    except Exception as exc:   # the task was lost: every retry's worker died
-                        row = {k: t[k] for k in ('id', 'case', 'index', 'shape', 'law',
-                                                 'estimator', 'params')}
-                        row.update(status='failed', diverged=False, metrics=None,
-                                   error=f'{type(exc).__name__}: {exc}', wall_time_s=None)
                     if row['status'] != 'ok':
                         failed += 1
                         row['scenario'] = t['scenario']

@@ -170,8 +170,7 @@ def _distribution(name: str, d: Any, where: str) -> Dict[str, Any]:
     if kind in ('choice', 'grid'):
         if not vals:
             raise SpecError(f'{w}: empty list of values')
-        for i, v in enumerate(vals):
-            _in_domain(v, domain, f'{w}[{i}]')
+        _all_in_domain(vals, domain, w)
     elif kind == 'normal':
         if vals[1] <= 0:
             raise SpecError(f'{w}: std must be > 0, got {vals[1]:g}')
@@ -179,16 +178,25 @@ def _distribution(name: str, d: Any, where: str) -> Dict[str, Any]:
             raise SpecError(f'{w}: a normal distribution is unbounded; {name} must stay '
                             f'{domain} (use uniform)')
     else:
-        lo, hi = vals
-        if not lo < hi:
-            raise SpecError(f'{w}: empty range [{lo:g}, {hi:g}] (lo must be < hi)')
-        if kind == 'loguniform' and lo <= 0:
-            raise SpecError(f'{w}: loguniform needs lo > 0, got {lo:g}')
-        if kind == 'integers' and (lo != int(lo) or hi != int(hi)):
-            raise SpecError(f'{w}: expected integer bounds')
-        for i, v in enumerate(vals):
-            _in_domain(v, domain, f'{w}[{i}]')
+        _check_range(kind, vals, domain, w)
     return {kind: vals}
+
+
+def _all_in_domain(vals: List[float], domain: str, w: str) -> None:
+    for i, v in enumerate(vals):
+        _in_domain(v, domain, f'{w}[{i}]')
+
+
+def _check_range(kind: str, vals: List[float], domain: str, w: str) -> None:
+    """The ``[lo, hi]`` of a uniform, loguniform or integers distribution."""
+    lo, hi = vals
+    if not lo < hi:
+        raise SpecError(f'{w}: empty range [{lo:g}, {hi:g}] (lo must be < hi)')
+    if kind == 'loguniform' and lo <= 0:
+        raise SpecError(f'{w}: loguniform needs lo > 0, got {lo:g}')
+    if kind == 'integers' and (lo != int(lo) or hi != int(hi)):
+        raise SpecError(f'{w}: expected integer bounds')
+    _all_in_domain(vals, domain, w)
 
 
 def _int(v: Any, where: str, minimum: int) -> int:
@@ -219,7 +227,8 @@ def _portable(path: Path) -> str:
         return str(Path(path).resolve())
 
 
-def _case(entry: Any, spec_dir: Path, where: str, duration: Optional[float]) -> Case:
+def _case_entry(entry: Any, where: str) -> Dict[str, Any]:
+    """A case of the spec as a mapping (a plain file name is its ``scenario``), keys checked."""
     if isinstance(entry, str):
         entry = {'scenario': entry}
     if not isinstance(entry, dict):
@@ -228,7 +237,12 @@ def _case(entry: Any, spec_dir: Path, where: str, duration: Optional[float]) -> 
         if k not in ('scenario', 'law', 'estimator', 'name'):
             raise SpecError(f'{where}.{k}: unknown key (allowed: scenario, law, estimator, '
                             'name)')
-    path = _scenario_path(entry.get('scenario'), spec_dir, f'{where}.scenario')
+    return entry
+
+
+def _case_overrides(entry: Dict[str, Any], where: str, duration: Optional[float]
+                    ) -> Dict[str, Any]:
+    """The scenario overrides of a case: its law, estimator and the spec's duration."""
     ov: Dict[str, Any] = {}
     if 'law' in entry:
         if entry['law'] not in LAWS:
@@ -243,6 +257,13 @@ def _case(entry: Any, spec_dir: Path, where: str, duration: Optional[float]) -> 
         ov['estimator'] = entry['estimator']
     if duration is not None:
         ov['duration'] = duration
+    return ov
+
+
+def _case(entry: Any, spec_dir: Path, where: str, duration: Optional[float]) -> Case:
+    entry = _case_entry(entry, where)
+    path = _scenario_path(entry.get('scenario'), spec_dir, f'{where}.scenario')
+    ov = _case_overrides(entry, where, duration)
     try:
         sc = load_scenario(path, ov or None)
     except ScenarioError as exc:
@@ -260,6 +281,52 @@ def _case(entry: Any, spec_dir: Path, where: str, duration: Optional[float]) -> 
                 estimator=sc.estimator, transient_s=sc.transient_s)
 
 
+def _read_spec(path: Path) -> Dict[str, Any]:
+    """The ``sweep:`` mapping of a spec file, its keys checked."""
+    try:
+        data = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        raise SpecError(f'{path}: cannot read spec: {exc}') from exc
+    if not isinstance(data, dict) or not isinstance(data.get('sweep'), dict):
+        raise SpecError(f'{path}: sweep: missing (top-level key `sweep:` expected)')
+    s = dict(data['sweep'])
+    for k in s:
+        if k not in _TOP:
+            raise SpecError(f'sweep.{k}: unknown key (allowed: {", ".join(_TOP)})')
+    return s
+
+
+def _parameters(params: Any, W: str) -> Dict[str, Dict[str, Any]]:
+    """The spec's ``parameters``: each one's distribution, validated."""
+    if not isinstance(params, dict):
+        raise SpecError(f'{W}.parameters: expected a mapping')
+    dists = {}
+    for k, d in params.items():
+        if k not in PARAMETERS:
+            raise SpecError(f'{W}.parameters.{k}: unknown parameter (known: '
+                            f'{", ".join(PARAMETERS)})')
+        dists[k] = _distribution(k, d, f'{W}.parameters.{k}')
+    if 'seed' in dists and next(iter(dists['seed'])) in ('uniform', 'loguniform', 'normal'):
+        raise SpecError(f'{W}.parameters.seed: expected integers, choice, grid or a number')
+    return dists
+
+
+def _cases(entries: Any, path: Path, dur: Optional[float], W: str) -> List[Case]:
+    """The spec's ``cases``, loaded: names unique, each run longer than its transient."""
+    if not isinstance(entries, list) or not entries:
+        raise SpecError(f'{W}.cases: expected a non-empty list of scenario files')
+    cases = [_case(e, path.resolve().parent, f'{W}.cases[{i}]', dur)
+             for i, e in enumerate(entries)]
+    names = [c.name for c in cases]
+    for i, c in enumerate(cases):
+        if names.index(c.name) != i:
+            raise SpecError(f'{W}.cases[{i}]: case {c.name!r} twice')
+        if c.mapping['duration'] <= c.transient_s:
+            raise SpecError(f'{W}.duration: {c.mapping["duration"]:g} s is not longer than '
+                            f'case {c.name}\'s metrics.transient_s ({c.transient_s:g} s)')
+    return cases
+
+
 def load_spec(path: Any, samples: Optional[int] = None, duration: Optional[float] = None
               ) -> Spec:
     """Load and validate a sweep spec; ``samples`` / ``duration`` override it.
@@ -271,17 +338,8 @@ def load_spec(path: Any, samples: Optional[int] = None, duration: Optional[float
         than a case's ``metrics.transient_s``, a case scenario that does not load).
     """
     path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as exc:
-        raise SpecError(f'{path}: cannot read spec: {exc}') from exc
-    if not isinstance(data, dict) or not isinstance(data.get('sweep'), dict):
-        raise SpecError(f'{path}: sweep: missing (top-level key `sweep:` expected)')
-    s = dict(data['sweep'])
+    s = _read_spec(path)
     W = 'sweep'
-    for k in s:
-        if k not in _TOP:
-            raise SpecError(f'{W}.{k}: unknown key (allowed: {", ".join(_TOP)})')
     if samples is not None:
         s['samples'] = samples
     if duration is not None:
@@ -304,29 +362,8 @@ def load_spec(path: Any, samples: Optional[int] = None, duration: Optional[float
         raise SpecError(f'{W}.divergence_threshold_m: must be > 0, got {thr:g}')
     record_worst = _int(s.get('record_worst', 0), f'{W}.record_worst', 0)
     retries = _int(s.get('retries', 2), f'{W}.retries', 0)
-    params = s.get('parameters') or {}
-    if not isinstance(params, dict):
-        raise SpecError(f'{W}.parameters: expected a mapping')
-    dists = {}
-    for k, d in params.items():
-        if k not in PARAMETERS:
-            raise SpecError(f'{W}.parameters.{k}: unknown parameter (known: '
-                            f'{", ".join(PARAMETERS)})')
-        dists[k] = _distribution(k, d, f'{W}.parameters.{k}')
-    if 'seed' in dists and next(iter(dists['seed'])) in ('uniform', 'loguniform', 'normal'):
-        raise SpecError(f'{W}.parameters.seed: expected integers, choice, grid or a number')
-    entries = s.get('cases')
-    if not isinstance(entries, list) or not entries:
-        raise SpecError(f'{W}.cases: expected a non-empty list of scenario files')
-    cases = [_case(e, path.resolve().parent, f'{W}.cases[{i}]', dur)
-             for i, e in enumerate(entries)]
-    names = [c.name for c in cases]
-    for i, c in enumerate(cases):
-        if names.index(c.name) != i:
-            raise SpecError(f'{W}.cases[{i}]: case {c.name!r} twice')
-        if c.mapping['duration'] <= c.transient_s:
-            raise SpecError(f'{W}.duration: {c.mapping["duration"]:g} s is not longer than '
-                            f'case {c.name}\'s metrics.transient_s ({c.transient_s:g} s)')
+    dists = _parameters(s.get('parameters') or {}, W)
+    cases = _cases(s.get('cases'), path, dur, W)
     raw = {k: s[k] for k in s if k not in ('description',)}
     raw.update(samples=n, duration=dur, cases=[c.mapping for c in cases], parameters=dists)
     return Spec(name=str(s.get('name', path.stem)), description=str(s.get('description', '')),
@@ -374,12 +411,8 @@ def run_seed(spec_seed: int, draw: int) -> int:
     return int(np.random.SeedSequence([spec_seed, draw]).generate_state(1)[0] % (2 ** 31))
 
 
-def apply_parameters(mapping: Dict[str, Any], values: Dict[str, float]) -> Dict[str, Any]:
-    """The case's ``scenario`` mapping with a sample's values in their scenario keys."""
-    s = copy.deepcopy(mapping)
-    ov = s.setdefault('overrides', {})
-    plant, mocap = ov.setdefault('plant', {}), ov.setdefault('mocap', {})
-    pp = s.setdefault('plant_perturbation', {})
+def _apply_plant(values: Dict[str, float], pp: Dict[str, Any], plant: Dict[str, Any]) -> None:
+    """The plant's truth: its perturbation factors, the current, the thruster response."""
     for k in ('added_mass_scale', 'drag_scale'):
         if k in values:
             pp[k] = float(values[k])
@@ -390,23 +423,38 @@ def apply_parameters(mapping: Dict[str, Any], values: Dict[str, float]) -> Dict[
     for k in ('thruster_delay', 'thruster_time_constant'):
         if k in values:
             plant[k] = float(values[k])
+
+
+def _apply_initial_offsets(s: Dict[str, Any], values: Dict[str, float]) -> None:
+    """The initial state: the reference's initial pose plus the sample's offsets."""
+    offs = {k: float(values[f'initial_offset_{k}']) for k in
+            ('x', 'y', 'z', 'roll_deg', 'pitch_deg', 'yaw_deg') if f'initial_offset_{k}' in values}
+    if not offs:
+        return
+    ini = s['reference']['initial']
+    ist = s.setdefault('initial_state', {}) or {}
+    s['initial_state'] = ist
+    ist.setdefault('position', [ini['x'], ini['y'], ini['z']])
+    ist.setdefault('rpy_deg', [ini['roll_deg'], ini['pitch_deg'], ini['yaw_deg']])
+    for i, k in enumerate(('x', 'y', 'z')):
+        ist['position'][i] = float(ist['position'][i]) + offs.get(k, 0.0)
+    for i, k in enumerate(('roll_deg', 'pitch_deg', 'yaw_deg')):
+        ist['rpy_deg'][i] = float(ist['rpy_deg'][i]) + offs.get(k, 0.0)
+
+
+def apply_parameters(mapping: Dict[str, Any], values: Dict[str, float]) -> Dict[str, Any]:
+    """The case's ``scenario`` mapping with a sample's values in their scenario keys."""
+    s = copy.deepcopy(mapping)
+    ov = s.setdefault('overrides', {})
+    plant, mocap = ov.setdefault('plant', {}), ov.setdefault('mocap', {})
+    pp = s.setdefault('plant_perturbation', {})
+    _apply_plant(values, pp, plant)
     for k in ('position_noise_std', 'orientation_noise_std', 'latency', 'outlier_probability'):
         if f'mocap_{k}' in values:
             mocap[k] = float(values[f'mocap_{k}'])
             if k in EKF_NOISE_KEYS and mocap[k] > 0:      # the filter's R is the sensor's
                 ov.setdefault('ekf', {})[k] = mocap[k]
-    offs = {k: float(values[f'initial_offset_{k}']) for k in
-            ('x', 'y', 'z', 'roll_deg', 'pitch_deg', 'yaw_deg') if f'initial_offset_{k}' in values}
-    if offs:
-        ini = s['reference']['initial']
-        ist = s.setdefault('initial_state', {}) or {}
-        s['initial_state'] = ist
-        ist.setdefault('position', [ini['x'], ini['y'], ini['z']])
-        ist.setdefault('rpy_deg', [ini['roll_deg'], ini['pitch_deg'], ini['yaw_deg']])
-        for i, k in enumerate(('x', 'y', 'z')):
-            ist['position'][i] = float(ist['position'][i]) + offs.get(k, 0.0)
-        for i, k in enumerate(('roll_deg', 'pitch_deg', 'yaw_deg')):
-            ist['rpy_deg'][i] = float(ist['rpy_deg'][i]) + offs.get(k, 0.0)
+    _apply_initial_offsets(s, values)
     if 'seed' in values:
         s['seed'] = int(values['seed'])
     for k in [k for k, v in ov.items() if v == {}]:
