@@ -220,6 +220,22 @@ def _known_keys(d: Any, where: str) -> None:
                                        f'{", ".join(_KEYS[where])})')
 
 
+def _check_section(i: int, name: str, node: Any) -> None:
+    """The ``i``-th section of a parameter-file layout: the only one, holding
+    ``ros__parameters: vehicle:`` alone."""
+    if i > 0 or not isinstance(node, dict) or 'ros__parameters' not in node:
+        raise VehicleFileError(f"top-level key {name!r}: unknown (a vehicle file holds one "
+                               "section, /**: ros__parameters: vehicle:)")
+    for k in node:
+        if k != 'ros__parameters':
+            raise VehicleFileError(f"{name}.{k}: unknown key (a section holds only "
+                                   "'ros__parameters:')")
+    for k in node['ros__parameters'] if isinstance(node['ros__parameters'], dict) else ():
+        if k != 'vehicle':
+            raise VehicleFileError(f"{name}.ros__parameters.{k}: unknown key (only "
+                                   "'vehicle:')")
+
+
 def _vehicle_dict(data: Dict[str, Any]) -> Dict[str, Any]:
     """Accept the ROS 2 parameter-file layout (``/**: ros__parameters: vehicle:``, one section
     holding only that) or a bare one (``vehicle:`` alone); any other key is an error naming it."""
@@ -232,17 +248,7 @@ def _vehicle_dict(data: Dict[str, Any]) -> Dict[str, Any]:
                                        "holds only 'vehicle:')")
         return data['vehicle']
     for i, (name, node) in enumerate(data.items()):
-        if i > 0 or not isinstance(node, dict) or 'ros__parameters' not in node:
-            raise VehicleFileError(f"top-level key {name!r}: unknown (a vehicle file holds one "
-                                   "section, /**: ros__parameters: vehicle:)")
-        for k in node:
-            if k != 'ros__parameters':
-                raise VehicleFileError(f"{name}.{k}: unknown key (a section holds only "
-                                       "'ros__parameters:')")
-        for k in node['ros__parameters'] if isinstance(node['ros__parameters'], dict) else ():
-            if k != 'vehicle':
-                raise VehicleFileError(f"{name}.ros__parameters.{k}: unknown key (only "
-                                       "'vehicle:')")
+        _check_section(i, name, node)
     params = next(iter(data.values()), {}).get('ros__parameters')
     if isinstance(params, dict) and 'vehicle' in params:
         return params['vehicle']

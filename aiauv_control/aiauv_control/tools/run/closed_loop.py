@@ -41,7 +41,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import Any, Callable, Dict, List, Optional, Tuple
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -249,6 +249,47 @@ class ClosedLoop:
         recorder.write_raw(f"{NS}/{m.TOPICS['vehicle_markers'][0]}", data, ns, ns)
         recorder.write_raw(TF_TOPIC, wire_markers.tf_message(t_k, self.viz.transforms()), ns, ns)
 
+    @staticmethod
+    def _link(recorder, wire_path: Optional[bool]):
+        """``(wire_path, link)``: through the bytes by default when recording (and always)."""
+        if wire_path is None:
+            wire_path = recorder is not None
+        if recorder is not None and not wire_path:
+            raise ValueError('closed loop: a recording run passes its values through the wire')
+        return wire_path, (WireLink() if wire_path else DirectLink())
+
+    def _start_recording(self, recorder) -> None:
+        """The run's topics, in the order of :meth:`_topics`, then the estimator's diagnostics,
+        the plant's thruster health and the visualizer's topics."""
+        for tp in self._topics():
+            recorder.add_topic(tp.absolute(NS), tp.type)
+        if self.ekf_counters() is not None:
+            recorder.add_topic(m.DIAGNOSTICS_TOPIC[0], DIAGNOSTICS_TYPE)
+        recorder.add_topic(HEALTH_TOPIC, DIAGNOSTICS_TYPE)
+        self._health_changes = -1
+        if self.viz is not None:
+            self._start_visualization(recorder)
+
+    def _record_tick(self, recorder, tick_topics: Sequence[topics.Topic],
+                     msgs: Dict[str, bytes], k: int, t: float, t_k: float, gt: tuple,
+                     joints: Dict[str, Any], thruster_state: bytes, reference: BaseReference,
+                     joint_reference: JointReference) -> None:
+        """Tick ``k``'s messages (topic key -> bytes; the clock's tick is their log time), in
+        the topic table's order, the plant's thruster health at tick 0 and when it changes,
+        the visualizer's markers."""
+        log_ns = wire.stamp_ns(msgs['clock'])
+        for tp in tick_topics:
+            data = msgs[tp.key]
+            recorder.write_raw(tp.absolute(NS), data, log_ns, wire.stamp_ns(data))
+        faults = self.plant.faults
+        if faults.changes != self._health_changes:   # as the plant node: tick 0, changes
+            self._health_changes = faults.changes
+            recorder.write_raw(HEALTH_TOPIC, wire.diagnostic_array(
+                t, faults.health(self.thruster_names)), log_ns, log_ns)
+        if self.viz is not None and self.viz.draws(k):
+            self._visualize(recorder, t_k, gt, joints, thruster_state, reference,
+                            joint_reference)
+
     # --- the loop ----------------------------------------------------------------------------
     def run(self, duration: Optional[float] = None, recorder=None,
             progress: Optional[Callable[[float, float], None]] = None,
@@ -262,11 +303,7 @@ class ClosedLoop:
         the same numbers without converting). A run without recorder nor wire path skips the
         mocap when nothing reads it (ground-truth estimator).
         """
-        if wire_path is None:
-            wire_path = recorder is not None
-        if recorder is not None and not wire_path:
-            raise ValueError('closed loop: a recording run passes its values through the wire')
-        link = WireLink() if wire_path else DirectLink()
+        wire_path, link = self._link(recorder, wire_path)
         duration = self.sc.duration if duration is None else duration
         n_ticks = int(np.ceil(duration / self.dt - 1e-9))
         N = n_ticks + 1
@@ -280,14 +317,7 @@ class ClosedLoop:
         next_progress = 10.0
         tick_topics = self._topics()
         if recorder is not None:
-            for t in tick_topics:
-                recorder.add_topic(t.absolute(NS), t.type)
-            if self.ekf_counters() is not None:
-                recorder.add_topic(m.DIAGNOSTICS_TOPIC[0], DIAGNOSTICS_TYPE)
-            recorder.add_topic(HEALTH_TOPIC, DIAGNOSTICS_TYPE)
-            self._health_changes = -1
-            if self.viz is not None:
-                self._start_visualization(recorder)
+            self._start_recording(recorder)
         state_names, thruster_names, joint_names = \
             self.state_names, self.thruster_names, self.joint_names
         law = self.controller.law
@@ -326,24 +356,15 @@ class ClosedLoop:
             self._prev_tau = tau
             w = step.output.w
             self._prev_w_q = None if w is None else w[6:]
-            if recorder is not None:   # in the order of the topic table
+            if recorder is not None:
                 msgs = {'clock': clock, 'ground_truth': gt_b, 'joint_states': js,
                         'thruster_state': ts, 'mocap': mocap, 'estimate': est_b,
                         self.state_topic: hosmo_b, 'reference': ref, 'joint_reference': jref,
                         'wrench': wrench, diag_topic: wire.joint_state(
                             step.t, *law.diagnostics_message(step.output, state_names)),
                         'thruster_command': cmd, 'allocation_error': err}
-                log_ns = wire.stamp_ns(clock)
-                for tp in tick_topics:
-                    data = msgs[tp.key]
-                    recorder.write_raw(tp.absolute(NS), data, log_ns, wire.stamp_ns(data))
-                faults = self.plant.faults
-                if faults.changes != self._health_changes:   # as the plant node: tick 0, changes
-                    self._health_changes = faults.changes
-                    recorder.write_raw(HEALTH_TOPIC, wire.diagnostic_array(
-                        t, faults.health(thruster_names)), log_ns, log_ns)
-                if self.viz is not None and self.viz.draws(k):
-                    self._visualize(recorder, t_k, gt, joints, ts, reference, joint_reference)
+                self._record_tick(recorder, tick_topics, msgs, k, t, t_k, gt, joints, ts,
+                                  reference, joint_reference)
 
             t_arr[k] = t
             r_pos[k], r_quat[k], r_q[k], r_thrust[k] = s.position, s.quat_xyzw, s.q, s.thrust
