@@ -44,8 +44,10 @@ from .law_io import (
     HosmoState,
     JointMeasurement,
     JointReference,
+    Law,
+    LawInputs,
 )
-from .laws import Law, LawInputs, RegistryError, law_class, law_params_file
+from .laws import RegistryError, law_class, law_params_file
 
 #: The controller node's fully qualified name, as the cores read its files.
 FQN = f'{NAMESPACE}/gsta_controller'

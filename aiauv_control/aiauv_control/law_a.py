@@ -21,11 +21,12 @@ from .law_io import (
     BaseReference,
     ControlOutput,
     Estimate,
+    GstaLawBase,
     GstaOutput,
     JointMeasurement,
     JointReference,
+    LawInputs,
 )
-from .laws import GstaLawBase, LawInputs
 
 # Per-tick code runs on 3-vectors, where numpy's call overhead dominates: it uses this constant
 # for np.eye(3) and broadcasting for np.outer (same values, bit for bit).

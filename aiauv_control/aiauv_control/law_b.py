@@ -32,12 +32,13 @@ from .law_b_compiled import compiled_law_b
 from .law_io import (
     BaseReference,
     ControlOutput,
+    GstaLawBase,
     GstaOutput,
     HosmoState,
     JointMeasurement,
     JointReference,
+    LawInputs,
 )
-from .laws import GstaLawBase, LawInputs
 
 #: How law B's model treats the joints (see :class:`GstaHosmoLaw`); the same values as
 #: ``aiauv_observers.hosmo.JOINT_MODELS``, whose input term must match the law's (Eq. 35).

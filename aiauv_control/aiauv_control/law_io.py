@@ -1,4 +1,5 @@
-"""What the laws and the controller exchange each tick: plain numpy dataclasses.
+"""What the laws and the controller exchange each tick (plain numpy dataclasses), and the law
+interface (:class:`Law`; the registry is :mod:`aiauv_control.laws`).
 
 The ``gsta_controller`` node fills the inputs from ``aiauv_description.messages.objects``'s parsers,
 the one-process run from the cores; :class:`ControlOutput` is what a law returns (Sec. III).
@@ -7,10 +8,21 @@ its types. No rclpy here (pure core).
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
-from typing import Dict, Optional, Tuple
+from typing import Any, ClassVar, Dict, List, Mapping, Optional, Tuple, Union
 
 import numpy as np
+
+from aiauv_description.ros.params import require
+from aiauv_description.vehicle import VehicleSpec
+
+from .gsta import Gsta
+
+#: Topics every law gets (the controller node subscribes to them whatever the law).
+COMMON_INPUTS = ('reference', 'joint_reference', 'joint_states', 'allocation_error')
+#: Topics a law may read on top (:attr:`Law.reads`), each an estimator output.
+STATE_INPUTS = ('estimate', 'hosmo')
 
 
 @dataclass
@@ -113,3 +125,128 @@ class HosmoState:
     x3_hat: np.ndarray        # (nv,)
     z1: np.ndarray            # (nv,)
     z2: np.ndarray            # (nv,)
+
+
+@dataclass
+class LawInputs:
+    """One tick's inputs of a law (None: the message was missing or rejected)."""
+
+    estimate: Optional[Estimate]
+    hosmo: Optional[HosmoState]
+    reference: BaseReference
+    joint_reference: JointReference
+    joints: JointMeasurement
+    #: previous tick's allocation error (6,) [N, N m]; None: unknown
+    alloc_error: Optional[np.ndarray] = None
+
+
+class Law:
+    """Base of a control law (see the module docstring for the class attributes).
+
+    Parameters
+    ----------
+    params : mapping
+        The law's parameters (the keys of its ``params_file``), resolved and typed.
+    spec : VehicleSpec
+        The controller's vehicle model.
+    control_period : float
+        [s] the tick.
+    """
+
+    name: ClassVar[str] = ''
+    description: ClassVar[str] = ''
+    reads: ClassVar[Tuple[str, ...]] = ('estimate',)
+    default_estimator: ClassVar[str] = 'ground_truth'
+    #: (package, file under its config/) or an absolute path
+    params_file: ClassVar[Union[Tuple[str, str], str]] = ''
+    #: element types of keys whose file value cannot say it (params.node_specs ``kinds``)
+    param_kinds: ClassVar[Mapping[str, str]] = {}
+    gains: ClassVar[Mapping[str, str]] = {}
+    diagnostics_topic: ClassVar[str] = 'law_state'
+    #: the law needs joint velocities in joint_states (a message without is a bad input)
+    needs_joint_velocity: ClassVar[bool] = False
+
+    def __init__(self, params: Mapping[str, Any], spec: VehicleSpec, control_period: float):
+        self.params = dict(params)
+        self.spec = spec
+        self.control_period = float(control_period)
+
+    @classmethod
+    def from_params(cls, params: Mapping[str, Any], spec: VehicleSpec,
+                    control_period: float) -> 'Law':
+        """The law from its parameters (what the controller calls; default: the constructor)."""
+        return cls(params, spec, control_period)
+
+    @classmethod
+    def validate(cls, params: Mapping[str, Any], n_states: Optional[int] = None) -> None:
+        """Ranges the parameter file cannot state; ParameterError naming the key."""
+
+    def step(self, t: float, inputs: LawInputs) -> ControlOutput:
+        """One tick: the base wrench and the law's diagnostics (advances its state)."""
+        raise NotImplementedError
+
+    def save(self) -> Any:
+        """The law's state, for :meth:`restore` (default: none)."""
+        return None
+
+    def restore(self, state: Any) -> None:
+        """Back to a state of :meth:`save`."""
+
+    def reset(self) -> None:
+        """Back to the initial state."""
+
+    def idle(self, last: Optional[ControlOutput], flags: Tuple[str, ...]) -> ControlOutput:
+        """The output of a tick without a good input: zero wrench, the last diagnostics."""
+        diag = {} if last is None else {k: np.zeros_like(v) for k, v in last.diagnostics.items()}
+        return ControlOutput(np.zeros(6), flags=flags, diagnostics=diag)
+
+    def diagnostics_message(self, out: ControlOutput, state_names: List[str]
+                            ) -> Tuple[List[str], List[float], List[float], List[float]]:
+        """``(name, position, velocity, effort)`` of the JointState on ``diagnostics_topic``:
+        here (``law_state``) each diagnostic's values, named ``<key>`` or ``<key>_<i>``."""
+        names: List[str] = []
+        values: List[float] = []
+        for key, v in out.diagnostics.items():
+            a = np.asarray(v, dtype=float).reshape(-1)
+            names += [key] if a.size == 1 else [f'{key}_{i}' for i in range(a.size)]
+            values += a.tolist()
+        return names, values, [], []
+
+
+class GstaLawBase(Law):
+    """What the two GSTA laws of Sec. III share: the integrator ``z`` of Eq. (20) as their state,
+    Table II gains per shape, ``control/sliding_surface`` as their diagnostics."""
+
+    diagnostics_topic: ClassVar[str] = 'sliding_surface'
+    gsta: Gsta
+
+    @classmethod
+    def validate(cls, params: Mapping[str, Any], n_states: Optional[int] = None) -> None:
+        n = n_states
+        gain = (lambda v: 0 < len(v) and len(v) in (1, n or len(v))
+                and all(0.0 <= x < math.inf for x in v),
+                f"must be 1 or {n or '6+(n-1)'} finite numbers >= 0")
+        require(params, {'k1': gain, 'k2': gain, 'beta': gain, 'windup_threshold': (
+            lambda v: 0.0 <= v < math.inf, 'must be >= 0 and finite')})
+
+    def save(self) -> np.ndarray:
+        return self.gsta.z.copy()
+
+    def restore(self, state: np.ndarray) -> None:
+        self.gsta.z = state
+
+    def reset(self) -> None:
+        self.gsta.reset()
+
+    def idle(self, last: Optional[ControlOutput], flags: Tuple[str, ...]) -> ControlOutput:
+        """Zero wrench; the last sigma, the current z, zero u_gsta."""
+        nv = self.gsta.z.size
+        sigma = last.diagnostics['sigma'].copy() if last is not None else np.zeros(nv)
+        return GstaOutput(np.zeros(6), sigma, self.gsta.z.copy(), np.zeros(nv), flags)
+
+    def diagnostics_message(self, out: ControlOutput, state_names: List[str]
+                            ) -> Tuple[List[str], List[float], List[float], List[float]]:
+        """``control/sliding_surface``: per state, position = sigma, velocity = z, effort =
+        u_gsta."""
+        d = out.diagnostics
+        return state_names, d['sigma'], d['z'], d['u_gsta']

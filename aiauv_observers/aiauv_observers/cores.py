@@ -14,7 +14,7 @@ from typing import Any, Dict, Mapping, Optional
 from aiauv_description.model import AiauvModel
 from aiauv_description.ros.params import build
 
-from .estimators import Estimator, EstimatorInputs, EstimatorOutput, no_estimate
+from .estimator_io import Estimator, EstimatorInputs, EstimatorOutput, no_estimate
 from .hosmo import PARAM_KINDS, HosmoEstimator, HosmoParams
 
 
@@ -54,8 +54,7 @@ class EkfEstimator(Estimator):
 
     def __init__(self, params: Mapping[str, Any], model: Optional[AiauvModel]):
         super().__init__(params, model)
-        # imported here: filterpy brings scipy.stats (1.2 s of start-up the others skip)
-        from .ekf import Ekf, EkfParams
+        from .ekf import Ekf, EkfParams  # lazy: filterpy brings scipy.stats (1.2 s of start-up)
         p = build(EkfParams, params)
         p.validate()
         self.ekf = Ekf(p)

@@ -21,16 +21,23 @@ installed package (``name = package.module:Class``). No rclpy here.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 from importlib.metadata import entry_points
-from pathlib import Path
-from typing import Any, ClassVar, Dict, List, Mapping, Optional, Tuple, Type, Union
+from typing import Dict, Tuple, Type
 
-import numpy as np
+from .cores import EkfEstimator, GroundTruthEstimator, HosmoEstimatorEntry
+from .estimator_io import (
+    Estimator,
+    EstimatorInputs,
+    EstimatorOutput,
+    load_params,
+    no_estimate,
+    params_file,
+)
 
-from aiauv_description.model import AiauvModel
-from aiauv_description.ros.params import NAMESPACE, load
-from aiauv_description.vehicle import package_config
+#: What an estimator's package needs (``from aiauv_observers.estimators import Estimator``).
+__all__ = ['Estimator', 'EstimatorInputs', 'EstimatorOutput', 'RegistryError', 'load_params',
+           'no_estimate', 'params_file', 'registry', 'estimator_names', 'estimator_class',
+           'node_names', 'help_lines']
 
 #: Entry-point group of the estimators of other packages.
 ENTRY_POINT_GROUP = 'aiauv.estimators'
@@ -40,117 +47,14 @@ class RegistryError(ValueError):
     """An unknown estimator name; the message names the known ones."""
 
 
-@dataclass
-class EstimatorInputs:
-    """One tick's inputs (None: missing, rejected or not read)."""
-
-    #: ``ground_truth/odom`` parsed: (stamp, position, quat_xyzw, v_body, w_body)
-    ground_truth: Optional[tuple] = None
-    #: ``mocap/pose`` parsed: (stamp, position, quat_xyzw); None: no data
-    pose: Optional[Tuple[float, np.ndarray, np.ndarray]] = None
-    #: ``joint_states`` parsed: {'position', 'velocity', 'effort'} (values may be None)
-    joints: Optional[Dict[str, Any]] = None
-    #: ``control/wrench`` of tick k-1 (6,) [N, N m]
-    wrench_prev: Optional[np.ndarray] = None
-    #: law B's ``w_q`` of tick k-1 (Eq. 34), one-process runs only (no topic carries it)
-    joint_accel_prev: Optional[np.ndarray] = None
-
-
-@dataclass
-class EstimatorOutput:
-    """One tick's estimate: ``estimate/odom`` and, for an estimator with a state topic, its
-    points (``None``: before the first estimate, published without points)."""
-
-    has_estimate: bool
-    position: np.ndarray               # (3,) [m] world
-    quat_xyzw: np.ndarray              # (4,)
-    v_body: np.ndarray                 # (3,) [m/s] base_link
-    w_body: np.ndarray                 # (3,) [rad/s] base_link
-    P_pose: Optional[np.ndarray] = None    # (6, 6) nav_msgs order; None: no covariance
-    P_twist: Optional[np.ndarray] = None   # (6, 6)
-    state: Optional[List[tuple]] = None    # the state topic's points
-    core: Any = None                   # the core's own output (its node counts from it)
-
-    def arrays(self) -> Tuple[np.ndarray, ...]:
-        """Every array of the estimate (the node publishes only a finite one)."""
-        out = [self.position, self.quat_xyzw, self.v_body, self.w_body]
-        out += [a for a in (self.P_pose, self.P_twist) if a is not None]
-        for point in self.state or ():
-            out += list(point)
-        return tuple(out)
-
-
-class Estimator:
-    """Base of an estimator of the registry (see the module docstring).
-
-    Parameters
-    ----------
-    params : mapping
-        Its node's parameters (the keys of ``params_file``), resolved and typed.
-    model : AiauvModel or None
-        The estimator's model of the vehicle (None where ``uses_model`` is False).
-    """
-
-    name: ClassVar[str] = ''
-    description: ClassVar[str] = ''
-    reads: ClassVar[Tuple[str, ...]] = ()
-    publishes: ClassVar[Tuple[str, ...]] = ('estimate',)
-    node: ClassVar[str] = ''
-    node_class: ClassVar[str] = ''
-    params_file: ClassVar[Union[Tuple[str, str], str]] = ''
-    param_kinds: ClassVar[Mapping[str, str]] = {}
-    #: needs the vehicle model (a node without it passes ``model=None``)
-    uses_model: ClassVar[bool] = True
-
-    def __init__(self, params: Mapping[str, Any], model: Optional[AiauvModel]):
-        self.params = dict(params)
-        self.model = model
-
-    @classmethod
-    def from_params(cls, params: Mapping[str, Any], model: Optional[AiauvModel]
-                    ) -> 'Estimator':
-        return cls(params, model)
-
-    def step(self, t_k: float, inputs: EstimatorInputs) -> EstimatorOutput:
-        """One control tick."""
-        raise NotImplementedError
-
-    def counters(self) -> Optional[Dict[str, int]]:
-        """Counters its node publishes that a one-process run reports too (None: none)."""
-        return None
-
-
-def no_estimate(state: Optional[List[tuple]] = None) -> EstimatorOutput:
-    """The output before the first estimate (the "no data" Odometry)."""
-    zero3 = np.zeros(3)
-    return EstimatorOutput(False, zero3, np.array([0.0, 0.0, 0.0, 1.0]), zero3.copy(),
-                           zero3.copy(), state=state)
-
-
-def params_file(cls: Type[Estimator]) -> Path:
-    f = cls.params_file
-    return Path(f) if isinstance(f, str) else package_config(*f)
-
-
-def load_params(cls: Type[Estimator], overrides: Optional[Mapping[str, Any]] = None
-                ) -> Dict[str, Any]:
-    """The estimator node's parameters: its file, then ``overrides`` (ParameterError naming
-    the key)."""
-    return load(params_file(cls), f'{NAMESPACE}/{cls.node}', overrides, kinds=cls.param_kinds)
-
-
-def _builtin() -> Dict[str, Type[Estimator]]:
-    from .cores import EkfEstimator, GroundTruthEstimator, HosmoEstimatorEntry
-    return {c.name: c for c in (GroundTruthEstimator, EkfEstimator, HosmoEstimatorEntry)}
-
-
 _REGISTRY: Dict[str, Type[Estimator]] = {}
 
 
 def registry() -> Dict[str, Type[Estimator]]:
     """Estimator name -> class: the shipped ones, then the ``aiauv.estimators`` entry points."""
     if not _REGISTRY:
-        est = _builtin()
+        est: Dict[str, Type[Estimator]] = {
+            c.name: c for c in (GroundTruthEstimator, EkfEstimator, HosmoEstimatorEntry)}
         for ep in entry_points(group=ENTRY_POINT_GROUP):
             if ep.name in est:
                 raise RegistryError(f'entry point {ep.value!r} of group {ENTRY_POINT_GROUP}: '

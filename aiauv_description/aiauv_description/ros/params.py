@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass
+from importlib.metadata import entry_points
 from pathlib import Path
 from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple, Union
 
@@ -213,7 +214,6 @@ def check_sections(path: PathLike, fqns: Iterable[str]) -> None:
 def plugin_node_names() -> Tuple[str, ...]:
     """The nodes of the estimators other packages add (entry-point group
     ``aiauv.estimators``; each class names its node)."""
-    from importlib.metadata import entry_points  # lazy: only when a section is unknown
     return tuple(getattr(ep.load(), 'node', ep.name)
                  for ep in entry_points(group='aiauv.estimators'))
 
