@@ -20,6 +20,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import rclpy
+from mcap.reader import make_reader
+from mcap_ros2.writer import Writer
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from aiauv_description.messages import objects as M
+from aiauv_description.vehicle import load_vehicle
 
 pytestmark = pytest.mark.ros
 
@@ -51,8 +61,6 @@ ENTRY_POINTS = entry_points()
 
 # --- what each executable is sent and must answer ------------------------------------------
 def _inputs():
-    from aiauv_description.messages import objects as M
-    from aiauv_description.vehicle import load_vehicle
     spec = load_vehicle()
     zj = np.zeros(spec.n_joints)
     z6 = np.zeros(6)
@@ -97,7 +105,6 @@ WATCHDOG = {'mocap', 'ground_truth_relay', 'ekf', 'hosmo', 'gsta_controller', 'a
 
 def _write_clock_recording(path: Path, seconds: float = 120.0, rate: float = 10.0) -> None:
     """An MCAP with /clock only (rosbag2 layout), for the replayer."""
-    from mcap_ros2.writer import Writer
     msgdef = ('builtin_interfaces/Time clock\n' + '=' * 80 +
               '\nMSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n')
     with open(path, 'wb') as fh:
@@ -171,10 +178,6 @@ def _start_nodes(install: Path, work: Path, recording: Path) -> dict:
 
 def _peer_nodes(started: dict) -> dict:
     """One peer node (context, node, executor) in each ROS domain of the started nodes."""
-    import rclpy  # lazy: rclpy only for the ros tests (the module is collected without it)
-    from rclpy.context import Context  # lazy: as rclpy
-    from rclpy.executors import SingleThreadedExecutor  # lazy: as rclpy
-    from rclpy.node import Node  # lazy: as rclpy
     peers = {}
     for d in sorted({s.domain for s in started.values()}):
         ctx = Context()
@@ -196,9 +199,7 @@ def _topic(M, key: str, ns: str):
 
 def _wiring(started: dict, peers: dict, inputs: dict) -> dict:
     """Per node: the peer's publishers of its inputs and its subscription to the answer."""
-    from rclpy.qos import QoSProfile, ReliabilityPolicy  # lazy: as rclpy
 
-    from aiauv_description.messages import objects as M  # lazy: message types need ROS
     qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
     wiring = {}
     for exe, s in started.items():
@@ -263,7 +264,6 @@ def _interrupt(started: dict) -> None:
 
 
 def _clean_up(started: dict, peers: dict) -> None:
-    import rclpy  # lazy: as in _peer_nodes
     for ctx, node, ex in peers.values():
         ex.shutdown()
         node.destroy_node()
@@ -314,7 +314,6 @@ def test_node_starts_spins_answers_and_exits_on_sigint(runs, exe):
     assert s.answered, f'{exe} did not answer on {PLAN[exe][3]}:\n{out}'
     assert s.rc == 0, f'{exe}: exit code {s.rc} after SIGINT:\n{out}'
     if exe == 'recorder':
-        from mcap.reader import make_reader
         with open(runs['_work'] / 'recorder.mcap', 'rb') as fh:
             topics = {ch.topic for _, ch, _ in make_reader(fh).iter_messages()}
         assert '/t_recorder/joint_states' in topics, topics

@@ -6,21 +6,26 @@ run, which keeps its speed and records exactly what a run without a view records
 from __future__ import annotations
 
 import re
+import threading
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
+from mcap.records import Schema
+from mcap_ros2.decoder import DecoderFactory
 
 from aiauv_control.tools.bench.runs import lockstep_factor
 from aiauv_control.tools.bench.view_client import ViewClient
 from aiauv_control.tools.run.pipeline import Pipeline, build_parser, resolve_scenario
+from aiauv_description.messages import wire
 from aiauv_description.recording import read_topics
+from aiauv_description.recording.schemas import encoder
+from aiauv_description.visualization.live_view import LiveBridge
+from aiauv_description.visualization.scene import load_visualizer_params
 
 
 def _decoder(channel: dict):
-    from mcap.records import Schema
-    from mcap_ros2.decoder import DecoderFactory
     return DecoderFactory().decoder_for('cdr', Schema(
         id=1, name=channel['schemaName'], encoding=channel['schemaEncoding'],
         data=channel['schema'].encode()))
@@ -34,9 +39,6 @@ def _wait(pred, timeout=10.0):
 
 
 def test_bridge_serves_cdr_with_its_schema_and_a_stalled_client_blocks_nothing():
-    from aiauv_description.messages import wire
-    from aiauv_description.recording.schemas import encoder
-    from aiauv_description.visualization.live_view import LiveBridge
     bridge = LiveBridge(port=0, backlog=64)
     try:
         bridge.advertise('/aiauv/ground_truth/odom', 'nav_msgs/msg/Odometry')
@@ -92,7 +94,6 @@ def _run(out: Path, view: bool, clients=()):
     started = []
     if clients:
         # the live view prints its port (port 0: any free one) once it listens
-        import threading
 
         def attach():
             log = out / 'logs' / 'live_view.log'
@@ -156,7 +157,6 @@ def test_live_view_serves_the_run_and_a_stalled_viewer_costs_nothing(tmp_path):
         # skip changes every later trail, so those are compared by the ticks drawn
         if t not in ('/diagnostics', markers):
             assert [m.msg for m in a[t]] == [m.msg for m in b[t]], t
-    from aiauv_description.visualization.scene import load_visualizer_params
     drawn = len(a['/aiauv/ground_truth/odom'][::load_visualizer_params().every_n_ticks])
     for run in (a, b):
         assert 0.8 * drawn <= len(run[markers]) <= drawn, (len(run[markers]), drawn)
@@ -168,10 +168,13 @@ def test_view_node_reads_a_topic_only_while_a_client_wants_it():
     ROS subscription to it only while a Foxglove client is subscribed (and ``linger_s`` after);
     the transient-local URDF published before any client reaches a client that comes later; a
     topic announced with a type other than the contract's is not served."""
+    # lazy: ROS only in the pipeline test
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-    from std_msgs.msg import String
+    from std_msgs.msg import String  # lazy: ROS only in the pipeline test
 
-    from aiauv_description.messages import objects as M
+    from aiauv_description.messages import objects as M  # lazy: ROS only in the pipeline test
+
+    # lazy: ROS only in the pipeline test
     from aiauv_description.ros.testing import NodeProcess, PeerNode
     peer = PeerNode(12)
     latched = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,

@@ -13,6 +13,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.srv import SetParameters
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message as de
 
 from aiauv_description.messages import wire
 from aiauv_description.messages.objects import TOPICS
@@ -66,7 +67,6 @@ def test_realtime_rejected_trigger_starts_nothing_and_a_second_publisher_is_coun
         diag = peer.subscribe('diag', DiagnosticArray, '/diagnostics', DIAG_QOS)
         assert peer.wait_matched(proc), proc.output()
         q = np.zeros(SPEC.n_joints)
-        from rclpy.serialization import deserialize_message as de
         js = de(wire.joint_state(0.0, SPEC.joint_names, q, q, q), TOPICS['joint_states'][1])
         peer.publish('joint_states', js)
         peer.spin_for(0.3)
@@ -135,7 +135,6 @@ def test_lockstep_inputs_with_different_stamps_are_counted():
     proc = NodeProcess(MODULE, 62, NO_HEALTH)
     peer = PeerNode(62)
     try:
-        from rclpy.serialization import deserialize_message as de
         peer.publisher('wrench')
         peer.publisher('joint_states')
         cmds = peer.subscribe('thruster_command')

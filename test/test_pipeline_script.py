@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+from mcap.reader import make_reader
 
 from aiauv_description.recording import iter_messages
 from aiauv_description.ros.testing import pids_with_argument, wait_for
@@ -106,7 +107,6 @@ def test_ctrl_c_stops_every_process(tmp_path):
     assert p.returncode == 130, text
     wait_for(lambda: not _node_pids(out), 20, 'every node process to end')
     # the recorder closed its file properly: it has a summary (an indexed reader opens it)
-    from mcap.reader import make_reader
     with open(out / 'run.mcap', 'rb') as f:
         summary = make_reader(f).get_summary()
     assert summary is not None and summary.statistics.message_count > 0

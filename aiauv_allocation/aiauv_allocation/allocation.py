@@ -44,11 +44,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
+import daqp
 import numpy as np
 
 from aiauv_description.model import AiauvModel
 from aiauv_description.ros.params import NAMESPACE, build, load, require
 from aiauv_description.thrusters import thruster_configuration
+from aiauv_description.vehicle import package_config
+
+from .allocation_compiled import allocation_kernels
 
 METHODS = ('qp', 'pinv', 'pinv_rank')
 
@@ -142,7 +146,6 @@ def _positive(v: Sequence[float]) -> bool:
 
 def default_allocator_file() -> Path:
     """``aiauv_allocation/config/allocator.yaml``."""
-    from aiauv_description.vehicle import package_config
     return package_config('aiauv_allocation', 'allocator.yaml')
 
 
@@ -222,7 +225,6 @@ class Allocator:
             self._sense = np.zeros(self.m, dtype=np.int32)
 
     def _build_kernels(self):
-        from .allocation_compiled import allocation_kernels
         try:
             k = allocation_kernels(self.am)
         except (RuntimeError, ValueError, OSError, ImportError) as exc:
@@ -319,7 +321,6 @@ class Allocator:
 
     def _qp_kernel(self, r: int) -> np.ndarray:
         """:meth:`_qp` with the Hessian and linear term of the post kernel."""
-        import daqp
         k = self.kernels
         x, _, exitflag, _ = daqp.solve(k.H, k.lin, self._no_rows, self._gmax, self._gmin,
                                        self._sense)
@@ -380,7 +381,6 @@ class Allocator:
 
     def _qp(self, s_r: np.ndarray, Vt_r: np.ndarray, c: np.ndarray, fmax: float) -> np.ndarray:
         """``min ||diag(s_r) V_r^T g - c||^2 + eps ||g||^2``, ``|g_i| <= fmax sqrt(w_f,i)``."""
-        import daqp
         B = s_r[:, None] * Vt_r                   # r x m
         H = 2.0 * (B.T @ B + self.eps * np.eye(self.m))
         lin = -2.0 * B.T @ c

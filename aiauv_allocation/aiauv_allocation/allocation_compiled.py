@@ -50,7 +50,7 @@ def _geometry(am: AiauvModel) -> tuple:
 
 
 def _functions(am: AiauvModel):
-    import casadi as ca
+    import casadi as ca  # lazy: CasADi only to generate a library
     nj, m = am.spec.n_joints, am.spec.n_thrusters
     k = min(6, m)
     nx, npar = 6 + nj + 2 * m, 6 + m + 3

@@ -47,7 +47,7 @@ def _J_k_o_dot(ca, e, de):
 
 
 def _functions(geom):
-    import casadi as ca
+    import casadi as ca  # lazy: CasADi only to generate a library
     nj = geom.n_joints
     # desired_x without the pitch clamp
     pos, p = ca.SX.sym('position', 3), ca.SX.sym('quat', 4)

@@ -57,9 +57,17 @@ from typing import Any, Dict, List, Optional, Tuple, Union
 import numpy as np
 import yaml
 
-from aiauv_description.ros.params import NAMESPACE, check_sections, match_section, read_sections
+from aiauv_description.ros.params import (
+    NAMESPACE,
+    check_sections,
+    load,
+    match_section,
+    read_sections,
+)
 from aiauv_description.rotations import euler_to_quat
 from aiauv_description.vehicle import load_vehicle, package_config
+from aiauv_sim.actuators import FAULT_KINDS, ThrusterFault, parse_faults
+from aiauv_sim.mocap import KINDS
 
 from .controller import LAWS, ControllerParams, load_controller_params
 from .trajectory import MovingHead, ReferenceSchedule, Trajectory, load_trajectory_params
@@ -487,7 +495,6 @@ def load_scenario(path: Union[str, Path, None] = None,
 
 def _thruster_faults(v: Any, spec, where: str) -> Tuple[List[str], Optional[bool]]:
     """``thruster_faults`` -> (the plant's ``thruster_faults`` entries, detected or None)."""
-    from aiauv_sim.actuators import FAULT_KINDS, ThrusterFault, parse_faults
     if v is None:
         return [], None
     d = _map(v, where, ('detected', 'events'))
@@ -528,8 +535,6 @@ def _link_ekf_noise(overrides: Dict[str, Dict[str, Any]], s: Dict[str, Any], whe
     Written into ``overrides`` and the merged mapping ``s``, so that the resolved scenario
     states the noise the filter ran with.
     """
-    from aiauv_description.ros.params import load
-    from aiauv_sim.mocap import KINDS
     try:
         mocap = load(package_config('aiauv_sim', 'mocap.yaml'), f'{NAMESPACE}/mocap',
                      overrides.get('mocap', {}), kinds=KINDS)

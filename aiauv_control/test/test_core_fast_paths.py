@@ -11,7 +11,11 @@ import pytest
 from aiauv_control.gsta import Gsta, phi_1, phi_2
 from aiauv_control.law_a import GstaLaw
 from aiauv_control.law_io import BaseReference, Estimate, JointMeasurement, JointReference
+from aiauv_control.scenario import load_scenario, shipped_scenarios
+from aiauv_control.trajectory import FORGET, Channel, Trajectory, step_sum
+from aiauv_description import rotations as r
 from aiauv_description.rotations import quat_to_rot, quat_to_rot_rows
+from aiauv_sim.mocap import Mocap, load_mocap_params
 
 NJ = 8
 TOL = 1e-10
@@ -82,8 +86,6 @@ def test_law_a_fast_path_is_the_reference(antiwindup):
 def test_trajectory_fast_path_is_the_reference():
     """Every field of the reference, across setpoint changes, the moving head's steps and a
     run-time setpoint (a yaw turn the short way)."""
-    from aiauv_control.scenario import load_scenario, shipped_scenarios
-    from aiauv_control.trajectory import Trajectory
     rng = np.random.default_rng(3)
     for stem in ('c_shape_gsta', 'c_shape_moving_head_gsta', 'i_shape_gsta'):
         sc = load_scenario([p for p in shipped_scenarios() if p.stem == stem][0])
@@ -104,7 +106,6 @@ def test_trajectory_fast_path_is_the_reference():
 def test_mocap_fast_path_is_the_reference(overrides):
     """The same frames (stamps, dropouts, outliers) and poses to rounding, in and out of the
     working volume and the water."""
-    from aiauv_sim.mocap import Mocap, load_mocap_params
     p = load_mocap_params(overrides=overrides)
     fast, ref = Mocap(p, 7), Mocap(p, 7)
     ref._measure = ref._measure_reference
@@ -124,7 +125,6 @@ def test_mocap_fast_path_is_the_reference(overrides):
 def test_rotations_equal_their_numpy_expressions_bit_for_bit():
     """The Euler-angle functions on plain floats give numpy's numbers exactly (the observers,
     law B and the trajectory call them every tick; their results must not move)."""
-    from aiauv_description import rotations as r
     rng = np.random.default_rng(5)
     for _ in range(2000):
         e = rng.uniform(-3.2, 3.2, 3) * np.array([1.0, 0.5, 1.0])
@@ -161,7 +161,6 @@ def test_rotations_equal_their_numpy_expressions_bit_for_bit():
 
 
 def test_quat_to_rot_is_its_numpy_expression_bit_for_bit():
-    from aiauv_description import rotations as r
     rng = np.random.default_rng(6)
     for _ in range(2000):
         p = _unit(rng) * rng.uniform(0.9, 1.1)
@@ -173,7 +172,6 @@ def test_quat_to_rot_is_its_numpy_expression_bit_for_bit():
 def test_filter_channel_is_the_step_sum_bit_for_bit():
     """A channel's value, rate and acceleration are r(t) minus Fossen's step-response deficit
     summed over its steps (``step_sum``), exactly, before, between, at and long after them."""
-    from aiauv_control.trajectory import FORGET, Channel, step_sum
     rng = np.random.default_rng(7)
     changes = sorted((float(t), float(v)) for t, v in zip(rng.uniform(0, 500, 12),
                                                           rng.normal(size=12)))

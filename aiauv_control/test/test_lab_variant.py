@@ -14,7 +14,9 @@ from aiauv_control.scenario import (
     load_scenario,
     shipped_scenarios,
 )
+from aiauv_control.tools.report.recording import make_report
 from aiauv_control.tools.run.closed_loop import ClosedLoop, ekf_outlier_share
+from aiauv_control.tools.run.simulate import run_one
 from aiauv_description.vehicle import package_config
 from aiauv_observers.ekf import load_ekf_params
 from aiauv_sim.mocap import load_mocap_params
@@ -71,8 +73,6 @@ def test_a_noise_free_mocap_leaves_the_ekf_its_own_noise():
 
 
 def test_the_outlier_share_is_in_the_summary_and_the_report(tmp_path):
-    from aiauv_control.tools.report.recording import make_report
-    from aiauv_control.tools.run.simulate import run_one
     s = run_one(load_scenario(LAB, {'duration': 3.0}), tmp_path, quiet=True)
     eo = s['ekf_outliers']
     assert eo['poses'] == 300           # 301 ticks, the first without a frame (latency)

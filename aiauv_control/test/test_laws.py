@@ -4,7 +4,7 @@ import pytest
 
 from aiauv_control.controller import Controller, load_controller_params
 from aiauv_control.law_a import GstaLaw, error_quaternion, law_a_errors
-from aiauv_control.law_b import GstaHosmoLaw, desired_x
+from aiauv_control.law_b import JOINT_MODELS, GstaHosmoLaw, desired_x
 from aiauv_control.law_io import (
     BaseReference,
     Estimate,
@@ -24,6 +24,8 @@ from aiauv_description.rotations import (
     skew,
 )
 from aiauv_description.vehicle import load_vehicle, package_config
+from aiauv_observers.hosmo import JOINT_MODELS as HOSMO_JOINT_MODELS
+from aiauv_observers.hosmo import HosmoEstimator, load_hosmo_params
 
 NJ = 8
 
@@ -183,7 +185,6 @@ def _eq35_error(am, law_model, observer_model, h, moving, seed=11):
     """max |sigma_hat_{k+1} - sigma_hat_k - h u_gsta| on the base rows, the step k -> k+1 taken
     by the HOSMO core of the pipeline (HosmoEstimator.step: Hosmo.observe / Hosmo.advance with
     its own input term), the wrench from law B at tick k."""
-    from aiauv_observers.hosmo import HosmoEstimator, load_hosmo_params
     nj = am.spec.n_joints
     nv = 6 + nj
     rng = np.random.default_rng(seed)
@@ -221,8 +222,6 @@ def test_law_b_eq35_base_rows_through_observer_step(vehicle_file, joint_model):
     k -> k+1 (its own input term, the same joint model), gives sigma_hat_{k+1} - sigma_hat_k =
     h u_gsta to 1e-10, for a constant reference and one moving linearly in xi. With the
     observer on another joint model it does not (the models differ by M_bq-coupling terms)."""
-    from aiauv_control.law_b import JOINT_MODELS
-    from aiauv_observers.hosmo import JOINT_MODELS as HOSMO_JOINT_MODELS
     assert tuple(JOINT_MODELS) == tuple(HOSMO_JOINT_MODELS) == JOINT_MODELS_B
     am = build_model(load_vehicle(package_config('aiauv_description', vehicle_file)))
     errs = [_eq35_error(am, joint_model, joint_model, h, moving)

@@ -5,7 +5,10 @@ import math
 import numpy as np
 import pytest
 
+from aiauv_allocation.allocation import Allocator
 from aiauv_control.tools.report import metrics as M
+from aiauv_description.model import build_model
+from aiauv_description.thrusters import thruster_configuration
 
 
 def _quat_axis(axis, angle):
@@ -158,8 +161,6 @@ def test_thrust_rms_and_saturated_ticks():
 
 def _configurations(n, seed=0, straight=False):
     """T(q) stacks: the straight I-shape, or C-shapes (Sec. V-B1) bent by up to 0.2 rad."""
-    from aiauv_description.model import build_model
-    from aiauv_description.thrusters import thruster_configuration
     am = build_model()
     rng = np.random.default_rng(seed)
     c_shape = np.radians([-45.0, 0.0] * 4)
@@ -168,7 +169,6 @@ def _configurations(n, seed=0, straight=False):
 
 
 def test_truncated_pinv_is_the_allocators_solution_before_clipping():
-    from aiauv_allocation.allocation import Allocator
     am, q, T = _configurations(20)
     tau = np.random.default_rng(1).normal(0.0, 40.0, (20, 6))
     f, rank, unreach = M.truncated_pinv_thrust(T, tau)

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from geometry_msgs.msg import Transform, Twist, WrenchStamped
 from nav_msgs.msg import Odometry
+from PIL import Image, ImageChops
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import (
@@ -18,8 +19,13 @@ from trajectory_msgs.msg import (
     MultiDOFJointTrajectoryPoint,
 )
 
+from aiauv_allocation.allocation import Allocator
 from aiauv_control.tools.report.recording import make_report
+from aiauv_control.tools.report.vehicle import scenario_changes
 from aiauv_description import recording as rec
+from aiauv_description.model import build_model
+from aiauv_description.recording import read_metadata
+from aiauv_description.thrusters import thruster_configuration
 
 ROOT = Path(__file__).resolve().parents[2]
 DT = 0.1
@@ -49,9 +55,6 @@ def _write(path, topics='all', demand_n=None):
         'seed': {'seed': '1'}, 'provenance': rec.collect_provenance()})
     am, peaks = None, []
     if demand_n is not None:
-        from aiauv_allocation.allocation import Allocator
-        from aiauv_description.model import build_model
-        from aiauv_description.thrusters import thruster_configuration
         am = build_model()
         alloc = Allocator(am, method='pinv_rank', max_thrust=1e9)   # the allocator, no limit
     for k in range(N):
@@ -186,7 +189,6 @@ def test_report_pictures_of_the_vehicle(tmp_path):
     """The 3D shape figure at the scenario's change times and the animation: a GIF of several
     frames, a few hundred kB, whose frames change as the vehicle moves; scenario.yaml beside
     the recording gives the change times, else the recording's metadata."""
-    from PIL import Image, ImageChops
     path = tmp_path / 'run.mcap'
     _write(path)
     out = tmp_path / 'r1'
@@ -208,8 +210,6 @@ def test_report_pictures_of_the_vehicle(tmp_path):
     md = (out / 'report.md').read_text()
     assert '](vehicle_3d.png)' in md and '](vehicle.gif)' in md
     # scenario.yaml beside the recording wins over the metadata
-    from aiauv_control.tools.report.vehicle import scenario_changes
-    from aiauv_description.recording import read_metadata
     (tmp_path / 'scenario.yaml').write_text(
         'scenario:\n  reference:\n    changes:\n'
         '      - {t: 20.0, z: -1.2}\n      - {t: 5.0, x: 1.0}\n')

@@ -7,6 +7,8 @@ import pytest
 import yaml
 
 from aiauv_control.scenario import ScenarioError, load_scenario, scenario_for, shipped_scenarios
+from aiauv_control.tools.run.pipeline import resolved_scenario_dict
+from aiauv_control.tools.studies import suite
 from aiauv_description.model import build_model
 from aiauv_description.vehicle import load_vehicle
 from aiauv_observers.hosmo import load_hosmo_params
@@ -236,7 +238,6 @@ def test_bases_are_neither_listed_nor_loadable():
     bases = sorted(shipped_dir.glob('_*.yaml'))
     assert bases and not set(bases) & set(shipped_scenarios())
     assert set(shipped_scenarios()) == set(shipped_dir.glob('*.yaml')) - set(bases)
-    from aiauv_control.tools.studies import suite
     assert not any(n.startswith('_') for n, _ in suite.LAB)
     for b in bases:
         with pytest.raises(ScenarioError, match='base scenario'):
@@ -246,7 +247,6 @@ def test_bases_are_neither_listed_nor_loadable():
 @pytest.mark.parametrize('path', shipped_scenarios(), ids=lambda p: p.stem)
 def test_resolved_scenario_is_complete_and_reproduces_the_case(tmp_path, path):
     """DIR/scenario.yaml (no `extends`) loaded back gives every node the same parameters."""
-    from aiauv_control.tools.run.pipeline import resolved_scenario_dict
     sc = load_scenario(path, {'duration': 60.0})
     f = tmp_path / 'scenario.yaml'
     f.write_text(yaml.safe_dump(resolved_scenario_dict(sc), sort_keys=False))

@@ -1,5 +1,7 @@
 """scripts/study_law_b.sh's logic without runs: the grid, the overrides that reach the cores,
 the criteria, the choice and the table (a diverged run is a row)."""
+import itertools
+
 import numpy as np
 import pytest
 
@@ -24,7 +26,6 @@ def test_grid_is_one_factor_at_a_time_around_both_centres():
     assert len(S.grid(False)) == len({c.key() for c in S.grid(False)}) == 17
     # every configuration with <= 2 printed settings changed (period excluded) with --pairs
     small = {c.key() for c in S.grid(False, True) if c.period == S.CONTRACT_PERIOD_S}
-    import itertools
     every = {S.Config(*v).key() for v in itertools.product(
         S.FACTORS['gains'], S.FACTORS['L'], (0.01,), S.FACTORS['servo'], S.FACTORS['joint_model'])
         if len(S.Config(*v).changes()) <= 2}

@@ -52,7 +52,7 @@ def _stable(rows):
 @pytest.fixture(scope='module')
 def scheduler(tmp_path_factory):
     """A localhost `dask scheduler` and two `dask worker` processes (each under its nanny)."""
-    from dask.distributed import Client
+    from dask.distributed import Client  # lazy: Dask only for a sweep
     d = tmp_path_factory.mktemp('cluster')
     dask_cli = str(Path(sys.executable).parent / 'dask')
     f = d / 'scheduler.json'
@@ -185,7 +185,7 @@ def test_interrupted_sweep_resumes_every_sample_once(tmp_path, scheduler):
 
 @pytest.mark.slow
 def test_killed_worker_sample_is_retried(tmp_path, scheduler):
-    from dask.distributed import Client
+    from dask.distributed import Client  # lazy: Dask only for a sweep
     f = _spec(tmp_path, cases=['c_shape_gsta.yaml'], samples=2, duration=40.0)
     out = tmp_path / 'out'
     result = {}
@@ -263,7 +263,7 @@ class _Cluster:
         self.cancel, self.submitted = cancel, []
 
     def submit(self, fn, task, **kw):
-        from distributed.client import FutureCancelledError
+        from distributed.client import FutureCancelledError  # lazy: Dask only for a sweep
         self.submitted.append(task['id'])
         row = {k: task[k] for k in ('id', 'case', 'index', 'shape', 'law', 'estimator',
                                     'params')}
@@ -281,7 +281,7 @@ def test_a_sample_the_cluster_cancelled_is_no_result_and_the_resume_runs_it(
         tmp_path, monkeypatch):
     """A lost scheduler cancels the futures: no `failed` row for them (a resume would skip
     it), exit 1, and the same command then runs exactly those."""
-    import dask.distributed
+    import dask.distributed  # lazy: Dask only for a sweep
     f = _spec(tmp_path, cases=['c_shape_gsta.yaml'], samples=3)
     ids = [t['id'] for t in tasks(load_spec(f))]
     first = _Cluster(cancel=set(ids[1:]))

@@ -11,7 +11,7 @@ from aiauv_control.trajectory import (
     TrajectoryParams,
     load_trajectory_params,
 )
-from aiauv_description.rotations import quat_to_rot
+from aiauv_description.rotations import euler_to_quat, quat_to_rot
 
 
 @pytest.fixture(scope='module')
@@ -113,7 +113,6 @@ def test_moving_head_cycle():
 def test_runtime_setpoint_is_filtered_and_turns_the_short_way():
     sched = ReferenceSchedule(np.array([0, 0, -1.0, 0, 0, math.radians(170)]), [], np.zeros(8))
     tr = Trajectory(sched)
-    from aiauv_description.rotations import euler_to_quat
     tr.set_setpoint(10.0, [1.0, 2.0, -1.5], euler_to_quat([0, 0, math.radians(-170)]))
     assert np.allclose(tr.sample(9.99).position, [0, 0, -1.0])
     r = tr.sample(10.0 + 1e-6)

@@ -4,6 +4,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from rclpy.duration import Duration
 
 from aiauv_control.scenario import load_scenario, scenario_for
 from aiauv_description.messages import objects as m
@@ -55,7 +56,6 @@ def test_one_reference_per_clock_matching_the_core_and_runtime_setpoint(tmp_path
         setpoint.publish(bad)
         # delivered to the node's reader (reliable: acknowledged) before the next /clock, then
         # time for the idle node to take them; a fixed 0.5 s was not always enough under load
-        from rclpy.duration import Duration
         assert setpoint.wait_for_all_acked(Duration(seconds=10.0))
         h.spin_until(lambda: False, 1.0)
         local.set_setpoint(130.0, sp_pos, sp_quat)

@@ -91,7 +91,7 @@ def build_library(path: Path, functions: Callable[[], Sequence[object]],
     path = Path(path)
     if path.exists():
         return path
-    import casadi as ca  # only on a miss
+    import casadi as ca  # lazy: CasADi only to generate a library
     cc = compiler()
     path.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=path.parent) as tmp:

@@ -15,6 +15,7 @@ from typing import Any, Dict, List, Optional, Tuple
 import numpy as np
 import pinocchio as pin
 
+from .model_compiled import compiled_mass, geometry_digest
 from .rotations import skew
 from .vehicle import VehicleSpec, load_vehicle
 
@@ -110,12 +111,10 @@ class AiauvModel:
         q = np.asarray(joint_angles, dtype=float)
         if compiled:
             if self._mass_fast is None:
-                from .model_compiled import compiled_mass
                 self._mass_fast = compiled_mass(self) or False
             if self._mass_fast:
                 return self._mass_fast(q)
         if self._geometry is None:
-            from .model_compiled import geometry_digest
             self._geometry = geometry_digest(self)
         key = (self._geometry, q.tobytes())
         M = _MASS_CACHE.get(key)

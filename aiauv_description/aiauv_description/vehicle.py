@@ -26,6 +26,7 @@ class VehicleFileError(ValueError):
 def package_config(package: str, name: str) -> Path:
     """Path of ``<package>/config/<name>``: the installed share dir, else the source tree."""
     try:  # installed (colcon / ament index)
+        # lazy: ament_index only on a ROS install
         from ament_index_python.packages import get_package_share_directory
         p = Path(get_package_share_directory(package)) / 'config' / name
         if p.exists():

@@ -2,6 +2,7 @@
 relies on) falls back to rclpy's own executor with one warning; and, on real DDS traffic
 (ROS_DOMAIN_ID 18, localhost), QoS events and a burst on many subscriptions are delivered."""
 import os
+import sys
 import time
 
 import pytest
@@ -55,7 +56,6 @@ def test_an_rclpy_the_executor_module_cannot_even_import_falls_back_too(default_
                                                                           monkeypatch):
     """Another rclpy may lack a name the module needs at import (``WaitSet``, an exception
     class): the same fallback, not a crash of every node."""
-    import sys
     warnings = []
     monkeypatch.setattr(rclpy.logging, 'get_logger', lambda name: _Logger(warnings))
     monkeypatch.setitem(sys.modules, 'aiauv_description.ros.executor', None)  # import fails

@@ -7,8 +7,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from mcap.reader import make_reader
+from nav_msgs.msg import Odometry
+from rclpy.serialization import deserialize_message
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
 
 from aiauv_description import recording as rec
+from aiauv_description.messages.objects import DIAGNOSTICS_TOPIC
+from aiauv_description.ros.node import contract_qos
 from aiauv_description.ros.testing import NodeProcess, PeerNode
 
 pytestmark = pytest.mark.ros
@@ -33,12 +40,7 @@ class _Publisher:
     """/clock, ground truth and thruster state, published tick by tick like the plant."""
 
     def __init__(self, mode='lockstep'):
-        from nav_msgs.msg import Odometry
-        from rosgraph_msgs.msg import Clock
-        from sensor_msgs.msg import JointState
 
-        from aiauv_description.messages.objects import DIAGNOSTICS_TOPIC
-        from aiauv_description.ros.node import contract_qos
         self.peer = PeerNode(DOMAIN_ID, name=f'test_pub_{mode}', namespace='/')
         q = contract_qos(mode)
         self.clock = self.peer.publisher('clock', Clock, PUBLISHED[0], q)
@@ -93,13 +95,11 @@ class _Publisher:
 
 
 def _summary(path):
-    from mcap.reader import make_reader
     with open(path, 'rb') as f:
         return make_reader(f).get_summary()
 
 
 def test_lockstep_records_ticks_and_closes_on_sigint(tmp_path):
-    from rclpy.serialization import deserialize_message
     path = tmp_path / 'rec.mcap'
     meta = tmp_path / 'meta.yaml'
     meta.write_text('scenario: {shape: c_shape, duration: 1.0}\nseed: {seed: 4}\n')

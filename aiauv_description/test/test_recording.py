@@ -11,7 +11,9 @@ import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, Transform, Twist, WrenchStamped
+from mcap.reader import make_reader
 from nav_msgs.msg import Odometry
+from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import (
@@ -96,7 +98,6 @@ def test_cdr_identical_to_rclpy_serializer():
     it back to the same message, and its bytes equal rmw's wherever rmw initialises them (it
     leaves alignment padding, zero here, and the slack after the message, from its buffer's
     size estimate, uninitialised)."""
-    from rclpy.serialization import deserialize_message, serialize_message
     for msg in _random_messages():
         mine = rec.serialize(msg)
         theirs = serialize_message(msg)
@@ -130,7 +131,7 @@ def _write_run(path, n_ticks=200, **kw):
 
 
 def test_rosbags_reads_types_counts_qos_and_values(tmp_path):
-    from rosbags.highlevel import AnyReader
+    from rosbags.highlevel import AnyReader  # lazy: rosbags, the independent reader, only here
     path = tmp_path / 'run.mcap'
     _write_run(path, 150).close()
     with AnyReader([path]) as reader:
@@ -150,7 +151,6 @@ def test_rosbags_reads_types_counts_qos_and_values(tmp_path):
     assert np.allclose(xs, 0.01 * np.arange(150))
     assert times == sorted(times)
     # the mcap summary says profile ros2, schemas ros2msg, channels cdr
-    from mcap.reader import make_reader
     with open(path, 'rb') as f:
         reader = make_reader(f)
         assert reader.get_header().profile == 'ros2'
@@ -222,7 +222,7 @@ def test_sigkill_loses_at_most_a_flush_period_and_recover_indexes(tmp_path):
     out = tmp_path / 'fixed.mcap'
     info = rec.recover(path, out)
     assert info['messages'] == len(got) and info['truncated']
-    from rosbags.highlevel import AnyReader
+    from rosbags.highlevel import AnyReader  # lazy: rosbags, the independent reader, only here
     with AnyReader([out]) as reader:
         assert [c.msgcount for c in reader.connections] == [len(got)]
         assert reader.connections[0].msgtype == 'nav_msgs/msg/Odometry'
@@ -245,7 +245,6 @@ def test_cut_file_reads_up_to_last_chunk_and_recovers(tmp_path):
     info = rec.recover(cut)                      # default output name
     fixed = Path(info['out'])
     assert fixed.name == 'cut.recovered.mcap'
-    from mcap.reader import make_reader
     with open(fixed, 'rb') as f:
         summary = make_reader(f).get_summary()
     assert summary.statistics.message_count == len(part)

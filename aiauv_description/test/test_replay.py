@@ -8,8 +8,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import rclpy
+from nav_msgs.msg import Odometry
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.serialization import deserialize_message
+from rosgraph_msgs.msg import Clock
 
 from aiauv_description import recording as rec
+from aiauv_description.ros.node import contract_qos
 
 pytestmark = pytest.mark.ros
 
@@ -23,15 +29,12 @@ N_TICKS = 40
 def ros():
     os.environ['ROS_DOMAIN_ID'] = DOMAIN_ID
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    import rclpy
     rclpy.init()
     yield rclpy
     rclpy.try_shutdown()
 
 
 def _recording(path, with_clock=True):
-    from nav_msgs.msg import Odometry
-    from rosgraph_msgs.msg import Clock
     r = rec.McapRecorder(path)
     for k in range(N_TICKS):
         ns = int(round(k * DT * 1e9))
@@ -50,11 +53,7 @@ class _Sink:
     """Raw subscriber on /clock and the odometry; arrival wall times and bytes."""
 
     def __init__(self, rclpy, name):
-        from nav_msgs.msg import Odometry
-        from rclpy.executors import SingleThreadedExecutor
-        from rosgraph_msgs.msg import Clock
 
-        from aiauv_description.ros.node import contract_qos
         self.node = rclpy.create_node(name)
         self.got = {'/clock': [], '/aiauv/ground_truth/odom': []}
         q = contract_qos('lockstep')
@@ -124,8 +123,6 @@ def test_replay_same_bytes_clock_and_rate_scaling(ros, tmp_path):
 
 
 def test_clock_from_log_times_when_recording_has_none(ros, tmp_path):
-    from rclpy.serialization import deserialize_message
-    from rosgraph_msgs.msg import Clock
     path = tmp_path / 'noclock.mcap'
     _recording(path, with_clock=False)
     sink = _Sink(ros, 'sink_noclock')

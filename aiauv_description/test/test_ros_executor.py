@@ -14,6 +14,7 @@ from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue  # noqa:
 from rcl_interfaces.srv import SetParameters  # noqa: E402
 from rclpy.clock import Clock, ClockType  # noqa: E402
 from rclpy.serialization import serialize_message  # noqa: E402
+from rclpy.task import Future  # noqa: E402
 from std_msgs.msg import Int64  # noqa: E402
 
 from aiauv_description.ros.executor import LeanExecutor  # noqa: E402
@@ -138,7 +139,6 @@ def test_nodes_added_late_entities_destroyed_mid_pass_and_waiting_coroutines(ctx
     assert got['first'] == [0, 1, 2] and len(got['second']) <= 3  # no crash on the stale one
 
     # a coroutine callback that waits on a future is refused, not spun on forever
-    from rclpy.task import Future
     pending = Future()
 
     async def waits():

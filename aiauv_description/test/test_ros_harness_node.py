@@ -1,6 +1,7 @@
 """The shared node-test harness itself: what a node subprocess sees, exit codes and signals,
 separate output streams, and the /diagnostics counter parsing. No ROS traffic (the children
 are plain Python), so no ROS domain is used."""
+import json
 import os
 import signal
 import time
@@ -50,7 +51,6 @@ def _ready(proc, timeout=10.0):
 
 
 def test_node_env_and_command_line_as_the_nodes_get_them(tmp_path):
-    import json
     f = tmp_path / 'p.yaml'
     proc = NodeProcess([PYTHON, '-c', CHILD_ENV], 63, ['-p', 'a:=1'], params_file=f)
     try:

@@ -8,6 +8,7 @@ import pinocchio as pin
 import pytest
 
 from aiauv_description.model import build_model
+from aiauv_description.ros.params import ParameterError
 from aiauv_description.urdf import vehicle_to_urdf
 from aiauv_description.vehicle import load_vehicle, package_config
 from aiauv_description.visualization.scene import (
@@ -123,7 +124,6 @@ def test_the_plants_saturation_limit_is_the_one_drawn():
 
 
 def test_parameters_are_checked():
-    from aiauv_description.ros.params import ParameterError
     for bad in ({'every_n_ticks': 0}, {'ghost_alpha': 0.0}, {'arrow_scale': -1.0},
                 {'saturated_fraction': 0.0}, {'saturated_fraction': 1.5}, {'max_thrust': -1.0},
                 {'no_such_key': 1}):

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, Pose, Quaternion, Vector3
+from mcap_ros2._dynamic import generate_dynamic
 from rclpy.serialization import deserialize_message, serialize_message
 from std_msgs.msg import ColorRGBA, Header, String
 from visualization_msgs.msg import Marker, MarkerArray
@@ -13,6 +14,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 from aiauv_description import recording as R
 from aiauv_description.messages import markers as WM
 from aiauv_description.messages import wire as W
+from aiauv_description.recording.schemas import full_definition
 from aiauv_description.visualization.scene import ARROW, CYLINDER, LINE_STRIP
 from aiauv_description.visualization.scene import Marker as Mk
 
@@ -122,9 +124,7 @@ def _rot(q):
 
 def _quat_of(data, k):
     """The k-th transform's quaternion as written (for its sign and last bits)."""
-    from mcap_ros2._dynamic import generate_dynamic
 
-    from aiauv_description.recording.schemas import full_definition
     dec = generate_dynamic('tf2_msgs/msg/TFMessage', full_definition('tf2_msgs/msg/TFMessage'))
     r = dec['tf2_msgs/msg/TFMessage'](data).transforms[k].transform.rotation
     return np.array([r.x, r.y, r.z, r.w])

@@ -55,6 +55,9 @@ from scipy.stats import chi2
 
 from aiauv_description.ros.params import NAMESPACE, build, load, require
 from aiauv_description.rotations import quat_conj, quat_mul, quat_normalize, quat_to_rot, skew
+from aiauv_description.vehicle import package_config
+
+from .ekf_compiled import ekf_kernels
 
 _H = np.hstack([np.eye(6), np.zeros((6, 6))])
 _I3 = np.eye(3)          # per-tick code uses this constant instead of np.eye(3) (same values)
@@ -111,7 +114,6 @@ class EkfParams:
 
 def default_ekf_file() -> Path:
     """``aiauv_observers/config/ekf.yaml``."""
-    from aiauv_description.vehicle import package_config
     return package_config('aiauv_observers', 'ekf.yaml')
 
 
@@ -197,7 +199,6 @@ class Ekf:
         self.kernels = self._build_kernels() if pr.compiled else None
 
     def _build_kernels(self):
-        from .ekf_compiled import ekf_kernels
         try:
             k = ekf_kernels()
         except (RuntimeError, OSError, ImportError) as exc:

@@ -53,6 +53,7 @@ from aiauv_description.rotations import (
     quat_to_euler,
     wrap_angle,
 )
+from aiauv_description.vehicle import package_config
 
 from .hosmo_compiled import compiled_hosmo
 
@@ -345,7 +346,6 @@ class HosmoParams:
 
 def default_hosmo_file() -> Path:
     """``aiauv_observers/config/hosmo.yaml``."""
-    from aiauv_description.vehicle import package_config
     return package_config('aiauv_observers', 'hosmo.yaml')
 
 

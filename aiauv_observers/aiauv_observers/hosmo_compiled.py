@@ -34,7 +34,7 @@ _NAMES = {'rigid': 'aiauv_hosmo_input_rigid', 'torque': 'aiauv_hosmo_input_torqu
 
 
 def _functions(geom, cos_min: float):
-    import casadi as ca
+    import casadi as ca  # lazy: CasADi only to generate a library
     nj, nv = geom.n_joints, geom.nv
     eta2, q = ca.SX.sym('eta2', 3), ca.SX.sym('q', nj)
     tau, a_q = ca.SX.sym('tau', nv), ca.SX.sym('a_q', nj)

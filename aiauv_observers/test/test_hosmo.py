@@ -7,7 +7,7 @@ import yaml
 from aiauv_description.model import build_model
 from aiauv_description.ros import params as P
 from aiauv_description.ros.params import ParameterError
-from aiauv_description.rotations import euler_to_quat, wrap_angle
+from aiauv_description.rotations import J_euler, euler_to_quat, wrap_angle
 from aiauv_description.vehicle import default_vehicle_file, load_vehicle, package_config
 from aiauv_observers.hosmo import (
     PARAM_KINDS,
@@ -270,7 +270,6 @@ def test_base_rows_joint_model_is_the_rigid_base_less_the_joint_reaction():
     np.testing.assert_allclose(u, rigid - du, atol=1e-12)
     assert np.all(u[6:] == 0.0) and np.abs(du[:6]).max() > 1e-3
     # the law's wrench for a target w_b: J_b = the base block of J(eta2) (Eq. 13)
-    from aiauv_description.rotations import J_euler
     Jb = J_euler(eta2, spec.n_joints)[:6, :6]
     w_b = rng.normal(0, 0.1, 6)
     tau_law = M[:6, :6] @ np.linalg.solve(Jb, w_b) + M[:6, 6:] @ w_q

@@ -35,6 +35,7 @@ import numpy as np
 
 from aiauv_description.ros.params import NAMESPACE, build, load, require
 from aiauv_description.rotations import quat_mul, quat_normalize
+from aiauv_description.vehicle import package_config
 
 #: The "no data" quaternion (identity, x, y, z, w).
 IDENTITY_QUAT = np.array([0.0, 0.0, 0.0, 1.0])
@@ -109,7 +110,6 @@ class MocapParams:
 
 def default_mocap_file() -> Path:
     """``aiauv_sim/config/mocap.yaml`` (installed share dir or source tree)."""
-    from aiauv_description.vehicle import package_config
     return package_config('aiauv_sim', 'mocap.yaml')
 
 

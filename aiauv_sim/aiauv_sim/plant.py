@@ -26,7 +26,7 @@ from aiauv_description.ros.params import NAMESPACE, build, load, require
 from aiauv_description.vehicle import VehicleSpec, package_config
 
 from .actuators import FaultSchedule, ThrusterBank, parse_faults
-from .dynamics import DynamicsOptions, ReferenceDynamics
+from .dynamics import DynamicsOptions, ReferenceDynamics, compiled_dynamics
 from .hydrodynamics import link_hydro, submerged_fractions
 
 #: ROS 2 types the file's values cannot state (an empty list), see ``params.node_specs``.
@@ -184,7 +184,6 @@ class Plant:
         self.compiled = None
         if p.compiled:
             try:
-                from .dynamics import compiled_dynamics
                 tb = self.thrusters
                 self.compiled = compiled_dynamics(self.am, self.lh, self.options, p.dt,
                                                   p.batch_steps, p.cache_dir or None,

@@ -67,6 +67,7 @@ from aiauv_description.ros.diagnostics import ReadyBarrier, ready_spec
 from aiauv_description.ros.node import Input, TickNode, as_parameter_error, run, vehicle_or_error
 from aiauv_description.ros.params import require
 from aiauv_description.rotations import euler_to_quat
+from aiauv_sim import plant as core
 
 #: ``ready_topics: []``: /clock and the plant's topics but thrusters/state (only the recorder).
 DEFAULT_READY_TOPICS = ('/clock', M.TOPICS['ground_truth'][0], M.TOPICS['joint_states'][0],
@@ -84,7 +85,6 @@ class PlantNode(TickNode):
     """ROS wrapper of :class:`aiauv_sim.plant.Plant` with the lockstep / real-time tick."""
 
     def __init__(self):
-        from aiauv_sim import plant as core  # late: the core imports CasADi, slow
         super().__init__('plant', 'aiauv_sim', kinds=core.KINDS, counters=(
             'rejected', 'rejected_command', 'rejected_joint_reference', 'stale', 'overrun'))
         v = self.params

@@ -76,7 +76,7 @@ def _effective_inertia(pl, j, q):
 def _linear_servo_response(pl, j, step, t):
     """Small-step prediction from the servo gains and M(q) alone: M x'' + Kd x' + Kp x = Kp step e_j
     on the joints (base free, no stiffness), solved with the matrix exponential."""
-    from scipy.linalg import expm
+    from scipy.linalg import expm  # lazy: scipy only for this test's reference
     nv, nj = pl.nv, pl.nj
     M = pl.reference.mass_matrix(pl.q_pin)
     K = np.zeros((nv, nv))

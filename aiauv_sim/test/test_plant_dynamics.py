@@ -6,7 +6,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from aiauv_description.rotations import skew
 from aiauv_description.vehicle import load_vehicle, package_config
+from aiauv_sim.hydrodynamics import submerged_fractions
 from aiauv_sim.plant import Plant, load_plant_params
 
 VEHICLES = ['eelume.yaml', 'small_5link.yaml']
@@ -57,7 +59,6 @@ def _coriolis_matrix(pl, q, v):
     the Coriolis-centripetal force of the bodies (rigid + added mass), built from Pinocchio's
     Jacobians and their time variation independently of the plant's dynamics code.
     """
-    from aiauv_description.rotations import skew
     model, data = pl.reference.model, pl.reference.data
     pin.computeJointJacobiansTimeVariation(model, data, q, v)
     pin.forwardKinematics(model, data, q, v)
@@ -138,7 +139,6 @@ def test_compiled_matches_crba_with_added_mass(plant):
         a_c = plant.compiled.acceleration(q, v, f, qd, qdd)
         assert np.abs(a_c - a_ref).max() <= 1e-10 * max(1.0, np.abs(a_ref).max())
         R, p, _, _ = ref.link_states(q, v)
-        from aiauv_sim.hydrodynamics import submerged_fractions
         s = submerged_fractions(plant.lh, R, p)[1]
         emerged += int(np.any((s > 0.01) & (s < 0.99)))
     assert emerged >= 3, 'the surface cases must include partly emerged links'

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
+from aiauv_description.rotations import quat_to_euler, quat_to_rot
 from aiauv_description.vehicle import load_vehicle, package_config
 from aiauv_sim.hydrodynamics import submerged_area_fraction
 from aiauv_sim.plant import Plant, load_plant_params
@@ -74,7 +75,6 @@ def test_positively_buoyant_vehicle_floats_as_statics_predicts(vehicle):
     assert abs(np.mean(z_hist) - z_pred) < 3e-3, (np.mean(z_hist), z_pred)
     assert z_pred > -min(r)                       # the axis is below the water line but near it
     # it floats level: roll and pitch stay small (CG below CB)
-    from aiauv_description.rotations import quat_to_euler
     rpy = quat_to_euler(s.quat_xyzw)
     assert abs(rpy[0]) < 0.02 and abs(rpy[1]) < 0.02
 
@@ -143,7 +143,6 @@ def test_vehicle_moving_with_the_current_feels_no_force(vehicle):
     cur = np.array([0.2, -0.1, 0.05])
     pl = Plant(spec, load_plant_params(overrides={'current_world': cur.tolist()}))
     quat = np.array([0.0, 0.0, np.sin(0.4), np.cos(0.4)])
-    from aiauv_description.rotations import quat_to_rot
     v0 = np.zeros(pl.nv)
     v0[0:3] = quat_to_rot(quat).T @ cur
     pl.reset([0.0, 0.0, -5.0], quat, np.zeros(pl.nj), v=v0)
@@ -162,7 +161,6 @@ def test_unpowered_vehicle_is_carried_by_a_cross_current(vehicle):
     cur = np.array([0.0, 0.15, 0.0])
     pl = Plant(spec, load_plant_params(overrides={'current_world': cur.tolist()}))
     pl.reset([0.0, 0.0, -5.0], [0.0, 0.0, 0.0, 1.0], np.zeros(pl.nj))
-    from aiauv_description.rotations import quat_to_rot
     rel = []
     for _ in range(60):
         _run(pl, np.zeros(pl.m), 1.0)

@@ -83,6 +83,7 @@ def stamp_ns(stamp: Time) -> int:
 # --- object forms of wire's builders and parsers ----------------------------------------------
 def _builder(name: str, cls: type) -> Callable[..., Any]:
     def build(*args: Any, **kwargs: Any) -> Any:
+        # lazy: rclpy only to convert a message object
         from rclpy.serialization import deserialize_message
         return deserialize_message(getattr(wire, name)(*args, **kwargs), cls)
     build.__name__ = build.__qualname__ = name
@@ -93,6 +94,7 @@ def _builder(name: str, cls: type) -> Callable[..., Any]:
 
 def _parser(name: str) -> Callable[..., Any]:
     def parse(msg: Any, *args: Any, **kwargs: Any) -> Any:
+        # lazy: rclpy only to convert a message object
         from rclpy.serialization import serialize_message
         return getattr(wire, name)(serialize_message(msg), *args, **kwargs)
     parse.__name__ = parse.__qualname__ = name

@@ -13,6 +13,7 @@ from typing import Any, Dict, Iterable, Iterator, List, Optional
 
 from mcap.records import Attachment, Channel, Footer, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
+from mcap_ros2.decoder import DecoderFactory
 
 from .schemas import RecordingError
 
@@ -97,7 +98,6 @@ def iter_messages(path: os.PathLike | str, topics: Optional[Iterable[str]] = Non
     as its type (a foreign process's garbage, recorded as received), which is then skipped;
     None: such a message raises.
     """
-    from mcap_ros2.decoder import DecoderFactory
     wanted = set(topics) if topics is not None else None
     contents = StreamContents({}, {}, [], [], False, '')
     factory = DecoderFactory()

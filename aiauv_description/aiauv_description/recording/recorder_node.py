@@ -31,6 +31,8 @@ cannot be caught: the file is then readable by a streaming reader up to its last
 """
 from __future__ import annotations
 
+import cProfile
+import gc
 import json
 import os
 import signal
@@ -40,6 +42,7 @@ from pathlib import Path
 from typing import Dict, List, Optional
 
 import rclpy
+import yaml
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
@@ -143,7 +146,6 @@ def load_metadata_files(paths: List[str]) -> Dict[str, Dict[str, str]]:
     {...}``) gives one record per name; any other file gives one record named after the
     file, holding its text under ``content``. A missing or unreadable file is an error.
     """
-    import yaml
     out: Dict[str, Dict[str, str]] = {}
     for p in paths:
         path = Path(p)
@@ -213,6 +215,7 @@ class RecorderNode(Node):
     # -- callbacks ---------------------------------------------------------------------------
     def _event_callbacks(self, topic: str):
         try:
+            # lazy: an older rclpy has no event_handler
             from rclpy.event_handler import SubscriptionEventCallbacks
         except ImportError:  # older rclpy
             return None
@@ -337,11 +340,11 @@ def _stamp(data: bytes, markers: bool = False) -> Optional[int]:
 
 def _spin(executor, node: RecorderNode, stop: dict, profiler) -> None:
     """Spin until a signal, then drain what is still queued."""
-    import gc  # see ros.node.run: keep start-up objects out of full collections
     gc.collect()
     gc.freeze()
     # only an executor that drains every queue per wake-up may sleep between them (rclpy's
     # own runs one callback per spin_once)
+    # lazy: an import failure falls back to rclpy (make_executor)
     from aiauv_description.ros.executor import LeanExecutor
     batched = node.batch_period > 0.0 and isinstance(executor, LeanExecutor)
     if profiler is not None:
@@ -388,7 +391,6 @@ def main(args: Optional[List[str]] = None) -> int:
     profiler = None
     cpu0 = time.process_time()
     if os.environ.get(PROFILE_ENV):
-        import cProfile
         profiler = cProfile.Profile(time.process_time)
     try:
         node = RecorderNode()

@@ -2,6 +2,7 @@
 recover IN [OUT]``): copy what a streaming reader reads into a properly finished file."""
 from __future__ import annotations
 
+import argparse
 import os
 import sys
 from pathlib import Path
@@ -97,7 +98,6 @@ def recover(in_path: os.PathLike | str, out_path: Optional[os.PathLike | str] = 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """``python -m aiauv_description.recording recover IN [OUT]`` (scripts/recover.sh)."""
-    import argparse
     p = argparse.ArgumentParser(prog='recover', description='Rewrite a killed or truncated '
                                 'MCAP recording with a full summary and index.')
     p.add_argument('command', choices=['recover'])

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any, Callable, Dict, List, Optional, Tuple
 
 import numpy as np
+from mcap_ros2._dynamic import serialize_dynamic
 
 #: The delimiter line of a concatenated ``ros2msg`` definition (rosbag2: exactly 80 '=').
 DEFINITION_SEPARATOR = '=' * 80
@@ -221,7 +222,6 @@ def encoder(type_name: str) -> Callable[[Any], bytes]:
     name = normalize_type(type_name)
     enc = _ENCODERS.get(name)
     if enc is None:
-        from mcap_ros2._dynamic import serialize_dynamic
         enc = _ENCODERS[name] = serialize_dynamic(name, full_definition(name))[name]
     return enc
 

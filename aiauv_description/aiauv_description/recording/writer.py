@@ -30,9 +30,11 @@ import os
 import subprocess
 import sys
 import time
+from importlib import metadata as md
 from pathlib import Path
 from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple
 
+import yaml
 from mcap.writer import CompressionType, Writer
 
 from .schemas import (
@@ -69,7 +71,6 @@ def collect_provenance(root: Optional[os.PathLike] = None,
     repository or before the first commit), ``git_dirty`` (``true``/``false``/``unknown``),
     ``python``, ``platform`` and ``version.<distribution>`` (``absent`` if not installed).
     """
-    from importlib import metadata as md
     root = Path(root) if root is not None else Path(__file__).resolve().parents[2]
     out: Dict[str, str] = {}
 
@@ -292,7 +293,6 @@ class McapRecorder:
 
     def _bag_info_yaml(self) -> str:
         """rosbag2's bag information (version 9) for the ``rosbag2`` metadata record."""
-        import yaml
         t0 = self._t_first or 0
         t1 = self._t_last or 0
         topics = []

@@ -34,6 +34,7 @@ wait set), :data:`~aiauv_description.ros.node.PROFILE_ENV` writes ``<container>.
 """
 from __future__ import annotations
 
+import cProfile
 import gc
 import importlib
 import os
@@ -255,7 +256,6 @@ def main(argv: Optional[List[str]] = None) -> int:
         print(f'container {label}: {", ".join(box.nodes)} ready', file=sys.stderr, flush=True)
         cpu0 = time.process_time()
         if os.environ.get(PROFILE_ENV):
-            import cProfile
             profiler = cProfile.Profile(time.process_time)
             profiler.enable()
         box.spin()

@@ -43,12 +43,15 @@ from __future__ import annotations
 import inspect
 import math
 import time
+from importlib import metadata
 from typing import Any, Dict, List, Optional, Tuple
 
+from rclpy.client import Client
 from rclpy.exceptions import InvalidHandle
 from rclpy.executors import Executor, ExternalShutdownException
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.subscription import Subscription
+from rclpy.task import Future
 from rclpy.waitable import NumberOfEntities
 
 #: rclpy versions the internals below were written and tested against (major.minor).
@@ -70,7 +73,6 @@ _REQUIRED: tuple = (
 
 
 def rclpy_version() -> str:
-    from importlib import metadata
     for dist in ('rclpy', 'ros-jazzy-rclpy', 'ros_rclpy'):
         try:
             return metadata.version(dist)
@@ -88,8 +90,6 @@ def lean_problem() -> Optional[str]:
     ``Future._set_executor``, ``Client.get_pending_request``,
     ``Subscription.CallbackType.MessageOnly``.
     """
-    from rclpy.client import Client
-    from rclpy.task import Future
     version = rclpy_version()
     if not any(version == v or version.startswith(v + '.') for v in SUPPORTED_RCLPY):
         return f'rclpy {version} (the lean executor is written for {", ".join(SUPPORTED_RCLPY)})'

@@ -193,11 +193,12 @@ class Flood:
             pass
 
     def _run(self) -> None:
-        import rclpy
-        from rclpy.context import Context
-        from rclpy.executors import SingleThreadedExecutor
-        from rclpy.node import Node
+        import rclpy  # lazy: rclpy only when the flood starts
+        from rclpy.context import Context  # lazy: rclpy only when the flood starts
+        from rclpy.executors import SingleThreadedExecutor  # lazy: rclpy only when the flood starts
+        from rclpy.node import Node  # lazy: rclpy only when the flood starts
 
+        # lazy: rclpy only when the flood starts
         from aiauv_description.ros.node import contract_qos
         ctx = Context()
         rclpy.init(context=ctx, domain_id=self.domain)

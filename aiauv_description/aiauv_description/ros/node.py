@@ -34,6 +34,8 @@ The tick time ``t_k`` is the stamp of the node's clock input (unreadable: the pr
 from __future__ import annotations
 
 import array
+import cProfile
+import gc
 import os
 import sys
 import threading
@@ -42,9 +44,10 @@ from dataclasses import dataclass
 from typing import Any, Callable, Dict, Mapping, Optional, Sequence
 
 import rclpy
+import rclpy.logging
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -63,7 +66,7 @@ from aiauv_description.ros.params import (
 )
 from aiauv_description.ros.stamp_sync import StampSync, TickSync
 from aiauv_description.ros.stamps import StampGuard
-from aiauv_description.vehicle import package_config
+from aiauv_description.vehicle import load_vehicle, package_config
 
 MODES = ('lockstep', 'realtime')
 
@@ -478,25 +481,25 @@ def make_executor(batch_nodes: bool = False):
     kind = os.environ.get(EXECUTOR_ENV, 'lean') or 'lean'
     if kind == 'lean':
         try:     # names the module itself needs: another rclpy may fail its very import
+            # lazy: an import failure falls back to rclpy (make_executor)
             from aiauv_description.ros.executor import LeanExecutor, lean_problem
             problem = lean_problem()
         except (ImportError, AttributeError) as exc:
             problem = f'{type(exc).__name__}: {exc}'
         if problem is None:
             return LeanExecutor(batch_nodes=batch_nodes)
-        import rclpy.logging
         rclpy.logging.get_logger('aiauv_executor').warning(
             f"lean executor disabled: {problem}; falling back to rclpy's "
             'SingleThreadedExecutor (slower)')
         kind = 'single_threaded'
     if kind == 'single_threaded':
-        from rclpy.executors import SingleThreadedExecutor
         return SingleThreadedExecutor()
     raise ParameterError(f"environment {EXECUTOR_ENV}: expected 'lean' or 'single_threaded', "
                          f"got {kind!r}")
 
 
 def _spin(executor, node: Node) -> None:
+    # lazy: an import failure falls back to rclpy (make_executor)
     from aiauv_description.ros.executor import LeanExecutor
     # a node that reads in batches (visualizer); only an executor that drains every queue per
     # wake-up may sleep between them (rclpy's runs one callback per spin_once)
@@ -511,7 +514,6 @@ def _spin(executor, node: Node) -> None:
 
     profile_dir = os.environ.get(PROFILE_ENV)
     if profile_dir:  # a benchmark's per-node profile of the spin (not of start-up)
-        import cProfile
         profiler = cProfile.Profile(time.process_time)  # CPU, not wall: 2 cores, 8 processes
         try:
             profiler.runcall(loop)
@@ -536,7 +538,6 @@ def run(node_factory: Callable[[], Node], args: Optional[list] = None) -> int:
     moved out of the garbage collector's reach (:func:`gc.freeze`): its full collections
     walking ~10^5 CasADi/Pinocchio objects were multi-millisecond stalls in the latency tail.
     """
-    import gc
     global _ARGV
     _ARGV = list(args) if args is not None else None
     rclpy.init(args=args)
@@ -580,7 +581,6 @@ def run(node_factory: Callable[[], Node], args: Optional[list] = None) -> int:
 
 def vehicle_or_error(path: str):
     """The vehicle spec of parameter ``vehicle_file`` ('' = the paper's), or ParameterError."""
-    from aiauv_description.vehicle import load_vehicle
     try:
         return load_vehicle(path or None)
     except Exception as exc:  # VehicleFileError, OSError, YAML errors: all "bad file"

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple, Union
 
@@ -311,5 +311,4 @@ def require(values: Mapping[str, Any], checks: Mapping[str, Tuple[Any, str]]) ->
 def build(cls: type, values: Mapping[str, Any]):
     """The dataclass ``cls`` from the resolved ``values`` of its node (its fields only: the
     node's own keys stay with the node)."""
-    from dataclasses import fields
     return cls(**{f.name: values[f.name] for f in fields(cls)})

@@ -21,6 +21,8 @@ import struct
 import threading
 from typing import Dict, Iterable, List, Mapping, Optional, Sequence, Set, Tuple
 
+from aiauv_description.recording.schemas import full_definition
+
 #: The visualizer's topics (INTERFACES.md), relative to the namespace / absolute.
 VISUALIZATION_TOPIC = ('visualization/vehicle', 'visualization_msgs/msg/MarkerArray')
 ROBOT_DESCRIPTION_TOPIC = ('/robot_description', 'std_msgs/msg/String')
@@ -41,6 +43,7 @@ def _absolute(namespace: str, rel: str) -> str:
 def served_catalogue(namespace: str = '/aiauv') -> Dict[str, str]:
     """Every topic the live view may serve → ``pkg/msg/Type``: the contract's topic table,
     ``/clock``, ``/diagnostics`` and the two visualization topics."""
+    # lazy: ROS message types only for the catalogue
     from aiauv_description.messages import objects as M
     out = {_absolute(namespace, rel): M.type_name(cls) for rel, cls in M.TOPICS.values()}
     for name, cls in (M.CLOCK_TOPIC, M.DIAGNOSTICS_TOPIC):
@@ -131,8 +134,8 @@ class LiveBridge:
 
     def __init__(self, host: str = '127.0.0.1', port: int = 8765, backlog: int = 256,
                  name: str = 'aiauv live view'):
-        import foxglove
-        from foxglove.websocket import Capability
+        import foxglove  # lazy: foxglove-sdk only when the server starts
+        from foxglove.websocket import Capability  # lazy: foxglove-sdk only when the server starts
         self._fg = foxglove
         self.context = foxglove.Context()
         self._new_subscribers: Set[str] = set()
@@ -162,7 +165,6 @@ class LiveBridge:
     # -- channels --------------------------------------------------------------------------------
     def advertise(self, topic: str, type_name: str) -> None:
         """Open the channel of ``topic`` (raises RecordingError if no .msg definition)."""
-        from aiauv_description.recording.schemas import full_definition
         schema = self._fg.Schema(name=type_name, encoding='ros2msg',
                                  data=full_definition(type_name).encode())
         self.channels[topic] = self._fg.Channel(topic, schema=schema, message_encoding='cdr',

@@ -34,7 +34,9 @@ import numpy as np
 
 from aiauv_description.kinematics import vehicle_frames
 from aiauv_description.model import AiauvModel
+from aiauv_description.ros.params import build, load, require
 from aiauv_description.rotations import rot_to_quat
+from aiauv_description.vehicle import package_config
 
 # visualization_msgs/Marker type constants
 ARROW, CYLINDER, LINE_STRIP = 0, 3, 4
@@ -98,7 +100,6 @@ class VisualizerParams:
 
 
 def default_visualizer_file() -> Path:
-    from aiauv_description.vehicle import package_config
     return package_config('aiauv_description', 'visualizer.yaml')
 
 
@@ -106,7 +107,6 @@ def load_visualizer_params(path: Union[str, Path, None] = None,
                            overrides: Optional[dict] = None) -> VisualizerParams:
     """``config/visualizer.yaml``, then ``path``, then ``overrides`` (any key of the node's
     file; the node keys stay with the node). Raises ParameterError naming the key."""
-    from aiauv_description.ros.params import build, load, require
     values = load(default_visualizer_file(), '/aiauv/visualizer', overrides,
                   files=() if path is None else (path,))
     require(values, {'every_n_ticks': (lambda v: v >= 1, 'must be >= 1'),

@@ -199,7 +199,7 @@ class CompiledDynamics:
 def _build_library(sym: SymbolicModel, path: Path, flags: List[str], prelude: str) -> None:
     """The C of :func:`.integrator.step_functions` with ``prelude``, compiled to ``path`` with
     ``flags`` (when those fail, with the portable flags)."""
-    from .integrator import step_functions
+    from .integrator import step_functions  # lazy: CasADi only to generate a library
     build_library(path, lambda: step_functions(sym), 'aiauv_dyn.c',
                   flags=(flags, _PORTABLE_FLAGS), prelude=prelude)
 

@@ -22,16 +22,29 @@ No rclpy import here (the pipeline benchmark only starts the launcher and reads 
 from __future__ import annotations
 
 import argparse
+import cProfile
+import json
 import os
+import pstats
 import re
 import shutil
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 from typing import List, Optional, Tuple
 
 import numpy as np
+import yaml
+
+from aiauv_control.scenario import ScenarioError
+from aiauv_control.tools.bench.view_client import ViewClient
+from aiauv_control.tools.run.closed_loop import ClosedLoop
+from aiauv_control.tools.run.pipeline import Pipeline, build_parser, resolve_scenario
+from aiauv_description.recording import iter_messages
+from aiauv_description.vehicle import package_config
+from aiauv_description.visualization.live_view import layout_topics
 
 
 # --------------------------------------------------------------------------------------------
@@ -50,9 +63,6 @@ def process_age() -> float:
 
 
 def closed_loop_main(argv: Optional[List[str]] = None) -> int:
-    from aiauv_control.scenario import ScenarioError
-    from aiauv_control.tools.run.closed_loop import ClosedLoop
-    from aiauv_control.tools.run.pipeline import resolve_scenario
     ap = argparse.ArgumentParser(prog='bench_closed_loop.sh',
                                  description='one-process closed loop speed (no recording)')
     ap.add_argument('--shape', choices=['c_shape', 'c_shape_moving_head', 'i_shape'])
@@ -82,8 +92,6 @@ def closed_loop_main(argv: Optional[List[str]] = None) -> int:
           f'allocation {loop.allocator.method}), {ns.duration:g} s, control period '
           f'{sc.control_period:g} s', flush=True)
     if ns.profile:
-        import cProfile
-        import pstats
         prof = cProfile.Profile()
         prof.enable()
     t0 = time.perf_counter()
@@ -130,7 +138,6 @@ def lockstep_factor(plant_log: Path) -> Tuple[float, float, float]:
 def plant_log(run_dir: Path) -> Path:
     """The log of the process hosting the plant (``logs/plant.log``, or its container's with
     ``--compose``: the run's ``processes.yaml`` says which)."""
-    import yaml
     run_dir = Path(run_dir)
     try:
         hosted = yaml.safe_load((run_dir / 'processes.yaml').read_text()) or {}
@@ -170,7 +177,6 @@ def _stamp_ns(stamp) -> int:
 def _latency_events(mcap: Path):
     """The fresh-pose candidates ``(stamp, log, newest joint_states stamp)``, the commands
     ``(log, stamp)`` and the recorder's drops of a real-time recording."""
-    from aiauv_description.recording import iter_messages
     poses: List[Tuple[int, int, int]] = []      # (stamp, log, newest joint_states stamp)
     cmds: List[Tuple[int, int]] = []            # (log, stamp)
     drops: dict = {}
@@ -311,7 +317,6 @@ def pipeline_main(argv: Optional[List[str]] = None) -> int:
 def _attach_view_client(out: Path, clients: list, topics) -> None:
     """Connect a :class:`ViewClient` to the run's live view once its log names the port
     (within 60 s), appended to ``clients``."""
-    from aiauv_control.tools.bench.view_client import ViewClient
     log = out / 'logs' / 'live_view.log'
     t0 = time.monotonic()
     while time.monotonic() - t0 < 60:
@@ -326,10 +331,7 @@ def _attach_view_client(out: Path, clients: list, topics) -> None:
 def view_main(argv: Optional[List[str]] = None) -> int:
     """``--view`` with a connected client against no view: interleaved lockstep runs, the
     median real-time factor of each (the machine is shared: the spread is printed too)."""
-    import json
-    import threading
 
-    from aiauv_control.tools.run.pipeline import Pipeline, build_parser, resolve_scenario
     ap = argparse.ArgumentParser(prog='bench_view.sh',
                                  description='lockstep speed with --view and a client vs without')
     ap.add_argument('--duration', type=float, default=40.0, help='simulated time [s] (>= 30)')
@@ -340,8 +342,6 @@ def view_main(argv: Optional[List[str]] = None) -> int:
     ns = ap.parse_args(argv)
     topics = None
     if ns.topics == 'layout':
-        from aiauv_description.vehicle import package_config
-        from aiauv_description.visualization.live_view import layout_topics
         topics = layout_topics(json.loads(Path(package_config(
             'aiauv_description', 'foxglove_layout.json')).read_text()))
     sc = resolve_scenario(build_parser().parse_args(['--duration', f'{ns.duration:g}']))

@@ -64,6 +64,7 @@ class ViewClient:
         self._thread.join(timeout)
 
     def _run(self) -> None:
+        # lazy: websockets only when a client connects
         from websockets.exceptions import ConnectionClosedOK
         try:
             asyncio.run(self._main())
@@ -73,7 +74,7 @@ class ViewClient:
             self.error = exc
 
     async def _connect(self):
-        import websockets
+        import websockets  # lazy: websockets only when a client connects
         t0 = time.monotonic()
         while True:
             try:

@@ -34,10 +34,12 @@ import numpy as np
 
 from aiauv_control.tools.report import metrics as M
 from aiauv_control.tools.report import series
+from aiauv_control.tools.report.demand import demand_summary
 from aiauv_control.tools.report.markdown import markdown
 from aiauv_control.tools.report.vehicle import make_pictures
 from aiauv_description import recording
 from aiauv_description.messages import wire
+from aiauv_description.vehicle import load_vehicle
 
 NS = '/aiauv'
 TOPICS = {
@@ -188,9 +190,9 @@ def _problems(counters: Dict[str, Dict[str, int]]) -> List[str]:
 # Figures
 # --------------------------------------------------------------------------------------------
 def _plt():
-    import matplotlib
+    import matplotlib  # lazy: matplotlib only when a figure is drawn
     matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # lazy: matplotlib only when a figure is drawn
     return plt
 
 
@@ -525,7 +527,6 @@ def _run_health(r: _Report, ns: str) -> None:
 def _demand(wrench, joints, t0_ns: int, meta: Dict[str, Dict[str, str]], transient_s: float,
             limit: float, notes: List[str]) -> Dict[str, Any]:
     """The desired wrench against T(q) at the recorded joint angles (same ticks)."""
-    from aiauv_description.vehicle import load_vehicle
     vehicle_file = series.scenario_value(meta, 'vehicle_file', '') or ''
     tw, w = series.wrench(wrench)
     tj, names, qj = series.joint_state(joints, 'position')
@@ -542,7 +543,6 @@ def _demand(wrench, joints, t0_ns: int, meta: Dict[str, Dict[str, str]], transie
         notes.append('no desired wrench (`control/wrench`) and joint angles on common ticks: '
                      'no unconstrained thrust.')
         return {}
-    from aiauv_control.tools.report.demand import demand_summary
     overrides = series.scenario_value(meta, 'overrides', {}) or {}
     return demand_summary((ticks[ok] - t0_ns) * 1e-9, w[iw][ok], qj[ij][ok], transient_s,
                           t0=0.0, vehicle_file=vehicle_file,

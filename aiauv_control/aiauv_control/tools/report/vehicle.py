@@ -9,13 +9,19 @@ Only matplotlib (Agg) and numpy besides the project's cores.
 """
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
+import yaml
 
 from aiauv_control.tools.report import series
+from aiauv_description.kinematics import vehicle_frames
+from aiauv_description.model import build_model
+from aiauv_description.rotations import quat_to_rot
+from aiauv_description.vehicle import load_vehicle
 
 #: Frames of the animation at most, and its playback rate [frames per wall second]: 120
 #: frames of a 320x400 px figure keep a 900 s run's GIF near 1 MB and its drawing to seconds.
@@ -73,9 +79,9 @@ def _link_segments(frames) -> np.ndarray:
 
 
 def _plt():
-    import matplotlib
+    import matplotlib  # lazy: matplotlib only when a figure is drawn
     matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # lazy: matplotlib only when a figure is drawn
     return plt
 
 
@@ -86,7 +92,6 @@ def _index_at(t: np.ndarray, when: float) -> int:
 def figure_shapes(path: Path, model, track: VehicleTrack, times: Sequence[float]) -> None:
     """One 3D panel per instant of ``times``: the vehicle's links as cylinders, the reference
     base position and heading (an arrow), on common axes limits (metres, ``world``, z up)."""
-    from aiauv_description.kinematics import vehicle_frames
     plt = _plt()
     n = len(times)
     cols = min(n, 3)
@@ -108,7 +113,6 @@ def figure_shapes(path: Path, model, track: VehicleTrack, times: Sequence[float]
             _cylinder(ax, frames.link_centres[j], frames.link_lengths[j], frames.link_radii[j],
                       colors[j])
         if track.p_ref is not None:
-            from aiauv_description.rotations import quat_to_rot
             x_axis = quat_to_rot(track.quat_ref[k])[:, 0] * 0.4
             ax.quiver(*track.p_ref[k], *x_axis, color='crimson', linewidth=1.5)
             ax.scatter(*track.p_ref[k], color='crimson', s=12)
@@ -133,8 +137,8 @@ def _blit_writer(fps: int):
     """matplotlib's PillowWriter fed from the canvas after a blit: the axes, ticks and labels
     are drawn once, each frame redraws only the moving artists (PillowWriter's own
     ``grab_frame`` redraws the whole figure: ~10x slower here)."""
-    from matplotlib.animation import PillowWriter
-    from PIL import Image
+    from matplotlib.animation import PillowWriter  # lazy: matplotlib only when a figure is drawn
+    from PIL import Image  # lazy: Pillow only when the GIF is written
 
     class BlitPillowWriter(PillowWriter):
         def grab_frame(self, **savefig_kwargs):
@@ -149,8 +153,6 @@ def animation(path: Path, model, track: VehicleTrack, max_frames: int = MAX_FRAM
               fps: int = FPS) -> int:
     """GIF of the vehicle from above (x–y) and from the side (x–z) with its reference base
     position and heading and the trail of the base; returns the number of frames."""
-    from aiauv_description.kinematics import vehicle_frames
-    from aiauv_description.rotations import quat_to_rot
     plt = _plt()
     idx = np.unique(np.linspace(0, track.t.size - 1, max(2, min(max_frames, track.t.size)))
                     .round().astype(int))
@@ -216,7 +218,6 @@ def scenario_changes(src: Path, meta: Dict[str, Dict[str, str]]) -> List[float]:
     (the run's resolved scenario), else from the recording's ``scenario`` metadata."""
     beside = src.parent / 'scenario.yaml'
     if beside.is_file():
-        import yaml
         try:
             ref = (yaml.safe_load(beside.read_text()) or {}).get('scenario', {}).get('reference')
             return sorted(float(c['t']) for c in (ref or {}).get('changes') or [])
@@ -231,10 +232,7 @@ def make_pictures(src: Path, out: Path, meta, get, tbase: int, animate: bool,
     gives a topic's raw messages by its key, ``tbase`` [ns] is the report's time origin); the
     figure names and titles, the notes on what is missing, ``result`` gets the snapshot times
     and the animation's cost."""
-    import time
 
-    from aiauv_description.model import build_model
-    from aiauv_description.vehicle import load_vehicle
     tg, pg, qg = series.odom(get('gt'))
     tj, names, qj = series.joint_state(get('joints'), 'position')
     spec = load_vehicle(series.scenario_value(meta, 'vehicle_file', '') or None)

@@ -55,11 +55,14 @@ from aiauv_control.law_io import (
     JointReference,
 )
 from aiauv_control.scenario import Scenario
+from aiauv_control.tools.report.demand import demand_summary
+from aiauv_control.tools.report.metrics import tracking_metrics
 from aiauv_control.tools.run.links import DirectLink, WireLink
 from aiauv_description.messages import markers as wire_markers
 from aiauv_description.messages import objects as m
 from aiauv_description.messages import wire
 from aiauv_description.model import build_model
+from aiauv_description.recording.schemas import encoder, qos_profiles_yaml
 from aiauv_description.rotations import euler_to_quat
 from aiauv_description.urdf import vehicle_to_urdf
 from aiauv_description.vehicle import load_vehicle
@@ -132,6 +135,7 @@ class ClosedLoop:
         self.estimator = sc.estimator
         if sc.estimator == 'ekf':
             # imported here: filterpy brings scipy.stats (1.2 s of start-up the others skip)
+            # lazy: filterpy (scipy) only for an EKF run
             from aiauv_observers.ekf import Ekf, load_ekf_params
             ev = sc.node_parameters('ekf')
             self.ekf = Ekf(load_ekf_params(overrides=ev))
@@ -228,7 +232,6 @@ class ClosedLoop:
 
     def _write_ekf_diagnostics(self, recorder, t: float) -> None:
         """The EKF node's last ``/diagnostics`` status (its counters at the end of the run)."""
-        from aiauv_description.recording.schemas import encoder
         c = self.ekf_counters()
         c.pop('poses')                     # not a node counter: the report counts the poses
         sec, ns = divmod(wire.stamp_ns(wire.clock(t)), 1_000_000_000)
@@ -241,7 +244,6 @@ class ClosedLoop:
 
     def _start_visualization(self, recorder) -> None:
         """The visualizer's topics, and the URDF at the run's start (tick 0)."""
-        from aiauv_description.recording.schemas import qos_profiles_yaml  # recording only
         name, typ = m.TOPICS['vehicle_markers']
         recorder.add_topic(f'{NS}/{name}', m.type_name(typ))
         topic, typ = m.ROBOT_DESCRIPTION_TOPIC
@@ -408,8 +410,6 @@ def summarize(res: RunResult, transient_s: float, sc: Optional[Scenario] = None
     ``sc``: the run's scenario, for its change times, vehicle file and allocator overrides
     (without it: no change windows, the Eelume and allocator.yaml).
     """
-    from aiauv_control.tools.report.demand import demand_summary
-    from aiauv_control.tools.report.metrics import tracking_metrics
     ok = ~np.isnan(res.position_d[:, 0])
     changes = [c[0] for c in sc.reference.changes] if sc is not None else []
     out = tracking_metrics(res.t[ok], res.position[ok], res.quat[ok], res.position_d[ok],

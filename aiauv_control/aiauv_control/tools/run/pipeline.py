@@ -39,7 +39,9 @@ from typing import Any, Dict, List, Optional, Tuple
 
 import yaml
 
+from aiauv_allocation.allocation import load_allocator_params
 from aiauv_control.scenario import Scenario, ScenarioError, load_scenario, scenario_for
+from aiauv_control.tools.report.recording import make_report
 from aiauv_control.tools.run.composition import (
     COMPOSE_CHOICES,
     CONTAINER_MODULE,
@@ -179,7 +181,6 @@ def subscribers(sc: Scenario) -> Dict[str, List[str]]:
 
 def _allocator_uses_health(sc: Scenario) -> bool:
     """Does this run's allocator subscribe to ``thrusters/state`` (a detected fault)?"""
-    from aiauv_allocation.allocation import load_allocator_params
     return load_allocator_params(overrides=sc.node_parameters('allocator')).use_thruster_health
 
 
@@ -531,7 +532,6 @@ def main(argv: Optional[List[str]] = None) -> int:
     mcap = out / 'run.mcap'
     if mcap.exists() and mcap.stat().st_size > 0:
         try:
-            from aiauv_control.tools.report.recording import make_report
             make_report(str(mcap), str(out))
             print(f'pipeline: report {out / "report.md"}', flush=True)
         except Exception as exc:  # a report failure must not hide the run's own outcome

@@ -22,6 +22,7 @@ from aiauv_control.tools.run.pipeline import (
     resolve_scenario,
     resolved_scenario_dict,
 )
+from aiauv_description.recording import McapRecorder, collect_provenance
 
 PAPER_CASES = [(shape, law) for shape in ('c_shape', 'c_shape_moving_head', 'i_shape')
                for law in ('gsta', 'gsta_hosmo')]
@@ -37,7 +38,6 @@ def run_one(sc, out: Path, record: bool = True, quiet: bool = False,
     loop = ClosedLoop(sc, visualize=visualize and record)
     recorder = None
     if record:
-        from aiauv_description.recording import McapRecorder, collect_provenance  # recording only
         meta = {'scenario': {k: v if isinstance(v, str) else json.dumps(v, default=str)
                              for k, v in scen['scenario'].items()},
                 'run': {'mode': 'one_process', 'seed': str(sc.seed)},

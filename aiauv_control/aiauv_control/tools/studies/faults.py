@@ -31,12 +31,19 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Callable, Dict, List, Optional, Sequence
 
 import numpy as np
+
+from aiauv_control.scenario import load_scenario, scenario_for
+from aiauv_control.tools.run.closed_loop import ClosedLoop
+from aiauv_control.tools.studies import faults_runtime as fr
+from aiauv_description.vehicle import load_vehicle
 
 #: Survival limits from the fault to the end of the run: 0.25 m [m], 10 deg [rad].
 SURVIVE_POSITION = 0.25
@@ -85,8 +92,6 @@ def tracking_after(t: np.ndarray, p: np.ndarray, q: np.ndarray, p_d: np.ndarray,
 def run_thruster_case(fault: str, law: str, events: Sequence[Dict[str, Any]], duration: float,
                       t_fault: float, t_from: float, detected: bool = True) -> Row:
     """One-process C-shape run with ``events`` (scenario ``thruster_faults.events``)."""
-    from aiauv_control.scenario import load_scenario, scenario_for
-    from aiauv_control.tools.run.closed_loop import ClosedLoop
     over: Dict[str, Any] = {'duration': float(duration)}
     if events:
         over['thruster_faults'] = {'detected': detected, 'events': list(events)}
@@ -118,7 +123,6 @@ PAIRS = ((1, 5), (3, 4))
 
 def thruster_cases(ns: argparse.Namespace) -> List[FaultCase]:
     """Fault-free, each thruster stuck at zero, and :data:`PAIRS`, for law A and law B."""
-    from aiauv_description.vehicle import load_vehicle
     m = load_vehicle().n_thrusters
     # the vertical thrusters first (their loss takes a direction away), then the pairs
     vertical = [i for i in (1, 5, 7) if i <= m]
@@ -145,9 +149,7 @@ register('thrusters', thruster_cases)
 def runtime_row(fault: str, law: str, name: str, out: str) -> Row:
     """One case of :mod:`aiauv_control.tools.studies.faults_runtime` as a row of this table: its
     error is the largest after the fault (``max_after``); it has no RMS."""
-    from pathlib import Path
 
-    from aiauv_control.tools.studies import faults_runtime as fr
     fn, needs_dir = fr.CASES[name]
     r = fn(Path(out) / name) if needs_dir else fn()
     return {'fault': r['fault'], 'law': law, 'survived': r['survived'], 'lost': r['lost'],
@@ -158,9 +160,7 @@ def runtime_cases(ns: argparse.Namespace) -> List[FaultCase]:
     """The runtime group (issue 12, parts 3-4): mocap dropout, outliers and sign flips (one
     process), nodes killed and restarted, the recorder killed and the bad-input flood (real-time
     pipelines, run one at a time); the Sec. VI lab case, law A with the EKF, 30 s."""
-    import tempfile
 
-    from aiauv_control.tools.studies import faults_runtime as fr
     out = ns.out or tempfile.mkdtemp(prefix='aiauv-faults-')
     return [FaultCase(name, 'gsta (EKF, lab)', runtime_row, {'name': name, 'out': out},
                       serial=fr.CASES[name][1]) for name in fr.CASES]

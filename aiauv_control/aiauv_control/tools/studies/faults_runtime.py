@@ -40,7 +40,11 @@ import numpy as np
 from aiauv_control.scenario import Scenario, load_scenario, scenario_for
 from aiauv_control.tools.report import metrics as M
 from aiauv_control.tools.report import series
+from aiauv_control.tools.run.closed_loop import ClosedLoop
+from aiauv_control.tools.run.pipeline import Pipeline, prepare_output
+from aiauv_control.tools.run.processes import DomainLease
 from aiauv_description import recording
+from aiauv_description.ros.flood import Flood
 from aiauv_description.vehicle import load_vehicle
 
 POS_TOL_CM = 5.0
@@ -91,7 +95,6 @@ def one_process_case(fault: str, mocap: Dict[str, Any], t_from: float = FAULT_AT
                      duration: float = DURATION_S, compare: bool = False) -> Dict[str, Any]:
     """A mocap fault through the cores of every node, in one process; ``compare``: also the
     largest difference of the base position from the fault-free run [m] (``vs_no_fault``)."""
-    from aiauv_control.tools.run.closed_loop import ClosedLoop
     res = ClosedLoop(lab_scenario(duration, mocap)).run()
     pos, att = errors(res.position, res.quat, res.position_d, res.quat_d)
     how = 'one process (= lockstep)'
@@ -169,7 +172,6 @@ class RealtimeRun:
                  actions: Sequence[Tuple[float, Callable[['RealtimeRun'], None]]] = (),
                  flood: Optional[Tuple[float, float]] = None, mode: str = 'realtime',
                  flood_rate_hz: float = 25.0):
-        from aiauv_control.tools.run.pipeline import Pipeline
         self.sc, self.out, self.actions, self.mode = sc, Path(out), list(actions), mode
         self.spec = load_vehicle(sc.vehicle_file or None)
         self.pipeline = Pipeline(sc, mode, self.out, quiet=True, restart=(mode == 'realtime'),
@@ -195,9 +197,6 @@ class RealtimeRun:
             time.sleep(0.02)
 
     def run(self) -> int:
-        from aiauv_control.tools.run.pipeline import prepare_output
-        from aiauv_control.tools.run.processes import DomainLease
-        from aiauv_description.ros.flood import Flood
         prepare_output(self.out)
         lease = DomainLease() if self.pipeline.domain is None else None
         if lease is not None:

@@ -54,6 +54,10 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from aiauv_control.scenario import load_scenario, scenario_for
+from aiauv_control.tools.report.metrics import band_crossings
+from aiauv_control.tools.run.closed_loop import ClosedLoop, summarize
+
 SHAPES = ('c_shape', 'i_shape')
 DOFS = ('x', 'y', 'z', 'roll', 'pitch', 'yaw')
 #: Actuated DOF per shape: the I-shape's roll has no thruster (T(q) of rank 5).
@@ -193,9 +197,6 @@ def grid(full: bool, with_pairs: bool = False) -> List[Config]:
 # --------------------------------------------------------------------------------------------
 def run_job(job: Job, duration: float) -> Dict[str, Any]:
     """Run ``job`` for ``duration`` [s]; its metrics, or ``diverged`` with the reason."""
-    from aiauv_control.scenario import load_scenario, scenario_for
-    from aiauv_control.tools.report.metrics import band_crossings
-    from aiauv_control.tools.run.closed_loop import ClosedLoop, summarize
     out: Dict[str, Any] = {'id': job.id, 'shape': job.shape,
                            'law': 'gsta' if job.config is None else 'gsta_hosmo',
                            'config': None if job.config is None else asdict(job.config)}
@@ -388,9 +389,9 @@ def choice_text(ch: Dict[str, Any], results: Dict[str, Dict[str, Any]]) -> str:
 
 def figure(results: Dict[str, Dict[str, Any]], full: bool, path: Path) -> None:
     """Thrust RMS and swings/s per OFAT row, one column of panels per shape, log scale."""
-    import matplotlib
+    import matplotlib  # lazy: matplotlib only when a figure is drawn
     matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # lazy: matplotlib only when a figure is drawn
     fig, axes = plt.subplots(2, len(SHAPES), figsize=(7 * len(SHAPES), 8), squeeze=False)
     colours = {'print': 'tab:red', 'default': 'tab:blue'}
     for j, shape in enumerate(SHAPES):

@@ -23,7 +23,12 @@ from pathlib import Path
 from typing import Any, Dict, List, Optional
 
 from aiauv_control.scenario import load_scenario, scenario_for
+from aiauv_control.tools.report.recording import make_report
+from aiauv_control.tools.run.pipeline import Pipeline, prepare_output
+from aiauv_control.tools.run.simulate import run_one
 from aiauv_control.tools.studies.claims import SETS, check_claims, claims_markdown, headline
+from aiauv_description.vehicle import package_config
+from aiauv_sim.mocap import load_mocap_params
 
 CASES = [('c_shape', 'gsta'), ('c_shape', 'gsta_hosmo'),
          ('c_shape_moving_head', 'gsta'), ('c_shape_moving_head', 'gsta_hosmo'),
@@ -57,7 +62,6 @@ def scenarios(duration: Optional[float], seed: Optional[int],
     if seed is not None:
         ov['seed'] = int(seed)
     out = [load_scenario(scenario_for(s, l), ov or None) for s, l in CASES]
-    from aiauv_description.vehicle import package_config
     for name, extra in LAB + TABLE2:
         try:
             path = package_config('aiauv_control', f'scenarios/{name}.yaml')
@@ -72,8 +76,6 @@ def scenarios(duration: Optional[float], seed: Optional[int],
 
 
 def _run_pipeline(sc, out: Path) -> Dict[str, Any]:
-    from aiauv_control.tools.report.recording import make_report
-    from aiauv_control.tools.run.pipeline import Pipeline, prepare_output
     prepare_output(out)
     code = Pipeline(sc, 'lockstep', out, quiet=True).run()
     if code != 0:
@@ -83,13 +85,11 @@ def _run_pipeline(sc, out: Path) -> Dict[str, Any]:
 
 
 def _run_one_process(sc, out: Path) -> Dict[str, Any]:
-    from aiauv_control.tools.run.simulate import run_one
     return run_one(sc, out, record=True, quiet=True)
 
 
 def _outlier_probability(sc) -> float:
     """The mocap's injected outlier rate of a scenario (mocap.yaml + its overrides)."""
-    from aiauv_sim.mocap import load_mocap_params
     return float(load_mocap_params(None, sc.node_parameters('mocap')).outlier_probability)
 
 

@@ -39,7 +39,11 @@ from pathlib import Path
 from typing import Any, Dict, List, Optional, Tuple
 
 import yaml
+from tqdm import tqdm
 
+from aiauv_control.scenario import load_scenario
+from aiauv_control.tools.run.simulate import run_one
+from aiauv_control.tools.sweep.report import worst, write_report
 from aiauv_control.tools.sweep.spec import Spec, SpecError, load_spec, run_sample, tasks
 
 
@@ -112,8 +116,8 @@ def prepare_dir(out: Path, spec: Spec, restart: bool) -> None:
 
 def dask_client(ns: argparse.Namespace):
     """A Dask client: of ``--scheduler``, or of a new LocalCluster (closed with it)."""
-    import dask
-    from dask.distributed import Client, LocalCluster
+    import dask  # lazy: Dask only for a sweep
+    from dask.distributed import Client, LocalCluster  # lazy: Dask only for a sweep
     if ns.scheduler:
         return Client(ns.scheduler, timeout=30), None
     n = ns.workers or os.cpu_count() or 1
@@ -125,9 +129,6 @@ def dask_client(ns: argparse.Namespace):
 
 def _record_worst(spec: Spec, out: Path, rows: List[Dict[str, Any]], k: int) -> List[str]:
     """Rerun the ``k`` worst samples here with a recording (DIR/recordings/<id>/)."""
-    from aiauv_control.scenario import load_scenario
-    from aiauv_control.tools.run.simulate import run_one
-    from aiauv_control.tools.sweep.report import worst
     done = []
     for r in worst(rows, k):
         dest = out / 'recordings' / r['id']
@@ -167,10 +168,8 @@ def _sample_row(fut, t: Dict[str, Any]) -> Optional[Dict[str, Any]]:
 
 def run_sweep(spec: Spec, out: Path, ns: argparse.Namespace) -> int:
     """Run what is missing in ``out``; write the report. Returns the exit code."""
-    from dask.distributed import as_completed
-    from tqdm import tqdm
+    from dask.distributed import as_completed  # lazy: Dask only for a sweep
 
-    from aiauv_control.tools.sweep.report import write_report
     todo_all = tasks(spec)
     ids = {t['id'] for t in todo_all}
     results = out / 'results.jsonl'

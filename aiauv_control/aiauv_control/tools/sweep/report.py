@@ -73,10 +73,10 @@ def _swept(spec) -> List[str]:
 
 
 def _plots(spec, out: Path, rows: Sequence[Dict[str, Any]]) -> List[str]:
-    import matplotlib
+    import matplotlib  # lazy: matplotlib only when a figure is drawn
     matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-    import matplotlib.ticker
+    import matplotlib.pyplot as plt  # lazy: matplotlib only when a figure is drawn
+    import matplotlib.ticker  # lazy: matplotlib only when a figure is drawn
     pdir = out / 'plots'
     pdir.mkdir(exist_ok=True)
     ok = [r for r in rows if r['status'] == 'ok']

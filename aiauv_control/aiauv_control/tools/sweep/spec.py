@@ -56,6 +56,7 @@ from aiauv_control.scenario import (
     ScenarioError,
     load_scenario,
 )
+from aiauv_control.tools.run.closed_loop import ClosedLoop, summarize
 from aiauv_description.vehicle import package_config
 
 #: Swept parameters: name -> (unit, domain). Domains: 'pos' > 0, 'nonneg' >= 0, 'prob' in
@@ -385,7 +386,7 @@ def _from_unit(d: Dict[str, Any], u: float) -> float:
     if kind == 'loguniform':
         return float(math.exp(math.log(a[0]) + u * (math.log(a[1]) - math.log(a[0]))))
     if kind == 'normal':
-        from scipy.stats import norm
+        from scipy.stats import norm  # lazy: scipy only for normal / LHS draws
         return float(a[0] + a[1] * norm.ppf(min(max(u, 1e-12), 1 - 1e-12)))
     if kind == 'integers':
         return float(min(int(a[0] + math.floor(u * (a[1] - a[0] + 1))), int(a[1])))
@@ -396,7 +397,7 @@ def draws(spec: Spec) -> List[Dict[str, float]]:
     """The ``samples`` draws of the non-grid parameters (see the module docstring)."""
     names = [k for k, d in spec.parameters.items() if 'grid' not in d]
     if spec.sampling == 'lhs' and names:
-        from scipy.stats import qmc
+        from scipy.stats import qmc  # lazy: scipy only for normal / LHS draws
         U = qmc.LatinHypercube(d=len(names), seed=np.random.default_rng(spec.seed)).random(
             spec.samples)
     else:
@@ -526,7 +527,6 @@ def run_sample(task: Dict[str, Any]) -> Dict[str, Any]:
 
     A worker process that dies takes the sample with it: Dask reschedules it elsewhere.
     """
-    from aiauv_control.tools.run.closed_loop import ClosedLoop, summarize
     t0, c0 = time.monotonic(), time.process_time()
     row = {k: task[k] for k in ('id', 'case', 'index', 'shape', 'law', 'estimator', 'params')}
     row.update(host=socket.gethostname(), pid=os.getpid())
