@@ -55,11 +55,14 @@ from aiauv_control.law_io import (
     JointReference,
 )
 from aiauv_control.scenario import Scenario
+from aiauv_control.tools.report.demand import demand_summary
+from aiauv_control.tools.report.metrics import tracking_metrics
 from aiauv_control.tools.run.links import DirectLink, WireLink
 from aiauv_description.messages import markers as wire_markers
 from aiauv_description.messages import objects as m
 from aiauv_description.messages import topics, wire
 from aiauv_description.model import build_model
+from aiauv_description.recording.schemas import encoder, qos_profiles_yaml
 from aiauv_description.rotations import euler_to_quat
 from aiauv_description.urdf import vehicle_to_urdf
 from aiauv_description.vehicle import load_vehicle
@@ -213,7 +216,6 @@ class ClosedLoop:
 
     def _write_ekf_diagnostics(self, recorder, t: float) -> None:
         """The estimator node's last ``/diagnostics`` status (its counters at the end)."""
-        from aiauv_description.recording.schemas import encoder
         c = self.ekf_counters()
         c.pop('poses')                     # not a node counter: the report counts the poses
         sec, ns = divmod(wire.stamp_ns(wire.clock(t)), 1_000_000_000)
@@ -227,7 +229,6 @@ class ClosedLoop:
 
     def _start_visualization(self, recorder) -> None:
         """The visualizer's topics, and the URDF at the run's start (tick 0)."""
-        from aiauv_description.recording.schemas import qos_profiles_yaml  # recording only
         name, typ = m.TOPICS['vehicle_markers']
         recorder.add_topic(f'{NS}/{name}', m.type_name(typ))
         topic, typ = m.ROBOT_DESCRIPTION_TOPIC
@@ -398,8 +399,6 @@ def summarize(res: RunResult, transient_s: float, sc: Optional[Scenario] = None
     ``sc``: the run's scenario, for its change times, vehicle file and allocator overrides
     (without it: no change windows, the Eelume and allocator.yaml).
     """
-    from aiauv_control.tools.report.demand import demand_summary
-    from aiauv_control.tools.report.metrics import tracking_metrics
     ok = ~np.isnan(res.position_d[:, 0])
     changes = [c[0] for c in sc.reference.changes] if sc is not None else []
     out = tracking_metrics(res.t[ok], res.position[ok], res.quat[ok], res.position_d[ok],

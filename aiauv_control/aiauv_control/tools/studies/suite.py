@@ -23,7 +23,12 @@ from pathlib import Path
 from typing import Any, Dict, List, Optional
 
 from aiauv_control.scenario import PAPER_CASES, ScenarioError, case, load_scenario
+from aiauv_control.tools.report.recording import make_report
+from aiauv_control.tools.run.pipeline import Pipeline, prepare_output
+from aiauv_control.tools.run.simulate import run_one
 from aiauv_control.tools.studies.claims import SETS, check_claims, claims_markdown, headline
+from aiauv_description.vehicle import package_config
+from aiauv_sim.mocap import load_mocap_params
 
 CASES = PAPER_CASES
 #: Sec. VI lab variants: (scenario file, overrides). The same file gives both laws (its
@@ -55,7 +60,6 @@ def scenarios(duration: Optional[float], seed: Optional[int],
     if seed is not None:
         ov['seed'] = int(seed)
     out = [case(s, l, overrides=ov or None) for s, l in CASES]
-    from aiauv_description.vehicle import package_config
     for name, extra in LAB + TABLE2:
         try:
             path = package_config('aiauv_control', f'scenarios/{name}.yaml')
@@ -70,8 +74,6 @@ def scenarios(duration: Optional[float], seed: Optional[int],
 
 
 def _run_pipeline(sc, out: Path) -> Dict[str, Any]:
-    from aiauv_control.tools.report.recording import make_report
-    from aiauv_control.tools.run.pipeline import Pipeline, prepare_output
     prepare_output(out)
     code = Pipeline(sc, 'lockstep', out, quiet=True).run()
     if code != 0:
@@ -81,13 +83,11 @@ def _run_pipeline(sc, out: Path) -> Dict[str, Any]:
 
 
 def _run_one_process(sc, out: Path) -> Dict[str, Any]:
-    from aiauv_control.tools.run.simulate import run_one
     return run_one(sc, out, record=True, quiet=True)
 
 
 def _outlier_probability(sc) -> float:
     """The mocap's injected outlier rate of a scenario (mocap.yaml + its overrides)."""
-    from aiauv_sim.mocap import load_mocap_params
     return float(load_mocap_params(None, sc.node_parameters('mocap')).outlier_probability)
 
 
