@@ -202,15 +202,13 @@ class Controller:
     def _zero(self, flags) -> ControlOutput:
         return self.law.idle(self._last_good, tuple(flags))
 
-    def _arrays_ok(self, estimate, ref, jref, joints, hosmo) -> bool:
-        """True if every array input :meth:`_check` validates has its size and is finite
-        (the common case: one finiteness test on all of them; else :meth:`_check` runs the
-        checks one by one to name the first bad input)."""
-        items = self._array_items(estimate, ref, jref, joints, hosmo)
-        if not items:
-            return True
+    @staticmethod
+    def _arrays_ok(items: List[Tuple[Any, int, str]]) -> bool:
+        """True if every array of ``items`` has its size and is finite (the common case: one
+        finiteness test on all of them; else :meth:`_check` checks them one by one to name
+        the first bad input)."""
         vals: List[float] = []
-        for a, n in items:
+        for a, n, _ in items:
             if type(a) is np.ndarray and a.shape == (n,):    # the common case, no conversion
                 vals += a.tolist()
                 continue
@@ -225,25 +223,27 @@ class Controller:
         # value by value
         return math.isfinite(sum(vals)) or all(map(math.isfinite, vals))
 
-    def _array_items(self, estimate, ref, jref, joints, hosmo) -> List[Tuple[Any, int]]:
-        """``(array, expected size)`` of every array input :meth:`_check` validates."""
+    def _array_items(self, estimate, ref, jref, joints, hosmo) -> List[Tuple[Any, int, str]]:
+        """``(array, expected size, name)`` of every array input the law gets, in the order
+        :meth:`_check` names a bad one."""
         nj, nv = self.n_joints, self.nv
         items = []
         if jref is not None:
-            items += [(jref.q_d, nj), (jref.q_d_dot, nj), (jref.q_d_ddot, nj)]
+            items += [(a, nj, 'joint_reference') for a in (jref.q_d, jref.q_d_dot, jref.q_d_ddot)]
         if joints is not None:
-            items.append((joints.q, nj))
-            if joints.q_dot is not None:
-                items.append((joints.q_dot, nj))
-            if joints.tau is not None:
-                items.append((joints.tau, nj))
+            items += [(joints.q, nj, 'joint_states.position')] + [
+                (a, nj, f'joint_states.{what}') for a, what in
+                ((joints.q_dot, 'velocity'), (joints.tau, 'effort')) if a is not None]
         if self._hosmo and hosmo is not None:
-            items += [(hosmo.x1_hat, nv), (hosmo.x2_hat, nv), (hosmo.x3_hat, nv),
-                      (hosmo.z1, nv), (hosmo.z2, nv)]
+            items += [(a, nv, 'hosmo') for a in (hosmo.x1_hat, hosmo.x2_hat, hosmo.x3_hat,
+                                                 hosmo.z1, hosmo.z2)]
         if ref is not None:
-            items += [(ref.position, 3), (ref.zeta_d, 6), (ref.zeta_d_dot, 6)]
+            items += [(ref.position, 3, 'reference.position'), (ref.zeta_d, 6, 'reference.zeta_d'),
+                      (ref.zeta_d_dot, 6, 'reference.zeta_d_dot')]
         if self._est and estimate is not None:
-            items += [(estimate.position, 3), (estimate.v_body, 3), (estimate.w_body, 3)]
+            items += [(estimate.position, 3, 'estimate.position'),
+                      (estimate.v_body, 3, 'estimate.v_body'),
+                      (estimate.w_body, 3, 'estimate.w_body')]
         return items
 
     def _check(self, t: float, estimate, ref, jref, joints, hosmo) -> List[str]:
@@ -251,10 +251,8 @@ class Controller:
         age = self.params.max_input_age
         bad: List[str] = []
         stamped = [('reference', ref), ('joint_reference', jref)]
-        if self._hosmo:
-            stamped.append(('hosmo', hosmo))
-        if self._est:
-            stamped.append(('estimate', estimate))
+        stamped += [(k, x) for k, x, used in (('hosmo', hosmo, self._hosmo),
+                                               ('estimate', estimate, self._est)) if used]
         for name, item in stamped:
             if item is None:
                 bad.append(f'{name}: missing or invalid')
@@ -262,48 +260,16 @@ class Controller:
                 bad.append(f'{name}: stale ({t - item.t:.3f} s old)')
         if joints is None:
             bad.append('joint_states: missing or invalid')
-        if self._arrays_ok(estimate, ref, jref, joints, hosmo):
-            if joints is not None and joints.q_dot is None and self._qdot:
-                bad.append('joint_states: no velocity')
-            return bad
-        try:
-            self._check_joint_arrays(jref, joints, bad)
-            self._check_state_arrays(estimate, ref, hosmo)
-        except ValueError as exc:
-            bad.append(str(exc))
+        elif joints.q_dot is None and self._qdot:
+            bad.append('joint_states: no velocity')
+        items = self._array_items(estimate, ref, jref, joints, hosmo)
+        if not self._arrays_ok(items):
+            try:
+                for a, n, name in items:
+                    _vec(a, n, name)
+            except ValueError as exc:
+                bad.append(str(exc))
         return bad
-
-    def _check_joint_arrays(self, jref, joints, bad: List[str]) -> None:
-        """The joint reference's and the joint states' arrays, one by one (ValueError naming
-        the first bad one); a missing velocity is appended to ``bad``."""
-        nj = self.n_joints
-        if jref is not None:
-            for a in (jref.q_d, jref.q_d_dot, jref.q_d_ddot):
-                _vec(a, nj, 'joint_reference')
-        if joints is not None:
-            _vec(joints.q, nj, 'joint_states.position')
-            if joints.q_dot is not None:
-                _vec(joints.q_dot, nj, 'joint_states.velocity')
-            elif self._qdot:
-                bad.append('joint_states: no velocity')
-            if joints.tau is not None:
-                _vec(joints.tau, nj, 'joint_states.effort')
-
-    def _check_state_arrays(self, estimate, ref, hosmo) -> None:
-        """The HOSMO's (or the estimate's) and the reference's arrays, one by one (ValueError
-        naming the first bad one)."""
-        nv = self.nv
-        if self._hosmo and hosmo is not None:
-            for a in (hosmo.x1_hat, hosmo.x2_hat, hosmo.x3_hat, hosmo.z1, hosmo.z2):
-                _vec(a, nv, 'hosmo')
-        if ref is not None:
-            _vec(ref.position, 3, 'reference.position')
-            _vec(ref.zeta_d, 6, 'reference.zeta_d')
-            _vec(ref.zeta_d_dot, 6, 'reference.zeta_d_dot')
-        if self._est and estimate is not None:
-            _vec(estimate.position, 3, 'estimate.position')
-            _vec(estimate.v_body, 3, 'estimate.v_body')
-            _vec(estimate.w_body, 3, 'estimate.w_body')
 
     def step(self, t: Optional[float], estimate: Optional[Estimate],
              reference: Optional[BaseReference], joint_reference: Optional[JointReference],

@@ -25,7 +25,6 @@ from .law_io import (
     GstaOutput,
     JointMeasurement,
     JointReference,
-    LawInputs,
 )
 
 # Per-tick code runs on 3-vectors, where numpy's call overhead dominates: it uses this constant
@@ -135,7 +134,6 @@ class GstaLaw(GstaLawBase):
     reads = ('estimate',)
     default_estimator = 'ground_truth'
     params_file = ('aiauv_control', 'laws/gsta.yaml')
-    param_kinds = {'k1': 'double_or_array', 'k2': 'double_or_array', 'beta': 'double_or_array'}
     gains = {'c_shape': 'gains/c_shape.yaml', 'c_shape_moving_head': 'gains/c_shape.yaml',
              'i_shape': 'gains/i_shape_gsta.yaml'}
     needs_joint_velocity = True
@@ -150,11 +148,6 @@ class GstaLaw(GstaLawBase):
     def validate(cls, params, n_states=None) -> None:
         super().validate(params, n_states)
         require(params, {'attitude_eta_min': (lambda v: 0.0 < v < 1.0, 'must be in (0, 1)')})
-
-    def step(self, t: float, inputs: LawInputs) -> ControlOutput:
-        i = inputs
-        return self.compute(t, i.estimate, i.reference, i.joint_reference, i.joints,
-                            i.alloc_error)
 
     def __init__(self, n_joints: int, k1, k2, beta, dt: float, antiwindup: bool = True,
                  windup_threshold: float = 0.01, eta_min: float = 0.1):

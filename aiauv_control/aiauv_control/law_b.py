@@ -37,7 +37,6 @@ from .law_io import (
     HosmoState,
     JointMeasurement,
     JointReference,
-    LawInputs,
 )
 
 #: How law B's model treats the joints (see :class:`GstaHosmoLaw`); the same values as
@@ -158,7 +157,6 @@ class GstaHosmoLaw(GstaLawBase):
     reads = ('hosmo',)
     default_estimator = 'hosmo'
     params_file = ('aiauv_control', 'laws/gsta_hosmo.yaml')
-    param_kinds = {'k1': 'double_or_array', 'k2': 'double_or_array', 'beta': 'double_or_array'}
     gains = {'c_shape': 'gains/c_shape.yaml', 'c_shape_moving_head': 'gains/c_shape.yaml',
              'i_shape': 'gains/i_shape_gsta_hosmo.yaml'}
 
@@ -175,10 +173,6 @@ class GstaHosmoLaw(GstaLawBase):
         require(params, {
             'euler_cos_min': (lambda v: 0.0 < v < 1.0, 'must be in (0, 1)'),
             'joint_model': (lambda v: v in JOINT_MODELS, f'is not one of {JOINT_MODELS}')})
-
-    def step(self, t: float, inputs: LawInputs) -> ControlOutput:
-        i = inputs
-        return self.compute(t, i.hosmo, i.reference, i.joint_reference, i.joints, i.alloc_error)
 
     def __init__(self, model: AiauvModel, k1, k2, beta, dt: float, antiwindup: bool = True,
                  windup_threshold: float = 0.01, cos_min: float = EULER_SINGULAR_COS,

@@ -218,7 +218,14 @@ class GstaLawBase(Law):
     Table II gains per shape, ``control/sliding_surface`` as their diagnostics."""
 
     diagnostics_topic: ClassVar[str] = 'sliding_surface'
+    param_kinds: ClassVar[Mapping[str, str]] = {k: 'double_or_array' for k in ('k1', 'k2', 'beta')}
     gsta: Gsta
+
+    def step(self, t: float, inputs: LawInputs) -> ControlOutput:
+        """``compute`` on the state the law reads (law A: the estimate; law B: the HOSMO's)."""
+        i = inputs
+        state = i.hosmo if 'hosmo' in self.reads else i.estimate
+        return self.compute(t, state, i.reference, i.joint_reference, i.joints, i.alloc_error)
 
     @classmethod
     def validate(cls, params: Mapping[str, Any], n_states: Optional[int] = None) -> None:

@@ -304,7 +304,7 @@ _TOP = ('name', 'description', 'shape', 'law', 'estimator', 'duration', 'seed',
         'initial_state', 'plant_perturbation', 'thruster_faults', 'overrides')
 
 
-def _shipped_dir() -> Path:
+def shipped_dir() -> Path:
     """``aiauv_control/config/scenarios`` (installed share dir, else the source tree)."""
     return package_config('aiauv_control', 'scenarios/c_shape_gsta.yaml').parent
 
@@ -342,7 +342,7 @@ def _read_mapping(path: Path, chain: Tuple[Path, ...] = ()) -> Dict[str, Any]:
 
 def _extends(path: Path, base: str) -> List[Path]:
     """Where ``extends: base`` of ``path`` may be: this file's directory, else the shipped one."""
-    return [d / base for d in (path.parent, _shipped_dir()) if (d / base).is_file()]
+    return [d / base for d in (path.parent, shipped_dir()) if (d / base).is_file()]
 
 
 def _chain(path: Path) -> List[Tuple[Path, Dict[str, Any]]]:
@@ -410,7 +410,7 @@ def _names_the_file(load):
         try:
             return load(path, overrides, base_ok)
         except ScenarioError as exc:
-            p = Path(path) if path is not None else _shipped_dir() / 'c_shape_gsta.yaml'
+            p = Path(path) if path is not None else shipped_dir() / 'c_shape_gsta.yaml'
             where = _error_file(p, overrides, str(exc))
             if where is None:
                 raise
@@ -611,7 +611,7 @@ def load_scenario(path: Union[str, Path, None] = None,
         that does not give what it reads (:class:`PairError`; law ``gsta_hosmo`` needs
         ``hosmo``).
     """
-    path = Path(path) if path is not None else _shipped_dir() / 'c_shape_gsta.yaml'
+    path = Path(path) if path is not None else shipped_dir() / 'c_shape_gsta.yaml'
     if path.name.startswith('_') and not base_ok:
         raise ScenarioError(f'{path}: a base scenario (name starts with _), not a runnable case')
     s = _read_mapping(path)
@@ -768,10 +768,10 @@ def case(shape: str, law: str, estimator: Optional[str] = None,
     _choice(law, 'law', law_names())
     cls = law_class(law)
     ov: Dict[str, Any] = {}
-    path = _shipped_dir() / f'{shape}_{law}.yaml'
+    path = shipped_dir() / f'{shape}_{law}.yaml'
     if not path.is_file():
         base, what = SHAPES[shape]
-        path = _shipped_dir() / base
+        path = shipped_dir() / base
         ov.update(name=f'{shape}_{law}', description=f'{what}, law {law}, Sec. V', law=law,
                   estimator=cls.default_estimator)
     if estimator is not None:
@@ -780,11 +780,6 @@ def case(shape: str, law: str, estimator: Optional[str] = None,
     return load_scenario(path, _deep_merge(ov, overrides or {}), base_ok=True)
 
 
-def shipped_dir() -> Path:
-    """``aiauv_control/config/scenarios``."""
-    return _shipped_dir()
-
-
 def shipped_scenarios() -> List[Path]:
     """Every runnable scenario in ``aiauv_control/config/scenarios`` (not the ``_*`` bases)."""
-    return sorted(f for f in _shipped_dir().glob('*.yaml') if not f.name.startswith('_'))
+    return sorted(f for f in shipped_dir().glob('*.yaml') if not f.name.startswith('_'))
