@@ -27,6 +27,7 @@ class GroundTruthEstimator(Estimator):
     node = 'ground_truth_relay'
     node_class = 'aiauv_observers.ground_truth_relay_node:GroundTruthRelayNode'
     params_file = ('aiauv_observers', 'ground_truth_relay.yaml')
+    node_counters = ('rejected_invalid',)
     uses_model = False
 
     def __init__(self, params: Mapping[str, Any], model: Optional[AiauvModel]):
@@ -50,6 +51,8 @@ class EkfEstimator(Estimator):
     node = 'ekf'
     node_class = 'aiauv_observers.ekf_node:EkfNode'
     params_file = ('aiauv_observers', 'ekf.yaml')
+    node_counters = ('no_data', 'rejected_invalid', 'rejected_joint_states', 'rejected_outlier',
+                     'resets', 'nonfinite_output')
     uses_model = False
 
     def __init__(self, params: Mapping[str, Any], model: Optional[AiauvModel]):
@@ -69,6 +72,11 @@ class EkfEstimator(Estimator):
         return EstimatorOutput(True, out.position, out.quat_xyzw, out.v_body, out.w_body,
                                out.P_pose, out.P_twist, core=out)
 
+    def count(self, out: EstimatorOutput) -> Dict[str, int]:
+        # a reset counts here only on outliers (the first pose initialises, it is no reset)
+        return {'rejected_outlier': int(out.core.rejected),
+                'resets': int(out.core.reset and out.core.rejected)}
+
     def counters(self) -> Dict[str, int]:
         """The node's counters (``rejected_outlier``, ``resets``, ``no_data``) and ``poses``
         (fresh poses gated: accepted + rejected)."""
@@ -87,6 +95,8 @@ class HosmoEstimatorEntry(Estimator):
     node = 'hosmo'
     node_class = 'aiauv_observers.hosmo_node:HosmoNode'
     params_file = ('aiauv_observers', 'hosmo.yaml')
+    node_counters = ('no_data', 'rejected_invalid', 'rejected_joint_states', 'rejected_wrench',
+                     'singular', 'nonfinite_output')
     param_kinds = PARAM_KINDS
 
     def __init__(self, params: Mapping[str, Any], model: Optional[AiauvModel]):
@@ -103,3 +113,6 @@ class HosmoEstimatorEntry(Estimator):
         return EstimatorOutput(True, est.position, est.quat_xyzw, est.v_body, est.w_body,
                                state=[(h.x1_hat, h.x2_hat, h.x3_hat), (h.z1, h.z2, h.z3)],
                                core=est)
+
+    def count(self, out: EstimatorOutput) -> Dict[str, int]:
+        return {'singular': int(out.core.singular)} if out.has_estimate else {}

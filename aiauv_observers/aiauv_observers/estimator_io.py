@@ -72,6 +72,8 @@ class Estimator:
     node_class: ClassVar[str] = ''
     params_file: ClassVar[Union[Tuple[str, str], str]] = ''
     param_kinds: ClassVar[Mapping[str, str]] = {}
+    #: its node's diagnostics counters (:mod:`aiauv_observers.estimator_node`), in order
+    node_counters: ClassVar[Tuple[str, ...]] = ()
     #: needs the vehicle model (a node without it passes ``model=None``)
     uses_model: ClassVar[bool] = True
 
@@ -87,6 +89,10 @@ class Estimator:
     def step(self, t_k: float, inputs: EstimatorInputs) -> EstimatorOutput:
         """One control tick."""
         raise NotImplementedError
+
+    def count(self, out: EstimatorOutput) -> Dict[str, int]:
+        """What its node adds to its own counters for this tick's ``out``."""
+        return {}
 
     def counters(self) -> Optional[Dict[str, int]]:
         """Counters its node publishes that a one-process run reports too (None: none)."""
