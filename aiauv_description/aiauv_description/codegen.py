@@ -29,6 +29,20 @@ CFLAGS = ('-O2', '-fPIC', '-shared', '-fno-math-errno', '-fno-semantic-interposi
           '-ffp-contract=off')
 
 
+class _LazyCasadi:
+    """The ``casadi`` module, imported on first use: only generating a library needs it, and
+    a cached library loads without it."""
+
+    def __getattr__(self, name: str):
+        import casadi  # lazy: CasADi only to generate a library
+        return getattr(casadi, name)
+
+
+#: ``casadi`` for the code that generates a library (``from aiauv_description.codegen import
+#: ca``): imported at its first use.
+ca = _LazyCasadi()
+
+
 def default_cache_dir() -> Path:
     """``$AIAUV_CACHE`` (scripts/bootstrap.sh sets the repo's .cache) or ``~/.cache/aiauv``."""
     env = os.environ.get('AIAUV_CACHE')
@@ -91,7 +105,6 @@ def build_library(path: Path, functions: Callable[[], Sequence[object]],
     path = Path(path)
     if path.exists():
         return path
-    import casadi as ca  # lazy: CasADi only to generate a library
     cc = compiler()
     path.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=path.parent) as tmp:

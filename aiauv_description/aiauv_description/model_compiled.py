@@ -19,6 +19,7 @@ from typing import List, Optional, Tuple
 import numpy as np
 
 from . import codegen
+from .codegen import ca
 from .rotations_compiled import load_kernels
 
 _AXES = {'JointModelRX': 0, 'JointModelRY': 1, 'JointModelRZ': 2}
@@ -108,7 +109,6 @@ def crba_sx(geom: MassGeometry, q):
     ``S_i`` (identity for the base, the unit ``[0; a_i]`` for a revolute joint),
     ``M_ii = S_i^T Ic_i S_i`` and ``M_ji = S_j^T (X^T ... Ic_i S_i)`` up the chain.
     """
-    import casadi as ca  # lazy: CasADi only to generate a library
     n = len(geom.parent)
     X = [None] * n
     Ic = [ca.SX(ca.DM(geom.inertia[i])) for i in range(n)]
@@ -163,7 +163,6 @@ def compiled_mass(am, cache_dir=None) -> Optional[CompiledMass]:
     nv, nj = geom.nv, geom.n_joints
 
     def functions():
-        import casadi as ca  # lazy: CasADi only to generate a library
         q = ca.SX.sym('q', nj)
         return [ca.Function('aiauv_mass', [q], [crba_sx(geom, q)])]
 

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Callable, Dict, Optional, Sequence, Tuple
 
 from . import codegen
+from .codegen import ca
 
 #: Bump when the generated code changes in a way the source hash does not see.
 _CODE_VERSION = 'kernels-1'
@@ -21,7 +22,6 @@ _CODE_VERSION = 'kernels-1'
 
 def euler_to_rot_sx(e):
     """SX ``R = Rz(psi) Ry(theta) Rx(phi)`` (rotations.euler_to_rot)."""
-    import casadi as ca  # lazy: CasADi only to generate a library
     cf, sf = ca.cos(e[0]), ca.sin(e[0])
     ct, st = ca.cos(e[1]), ca.sin(e[1])
     cp, sp = ca.cos(e[2]), ca.sin(e[2])
@@ -33,7 +33,6 @@ def euler_to_rot_sx(e):
 
 def J_k_o_inv_sx(e):
     """SX ``J_k,o^{-1}(eta2)`` of Eq. (13) (rotations.J_k_o_inv)."""
-    import casadi as ca  # lazy: CasADi only to generate a library
     cf, sf = ca.cos(e[0]), ca.sin(e[0])
     ct, tt = ca.cos(e[1]), ca.tan(e[1])
     return ca.vertcat(ca.horzcat(1.0, sf * tt, cf * tt), ca.horzcat(0.0, cf, -sf),
@@ -42,7 +41,6 @@ def J_k_o_inv_sx(e):
 
 def J_k_o_sx(e):
     """SX ``J_k,o(eta2)``, the inverse of :func:`J_k_o_inv_sx` (rotations.J_k_o)."""
-    import casadi as ca  # lazy: CasADi only to generate a library
     cf, sf = ca.cos(e[0]), ca.sin(e[0])
     ct, st = ca.cos(e[1]), ca.sin(e[1])
     return ca.vertcat(ca.horzcat(1.0, 0.0, -st), ca.horzcat(0.0, cf, ct * sf),
@@ -51,7 +49,6 @@ def J_k_o_sx(e):
 
 def quat_to_euler_sx(p):
     """SX roll, pitch, yaw of a unit quaternion (x, y, z, w) (rotations.quat_to_euler)."""
-    import casadi as ca  # lazy: CasADi only to generate a library
     eps, eta = p[0:3], p[3]
     S = ca.vertcat(ca.horzcat(0.0, -eps[2], eps[1]), ca.horzcat(eps[2], 0.0, -eps[0]),
                    ca.horzcat(-eps[1], eps[0], 0.0))
@@ -62,7 +59,6 @@ def quat_to_euler_sx(p):
 
 def euler_to_quat_sx(e):
     """SX quaternion (x, y, z, w), ``w >= 0``, of roll, pitch, yaw (rotations.euler_to_quat)."""
-    import casadi as ca  # lazy: CasADi only to generate a library
     h = 0.5 * e
     cf, sf = ca.cos(h[0]), ca.sin(h[0])
     ct, st = ca.cos(h[1]), ca.sin(h[1])
@@ -76,7 +72,6 @@ def chol_solve_sx(A, B):
     """``A^{-1} B`` for a symmetric positive definite SX ``A`` by an unrolled ``L D L^T``
     factorisation (unit lower ``L``, no square roots); ``B`` an SX matrix of right-hand sides.
     Reads the lower triangle of ``A`` only."""
-    import casadi as ca  # lazy: CasADi only to generate a library
     n = A.shape[0]
     L = [[ca.SX(1.0) if i == j else ca.SX(0.0) for j in range(n)] for i in range(n)]
     d = [None] * n

@@ -11,6 +11,7 @@ from typing import Optional
 import numpy as np
 import pinocchio as pin
 
+from .codegen import ca
 from .model import AiauvModel
 
 
@@ -97,7 +98,6 @@ def thruster_configuration_symbolic(am: AiauvModel, q):
     ValueError
         A joint other than the free-flyer root and revolute x/y/z joints.
     """
-    import casadi as ca  # lazy: CasADi only to generate a library
     mdl = am.model
     R = {1: [[1.0 if r == c else 0.0 for c in range(3)] for r in range(3)]}   # base = world
     p = {1: [0.0, 0.0, 0.0]}

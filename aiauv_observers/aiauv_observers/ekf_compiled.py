@@ -25,7 +25,7 @@ from __future__ import annotations
 import ctypes
 from pathlib import Path
 
-from aiauv_description.codegen import CFunction, build_library, default_cache_dir, source_key
+from aiauv_description.codegen import CFunction, build_library, ca, default_cache_dir, source_key
 
 _CODE_VERSION = '1'
 NX = 13 + 144
@@ -33,7 +33,6 @@ NX = 13 + 144
 
 def _cholesky_inverse(S):
     """``(S^-1, L^-1)`` of an SX SPD matrix ``S = L L^T``, unrolled (no pivoting)."""
-    import casadi as ca  # lazy: CasADi only to generate a library
     n = S.shape[0]
     L = [[None] * n for _ in range(n)]
     for j in range(n):
@@ -51,23 +50,19 @@ def _cholesky_inverse(S):
 
 
 def _vec(*xs):
-    import casadi as ca  # lazy: CasADi only to generate a library
     return ca.vertcat(*xs)
 
 
 def _skew(a):
-    import casadi as ca  # lazy: CasADi only to generate a library
     return ca.vertcat(ca.horzcat(0.0, -a[2], a[1]), ca.horzcat(a[2], 0.0, -a[0]),
                       ca.horzcat(-a[1], a[0], 0.0))
 
 
 def _norm(a):
-    import casadi as ca  # lazy: CasADi only to generate a library
     return ca.sqrt(ca.dot(a, a))
 
 
 def _qmul(a, b):
-    import casadi as ca  # lazy: CasADi only to generate a library
     av, bv = a[0:3], b[0:3]
     return _vec(a[3] * b[0] + b[3] * a[0] + (a[1] * b[2] - a[2] * b[1]),
                 a[3] * b[1] + b[3] * a[1] + (a[2] * b[0] - a[0] * b[2]),
@@ -76,13 +71,11 @@ def _qmul(a, b):
 
 
 def _qrot(p):
-    import casadi as ca  # lazy: CasADi only to generate a library
     S = _skew(p[0:3])
     return ca.SX.eye(3) + 2.0 * p[3] * S + 2.0 * (S @ S)
 
 
 def _qexp(phi):
-    import casadi as ca  # lazy: CasADi only to generate a library
     a = _norm(phi)
     small = _vec(0.5 * phi, 1.0)
     small = small / _norm(small)
@@ -91,24 +84,20 @@ def _qexp(phi):
 
 
 def _qlog(p):
-    import casadi as ca  # lazy: CasADi only to generate a library
     p = ca.if_else(p[3] < 0.0, -p, p)
     vn = _norm(p[0:3])
     return ca.if_else(vn < 1e-12, 2.0 * p[0:3], 2.0 * ca.atan2(vn, p[3]) * p[0:3] / vn)
 
 
 def _unpack(X):
-    import casadi as ca  # lazy: CasADi only to generate a library
     return X[0:3], X[3:7], X[7:10], X[10:13], ca.reshape(X[13:], 12, 12).T
 
 
 def _pack(p, q, v, w, P):
-    import casadi as ca  # lazy: CasADi only to generate a library
     return _vec(p, q, v, w, ca.reshape(P.T, 144, 1))
 
 
 def _transition(q, v, w, dt, qa, qw):
-    import casadi as ca  # lazy: CasADi only to generate a library
     SX = ca.SX
     R = _qrot(q)
     I3, Z3 = SX.eye(3), SX.zeros(3, 3)
@@ -131,7 +120,6 @@ def _propagate(p, q, v, w, dt):
 
 
 def _predicted(X, dt, qa, qw):
-    import casadi as ca  # lazy: CasADi only to generate a library
     p, q, v, w, P = _unpack(X)
     F, Q = _transition(q, v, w, dt, qa, qw)
     p1, q1 = _propagate(p, q, v, w, dt)
@@ -139,7 +127,6 @@ def _predicted(X, dt, qa, qw):
 
 
 def _functions():
-    import casadi as ca  # lazy: CasADi only to generate a library
     SX = ca.SX
     X, dt, z, par = SX.sym('X', NX), SX.sym('dt'), SX.sym('z', 7), SX.sym('par', 8)
     Rm, qa, qw = ca.diag(par[0:6]), par[6], par[7]

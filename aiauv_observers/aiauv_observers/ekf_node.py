@@ -5,12 +5,7 @@ The estimator node (:mod:`aiauv_observers.estimator_node`) on the registry's ``e
 only gives the tick time, but its positions are checked (names, lengths, NaN): a bad message
 moves no clock.
 """
-from __future__ import annotations
-
-import sys
-
-from aiauv_description.ros.node import run
-from aiauv_observers.estimator_node import EstimatorNode
+from aiauv_observers.estimator_node import EstimatorNode, main_of
 
 
 class EkfNode(EstimatorNode):
@@ -21,8 +16,7 @@ class EkfNode(EstimatorNode):
     JOINT_STATES = {'fields': ('position',)}
 
 
-def main(args=None):
-    sys.exit(run(EkfNode, args))
+main = main_of(EkfNode)
 
 
 if __name__ == '__main__':

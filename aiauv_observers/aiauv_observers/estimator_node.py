@@ -25,13 +25,14 @@ and a JointTrajectory without points. The entry names the node's counters
 """
 from __future__ import annotations
 
-from typing import Any, Dict, List, Mapping
+import sys
+from typing import Any, Callable, Dict, List, Mapping, Type
 
 import numpy as np
 
 from aiauv_description.messages import wire
 from aiauv_description.model import build_model
-from aiauv_description.ros.node import Input, TickNode, as_parameter_error, vehicle_or_error
+from aiauv_description.ros.node import Input, TickNode, as_parameter_error, run, vehicle_or_error
 from aiauv_observers.estimators import EstimatorInputs, estimator_class, params_file
 
 #: Parsed mocap/pose "no data" marker (a valid message: the estimator predicts).
@@ -109,3 +110,10 @@ class EstimatorNode(TickNode):
             self.pub_state.publish(wire.joint_trajectory(t_k, self.state_names,
                                                          out.state if good else []))
         self.done(t_k)
+
+
+def main_of(node_class: Type[EstimatorNode]) -> Callable[..., None]:
+    """The console script ``main(args=None)`` of ``node_class``."""
+    def main(args=None):
+        sys.exit(run(node_class, args))
+    return main

@@ -9,12 +9,7 @@ in lockstep the tick is still served with the last good estimate (before the fir
 estimate" Odometry), in real time it publishes nothing. No computation; the core
 (:class:`aiauv_observers.cores.GroundTruthEstimator`) holds the last good one.
 """
-from __future__ import annotations
-
-import sys
-
-from aiauv_description.ros.node import run
-from aiauv_observers.estimator_node import EstimatorNode
+from aiauv_observers.estimator_node import EstimatorNode, main_of
 
 
 class GroundTruthRelayNode(EstimatorNode):
@@ -23,8 +18,7 @@ class GroundTruthRelayNode(EstimatorNode):
     ESTIMATOR = 'ground_truth'
 
 
-def main(args=None):
-    sys.exit(run(GroundTruthRelayNode, args))
+main = main_of(GroundTruthRelayNode)
 
 
 if __name__ == '__main__':

@@ -169,10 +169,7 @@ class Hosmo:
             e1[self.wrap] = wrap_angle(e1[self.wrap])
         return e1
 
-    def _z(self, x1_meas: Optional[np.ndarray], mask: np.ndarray):
-        if x1_meas is None:
-            zero = np.zeros(self.n)
-            return zero, zero.copy(), zero.copy()
+    def _z(self, x1_meas: np.ndarray, mask: np.ndarray):
         e1 = self.error(x1_meas)
         if not self._all_valid:
             e1 = np.where(mask, e1, 0.0)
@@ -366,6 +363,14 @@ def load_hosmo_params(path: Union[str, Path, None] = None,
     return p
 
 
+def _vector(x, n: int) -> Optional[np.ndarray]:
+    """``x`` as a float vector if it has ``n`` values, all finite; else (and for None) None."""
+    if x is None:
+        return None
+    v = np.asarray(x, dtype=float).reshape(-1)
+    return v if v.size == n and np.isfinite(v).all() else None
+
+
 @dataclass
 class HosmoEstimate:
     """One tick's estimate (``estimate/odom`` and ``estimate/hosmo``).
@@ -445,22 +450,15 @@ class HosmoEstimator:
             invalid = zero (a zero wrench: the controller held no law output).
         """
         obs = self.obs
-        if tau_base_prev is not None:
-            tb = np.asarray(tau_base_prev, dtype=float).reshape(-1)
-            if tb.size == 6 and np.isfinite(tb).all():
-                self._tau_base_last = tb.copy()
+        tb = _vector(tau_base_prev, 6)
+        if tb is not None:
+            self._tau_base_last = tb.copy()
         if obs._pending:
             obs.advance(self._input(joint_accel_prev))
-        if joint_torques is not None:
-            jt = np.asarray(joint_torques, dtype=float).reshape(-1)
-            self._tau_joint_prev = jt.copy() if jt.size == self.nj and np.isfinite(jt).all() \
-                else None
-        else:
-            self._tau_joint_prev = None
+        jt = _vector(joint_torques, self.nj)
+        self._tau_joint_prev = None if jt is None else jt.copy()
         position, quat_xyzw = self._new_pose(measurement)
-        if joint_angles is not None:
-            ja = np.asarray(joint_angles, dtype=float).reshape(-1)
-            joint_angles = ja if ja.size == self.nj and np.isfinite(ja).all() else None
+        joint_angles = _vector(joint_angles, self.nj)
 
         x1 = np.zeros(self.n)
         valid = np.zeros(self.n, dtype=bool)
@@ -491,10 +489,8 @@ class HosmoEstimator:
         previous joint torques, law B's joint rows with ``joint_model='base_rows'``)."""
         obs = self.obs
         tau_q = self._tau_joint_prev if self.params.use_joint_torques else None
-        a_q = None
-        if joint_accel_prev is not None and self.params.joint_model == 'base_rows':
-            a = np.asarray(joint_accel_prev, dtype=float).reshape(-1)
-            a_q = a if a.size == self.nj and np.isfinite(a).all() else None
+        a_q = _vector(joint_accel_prev, self.nj) if self.params.joint_model == 'base_rows' \
+            else None
         if self._fast is not None:
             return self._fast.input(obs.x1_hat[3:6], obs.x1_hat[6:], self._tau_base_last,
                                     tau_q, a_q)

@@ -15,6 +15,7 @@ from typing import Optional, Tuple
 
 import numpy as np
 
+from aiauv_description.codegen import ca
 from aiauv_description.model import AiauvModel
 from aiauv_description.model_compiled import crba_sx, mass_geometry
 from aiauv_description.rotations import EULER_SINGULAR_COS
@@ -34,7 +35,6 @@ _NAMES = {'rigid': 'aiauv_hosmo_input_rigid', 'torque': 'aiauv_hosmo_input_torqu
 
 
 def _functions(geom, cos_min: float):
-    import casadi as ca  # lazy: CasADi only to generate a library
     nj, nv = geom.n_joints, geom.nv
     eta2, q = ca.SX.sym('eta2', 3), ca.SX.sym('q', nj)
     tau, a_q = ca.SX.sym('tau', nv), ca.SX.sym('a_q', nj)

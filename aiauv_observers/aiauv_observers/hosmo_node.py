@@ -12,13 +12,8 @@ Outputs (INTERFACES.md): estimate/odom (pose from x1_hat, body twist
 measurement: the "no estimate" Odometry (empty frame_id) and a JointTrajectory with the state
 names and NO points.
 """
-from __future__ import annotations
-
-import sys
-
-from aiauv_description.ros.node import run
 from aiauv_description.ros.params import ParameterError
-from aiauv_observers.estimator_node import EstimatorNode
+from aiauv_observers.estimator_node import EstimatorNode, main_of
 
 
 class HosmoNode(EstimatorNode):
@@ -35,8 +30,7 @@ class HosmoNode(EstimatorNode):
                                  'which no topic carries: one-process runs only')
 
 
-def main(args=None):
-    sys.exit(run(HosmoNode, args))
+main = main_of(HosmoNode)
 
 
 if __name__ == '__main__':
