@@ -1,7 +1,11 @@
 """Node tests: ekf, hosmo and ground_truth_relay as real subprocesses exchanging real messages
 (lockstep: one output per tick, equal to the core's; invalid input rejected and counted on
 /diagnostics, no NaN published; bad parameter file fails naming the key; lockstep timeout;
-real time: a rejected pose publishes nothing). ROS_DOMAIN_ID 50-55 and 58."""
+real time: a rejected pose publishes nothing). ROS_DOMAIN_ID 50-55 and 58.
+
+Every node runs with the pipeline's ready handshake (``ready_env``) and the test publishes only
+after its ready report (``wait_ready``): the graph lists the node's output publisher before that
+publisher has matched the test's subscription, and the outputs it sends meanwhile are lost."""
 import math
 
 import numpy as np
@@ -12,7 +16,12 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from aiauv_description.model import build_model
 from aiauv_description.ros import messages as m
 from aiauv_description.ros.node import contract_qos
-from aiauv_description.ros.testing import NodeProcess, PeerNode, diagnostics_counters
+from aiauv_description.ros.testing import (
+    NodeProcess,
+    PeerNode,
+    diagnostics_counters,
+    ready_env,
+)
 from aiauv_description.rotations import euler_to_quat
 from aiauv_description.vehicle import load_vehicle
 from aiauv_observers.ekf import Ekf, load_ekf_params
@@ -32,9 +41,10 @@ def odom_values(msg):
                     + list(msg.pose.covariance) + list(msg.twist.covariance))
 
 
-def start(module, domain, params_file=None):
+def start(module, domain, params_file=None, outputs=(), inputs=(), ros_args=()):
+    """The node, reporting ready once its ``outputs`` and ``inputs`` (topic keys) matched."""
     args = ['--params-file', str(params_file)] if params_file else []
-    return NodeProcess(module, domain, args)
+    return NodeProcess(module, domain, [*args, *ros_args], env=ready_env(outputs, inputs))
 
 
 def pose_at(k, h):
@@ -46,8 +56,8 @@ def pose_at(k, h):
 def peer_factory():
     peers, procs = [], []
 
-    def make(domain, module, params_file=None):
-        proc = start(module, domain, params_file)
+    def make(domain, module, outputs, inputs, params_file=None):
+        proc = start(module, domain, params_file, outputs, inputs)
         peer = PeerNode(domain)
         peers.append(peer)
         procs.append(proc)
@@ -60,11 +70,12 @@ def peer_factory():
 
 
 def test_ground_truth_relay(peer_factory):
-    proc, peer = peer_factory(50, 'aiauv_observers.ground_truth_relay_node')
+    proc, peer = peer_factory(50, 'aiauv_observers.ground_truth_relay_node', ['estimate'],
+                              ['ground_truth'])
     peer.publisher('gt', m.TOPICS['ground_truth'][1], m.TOPICS['ground_truth'][0], QOS)
     peer.subscribe('est', m.TOPICS['estimate'][1], m.TOPICS['estimate'][0], QOS)
     peer.subscribe('diag', DiagnosticArray, '/diagnostics', DIAG_QOS)
-    assert peer.wait_matched(proc), proc.output()
+    assert peer.wait_ready(proc, '/aiauv/ground_truth_relay'), proc.output()
     sent = []
     for k in range(8):
         pos, quat = pose_at(k, 0.5)
@@ -91,12 +102,13 @@ def test_ground_truth_relay(peer_factory):
 
 def test_ekf_node_lockstep_matches_core(peer_factory):
     h, n = 0.1, 25              # long ticks so that /diagnostics (once per sim second) appears
-    proc, peer = peer_factory(51, 'aiauv_observers.ekf_node')
+    proc, peer = peer_factory(51, 'aiauv_observers.ekf_node', ['estimate'],
+                              ['mocap', 'joint_states'])
     peer.publisher('mocap', m.TOPICS['mocap'][1], m.TOPICS['mocap'][0], QOS)
     peer.publisher('js', m.TOPICS['joint_states'][1], m.TOPICS['joint_states'][0], QOS)
     peer.subscribe('est', m.TOPICS['estimate'][1], m.TOPICS['estimate'][0], QOS)
     peer.subscribe('diag', DiagnosticArray, '/diagnostics', DIAG_QOS)
-    assert peer.wait_matched(proc), proc.output()
+    assert peer.wait_ready(proc, '/aiauv/ekf'), proc.output()
     core = Ekf(load_ekf_params())
     expected = []
     for k in range(n):
@@ -134,12 +146,13 @@ def test_ekf_node_lockstep_matches_core(peer_factory):
 
 def test_hosmo_node_lockstep_layout_and_core(peer_factory):
     h, n = 0.01, 12
-    proc, peer = peer_factory(52, 'aiauv_observers.hosmo_node')
+    proc, peer = peer_factory(52, 'aiauv_observers.hosmo_node', ['estimate', 'hosmo'],
+                              ['mocap', 'joint_states', 'wrench'])
     for key, topic in (('mocap', 'mocap'), ('js', 'joint_states'), ('wrench', 'wrench')):
         peer.publisher(key, m.TOPICS[topic][1], m.TOPICS[topic][0], QOS)
     peer.subscribe('est', m.TOPICS['estimate'][1], m.TOPICS['estimate'][0], QOS)
     peer.subscribe('hosmo', m.TOPICS['hosmo'][1], m.TOPICS['hosmo'][0], QOS)
-    assert peer.wait_matched(proc), proc.output()
+    assert peer.wait_ready(proc, '/aiauv/hosmo'), proc.output()
     core = HosmoEstimator(build_model(SPEC), load_hosmo_params())
     q = np.radians([45, 0, 45, 0, 45, 0, 45, 0])
     rng = np.random.default_rng(0)
@@ -224,16 +237,18 @@ def test_hosmo_node_realtime_computes_on_mocap(tmp_path):
     f = tmp_path / 'rt.yaml'
     # L as one number, as a gain file may write it (declared as the double array [0.01])
     f.write_text("/**:\n  ros__parameters:\n    mode: realtime\n    L: 0.01\n")
-    proc = NodeProcess('aiauv_observers.hosmo_node', 55, ['--params-file', str(f)])
+    proc = start('aiauv_observers.hosmo_node', 55, f, ['hosmo'], ['mocap', 'joint_states'])
     peer = PeerNode(55)
     qos = contract_qos('realtime')
     try:
         for key, topic in (('mocap', 'mocap'), ('js', 'joint_states')):
             peer.publisher(key, m.TOPICS[topic][1], m.TOPICS[topic][0], qos)
         peer.subscribe('hosmo', m.TOPICS['hosmo'][1], m.TOPICS['hosmo'][0], qos)
-        assert peer.wait_matched(proc), proc.output()
+        assert peer.wait_ready(proc, '/aiauv/hosmo'), proc.output()
+        # published before the poses (a trigger without joint states yet starts nothing):
+        # matched both ways, one transport, so it is in the node's reader first, and a node
+        # takes a side input before its trigger (subscribed last)
         peer.publish('js', m.joint_state(0.0, SPEC.joint_names, np.zeros(8), np.zeros(8)))
-        peer.spin_until(lambda: False, 0.5)
         for k in range(5):
             pos, quat = pose_at(k, 0.01)
             peer.publish('mocap', m.pose_stamped(0.01 * k, pos, quat))
@@ -247,7 +262,8 @@ def test_hosmo_node_realtime_computes_on_mocap(tmp_path):
 def test_ekf_node_realtime_rejected_pose_publishes_nothing():
     # Real time: a rejected (NaN) pose starts nothing; the "no data" marker and a valid pose
     # each give one estimate (no estimate yet / the first fused pose).
-    proc = NodeProcess('aiauv_observers.ekf_node', 58, ['-p', 'mode:=realtime'])
+    proc = start('aiauv_observers.ekf_node', 58, None, ['estimate'], ['mocap', 'joint_states'],
+                 ['-p', 'mode:=realtime'])
     peer = PeerNode(58)
     qos = contract_qos('realtime')
     try:
@@ -255,27 +271,29 @@ def test_ekf_node_realtime_rejected_pose_publishes_nothing():
             peer.publisher(key, m.TOPICS[topic][1], m.TOPICS[topic][0], qos)
         peer.subscribe('est', m.TOPICS['estimate'][1], m.TOPICS['estimate'][0], qos)
         peer.subscribe('diag', DiagnosticArray, '/diagnostics', DIAG_QOS)
-        assert peer.wait_matched(proc), proc.output()
+        assert peer.wait_ready(proc, '/aiauv/ekf'), proc.output()
+        # joint states (the clock) published before each pose are taken before it: matched
+        # both ways, one transport, and a node takes a side input before its trigger
         peer.publish('js', m.joint_state(1.0, SPEC.joint_names, np.zeros(8), np.zeros(8)))
-        peer.spin_for(0.3)
         pos, quat = pose_at(0, 0.01)
         bad = m.pose_stamped(1.0, pos, quat)
         bad.pose.orientation.w = math.nan
         peer.publish('mocap', bad)
-        peer.spin_for(0.5)
-        assert peer.received['est'] == [], proc.output()
+        # the marker after it on the same topic: the first estimate is the marker's, so the
+        # rejected pose published nothing (one estimate from it would come first)
         peer.publish('mocap', m.pose_stamped(0.0, [0, 0, 0], [0, 0, 0, 1], frame_id=''))
-        assert peer.spin_until(lambda: len(peer.received['est']) == 1, 10.0), proc.output()
+        assert peer.spin_until(lambda: len(peer.received['est']) >= 1, 10.0), proc.output()
+        assert peer.received['est'][0].header.frame_id == '', proc.output()
         # the counters go out once per (stamp) second: the next tick at 2 s publishes them
         peer.publish('js', m.joint_state(2.0, SPEC.joint_names, np.zeros(8), np.zeros(8)))
-        peer.spin_for(0.3)
         peer.publish('mocap', m.pose_stamped(1.5, pos, quat))
-        assert peer.spin_until(lambda: len(peer.received['est']) == 2, 10.0), proc.output()
+        assert peer.spin_until(lambda: len(peer.received['est']) >= 2, 10.0), proc.output()
+        counters = lambda: diagnostics_counters(peer.received['diag'], '/aiauv/ekf') or {}
+        assert peer.spin_until(lambda: counters().get('published') == 2, 5.0), proc.output()
+        assert len(peer.received['est']) == 2, proc.output()   # nothing else came meanwhile
         marker, est = peer.received['est']
         assert marker.header.frame_id == '' and est.header.frame_id == 'world'
         assert m.from_stamp(est.header.stamp) == pytest.approx(2.0)   # the tick time
-        counters = lambda: diagnostics_counters(peer.received['diag'], '/aiauv/ekf') or {}
-        assert peer.spin_until(lambda: counters().get('published') == 2, 5.0), proc.output()
         c = counters()
         assert c['rejected_invalid'] == 1 and c['no_data'] == 1, c
     finally:

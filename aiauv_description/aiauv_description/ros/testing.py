@@ -12,12 +12,19 @@ has no ``main()``.
 * :class:`PeerNode` -- an rclpy node in a context and domain of its own, spun on demand by the
   test, with recording subscriptions and keyed publishers.
 * :func:`diagnostics_counters` -- the counters of the last ``/diagnostics`` status of a node.
+* :func:`ready_env` with :meth:`PeerNode.wait_ready` -- the pipeline's start-up handshake for
+  one node under test: the test publishes only once the node reports that its own endpoints
+  have matched the test's (the graph shows them earlier; a VOLATILE message sent before the
+  match is lost for good).
+* :func:`wait_for` -- poll a condition until it holds, with a deadline that only bounds a
+  failure.
 
 Each test file keeps ROS domain ids of its own, so node tests of different packages can run
 at the same time without hearing each other.
 """
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -34,6 +41,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile
 
 from aiauv_description.ros import messages
+from aiauv_description.ros.diagnostics import READY_ENV
 from aiauv_description.ros.node import contract_qos
 
 #: Repository root: ``$AIAUV_ROOT`` (scripts/bootstrap.sh) or the source tree of this file.
@@ -86,6 +94,30 @@ def wait_for(pred: Callable[[], Any], timeout: float, what: str) -> Any:
             return v
         time.sleep(0.2)
     raise AssertionError(f'timed out waiting for {what}')
+
+
+def ready_env(node_publishes: Sequence[TopicKey] = (),
+              node_subscribes: Sequence[TopicKey] = ()) -> Dict[str, str]:
+    """``{'AIAUV_READY': ...}``: the launcher's ready handshake for one node under test.
+
+    Give it to :class:`NodeProcess` as ``env`` and call :meth:`PeerNode.wait_ready` before the
+    first message. Until its first tick, the node then reports on ``/diagnostics`` every 0.25 s
+    whether each of its publishers of ``node_publishes`` has matched a reliable subscriber and
+    each of its subscriptions of ``node_subscribes`` a publisher -- its own side of the DDS
+    match, which nothing in the test's process shows.
+
+    Parameters
+    ----------
+    node_publishes, node_subscribes : sequence of topic keys
+        Keys of :data:`aiauv_description.ros.messages.TOPICS`, ``(topic, type)`` pairs or topic
+        names; relative names are in the contract namespace :data:`NS`.
+    """
+    def absolute(key: TopicKey) -> str:
+        name = key if isinstance(key, str) and key not in messages.TOPICS \
+            else resolve_topic(key)[0]
+        return name if name.startswith('/') else f'{NS}/{name}'
+    return {READY_ENV: json.dumps({'subscribers': {absolute(k): 1 for k in node_publishes},
+                                   'publishers': {absolute(k): 1 for k in node_subscribes}})}
 
 
 def node_env(domain: int, extra: Optional[Dict[str, str]] = None) -> Dict[str, str]:
@@ -368,6 +400,38 @@ class PeerNode:
                     all(self.node.count_publishers(s.topic_name) > 0
                         for s in self.node.subscriptions))
         return self.spin_until(matched, timeout) and proc.alive()
+
+    def wait_ready(self, proc: NodeProcess, node: str, timeout: float = 60.0) -> bool:
+        """Spin until both sides of every match between this peer and ``node`` hold.
+
+        ``node`` (fully qualified, e.g. ``'/aiauv/ground_truth_relay'``) must run with
+        :func:`ready_env`. Waited for: every publisher of this peer has a subscriber, every
+        subscription a matched publisher (this process's side), and a ready report of the node
+        (its side) has arrived on a ``/diagnostics`` subscription of this peer (one is made,
+        key :data:`~aiauv_description.ros.messages.DIAGNOSTICS_TOPIC`, if there is none; its
+        arrival also shows that the node's ``/diagnostics`` reaches that subscription).
+        The graph alone (:meth:`wait_matched`) lists a node's endpoint before the node has
+        matched this peer's, under load by seconds, and what it publishes meanwhile is lost.
+
+        Returns False if ``timeout`` s pass first or ``proc`` exits (then read its output).
+        """
+        diag = messages.DIAGNOSTICS_TOPIC[0]
+        if not any(s.topic_name == diag for s in self.node.subscriptions):
+            self.subscribe(messages.DIAGNOSTICS_TOPIC)
+
+        def reported() -> bool:
+            return any(isinstance(m, messages.DIAGNOSTICS_TOPIC[1]) and
+                       any(st.name == node and any(kv.key == 'ready' and kv.value == 'true'
+                                                   for kv in st.values) for st in m.status)
+                       for msgs in self.received.values() for m in msgs)
+
+        def ready() -> bool:
+            if not proc.alive():
+                return True
+            return (all(p.get_subscription_count() > 0 for p in self.pubs.values()) and
+                    all(s.get_publisher_count() > 0 for s in self.node.subscriptions) and
+                    reported())
+        return self.spin_until(ready, timeout) and proc.alive()
 
     def close(self) -> None:
         """Destroy the node and shut its context down (safe to call twice)."""
