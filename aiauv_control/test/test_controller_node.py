@@ -1,6 +1,7 @@
-"""gsta_controller node: a real subprocess fed real messages in lockstep (ROS_DOMAIN_ID 41-43)."""
-import time
+"""gsta_controller node: a real subprocess fed real messages in lockstep (ROS_DOMAIN_ID 41-43).
 
+The node runs with the pipeline's ready handshake (``ready_env``): the test publishes only after
+its ready report (``wait_ready``), i.e. once the node's own side of every match holds."""
 import numpy as np
 import pytest
 import yaml
@@ -8,7 +9,7 @@ import yaml
 from aiauv_control.controller import Controller, load_controller_params
 from aiauv_control.law_io import BaseReference, Estimate, JointMeasurement, JointReference
 from aiauv_description.ros import messages as m
-from aiauv_description.ros.testing import NodeProcess, PeerNode
+from aiauv_description.ros.testing import NodeProcess, PeerNode, ready_env
 from aiauv_description.rotations import euler_to_quat
 from aiauv_description.vehicle import load_vehicle
 
@@ -36,22 +37,19 @@ def test_lockstep_one_wrench_per_tick_matches_core_and_holds_on_nan(tmp_path):
     domain = 41
     # k1 as one number: a gain is 'double_or_array' (node and core read it as [2.0])
     params = {'law': 'gsta', 'k1': 2.0, 'input_timeout': 0.5, 'lockstep_timeout': 10.0}
+    inputs = ('estimate', 'reference', 'joint_reference', 'joint_states', 'allocation_error')
     proc = NodeProcess('aiauv_control.gsta_controller_node', domain,
-                       params_file=write_params(tmp_path, params))
+                       params_file=write_params(tmp_path, params),
+                       env=ready_env(['wrench', 'sliding_surface'], inputs))
     h = PeerNode(domain)
     try:
         spec = load_vehicle()
         nj, names = spec.n_joints, spec.joint_names
-        pubs = {k: h.publisher(k) for k in ('estimate', 'reference', 'joint_reference',
-                                             'joint_states', 'allocation_error')}
+        pubs = {k: h.publisher(k) for k in inputs}
         h.subscribe('wrench')
         h.subscribe('sliding_surface')
         h.subscribe(m.DIAGNOSTICS_TOPIC)
-        assert h.spin_until(lambda: all(p.get_subscription_count() > 0 for p in pubs.values())
-                            and len(h.node.get_publishers_info_by_topic('/aiauv/control/wrench'))
-                            > 0), proc.output()
-        time.sleep(0.5)
-        h.spin_until(lambda: False, 0.5)
+        assert h.wait_ready(proc, '/aiauv/gsta_controller'), proc.output()
         core = Controller(load_controller_params(overrides=params), spec)
         times = [0.0, 0.01, 0.02, 0.03, 1.0]
         expected = []
@@ -126,12 +124,12 @@ def test_bad_parameter_file_fails_naming_the_key(tmp_path, params, text):
 def test_lockstep_timeout_names_the_missing_topic(tmp_path):
     domain = 43
     proc = NodeProcess('aiauv_control.gsta_controller_node', domain,
-                       params_file=write_params(tmp_path, {'lockstep_timeout': 1.0}))
+                       params_file=write_params(tmp_path, {'lockstep_timeout': 1.0}),
+                       env=ready_env(node_subscribes=['estimate']))
     h = PeerNode(domain)
     try:
         pub = h.publisher('estimate')
-        assert h.spin_until(lambda: pub.get_subscription_count() > 0)
-        time.sleep(0.3)
+        assert h.wait_ready(proc, '/aiauv/gsta_controller'), proc.output()
         pub.publish(m.odometry(0.0, [0, 0, -1.0], [0, 0, 0, 1.0], [0] * 3, [0] * 3))
         code = proc.wait(20)
     finally:

@@ -1,4 +1,9 @@
-"""trajectory node: a real subprocess driven by /clock (ROS_DOMAIN_ID 44-46)."""
+"""trajectory node: a real subprocess driven by /clock (ROS_DOMAIN_ID 44-46).
+
+The node runs with the pipeline's ready handshake (``ready_env``): the test publishes only after
+its ready report (``wait_ready``), i.e. once the node's own side of every match holds. Messages
+published one after the other then reach the node in that order, and it takes a side input
+(the setpoint, subscribed first) before its trigger (/clock)."""
 from pathlib import Path
 
 import numpy as np
@@ -8,11 +13,21 @@ import yaml
 from aiauv_control.scenario import load_scenario, scenario_for
 from aiauv_description.ros import messages as m
 from aiauv_description.ros.node import contract_qos
-from aiauv_description.ros.testing import NodeProcess, PeerNode, diagnostics_counters
+from aiauv_description.ros.testing import (
+    NodeProcess,
+    PeerNode,
+    diagnostics_counters,
+    ready_env,
+    wait_for,
+)
 from aiauv_description.rotations import euler_to_quat
 from aiauv_description.vehicle import load_vehicle
 
 pytestmark = pytest.mark.ros
+
+
+#: The node's ready handshake: its outputs, and the inputs the tests publish.
+READY = ready_env(['reference', 'joint_reference'], [m.CLOCK_TOPIC, 'setpoint'])
 
 
 def _params(tmp_path, params):
@@ -26,7 +41,7 @@ def test_one_reference_per_clock_matching_the_core_and_runtime_setpoint(tmp_path
     scen = scenario_for('c_shape_moving_head', 'gsta')
     proc = NodeProcess('aiauv_control.trajectory_node', domain,
                        params_file=_params(tmp_path, {'scenario_file': str(scen),
-                                                      'lockstep_timeout': 10.0}))
+                                                      'lockstep_timeout': 10.0}), env=READY)
     h = PeerNode(domain)
     try:
         names = load_vehicle().joint_names
@@ -35,9 +50,7 @@ def test_one_reference_per_clock_matching_the_core_and_runtime_setpoint(tmp_path
         h.subscribe('reference')
         h.subscribe('joint_reference')
         diag = h.subscribe(m.DIAGNOSTICS_TOPIC)
-        assert h.spin_until(lambda: clock.get_subscription_count() > 0 and
-                            setpoint.get_subscription_count() > 0), proc.output()
-        h.spin_until(lambda: False, 0.5)
+        assert h.wait_ready(proc, '/aiauv/trajectory'), proc.output()
         local = load_scenario(scen).trajectory()
         times = [0.0, 0.01, 101.0, 125.5]
         for k, t in enumerate(times):
@@ -46,6 +59,9 @@ def test_one_reference_per_clock_matching_the_core_and_runtime_setpoint(tmp_path
                 proc.output()
         clock.publish(b'\x00\x01')      # unreadable: counted, the tick served at the last time
         times.append(times[-1])
+        # served before the setpoint goes out (else the setpoint, taken first, would apply at
+        # this tick's 125.5 s instead of 130 s)
+        assert h.spin_until(lambda: len(h.received['joint_reference']) == 5), proc.output()
         # run-time setpoint: applied from the next tick; an invalid one changes nothing. In
         # lockstep /clock is not paired with the sporadic setpoint: ticks go on without it.
         sp_pos, sp_quat = [0.3, 0.4, -1.1], euler_to_quat([0.0, 0.0, 0.5])
@@ -53,11 +69,10 @@ def test_one_reference_per_clock_matching_the_core_and_runtime_setpoint(tmp_path
         bad.pose.position.x = float('nan')
         setpoint.publish(m.pose_stamped(126.0, sp_pos, sp_quat))
         setpoint.publish(bad)
-        # delivered to the node's reader (reliable: acknowledged) before the next /clock, then
-        # time for the idle node to take them; a fixed 0.5 s was not always enough under load
-        from rclpy.duration import Duration
-        assert setpoint.wait_for_all_acked(Duration(seconds=10.0))
-        h.spin_until(lambda: False, 1.0)
+        # both taken before the next /clock: the node warns of the invalid one, which came
+        # after the valid one on the same topic
+        wait_for(lambda: '/aiauv/setpoint rejected (1 so far)' in proc.stderr(), 30.0,
+                 f'the invalid setpoint rejected:\n{proc.output()}')
         local.set_setpoint(130.0, sp_pos, sp_quat)
         times += [130.0, 135.0, 250.0]
         for t in times[5:]:
@@ -110,26 +125,24 @@ def test_bad_scenario_fails_naming_the_key(tmp_path):
 def test_realtime_setpoint_applies_at_the_next_clock_and_a_bad_clock_starts_nothing(tmp_path):
     domain = 44
     proc = NodeProcess('aiauv_control.trajectory_node', domain,
-                       params_file=_params(tmp_path, {'mode': 'realtime'}))
+                       params_file=_params(tmp_path, {'mode': 'realtime'}),
+                       env=ready_env(['reference'], [m.CLOCK_TOPIC, 'setpoint']))
     h = PeerNode(domain, qos=contract_qos('realtime'))
     try:
         clock, setpoint = h.publisher(m.CLOCK_TOPIC), h.publisher('setpoint')
         refs = h.subscribe('reference')
-        assert h.spin_until(lambda: clock.get_subscription_count() > 0 and
-                            setpoint.get_subscription_count() > 0), proc.output()
-        h.spin_until(lambda: False, 0.5)
+        assert h.wait_ready(proc, '/aiauv/trajectory'), proc.output()
         local = load_scenario(scenario_for('c_shape', 'gsta')).trajectory()
         clock.publish(m.clock(1.0))            # no setpoint yet: the tick runs without one
         assert h.spin_until(lambda: len(refs) == 1), proc.output()
         sp_pos, sp_quat = [0.3, 0.4, -1.1], euler_to_quat([0.0, 0.0, 0.5])
-        setpoint.publish(m.pose_stamped(1.5, sp_pos, sp_quat))
-        h.spin_until(lambda: False, 0.5)
+        setpoint.publish(m.pose_stamped(1.5, sp_pos, sp_quat))    # taken before the next clock
         clock.publish(b'\x00\x01')             # real time: a rejected trigger starts nothing
         clock.publish(m.clock(2.0))
-        assert h.spin_until(lambda: len(refs) == 2), proc.output()
+        assert h.spin_until(lambda: len(refs) >= 2), proc.output()
         clock.publish(m.clock(2.3))            # on its way to the setpoint applied at 2.0 s
-        assert h.spin_until(lambda: len(refs) == 3), proc.output()
-        h.spin_until(lambda: False, 0.3)
+        # a reference from the rejected /clock would come before 2.0 s's: the stamps below
+        assert h.spin_until(lambda: len(refs) >= 3), proc.output()
         local.set_setpoint(2.0, sp_pos, sp_quat)
         assert len(refs) == 3
         for msg, t in zip(refs, (1.0, 2.0, 2.3)):
