@@ -1,6 +1,10 @@
 """The mocap node as a real process: one mocap/pose per ground-truth tick, the same frames as
 the core, the no-data marker, rejected input (lockstep: served; real time: nothing), counters
-on /diagnostics, no watchdog on its single input, parameter errors, SIGINT."""
+on /diagnostics, no watchdog on its single input, parameter errors, SIGINT.
+
+The node runs with the pipeline's ready handshake (``READY``): the test publishes only after its
+ready report, once the node's own side of every match holds (the graph shows its publisher
+earlier, and what it published before its match was lost)."""
 import math
 
 import numpy as np
@@ -10,7 +14,12 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from aiauv_description.ros import messages as M
 from aiauv_description.ros.node import contract_qos
-from aiauv_description.ros.testing import NodeProcess, PeerNode, diagnostics_counters
+from aiauv_description.ros.testing import (
+    NodeProcess,
+    PeerNode,
+    diagnostics_counters,
+    ready_env,
+)
 from aiauv_sim.mocap import Mocap, load_mocap_params
 
 pytestmark = pytest.mark.ros   # real node processes and DDS traffic
@@ -18,6 +27,7 @@ MODULE = 'aiauv_sim.mocap_node'
 DT = 0.01
 STARTUP = 30.0
 Q0 = np.array([0.0, 0.0, 0.0, 1.0])
+READY = ready_env(['mocap'], ['ground_truth'])
 
 
 def peer_for_mocap(domain):
@@ -31,9 +41,9 @@ def peer_for_mocap(domain):
     return peer
 
 
-def matched(peer):
-    return peer.spin_until(lambda: peer.gt.get_subscription_count() >= 1 and
-                           peer.node.count_publishers('/aiauv/mocap/pose') >= 1, STARTUP)
+def matched(peer, proc):
+    """Both sides of both matches (the node's ready report)."""
+    return peer.wait_ready(proc, '/aiauv/mocap', STARTUP)
 
 
 def path(k):
@@ -45,21 +55,25 @@ def path(k):
 def test_one_pose_per_tick_equal_to_the_core():
     n = 110  # crosses t = 1 s, so /diagnostics is published after the excursion
     args = ['-p', 'seed:=4', '-p', 'outlier_probability:=0.05', '-p', 'latency:=0.02']
-    proc = NodeProcess(MODULE, 35, args)
+    proc = NodeProcess(MODULE, 35, args, env=READY)
     peer = peer_for_mocap(35)
     try:
-        assert matched(peer), proc.output()
+        assert matched(peer, proc), proc.output()
         got = peer.received['mocap']
         bad_tick = 80
-        for k in range(n):
+        # n ticks and one more: the (n+1)-th pose is the answer to tick n, so each of the n
+        # ticks had exactly one (the node publishes in tick order, on one publisher)
+        for k in range(n + 1):
             msg = M.odometry(k * DT, path(k), Q0, np.zeros(3), np.zeros(3))
             if k == bad_tick:
                 msg.pose.pose.position.x = math.nan   # rejected, the tick still served
             peer.gt.publish(msg)
             peer.spin_for(0.0)
-        assert peer.spin_until(lambda: len(got) >= n, 10.0), (len(got), proc.output())
-        peer.spin_for(0.3)
-        assert len(got) == n                          # exactly one message per tick
+        assert peer.spin_until(lambda: len(got) >= n + 1, 10.0), (len(got), proc.output())
+        assert len(got) == n + 1                      # exactly one message per tick
+        # the counters of t = 1 s (tick 100, its 101st pose), published with that tick
+        counters = lambda: diagnostics_counters(peer.received['diag'], '/aiauv/mocap') or {}
+        assert peer.spin_until(lambda: counters().get('published', 0) >= 101, 10.0), counters()
         # the same frames as the core with the same parameters and seed
         core = Mocap(load_mocap_params(overrides={'outlier_probability': 0.05,
                                                   'latency': 0.02}), 4)
@@ -79,15 +93,16 @@ def test_one_pose_per_tick_equal_to_the_core():
                 assert np.array_equal([p.x, p.y, p.z], out.position)
                 assert np.array_equal([q.x, q.y, q.z, q.w], out.quat)
             last = msg
+            if k == 100:
+                at_1s = core.dropouts, core.outliers
         assert [M.stamp_ns(m.header.stamp) for m in got[:2]] == [0, 0]   # latency 2 ticks
         # during the excursion the stamp stays at the last frame seen inside
         assert all(M.from_stamp(got[k].header.stamp) == M.from_stamp(got[41].header.stamp)
                    for k in range(42, 62))
-        c = diagnostics_counters(peer.received['diag'], '/aiauv/mocap')
-        assert c is not None
-        assert c['rejected'] == 1 and c['dropouts'] == core.dropouts == 20, c
-        assert c['outliers'] == core.outliers and c['published'] >= 100, c
-        assert core.outliers > 0
+        c = counters()
+        assert c['rejected'] == 1 and c['dropouts'] == at_1s[0] == 20, c
+        assert c['outliers'] == at_1s[1] and c['published'] == 101, c
+        assert at_1s[1] > 0
         assert proc.sigint() == 0, proc.output()
     finally:
         peer.close()
@@ -96,7 +111,7 @@ def test_one_pose_per_tick_equal_to_the_core():
 
 def test_single_input_has_no_watchdog_and_bad_parameters_exit_2(tmp_path):
     """One input: a tick is never half complete, so no timeout (the plant names a stall)."""
-    proc = NodeProcess(MODULE, 36, ['-p', 'lockstep_timeout:=0.5'])
+    proc = NodeProcess(MODULE, 36, ['-p', 'lockstep_timeout:=0.5'], env=READY)
     typo = tmp_path / 'typo.yaml'
     typo.write_text('/**/mocap:\n  ros__parameters:\n    ratee: 100.0\n')
     bad = [(NodeProcess(MODULE, 36, ['-p', 'rate:=30.0']), 'rate'),   # does not divide 100 Hz
@@ -104,9 +119,10 @@ def test_single_input_has_no_watchdog_and_bad_parameters_exit_2(tmp_path):
            (NodeProcess(MODULE, 36, ['--params-file', str(typo)]), 'ratee')]
     peer = peer_for_mocap(36)
     try:
-        assert matched(peer), proc.output()
+        assert matched(peer, proc), proc.output()
         peer.gt.publish(M.odometry(0.0, path(0), Q0, np.zeros(3), np.zeros(3)))
         assert peer.spin_until(lambda: len(peer.received['mocap']) == 1, 10.0), proc.output()
+        # time is the property here: still running 3 timeouts (0.5 s) after its input
         peer.spin_for(1.5)
         assert proc.alive() and len(peer.received['mocap']) == 1, proc.output()
         for b, key in bad:
@@ -120,22 +136,25 @@ def test_single_input_has_no_watchdog_and_bad_parameters_exit_2(tmp_path):
 
 
 def test_realtime_rejected_ground_truth_publishes_nothing():
-    proc = NodeProcess(MODULE, 35, ['-p', 'mode:=realtime'])
+    proc = NodeProcess(MODULE, 35, ['-p', 'mode:=realtime'], env=READY)
     peer = peer_for_mocap(35)
     try:
-        assert matched(peer), proc.output()
+        assert matched(peer, proc), proc.output()
         got = peer.received['mocap']
-        for k in range(5):                   # 0.4 s ticks: /diagnostics once t passes 1 s
+        for k in range(6):                   # 0.4 s ticks: /diagnostics at 0, 1.2 and 2.0 s
             msg = M.odometry(0.4 * k, path(k), Q0, np.zeros(3), np.zeros(3))
             if k == 2:
                 msg.pose.pose.orientation.w = 3.0   # not a unit quaternion: rejected
             peer.gt.publish(msg)
             n = k + (k < 2)                  # poses expected so far
-            assert peer.spin_until(lambda n=n: len(got) == n, 5.0), proc.output()
-        peer.spin_for(0.3)
-        assert len(got) == 4                 # nothing for the rejected one
-        c = diagnostics_counters(peer.received['diag'], '/aiauv/mocap')
-        assert c is not None and c['rejected'] == 1 and c['published'] == 3, c
+            assert peer.spin_until(lambda n=n: len(got) >= n, 5.0), proc.output()
+        # the node's counters of its last tick (2.0 s): 5 poses for the 5 valid inputs, so
+        # nothing for the rejected one; and 5 arrived
+        counters = lambda: diagnostics_counters(peer.received['diag'], '/aiauv/mocap') or {}
+        assert peer.spin_until(lambda: counters().get('published', 0) >= 5, 10.0), counters()
+        c = counters()
+        assert c['rejected'] == 1 and c['published'] == 5, c
+        assert len(got) == 5
         assert proc.sigint() == 0, proc.output()
     finally:
         peer.close()
