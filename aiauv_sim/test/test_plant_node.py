@@ -236,7 +236,10 @@ def test_ready_barrier_waits_for_every_ready_topic_and_sigint_exits_0():
     peer = peer_for_plant(34)
     try:
         got = peer.received
-        peer.spin_for(4.0)                     # everything but mocap/pose: no tick 0
+        # everything but mocap/pose matched (the barrier names what it waits for, every 1 s):
+        # no tick 0
+        assert peer.spin_until(lambda: "ready barrier: waiting for ['/aiauv/mocap/pose']"
+                               in proc.stderr(), STARTUP, proc), proc.output()
         assert proc.alive() and len(got['ground_truth']) == 0, proc.output()
         qos = contract_qos('lockstep')
         peer.node.create_publisher(M.TOPICS['mocap'][1], M.TOPICS['mocap'][0], qos)
