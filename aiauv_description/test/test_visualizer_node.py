@@ -11,7 +11,12 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from aiauv_description.ros import messages as M
 from aiauv_description.ros.node import LATCHED_QOS
-from aiauv_description.ros.testing import NodeProcess, PeerNode, diagnostics_counters
+from aiauv_description.ros.testing import (
+    NodeProcess,
+    PeerNode,
+    diagnostics_counters,
+    ready_env,
+)
 from aiauv_description.urdf import vehicle_to_urdf
 from aiauv_description.vehicle import load_vehicle
 
@@ -20,6 +25,7 @@ MODULE = 'aiauv_description.visualizer_node'
 DT = 0.01
 SPEC = load_vehicle()
 BAD = {20: 'nan_pose', 30: 'seven_joints', 40: 'unknown_name'}
+INPUTS = ('ground_truth', 'joint_states', 'thruster_state', 'reference', 'joint_reference')
 
 
 def _tick(peer, k):
@@ -47,26 +53,32 @@ def _tick(peer, k):
 
 
 def test_bad_input_is_counted_never_drawn_and_the_urdf_reaches_a_late_subscriber():
-    proc = NodeProcess(MODULE, 9, ['-p', 'every_n_ticks:=2'])
+    # its ready report once its own side of every match holds: its best-effort inputs lose,
+    # and its markers are lost to, whatever comes before
+    proc = NodeProcess(MODULE, 9, ['-p', 'every_n_ticks:=2'],
+                       env=ready_env(['vehicle_markers'], INPUTS))
     peer = PeerNode(9)
     try:
         got = peer.subscribe('vehicle_markers')
         diag = peer.subscribe('diag', DiagnosticArray, '/diagnostics',
                               QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
-        for key in ('ground_truth', 'joint_states', 'thruster_state', 'reference',
-                    'joint_reference'):
+        for key in INPUTS:
             peer.publisher(key)
-        assert peer.wait_matched(proc, 30.0), proc.output()
+        assert peer.wait_ready(proc, '/aiauv/visualizer', 30.0), proc.output()
         n = 130                                   # past t = 1 s: counters on /diagnostics
         for k in range(n):
             _tick(peer, k)
             peer.spin_for(0.01)
         assert peer.spin_until(lambda: (diagnostics_counters(diag, '/aiauv/visualizer')
                                         or {}).get('drawn', 0) >= 40, 15.0), proc.output()
-        peer.spin_for(0.3)
+        marker_ticks = lambda: [round(M.stamp_ns(a.markers[0].header.stamp) * 1e-9 / DT)
+                                for a in got]
+        # up to the last tick drawn (markers go out in stamp order; the last stamp's inputs
+        # are never overwritten by newer ones, so it is always complete and drawn)
+        last = max(k for k in range(0, n, 2) if k not in BAD)
+        assert peer.spin_until(lambda: last in marker_ticks(), 15.0), proc.output()
         assert proc.alive(), proc.output()
-        stamps = [M.stamp_ns(a.markers[0].header.stamp) for a in got]
-        ticks = [round(s * 1e-9 / DT) for s in stamps]
+        ticks = marker_ticks()
         assert all(k % 2 == 0 for k in ticks)                 # every 2nd tick only
         assert not set(ticks) & set(BAD)                      # bad input: no marker
         assert len(ticks) >= 0.8 * (n // 2 - len(BAD))        # it may skip, but rarely here
@@ -82,7 +94,7 @@ def test_bad_input_is_counted_never_drawn_and_the_urdf_reaches_a_late_subscriber
         urdf = peer.subscribe('urdf', M.ROBOT_DESCRIPTION_TOPIC[1],
                               M.ROBOT_DESCRIPTION_TOPIC[0], LATCHED_QOS)
         assert peer.spin_until(lambda: urdf, 10.0), proc.output()
-        peer.spin_for(0.3)
+        peer.spin_for(0.3)               # a window: no second copy within it
         assert len(urdf) == 1 and urdf[0].data == vehicle_to_urdf(SPEC)
         assert ET.fromstring(urdf[0].data).tag == 'robot'
     finally:
