@@ -17,7 +17,12 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from aiauv_description.ros import wire
 from aiauv_description.ros.messages import TOPICS
 from aiauv_description.ros.node import contract_qos
-from aiauv_description.ros.testing import NodeProcess, PeerNode, diagnostics_counters
+from aiauv_description.ros.testing import (
+    NodeProcess,
+    PeerNode,
+    diagnostics_counters,
+    ready_env,
+)
 from aiauv_description.vehicle import load_vehicle
 
 pytestmark = pytest.mark.ros
@@ -27,6 +32,9 @@ MODULE = 'aiauv_allocation.allocator_node'
 DIAG_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 #: The node base is under test, not fault tolerance: two inputs (wrench trigger, joint states).
 NO_HEALTH = ['-p', 'use_thruster_health:=false']
+#: The allocator's ready handshake (its report once its own side of every match holds): what
+#: it publishes before its publisher matched the test's subscription is lost.
+READY = ready_env(['thruster_command'], ['wrench', 'joint_states'])
 
 
 
@@ -56,7 +64,7 @@ def test_second_publisher_ends_a_lockstep_run_naming_the_topic():
 def test_realtime_rejected_trigger_starts_nothing_and_a_second_publisher_is_counted(tmp_path):
     params = tmp_path / 'rt.yaml'
     params.write_text('/**:\n  ros__parameters:\n    mode: realtime\n')
-    proc = NodeProcess(MODULE, 60, ['--params-file', str(params), *NO_HEALTH])
+    proc = NodeProcess(MODULE, 60, ['--params-file', str(params), *NO_HEALTH], env=READY)
     peer = PeerNode(60, name='pipeline_peer', qos=contract_qos('realtime'))
     intruder = None
     try:
@@ -64,20 +72,19 @@ def test_realtime_rejected_trigger_starts_nothing_and_a_second_publisher_is_coun
         peer.publisher('joint_states')
         cmds = peer.subscribe('thruster_command')
         diag = peer.subscribe('diag', DiagnosticArray, '/diagnostics', DIAG_QOS)
-        assert peer.wait_matched(proc), proc.output()
+        assert peer.wait_ready(proc, '/aiauv/allocator'), proc.output()
         q = np.zeros(SPEC.n_joints)
         from rclpy.serialization import deserialize_message as de
         js = de(wire.joint_state(0.0, SPEC.joint_names, q, q, q), TOPICS['joint_states'][1])
+        # joint states before each wrench: matched both ways, they reach the node in that
+        # order, and it takes the side input before the trigger
         peer.publish('joint_states', js)
-        peer.spin_for(0.3)
         good = de(wire.wrench_stamped(0.1, [10.0, 0, 0, 0, 0, 0]), TOPICS['wrench'][1])
         bad = de(wire.wrench_stamped(0.2, [10.0, 0, 0, 0, 0, 0]), TOPICS['wrench'][1])
         bad.wrench.force.y = math.nan
         peer.publish('wrench', good)
         assert peer.spin_until(lambda: len(cmds) == 1, 10.0), proc.output()
-        peer.publish('wrench', bad)                   # rejected: no command for it
-        peer.spin_for(1.0)
-        assert len(cmds) == 1
+        peer.publish('wrench', bad)   # rejected: no command for it (the counters at the end)
         # a careless second computer publishes joint states too: warned and counted, run goes on
         intruder = PeerNode(60, name='careless_peer', qos=contract_qos('realtime'))
         intruder.publisher('joint_states')
@@ -90,13 +97,15 @@ def test_realtime_rejected_trigger_starts_nothing_and_a_second_publisher_is_coun
         t = 1.0   # the counters are published when a tick crosses a whole second
         peer.publish('joint_states', de(wire.joint_state(t, SPEC.joint_names, q, q, q),
                                         TOPICS['joint_states'][1]))
-        peer.spin_for(0.3)
         peer.publish('wrench', de(wire.wrench_stamped(t, np.zeros(6)), TOPICS['wrench'][1]))
         assert peer.spin_until(lambda: (diagnostics_counters(diag, '/aiauv/allocator') or {})
                                .get('foreign_publishers', 0) >= 1, 10.0), \
             (diagnostics_counters(diag, '/aiauv/allocator'), len(cmds), proc.output())
+        assert peer.spin_until(lambda: len(cmds) >= 2, 10.0), proc.output()
+        # two commands, by the node's count too, for the two valid wrenches: none for the
+        # rejected one (its command would have come before the second valid one's)
         c = diagnostics_counters(diag, '/aiauv/allocator')
-        assert c['rejected_wrench'] == 1 and c['published'] == len(cmds) >= 2
+        assert c['rejected_wrench'] == 1 and c['published'] == len(cmds) == 2, (c, len(cmds))
     finally:
         proc.stop()
         peer.close()
@@ -132,7 +141,7 @@ def test_parameters_are_read_only_and_typos_fail(tmp_path):
 def test_lockstep_inputs_with_different_stamps_are_counted():
     """The n-th messages are paired; a differing stamp (lost, duplicated or foreign message)
     is counted as stamp_mismatch and warned about, and the tick is still served."""
-    proc = NodeProcess(MODULE, 62, NO_HEALTH)
+    proc = NodeProcess(MODULE, 62, NO_HEALTH, env=READY)
     peer = PeerNode(62)
     try:
         from rclpy.serialization import deserialize_message as de
@@ -140,7 +149,7 @@ def test_lockstep_inputs_with_different_stamps_are_counted():
         peer.publisher('joint_states')
         cmds = peer.subscribe('thruster_command')
         diag = peer.subscribe('diag', DiagnosticArray, '/diagnostics', DIAG_QOS)
-        assert peer.wait_matched(proc), proc.output()
+        assert peer.wait_ready(proc, '/aiauv/allocator'), proc.output()
         q = np.zeros(SPEC.n_joints)
         for _k, (t_wrench, t_js) in enumerate([(0.0, 0.0), (0.5, 0.5), (1.0, 1.01), (1.5, 1.5)]):
             peer.publish('wrench', de(wire.wrench_stamped(t_wrench, np.zeros(6)),
