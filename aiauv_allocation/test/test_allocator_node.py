@@ -1,6 +1,10 @@
 """Node test: the allocator as a real subprocess (lockstep: one command and one allocation
 error per tick, equal to the core's; NaN wrench rejected, counted, last good held; |f| <= 50 N;
-bad parameter file fails naming the key)."""
+bad parameter file fails naming the key).
+
+The node runs with the pipeline's ready handshake (``ready_env``): the test publishes only after
+its ready report (``wait_ready``), once the node's own side of every match holds; what it
+published before its publishers matched the test's subscriptions would be lost."""
 import math
 
 import numpy as np
@@ -12,7 +16,12 @@ from aiauv_allocation.allocation import Allocator, load_allocator_params
 from aiauv_description.model import build_model
 from aiauv_description.ros import messages as m
 from aiauv_description.ros.node import contract_qos
-from aiauv_description.ros.testing import NodeProcess, PeerNode, diagnostics_counters
+from aiauv_description.ros.testing import (
+    NodeProcess,
+    PeerNode,
+    diagnostics_counters,
+    ready_env,
+)
 from aiauv_description.vehicle import load_vehicle
 
 pytestmark = pytest.mark.ros
@@ -24,7 +33,9 @@ SPEC = load_vehicle()
 def test_allocator_lockstep_matches_core():
     h, n = 0.25, 12                  # 0.25 s ticks: /diagnostics (once per sim second) appears
     # without the plant's health (an undetected fault's allocator): wrench + joint states only
-    proc = NodeProcess('aiauv_allocation.allocator_node', 56, ['-p', 'use_thruster_health:=false'])
+    proc = NodeProcess('aiauv_allocation.allocator_node', 56, ['-p', 'use_thruster_health:=false'],
+                       env=ready_env(['thruster_command', 'allocation_error'],
+                                     ['wrench', 'joint_states']))
     peer = PeerNode(56)
     try:
         peer.publisher('wrench', m.TOPICS['wrench'][1], m.TOPICS['wrench'][0], QOS)
@@ -35,7 +46,7 @@ def test_allocator_lockstep_matches_core():
                        QOS)
         peer.subscribe('diag', DiagnosticArray, '/diagnostics',
                        QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
-        assert peer.wait_matched(proc), proc.output()
+        assert peer.wait_ready(proc, '/aiauv/allocator'), proc.output()
         core = Allocator.from_params(build_model(SPEC), load_allocator_params())
         rng = np.random.default_rng(0)
         expected, taus, qs = [], [], []
@@ -96,7 +107,9 @@ def test_allocator_node_reallocates_on_the_plant_health():
     healthy, then thruster_2 failed (all still actuated: WARN), then thruster_1 failed too (a
     direction lost: ERROR); the degraded status on /diagnostics says which."""
     h = 0.25
-    proc = NodeProcess('aiauv_allocation.allocator_node', 15)
+    proc = NodeProcess('aiauv_allocation.allocator_node', 15,
+                       env=ready_env(['thruster_command'],
+                                     ['wrench', 'joint_states', 'thruster_state']))
     peer = PeerNode(15)
     try:
         for key, topic in (('wrench', 'wrench'), ('js', 'joint_states'),
@@ -106,7 +119,7 @@ def test_allocator_node_reallocates_on_the_plant_health():
                        QOS)
         peer.subscribe('diag', DiagnosticArray, '/diagnostics',
                        QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
-        assert peer.wait_matched(proc), proc.output()
+        assert peer.wait_ready(proc, '/aiauv/allocator'), proc.output()
         core = Allocator.from_params(build_model(SPEC), load_allocator_params())
         q = np.radians([-45, 0, -45, 0, -45, 0, -45, 0])
         tau = np.array([3.0, -2.0, 1.5, 0.4, -0.8, 1.2])
