@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from aiauv_description import recording as rec
-from aiauv_description.ros.testing import NodeProcess, PeerNode
+from aiauv_description.ros.testing import NodeProcess, PeerNode, wait_for
 
 pytestmark = pytest.mark.ros
 
@@ -92,6 +92,22 @@ class _Publisher:
         self.peer.close()
 
 
+def _wait_written(path, proc, n, topic='/aiauv/ground_truth/odom', timeout=30.0):
+    """Until the file, read as a stream while the recorder runs (complete chunks only: one
+    closes every flush period), holds ``n`` messages of ``topic``: everything published has
+    then reached the recorder."""
+    def written():
+        if proc.poll() is not None:
+            raise AssertionError(f'recorder exited:\n{proc.output()}')
+        contents = rec.StreamContents({}, {}, [], [], False, '')
+        try:
+            return sum(contents.channels[m.channel_id].topic == topic
+                       for m in rec.iter_records(path, contents)) >= n
+        except OSError:          # not created yet
+            return False
+    wait_for(written, timeout, f'{n} messages of {topic} in {path}:\n{proc.output()}')
+
+
 def _summary(path):
     from mcap.reader import make_reader
     with open(path, 'rb') as f:
@@ -108,7 +124,7 @@ def test_lockstep_records_ticks_and_closes_on_sigint(tmp_path):
     try:
         pub.wait_matched(proc)
         pub.publish_ticks(60)
-        time.sleep(0.5)
+        _wait_written(path, proc, 60)
         proc.send_signal(signal.SIGINT, timeout=15)
         out = proc.output()
     finally:
@@ -148,7 +164,7 @@ def test_realtime_wall_clock_log_time_and_sigterm(tmp_path):
         t_before = time.time_ns()
         pub.publish_ticks(30)
         t_after = time.time_ns()
-        time.sleep(0.5)
+        _wait_written(path, proc, 30)
         proc.send_signal(signal.SIGTERM, timeout=15)
         out = proc.output()
     finally:
@@ -175,7 +191,9 @@ def test_sigkill_leaves_streamable_file(tmp_path):
     try:
         pub.wait_matched(proc)
         pub.publish_ticks(40)
-        time.sleep(1.2)  # > flush period (0.5 s) + timer period (0.2 s)
+        # all in closed chunks of the running recorder (the bound on what a kill loses, one
+        # flush period, is test_recording's): the kill must leave them readable
+        _wait_written(path, proc, 40)
         proc.kill()
     finally:
         pub.close()
