@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from aiauv_description import recording as rec
+from aiauv_description.ros.testing import wait_for
 
 pytestmark = pytest.mark.ros
 
@@ -72,6 +73,13 @@ class _Sink:
         while not self._stop:
             self.ex.spin_once(timeout_sec=0.05)
 
+    def wait_all(self, n, timeout=15.0):
+        """Until ``n`` messages of every topic arrived (the replay has exited by then; the
+        deadline only bounds a failure)."""
+        wait_for(lambda: all(len(v) >= n for v in self.got.values()), timeout,
+                 f'{n} messages on each of {list(self.got)} '
+                 f'(got {[len(v) for v in self.got.values()]})')
+
     def close(self):
         self._stop = True
         self.th.join(5)
@@ -103,7 +111,7 @@ def test_replay_same_bytes_clock_and_rate_scaling(ros, tmp_path):
         sink = _Sink(ros, name)
         try:
             _replay(path, '--rate', str(rate))
-            time.sleep(0.3)
+            sink.wait_all(N_TICKS)
         finally:
             sink.close()
         odom = sink.got['/aiauv/ground_truth/odom']
@@ -112,6 +120,10 @@ def test_replay_same_bytes_clock_and_rate_scaling(ros, tmp_path):
         # same messages, byte for byte, in order (recorded file order: clock, odom, ...)
         assert [d for _, d in odom] == recorded[1::2]
         assert [d for _, d in clock] == recorded[0::2]
+        # wall-clock arrival times: the replay's timing is what is tested. Tolerances: the
+        # span of the 40 arrivals within 25 % + 30 ms of (N-1) DT / rate (scheduling on a loaded
+        # 2-core machine delays single messages, not the whole span), the median step within
+        # 50 % + 2 ms of DT / rate
         span, steps = _span_and_steps(odom)
         expected = (N_TICKS - 1) * DT / rate
         assert abs(span - expected) < 0.25 * expected + 0.03, (rate, span, expected)
@@ -119,7 +131,7 @@ def test_replay_same_bytes_clock_and_rate_scaling(ros, tmp_path):
         spans[rate] = span
         print(f'rate {rate}: span {span:.3f} s (expected {expected:.3f}), '
               f'median step {np.median(steps) * 1e3:.2f} ms')
-    # timing scales with 1/R
+    # timing scales with 1/R: the span ratio of rates 1 and 4 within 2.5..6 (4 expected)
     assert 2.5 < spans[1.0] / spans[4.0] < 6.0
 
 
@@ -131,7 +143,7 @@ def test_clock_from_log_times_when_recording_has_none(ros, tmp_path):
     sink = _Sink(ros, 'sink_noclock')
     try:
         _replay(path, '--rate', '4', '--topics', '/aiauv/ground_truth/odom')
-        time.sleep(0.3)
+        sink.wait_all(N_TICKS)
     finally:
         sink.close()
     clocks = [deserialize_message(d, Clock).clock for _, d in sink.got['/clock']]
