@@ -103,16 +103,19 @@ def test_qos_events_and_a_burst_on_many_subscriptions():
         qos = contract_qos('lockstep')
         n_topics, n_msgs = 24, 200
         got = {k: [] for k in range(n_topics)}
-        pubs = []
+        pubs, subs = [], []
         for k in range(n_topics):
-            b.create_subscription(Int64, f'burst_{k}', lambda m, k=k: got[k].append(m.data), qos)
+            subs.append(b.create_subscription(Int64, f'burst_{k}',
+                                              lambda m, k=k: got[k].append(m.data), qos))
             pubs.append(a.create_publisher(Int64, f'burst_{k}', qos))
+        # both directions of the DDS match (each writer's and each reader's), and the event
         t_end = time.monotonic() + 15.0
         while time.monotonic() < t_end and not (
-                all(p.get_subscription_count() == 1 for p in pubs) and incompatible):
+                all(p.get_subscription_count() == 1 for p in pubs) and
+                all(s.get_publisher_count() == 1 for s in subs) and incompatible):
             ex.spin_once(timeout_sec=0.05)
         assert incompatible and incompatible[0].total_count >= 1   # the event was delivered
-        time.sleep(0.3)                                   # both directions of the DDS match
+        assert all(s.get_publisher_count() == 1 for s in subs)
         for i in range(n_msgs):
             for p in pubs:
                 p.publish(Int64(data=i))

@@ -46,12 +46,14 @@ def test_messages_in_order_raw_info_timers_services_tasks(ctx):
     ex.add_node(b)
     qos = contract_qos('lockstep')
     typed, raw, infos = [], [], []
-    b.create_subscription(Int64, 'numbers', lambda m: typed.append(m.data), qos)
-    b.create_subscription(Int64, 'numbers', lambda d, info: (raw.append(d), infos.append(info)),
-                          qos, raw=True)
+    subs = [b.create_subscription(Int64, 'numbers', lambda m: typed.append(m.data), qos),
+            b.create_subscription(Int64, 'numbers',
+                                  lambda d, info: (raw.append(d), infos.append(info)),
+                                  qos, raw=True)]
     pub = a.create_publisher(Int64, 'numbers', qos)
-    assert _spin_until(ex, lambda: pub.get_subscription_count() == 2)
-    time.sleep(0.3)  # both directions of the DDS match
+    # both directions of the DDS match: the writer's and each reader's
+    assert _spin_until(ex, lambda: pub.get_subscription_count() == 2 and
+                       all(s.get_publisher_count() == 1 for s in subs))
     n = 500
     for k in range(n):
         pub.publish(Int64(data=k))
@@ -73,7 +75,9 @@ def test_messages_in_order_raw_info_timers_services_tasks(ctx):
     t0 = time.monotonic()
     _spin_until(ex, lambda: time.monotonic() - t0 > 0.5, timeout=1.0)
     assert once == [1]
-    assert 15 <= len(ticks) <= 26                       # 0.5 s / 0.02 s = 25
+    # the timer's period is what is tested: 0.5 s / 0.02 s = 25 ticks, 15..26 allowed (a
+    # loaded machine delays ticks, it never adds any)
+    assert 15 <= len(ticks) <= 26
 
     # the parameter services answer (what `ros2 param set` uses)
     cli = a.create_client(SetParameters, '/lean_b/set_parameters')
@@ -130,8 +134,9 @@ def test_nodes_added_late_entities_destroyed_mid_pass_and_waiting_coroutines(ctx
     subs['second'] = b.create_subscription(Int64, 'both',
                                            lambda m: got['second'].append(m.data), qos)
     pub = a.create_publisher(Int64, 'both', qos)
-    assert _spin_until(ex, lambda: pub.get_subscription_count() == 2)
-    time.sleep(0.3)
+    # both directions of the DDS match: the writer's and each reader's
+    assert _spin_until(ex, lambda: pub.get_subscription_count() == 2 and
+                       all(s.get_publisher_count() == 1 for s in b.subscriptions))
     for k in range(3):
         pub.publish(Int64(data=k))
     assert _spin_until(ex, lambda: len(got['first']) == 3)
