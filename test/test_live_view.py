@@ -38,6 +38,14 @@ def test_bridge_serves_cdr_with_its_schema_and_a_stalled_client_blocks_nothing()
     from aiauv_description.recording.schemas import encoder
     from aiauv_description.ros import wire
     bridge = LiveBridge(port=0, backlog=64)
+    # the server's subscribe events, (client, topic): its listener is looked up per call
+    registered = set()
+    on_subscribe = bridge.on_subscribe
+
+    def record_subscribe(client, channel):
+        registered.add((client.id, channel.topic))
+        on_subscribe(client, channel)
+    bridge.on_subscribe = record_subscribe
     try:
         bridge.advertise('/aiauv/ground_truth/odom', 'nav_msgs/msg/Odometry')
         bridge.advertise('/robot_description', 'std_msgs/msg/String')
@@ -46,7 +54,7 @@ def test_bridge_serves_cdr_with_its_schema_and_a_stalled_client_blocks_nothing()
         stalled = ViewClient(url, read=False, min_channels=2).start()
         _wait(lambda: len(bridge.wanted()) == 2)
         _wait(lambda: len(reader.subscribed) == 2 and len(stalled.subscribed) == 2)
-        time.sleep(0.3)  # both subscriptions registered by the server
+        _wait(lambda: len(registered) == 4)  # both clients' subscriptions, server side
         urdf = encoder('std_msgs/msg/String')({'data': '<robot name="eelume"/>'})
         bridge.forward('/robot_description', urdf)
         # 5000 odometries as fast as possible: forward() never waits for a client
@@ -57,6 +65,8 @@ def test_bridge_serves_cdr_with_its_schema_and_a_stalled_client_blocks_nothing()
                            wire.odometry(k * 0.01, [k * 1e-3, 0, -1], [0, 0, 0, 1],
                                          [0.1, 0, 0], [0, 0, 0]))
         elapsed = time.monotonic() - t0
+        # wall time is the property (forward() does not wait): 5000 take well under 1 s; a
+        # forward blocked on the stalled client would wait for ever, 10 s bounds it
         assert elapsed < 10.0, f'{elapsed:.1f} s for {n} messages: forwarding blocked'
         _wait(lambda: any(t == int(round((n - 1) * 0.01 * 1e9)) for t, _ in
                           reader.messages.get('/aiauv/ground_truth/odom', [])))
@@ -188,8 +198,12 @@ def test_view_node_reads_a_topic_only_while_a_client_wants_it():
         assert peer.spin_until(lambda: 'ws://' in view.stdout(), 30, view), view.output()
         port = re.search(r'ws://[\d.]+:(\d+)', view.stdout()).group(1)
         subs = lambda: peer.node.count_subscribers('/aiauv/joint_states')  # noqa: E731
-        peer.spin_for(2.0)
-        assert subs() == 0                                    # advertised, nobody asks: no reader
+        # advertised (the view says so), nobody asks: no reader, nor one within a window of
+        # 1 s after it (5 graph periods; a reader would be in this peer's graph by then)
+        assert peer.spin_until(lambda: 'serving /aiauv/joint_states' in view.stdout(), 30,
+                               view), view.output()
+        peer.spin_for(1.0)
+        assert subs() == 0
         client = ViewClient(f'ws://127.0.0.1:{port}', min_channels=2).start()
         names = [f'joint_{i}' for i in range(1, 9)]
         k = 0
