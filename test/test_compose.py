@@ -8,7 +8,6 @@ from __future__ import annotations
 import os
 import signal
 import subprocess
-import time
 from pathlib import Path
 
 import pytest
@@ -16,7 +15,7 @@ import yaml
 from mcap.reader import make_reader
 
 from aiauv_description.recording import iter_messages
-from aiauv_description.ros.testing import pids_with_argument, wait_for
+from aiauv_description.ros.testing import pids_with_argument, recorded, wait_for
 
 pytestmark = pytest.mark.ros
 
@@ -83,7 +82,9 @@ def test_ctrl_c_stops_every_container_and_closes_the_recording(tmp_path):
         log = out / 'logs' / 'compose_nodes.log'
         wait_for(lambda: log.exists() and 'ready barrier passed' in log.read_text(), 120,
                   'tick 0')
-        time.sleep(1.0)
+        # ticking and recorded (the closed file must then hold more than 100 messages)
+        wait_for(lambda: recorded(out / 'run.mcap', '/aiauv/ground_truth/odom') > 20, 60,
+                 'ground truth in the recording')
         os.killpg(p.pid, signal.SIGINT)             # a terminal's Ctrl-C: the whole group
         text, _ = p.communicate(timeout=120)
     finally:

@@ -5,14 +5,13 @@ from __future__ import annotations
 import os
 import signal
 import subprocess
-import time
 from pathlib import Path
 
 import pytest
 import yaml
 
 from aiauv_description.recording import iter_messages
-from aiauv_description.ros.testing import pids_with_argument, wait_for
+from aiauv_description.ros.testing import pids_with_argument, recorded, wait_for
 
 pytestmark = pytest.mark.ros
 
@@ -75,7 +74,8 @@ def test_dead_node_is_named_and_recording_kept(tmp_path):
         wait_for(lambda: (out / 'logs' / 'plant.log').exists()
                   and 'ready barrier passed' in (out / 'logs' / 'plant.log').read_text(),
                   120, 'tick 0')
-        time.sleep(2.0)
+        wait_for(lambda: recorded(out / 'run.mcap', '/aiauv/ground_truth/odom') > 10, 60,
+                 'ground truth in the recording')
         os.kill(_node_pids(out)['allocator'], signal.SIGKILL)
         text, _ = p.communicate(timeout=120)
     finally:
@@ -97,7 +97,8 @@ def test_ctrl_c_stops_every_process(tmp_path):
         wait_for(lambda: len(_node_pids(out)) == 8, 60, 'eight node processes (visualizer)')
         wait_for(lambda: 'ready barrier passed' in (out / 'logs' / 'plant.log').read_text(),
                   120, 'tick 0')
-        time.sleep(1.0)
+        wait_for(lambda: recorded(out / 'run.mcap', '/aiauv/ground_truth/odom') > 0, 60,
+                 'ground truth in the recording')
         os.killpg(p.pid, signal.SIGINT)             # a terminal's Ctrl-C: the whole group
         text, _ = p.communicate(timeout=120)
     finally:

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from aiauv_description import recording as rec
-from aiauv_description.ros.testing import NodeProcess, PeerNode, wait_for
+from aiauv_description.ros.testing import NodeProcess, PeerNode, recorded, wait_for
 
 pytestmark = pytest.mark.ros
 
@@ -99,12 +99,7 @@ def _wait_written(path, proc, n, topic='/aiauv/ground_truth/odom', timeout=30.0)
     def written():
         if proc.poll() is not None:
             raise AssertionError(f'recorder exited:\n{proc.output()}')
-        contents = rec.StreamContents({}, {}, [], [], False, '')
-        try:
-            return sum(contents.channels[m.channel_id].topic == topic
-                       for m in rec.iter_records(path, contents)) >= n
-        except OSError:          # not created yet
-            return False
+        return recorded(path, topic) >= n
     wait_for(written, timeout, f'{n} messages of {topic} in {path}:\n{proc.output()}')
 
 

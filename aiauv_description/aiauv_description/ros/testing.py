@@ -18,6 +18,7 @@ has no ``main()``.
   match is lost for good).
 * :func:`wait_for` -- poll a condition until it holds, with a deadline that only bounds a
   failure.
+* :func:`recorded` -- how many messages of a topic a recording being written already holds.
 
 Each test file keeps ROS domain ids of its own, so node tests of different packages can run
 at the same time without hearing each other.
@@ -94,6 +95,19 @@ def wait_for(pred: Callable[[], Any], timeout: float, what: str) -> Any:
             return v
         time.sleep(0.2)
     raise AssertionError(f'timed out waiting for {what}')
+
+
+def recorded(path: Union[str, os.PathLike], topic: str) -> int:
+    """Messages of ``topic`` in an MCAP file that a recorder may still be writing: those of its
+    complete chunks (one closes every flush period), read as a stream; 0 before the file
+    exists."""
+    from aiauv_description import recording
+    contents = recording.StreamContents({}, {}, [], [], False, '')
+    try:
+        return sum(contents.channels[m.channel_id].topic == topic
+                   for m in recording.iter_records(path, contents))
+    except FileNotFoundError:
+        return 0
 
 
 def ready_env(node_publishes: Sequence[TopicKey] = (),
