@@ -4,14 +4,12 @@ Each case runs ``scripts/run_pipeline.sh`` (seven real node processes, the recor
 or, with ``--compose``, the same nodes hosted in node containers) and ``scripts/simulate.sh`` on
 the same scenario and seed for a few seconds of simulated time, then compares the two recordings
 message by message on every contract topic both write: same count per topic, same log times
-(the tick), and every number equal to 1e-9.
+(the tick), and every number equal to 1e-9. The runs of all cases start together, two at a time
+(conftest ``script_runs``): lockstep results do not depend on timing.
 """
 from __future__ import annotations
 
 import math
-import os
-import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,7 +19,6 @@ from aiauv_description.recording import read_topics
 
 pytestmark = pytest.mark.ros
 
-ROOT = Path(__file__).resolve().parents[1]
 
 # (law, estimator, seconds, faults, compose). HOSMO and EKF exercise the mocap (noise, latency,
 # no-data ticks) and the previous-tick inputs (wrench to the HOSMO, allocation error to the
@@ -72,27 +69,44 @@ def _numbers(obj, out: list) -> list:
     return out
 
 
-def _run(script: str, args: list, out: Path) -> None:
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
-    r = subprocess.run(['bash', str(ROOT / 'scripts' / script), *args, '--out', str(out)],
-                       cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, f'{script} failed:\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}'
+def _args(law, estimator, duration, faults, faults_file):
+    args = ['--law', law, '--estimator', estimator, '--duration', str(duration), '--seed', '7']
+    return args + (['--scenario', str(faults_file)] if faults else [])
+
+
+#: The case whose one-process run also draws the scene (``--visualize``, which changes no
+#: contract topic): test_visualizer_recording reads these two runs too.
+SCENE_CASE = CASES[0]
+
+
+@pytest.fixture(scope='module')
+def runs(script_runs, tmp_path_factory):
+    """Every case's two runs, started at once (two at a time, ``script_runs``)."""
+    faults_file = tmp_path_factory.mktemp('equivalence') / 'faults.yaml'
+    faults_file.write_text(FAULTS)
+    started = {}
+    for case in CASES:
+        law, estimator, duration, faults, compose = case
+        args = _args(law, estimator, duration, faults, faults_file)
+        started[case] = (
+            ('run_pipeline.sh', args + (['--compose'] if compose else [])),
+            ('simulate.sh', args + (['--visualize'] if case == SCENE_CASE else [])))
+        for script, a in started[case]:
+            script_runs.start(script, a)
+    return started
 
 
 @pytest.mark.parametrize('law, estimator, duration, faults, compose', CASES)
-def test_pipeline_equals_one_process(tmp_path, law, estimator, duration, faults, compose):
-    args = ['--law', law, '--estimator', estimator, '--duration', str(duration), '--seed', '7']
-    if faults:
-        (tmp_path / 'faults.yaml').write_text(FAULTS)
-        args += ['--scenario', str(tmp_path / 'faults.yaml')]
-    _run('run_pipeline.sh', args + (['--compose'] if compose else []), tmp_path / 'pipeline')
+def test_pipeline_equals_one_process(runs, script_runs, law, estimator, duration, faults,
+                                     compose):
+    pipeline, simulate = (script_runs.result(*r)
+                          for r in runs[(law, estimator, duration, faults, compose)])
     if compose:    # the nodes really shared one process (the default grouping)
-        hosted = yaml.safe_load((tmp_path / 'pipeline' / 'processes.yaml').read_text())
+        hosted = yaml.safe_load((pipeline / 'processes.yaml').read_text())
         assert list(hosted) == ['compose_all'] and len(hosted['compose_all']) == 8, hosted
-    _run('simulate.sh', args, tmp_path / 'simulate')
     topics = [f'/aiauv/{t}' for t in TOPICS] + ['/clock']
-    a = read_topics(tmp_path / 'pipeline' / 'run.mcap', topics)
-    b = read_topics(tmp_path / 'simulate' / 'run.mcap', topics)
+    a = read_topics(pipeline / 'run.mcap', topics)
+    b = read_topics(simulate / 'run.mcap', topics)
     n_ticks = int(round(duration / 0.01))
     assert len(a['/aiauv/ground_truth/odom']) == n_ticks + 1
     compared = 0

@@ -7,8 +7,6 @@ there too; a lockstep pipeline
 the run's start, and every per-tick topic still has one message per tick."""
 from __future__ import annotations
 
-import os
-import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -20,18 +18,14 @@ from aiauv_description.visualization import load_visualizer_params
 
 pytestmark = pytest.mark.ros
 
-ROOT = Path(__file__).resolve().parents[1]
 SPEC = load_vehicle()
 P = load_visualizer_params()
 MARKERS, URDF = '/aiauv/visualization/vehicle', '/robot_description'
-ARGS = ['--duration', '2', '--seed', '3']
-
-
-def _run(script: str, args: list, out: Path) -> None:
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
-    r = subprocess.run(['bash', str(ROOT / 'scripts' / script), *args, '--out', str(out)],
-                       cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, f'{script} failed:\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}'
+DURATION = 3.0
+#: The two runs of test_lockstep_equivalence's first case (conftest ``script_runs``: one pair
+#: of runs serves both files): the default scenario and law, ground truth as the estimate.
+ARGS = ['--law', 'gsta', '--estimator', 'ground_truth', '--duration', str(DURATION),
+        '--seed', '7']
 
 
 def _read(path: Path):
@@ -165,17 +159,16 @@ def _check_tf(topics):
             np.testing.assert_allclose(world(th.name)[:3, 3], _pose(arrows[j])[0], atol=1e-9)
 
 
-def test_scene_in_the_recordings_matches_the_recorded_state(tmp_path):
-    _run('simulate.sh', ARGS + ['--visualize'], tmp_path / 'sim')
-    sim, _ = _read(tmp_path / 'sim' / 'run.mcap')
+def test_scene_in_the_recordings_matches_the_recorded_state(script_runs):
+    script_runs.start('run_pipeline.sh', ARGS)          # meanwhile
+    sim, _ = _read(script_runs.result('simulate.sh', ARGS + ['--visualize']) / 'run.mcap')
     _check_scene(sim)
     _check_tf(sim)
     assert [t for t, _, _ in sim[URDF]] == [0]
     assert sim[URDF][0][1].data.startswith('<?xml') and '<robot' in sim[URDF][0][1].data
 
-    _run('run_pipeline.sh', ARGS, tmp_path / 'pipe')
-    pipe, counts = _read(tmp_path / 'pipe' / 'run.mcap')
-    n = int(round(2 / 0.01)) + 1
+    pipe, counts = _read(script_runs.result('run_pipeline.sh', ARGS) / 'run.mcap')
+    n = int(round(DURATION / 0.01)) + 1
     for topic, k in counts.items():      # the per-tick topics keep one message per tick
         if topic not in (MARKERS, URDF, '/diagnostics', '/aiauv/setpoint',
                          '/aiauv/estimate/hosmo', '/aiauv/thrusters/health'):   # event-driven
