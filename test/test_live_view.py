@@ -92,7 +92,8 @@ def test_bridge_serves_cdr_with_its_schema_and_a_stalled_client_blocks_nothing()
         bridge.close()
 
 
-DURATION = 30.0   # s simulated: three progress lines (10, 20, 30 s) for the speed
+DURATION = 20.0   # s simulated: two progress lines (10, 20 s), the speed between them (the
+#                   stalled client's backlog is full within a second)
 
 
 def _run(out: Path, view: bool, clients=()):
