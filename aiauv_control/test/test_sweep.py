@@ -180,6 +180,11 @@ def test_interrupted_sweep_resumes_every_sample_once(tmp_path, scheduler):
     ids = [r['id'] for r in rows]
     assert sorted(ids) == sorted(t['id'] for t in tasks(load_spec(f)))   # each exactly once
     assert res.read_text().splitlines()[:len(first)] == first            # kept, not rerun
+    # the killed sweep's sample still runs in a worker (a task cannot be stopped): restart
+    # the workers, so that the next tests (and the cluster's shutdown) do not wait for it
+    from dask.distributed import Client
+    with Client(scheduler, timeout=30) as c:
+        c.restart(timeout=60)
 
 
 @pytest.mark.slow
