@@ -84,10 +84,29 @@ def measure(path: Path) -> Measured:
                     band_crossings(f, BAND_N) / (t1 - t0), tracking, step)
 
 
+#: The paper's Table II law-B configuration (the last test).
+TABLE2 = Path(scenario_for('c_shape', 'gsta')).parent / 'table2_c_shape_gsta_hosmo.yaml'
+
+
+@pytest.fixture(scope='module')
+def runs():
+    """The four runs of this file (one per shape, Table II's), started at once in two worker
+    processes (each run is one CPU-bound process; the machine has two cores). Spawned, not
+    forked: this process may hold DDS threads of earlier node tests."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+    pool = ProcessPoolExecutor(2, mp_context=multiprocessing.get_context('spawn'))
+    futures = {shape: pool.submit(measure, scenario_for(shape, 'gsta_hosmo'))
+               for shape in sorted(TRACKED_DOF)}
+    futures['table2'] = pool.submit(measure, TABLE2)
+    yield futures
+    pool.shutdown(wait=True, cancel_futures=True)
+
+
 @pytest.fixture(scope='module', params=sorted(TRACKED_DOF))
-def law_b(request) -> Tuple[str, Measured]:
+def law_b(request, runs) -> Tuple[str, Measured]:
     """One run per shape of its shipped default law-B case, shared by the tests below."""
-    return request.param, measure(scenario_for(request.param, 'gsta_hosmo'))
+    return request.param, runs[request.param].result()
 
 
 def test_band_crossings_counts_full_swings_only():
@@ -128,10 +147,10 @@ def test_law_b_tracks_through_the_manoeuvre(law_b):
 
 
 @pytest.mark.slow
-def test_table2_c_shape_does_not_meet_the_property():
+def test_table2_c_shape_does_not_meet_the_property(runs):
     """The documented finding: Table II's HOSMO (printed gains, L = 0.1) chatters here. Both
     thrust criteria fail by a wide margin (measured: RMS 36 N, 3.4-6.2 swings per thruster and
     second, 29 % of the thruster samples at the 50 N limit), while the base tracks to ~1 mm."""
-    m = measure(Path(scenario_for('c_shape', 'gsta')).parent / 'table2_c_shape_gsta_hosmo.yaml')
+    m = runs['table2'].result()
     assert m.rms_n > 2 * RMS_MAX_N, f'thrust RMS {m.rms_n:.1f} N'
     assert m.swings_per_s.min() > 2 * CROSSINGS_MAX_PER_S, f'swings per s {m.swings_per_s}'
