@@ -82,7 +82,9 @@ def test_lockstep_handshake_bad_input_and_same_numbers_as_the_core():
         q_used[5] = q_d[4]                       # bad joint reference: keep the last good q_d
         refs[6] = joint_reference(0.123, q_d[6])  # not tick 6's stamp: counted, still used
         for k in range(n_ticks):
-            # the plant waits: nothing of tick k+1 before both inputs of tick k
+            # the plant waits: nothing of tick k+1 before both inputs of tick k. Absence is
+            # what is tested, so these are windows of wall time (0.15 s, 0.3 s), not waits for
+            # an event; that tick k+1 then used both inputs the core comparison below shows
             peer.spin_for(0.15 if k < 2 else 0.0)
             assert len(got['ground_truth']) == k + 1
             peer.cmd.publish(sent[k])
@@ -94,7 +96,7 @@ def test_lockstep_handshake_bad_input_and_same_numbers_as_the_core():
                 proc.output()
         # the last tick (t = duration) is published, but the plant ends the run only once
         # that tick's inputs are in too (every node has computed it); it does not integrate it
-        peer.spin_for(0.3)
+        peer.spin_for(0.3)                     # a window: it does not end within it
         assert proc.poll() is None, 'ended before the last tick was computed'
         peer.cmd.publish(command(n_ticks * DT_CTRL, good[0]))
         peer.ref.publish(joint_reference(n_ticks * DT_CTRL, q_d[-1]))
