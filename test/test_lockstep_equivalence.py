@@ -28,8 +28,8 @@ pytestmark = pytest.mark.ros
 # previous-tick inputs (wrench to the HOSMO, allocation error to the controller). The fault
 # case below; the composed case: the HOSMO chain (every kind of input) in the default grouping,
 # every node in one container.
-CASES = [(law, est, 2.0, False, None) for law in law_names() for est in estimator_names()
-         if accepts(law, est)] + \
+CASES = [(law, est, 3.0 if (law, est) == ('gsta', 'ground_truth') else 2.0, False, None)
+         for law in law_names() for est in estimator_names() if accepts(law, est)] + \
     [('gsta', 'ground_truth', 2.0, True, None), ('gsta_hosmo', 'hosmo', 2.0, False, 'all')]
 
 # The fault case: the plant applies each fault at the same tick in both runs, reports it in

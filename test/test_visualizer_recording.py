@@ -13,8 +13,11 @@ import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
 
+from aiauv_control.laws import law_class
+from aiauv_description.messages.topics import lockstep_tick_topics
 from aiauv_description.vehicle import load_vehicle
 from aiauv_description.visualization.scene import load_visualizer_params
+from aiauv_observers.estimators import estimator_class
 
 pytestmark = pytest.mark.ros
 
@@ -169,10 +172,11 @@ def test_scene_in_the_recordings_matches_the_recorded_state(script_runs):
 
     pipe, counts = _read(script_runs.result('run_pipeline.sh', ARGS) / 'run.mcap')
     n = int(round(DURATION / 0.01)) + 1
-    for topic, k in counts.items():      # the per-tick topics keep one message per tick
-        if topic not in (MARKERS, URDF, '/diagnostics', '/aiauv/setpoint',
-                         '/aiauv/estimate/hosmo', '/aiauv/thrusters/health'):   # event-driven
-            assert k == n, (topic, k)
+    # the run's per-tick topics (the topic table's, for its estimator and law) keep one
+    # message per tick
+    for t in lockstep_tick_topics(estimator_class('ground_truth').publishes,
+                                  law_class('gsta').diagnostics_topic):
+        assert counts.get(t.absolute()) == n, (t.absolute(), counts.get(t.absolute()))
     assert [t for t, _, _ in pipe[URDF]] == [0] and pipe[URDF][0][1].data == sim[URDF][0][1].data
     # the node draws what the one-process run draws, at the same log times: the same bytes
     # (rmw may add up to 3 bytes of trailing slack) as long as it skipped no tick; it may skip
