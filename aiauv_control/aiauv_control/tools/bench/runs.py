@@ -40,6 +40,7 @@ import yaml
 
 from aiauv_control.scenario import ScenarioError
 from aiauv_control.tools.bench.view_client import ViewClient
+from aiauv_control.tools.common import fail
 from aiauv_control.tools.run.closed_loop import ClosedLoop
 from aiauv_control.tools.run.pipeline import (
     Pipeline,
@@ -84,8 +85,7 @@ def closed_loop_main(argv: Optional[List[str]] = None) -> int:
     try:
         sc = resolve_scenario(ns)
     except ScenarioError as exc:
-        print(f'bench_closed_loop: malformed scenario: {exc}', file=sys.stderr)
-        return 2
+        return fail('bench_closed_loop', f'malformed scenario: {exc}')
     if ns.compiled_kernels:
         for node in ('hosmo', 'gsta_controller'):
             sc.overrides.setdefault(node, {})['compiled_kernels'] = True
@@ -281,8 +281,7 @@ def pipeline_main(argv: Optional[List[str]] = None) -> int:
         rc = _run_pipeline(['--duration', f'{ns.duration:g}', '--mode', 'lockstep'] + ns.extra,
                            d, root, env={'AIAUV_CPU_REPORT': '1'})
         if rc != 0:
-            print(f'bench_pipeline: lockstep run failed (exit code {rc})', file=sys.stderr)
-            return rc
+            return fail('bench_pipeline', f'lockstep run failed (exit code {rc})', rc)
         sim, wall, factor = lockstep_factor(plant_log(d))
         lines.append(f'pipeline lockstep: {sim:g} s simulated in {wall:.1f} s after start-up, '
                      f'real-time factor {factor:.1f}x ({1e3 * wall / max(sim / 0.01, 1):.2f} ms '
@@ -368,8 +367,7 @@ def view_main(argv: Optional[List[str]] = None) -> int:
                 c.stop()
                 received = sum(len(v) for v in c.messages.values())
             if code != 0:
-                print(f'bench_view: {kind} run {k} failed (exit code {code})', file=sys.stderr)
-                return 1
+                return fail('bench_view', f'{kind} run {k} failed (exit code {code})', 1)
             f = lockstep_factor(out / 'logs' / 'plant.log')[2]
             factors[kind].append(f)
             used = node_cpu(out / 'logs')
@@ -399,9 +397,8 @@ def main(argv: Optional[List[str]] = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     kinds = {'closed-loop': closed_loop_main, 'pipeline': pipeline_main, 'view': view_main}
     if not argv or argv[0] not in kinds:
-        print('usage: python -m aiauv_control.tools.bench.runs {closed-loop|pipeline|view} '
-              '[options]', file=sys.stderr)
-        return 2
+        return fail('usage', 'python -m aiauv_control.tools.bench.runs {closed-loop|pipeline|view} '
+                    '[options]')
     return kinds[argv[0]](argv[1:])
 
 

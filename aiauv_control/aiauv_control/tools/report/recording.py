@@ -32,6 +32,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from aiauv_control.tools.common import fail, pyplot, save_figure
 from aiauv_control.tools.report import metrics as M
 from aiauv_control.tools.report import series
 from aiauv_control.tools.report.demand import demand_summary
@@ -189,19 +190,11 @@ def _problems(counters: Dict[str, Dict[str, int]]) -> List[str]:
 # --------------------------------------------------------------------------------------------
 # Figures
 # --------------------------------------------------------------------------------------------
-def _plt():
-    import matplotlib  # lazy: matplotlib only when a figure is drawn
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt  # lazy: matplotlib only when a figure is drawn
-    return plt
-
-
 def _fig_pose(path: Path, t, p, rpy, p_d, rpy_d) -> None:
-    plt = _plt()
     # unwrap yaw so that a turn through ±180° plots as a continuous line
     rpy, rpy_d = rpy.copy(), rpy_d.copy()
     rpy[:, 2], rpy_d[:, 2] = np.unwrap(rpy[:, 2]), np.unwrap(rpy_d[:, 2])
-    fig, ax = plt.subplots(3, 2, figsize=(11, 8), sharex=True)
+    fig, ax = pyplot().subplots(3, 2, figsize=(11, 8), sharex=True)
     labels = [('x [m]', 'roll [deg]'), ('y [m]', 'pitch [deg]'), ('z [m]', 'yaw [deg]')]
     for i in range(3):
         ax[i, 0].plot(t, p[:, i], label='actual')
@@ -216,15 +209,12 @@ def _fig_pose(path: Path, t, p, rpy, p_d, rpy_d) -> None:
     ax[2, 0].set_xlabel('time [s]')
     ax[2, 1].set_xlabel('time [s]')
     fig.suptitle('Base pose vs reference (cf. Fig. 4/5 a, c, e)')
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 def _fig_thrusters(path: Path, t, f, names, limit, t_cmd=None, f_cmd=None) -> None:
-    plt = _plt()
     m = f.shape[1]
-    fig, ax = plt.subplots(m, 1, figsize=(9, 1.6 * m + 1), sharex=True, squeeze=False)
+    fig, ax = pyplot().subplots(m, 1, figsize=(9, 1.6 * m + 1), sharex=True, squeeze=False)
     for i in range(m):
         a = ax[i, 0]
         a.plot(t, f[:, i], label='produced')
@@ -238,15 +228,12 @@ def _fig_thrusters(path: Path, t, f, names, limit, t_cmd=None, f_cmd=None) -> No
     ax[0, 0].legend(loc='upper right')
     ax[-1, 0].set_xlabel('time [s]')
     fig.suptitle(f'Thruster forces, ±{limit:g} N limit (cf. Fig. 4/5 b, d, f)')
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 def _fig_series(path: Path, t, y, labels, title, ylabel, t_ref=None, y_ref=None) -> None:
-    plt = _plt()
     n = y.shape[1]
-    fig, ax = plt.subplots(n, 1, figsize=(9, 1.5 * n + 1), sharex=True, squeeze=False)
+    fig, ax = pyplot().subplots(n, 1, figsize=(9, 1.5 * n + 1), sharex=True, squeeze=False)
     for i in range(n):
         ax[i, 0].plot(t, y[:, i], label='actual' if y_ref is not None else None)
         if y_ref is not None:
@@ -257,9 +244,7 @@ def _fig_series(path: Path, t, y, labels, title, ylabel, t_ref=None, y_ref=None)
         ax[0, 0].legend(loc='best')
     ax[-1, 0].set_xlabel('time [s]')
     fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 # --------------------------------------------------------------------------------------------
@@ -561,8 +546,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                    help='skip vehicle.gif (the rest of the report is unchanged)')
     a = p.parse_args(argv)
     if not Path(a.file).is_file():
-        print(f'error: {a.file}: no such file', file=sys.stderr)
-        return 2
+        return fail('error', f'{a.file}: no such file')
     r = make_report(a.file, a.out, a.transient, a.namespace, animate=not a.no_animation)
     out = Path(a.out) if a.out else Path(a.file).parent
     print(f"wrote {out / 'report.md'}, {out / 'metrics.json'} and {len(r['figures'])} figures")

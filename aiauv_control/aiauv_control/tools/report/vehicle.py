@@ -17,6 +17,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 import yaml
 
+from aiauv_control.tools.common import pyplot, save_figure
 from aiauv_control.tools.report import series
 from aiauv_description.kinematics import vehicle_frames
 from aiauv_description.model import build_model
@@ -78,13 +79,6 @@ def _link_segments(frames) -> np.ndarray:
     return np.stack([c[:, 0:3, 3] - half, c[:, 0:3, 3] + half], axis=1)
 
 
-def _plt():
-    import matplotlib  # lazy: matplotlib only when a figure is drawn
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt  # lazy: matplotlib only when a figure is drawn
-    return plt
-
-
 def _index_at(t: np.ndarray, when: float) -> int:
     return int(min(np.searchsorted(t, when - 1e-9), t.size - 1))
 
@@ -92,7 +86,7 @@ def _index_at(t: np.ndarray, when: float) -> int:
 def figure_shapes(path: Path, model, track: VehicleTrack, times: Sequence[float]) -> None:
     """One 3D panel per instant of ``times``: the vehicle's links as cylinders, the reference
     base position and heading (an arrow), on common axes limits (metres, ``world``, z up)."""
-    plt = _plt()
+    plt = pyplot()
     n = len(times)
     cols = min(n, 3)
     rows = (n + cols - 1) // cols
@@ -128,9 +122,7 @@ def figure_shapes(path: Path, model, track: VehicleTrack, times: Sequence[float]
         ax.view_init(elev=25, azim=-60)
     fig.suptitle('Vehicle shape at the reference changes (red: reference base position and '
                  'heading)', fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    save_figure(fig, path, dpi=90)
 
 
 def _blit_writer(fps: int):
@@ -153,7 +145,7 @@ def animation(path: Path, model, track: VehicleTrack, max_frames: int = MAX_FRAM
               fps: int = FPS) -> int:
     """GIF of the vehicle from above (x–y) and from the side (x–z) with its reference base
     position and heading and the trail of the base; returns the number of frames."""
-    plt = _plt()
+    plt = pyplot()
     idx = np.unique(np.linspace(0, track.t.size - 1, max(2, min(max_frames, track.t.size)))
                     .round().astype(int))
     data = model.model.createData()

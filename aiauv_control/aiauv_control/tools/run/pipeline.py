@@ -43,6 +43,7 @@ from aiauv_allocation.allocation import load_allocator_params
 from aiauv_control.laws import help_lines as law_help
 from aiauv_control.laws import law_class, law_names
 from aiauv_control.scenario import SHAPES, PairError, Scenario, ScenarioError, case, load_scenario
+from aiauv_control.tools.common import fail, stamped_dir
 from aiauv_control.tools.report.recording import make_report
 from aiauv_control.tools.run.composition import (
     COMPOSE_CHOICES,
@@ -522,25 +523,19 @@ def main(argv: Optional[List[str]] = None) -> int:
                     help='port of the live view (default 8765; 0 = any free port)')
     ns = ap.parse_args(argv)
     if ns.restart and ns.compose:
-        print('run_pipeline: --restart restarts one node process: not with --compose',
-              file=sys.stderr)
-        return 2
+        return fail('run_pipeline', '--restart restarts one node process: not with --compose')
     if ns.restart and ns.mode != 'realtime':
-        print('run_pipeline: --restart is for --mode realtime only (in lockstep a dead node '
-              'ends the run, naming it)', file=sys.stderr)
-        return 2
+        return fail('run_pipeline', '--restart is for --mode realtime only (in lockstep a dead '
+                    'node ends the run, naming it)')
     try:
         sc = resolve_scenario(ns)
     except ScenarioError as exc:
-        print(f'run_pipeline: malformed scenario: {exc}', file=sys.stderr)
-        return 2
-    out = Path(ns.out) if ns.out else Path('runs') / (
-        f'{sc.name}-{datetime.datetime.now():%Y%m%d-%H%M%S}')
+        return fail('run_pipeline', f'malformed scenario: {exc}')
+    out = Path(ns.out) if ns.out else stamped_dir(sc.name)
     try:
         prepare_output(out)
     except OSError as exc:
-        print(f'run_pipeline: {exc}', file=sys.stderr)
-        return 2
+        return fail('run_pipeline', str(exc))
     code = Pipeline(sc, ns.mode, out, visualizer=not ns.no_visualizer,
                     view_port=ns.view_port if ns.view else None, restart=ns.restart,
                     compose=ns.compose).run()

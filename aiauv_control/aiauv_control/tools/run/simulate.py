@@ -6,7 +6,6 @@ Exit codes: 0 success; 1 the run failed; 2 bad arguments or a malformed scenario
 """
 from __future__ import annotations
 
-import datetime
 import json
 import sys
 from pathlib import Path
@@ -15,6 +14,7 @@ from typing import Any, Dict, List, Optional
 import yaml
 
 from aiauv_control.scenario import PAPER_CASES, Scenario, ScenarioError, case
+from aiauv_control.tools.common import fail, stamped_dir
 from aiauv_control.tools.run.closed_loop import ClosedLoop, summarize
 from aiauv_control.tools.run.pipeline import (
     build_parser,
@@ -106,13 +106,11 @@ def main(argv: Optional[List[str]] = None) -> int:
     ns = ap.parse_args(argv)
     if ns.visualize and ns.no_record:
         ap.error('--visualize writes into run.mcap: not with --no-record')
-    stamp = f'{datetime.datetime.now():%Y%m%d-%H%M%S}'
     try:
         scenarios = _paper_cases(ns) if ns.cases else [resolve_scenario(ns)]
     except ScenarioError as exc:
-        print(f'simulate: malformed scenario: {exc}', file=sys.stderr)
-        return 2
-    base = Path(ns.out) if ns.out else Path('runs') / f'simulate-{stamp}'
+        return fail('simulate', f'malformed scenario: {exc}')
+    base = Path(ns.out) if ns.out else stamped_dir('simulate')
     rows = []
     for sc in scenarios:
         out = base / sc.name if ns.cases else base
@@ -120,11 +118,9 @@ def main(argv: Optional[List[str]] = None) -> int:
             s = run_one(sc, out, record=not ns.no_record, quiet=ns.cases,
                         visualize=ns.visualize)
         except OSError as exc:
-            print(f'simulate: {exc}', file=sys.stderr)
-            return 2
+            return fail('simulate', str(exc))
         except Exception as exc:
-            print(f'simulate: {sc.name} failed: {type(exc).__name__}: {exc}', file=sys.stderr)
-            return 1
+            return fail('simulate', f'{sc.name} failed: {type(exc).__name__}: {exc}', 1)
         rows.append(s)
         print(f"simulate: {sc.name}: {sc.duration:g} s in {s['wall_time_s']:.1f} s "
               f"({s['real_time_factor']:.0f}x) -> {out}", flush=True)

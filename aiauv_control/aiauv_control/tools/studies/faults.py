@@ -43,6 +43,7 @@ import numpy as np
 from aiauv_control.laws import help_lines as law_help
 from aiauv_control.laws import law_names
 from aiauv_control.scenario import PAPER_LAWS, ScenarioError, case, load_scenario, shipped_dir
+from aiauv_control.tools.common import fail
 from aiauv_control.tools.run.closed_loop import ClosedLoop
 from aiauv_control.tools.studies import faults_runtime as fr
 from aiauv_description.vehicle import load_vehicle
@@ -239,16 +240,14 @@ def main(argv: Optional[List[str]] = None) -> int:
         build_parser().error(f'--laws: unknown law(s) {unknown}; one of {", ".join(law_names())}')
     groups = [g for g in GROUPS if getattr(ns, g)] or list(GROUPS)
     if not ns.error_from >= ns.fault_time or not ns.duration > ns.error_from:
-        print('faults: need --fault-time <= --error-from < --duration', file=sys.stderr)
-        return 2
+        return fail('faults', 'need --fault-time <= --error-from < --duration')
     try:       # the scenarios the groups run: a malformed one is exit 2 before any run
         for law in ns.laws.split(',') if 'thrusters' in groups else ():
             case('c_shape', law)
         if 'runtime' in groups:
             load_scenario(shipped_dir() / 'lab_c_shape_gsta_ekf.yaml')
     except ScenarioError as exc:
-        print(f'faults: malformed scenario: {exc}', file=sys.stderr)
-        return 2
+        return fail('faults', f'malformed scenario: {exc}')
     cases = [c for g in groups for c in GROUPS[g](ns)]
     print(f'faults: {len(cases)} cases ({", ".join(groups)}), {ns.workers} workers', flush=True)
     wall = time.monotonic()

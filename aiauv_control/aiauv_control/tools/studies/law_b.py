@@ -41,7 +41,6 @@ arguments.
 from __future__ import annotations
 
 import argparse
-import datetime
 import itertools
 import json
 import math
@@ -55,6 +54,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from aiauv_control.scenario import PAPER_LAWS, ScenarioError, case
+from aiauv_control.tools.common import fail, pyplot, save_figure, stamped_dir
 from aiauv_control.tools.report.metrics import band_crossings
 from aiauv_control.tools.run.closed_loop import ClosedLoop, summarize
 
@@ -94,16 +94,10 @@ class Config:
 
     def changes(self) -> List[str]:
         """Printed settings this configuration changes (the period does not count)."""
-        out = []
-        if self.gains != PRINT.gains:
-            out.append(f'gains {self.gains}')
-        if self.L != PRINT.L:
-            out.append(f'L {self.L:g}')
-        if self.servo != PRINT.servo:
-            out.append(f'servo {self.servo}')
-        if self.joint_model != PRINT.joint_model:
-            out.append(f'joint {self.joint_model}')
-        return out
+        shown = {'gains': ('gains', self.gains), 'L': ('L', f'{self.L:g}'),
+                 'servo': ('servo', self.servo), 'joint_model': ('joint', self.joint_model)}
+        return [f'{label} {value}' for k, (label, value) in shown.items()
+                if getattr(self, k) != getattr(PRINT, k)]
 
     def overrides(self, duration: float) -> Dict[str, Any]:
         """``load_scenario`` overrides: the top-level period reaches the controller, the HOSMO,
@@ -170,13 +164,10 @@ def pairs() -> List[Tuple[str, Config]]:
     period never: it is not adoptable). With the OFAT rows, every configuration with one or two
     printed settings changed: what the choice needs when no single change qualifies."""
     names = [f for f in FACTORS if f != 'period']
-    rows = []
-    for a, b in itertools.combinations(names, 2):
-        for va in FACTORS[a]:
-            for vb in FACTORS[b]:
-                if va != getattr(PRINT, a) and vb != getattr(PRINT, b):
-                    rows.append((f'{a} + {b}', replace(PRINT, **{a: va, b: vb})))
-    return rows
+    return [(f'{a} + {b}', replace(PRINT, **{a: va, b: vb}))
+            for a, b in itertools.combinations(names, 2)
+            for va in FACTORS[a] for vb in FACTORS[b]
+            if va != getattr(PRINT, a) and vb != getattr(PRINT, b)]
 
 
 def grid(full: bool, with_pairs: bool = False) -> List[Config]:
@@ -388,10 +379,7 @@ def choice_text(ch: Dict[str, Any], results: Dict[str, Dict[str, Any]]) -> str:
 
 def figure(results: Dict[str, Dict[str, Any]], full: bool, path: Path) -> None:
     """Thrust RMS and swings/s per OFAT row, one column of panels per shape, log scale."""
-    import matplotlib  # lazy: matplotlib only when a figure is drawn
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt  # lazy: matplotlib only when a figure is drawn
-    fig, axes = plt.subplots(2, len(SHAPES), figsize=(7 * len(SHAPES), 8), squeeze=False)
+    fig, axes = pyplot().subplots(2, len(SHAPES), figsize=(7 * len(SHAPES), 8), squeeze=False)
     colours = {'print': 'tab:red', 'default': 'tab:blue'}
     for j, shape in enumerate(SHAPES):
         labels, rms, sw, col = [], [], [], []
@@ -416,9 +404,7 @@ def figure(results: Dict[str, Dict[str, Any]], full: bool, path: Path) -> None:
             ax.set_xticks(x, labels, rotation=75, fontsize=7)
             ax.set_title(f'{shape} (red: around the print, blue: around the default)',
                          fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 # --------------------------------------------------------------------------------------------
@@ -483,21 +469,17 @@ def run_study(jobs: Sequence[Job], duration: float, workers: int, out: Path,
 def main(argv: Optional[List[str]] = None) -> int:
     ns = build_parser().parse_args(argv)
     if not ns.duration >= MIN_DURATION_S:
-        print(f'study_law_b: --duration must be >= {MIN_DURATION_S:g} s (the reference '
-              f'changes at 100 s), got {ns.duration:g}', file=sys.stderr)
-        return 2
+        return fail('study_law_b', f'--duration must be >= {MIN_DURATION_S:g} s (the '
+                    f'reference changes at 100 s), got {ns.duration:g}')
     if ns.workers < 1:
-        print('study_law_b: --workers must be >= 1', file=sys.stderr)
-        return 2
+        return fail('study_law_b', '--workers must be >= 1')
     try:       # the scenarios the study runs: a malformed one is exit 2 before any run
         for shape in SHAPES:
             for law in PAPER_LAWS:
                 case(shape, law)
     except ScenarioError as exc:
-        print(f'study_law_b: malformed scenario: {exc}', file=sys.stderr)
-        return 2
-    out = Path(ns.out) if ns.out else \
-        Path('runs') / f'study_law_b-{datetime.datetime.now():%Y%m%d-%H%M%S}'
+        return fail('study_law_b', f'malformed scenario: {exc}')
+    out = Path(ns.out) if ns.out else stamped_dir('study_law_b')
     out.mkdir(parents=True, exist_ok=True)
     wall0 = time.monotonic()
     jobs = [Job(s, None) for s in SHAPES] + [Job(s, c) for s in SHAPES

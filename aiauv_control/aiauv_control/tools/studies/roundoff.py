@@ -22,6 +22,7 @@ from typing import Any, Dict, List, Optional
 import numpy as np
 
 from aiauv_control.scenario import ScenarioError
+from aiauv_control.tools.common import fail
 from aiauv_control.tools.run.closed_loop import ClosedLoop, summarize
 from aiauv_control.tools.run.pipeline import add_case_arguments, resolve_scenario
 from aiauv_control.tools.run.simulate import table
@@ -78,8 +79,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     try:
         sc = resolve_scenario(ns)
     except ScenarioError as exc:
-        print(f'roundoff: malformed scenario: {exc}', file=sys.stderr)
-        return 2
+        return fail('roundoff', f'malformed scenario: {exc}')
     rows = [perturbed_run(sc, None, ns.eps)]
     for seed in range(1, ns.seeds + 1):
         rows.append(perturbed_run(sc, seed, ns.eps))

@@ -16,13 +16,13 @@ Exit code 0 when every run completed (claims that do not hold included), 1 if a 
 from __future__ import annotations
 
 import argparse
-import datetime
 import json
 import sys
 from pathlib import Path
 from typing import Any, Dict, List, Optional
 
 from aiauv_control.scenario import PAPER_CASES, ScenarioError, case, load_scenario
+from aiauv_control.tools.common import fail, stamped_dir
 from aiauv_control.tools.report.recording import make_report
 from aiauv_control.tools.run.pipeline import Pipeline, prepare_output
 from aiauv_control.tools.run.simulate import run_one
@@ -189,14 +189,12 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument('--one-process', action='store_true',
                     help='run the cores in one process (simulate.sh) instead of the pipeline')
     ns = ap.parse_args(argv)
-    out = (Path(ns.out) if ns.out
-           else Path('runs') / f'suite-{datetime.datetime.now():%Y%m%d-%H%M%S}')
+    out = Path(ns.out) if ns.out else stamped_dir('suite')
     rows, failed, absent = [], [], []
     try:                                     # every case resolves before any run
         cases = scenarios(ns.duration, ns.seed, absent)
     except ScenarioError as exc:
-        print(f'suite: malformed scenario: {exc}', file=sys.stderr)
-        return 2
+        return fail('suite', f'malformed scenario: {exc}')
     out.mkdir(parents=True, exist_ok=True)
     for sc in cases:
         d = out / sc.name

@@ -42,6 +42,7 @@ import yaml
 from tqdm import tqdm
 
 from aiauv_control.scenario import load_scenario
+from aiauv_control.tools.common import fail
 from aiauv_control.tools.run.simulate import run_one
 from aiauv_control.tools.sweep.report import worst, write_report
 from aiauv_control.tools.sweep.spec import Spec, SpecError, load_spec, run_sample, tasks
@@ -221,9 +222,8 @@ def run_sweep(spec: Spec, out: Path, ns: argparse.Namespace) -> int:
         print(f'sweep: {len(todo)} samples in {wall:.1f} s ({60 * len(todo) / wall:.2f} runs '
               f'per minute), {failed} failed in all', flush=True)
         if lost:
-            print(f'sweep: {len(lost)} sample(s) cancelled by the cluster, not run (first: '
-                  f'{lost[0]}); the same command runs them', file=sys.stderr)
-            return 1
+            return fail('sweep', f'{len(lost)} sample(s) cancelled by the cluster, not run (first: '
+                        f'{lost[0]}); the same command runs them', 1)
     recorded = _record_worst(spec, out, rows, ns.record_worst if ns.record_worst is not None
                              else spec.record_worst)
     md = write_report(spec, out, rows, recorded, ns.spec_path)
@@ -244,32 +244,26 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument('--no-progress', action='store_true', help='no progress bar')
     ns = ap.parse_args(argv)
     if ns.workers is not None and ns.workers < 1:
-        print('sweep: --workers: must be >= 1', file=sys.stderr)
-        return 2
+        return fail('sweep', '--workers: must be >= 1')
     if ns.record_worst is not None and ns.record_worst < 0:
-        print('sweep: --record-worst: must be >= 0', file=sys.stderr)
-        return 2
+        return fail('sweep', '--record-worst: must be >= 0')
     ns.spec_path = ns.spec
     try:
         spec = load_spec(ns.spec, ns.samples, ns.duration)
         tasks(spec)                          # every sample resolves before any run
     except SpecError as exc:
-        print(f'sweep: malformed spec: {exc}', file=sys.stderr)
-        return 2
+        return fail('sweep', f'malformed spec: {exc}')
     out = Path(ns.out) if ns.out else Path('runs') / f'sweep-{Path(ns.spec).stem}'
     try:
         prepare_dir(out, spec, ns.restart)
     except SpecError as exc:                  # DIR holds another sweep
-        print(f'sweep: {exc}', file=sys.stderr)
-        return 2
+        return fail('sweep', str(exc))
     except OSError as exc:
-        print(f'sweep: {out}: {exc}', file=sys.stderr)
-        return 2
+        return fail('sweep', f'{out}: {exc}')
     try:
         return run_sweep(spec, out, ns)
     except OSError as exc:
-        print(f'sweep: {exc}', file=sys.stderr)
-        return 1
+        return fail('sweep', str(exc), 1)
 
 
 if __name__ == '__main__':

@@ -15,6 +15,8 @@ from typing import Any, Dict, List, Optional, Sequence
 
 import numpy as np
 
+from aiauv_control.tools.common import pyplot, save_figure
+
 PERCENTILES = (50, 90, 99)
 #: (label, unit, scale, path into a row's metrics)
 METRICS: List[tuple] = (
@@ -73,10 +75,8 @@ def _swept(spec) -> List[str]:
 
 
 def _plots(spec, out: Path, rows: Sequence[Dict[str, Any]]) -> List[str]:
-    import matplotlib  # lazy: matplotlib only when a figure is drawn
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt  # lazy: matplotlib only when a figure is drawn
     import matplotlib.ticker  # lazy: matplotlib only when a figure is drawn
+    plt = pyplot()
     pdir = out / 'plots'
     pdir.mkdir(exist_ok=True)
     ok = [r for r in rows if r['status'] == 'ok']
@@ -95,9 +95,7 @@ def _plots(spec, out: Path, rows: Sequence[Dict[str, Any]]) -> List[str]:
         ax.set_xlabel(title)
         ax.grid(alpha=0.3)
     fig.suptitle(f'{spec.name}: error distributions per case (whiskers p1-p99)')
-    fig.tight_layout()
-    fig.savefig(pdir / 'errors.png', dpi=90)
-    plt.close(fig)
+    save_figure(fig, pdir / 'errors.png', dpi=90)
     files.append('plots/errors.png')
     swept = [k for k in _swept(spec) if k != 'seed']
     if swept and ok:
@@ -118,9 +116,7 @@ def _plots(spec, out: Path, rows: Sequence[Dict[str, Any]]) -> List[str]:
             ax.set_visible(False)
         axes.flat[0].legend(fontsize=8)
         fig.suptitle(f'{spec.name}: error against each swept parameter, per law')
-        fig.tight_layout()
-        fig.savefig(pdir / 'params.png', dpi=90)
-        plt.close(fig)
+        save_figure(fig, pdir / 'params.png', dpi=90)
         files.append('plots/params.png')
     fig, ax = plt.subplots(figsize=(7, 3.5))
     for c in cases:
@@ -132,9 +128,7 @@ def _plots(spec, out: Path, rows: Sequence[Dict[str, Any]]) -> List[str]:
     ax.set_ylabel('samples')
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(pdir / 'saturation.png', dpi=90)
-    plt.close(fig)
+    save_figure(fig, pdir / 'saturation.png', dpi=90)
     files.append('plots/saturation.png')
     return files
 
