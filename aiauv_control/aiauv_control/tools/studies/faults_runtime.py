@@ -25,6 +25,7 @@ table.
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 import os
 import signal
@@ -249,18 +250,6 @@ def killed_and_restarted(node: str, out: Path) -> Dict[str, Any]:
     return run.row(f'{node} killed, restarted', FAULT_AT_S)
 
 
-def controller_killed(out: Path) -> Dict[str, Any]:
-    return killed_and_restarted('gsta_controller', out)
-
-
-def estimator_killed(out: Path) -> Dict[str, Any]:
-    return killed_and_restarted('ekf', out)
-
-
-def recorder_killed(out: Path) -> Dict[str, Any]:
-    return killed_and_restarted('recorder', out)
-
-
 def bad_input_flood(out: Path) -> Dict[str, Any]:
     run = RealtimeRun(lab_scenario(), out, flood=(FAULT_AT_S, FAULT_AT_S + 10.0))
     run.run()
@@ -276,9 +265,9 @@ CASES: Dict[str, Tuple[Callable[..., Dict[str, Any]], bool]] = {
     'mocap_outliers': (mocap_outliers, False),
     'mocap_sign_flips': (mocap_sign_flips, False),
     'no_fault_realtime': (no_fault_realtime, True),
-    'controller_killed': (controller_killed, True),
-    'estimator_killed': (estimator_killed, True),
-    'recorder_killed': (recorder_killed, True),
+    'controller_killed': (functools.partial(killed_and_restarted, 'gsta_controller'), True),
+    'estimator_killed': (functools.partial(killed_and_restarted, 'ekf'), True),
+    'recorder_killed': (functools.partial(killed_and_restarted, 'recorder'), True),
     'bad_input_flood': (bad_input_flood, True),
 }
 

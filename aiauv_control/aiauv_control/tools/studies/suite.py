@@ -111,13 +111,10 @@ def table(rows: List[Dict[str, Any]]) -> str:
              '|---|---|---|---|---|---|---|---|---|---|---|']
     for r in rows:
         m = r['metrics']
-        cells = []
-        for d in ('x', 'y', 'z'):
-            v = _rms(m, 'position_error_m', d)
-            cells.append('—' if v is None else f'{100 * v:.2f} cm')
-        for d in ('roll', 'pitch', 'yaw'):
-            v = _rms(m, 'attitude_error_deg', d)
-            cells.append('—' if v is None else f'{v:.2f}°')
+        pos = [_rms(m, 'position_error_m', d) for d in ('x', 'y', 'z')]
+        att = [_rms(m, 'attitude_error_deg', d) for d in ('roll', 'pitch', 'yaw')]
+        cells = ['—' if v is None else f'{100 * v:.2f} cm' for v in pos] + \
+            ['—' if v is None else f'{v:.2f}°' for v in att]
         peak = (m.get('thrust') or {}).get('peak_N')
         un = (m.get('unconstrained_thrust') or {}).get('peak_N')
         ae = m.get('allocation_error') or {}

@@ -256,15 +256,12 @@ def _case_overrides(entry: Dict[str, Any], where: str, duration: Optional[float]
                     ) -> Dict[str, Any]:
     """The scenario overrides of a case: its law, estimator and the spec's duration."""
     ov: Dict[str, Any] = {}
-    if 'law' in entry:
-        if entry['law'] not in law_names():
-            raise SpecError(f'{where}.law: expected one of {law_names()}, got {entry["law"]!r}')
-        ov['law'] = entry['law']
-    if 'estimator' in entry:
-        if entry['estimator'] not in estimator_names():
-            raise SpecError(f'{where}.estimator: expected one of {estimator_names()}, '
-                            f'got {entry["estimator"]!r}')
-        ov['estimator'] = entry['estimator']
+    for key, names in (('law', law_names()), ('estimator', estimator_names())):
+        if key not in entry:
+            continue
+        if entry[key] not in names:
+            raise SpecError(f'{where}.{key}: expected one of {names}, got {entry[key]!r}')
+        ov[key] = entry[key]
     if duration is not None:
         ov['duration'] = duration
     return ov
@@ -449,16 +446,13 @@ def run_seed(spec_seed: int, draw: int) -> int:
 
 def _apply_plant(values: Dict[str, float], pp: Dict[str, Any], plant: Dict[str, Any]) -> None:
     """The plant's truth: its perturbation factors, the current, the thruster response."""
-    for k in ('added_mass_scale', 'drag_scale'):
-        if k in values:
-            pp[k] = float(values[k])
+    pp.update({k: float(values[k]) for k in ('added_mass_scale', 'drag_scale') if k in values})
     if 'current_speed' in values or 'current_direction_deg' in values:
         v = float(values.get('current_speed', 0.0))
         a = math.radians(float(values.get('current_direction_deg', 0.0)))
         plant['current_world'] = [v * math.cos(a), v * math.sin(a), 0.0]
-    for k in ('thruster_delay', 'thruster_time_constant'):
-        if k in values:
-            plant[k] = float(values[k])
+    plant.update({k: float(values[k]) for k in ('thruster_delay', 'thruster_time_constant')
+                  if k in values})
 
 
 def _apply_initial_offsets(s: Dict[str, Any], values: Dict[str, float]) -> None:
@@ -472,10 +466,9 @@ def _apply_initial_offsets(s: Dict[str, Any], values: Dict[str, float]) -> None:
     s['initial_state'] = ist
     ist.setdefault('position', [ini['x'], ini['y'], ini['z']])
     ist.setdefault('rpy_deg', [ini['roll_deg'], ini['pitch_deg'], ini['yaw_deg']])
-    for i, k in enumerate(('x', 'y', 'z')):
-        ist['position'][i] = float(ist['position'][i]) + offs.get(k, 0.0)
-    for i, k in enumerate(('roll_deg', 'pitch_deg', 'yaw_deg')):
-        ist['rpy_deg'][i] = float(ist['rpy_deg'][i]) + offs.get(k, 0.0)
+    for key, dofs in (('position', ('x', 'y', 'z')), ('rpy_deg', ('roll_deg', 'pitch_deg',
+                                                                    'yaw_deg'))):
+        ist[key] = [float(v) + offs.get(k, 0.0) for v, k in zip(ist[key], dofs)]
 
 
 def apply_parameters(mapping: Dict[str, Any], values: Dict[str, float]) -> Dict[str, Any]:
