@@ -58,16 +58,21 @@ def reference(msgs) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
 _FIELD = {'position': 2, 'velocity': 3, 'effort': 4}
 
 
-def joint_state(msgs, field: str) -> Tuple[np.ndarray, List[str], np.ndarray]:
-    """A JointState field as (t, names, values (N, n)); rows with another length dropped."""
-    rows = _rows(msgs, wire_fields.joint_state_fields, 'joint state')
+def _named(rows, k: int) -> Tuple[np.ndarray, List[str], np.ndarray]:
+    """``(t, names, values (N, n))`` of rows ``(t, fields)`` with the names in ``fields[1]``
+    and the values in ``fields[k]``: the last row's names; rows with other names or another
+    number of values dropped."""
     if not rows:
         return np.zeros(0, dtype=np.int64), [], np.zeros((0, 0))
     names = list(rows[-1][1][1])
-    k = _FIELD[field]
     keep = [(t, f[k]) for t, f in rows if len(f[k]) == len(names) and f[1] == names]
     return (np.array([r[0] for r in keep], dtype=np.int64), names,
             np.array([r[1] for r in keep], dtype=float).reshape(-1, len(names)))
+
+
+def joint_state(msgs, field: str) -> Tuple[np.ndarray, List[str], np.ndarray]:
+    """A JointState field as (t, names, values (N, n)); rows with another length dropped."""
+    return _named(_rows(msgs, wire_fields.joint_state_fields, 'joint state'), _FIELD[field])
 
 
 def wrench(msgs) -> Tuple[np.ndarray, np.ndarray]:
@@ -77,15 +82,9 @@ def wrench(msgs) -> Tuple[np.ndarray, np.ndarray]:
 
 
 def joint_reference(msgs) -> Tuple[np.ndarray, List[str], np.ndarray]:
-    rows = [(t, f) for t, f in _rows(msgs, wire_fields.joint_trajectory_positions,
-                                     'joint reference')
-            if f[2] is not None and len(f[2]) == len(f[1])]
-    if not rows:
-        return np.zeros(0, dtype=np.int64), [], np.zeros((0, 0))
-    names = list(rows[-1][1][1])
-    keep = [(t, f[2]) for t, f in rows if f[1] == names]
-    return (np.array([r[0] for r in keep], dtype=np.int64), names,
-            np.array([r[1] for r in keep], dtype=float).reshape(-1, len(names)))
+    return _named([(t, f) for t, f in _rows(msgs, wire_fields.joint_trajectory_positions,
+                                            'joint reference')
+                   if f[2] is not None and len(f[2]) == len(f[1])], 2)
 
 
 def scenario_value(meta: Dict[str, Dict[str, str]], key: str, default: Any = None) -> Any:
@@ -111,10 +110,10 @@ def change_times(meta: Dict[str, Dict[str, str]]) -> List[float]:
 def align(ta: np.ndarray, tb: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Common ticks of two series: (ticks, index into a, index into b); the last sample of
     a tick wins if a topic has several."""
-    ua, ia = np.unique(ta[::-1], return_index=True)
-    ia = len(ta) - 1 - ia
-    ub, ib = np.unique(tb[::-1], return_index=True)
-    ib = len(tb) - 1 - ib
+    def last(t):      # each tick once, the index of its last sample
+        u, i = np.unique(t[::-1], return_index=True)
+        return u, len(t) - 1 - i
+    (ua, ia), (ub, ib) = last(ta), last(tb)
     common, ja, jb = np.intersect1d(ua, ub, assume_unique=True, return_indices=True)
     return common, ia[ja], ib[jb]
 

@@ -386,9 +386,8 @@ class Pipeline:
                 for n in yaml.safe_load(spec.read_text())['nodes']:
                     self.process_of[n['name']] = proc
                 self.group.start(proc, [self.python, '-m', CONTAINER_MODULE, str(spec)])
-        hosted: Dict[str, List[str]] = {}
-        for n, p in self.process_of.items():
-            hosted.setdefault(p, []).append(n)
+        hosted = {p: [n for n, q in self.process_of.items() if q == p]
+                  for p in dict.fromkeys(self.process_of.values())}
         (self.out / 'processes.yaml').write_text(
             '# process (its log: logs/<process>.log) -> the nodes it hosts\n'
             + yaml.safe_dump(hosted, sort_keys=False))

@@ -83,15 +83,8 @@ def table(rows: List[Dict[str, Any]]) -> str:
 
 def _paper_cases(ns) -> List[Scenario]:
     """The paper's six cases with the command line's duration and seed."""
-    scenarios = []
-    for shape, law in PAPER_CASES:
-        ov: Dict[str, Any] = {}
-        if ns.duration is not None:
-            ov['duration'] = ns.duration
-        if ns.seed is not None:
-            ov['seed'] = ns.seed
-        scenarios.append(case(shape, law, overrides=ov or None))
-    return scenarios
+    ov = {k: v for k, v in (('duration', ns.duration), ('seed', ns.seed)) if v is not None}
+    return [case(shape, law, overrides=ov or None) for shape, law in PAPER_CASES]
 
 
 def main(argv: Optional[List[str]] = None) -> int:

@@ -426,28 +426,27 @@ def _set_claims(cs: ClaimSet, by: Dict[str, Dict[str, Any]],
     def finish(c: Dict[str, str], rows: Sequence[Dict], need: str) -> None:
         out.append(_finished(c, cs, rows, need, causes))
 
-    def missing(names: Sequence[str]) -> List[str]:
-        return [n for n in names if n not in by]
+    def not_run(cid: str, text: str, names: Sequence[str]) -> bool:
+        """Claim ``cid`` is not run if a row of ``names`` is missing (appended then)."""
+        missing = [n for n in names if n not in by]
+        if missing:
+            out.append(dict(_claim(cid, text, 'not run', 'no row for ' + ', '.join(missing)),
+                            set=cs.name))
+        return bool(missing)
 
     for law_i, (law, L) in enumerate(LAWS):
         for cid, fn, need in _PER_LAW:
             shapes = _SHAPES_OF.get(cid, SHAPES)
-            names = [cs.pairs[s][law_i] for s in shapes]
-            if missing(names):
-                out.append(dict(_claim(cid, TEXT[cid](L), 'not run',
-                                       'no row for ' + ', '.join(missing(names))), set=cs.name))
+            if not_run(cid, TEXT[cid](L), [cs.pairs[s][law_i] for s in shapes]):
                 continue
             rows = {s: by[cs.pairs[s][law_i]] for s in shapes + tuple(
                 o for o in _OPTIONAL.get(cid, ()) if cs.pairs[o][law_i] in by)}
             finish(fn(law, L, rows), list(rows.values()), need)
     for cid, shapes in _PAIRWISE:
         for shape in shapes:
-            names = list(cs.pairs[shape])
-            if missing(names):
-                out.append(dict(_claim(cid, TEXT[cid](shape), 'not run',
-                                       'no row for ' + ', '.join(missing(names))), set=cs.name))
+            if not_run(cid, TEXT[cid](shape), cs.pairs[shape]):
                 continue
-            a, b = by[names[0]], by[names[1]]
+            a, b = (by[n] for n in cs.pairs[shape])
             finish(_compare(cid, shape, a, b), [a, b], 'last')
     return out
 

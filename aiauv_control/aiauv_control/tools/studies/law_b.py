@@ -190,8 +190,8 @@ def run_job(job: Job, duration: float) -> Dict[str, Any]:
     """Run ``job`` for ``duration`` [s]; its metrics, or ``diverged`` with the reason."""
     out: Dict[str, Any] = {'id': job.id, 'shape': job.shape,
                            'law': 'gsta' if job.config is None else 'gsta_hosmo',
-                           'config': None if job.config is None else asdict(job.config)}
-    out['duration_s'] = float(duration)
+                           'config': None if job.config is None else asdict(job.config),
+                           'duration_s': float(duration)}
     wall0 = time.monotonic()
     try:
         if job.config is None:

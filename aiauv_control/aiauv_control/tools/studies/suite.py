@@ -54,11 +54,8 @@ def scenarios(duration: Optional[float], seed: Optional[int],
                absent: Optional[List[str]] = None):
     """The suite's scenarios; a LAB or TABLE2 file that is not there is skipped and its name
     appended to ``absent`` (its claims then say "not run")."""
-    ov: Dict[str, Any] = {}
-    if duration is not None:
-        ov['duration'] = float(duration)
-    if seed is not None:
-        ov['seed'] = int(seed)
+    ov: Dict[str, Any] = {k: cast(v) for k, cast, v in (('duration', float, duration),
+                                                         ('seed', int, seed)) if v is not None}
     out = [case(s, l, overrides=ov or None) for s, l in CASES]
     for name, extra in LAB + TABLE2:
         try:
