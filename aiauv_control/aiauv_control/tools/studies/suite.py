@@ -16,13 +16,13 @@ Exit code 0 when every run completed (claims that do not hold included), 1 if a 
 from __future__ import annotations
 
 import argparse
-import datetime
 import json
 import sys
 from pathlib import Path
 from typing import Any, Dict, List, Optional
 
 from aiauv_control.scenario import PAPER_CASES, ScenarioError, case, load_scenario
+from aiauv_control.tools.common import fail, stamped_dir
 from aiauv_control.tools.report.recording import make_report
 from aiauv_control.tools.run.pipeline import Pipeline, prepare_output
 from aiauv_control.tools.run.simulate import run_one
@@ -54,11 +54,8 @@ def scenarios(duration: Optional[float], seed: Optional[int],
                absent: Optional[List[str]] = None):
     """The suite's scenarios; a LAB or TABLE2 file that is not there is skipped and its name
     appended to ``absent`` (its claims then say "not run")."""
-    ov: Dict[str, Any] = {}
-    if duration is not None:
-        ov['duration'] = float(duration)
-    if seed is not None:
-        ov['seed'] = int(seed)
+    ov: Dict[str, Any] = {k: cast(v) for k, cast, v in (('duration', float, duration),
+                                                         ('seed', int, seed)) if v is not None}
     out = [case(s, l, overrides=ov or None) for s, l in CASES]
     for name, extra in LAB + TABLE2:
         try:
@@ -111,13 +108,10 @@ def table(rows: List[Dict[str, Any]]) -> str:
              '|---|---|---|---|---|---|---|---|---|---|---|']
     for r in rows:
         m = r['metrics']
-        cells = []
-        for d in ('x', 'y', 'z'):
-            v = _rms(m, 'position_error_m', d)
-            cells.append('—' if v is None else f'{100 * v:.2f} cm')
-        for d in ('roll', 'pitch', 'yaw'):
-            v = _rms(m, 'attitude_error_deg', d)
-            cells.append('—' if v is None else f'{v:.2f}°')
+        pos = [_rms(m, 'position_error_m', d) for d in ('x', 'y', 'z')]
+        att = [_rms(m, 'attitude_error_deg', d) for d in ('roll', 'pitch', 'yaw')]
+        cells = ['—' if v is None else f'{100 * v:.2f} cm' for v in pos] + \
+            ['—' if v is None else f'{v:.2f}°' for v in att]
         peak = (m.get('thrust') or {}).get('peak_N')
         un = (m.get('unconstrained_thrust') or {}).get('peak_N')
         ae = m.get('allocation_error') or {}
@@ -189,14 +183,12 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument('--one-process', action='store_true',
                     help='run the cores in one process (simulate.sh) instead of the pipeline')
     ns = ap.parse_args(argv)
-    out = (Path(ns.out) if ns.out
-           else Path('runs') / f'suite-{datetime.datetime.now():%Y%m%d-%H%M%S}')
+    out = Path(ns.out) if ns.out else stamped_dir('suite')
     rows, failed, absent = [], [], []
     try:                                     # every case resolves before any run
         cases = scenarios(ns.duration, ns.seed, absent)
     except ScenarioError as exc:
-        print(f'suite: malformed scenario: {exc}', file=sys.stderr)
-        return 2
+        return fail('suite', f'malformed scenario: {exc}')
     out.mkdir(parents=True, exist_ok=True)
     for sc in cases:
         d = out / sc.name
