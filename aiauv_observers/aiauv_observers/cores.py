@@ -64,18 +64,13 @@ class EkfEstimator(Estimator):
         self._no_data = 0
 
     def step(self, t_k: float, inputs: EstimatorInputs) -> EstimatorOutput:
+        """:meth:`Ekf.step`: an :class:`~aiauv_observers.ekf.EkfOutput`."""
         self._no_data += inputs.pose is None
-        out = self.ekf.step(t_k, inputs.pose)
-        if not out.has_estimate:
-            return EstimatorOutput(False, out.position, out.quat_xyzw, out.v_body, out.w_body,
-                                   core=out)
-        return EstimatorOutput(True, out.position, out.quat_xyzw, out.v_body, out.w_body,
-                               out.P_pose, out.P_twist, core=out)
+        return self.ekf.step(t_k, inputs.pose)
 
     def count(self, out: EstimatorOutput) -> Dict[str, int]:
         # a reset counts here only on outliers (the first pose initialises, it is no reset)
-        return {'rejected_outlier': int(out.core.rejected),
-                'resets': int(out.core.reset and out.core.rejected)}
+        return {'rejected_outlier': int(out.rejected), 'resets': int(out.reset and out.rejected)}
 
     def counters(self) -> Dict[str, int]:
         """The node's counters (``rejected_outlier``, ``resets``, ``no_data``) and ``poses``
@@ -105,14 +100,8 @@ class HosmoEstimatorEntry(Estimator):
 
     def step(self, t_k: float, inputs: EstimatorInputs) -> EstimatorOutput:
         j = inputs.joints or {'position': None, 'effort': None}
-        est = self.hosmo.step(t_k, inputs.pose, j['position'], j['effort'], inputs.wrench_prev,
-                              inputs.joint_accel_prev)
-        if not est.has_estimate:
-            return no_estimate(state=None)
-        h = est.hosmo
-        return EstimatorOutput(True, est.position, est.quat_xyzw, est.v_body, est.w_body,
-                               state=[(h.x1_hat, h.x2_hat, h.x3_hat), (h.z1, h.z2, h.z3)],
-                               core=est)
+        return self.hosmo.step(t_k, inputs.pose, j['position'], j['effort'], inputs.wrench_prev,
+                               inputs.joint_accel_prev)
 
     def count(self, out: EstimatorOutput) -> Dict[str, int]:
-        return {'singular': int(out.core.singular)} if out.has_estimate else {}
+        return {'singular': int(out.singular)} if out.has_estimate else {}

@@ -46,8 +46,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass
-from pathlib import Path
-from typing import Any, Dict, Optional, Tuple, Union
+from typing import Any, Dict, Optional, Tuple
 
 import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
@@ -58,6 +57,7 @@ from aiauv_description.rotations import quat_conj, quat_mul, quat_normalize, qua
 from aiauv_description.vehicle import package_config
 
 from .ekf_compiled import ekf_kernels
+from .estimator_io import EstimatorOutput, no_estimate
 
 _H = np.hstack([np.eye(6), np.zeros((6, 6))])
 _I3 = np.eye(3)          # per-tick code uses this constant instead of np.eye(3) (same values)
@@ -112,13 +112,7 @@ class EkfParams:
         })
 
 
-def default_ekf_file() -> Path:
-    """``aiauv_observers/config/ekf.yaml``."""
-    return package_config('aiauv_observers', 'ekf.yaml')
-
-
-def load_ekf_params(path: Union[str, Path, None] = None,
-                    overrides: Optional[Dict[str, Any]] = None) -> EkfParams:
+def load_ekf_params(overrides: Optional[Dict[str, Any]] = None) -> EkfParams:
     """EKF parameters from ``config/ekf.yaml`` + ``overrides`` (any key of the node's file;
     the node's own keys are checked and left to the node).
 
@@ -127,21 +121,19 @@ def load_ekf_params(path: Union[str, Path, None] = None,
     ParameterError
         Unknown key, wrong type or out of range; the message names the key.
     """
-    p = build(EkfParams, load(path or default_ekf_file(), f'{NAMESPACE}/ekf', overrides))
+    p = build(EkfParams, load(package_config('aiauv_observers', 'ekf.yaml'), f'{NAMESPACE}/ekf',
+                              overrides))
     p.validate()
     return p
 
 
 @dataclass
-class EkfOutput:
-    """One tick's estimate (``estimate/odom``).
+class EkfOutput(EstimatorOutput):
+    """One tick's estimate (``estimate/odom``): the :class:`EstimatorOutput` of the state
+    projected to the tick time (no estimate before the first pose), and the gating.
 
     Attributes
     ----------
-    has_estimate : bool
-        False before the first pose (the node publishes the "no data" marker).
-    position, quat_xyzw, v_body, w_body : ndarray
-        State projected to the tick time.
     P_pose : (6, 6) ndarray
         Covariance of ``[position (world), rotation about the world axes]`` (nav_msgs order).
     P_twist : (6, 6) ndarray
@@ -155,13 +147,6 @@ class EkfOutput:
         consecutive rejections).
     """
 
-    has_estimate: bool
-    position: np.ndarray
-    quat_xyzw: np.ndarray
-    v_body: np.ndarray
-    w_body: np.ndarray
-    P_pose: np.ndarray
-    P_twist: np.ndarray
     accepted: bool = False
     rejected: bool = False
     nis: float = float('nan')
@@ -316,12 +301,11 @@ class Ekf:
                             reset = True
                 if accepted:
                     self.counters['accepted'] += 1
+        gating = dict(accepted=accepted, rejected=rejected, nis=nis, reset=reset)
         if self.t_f is None:
-            zero3 = np.zeros(3)
-            return EkfOutput(False, zero3, np.array([0.0, 0.0, 0.0, 1.0]), zero3.copy(),
-                             zero3.copy(), np.zeros((6, 6)), np.zeros((6, 6)), accepted,
-                             rejected, nis, reset)
-        return self._output(t_k, accepted, rejected, nis, reset)
+            return no_estimate(EkfOutput, P_pose=np.zeros((6, 6)), P_twist=np.zeros((6, 6)),
+                               **gating)
+        return self._output(t_k, gating)
 
     def _fuse(self, stamp: float, pos: np.ndarray, quat: np.ndarray) -> float:
         """Predict to the pose's stamp, gate, update if inside the gate; ``y^T S^-1 y``."""
@@ -354,16 +338,14 @@ class Ekf:
         self.kf.P = G @ self.kf.P @ G.T
         self.kf.x = np.zeros((12, 1))
 
-    def _output(self, t_k: float, accepted: bool, rejected: bool, nis: float,
-                reset: bool) -> EkfOutput:
+    def _output(self, t_k: float, gating: Dict[str, Any]) -> EkfOutput:
         dt = max(0.0, t_k - self.t_f)
         k = self.kernels
         if k is not None:
             k.output(dt)
             x = k.state
             return EkfOutput(True, x[0:3].copy(), x[3:7].copy(), x[7:10].copy(),
-                             x[10:13].copy(), k.P_pose.copy(), k.P_twist.copy(), accepted,
-                             rejected, nis, reset)
+                             x[10:13].copy(), k.P_pose.copy(), k.P_twist.copy(), **gating)
         P = self.kf.P
         p, q, v, w = self.p, self.q, self.v, self.w
         if dt > 0.0:
@@ -375,15 +357,12 @@ class Ekf:
         Tm[3:6, 3:6] = quat_to_rot(q)        # body-frame attitude error -> world axes
         P_pose = Tm @ P[0:6, 0:6] @ Tm.T
         return EkfOutput(True, p.copy(), q.copy(), v.copy(), w.copy(), P_pose,
-                         P[6:12, 6:12].copy(), accepted, rejected, nis, reset)
+                         P[6:12, 6:12].copy(), **gating)
 
     def covariance_at(self, t_k: float) -> np.ndarray:
         """The full 12x12 error-state covariance projected to ``t_k`` (tests, NEES)."""
-        dt = max(0.0, t_k - self.t_f)
         k = self.kernels
-        if k is not None:
-            x = k.X
-            F, Q = self.transition(x[3:7], x[7:10], x[10:13], dt)
-            return F @ k.P @ F.T + Q
-        F, Q = self.transition(self.q, self.v, self.w, dt)
-        return F @ self.kf.P @ F.T + Q
+        q, v, w, P = (self.q, self.v, self.w, self.kf.P) if k is None else \
+            (k.X[3:7], k.X[7:10], k.X[10:13], k.P)
+        F, Q = self.transition(q, v, w, max(0.0, t_k - self.t_f))
+        return F @ P @ F.T + Q

@@ -42,7 +42,6 @@ class EstimatorOutput:
     P_pose: Optional[np.ndarray] = None    # (6, 6) nav_msgs order; None: no covariance
     P_twist: Optional[np.ndarray] = None   # (6, 6)
     state: Optional[List[tuple]] = None    # the state topic's points
-    core: Any = None                   # the core's own output (its node counts from it)
 
     def arrays(self) -> Tuple[np.ndarray, ...]:
         """Every array of the estimate (the node publishes only a finite one)."""
@@ -99,11 +98,13 @@ class Estimator:
         return None
 
 
-def no_estimate(state: Optional[List[tuple]] = None) -> EstimatorOutput:
-    """The output before the first estimate (the "no data" Odometry)."""
+def no_estimate(cls: Type[EstimatorOutput] = EstimatorOutput, **fields) -> EstimatorOutput:
+    """The output before the first estimate (the "no data" Odometry): a ``cls`` (an
+    :class:`EstimatorOutput` or an estimator's subclass of it) with zero pose and twist and
+    the other ``fields``."""
     zero3 = np.zeros(3)
-    return EstimatorOutput(False, zero3, np.array([0.0, 0.0, 0.0, 1.0]), zero3.copy(),
-                           zero3.copy(), state=state)
+    return cls(False, zero3, np.array([0.0, 0.0, 0.0, 1.0]), zero3.copy(), zero3.copy(),
+               **fields)
 
 
 def params_file(cls: Type[Estimator]) -> Path:

@@ -37,8 +37,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
-from pathlib import Path
-from typing import Any, Dict, Iterable, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, Iterable, Optional, Sequence, Tuple
 
 import numpy as np
 import pinocchio as pin
@@ -55,6 +54,7 @@ from aiauv_description.rotations import (
 )
 from aiauv_description.vehicle import package_config
 
+from .estimator_io import EstimatorOutput, no_estimate
 from .hosmo_compiled import compiled_hosmo
 
 GAIN_SETS = ('paper', 'homogeneous')
@@ -122,28 +122,22 @@ class Hosmo:
     discretization : {'euler', 'taylor'}
         See the module docstring.
 
-    Use either :meth:`step` (observe then advance with a known input), or :meth:`observe`
-    at tick k and :meth:`advance` once the input of the step k -> k+1 is known (the pipeline,
+    Their ranges are checked once, by :meth:`HosmoParams.validate` (the per-tick estimator's
+    parameters).
+
+    Use either :meth:`step` (observe then advance with a known input), or :meth:`observe` at
+    tick k and :meth:`advance` once the input of the step k -> k+1 is known (the pipeline,
     where the controller's wrench of tick k arrives at tick k+1).
     """
 
     def __init__(self, n_states: int, L, gains: str = 'paper', h: float = 0.01,
                  wrap: Iterable[int] = (5,), substeps: int = 1, discretization: str = 'euler'):
         self.n = int(n_states)
-        if discretization not in DISCRETIZATIONS:
-            raise ValueError(f'hosmo: discretization must be one of {DISCRETIZATIONS}, '
-                             f'got {discretization!r}')
-        self.taylor = discretization == 'taylor'
+        self.taylor = {'euler': False, 'taylor': True}[discretization]
         self.k1, self.k2, self.k3 = hosmo_gains(L, self.n, gains)
-        if not (np.isfinite(h) and h > 0.0):
-            raise ValueError(f'hosmo: h must be > 0, got {h}')
-        if int(substeps) < 1:
-            raise ValueError(f'hosmo: substeps must be >= 1, got {substeps}')
         self.h = float(h)
         self.substeps = int(substeps)
         self.wrap = np.array(sorted(set(int(i) for i in wrap)), dtype=int)
-        if self.wrap.size and (self.wrap.min() < 0 or self.wrap.max() >= self.n):
-            raise ValueError(f'hosmo: wrap indices {list(self.wrap)} outside 0..{self.n - 1}')
         self.x1_hat = np.zeros(self.n)
         self.x2_hat = np.zeros(self.n)
         self.x3_hat = np.zeros(self.n)
@@ -341,13 +335,7 @@ class HosmoParams:
         })
 
 
-def default_hosmo_file() -> Path:
-    """``aiauv_observers/config/hosmo.yaml``."""
-    return package_config('aiauv_observers', 'hosmo.yaml')
-
-
-def load_hosmo_params(path: Union[str, Path, None] = None,
-                      overrides: Optional[Dict[str, Any]] = None) -> HosmoParams:
+def load_hosmo_params(overrides: Optional[Dict[str, Any]] = None) -> HosmoParams:
     """HOSMO parameters from ``config/hosmo.yaml`` + ``overrides`` (any key of the node's
     file; the node's own keys are checked and left to the node). The number of states is
     checked by :meth:`HosmoParams.validate` once the vehicle is known.
@@ -357,8 +345,8 @@ def load_hosmo_params(path: Union[str, Path, None] = None,
     ParameterError
         Unknown key, wrong type or out of range; the message names the key.
     """
-    p = build(HosmoParams, load(path or default_hosmo_file(), f'{NAMESPACE}/hosmo', overrides,
-                                kinds=PARAM_KINDS))
+    p = build(HosmoParams, load(package_config('aiauv_observers', 'hosmo.yaml'),
+                                f'{NAMESPACE}/hosmo', overrides, kinds=PARAM_KINDS))
     p.validate()
     return p
 
@@ -372,23 +360,18 @@ def _vector(x, n: int) -> Optional[np.ndarray]:
 
 
 @dataclass
-class HosmoEstimate:
-    """One tick's estimate (``estimate/odom`` and ``estimate/hosmo``).
+class HosmoEstimate(EstimatorOutput):
+    """One tick's estimate (``estimate/odom`` and, as ``state``, ``estimate/hosmo``).
 
     ``has_estimate`` is False until the first complete measurement (the node then publishes
-    the "no data" marker). ``singular``: the pitch estimate is within ``acos(1e-3)`` of ±90 deg,
-    where ``J`` of Eq. (13) is singular (the input term used a clamped pitch).
+    the "no data" marker). ``qdot``: the joint rates [rad/s]; ``hosmo``: the observer's
+    values. ``singular``: the pitch estimate is within ``acos(1e-3)`` of ±90 deg, where ``J``
+    of Eq. (13) is singular (the input term used a clamped pitch).
     """
 
-    has_estimate: bool
-    position: np.ndarray
-    quat_xyzw: np.ndarray
-    v_body: np.ndarray
-    w_body: np.ndarray
-    qdot: np.ndarray
-    hosmo: Optional[HosmoOutput]
+    qdot: Optional[np.ndarray] = None
+    hosmo: Optional[HosmoOutput] = None
     singular: bool = False
-    measured: bool = False
 
 
 class HosmoEstimator:
@@ -471,9 +454,7 @@ class HosmoEstimator:
             x1[6:] = joint_angles
             valid[6:] = True
         if not obs.initialized and not valid.all():
-            zero3 = np.zeros(3)
-            return HosmoEstimate(False, zero3, np.array([0.0, 0.0, 0.0, 1.0]), zero3.copy(),
-                                 zero3.copy(), np.zeros(self.nj), None)
+            return no_estimate(HosmoEstimate, qdot=np.zeros(self.nj))
         out = obs.observe(x1, valid)
         eta2 = out.x1_hat[3:6]
         singular = bool(abs(np.cos(eta2[1])) < EULER_SINGULAR_COS)
@@ -482,7 +463,8 @@ class HosmoEstimator:
         else:
             zeta, quat_hat = self._fast.zeta(eta2, out.x2_hat)
         return HosmoEstimate(True, out.x1_hat[0:3].copy(), quat_hat, zeta[0:3], zeta[3:6],
-                             zeta[6:], out, singular, measured=bool(valid[0:6].all()))
+                             state=[(out.x1_hat, out.x2_hat, out.x3_hat), (out.z1, out.z2, out.z3)],
+                             qdot=zeta[6:], hosmo=out, singular=singular)
 
     def _input(self, joint_accel_prev: Optional[np.ndarray]) -> np.ndarray:
         """The input term ``u`` of the pending step (the controller's last good wrench, the

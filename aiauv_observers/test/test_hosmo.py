@@ -13,7 +13,6 @@ from aiauv_observers.hosmo import (
     PARAM_KINDS,
     Hosmo,
     HosmoEstimator,
-    default_hosmo_file,
     hosmo_gains,
     hosmo_input,
     load_hosmo_params,
@@ -21,6 +20,8 @@ from aiauv_observers.hosmo import (
 
 # Known signal f = A sin(w t) with |f'''| = A w^3 = 1 <= L: Levant's condition.
 A, W, L = 1.0, 1.0, 2.0
+
+HOSMO_FILE = package_config('aiauv_observers', 'hosmo.yaml')
 
 
 def f(t):
@@ -216,19 +217,19 @@ def test_L_is_one_number_or_a_list(tmp_path):
     for text, want in (('0.01', [0.01]), ('[0.01]', [0.01]), ('2', [2.0]),
                        (str([0.1] * 14), [0.1] * 14)):
         gains.write_text(f'/**/hosmo:\n  ros__parameters:\n    L: {text}\n')
-        values = P.load(default_hosmo_file(), '/hosmo', files=[gains], kinds=PARAM_KINDS)
+        values = P.load(HOSMO_FILE, '/hosmo', files=[gains], kinds=PARAM_KINDS)
         assert values['L'] == want and all(isinstance(x, float) for x in values['L'])
     assert load_hosmo_params(overrides={'L': 0.02}).L == [0.02]
     for bad in ('fast', 'true', '[0.1, fast]'):
         gains.write_text(f'/**/hosmo:\n  ros__parameters:\n    L: {bad}\n')
         with pytest.raises(ParameterError, match="'L'"):
-            P.load(default_hosmo_file(), '/hosmo', files=[gains], kinds=PARAM_KINDS)
-    spec = P.node_specs(default_hosmo_file(), '/aiauv/hosmo', PARAM_KINDS)['L']
+            P.load(HOSMO_FILE, '/hosmo', files=[gains], kinds=PARAM_KINDS)
+    spec = P.node_specs(HOSMO_FILE, '/aiauv/hosmo', PARAM_KINDS)['L']
     assert spec.kind == 'double_array' and spec.scalar_ok       # declared as a ROS double array
     # The scenarios' Table II gain files load (the I-shape law A file has no hosmo section).
     for name in ('c_shape.yaml', 'i_shape_gsta_hosmo.yaml'):
         f = package_config('aiauv_control', 'gains/' + name)
-        assert P.load(default_hosmo_file(), '/hosmo', files=[f], kinds=PARAM_KINDS)['L'] == [0.01]
+        assert P.load(HOSMO_FILE, '/hosmo', files=[f], kinds=PARAM_KINDS)['L'] == [0.01]
 
 
 def test_rigid_joint_model_moves_only_the_base_with_its_own_inertia():
