@@ -58,44 +58,40 @@ def _functions(geom, cos_min: float):
                   ca.Function('aiauv_hosmo_zeta', [eta2, x2], [zeta, euler_to_quat_sx(eta2)])]
 
 
+def _call(f, *inputs) -> Tuple[np.ndarray, ...]:
+    """``f`` on ``inputs`` (one value per input buffer); copies of its outputs."""
+    for buf, x in zip(f.inp, inputs):
+        buf[:] = x
+    f()
+    return tuple(o.copy() for o in f.out)
+
+
 class CompiledHosmo:
     """The HOSMO's kernels of one vehicle and joint model (a few µs a call)."""
 
     def __init__(self, fns, name: str, nj: int):
         self._fn, self._euler, self._zeta = fns[name], fns['aiauv_hosmo_euler'], \
             fns['aiauv_hosmo_zeta']
-        self.nj = nj
-        self._tau = self._fn.inp[2]
+        self._tau = np.zeros(6 + nj)
         self._zero_q = np.zeros(nj)
 
     def euler(self, quat_xyzw: np.ndarray) -> np.ndarray:
         """Roll, pitch, yaw [rad] of a unit quaternion (rotations.quat_to_euler); a new array."""
-        f = self._euler
-        f.inp[0][:] = quat_xyzw
-        f()
-        return f.out[0].copy()
+        return _call(self._euler, quat_xyzw)[0]
 
     def zeta(self, eta2: np.ndarray, x2: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
         """``J^{-1}(eta2) x2`` (rotations.J_euler_inv) and the quaternion of ``eta2``
         (rotations.euler_to_quat); new arrays."""
-        f = self._zeta
-        f.inp[0][:] = eta2
-        f.inp[1][:] = x2
-        f()
-        return f.out[0].copy(), f.out[1].copy()
+        return _call(self._zeta, eta2, x2)
 
     def input(self, eta2: np.ndarray, joint_angles: np.ndarray, tau_base: np.ndarray,
               tau_joint: Optional[np.ndarray] = None,
               joint_accel: Optional[np.ndarray] = None) -> np.ndarray:
         """As :func:`aiauv_observers.hosmo.hosmo_input` (``None`` = zero); a new array."""
-        f = self._fn
-        f.inp[0][:] = eta2
-        f.inp[1][:] = joint_angles
         self._tau[0:6] = tau_base
         self._tau[6:] = 0.0 if tau_joint is None else tau_joint
-        f.inp[3][:] = self._zero_q if joint_accel is None else joint_accel
-        f()
-        return f.out[0].copy()
+        return _call(self._fn, eta2, joint_angles, self._tau,
+                     self._zero_q if joint_accel is None else joint_accel)[0]
 
 
 def compiled_hosmo(am: AiauvModel, joint_model: str, cos_min: float = EULER_SINGULAR_COS,
