@@ -35,8 +35,9 @@ Gating: the innovation's Mahalanobis distance squared ``y^T S^{-1} y`` above
 (the vehicle really is elsewhere, e.g. after a long dropout) and counts a reset.
 
 filterpy's :class:`~filterpy.kalman.ExtendedKalmanFilter` holds the error-state covariance and
-does the predict (``P = F P F^T + Q``) and the Joseph-form update; the nominal state, the
-injection of ``dx`` and the error-state reset are done here. That is the reference; with
+does the Joseph-form update; the nominal state, the predict (``P = F P F^T + Q``, as filterpy's
+``predict`` computes it, shared with the output's projection), the injection of ``dx`` and
+the error-state reset are done here. That is the reference; with
 ``compiled`` (the default) the same equations run as two C kernels
 (:mod:`aiauv_observers.ekf_compiled`, tested against it to 1e-10), falling back to the
 reference with one warning when no C compiler exists.
@@ -57,11 +58,12 @@ from aiauv_description.rotations import quat_conj, quat_mul, quat_normalize, qua
 from aiauv_description.vehicle import package_config
 
 from .ekf_compiled import ekf_kernels
-from .estimator_io import EstimatorOutput, no_estimate
+from .estimator_io import EstimatorOutput, fresh_pose, no_estimate
 
 _H = np.hstack([np.eye(6), np.zeros((6, 6))])
-_I3 = np.eye(3)          # per-tick code uses this constant instead of np.eye(3) (same values)
-_I3.flags.writeable = False
+_I3 = np.eye(3)          # per-tick code uses these constants instead of np.eye(3) (same values)
+_Z3 = np.zeros((3, 3))
+_I3.flags.writeable = _Z3.flags.writeable = False
 
 
 def quat_exp(phi: np.ndarray) -> np.ndarray:
@@ -206,36 +208,25 @@ class Ekf:
                    dt: float) -> Tuple[np.ndarray, np.ndarray]:
         """Error-state ``F`` and ``Q`` over ``dt`` at the nominal state (first order in F)."""
         R = quat_to_rot(q)
-        F = np.eye(12)
-        F[0:3, 3:6] = -R @ skew(v) * dt
-        F[0:3, 6:9] = R * dt
-        F[3:6, 3:6] = _I3 - skew(w) * dt
-        F[3:6, 9:12] = _I3 * dt
+        F = np.block([[_I3, -R @ skew(v) * dt, R * dt, _Z3],
+                      [_Z3, _I3 - skew(w) * dt, _Z3, _I3 * dt],
+                      [_Z3, _Z3, _I3, _Z3], [_Z3, _Z3, _Z3, _I3]])
         qa, qw = self.params.linear_accel_psd, self.params.angular_accel_psd
-        Q = np.zeros((12, 12))
         d3, d2 = dt ** 3 / 3.0, dt ** 2 / 2.0
-        Q[0:3, 0:3] = qa * d3 * _I3
-        Q[0:3, 6:9] = qa * d2 * R
-        Q[6:9, 0:3] = qa * d2 * R.T
-        Q[6:9, 6:9] = qa * dt * _I3
-        Q[3:6, 3:6] = qw * d3 * _I3
-        Q[3:6, 9:12] = qw * d2 * _I3
-        Q[9:12, 3:6] = qw * d2 * _I3
-        Q[9:12, 9:12] = qw * dt * _I3
+        Q = np.block([[qa * d3 * _I3, _Z3, qa * d2 * R, _Z3],
+                      [_Z3, qw * d3 * _I3, _Z3, qw * d2 * _I3],
+                      [qa * d2 * R.T, _Z3, qa * dt * _I3, _Z3],
+                      [_Z3, qw * d2 * _I3, _Z3, qw * dt * _I3]])
         return F, Q
 
-    def _predict_to(self, t: float) -> None:
-        dt = t - self.t_f
-        if dt > 0.0:
-            F, Q = self.transition(self.q, self.v, self.w, dt)
-            self.p, self.q, self.v, self.w = self._propagate(self.p, self.q, self.v, self.w, dt)
-            self.kf.F, self.kf.Q = F, Q
-            self.kf.x = np.zeros((12, 1))
-            self.kf.predict()
-            self.t_f = t
+    def _projected(self, dt: float):
+        """``(p, q, v, w, P)`` of the filter predicted over ``dt`` [s] (itself if ``dt <= 0``)."""
+        if dt <= 0.0:
+            return self.p, self.q, self.v, self.w, self.kf.P
+        F, Q = self.transition(self.q, self.v, self.w, dt)
+        return (*self._propagate(self.p, self.q, self.v, self.w, dt), F @ self.kf.P @ F.T + Q)
 
-    def _initialise(self, t: float, position: np.ndarray, quat: np.ndarray,
-                    count: bool = False) -> None:
+    def _initialise(self, t: float, position: np.ndarray, quat: np.ndarray) -> None:
         pr = self.params
         self.p = np.array(position, dtype=float)
         self.q = quat_normalize(np.asarray(quat, dtype=float))
@@ -251,8 +242,6 @@ class Ekf:
             X = self.kernels.X
             X[0:3], X[3:7], X[7:13] = self.p, self.q, 0.0
             self.kernels.P[:] = self.kf.P
-        if count:
-            self.counters['resets'] += 1
 
     def residual(self, position: np.ndarray, quat: np.ndarray) -> np.ndarray:
         """Innovation ``[p_m - p, Log(p_q^* ⊗ p_m)]`` against the current filter state."""
@@ -275,32 +264,23 @@ class Ekf:
         """
         accepted = rejected = reset = False
         nis = float('nan')
-        if measurement is not None:
-            stamp, pos, quat = measurement
-            pos = np.asarray(pos, dtype=float).reshape(3)
-            quat = np.asarray(quat, dtype=float).reshape(4)
-            fresh = (np.isfinite(pos).all() and np.isfinite(quat).all()
-                     and np.linalg.norm(quat) > 0.5 and math.isfinite(stamp)
-                     and (self.last_stamp is None or stamp > self.last_stamp))
-            if fresh:
-                self.last_stamp = float(stamp)
-                if self.t_f is None:
-                    self._initialise(stamp, pos, quat)
-                    accepted = reset = True
-                else:
-                    nis = self._fuse(stamp, pos, quat)
-                    if nis <= self.gate:
-                        accepted = True
-                        self.consecutive_rejections = 0
-                    else:
-                        rejected = True
-                        self.counters['rejected'] += 1
-                        self.consecutive_rejections += 1
-                        if self.consecutive_rejections >= self.params.max_consecutive_rejections:
-                            self._initialise(stamp, pos, quat, count=True)
-                            reset = True
-                if accepted:
-                    self.counters['accepted'] += 1
+        pose = fresh_pose(measurement, self.last_stamp)
+        if pose is not None:
+            self.last_stamp = pose[0]
+            if self.t_f is None:
+                self._initialise(*pose)
+                accepted = reset = True
+            else:
+                nis = self._fuse(*pose)
+                accepted = nis <= self.gate
+                rejected = not accepted
+                self.consecutive_rejections = 0 if accepted else self.consecutive_rejections + 1
+                self.counters['rejected'] += rejected
+                if self.consecutive_rejections >= self.params.max_consecutive_rejections:
+                    self._initialise(*pose)
+                    self.counters['resets'] += 1
+                    reset = True
+            self.counters['accepted'] += accepted
         gating = dict(accepted=accepted, rejected=rejected, nis=nis, reset=reset)
         if self.t_f is None:
             return no_estimate(EkfOutput, P_pose=np.zeros((6, 6)), P_twist=np.zeros((6, 6)),
@@ -316,7 +296,8 @@ class Ekf:
             k.X[:] = k.X_upd if nis <= self.gate else k.X_pred
             self.t_f = t
             return nis
-        self._predict_to(t)
+        self.p, self.q, self.v, self.w, self.kf.P = self._projected(t - self.t_f)
+        self.t_f = t
         y = self.residual(pos, quat)
         S = _H @ self.kf.P @ _H.T + self.R_meas
         nis = float(y @ np.linalg.solve(S, y))
@@ -346,12 +327,7 @@ class Ekf:
             x = k.state
             return EkfOutput(True, x[0:3].copy(), x[3:7].copy(), x[7:10].copy(),
                              x[10:13].copy(), k.P_pose.copy(), k.P_twist.copy(), **gating)
-        P = self.kf.P
-        p, q, v, w = self.p, self.q, self.v, self.w
-        if dt > 0.0:
-            F, Q = self.transition(q, v, w, dt)
-            p, q, v, w = self._propagate(p, q, v, w, dt)
-            P = F @ P @ F.T + Q
+        p, q, v, w, P = self._projected(dt)
         P = 0.5 * (P + P.T)
         Tm = np.eye(6)
         Tm[3:6, 3:6] = quat_to_rot(q)        # body-frame attitude error -> world axes

@@ -107,6 +107,22 @@ def no_estimate(cls: Type[EstimatorOutput] = EstimatorOutput, **fields) -> Estim
                **fields)
 
 
+def fresh_pose(measurement: Optional[Tuple[float, np.ndarray, np.ndarray]],
+               last_stamp: Optional[float]) -> Optional[Tuple[float, np.ndarray, np.ndarray]]:
+    """``(stamp, position, quat_xyzw)`` of a new mocap pose (as float arrays; the quaternion
+    not normalised); None for none, a wrong size, a non-finite value, a quaternion of norm
+    <= 0.5 or a stamp not newer than ``last_stamp``."""
+    if measurement is None:
+        return None
+    stamp, pos, quat = measurement
+    pos = np.asarray(pos, dtype=float).reshape(-1)
+    quat = np.asarray(quat, dtype=float).reshape(-1)
+    fresh = (pos.size == 3 and quat.size == 4 and np.isfinite(pos).all()
+             and np.isfinite(quat).all() and np.linalg.norm(quat) > 0.5 and np.isfinite(stamp)
+             and (last_stamp is None or stamp > last_stamp))
+    return (float(stamp), pos, quat) if fresh else None
+
+
 def params_file(cls: Type[Estimator]) -> Path:
     f = cls.params_file
     return Path(f) if isinstance(f, str) else package_config(*f)

@@ -54,7 +54,7 @@ from aiauv_description.rotations import (
 )
 from aiauv_description.vehicle import package_config
 
-from .estimator_io import EstimatorOutput, no_estimate
+from .estimator_io import EstimatorOutput, fresh_pose, no_estimate
 from .hosmo_compiled import compiled_hosmo
 
 GAIN_SETS = ('paper', 'homogeneous')
@@ -440,13 +440,15 @@ class HosmoEstimator:
             obs.advance(self._input(joint_accel_prev))
         jt = _vector(joint_torques, self.nj)
         self._tau_joint_prev = None if jt is None else jt.copy()
-        position, quat_xyzw = self._new_pose(measurement)
+        pose = fresh_pose(measurement, self._last_stamp)
         joint_angles = _vector(joint_angles, self.nj)
 
         x1 = np.zeros(self.n)
         valid = np.zeros(self.n, dtype=bool)
-        if position is not None and quat_xyzw is not None:
+        if pose is not None:
+            self._last_stamp, position, quat = pose
             x1[0:3] = position
+            quat_xyzw = quat / np.linalg.norm(quat)
             x1[3:6] = quat_to_euler(quat_xyzw) if self._fast is None else \
                 self._fast.euler(quat_xyzw)
             valid[0:6] = True
@@ -479,20 +481,3 @@ class HosmoEstimator:
         return hosmo_input(self.am, obs.x1_hat[3:6], obs.x1_hat[6:], self._tau_base_last,
                            tau_q, self._data, joint_model=self.params.joint_model,
                            joint_accel=a_q)
-
-    def _new_pose(self, measurement) -> Tuple[Optional[np.ndarray], Optional[np.ndarray]]:
-        """``(position, unit quaternion)`` of a new, finite mocap pose; ``(None, None)`` for
-        none, a non-finite one or a stamp not newer than the last one seen."""
-        if measurement is None:
-            return None, None
-        stamp, pos, quat = measurement
-        pos = np.asarray(pos, dtype=float).reshape(-1)
-        quat = np.asarray(quat, dtype=float).reshape(-1)
-        if (pos.size == 3 and quat.size == 4 and np.isfinite(pos).all()
-                and np.isfinite(quat).all() and np.isfinite(stamp)
-                and (self._last_stamp is None or stamp > self._last_stamp)):
-            norm = np.linalg.norm(quat)
-            if norm > 0.5:
-                self._last_stamp = float(stamp)
-                return pos, quat / norm
-        return None, None
