@@ -58,9 +58,7 @@ class EkfEstimator(Estimator):
     def __init__(self, params: Mapping[str, Any], model: Optional[AiauvModel]):
         super().__init__(params, model)
         from .ekf import Ekf, EkfParams  # lazy: filterpy brings scipy.stats (1.2 s of start-up)
-        p = build(EkfParams, params)
-        p.validate()
-        self.ekf = Ekf(p)
+        self.ekf = Ekf(build(EkfParams, params))     # Ekf checks the ranges
         self._no_data = 0
 
     def step(self, t_k: float, inputs: EstimatorInputs) -> EstimatorOutput:

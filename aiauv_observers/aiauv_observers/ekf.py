@@ -53,12 +53,11 @@ import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
 from scipy.stats import chi2
 
-from aiauv_description.ros.params import NAMESPACE, build, load, require
+from aiauv_description.ros.params import build, require
 from aiauv_description.rotations import quat_conj, quat_mul, quat_normalize, quat_to_rot, skew
-from aiauv_description.vehicle import package_config
 
 from .ekf_compiled import ekf_kernels
-from .estimator_io import EstimatorOutput, fresh_pose, no_estimate
+from .estimator_io import EstimatorOutput, fresh_pose, load_params, no_estimate
 
 _H = np.hstack([np.eye(6), np.zeros((6, 6))])
 _I3 = np.eye(3)          # per-tick code uses these constants instead of np.eye(3) (same values)
@@ -123,8 +122,8 @@ def load_ekf_params(overrides: Optional[Dict[str, Any]] = None) -> EkfParams:
     ParameterError
         Unknown key, wrong type or out of range; the message names the key.
     """
-    p = build(EkfParams, load(package_config('aiauv_observers', 'ekf.yaml'), f'{NAMESPACE}/ekf',
-                              overrides))
+    from .cores import EkfEstimator  # the registry's entry names the file (and imports this)
+    p = build(EkfParams, load_params(EkfEstimator, overrides))
     p.validate()
     return p
 
@@ -168,9 +167,8 @@ class Ekf:
     """
 
     def __init__(self, params: Optional[EkfParams] = None):
-        self.params = params or load_ekf_params()
-        self.params.validate()
-        pr = self.params
+        pr = self.params = params or load_ekf_params()
+        pr.validate()
         self.R_meas = np.diag([pr.position_noise_std ** 2] * 3
                               + [pr.orientation_noise_std ** 2] * 3)
         self.gate = float(chi2.ppf(pr.gate_probability, 6))
@@ -232,7 +230,6 @@ class Ekf:
         self.q = quat_normalize(np.asarray(quat, dtype=float))
         self.v = np.zeros(3)
         self.w = np.zeros(3)
-        self.kf.x = np.zeros((12, 1))
         self.kf.P = np.diag([pr.position_noise_std ** 2] * 3 + [pr.orientation_noise_std ** 2] * 3
                             + [pr.initial_velocity_std ** 2] * 3
                             + [pr.initial_angular_velocity_std ** 2] * 3)
@@ -306,7 +303,7 @@ class Ekf:
         return nis
 
     def _update(self, y: np.ndarray) -> None:
-        self.kf.x = np.zeros((12, 1))
+        self.kf.x = np.zeros((12, 1))       # the error state about the nominal state: dx = 0
         self.kf.update(y.reshape(6, 1), HJacobian=lambda x: _H, Hx=lambda x: _H @ x,
                        R=self.R_meas)
         dx = self.kf.x.reshape(12)
@@ -317,7 +314,6 @@ class Ekf:
         G = np.eye(12)                       # error-state reset: dtheta measured from the new q
         G[3:6, 3:6] -= 0.5 * skew(dx[3:6])
         self.kf.P = G @ self.kf.P @ G.T
-        self.kf.x = np.zeros((12, 1))
 
     def _output(self, t_k: float, gating: Dict[str, Any]) -> EkfOutput:
         dt = max(0.0, t_k - self.t_f)

@@ -43,7 +43,7 @@ import numpy as np
 import pinocchio as pin
 
 from aiauv_description.model import AiauvModel
-from aiauv_description.ros.params import NAMESPACE, build, load, require
+from aiauv_description.ros.params import build, require
 from aiauv_description.rotations import (
     EULER_SINGULAR_COS,
     J_euler,
@@ -52,9 +52,8 @@ from aiauv_description.rotations import (
     quat_to_euler,
     wrap_angle,
 )
-from aiauv_description.vehicle import package_config
 
-from .estimator_io import EstimatorOutput, fresh_pose, no_estimate
+from .estimator_io import EstimatorOutput, fresh_pose, load_params, no_estimate
 from .hosmo_compiled import compiled_hosmo
 
 GAIN_SETS = ('paper', 'homogeneous')
@@ -190,11 +189,10 @@ class Hosmo:
         self._all_valid = bool(mask.all())
         self._meas = x1.copy() if self._all_valid else np.where(mask, x1, 0.0)
         self._mask = mask
-        z1, z2, z3 = self._z(self._meas, mask)
-        self._z_obs = (z1, z2, z3)     # advance's first substep: the same state, the same z
+        self._z_obs = self._z(self._meas, mask)  # advance's first substep: the same state and z
         self._pending = True
         return HosmoOutput(self.x1_hat.copy(), self.x2_hat.copy(), self.x3_hat.copy(),
-                           z1.copy(), z2.copy(), z3.copy())
+                           *(z.copy() for z in self._z_obs))
 
     def advance(self, input_term: np.ndarray) -> None:
         """Euler step(s) over ``h`` with the measurement of the last :meth:`observe` and
@@ -345,8 +343,8 @@ def load_hosmo_params(overrides: Optional[Dict[str, Any]] = None) -> HosmoParams
     ParameterError
         Unknown key, wrong type or out of range; the message names the key.
     """
-    p = build(HosmoParams, load(package_config('aiauv_observers', 'hosmo.yaml'),
-                                f'{NAMESPACE}/hosmo', overrides, kinds=PARAM_KINDS))
+    from .cores import HosmoEstimatorEntry  # the registry's entry names the file (it imports this)
+    p = build(HosmoParams, load_params(HosmoEstimatorEntry, overrides))
     p.validate()
     return p
 
@@ -443,21 +441,18 @@ class HosmoEstimator:
         pose = fresh_pose(measurement, self._last_stamp)
         joint_angles = _vector(joint_angles, self.nj)
 
-        x1 = np.zeros(self.n)
-        valid = np.zeros(self.n, dtype=bool)
+        x1 = np.full(self.n, np.nan)      # NaN: no new measurement there (observe: z = 0)
         if pose is not None:
             self._last_stamp, position, quat = pose
             x1[0:3] = position
             quat_xyzw = quat / np.linalg.norm(quat)
             x1[3:6] = quat_to_euler(quat_xyzw) if self._fast is None else \
                 self._fast.euler(quat_xyzw)
-            valid[0:6] = True
         if joint_angles is not None:
             x1[6:] = joint_angles
-            valid[6:] = True
-        if not obs.initialized and not valid.all():
+        if not (obs.initialized or np.isfinite(x1).all()):
             return no_estimate(HosmoEstimate, qdot=np.zeros(self.nj))
-        out = obs.observe(x1, valid)
+        out = obs.observe(x1)
         eta2 = out.x1_hat[3:6]
         singular = bool(abs(np.cos(eta2[1])) < EULER_SINGULAR_COS)
         if self._fast is None:     # zeta = J^{-1} x2, defined everywhere
