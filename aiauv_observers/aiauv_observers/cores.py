@@ -29,10 +29,7 @@ class GroundTruthEstimator(Estimator):
     params_file = ('aiauv_observers', 'ground_truth_relay.yaml')
     node_counters = ('rejected_invalid',)
     uses_model = False
-
-    def __init__(self, params: Mapping[str, Any], model: Optional[AiauvModel]):
-        super().__init__(params, model)
-        self._last: Optional[tuple] = None      # (position, quat_xyzw, v_body, w_body)
+    _last: Optional[tuple] = None       # the last good (position, quat_xyzw, v_body, w_body)
 
     def step(self, t_k: float, inputs: EstimatorInputs) -> EstimatorOutput:
         if inputs.ground_truth is not None:

@@ -173,10 +173,7 @@ class Ekf:
                               + [pr.orientation_noise_std ** 2] * 3)
         self.gate = float(chi2.ppf(pr.gate_probability, 6))
         self.kf = ExtendedKalmanFilter(dim_x=12, dim_z=6)
-        self.p = np.zeros(3)
-        self.q = np.array([0.0, 0.0, 0.0, 1.0])
-        self.v = np.zeros(3)
-        self.w = np.zeros(3)
+        # the nominal state p, q, v, w is set by _initialise, at the first pose
         self.t_f: Optional[float] = None        # time of the filter state [s]
         self.last_stamp: Optional[float] = None
         self.consecutive_rejections = 0

@@ -137,21 +137,15 @@ class Hosmo:
         self.h = float(h)
         self.substeps = int(substeps)
         self.wrap = np.array(sorted(set(int(i) for i in wrap)), dtype=int)
-        self.x1_hat = np.zeros(self.n)
-        self.x2_hat = np.zeros(self.n)
-        self.x3_hat = np.zeros(self.n)
-        self.initialized = False
-        self._meas: Optional[np.ndarray] = None
-        self._mask = np.ones(self.n, dtype=bool)
-        self._all_valid = True
-        self._z_obs: Tuple[np.ndarray, ...] = ()
-        self._pending = False
+        self.reset(np.zeros(self.n))
+        self.initialized = False        # by the first complete measurement (observe)
+        # observe sets what advance holds: _meas, _mask (valid components), _z_obs
 
     def reset(self, x1, x2=None, x3=None) -> None:
         """Set the observer state (``x2``, ``x3`` default zero)."""
-        self.x1_hat = np.array(x1, dtype=float).reshape(self.n)
-        self.x2_hat = np.zeros(self.n) if x2 is None else np.array(x2, dtype=float).reshape(self.n)
-        self.x3_hat = np.zeros(self.n) if x3 is None else np.array(x3, dtype=float).reshape(self.n)
+        self.x1_hat, self.x2_hat, self.x3_hat = (
+            np.zeros(self.n) if x is None else np.array(x, dtype=float).reshape(self.n)
+            for x in (x1, x2, x3))
         self.initialized = True
         self._pending = False
 
@@ -164,7 +158,7 @@ class Hosmo:
 
     def _z(self, x1_meas: np.ndarray, mask: np.ndarray):
         e1 = self.error(x1_meas)
-        if not self._all_valid:
+        if not mask.all():
             e1 = np.where(mask, e1, 0.0)
         a, sg = np.abs(e1), np.sign(e1)
         c = np.cbrt(a)
@@ -186,8 +180,7 @@ class Hosmo:
             if not mask.all():
                 raise RuntimeError('hosmo: first measurement must be complete to initialise')
             self.reset(x1)
-        self._all_valid = bool(mask.all())
-        self._meas = x1.copy() if self._all_valid else np.where(mask, x1, 0.0)
+        self._meas = x1.copy() if mask.all() else np.where(mask, x1, 0.0)
         self._mask = mask
         self._z_obs = self._z(self._meas, mask)  # advance's first substep: the same state and z
         self._pending = True
@@ -273,22 +266,18 @@ def hosmo_input(am: AiauvModel, eta2: np.ndarray, joint_angles: np.ndarray,
     if joint_model not in JOINT_MODELS:
         raise ValueError(f'joint_model: expected one of {JOINT_MODELS}, got {joint_model!r}')
     nj = am.spec.n_joints
-    tau = np.zeros(6 + nj)
-    tau[0:6] = tau_base
-    if tau_joint is not None:
-        tau[6:] = tau_joint
     e = np.array(eta2, dtype=float)
     lim = _pitch_limit(cos_min)
     e[1] = min(max(e[1], -lim), lim)            # np.clip of one number, without its overhead
     M = am.mass_matrix_q(np.asarray(joint_angles, dtype=float), data)
+    J = J_euler(e, nj)
     if joint_model == 'torque':
-        return J_euler(e, nj) @ np.linalg.solve(M, tau)
-    f_b = tau[0:6]
+        tau_q = np.zeros(nj) if tau_joint is None else tau_joint
+        return J @ np.linalg.solve(M, np.concatenate([tau_base, tau_q]).astype(float))
+    f_b = np.asarray(tau_base, dtype=float)
     if joint_model == 'base_rows' and joint_accel is not None:
         f_b = f_b - M[0:6, 6:] @ np.asarray(joint_accel, dtype=float).reshape(nj)
-    out = np.zeros(6 + nj)
-    out[0:6] = J_euler(e, nj)[0:6, 0:6] @ np.linalg.solve(M[0:6, 0:6], f_b)
-    return out
+    return np.concatenate([J[0:6, 0:6] @ np.linalg.solve(M[0:6, 0:6], f_b), np.zeros(nj)])
 
 
 @functools.lru_cache(maxsize=8)
