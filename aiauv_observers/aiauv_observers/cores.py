@@ -51,12 +51,12 @@ class EkfEstimator(Estimator):
     node_counters = ('no_data', 'rejected_invalid', 'rejected_joint_states', 'rejected_outlier',
                      'resets', 'nonfinite_output')
     uses_model = False
+    _no_data = 0                        # ticks without a mocap pose
 
     def __init__(self, params: Mapping[str, Any], model: Optional[AiauvModel]):
         super().__init__(params, model)
         from .ekf import Ekf, EkfParams  # lazy: filterpy brings scipy.stats (1.2 s of start-up)
         self.ekf = Ekf(build(EkfParams, params))     # Ekf checks the ranges
-        self._no_data = 0
 
     def step(self, t_k: float, inputs: EstimatorInputs) -> EstimatorOutput:
         """:meth:`Ekf.step`: an :class:`~aiauv_observers.ekf.EkfOutput`."""

@@ -187,8 +187,8 @@ class Ekf:
             warnings.warn(f'aiauv_observers.ekf: compiled kernels unavailable ({exc}); '
                           'using the numpy + filterpy reference', RuntimeWarning, stacklevel=3)
             return None
-        pr = self.params
-        k.set_parameters(np.diag(self.R_meas), pr.linear_accel_psd, pr.angular_accel_psd)
+        k.set_parameters(np.diag(self.R_meas), self.params.linear_accel_psd,
+                         self.params.angular_accel_psd)
         return k
 
     # --- model ---------------------------------------------------------------------------
@@ -233,8 +233,7 @@ class Ekf:
         self.t_f = t
         self.consecutive_rejections = 0
         if self.kernels is not None:
-            X = self.kernels.X
-            X[0:3], X[3:7], X[7:13] = self.p, self.q, 0.0
+            self.kernels.X[0:13] = np.concatenate([self.p, self.q, np.zeros(6)])
             self.kernels.P[:] = self.kf.P
 
     def residual(self, position: np.ndarray, quat: np.ndarray) -> np.ndarray:

@@ -32,7 +32,8 @@ class EstimatorInputs:
 @dataclass
 class EstimatorOutput:
     """One tick's estimate: ``estimate/odom`` and, for an estimator with a state topic, its
-    points (``None``: before the first estimate, published without points)."""
+    points (``None``: before the first estimate, published without points). An estimator may
+    return a subclass with its own fields (its :meth:`Estimator.count` reads them)."""
 
     has_estimate: bool
     position: np.ndarray               # (3,) [m] world
@@ -45,11 +46,9 @@ class EstimatorOutput:
 
     def arrays(self) -> Tuple[np.ndarray, ...]:
         """Every array of the estimate (the node publishes only a finite one)."""
-        out = [self.position, self.quat_xyzw, self.v_body, self.w_body]
-        out += [a for a in (self.P_pose, self.P_twist) if a is not None]
-        for point in self.state or ():
-            out += list(point)
-        return tuple(out)
+        covariances = [a for a in (self.P_pose, self.P_twist) if a is not None]
+        points = [a for point in self.state or () for a in point]
+        return (self.position, self.quat_xyzw, self.v_body, self.w_body, *covariances, *points)
 
 
 class Estimator:

@@ -45,11 +45,6 @@ def parse_mocap(data: bytes):
     return NO_DATA if wire.header(data)[1] == '' else wire.pose_stamped_to_arrays(data)
 
 
-def finite(*arrays) -> bool:
-    """Every value of ``arrays`` finite (no node publishes NaN)."""
-    return all(bool(np.all(np.isfinite(a))) for a in arrays)
-
-
 class EstimatorNode(TickNode):
     """The node of the registry's estimator ``ESTIMATOR`` (see the module docstring)."""
 
@@ -100,7 +95,8 @@ class EstimatorNode(TickNode):
                                                   x.get('joint_states'), x.get('wrench')))
         for counter, n in self.core.count(out).items():
             self.diag.count(counter, n)
-        good = out.has_estimate and finite(*out.arrays())
+        # no node publishes NaN
+        good = out.has_estimate and all(np.isfinite(a).all() for a in out.arrays())
         if out.has_estimate and not good:
             self.diag.count('nonfinite_output')
         self.pub.publish(wire.odometry(t_k, out.position, out.quat_xyzw, out.v_body, out.w_body,

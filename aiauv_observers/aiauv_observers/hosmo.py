@@ -35,7 +35,6 @@ the estimate. Users comparing ``x1_hat`` with another angle must wrap the differ
 """
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass
 from typing import Any, Dict, Iterable, Optional, Sequence, Tuple
 
@@ -56,7 +55,13 @@ from aiauv_description.rotations import (
 from .estimator_io import EstimatorOutput, fresh_pose, load_params, no_estimate
 from .hosmo_compiled import compiled_hosmo
 
-GAIN_SETS = ('paper', 'homogeneous')
+#: ``(k1, k2, k3)`` of Eq. (28) from ``L`` for each gain set (see the module docstring)
+_GAINS = {
+    'paper': lambda L: (6.0 * L ** (1.0 / 3.0), 11.0 * L ** 0.5, 6.0 * L),
+    'homogeneous': lambda L: (2.0 * L ** (1.0 / 3.0), 1.5 * np.sqrt(2.0) * L ** (2.0 / 3.0),
+                              1.1 * L),
+}
+GAIN_SETS = tuple(_GAINS)
 DISCRETIZATIONS = ('euler', 'taylor')
 #: How the joints enter the model: see :func:`hosmo_input` (law B uses the same values).
 JOINT_MODELS = ('rigid', 'torque', 'base_rows')
@@ -82,11 +87,9 @@ def hosmo_gains(L, n_states: int, gains: str = 'paper') -> Tuple[np.ndarray, np.
     Lv = np.broadcast_to(np.asarray(L, dtype=float).reshape(-1), (n_states,)).copy()
     if not np.isfinite(Lv).all() or np.any(Lv <= 0.0):
         raise ValueError(f'hosmo: L must be positive, got {L!r}')
-    if gains == 'paper':
-        return 6.0 * Lv ** (1.0 / 3.0), 11.0 * Lv ** 0.5, 6.0 * Lv
-    if gains == 'homogeneous':
-        return 2.0 * Lv ** (1.0 / 3.0), 1.5 * np.sqrt(2.0) * Lv ** (2.0 / 3.0), 1.1 * Lv
-    raise ValueError(f"hosmo: gains must be one of {GAIN_SETS}, got {gains!r}")
+    if gains not in _GAINS:
+        raise ValueError(f"hosmo: gains must be one of {GAIN_SETS}, got {gains!r}")
+    return _GAINS[gains](Lv)
 
 
 @dataclass
@@ -149,17 +152,14 @@ class Hosmo:
         self.initialized = True
         self._pending = False
 
-    def error(self, x1_meas: np.ndarray) -> np.ndarray:
-        """``e1 = x1 - x1_hat``, wrapped at the ``wrap`` indices."""
-        e1 = np.asarray(x1_meas, dtype=float) - self.x1_hat
+    def _z(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The ``z``'s of Eq. (28) from ``e1 = x1 - x1_hat`` of the held measurement, wrapped
+        at the ``wrap`` indices and zero at the components without a measurement."""
+        e1 = self._meas - self.x1_hat
         if self.wrap.size:
             e1[self.wrap] = wrap_angle(e1[self.wrap])
-        return e1
-
-    def _z(self, x1_meas: np.ndarray, mask: np.ndarray):
-        e1 = self.error(x1_meas)
-        if not mask.all():
-            e1 = np.where(mask, e1, 0.0)
+        if not self._mask.all():
+            e1 = np.where(self._mask, e1, 0.0)
         a, sg = np.abs(e1), np.sign(e1)
         c = np.cbrt(a)
         return (self.k1 * c ** 2 * sg, self.k2 * c * sg, self.k3 * sg)
@@ -173,16 +173,15 @@ class Hosmo:
         invalid components raises ``RuntimeError``.
         """
         x1 = np.asarray(x1_meas, dtype=float).reshape(self.n)
-        mask = np.ones(self.n, dtype=bool) if valid is None else \
-            np.asarray(valid, dtype=bool).reshape(self.n)
-        mask = mask & np.isfinite(x1)
+        mask = np.isfinite(x1) if valid is None else \
+            np.asarray(valid, dtype=bool).reshape(self.n) & np.isfinite(x1)
         if not self.initialized:
             if not mask.all():
                 raise RuntimeError('hosmo: first measurement must be complete to initialise')
             self.reset(x1)
         self._meas = x1.copy() if mask.all() else np.where(mask, x1, 0.0)
         self._mask = mask
-        self._z_obs = self._z(self._meas, mask)  # advance's first substep: the same state and z
+        self._z_obs = self._z()      # advance's first substep: the same state, the same z
         self._pending = True
         return HosmoOutput(self.x1_hat.copy(), self.x2_hat.copy(), self.x3_hat.copy(),
                            *(z.copy() for z in self._z_obs))
@@ -195,12 +194,11 @@ class Hosmo:
         u = np.asarray(input_term, dtype=float).reshape(self.n)
         dt = self.h / self.substeps
         for i in range(self.substeps):
-            z1, z2, z3 = self._z_obs if i == 0 else self._z(self._meas, self._mask)
-            x2 = self.x2_hat
-            self.x1_hat = self.x1_hat + dt * (x2 + z1)
+            z1, z2, z3 = self._z_obs if i == 0 else self._z()
+            self.x1_hat = self.x1_hat + dt * (self.x2_hat + z1)
             if self.taylor:
                 self.x1_hat = self.x1_hat + 0.5 * dt * dt * (self.x3_hat + u)
-            self.x2_hat = x2 + dt * (self.x3_hat + z2 + u)
+            self.x2_hat = self.x2_hat + dt * (self.x3_hat + z2 + u)
             self.x3_hat = self.x3_hat + dt * z3
         self._pending = False
 
@@ -267,7 +265,7 @@ def hosmo_input(am: AiauvModel, eta2: np.ndarray, joint_angles: np.ndarray,
         raise ValueError(f'joint_model: expected one of {JOINT_MODELS}, got {joint_model!r}')
     nj = am.spec.n_joints
     e = np.array(eta2, dtype=float)
-    lim = _pitch_limit(cos_min)
+    lim = float(np.arccos(cos_min))             # the largest |theta| used in J
     e[1] = min(max(e[1], -lim), lim)            # np.clip of one number, without its overhead
     M = am.mass_matrix_q(np.asarray(joint_angles, dtype=float), data)
     J = J_euler(e, nj)
@@ -278,12 +276,6 @@ def hosmo_input(am: AiauvModel, eta2: np.ndarray, joint_angles: np.ndarray,
     if joint_model == 'base_rows' and joint_accel is not None:
         f_b = f_b - M[0:6, 6:] @ np.asarray(joint_accel, dtype=float).reshape(nj)
     return np.concatenate([J[0:6, 0:6] @ np.linalg.solve(M[0:6, 0:6], f_b), np.zeros(nj)])
-
-
-@functools.lru_cache(maxsize=8)
-def _pitch_limit(cos_min: float) -> float:
-    """``acos(cos_min)`` [rad]: the largest ``|theta|`` used in ``J`` (np.arccos's value)."""
-    return float(np.arccos(cos_min))
 
 
 # --------------------------------------------------------------------------------------------
@@ -306,7 +298,7 @@ class HosmoParams:
     def validate(self, n_states: Optional[int] = None) -> None:
         """Ranges the file cannot state (with ``n_states = 6+(n-1)`` once the vehicle is
         known); ParameterError naming the key."""
-        n = n_states
+        n = n_states        # None: not yet known
         require(vars(self), {
             'L': (lambda v: 0 < len(v) and len(v) in (1, n or len(v))
                   and all(0.0 < x < np.inf for x in v), f"must be 1 or {n or '6+(n-1)'} "
@@ -342,7 +334,7 @@ def _vector(x, n: int) -> Optional[np.ndarray]:
     """``x`` as a float vector if it has ``n`` values, all finite; else (and for None) None."""
     if x is None:
         return None
-    v = np.asarray(x, dtype=float).reshape(-1)
+    v = np.array(x, dtype=float).reshape(-1)      # a copy: the caller may keep it
     return v if v.size == n and np.isfinite(v).all() else None
 
 
@@ -422,11 +414,10 @@ class HosmoEstimator:
         obs = self.obs
         tb = _vector(tau_base_prev, 6)
         if tb is not None:
-            self._tau_base_last = tb.copy()
+            self._tau_base_last = tb
         if obs._pending:
             obs.advance(self._input(joint_accel_prev))
-        jt = _vector(joint_torques, self.nj)
-        self._tau_joint_prev = None if jt is None else jt.copy()
+        self._tau_joint_prev = _vector(joint_torques, self.nj)
         pose = fresh_pose(measurement, self._last_stamp)
         joint_angles = _vector(joint_angles, self.nj)
 
