@@ -34,9 +34,7 @@ class GroundTruthEstimator(Estimator):
     def step(self, t_k: float, inputs: EstimatorInputs) -> EstimatorOutput:
         if inputs.ground_truth is not None:
             self._last = tuple(inputs.ground_truth[1:])
-        if self._last is None:
-            return no_estimate()
-        return EstimatorOutput(True, *self._last)
+        return no_estimate() if self._last is None else EstimatorOutput(True, *self._last)
 
 
 class EkfEstimator(Estimator):

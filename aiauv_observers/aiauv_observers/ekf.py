@@ -173,10 +173,9 @@ class Ekf:
                               + [pr.orientation_noise_std ** 2] * 3)
         self.gate = float(chi2.ppf(pr.gate_probability, 6))
         self.kf = ExtendedKalmanFilter(dim_x=12, dim_z=6)
-        # the nominal state p, q, v, w is set by _initialise, at the first pose
         self.t_f: Optional[float] = None        # time of the filter state [s]
         self.last_stamp: Optional[float] = None
-        self.consecutive_rejections = 0
+        # _initialise sets the nominal state p, q, v, w and consecutive_rejections
         self.counters = {'accepted': 0, 'rejected': 0, 'resets': 0}
         self.kernels = self._build_kernels() if pr.compiled else None
 
@@ -236,11 +235,6 @@ class Ekf:
             self.kernels.X[0:13] = np.concatenate([self.p, self.q, np.zeros(6)])
             self.kernels.P[:] = self.kf.P
 
-    def residual(self, position: np.ndarray, quat: np.ndarray) -> np.ndarray:
-        """Innovation ``[p_m - p, Log(p_q^* ⊗ p_m)]`` against the current filter state."""
-        dq = quat_mul(quat_conj(self.q), quat_normalize(np.asarray(quat, dtype=float)))
-        return np.concatenate([np.asarray(position, dtype=float) - self.p, quat_log(dq)])
-
     # --- per tick -------------------------------------------------------------------------
     def step(self, t_k: float, measurement: Optional[Tuple[float, np.ndarray, np.ndarray]]
              ) -> EkfOutput:
@@ -291,7 +285,9 @@ class Ekf:
             return nis
         self.p, self.q, self.v, self.w, self.kf.P = self._projected(t - self.t_f)
         self.t_f = t
-        y = self.residual(pos, quat)
+        # the innovation [p_m - p, Log(p_q^* ⊗ p_m)] against the predicted state
+        y = np.concatenate([pos - self.p, quat_log(quat_mul(quat_conj(self.q),
+                                                            quat_normalize(quat)))])
         S = _H @ self.kf.P @ _H.T + self.R_meas
         nis = float(y @ np.linalg.solve(S, y))
         if nis <= self.gate:

@@ -57,9 +57,8 @@ class EstimatorNode(TickNode):
         cls = estimator_class(self.ESTIMATOR)
         super().__init__(cls.node, 'aiauv_observers', kinds=cls.param_kinds,
                          param_file=params_file(cls), counters=cls.node_counters)
-        spec = None     # the relay needs no vehicle data
-        if cls.uses_model or 'joint_states' in cls.reads:
-            spec = vehicle_or_error(self.params['vehicle_file'])
+        needs_vehicle = cls.uses_model or 'joint_states' in cls.reads   # not the relay
+        spec = vehicle_or_error(self.params['vehicle_file']) if needs_vehicle else None
         # the estimator checks its parameters against the vehicle (e.g. HOSMO's 6+(n-1) states)
         self.core = as_parameter_error(lambda: cls.from_params(
             self.params, build_model(spec) if cls.uses_model else None))

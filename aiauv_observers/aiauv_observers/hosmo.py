@@ -298,7 +298,7 @@ class HosmoParams:
     def validate(self, n_states: Optional[int] = None) -> None:
         """Ranges the file cannot state (with ``n_states = 6+(n-1)`` once the vehicle is
         known); ParameterError naming the key."""
-        n = n_states        # None: not yet known
+        n = n_states
         require(vars(self), {
             'L': (lambda v: 0 < len(v) and len(v) in (1, n or len(v))
                   and all(0.0 < x < np.inf for x in v), f"must be 1 or {n or '6+(n-1)'} "
@@ -381,7 +381,7 @@ class HosmoEstimator:
         # the compiled per-tick math (hosmo_compiled.py); None: the numpy references
         self._fast = compiled_hosmo(am, self.params.joint_model) \
             if self.params.compiled_kernels else None
-        self._tau_joint_prev: Optional[np.ndarray] = None
+        # step sets _tau_joint_prev (the joint torques of the tick before) before advance reads it
         self._tau_base_last = np.zeros(6)
         self._last_stamp: Optional[float] = None
 
@@ -434,14 +434,13 @@ class HosmoEstimator:
             return no_estimate(HosmoEstimate, qdot=np.zeros(self.nj))
         out = obs.observe(x1)
         eta2 = out.x1_hat[3:6]
-        singular = bool(abs(np.cos(eta2[1])) < EULER_SINGULAR_COS)
-        if self._fast is None:     # zeta = J^{-1} x2, defined everywhere
-            zeta, quat_hat = J_euler_inv(eta2, self.nj) @ out.x2_hat, euler_to_quat(eta2)
-        else:
-            zeta, quat_hat = self._fast.zeta(eta2, out.x2_hat)
+        # zeta = J^{-1} x2, defined everywhere
+        zeta, quat_hat = (J_euler_inv(eta2, self.nj) @ out.x2_hat, euler_to_quat(eta2)) \
+            if self._fast is None else self._fast.zeta(eta2, out.x2_hat)
         return HosmoEstimate(True, out.x1_hat[0:3].copy(), quat_hat, zeta[0:3], zeta[3:6],
                              state=[(out.x1_hat, out.x2_hat, out.x3_hat), (out.z1, out.z2, out.z3)],
-                             qdot=zeta[6:], hosmo=out, singular=singular)
+                             qdot=zeta[6:], hosmo=out,
+                             singular=bool(abs(np.cos(eta2[1])) < EULER_SINGULAR_COS))
 
     def _input(self, joint_accel_prev: Optional[np.ndarray]) -> np.ndarray:
         """The input term ``u`` of the pending step (the controller's last good wrench, the
