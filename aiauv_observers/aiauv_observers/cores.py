@@ -29,17 +29,12 @@ class GroundTruthEstimator(Estimator):
     params_file = ('aiauv_observers', 'ground_truth_relay.yaml')
     node_counters = ('rejected_invalid',)
     uses_model = False
-
-    def __init__(self, params: Mapping[str, Any], model: Optional[AiauvModel]):
-        super().__init__(params, model)
-        self._last: Optional[tuple] = None      # (position, quat_xyzw, v_body, w_body)
+    _last: Optional[tuple] = None       # the last good (position, quat_xyzw, v_body, w_body)
 
     def step(self, t_k: float, inputs: EstimatorInputs) -> EstimatorOutput:
         if inputs.ground_truth is not None:
             self._last = tuple(inputs.ground_truth[1:])
-        if self._last is None:
-            return no_estimate()
-        return EstimatorOutput(True, *self._last)
+        return no_estimate() if self._last is None else EstimatorOutput(True, *self._last)
 
 
 class EkfEstimator(Estimator):
@@ -54,28 +49,21 @@ class EkfEstimator(Estimator):
     node_counters = ('no_data', 'rejected_invalid', 'rejected_joint_states', 'rejected_outlier',
                      'resets', 'nonfinite_output')
     uses_model = False
+    _no_data = 0                        # ticks without a mocap pose
 
     def __init__(self, params: Mapping[str, Any], model: Optional[AiauvModel]):
         super().__init__(params, model)
         from .ekf import Ekf, EkfParams  # lazy: filterpy brings scipy.stats (1.2 s of start-up)
-        p = build(EkfParams, params)
-        p.validate()
-        self.ekf = Ekf(p)
-        self._no_data = 0
+        self.ekf = Ekf(build(EkfParams, params))     # Ekf checks the ranges
 
     def step(self, t_k: float, inputs: EstimatorInputs) -> EstimatorOutput:
+        """:meth:`Ekf.step`: an :class:`~aiauv_observers.ekf.EkfOutput`."""
         self._no_data += inputs.pose is None
-        out = self.ekf.step(t_k, inputs.pose)
-        if not out.has_estimate:
-            return EstimatorOutput(False, out.position, out.quat_xyzw, out.v_body, out.w_body,
-                                   core=out)
-        return EstimatorOutput(True, out.position, out.quat_xyzw, out.v_body, out.w_body,
-                               out.P_pose, out.P_twist, core=out)
+        return self.ekf.step(t_k, inputs.pose)
 
     def count(self, out: EstimatorOutput) -> Dict[str, int]:
         # a reset counts here only on outliers (the first pose initialises, it is no reset)
-        return {'rejected_outlier': int(out.core.rejected),
-                'resets': int(out.core.reset and out.core.rejected)}
+        return {'rejected_outlier': int(out.rejected), 'resets': int(out.reset and out.rejected)}
 
     def counters(self) -> Dict[str, int]:
         """The node's counters (``rejected_outlier``, ``resets``, ``no_data``) and ``poses``
@@ -105,14 +93,8 @@ class HosmoEstimatorEntry(Estimator):
 
     def step(self, t_k: float, inputs: EstimatorInputs) -> EstimatorOutput:
         j = inputs.joints or {'position': None, 'effort': None}
-        est = self.hosmo.step(t_k, inputs.pose, j['position'], j['effort'], inputs.wrench_prev,
-                              inputs.joint_accel_prev)
-        if not est.has_estimate:
-            return no_estimate(state=None)
-        h = est.hosmo
-        return EstimatorOutput(True, est.position, est.quat_xyzw, est.v_body, est.w_body,
-                               state=[(h.x1_hat, h.x2_hat, h.x3_hat), (h.z1, h.z2, h.z3)],
-                               core=est)
+        return self.hosmo.step(t_k, inputs.pose, j['position'], j['effort'], inputs.wrench_prev,
+                               inputs.joint_accel_prev)
 
     def count(self, out: EstimatorOutput) -> Dict[str, int]:
-        return {'singular': int(out.core.singular)} if out.has_estimate else {}
+        return {'singular': int(out.singular)} if out.has_estimate else {}

@@ -35,8 +35,9 @@ Gating: the innovation's Mahalanobis distance squared ``y^T S^{-1} y`` above
 (the vehicle really is elsewhere, e.g. after a long dropout) and counts a reset.
 
 filterpy's :class:`~filterpy.kalman.ExtendedKalmanFilter` holds the error-state covariance and
-does the predict (``P = F P F^T + Q``) and the Joseph-form update; the nominal state, the
-injection of ``dx`` and the error-state reset are done here. That is the reference; with
+does the Joseph-form update; the nominal state, the predict (``P = F P F^T + Q``, as filterpy's
+``predict`` computes it, shared with the output's projection), the injection of ``dx`` and
+the error-state reset are done here. That is the reference; with
 ``compiled`` (the default) the same equations run as two C kernels
 (:mod:`aiauv_observers.ekf_compiled`, tested against it to 1e-10), falling back to the
 reference with one warning when no C compiler exists.
@@ -46,22 +47,22 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass
-from pathlib import Path
-from typing import Any, Dict, Optional, Tuple, Union
+from typing import Any, Dict, Optional, Tuple
 
 import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
 from scipy.stats import chi2
 
-from aiauv_description.ros.params import NAMESPACE, build, load, require
+from aiauv_description.ros.params import build, require
 from aiauv_description.rotations import quat_conj, quat_mul, quat_normalize, quat_to_rot, skew
-from aiauv_description.vehicle import package_config
 
 from .ekf_compiled import ekf_kernels
+from .estimator_io import EstimatorOutput, fresh_pose, load_params, no_estimate
 
 _H = np.hstack([np.eye(6), np.zeros((6, 6))])
-_I3 = np.eye(3)          # per-tick code uses this constant instead of np.eye(3) (same values)
-_I3.flags.writeable = False
+_I3 = np.eye(3)          # per-tick code uses these constants instead of np.eye(3) (same values)
+_Z3 = np.zeros((3, 3))
+_I3.flags.writeable = _Z3.flags.writeable = False
 
 
 def quat_exp(phi: np.ndarray) -> np.ndarray:
@@ -112,13 +113,7 @@ class EkfParams:
         })
 
 
-def default_ekf_file() -> Path:
-    """``aiauv_observers/config/ekf.yaml``."""
-    return package_config('aiauv_observers', 'ekf.yaml')
-
-
-def load_ekf_params(path: Union[str, Path, None] = None,
-                    overrides: Optional[Dict[str, Any]] = None) -> EkfParams:
+def load_ekf_params(overrides: Optional[Dict[str, Any]] = None) -> EkfParams:
     """EKF parameters from ``config/ekf.yaml`` + ``overrides`` (any key of the node's file;
     the node's own keys are checked and left to the node).
 
@@ -127,21 +122,19 @@ def load_ekf_params(path: Union[str, Path, None] = None,
     ParameterError
         Unknown key, wrong type or out of range; the message names the key.
     """
-    p = build(EkfParams, load(path or default_ekf_file(), f'{NAMESPACE}/ekf', overrides))
+    from .cores import EkfEstimator  # the registry's entry names the file (and imports this)
+    p = build(EkfParams, load_params(EkfEstimator, overrides))
     p.validate()
     return p
 
 
 @dataclass
-class EkfOutput:
-    """One tick's estimate (``estimate/odom``).
+class EkfOutput(EstimatorOutput):
+    """One tick's estimate (``estimate/odom``): the :class:`EstimatorOutput` of the state
+    projected to the tick time (no estimate before the first pose), and the gating.
 
     Attributes
     ----------
-    has_estimate : bool
-        False before the first pose (the node publishes the "no data" marker).
-    position, quat_xyzw, v_body, w_body : ndarray
-        State projected to the tick time.
     P_pose : (6, 6) ndarray
         Covariance of ``[position (world), rotation about the world axes]`` (nav_msgs order).
     P_twist : (6, 6) ndarray
@@ -155,13 +148,6 @@ class EkfOutput:
         consecutive rejections).
     """
 
-    has_estimate: bool
-    position: np.ndarray
-    quat_xyzw: np.ndarray
-    v_body: np.ndarray
-    w_body: np.ndarray
-    P_pose: np.ndarray
-    P_twist: np.ndarray
     accepted: bool = False
     rejected: bool = False
     nis: float = float('nan')
@@ -181,20 +167,15 @@ class Ekf:
     """
 
     def __init__(self, params: Optional[EkfParams] = None):
-        self.params = params or load_ekf_params()
-        self.params.validate()
-        pr = self.params
+        pr = self.params = params or load_ekf_params()
+        pr.validate()
         self.R_meas = np.diag([pr.position_noise_std ** 2] * 3
                               + [pr.orientation_noise_std ** 2] * 3)
         self.gate = float(chi2.ppf(pr.gate_probability, 6))
         self.kf = ExtendedKalmanFilter(dim_x=12, dim_z=6)
-        self.p = np.zeros(3)
-        self.q = np.array([0.0, 0.0, 0.0, 1.0])
-        self.v = np.zeros(3)
-        self.w = np.zeros(3)
         self.t_f: Optional[float] = None        # time of the filter state [s]
         self.last_stamp: Optional[float] = None
-        self.consecutive_rejections = 0
+        # _initialise sets the nominal state p, q, v, w and consecutive_rejections
         self.counters = {'accepted': 0, 'rejected': 0, 'resets': 0}
         self.kernels = self._build_kernels() if pr.compiled else None
 
@@ -205,8 +186,8 @@ class Ekf:
             warnings.warn(f'aiauv_observers.ekf: compiled kernels unavailable ({exc}); '
                           'using the numpy + filterpy reference', RuntimeWarning, stacklevel=3)
             return None
-        pr = self.params
-        k.set_parameters(np.diag(self.R_meas), pr.linear_accel_psd, pr.angular_accel_psd)
+        k.set_parameters(np.diag(self.R_meas), self.params.linear_accel_psd,
+                         self.params.angular_accel_psd)
         return k
 
     # --- model ---------------------------------------------------------------------------
@@ -221,58 +202,38 @@ class Ekf:
                    dt: float) -> Tuple[np.ndarray, np.ndarray]:
         """Error-state ``F`` and ``Q`` over ``dt`` at the nominal state (first order in F)."""
         R = quat_to_rot(q)
-        F = np.eye(12)
-        F[0:3, 3:6] = -R @ skew(v) * dt
-        F[0:3, 6:9] = R * dt
-        F[3:6, 3:6] = _I3 - skew(w) * dt
-        F[3:6, 9:12] = _I3 * dt
+        F = np.block([[_I3, -R @ skew(v) * dt, R * dt, _Z3],
+                      [_Z3, _I3 - skew(w) * dt, _Z3, _I3 * dt],
+                      [_Z3, _Z3, _I3, _Z3], [_Z3, _Z3, _Z3, _I3]])
         qa, qw = self.params.linear_accel_psd, self.params.angular_accel_psd
-        Q = np.zeros((12, 12))
         d3, d2 = dt ** 3 / 3.0, dt ** 2 / 2.0
-        Q[0:3, 0:3] = qa * d3 * _I3
-        Q[0:3, 6:9] = qa * d2 * R
-        Q[6:9, 0:3] = qa * d2 * R.T
-        Q[6:9, 6:9] = qa * dt * _I3
-        Q[3:6, 3:6] = qw * d3 * _I3
-        Q[3:6, 9:12] = qw * d2 * _I3
-        Q[9:12, 3:6] = qw * d2 * _I3
-        Q[9:12, 9:12] = qw * dt * _I3
+        Q = np.block([[qa * d3 * _I3, _Z3, qa * d2 * R, _Z3],
+                      [_Z3, qw * d3 * _I3, _Z3, qw * d2 * _I3],
+                      [qa * d2 * R.T, _Z3, qa * dt * _I3, _Z3],
+                      [_Z3, qw * d2 * _I3, _Z3, qw * dt * _I3]])
         return F, Q
 
-    def _predict_to(self, t: float) -> None:
-        dt = t - self.t_f
-        if dt > 0.0:
-            F, Q = self.transition(self.q, self.v, self.w, dt)
-            self.p, self.q, self.v, self.w = self._propagate(self.p, self.q, self.v, self.w, dt)
-            self.kf.F, self.kf.Q = F, Q
-            self.kf.x = np.zeros((12, 1))
-            self.kf.predict()
-            self.t_f = t
+    def _projected(self, dt: float):
+        """``(p, q, v, w, P)`` of the filter predicted over ``dt`` [s] (itself if ``dt <= 0``)."""
+        if dt <= 0.0:
+            return self.p, self.q, self.v, self.w, self.kf.P
+        F, Q = self.transition(self.q, self.v, self.w, dt)
+        return (*self._propagate(self.p, self.q, self.v, self.w, dt), F @ self.kf.P @ F.T + Q)
 
-    def _initialise(self, t: float, position: np.ndarray, quat: np.ndarray,
-                    count: bool = False) -> None:
+    def _initialise(self, t: float, position: np.ndarray, quat: np.ndarray) -> None:
         pr = self.params
         self.p = np.array(position, dtype=float)
         self.q = quat_normalize(np.asarray(quat, dtype=float))
         self.v = np.zeros(3)
         self.w = np.zeros(3)
-        self.kf.x = np.zeros((12, 1))
         self.kf.P = np.diag([pr.position_noise_std ** 2] * 3 + [pr.orientation_noise_std ** 2] * 3
                             + [pr.initial_velocity_std ** 2] * 3
                             + [pr.initial_angular_velocity_std ** 2] * 3)
         self.t_f = t
         self.consecutive_rejections = 0
         if self.kernels is not None:
-            X = self.kernels.X
-            X[0:3], X[3:7], X[7:13] = self.p, self.q, 0.0
+            self.kernels.X[0:13] = np.concatenate([self.p, self.q, np.zeros(6)])
             self.kernels.P[:] = self.kf.P
-        if count:
-            self.counters['resets'] += 1
-
-    def residual(self, position: np.ndarray, quat: np.ndarray) -> np.ndarray:
-        """Innovation ``[p_m - p, Log(p_q^* ⊗ p_m)]`` against the current filter state."""
-        dq = quat_mul(quat_conj(self.q), quat_normalize(np.asarray(quat, dtype=float)))
-        return np.concatenate([np.asarray(position, dtype=float) - self.p, quat_log(dq)])
 
     # --- per tick -------------------------------------------------------------------------
     def step(self, t_k: float, measurement: Optional[Tuple[float, np.ndarray, np.ndarray]]
@@ -290,38 +251,28 @@ class Ekf:
         """
         accepted = rejected = reset = False
         nis = float('nan')
-        if measurement is not None:
-            stamp, pos, quat = measurement
-            pos = np.asarray(pos, dtype=float).reshape(3)
-            quat = np.asarray(quat, dtype=float).reshape(4)
-            fresh = (np.isfinite(pos).all() and np.isfinite(quat).all()
-                     and np.linalg.norm(quat) > 0.5 and math.isfinite(stamp)
-                     and (self.last_stamp is None or stamp > self.last_stamp))
-            if fresh:
-                self.last_stamp = float(stamp)
-                if self.t_f is None:
-                    self._initialise(stamp, pos, quat)
-                    accepted = reset = True
-                else:
-                    nis = self._fuse(stamp, pos, quat)
-                    if nis <= self.gate:
-                        accepted = True
-                        self.consecutive_rejections = 0
-                    else:
-                        rejected = True
-                        self.counters['rejected'] += 1
-                        self.consecutive_rejections += 1
-                        if self.consecutive_rejections >= self.params.max_consecutive_rejections:
-                            self._initialise(stamp, pos, quat, count=True)
-                            reset = True
-                if accepted:
-                    self.counters['accepted'] += 1
+        pose = fresh_pose(measurement, self.last_stamp)
+        if pose is not None:
+            self.last_stamp = pose[0]
+            if self.t_f is None:
+                self._initialise(*pose)
+                accepted = reset = True
+            else:
+                nis = self._fuse(*pose)
+                accepted = nis <= self.gate
+                rejected = not accepted
+                self.consecutive_rejections = 0 if accepted else self.consecutive_rejections + 1
+                self.counters['rejected'] += rejected
+                if self.consecutive_rejections >= self.params.max_consecutive_rejections:
+                    self._initialise(*pose)
+                    self.counters['resets'] += 1
+                    reset = True
+            self.counters['accepted'] += accepted
+        gating = dict(accepted=accepted, rejected=rejected, nis=nis, reset=reset)
         if self.t_f is None:
-            zero3 = np.zeros(3)
-            return EkfOutput(False, zero3, np.array([0.0, 0.0, 0.0, 1.0]), zero3.copy(),
-                             zero3.copy(), np.zeros((6, 6)), np.zeros((6, 6)), accepted,
-                             rejected, nis, reset)
-        return self._output(t_k, accepted, rejected, nis, reset)
+            return no_estimate(EkfOutput, P_pose=np.zeros((6, 6)), P_twist=np.zeros((6, 6)),
+                               **gating)
+        return self._output(t_k, gating)
 
     def _fuse(self, stamp: float, pos: np.ndarray, quat: np.ndarray) -> float:
         """Predict to the pose's stamp, gate, update if inside the gate; ``y^T S^-1 y``."""
@@ -332,8 +283,11 @@ class Ekf:
             k.X[:] = k.X_upd if nis <= self.gate else k.X_pred
             self.t_f = t
             return nis
-        self._predict_to(t)
-        y = self.residual(pos, quat)
+        self.p, self.q, self.v, self.w, self.kf.P = self._projected(t - self.t_f)
+        self.t_f = t
+        # the innovation [p_m - p, Log(p_q^* ⊗ p_m)] against the predicted state
+        y = np.concatenate([pos - self.p, quat_log(quat_mul(quat_conj(self.q),
+                                                            quat_normalize(quat)))])
         S = _H @ self.kf.P @ _H.T + self.R_meas
         nis = float(y @ np.linalg.solve(S, y))
         if nis <= self.gate:
@@ -341,7 +295,7 @@ class Ekf:
         return nis
 
     def _update(self, y: np.ndarray) -> None:
-        self.kf.x = np.zeros((12, 1))
+        self.kf.x = np.zeros((12, 1))       # the error state about the nominal state: dx = 0
         self.kf.update(y.reshape(6, 1), HJacobian=lambda x: _H, Hx=lambda x: _H @ x,
                        R=self.R_meas)
         dx = self.kf.x.reshape(12)
@@ -352,38 +306,27 @@ class Ekf:
         G = np.eye(12)                       # error-state reset: dtheta measured from the new q
         G[3:6, 3:6] -= 0.5 * skew(dx[3:6])
         self.kf.P = G @ self.kf.P @ G.T
-        self.kf.x = np.zeros((12, 1))
 
-    def _output(self, t_k: float, accepted: bool, rejected: bool, nis: float,
-                reset: bool) -> EkfOutput:
+    def _output(self, t_k: float, gating: Dict[str, Any]) -> EkfOutput:
         dt = max(0.0, t_k - self.t_f)
         k = self.kernels
         if k is not None:
             k.output(dt)
             x = k.state
             return EkfOutput(True, x[0:3].copy(), x[3:7].copy(), x[7:10].copy(),
-                             x[10:13].copy(), k.P_pose.copy(), k.P_twist.copy(), accepted,
-                             rejected, nis, reset)
-        P = self.kf.P
-        p, q, v, w = self.p, self.q, self.v, self.w
-        if dt > 0.0:
-            F, Q = self.transition(q, v, w, dt)
-            p, q, v, w = self._propagate(p, q, v, w, dt)
-            P = F @ P @ F.T + Q
+                             x[10:13].copy(), k.P_pose.copy(), k.P_twist.copy(), **gating)
+        p, q, v, w, P = self._projected(dt)
         P = 0.5 * (P + P.T)
         Tm = np.eye(6)
         Tm[3:6, 3:6] = quat_to_rot(q)        # body-frame attitude error -> world axes
         P_pose = Tm @ P[0:6, 0:6] @ Tm.T
         return EkfOutput(True, p.copy(), q.copy(), v.copy(), w.copy(), P_pose,
-                         P[6:12, 6:12].copy(), accepted, rejected, nis, reset)
+                         P[6:12, 6:12].copy(), **gating)
 
     def covariance_at(self, t_k: float) -> np.ndarray:
         """The full 12x12 error-state covariance projected to ``t_k`` (tests, NEES)."""
-        dt = max(0.0, t_k - self.t_f)
         k = self.kernels
-        if k is not None:
-            x = k.X
-            F, Q = self.transition(x[3:7], x[7:10], x[10:13], dt)
-            return F @ k.P @ F.T + Q
-        F, Q = self.transition(self.q, self.v, self.w, dt)
-        return F @ self.kf.P @ F.T + Q
+        q, v, w, P = (self.q, self.v, self.w, self.kf.P) if k is None else \
+            (k.X[3:7], k.X[7:10], k.X[10:13], k.P)
+        F, Q = self.transition(q, v, w, max(0.0, t_k - self.t_f))
+        return F @ P @ F.T + Q

@@ -32,7 +32,8 @@ class EstimatorInputs:
 @dataclass
 class EstimatorOutput:
     """One tick's estimate: ``estimate/odom`` and, for an estimator with a state topic, its
-    points (``None``: before the first estimate, published without points)."""
+    points (``None``: before the first estimate, published without points). An estimator may
+    return a subclass with its own fields (its :meth:`Estimator.count` reads them)."""
 
     has_estimate: bool
     position: np.ndarray               # (3,) [m] world
@@ -42,15 +43,12 @@ class EstimatorOutput:
     P_pose: Optional[np.ndarray] = None    # (6, 6) nav_msgs order; None: no covariance
     P_twist: Optional[np.ndarray] = None   # (6, 6)
     state: Optional[List[tuple]] = None    # the state topic's points
-    core: Any = None                   # the core's own output (its node counts from it)
 
     def arrays(self) -> Tuple[np.ndarray, ...]:
         """Every array of the estimate (the node publishes only a finite one)."""
-        out = [self.position, self.quat_xyzw, self.v_body, self.w_body]
-        out += [a for a in (self.P_pose, self.P_twist) if a is not None]
-        for point in self.state or ():
-            out += list(point)
-        return tuple(out)
+        covariances = [a for a in (self.P_pose, self.P_twist) if a is not None]
+        points = [a for point in self.state or () for a in point]
+        return (self.position, self.quat_xyzw, self.v_body, self.w_body, *covariances, *points)
 
 
 class Estimator:
@@ -99,11 +97,29 @@ class Estimator:
         return None
 
 
-def no_estimate(state: Optional[List[tuple]] = None) -> EstimatorOutput:
-    """The output before the first estimate (the "no data" Odometry)."""
+def no_estimate(cls: Type[EstimatorOutput] = EstimatorOutput, **fields) -> EstimatorOutput:
+    """The output before the first estimate (the "no data" Odometry): a ``cls`` (an
+    :class:`EstimatorOutput` or an estimator's subclass of it) with zero pose and twist and
+    the other ``fields``."""
     zero3 = np.zeros(3)
-    return EstimatorOutput(False, zero3, np.array([0.0, 0.0, 0.0, 1.0]), zero3.copy(),
-                           zero3.copy(), state=state)
+    return cls(False, zero3, np.array([0.0, 0.0, 0.0, 1.0]), zero3.copy(), zero3.copy(),
+               **fields)
+
+
+def fresh_pose(measurement: Optional[Tuple[float, np.ndarray, np.ndarray]],
+               last_stamp: Optional[float]) -> Optional[Tuple[float, np.ndarray, np.ndarray]]:
+    """``(stamp, position, quat_xyzw)`` of a new mocap pose (as float arrays; the quaternion
+    not normalised); None for none, a wrong size, a non-finite value, a quaternion of norm
+    <= 0.5 or a stamp not newer than ``last_stamp``."""
+    if measurement is None:
+        return None
+    stamp, pos, quat = measurement
+    pos = np.asarray(pos, dtype=float).reshape(-1)
+    quat = np.asarray(quat, dtype=float).reshape(-1)
+    fresh = (pos.size == 3 and quat.size == 4 and np.isfinite(pos).all()
+             and np.isfinite(quat).all() and np.linalg.norm(quat) > 0.5 and np.isfinite(stamp)
+             and (last_stamp is None or stamp > last_stamp))
+    return (float(stamp), pos, quat) if fresh else None
 
 
 def params_file(cls: Type[Estimator]) -> Path:

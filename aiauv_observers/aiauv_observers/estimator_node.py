@@ -45,11 +45,6 @@ def parse_mocap(data: bytes):
     return NO_DATA if wire.header(data)[1] == '' else wire.pose_stamped_to_arrays(data)
 
 
-def finite(*arrays) -> bool:
-    """Every value of ``arrays`` finite (no node publishes NaN)."""
-    return all(bool(np.all(np.isfinite(a))) for a in arrays)
-
-
 class EstimatorNode(TickNode):
     """The node of the registry's estimator ``ESTIMATOR`` (see the module docstring)."""
 
@@ -62,9 +57,8 @@ class EstimatorNode(TickNode):
         cls = estimator_class(self.ESTIMATOR)
         super().__init__(cls.node, 'aiauv_observers', kinds=cls.param_kinds,
                          param_file=params_file(cls), counters=cls.node_counters)
-        spec = None     # the relay needs no vehicle data
-        if cls.uses_model or 'joint_states' in cls.reads:
-            spec = vehicle_or_error(self.params['vehicle_file'])
+        needs_vehicle = cls.uses_model or 'joint_states' in cls.reads   # not the relay
+        spec = vehicle_or_error(self.params['vehicle_file']) if needs_vehicle else None
         # the estimator checks its parameters against the vehicle (e.g. HOSMO's 6+(n-1) states)
         self.core = as_parameter_error(lambda: cls.from_params(
             self.params, build_model(spec) if cls.uses_model else None))
@@ -100,7 +94,8 @@ class EstimatorNode(TickNode):
                                                   x.get('joint_states'), x.get('wrench')))
         for counter, n in self.core.count(out).items():
             self.diag.count(counter, n)
-        good = out.has_estimate and finite(*out.arrays())
+        # no node publishes NaN
+        good = out.has_estimate and all(np.isfinite(a).all() for a in out.arrays())
         if out.has_estimate and not good:
             self.diag.count('nonfinite_output')
         self.pub.publish(wire.odometry(t_k, out.position, out.quat_xyzw, out.v_body, out.w_body,

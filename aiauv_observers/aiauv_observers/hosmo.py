@@ -35,16 +35,14 @@ the estimate. Users comparing ``x1_hat`` with another angle must wrap the differ
 """
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass
-from pathlib import Path
-from typing import Any, Dict, Iterable, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, Iterable, Optional, Sequence, Tuple
 
 import numpy as np
 import pinocchio as pin
 
 from aiauv_description.model import AiauvModel
-from aiauv_description.ros.params import NAMESPACE, build, load, require
+from aiauv_description.ros.params import build, require
 from aiauv_description.rotations import (
     EULER_SINGULAR_COS,
     J_euler,
@@ -53,11 +51,17 @@ from aiauv_description.rotations import (
     quat_to_euler,
     wrap_angle,
 )
-from aiauv_description.vehicle import package_config
 
+from .estimator_io import EstimatorOutput, fresh_pose, load_params, no_estimate
 from .hosmo_compiled import compiled_hosmo
 
-GAIN_SETS = ('paper', 'homogeneous')
+#: ``(k1, k2, k3)`` of Eq. (28) from ``L`` for each gain set (see the module docstring)
+_GAINS = {
+    'paper': lambda L: (6.0 * L ** (1.0 / 3.0), 11.0 * L ** 0.5, 6.0 * L),
+    'homogeneous': lambda L: (2.0 * L ** (1.0 / 3.0), 1.5 * np.sqrt(2.0) * L ** (2.0 / 3.0),
+                              1.1 * L),
+}
+GAIN_SETS = tuple(_GAINS)
 DISCRETIZATIONS = ('euler', 'taylor')
 #: How the joints enter the model: see :func:`hosmo_input` (law B uses the same values).
 JOINT_MODELS = ('rigid', 'torque', 'base_rows')
@@ -83,11 +87,9 @@ def hosmo_gains(L, n_states: int, gains: str = 'paper') -> Tuple[np.ndarray, np.
     Lv = np.broadcast_to(np.asarray(L, dtype=float).reshape(-1), (n_states,)).copy()
     if not np.isfinite(Lv).all() or np.any(Lv <= 0.0):
         raise ValueError(f'hosmo: L must be positive, got {L!r}')
-    if gains == 'paper':
-        return 6.0 * Lv ** (1.0 / 3.0), 11.0 * Lv ** 0.5, 6.0 * Lv
-    if gains == 'homogeneous':
-        return 2.0 * Lv ** (1.0 / 3.0), 1.5 * np.sqrt(2.0) * Lv ** (2.0 / 3.0), 1.1 * Lv
-    raise ValueError(f"hosmo: gains must be one of {GAIN_SETS}, got {gains!r}")
+    if gains not in _GAINS:
+        raise ValueError(f"hosmo: gains must be one of {GAIN_SETS}, got {gains!r}")
+    return _GAINS[gains](Lv)
 
 
 @dataclass
@@ -122,57 +124,42 @@ class Hosmo:
     discretization : {'euler', 'taylor'}
         See the module docstring.
 
-    Use either :meth:`step` (observe then advance with a known input), or :meth:`observe`
-    at tick k and :meth:`advance` once the input of the step k -> k+1 is known (the pipeline,
+    Their ranges are checked once, by :meth:`HosmoParams.validate` (the per-tick estimator's
+    parameters).
+
+    Use either :meth:`step` (observe then advance with a known input), or :meth:`observe` at
+    tick k and :meth:`advance` once the input of the step k -> k+1 is known (the pipeline,
     where the controller's wrench of tick k arrives at tick k+1).
     """
 
     def __init__(self, n_states: int, L, gains: str = 'paper', h: float = 0.01,
                  wrap: Iterable[int] = (5,), substeps: int = 1, discretization: str = 'euler'):
         self.n = int(n_states)
-        if discretization not in DISCRETIZATIONS:
-            raise ValueError(f'hosmo: discretization must be one of {DISCRETIZATIONS}, '
-                             f'got {discretization!r}')
-        self.taylor = discretization == 'taylor'
+        self.taylor = {'euler': False, 'taylor': True}[discretization]
         self.k1, self.k2, self.k3 = hosmo_gains(L, self.n, gains)
-        if not (np.isfinite(h) and h > 0.0):
-            raise ValueError(f'hosmo: h must be > 0, got {h}')
-        if int(substeps) < 1:
-            raise ValueError(f'hosmo: substeps must be >= 1, got {substeps}')
         self.h = float(h)
         self.substeps = int(substeps)
         self.wrap = np.array(sorted(set(int(i) for i in wrap)), dtype=int)
-        if self.wrap.size and (self.wrap.min() < 0 or self.wrap.max() >= self.n):
-            raise ValueError(f'hosmo: wrap indices {list(self.wrap)} outside 0..{self.n - 1}')
-        self.x1_hat = np.zeros(self.n)
-        self.x2_hat = np.zeros(self.n)
-        self.x3_hat = np.zeros(self.n)
-        self.initialized = False
-        self._meas: Optional[np.ndarray] = None
-        self._mask = np.ones(self.n, dtype=bool)
-        self._all_valid = True
-        self._z_obs: Tuple[np.ndarray, ...] = ()
-        self._pending = False
+        self.reset(np.zeros(self.n))
+        self.initialized = False        # by the first complete measurement (observe)
+        # observe sets what advance holds: _meas, _mask (valid components), _z_obs
 
     def reset(self, x1, x2=None, x3=None) -> None:
         """Set the observer state (``x2``, ``x3`` default zero)."""
-        self.x1_hat = np.array(x1, dtype=float).reshape(self.n)
-        self.x2_hat = np.zeros(self.n) if x2 is None else np.array(x2, dtype=float).reshape(self.n)
-        self.x3_hat = np.zeros(self.n) if x3 is None else np.array(x3, dtype=float).reshape(self.n)
+        self.x1_hat, self.x2_hat, self.x3_hat = (
+            np.zeros(self.n) if x is None else np.array(x, dtype=float).reshape(self.n)
+            for x in (x1, x2, x3))
         self.initialized = True
         self._pending = False
 
-    def error(self, x1_meas: np.ndarray) -> np.ndarray:
-        """``e1 = x1 - x1_hat``, wrapped at the ``wrap`` indices."""
-        e1 = np.asarray(x1_meas, dtype=float) - self.x1_hat
+    def _z(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The ``z``'s of Eq. (28) from ``e1 = x1 - x1_hat`` of the held measurement, wrapped
+        at the ``wrap`` indices and zero at the components without a measurement."""
+        e1 = self._meas - self.x1_hat
         if self.wrap.size:
             e1[self.wrap] = wrap_angle(e1[self.wrap])
-        return e1
-
-    def _z(self, x1_meas: np.ndarray, mask: np.ndarray):
-        e1 = self.error(x1_meas)
-        if not self._all_valid:
-            e1 = np.where(mask, e1, 0.0)
+        if not self._mask.all():
+            e1 = np.where(self._mask, e1, 0.0)
         a, sg = np.abs(e1), np.sign(e1)
         c = np.cbrt(a)
         return (self.k1 * c ** 2 * sg, self.k2 * c * sg, self.k3 * sg)
@@ -186,21 +173,18 @@ class Hosmo:
         invalid components raises ``RuntimeError``.
         """
         x1 = np.asarray(x1_meas, dtype=float).reshape(self.n)
-        mask = np.ones(self.n, dtype=bool) if valid is None else \
-            np.asarray(valid, dtype=bool).reshape(self.n)
-        mask = mask & np.isfinite(x1)
+        mask = np.isfinite(x1) if valid is None else \
+            np.asarray(valid, dtype=bool).reshape(self.n) & np.isfinite(x1)
         if not self.initialized:
             if not mask.all():
                 raise RuntimeError('hosmo: first measurement must be complete to initialise')
             self.reset(x1)
-        self._all_valid = bool(mask.all())
-        self._meas = x1.copy() if self._all_valid else np.where(mask, x1, 0.0)
+        self._meas = x1.copy() if mask.all() else np.where(mask, x1, 0.0)
         self._mask = mask
-        z1, z2, z3 = self._z(self._meas, mask)
-        self._z_obs = (z1, z2, z3)     # advance's first substep: the same state, the same z
+        self._z_obs = self._z()      # advance's first substep: the same state, the same z
         self._pending = True
         return HosmoOutput(self.x1_hat.copy(), self.x2_hat.copy(), self.x3_hat.copy(),
-                           z1.copy(), z2.copy(), z3.copy())
+                           *(z.copy() for z in self._z_obs))
 
     def advance(self, input_term: np.ndarray) -> None:
         """Euler step(s) over ``h`` with the measurement of the last :meth:`observe` and
@@ -210,12 +194,11 @@ class Hosmo:
         u = np.asarray(input_term, dtype=float).reshape(self.n)
         dt = self.h / self.substeps
         for i in range(self.substeps):
-            z1, z2, z3 = self._z_obs if i == 0 else self._z(self._meas, self._mask)
-            x2 = self.x2_hat
-            self.x1_hat = self.x1_hat + dt * (x2 + z1)
+            z1, z2, z3 = self._z_obs if i == 0 else self._z()
+            self.x1_hat = self.x1_hat + dt * (self.x2_hat + z1)
             if self.taylor:
                 self.x1_hat = self.x1_hat + 0.5 * dt * dt * (self.x3_hat + u)
-            self.x2_hat = x2 + dt * (self.x3_hat + z2 + u)
+            self.x2_hat = self.x2_hat + dt * (self.x3_hat + z2 + u)
             self.x3_hat = self.x3_hat + dt * z3
         self._pending = False
 
@@ -281,28 +264,18 @@ def hosmo_input(am: AiauvModel, eta2: np.ndarray, joint_angles: np.ndarray,
     if joint_model not in JOINT_MODELS:
         raise ValueError(f'joint_model: expected one of {JOINT_MODELS}, got {joint_model!r}')
     nj = am.spec.n_joints
-    tau = np.zeros(6 + nj)
-    tau[0:6] = tau_base
-    if tau_joint is not None:
-        tau[6:] = tau_joint
     e = np.array(eta2, dtype=float)
-    lim = _pitch_limit(cos_min)
+    lim = float(np.arccos(cos_min))             # the largest |theta| used in J
     e[1] = min(max(e[1], -lim), lim)            # np.clip of one number, without its overhead
     M = am.mass_matrix_q(np.asarray(joint_angles, dtype=float), data)
+    J = J_euler(e, nj)
     if joint_model == 'torque':
-        return J_euler(e, nj) @ np.linalg.solve(M, tau)
-    f_b = tau[0:6]
+        tau_q = np.zeros(nj) if tau_joint is None else tau_joint
+        return J @ np.linalg.solve(M, np.concatenate([tau_base, tau_q]).astype(float))
+    f_b = np.asarray(tau_base, dtype=float)
     if joint_model == 'base_rows' and joint_accel is not None:
         f_b = f_b - M[0:6, 6:] @ np.asarray(joint_accel, dtype=float).reshape(nj)
-    out = np.zeros(6 + nj)
-    out[0:6] = J_euler(e, nj)[0:6, 0:6] @ np.linalg.solve(M[0:6, 0:6], f_b)
-    return out
-
-
-@functools.lru_cache(maxsize=8)
-def _pitch_limit(cos_min: float) -> float:
-    """``acos(cos_min)`` [rad]: the largest ``|theta|`` used in ``J`` (np.arccos's value)."""
-    return float(np.arccos(cos_min))
+    return np.concatenate([J[0:6, 0:6] @ np.linalg.solve(M[0:6, 0:6], f_b), np.zeros(nj)])
 
 
 # --------------------------------------------------------------------------------------------
@@ -341,13 +314,7 @@ class HosmoParams:
         })
 
 
-def default_hosmo_file() -> Path:
-    """``aiauv_observers/config/hosmo.yaml``."""
-    return package_config('aiauv_observers', 'hosmo.yaml')
-
-
-def load_hosmo_params(path: Union[str, Path, None] = None,
-                      overrides: Optional[Dict[str, Any]] = None) -> HosmoParams:
+def load_hosmo_params(overrides: Optional[Dict[str, Any]] = None) -> HosmoParams:
     """HOSMO parameters from ``config/hosmo.yaml`` + ``overrides`` (any key of the node's
     file; the node's own keys are checked and left to the node). The number of states is
     checked by :meth:`HosmoParams.validate` once the vehicle is known.
@@ -357,8 +324,8 @@ def load_hosmo_params(path: Union[str, Path, None] = None,
     ParameterError
         Unknown key, wrong type or out of range; the message names the key.
     """
-    p = build(HosmoParams, load(path or default_hosmo_file(), f'{NAMESPACE}/hosmo', overrides,
-                                kinds=PARAM_KINDS))
+    from .cores import HosmoEstimatorEntry  # the registry's entry names the file (it imports this)
+    p = build(HosmoParams, load_params(HosmoEstimatorEntry, overrides))
     p.validate()
     return p
 
@@ -367,28 +334,23 @@ def _vector(x, n: int) -> Optional[np.ndarray]:
     """``x`` as a float vector if it has ``n`` values, all finite; else (and for None) None."""
     if x is None:
         return None
-    v = np.asarray(x, dtype=float).reshape(-1)
+    v = np.array(x, dtype=float).reshape(-1)      # a copy: the caller may keep it
     return v if v.size == n and np.isfinite(v).all() else None
 
 
 @dataclass
-class HosmoEstimate:
-    """One tick's estimate (``estimate/odom`` and ``estimate/hosmo``).
+class HosmoEstimate(EstimatorOutput):
+    """One tick's estimate (``estimate/odom`` and, as ``state``, ``estimate/hosmo``).
 
     ``has_estimate`` is False until the first complete measurement (the node then publishes
-    the "no data" marker). ``singular``: the pitch estimate is within ``acos(1e-3)`` of ±90 deg,
-    where ``J`` of Eq. (13) is singular (the input term used a clamped pitch).
+    the "no data" marker). ``qdot``: the joint rates [rad/s]; ``hosmo``: the observer's
+    values. ``singular``: the pitch estimate is within ``acos(1e-3)`` of ±90 deg, where ``J``
+    of Eq. (13) is singular (the input term used a clamped pitch).
     """
 
-    has_estimate: bool
-    position: np.ndarray
-    quat_xyzw: np.ndarray
-    v_body: np.ndarray
-    w_body: np.ndarray
-    qdot: np.ndarray
-    hosmo: Optional[HosmoOutput]
+    qdot: Optional[np.ndarray] = None
+    hosmo: Optional[HosmoOutput] = None
     singular: bool = False
-    measured: bool = False
 
 
 class HosmoEstimator:
@@ -419,7 +381,7 @@ class HosmoEstimator:
         # the compiled per-tick math (hosmo_compiled.py); None: the numpy references
         self._fast = compiled_hosmo(am, self.params.joint_model) \
             if self.params.compiled_kernels else None
-        self._tau_joint_prev: Optional[np.ndarray] = None
+        # step sets _tau_joint_prev (the joint torques of the tick before) before advance reads it
         self._tau_base_last = np.zeros(6)
         self._last_stamp: Optional[float] = None
 
@@ -452,37 +414,33 @@ class HosmoEstimator:
         obs = self.obs
         tb = _vector(tau_base_prev, 6)
         if tb is not None:
-            self._tau_base_last = tb.copy()
+            self._tau_base_last = tb
         if obs._pending:
             obs.advance(self._input(joint_accel_prev))
-        jt = _vector(joint_torques, self.nj)
-        self._tau_joint_prev = None if jt is None else jt.copy()
-        position, quat_xyzw = self._new_pose(measurement)
+        self._tau_joint_prev = _vector(joint_torques, self.nj)
+        pose = fresh_pose(measurement, self._last_stamp)
         joint_angles = _vector(joint_angles, self.nj)
 
-        x1 = np.zeros(self.n)
-        valid = np.zeros(self.n, dtype=bool)
-        if position is not None and quat_xyzw is not None:
+        x1 = np.full(self.n, np.nan)      # NaN: no new measurement there (observe: z = 0)
+        if pose is not None:
+            self._last_stamp, position, quat = pose
             x1[0:3] = position
+            quat_xyzw = quat / np.linalg.norm(quat)
             x1[3:6] = quat_to_euler(quat_xyzw) if self._fast is None else \
                 self._fast.euler(quat_xyzw)
-            valid[0:6] = True
         if joint_angles is not None:
             x1[6:] = joint_angles
-            valid[6:] = True
-        if not obs.initialized and not valid.all():
-            zero3 = np.zeros(3)
-            return HosmoEstimate(False, zero3, np.array([0.0, 0.0, 0.0, 1.0]), zero3.copy(),
-                                 zero3.copy(), np.zeros(self.nj), None)
-        out = obs.observe(x1, valid)
+        if not (obs.initialized or np.isfinite(x1).all()):
+            return no_estimate(HosmoEstimate, qdot=np.zeros(self.nj))
+        out = obs.observe(x1)
         eta2 = out.x1_hat[3:6]
-        singular = bool(abs(np.cos(eta2[1])) < EULER_SINGULAR_COS)
-        if self._fast is None:     # zeta = J^{-1} x2, defined everywhere
-            zeta, quat_hat = J_euler_inv(eta2, self.nj) @ out.x2_hat, euler_to_quat(eta2)
-        else:
-            zeta, quat_hat = self._fast.zeta(eta2, out.x2_hat)
+        # zeta = J^{-1} x2, defined everywhere
+        zeta, quat_hat = (J_euler_inv(eta2, self.nj) @ out.x2_hat, euler_to_quat(eta2)) \
+            if self._fast is None else self._fast.zeta(eta2, out.x2_hat)
         return HosmoEstimate(True, out.x1_hat[0:3].copy(), quat_hat, zeta[0:3], zeta[3:6],
-                             zeta[6:], out, singular, measured=bool(valid[0:6].all()))
+                             state=[(out.x1_hat, out.x2_hat, out.x3_hat), (out.z1, out.z2, out.z3)],
+                             qdot=zeta[6:], hosmo=out,
+                             singular=bool(abs(np.cos(eta2[1])) < EULER_SINGULAR_COS))
 
     def _input(self, joint_accel_prev: Optional[np.ndarray]) -> np.ndarray:
         """The input term ``u`` of the pending step (the controller's last good wrench, the
@@ -497,20 +455,3 @@ class HosmoEstimator:
         return hosmo_input(self.am, obs.x1_hat[3:6], obs.x1_hat[6:], self._tau_base_last,
                            tau_q, self._data, joint_model=self.params.joint_model,
                            joint_accel=a_q)
-
-    def _new_pose(self, measurement) -> Tuple[Optional[np.ndarray], Optional[np.ndarray]]:
-        """``(position, unit quaternion)`` of a new, finite mocap pose; ``(None, None)`` for
-        none, a non-finite one or a stamp not newer than the last one seen."""
-        if measurement is None:
-            return None, None
-        stamp, pos, quat = measurement
-        pos = np.asarray(pos, dtype=float).reshape(-1)
-        quat = np.asarray(quat, dtype=float).reshape(-1)
-        if (pos.size == 3 and quat.size == 4 and np.isfinite(pos).all()
-                and np.isfinite(quat).all() and np.isfinite(stamp)
-                and (self._last_stamp is None or stamp > self._last_stamp)):
-            norm = np.linalg.norm(quat)
-            if norm > 0.5:
-                self._last_stamp = float(stamp)
-                return pos, quat / norm
-        return None, None
