@@ -233,13 +233,3 @@ def J_euler_inv(eta2: np.ndarray, n_joints: int) -> np.ndarray:
     Ji[0:3, 0:3] = euler_to_rot(eta2).T
     Ji[3:6, 3:6] = J_k_o(eta2)
     return Ji
-
-
-def J_euler_dot(eta2: np.ndarray, eta2_dot: np.ndarray, omega: np.ndarray,
-                n_joints: int) -> np.ndarray:
-    """Time derivative of ``J(eta2)`` of Eq. (13): ``R_dot = R S(omega)``, ``d/dt J_k,o^{-1}``."""
-    nv = 6 + n_joints
-    Jd = np.zeros((nv, nv))
-    Jd[0:3, 0:3] = euler_to_rot(eta2) @ skew(omega)
-    Jd[3:6, 3:6] = J_k_o_inv_dot(eta2, eta2_dot)
-    return Jd

@@ -130,14 +130,3 @@ def thruster_configuration_symbolic(am: AiauvModel, q):
         cols.append(d + [pos[1] * d[2] - pos[2] * d[1], pos[2] * d[0] - pos[0] * d[2],
                          pos[0] * d[1] - pos[1] * d[0]])
     return [[cols[j][i] for j in range(len(cols))] for i in range(6)]
-
-
-def thruster_poses(am: AiauvModel, joint_angles: np.ndarray,
-                   data: Optional[pin.Data] = None):
-    """Positions [m] and unit directions of the thrusters in ``base_link``: two (m, 3) arrays."""
-    data = data or am.model.createData()
-    q = am.neutral(joint_angles, position=(0.0, 0.0, 0.0))
-    pin.framesForwardKinematics(am.model, data, q)
-    pos = np.array([data.oMf[f].translation for f in am.thruster_frame_ids])
-    dirs = np.array([data.oMf[f].rotation[:, 0] for f in am.thruster_frame_ids])
-    return pos, dirs

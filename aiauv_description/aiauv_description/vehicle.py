@@ -75,11 +75,6 @@ class Joint:
     child: int               # index of the child link
     placement: np.ndarray    # [m] joint origin in the parent link frame
 
-    @property
-    def axis_vector(self) -> np.ndarray:
-        return _AXES[self.axis].copy()
-
-
 @dataclass
 class Thruster:
     """Thruster fixed to a link; thrust ``f`` [N] acts along ``direction`` at ``position``."""
@@ -137,10 +132,6 @@ class VehicleSpec:
     @property
     def total_mass(self) -> float:
         return float(sum(lk.mass for lk in self.links))
-
-    @property
-    def total_volume(self) -> float:
-        return float(sum(lk.volume for lk in self.links))
 
     def scaled(self, added_mass: float = 1.0, drag: float = 1.0) -> 'VehicleSpec':
         """A copy with added mass and drag scaled (a "true" plant that differs from the nominal)."""

@@ -368,19 +368,6 @@ def odometry_to_arrays(b):
             _arr(tw[0:3], 'odometry linear twist'), _arr(tw[3:6], 'odometry angular twist'))
 
 
-def odometry_covariances(b) -> Tuple[np.ndarray, np.ndarray]:
-    """The pose and twist covariances (6x6 each) of an Odometry."""
-    _ns, _frame, o = header(b)
-    try:
-        _child, o = get_string(b, o)
-        o = align(o, 8)
-        cp = np.frombuffer(b, dtype='<f8', count=36, offset=o + 7 * 8)
-        ct = np.frombuffer(b, dtype='<f8', count=36, offset=o + 7 * 8 + 36 * 8 + 6 * 8)
-    except (ValueError, UnicodeDecodeError, IndexError, struct.error) as exc:
-        raise malformed('odometry', exc) from exc
-    return cp.reshape(6, 6).copy(), ct.reshape(6, 6).copy()
-
-
 def pose_stamped_to_arrays(b):
     """``(t, position, quat_xyzw)``; raises InvalidMessage."""
     ns, _frame, o = header(b)
