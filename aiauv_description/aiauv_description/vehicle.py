@@ -302,11 +302,9 @@ def _vehicle_spec(v: Dict[str, Any], path: Any) -> VehicleSpec:
     cg_below = _floats(L, 'cg_below_cb', f'{W}.links', n)
 
     H = _get(v, 'hydrodynamics', W)
-    Ca = _float(H, 'added_mass_lateral_coefficient', f'{W}.hydrodynamics', positive=False)
-    k_ax = _float(H, 'added_mass_axial_ratio', f'{W}.hydrodynamics', positive=False)
-    Cd = _float(H, 'drag_cross_flow_coefficient', f'{W}.hydrodynamics', positive=False)
-    Cf = _float(H, 'drag_axial_coefficient', f'{W}.hydrodynamics', positive=False)
-    u_lin = _float(H, 'linear_drag_speed', f'{W}.hydrodynamics', positive=False)
+    coeffs = {k: _float(H, k, f'{W}.hydrodynamics', positive=False)
+              for k in _KEYS['vehicle.hydrodynamics']}
+    Ca, k_ax, Cd, Cf, u_lin = coeffs.values()
 
     links: List[Link] = []
     for i in range(n):
@@ -350,9 +348,7 @@ def _vehicle_spec(v: Dict[str, Any], path: Any) -> VehicleSpec:
     m_thr = len(tn)
     tl = _floats(T, 'link', f'{W}.thrusters', m_thr)
     td = _strings(T, 'direction', f'{W}.thrusters', m_thr, allowed=set(_AXES))
-    px = _floats(T, 'position_x', f'{W}.thrusters', m_thr)
-    py = _floats(T, 'position_y', f'{W}.thrusters', m_thr)
-    pz = _floats(T, 'position_z', f'{W}.thrusters', m_thr)
+    px, py, pz = (_floats(T, f'position_{c}', f'{W}.thrusters', m_thr) for c in 'xyz')
     fmax = _float(T, 'max_thrust', f'{W}.thrusters')
     thrusters = []
     for j in range(m_thr):
@@ -368,9 +364,6 @@ def _vehicle_spec(v: Dict[str, Any], path: Any) -> VehicleSpec:
         thrusters.append(Thruster(name=tn[j], link=li, direction=_AXES[td[j]].copy(),
                                   position=pos, max_thrust=fmax))
 
-    coeffs = dict(added_mass_lateral_coefficient=Ca, added_mass_axial_ratio=k_ax,
-                  drag_cross_flow_coefficient=Cd, drag_axial_coefficient=Cf,
-                  linear_drag_speed=u_lin)
     return VehicleSpec(name=str(v.get('name', 'vehicle')), rho=rho, gravity=grav, links=links,
                        joints=joints, thrusters=thrusters, coefficients=coeffs,
                        source=str(path) if path is not None else '<data>')

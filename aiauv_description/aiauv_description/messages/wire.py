@@ -497,18 +497,15 @@ def base_reference_to_arrays(b):
         o = align(o + 8, 8)
         pq = D7.unpack_from(b, o)
         o += 56
-        (n_v,) = U32.unpack_from(b, o)
-        if n_v != 1:
-            raise InvalidMessage('reference: expected one velocity and one acceleration')
-        o = align(o + 4, 8)
-        v = D6.unpack_from(b, o)
-        o += 48
-        (n_a,) = U32.unpack_from(b, o)
-        if n_a != 1:
-            raise InvalidMessage('reference: expected one velocity and one acceleration')
-        o = align(o + 4, 8)
-        a = D6.unpack_from(b, o)
-        if align(o + 48, 4) + 8 > len(b):  # time_from_start
+        twists = []
+        for _ in range(2):      # velocities, accelerations: one Twist each
+            if U32.unpack_from(b, o)[0] != 1:
+                raise InvalidMessage('reference: expected one velocity and one acceleration')
+            o = align(o + 4, 8)
+            twists.append(D6.unpack_from(b, o))
+            o += 48
+        v, a = twists
+        if align(o, 4) + 8 > len(b):  # time_from_start
             raise InvalidMessage('reference: truncated')
     except (struct.error, UnicodeDecodeError, IndexError) as exc:
         raise malformed('reference', exc) from exc

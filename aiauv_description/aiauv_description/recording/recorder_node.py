@@ -183,15 +183,13 @@ class RecorderNode(Node):
         self._seq = SequenceGaps()
         self._clock_seen = False
         self._t0 = time.monotonic()
-        self._subs = []
         for topic, type_name in self.topic_types.items():
             latched = topic == DESCRIPTION_TOPIC
             self.rec.add_topic(topic, type_name, LATCHED_QOS_YAML if latched else None)
-            cls = recording.message_class(type_name)
-            events = self._event_callbacks(topic)
-            self._subs.append(self.create_subscription(
-                cls, topic, self._callback_for(topic), LATCHED_QOS if latched else qos,
-                raw=True, event_callbacks=events))
+            self.create_subscription(
+                recording.message_class(type_name), topic, self._callback_for(topic),
+                LATCHED_QOS if latched else qos, raw=True,
+                event_callbacks=self._event_callbacks(topic))
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._timer = self.create_timer(0.2, self._on_timer, clock=steady)
         self.get_logger().info(f'recording {len(self.topic_types)} topics to {output} '

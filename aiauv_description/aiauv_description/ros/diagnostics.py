@@ -193,11 +193,9 @@ class ReadyBarrier:
         own_pubs = {p.topic_name: p for p in node.publishers}
         own_subs = {s.topic_name: s for s in node.subscriptions}
         for topic, n_subs in self.topics:
-            if node.count_publishers(topic) < 1 or reliable_subscribers(node, topic) < n_subs:
-                missing.append(topic)
-            elif topic in own_pubs and own_pubs[topic].get_subscription_count() < 1:
-                missing.append(topic)
-            elif topic in own_subs and own_subs[topic].get_publisher_count() < 1:
+            if node.count_publishers(topic) < 1 or reliable_subscribers(node, topic) < n_subs \
+                    or (topic in own_pubs and own_pubs[topic].get_subscription_count() < 1) \
+                    or (topic in own_subs and own_subs[topic].get_publisher_count() < 1):
                 missing.append(topic)
         return missing
 

@@ -44,7 +44,7 @@ import inspect
 import math
 import time
 from importlib import metadata
-from typing import Any, Dict, List, Optional, Tuple
+from typing import Any, Dict, Optional, Tuple
 
 from rclpy.client import Client
 from rclpy.exceptions import InvalidHandle
@@ -163,16 +163,8 @@ class LeanExecutor(Executor):
         self._next_batch = 0.0
         self._event_period = float(event_period)
         self._next_event_poll = 0.0
-        self._dirty = True
+        self._dirty = True      # the entity lists are built by _rebuild before the first wait
         self._ws = None
-        self._subs: List[Subscription] = []
-        self._timers: list = []
-        self._services: list = []
-        self._clients: list = []
-        self._guards: list = []
-        self._waitables: list = []
-        self._node_guards: list = []
-        self._by_ptr: Dict[str, Dict[int, Any]] = {}
         self._owner: Dict[int, Any] = {}   # id(entity) -> its node (a container hosts several)
         self._current: Any = None          # the entity whose callback runs
         #: The node whose callback raised out of the last :meth:`spin_once` (None: no callback
@@ -238,7 +230,6 @@ class LeanExecutor(Executor):
         self._owner = {id(e): n for n in nodes for e in (
             n, *n.subscriptions, *n.timers, *n.services, *n.clients, *n.guards, *n.waitables)}
         self._by_ptr = {
-            'subscription': {s.handle.pointer: s for s in self._subs},
             'timer': {t.handle.pointer: t for t in self._timers},
             'service': {s.handle.pointer: s for s in self._services},
             'client': {c.handle.pointer: c for c in self._clients},

@@ -29,10 +29,9 @@ FUTURE_S = 1.0e5
 Builder = Callable[[float, float, Tuple[float, float, float, float]], bytes]
 
 
-def _builders(spec) -> Dict[str, Tuple[Builder, bool, Optional[Callable]]]:
+def _builders(spec) -> Dict[str, Tuple[Builder, bool, Optional[Callable], List[str]]]:
     """key -> (build(t, x, quat): a message whose first number is x; has a quaternion;
-    names variant(t, names) or None)."""
-    nj, nt = spec.n_joints, len(spec.thruster_names)
+    variant(names): the build of the same message with other names, or None; its names)."""
     joints, thrusters, states = spec.joint_names, spec.thruster_names, spec.state_names
     p = (0.0, 0.0, -1.0)
 
@@ -42,7 +41,7 @@ def _builders(spec) -> Dict[str, Tuple[Builder, bool, Optional[Callable]]]:
     def pose(t, x, q):
         return wire.pose_stamped(t, (x, p[1], p[2]), q)
 
-    def js(names, n):
+    def js(names):
         return lambda t, x, q, names=names: wire.joint_state(
             t, names, [x] + [0.0] * (len(names) - 1), [0.0] * len(names), [0.0] * len(names))
 
@@ -60,18 +59,18 @@ def _builders(spec) -> Dict[str, Tuple[Builder, bool, Optional[Callable]]]:
     def ref(t, x, q):
         return wire.base_reference(t, (x, p[1], p[2]), q, [0.0] * 6, [0.0] * 6)
 
+    named = {'joint_states': (js, joints), 'thruster_state': (thr, thrusters),
+             'thruster_command': (thr, thrusters), 'sliding_surface': (js, states),
+             'joint_reference': (lambda names: jt(names, 1), joints),
+             'hosmo': (lambda names: jt(names, 2), states)}
     return {
-        'ground_truth': (odom, True, None), 'estimate': (odom, True, None),
-        'mocap': (pose, True, None), 'setpoint': (pose, True, None),
-        'joint_states': (js(joints, nj), False, js),
-        'thruster_state': (thr(thrusters), False, lambda names, n: thr(names)),
-        'thruster_command': (thr(thrusters), False, lambda names, n: thr(names)),
-        'sliding_surface': (js(states, len(states)), False, js),
-        'joint_reference': (jt(joints, 1), False, lambda names, n: jt(names, 1)),
-        'hosmo': (jt(states, 2), False, lambda names, n: jt(names, 2)),
-        'reference': (ref, True, None), 'wrench': (wrench, False, None),
-        'allocation_error': (wrench, False, None),
-    }, nt
+        'ground_truth': (odom, True, None, []), 'estimate': (odom, True, None, []),
+        'mocap': (pose, True, None, []), 'setpoint': (pose, True, None, []),
+        'reference': (ref, True, None, []), 'wrench': (wrench, False, None, []),
+        'allocation_error': (wrench, False, None, []),
+        **{k: (variant(names), False, variant, list(names))
+           for k, (variant, names) in named.items()},
+    }
 
 
 def bad_messages(key: str, spec, t: float, rng: np.random.Generator) -> List[Tuple[str, bytes]]:
@@ -81,14 +80,13 @@ def bad_messages(key: str, spec, t: float, rng: np.random.Generator) -> List[Tup
     if key == 'clock':
         good = wire.clock(t)
         out = [('stamp_past', wire.clock(t_past)), ('stamp_future', wire.clock(t_future))]
-    elif key == 'diagnostics' or key not in _builders(spec)[0]:
+    elif key == 'diagnostics' or key not in _builders(spec):
         # a topic with no field-level builder here (DiagnosticArray, MarkerArray, ...): a
         # valid message of another type, cut and garbled
         good = wire.wrench_stamped(t, [0.0] * 6)
         out = []
     else:
-        table, _ = _builders(spec)
-        build, has_quat, named = table[key]
+        build, has_quat, named, names = _builders(spec)[key]
         good = build(t, 0.0, unit)
         out = [('nan', build(t, float('nan'), unit)), ('inf', build(t, float('inf'), unit)),
                ('stamp_past', build(t_past, 0.0, unit)),
@@ -97,24 +95,14 @@ def bad_messages(key: str, spec, t: float, rng: np.random.Generator) -> List[Tup
             out += [('zero_quaternion', build(t, 0.0, (0.0, 0.0, 0.0, 0.0))),
                     ('non_unit_quaternion', build(t, 0.0, (0.0, 0.0, 0.0, 2.0)))]
         if named is not None:
-            names = _names_of(key, spec)
-            out += [('wrong_length', named(names[:-1], len(names) - 1)(t, 0.0, unit)),
-                    ('unknown_names', named(names[:-1] + ['no_such_name'],
-                                            len(names))(t, 0.0, unit))]
+            out += [('wrong_length', named(names[:-1])(t, 0.0, unit)),
+                    ('unknown_names', named(names[:-1] + ['no_such_name'])(t, 0.0, unit))]
     # lengths in whole 4-byte words: DDS pads a payload to one, and the recording is compared
     # byte for byte with what was sent
     out += [('truncated', good[:max(8, (len(good) // 2) & ~3)]),
             ('garbage', good[:4] + rng.integers(0, 256, max(8, (len(good) - 4) & ~3),
                                                 dtype=np.uint8).tobytes())]
     return out
-
-
-def _names_of(key: str, spec) -> List[str]:
-    if key in ('thruster_state', 'thruster_command'):
-        return list(spec.thruster_names)
-    if key in ('sliding_surface', 'hosmo'):
-        return list(spec.state_names)
-    return list(spec.joint_names)
 
 
 def flood_topics(namespace: str = NS) -> Dict[str, Tuple[str, type]]:

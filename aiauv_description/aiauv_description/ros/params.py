@@ -56,14 +56,9 @@ class ParameterError(ValueError):
 
 def _kind_of(value: Any) -> Optional[str]:
     """ROS 2 type of a YAML value (``None`` for an empty list: its element type is unknown)."""
-    if isinstance(value, bool):
-        return 'bool'
-    if isinstance(value, int):
-        return 'integer'
-    if isinstance(value, float):
-        return 'double'
-    if isinstance(value, str):
-        return 'string'
+    for typ, kind in ((bool, 'bool'), (int, 'integer'), (float, 'double'), (str, 'string')):
+        if isinstance(value, typ):      # bool first: a bool is an int too
+            return kind
     if isinstance(value, (list, tuple)):
         if not value:
             return None
@@ -75,24 +70,27 @@ def _kind_of(value: Any) -> Optional[str]:
     raise ParameterError(f'unsupported parameter value {value!r} (scalars or flat lists only)')
 
 
+def _number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+#: Scalar kind -> (accepts a value, converts it, what the error says is expected).
+_SCALARS = {
+    'bool': (lambda v: isinstance(v, bool), bool, 'true/false'),
+    'integer': (lambda v: isinstance(v, int) and not isinstance(v, bool), int, 'an integer'),
+    # an integer where a double is meant: 30 for 30.0
+    'double': (lambda v: _number(v) and not math.isnan(v), float, 'a number'),
+    'string': (lambda v: isinstance(v, str), str, 'a string'),
+}
+
+
 def _scalar(kind: str, value: Any, name: str) -> Any:
-    if kind == 'bool':
-        if isinstance(value, bool):
-            return value
-    elif kind == 'integer':
-        if isinstance(value, int) and not isinstance(value, bool):
-            return int(value)
-    elif kind == 'double':
-        if isinstance(value, str) and value.strip().lower() in ('inf', '.inf', '+inf', '+.inf'):
-            return math.inf
-        if isinstance(value, (int, float)) and not isinstance(value, bool) \
-                and not math.isnan(value):
-            return float(value)     # an integer where a double is meant: 30 for 30.0
-    elif kind == 'string':
-        if isinstance(value, str):
-            return value
-    want = {'bool': 'true/false', 'integer': 'an integer', 'double': 'a number',
-            'string': 'a string'}[kind]
+    if kind == 'double' and isinstance(value, str) \
+            and value.strip().lower() in ('inf', '.inf', '+inf', '+.inf'):
+        return math.inf
+    ok, convert, want = _SCALARS[kind]
+    if ok(value):
+        return convert(value)
     raise ParameterError(f"parameter '{name}': expected {want}, got {value!r}")
 
 
@@ -116,7 +114,7 @@ class ParamSpec:
         if self.kind.endswith('_array'):
             if value is None:      # rcl reads a file's `[]` as a parameter without a value
                 return []
-            if self.scalar_ok and isinstance(value, (int, float)) and not isinstance(value, bool):
+            if self.scalar_ok and _number(value):
                 value = [value]
             if not isinstance(value, (list, tuple)) and not hasattr(value, 'tolist'):
                 raise ParameterError(f"parameter '{self.name}': expected a list, got {value!r}")
