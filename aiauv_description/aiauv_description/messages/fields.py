@@ -64,11 +64,8 @@ def base_reference_pose(b) -> Tuple[int, Optional[tuple]]:
     try:
         _names, o = NAMES.get(b, o)
         o = align(o, 4)
-        (n_points,) = U32.unpack_from(b, o)
-        if n_points == 0:
-            return ns, None
-        (n_tf,) = U32.unpack_from(b, o + 4)
-        if n_tf == 0:
+        # no point, or a point without a transform (the count after the point count)
+        if U32.unpack_from(b, o)[0] == 0 or U32.unpack_from(b, o + 4)[0] == 0:
             return ns, None
         return ns, D7.unpack_from(b, align(o + 8, 8))
     except (struct.error, UnicodeDecodeError, IndexError) as exc:

@@ -17,10 +17,9 @@ from typing import Dict, Optional, Sequence, Tuple
 import numpy as np
 
 from ..rotations import rot_to_quat
-from .wire import ENCAP, TIME, U32, WORLD_FRAME, InvalidMessage, pad, put_string, put_time
+from .wire import D7, ENCAP, TIME, U32, WORLD_FRAME, InvalidMessage, pad, put_string, put_time
 
 _I3 = struct.Struct('<3i')
-_D7 = struct.Struct('<7d')
 _D3 = struct.Struct('<3d')
 _F4 = struct.Struct('<4f')
 
@@ -82,7 +81,7 @@ def marker_array(t: float, markers: Sequence, frame_id: str = WORLD_FRAME) -> by
         put_time(buf, t)
         buf += _ident(frame_id, mk.ns, int(mk.id), int(mk.type))
         pad(buf, 8)
-        buf += _D7.pack(*[float(x) for x in mk.pose[0:7]])
+        buf += D7.pack(*[float(x) for x in mk.pose[0:7]])
         buf += _D3.pack(*[float(x) for x in mk.scale[0:3]])
         buf += _F4.pack(*[float(x) for x in mk.color[0:4]])
         buf += bytes(8)                                        # lifetime 0

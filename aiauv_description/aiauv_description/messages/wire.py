@@ -45,7 +45,6 @@ class InvalidMessage(ValueError):
 ENCAP = b'\x00\x01\x00\x00'
 U32 = struct.Struct('<I')
 TIME = struct.Struct('<iI')
-_D3 = struct.Struct('<3d')
 D6 = struct.Struct('<6d')
 D7 = struct.Struct('<7d')
 _ZEROS = bytes(8)

@@ -10,6 +10,7 @@ The nodes are :mod:`.recorder_node` and :mod:`.replay_node` (they import rclpy).
 from .reader import (
     RecordedMessage,
     StreamContents,
+    channel_records,
     iter_messages,
     iter_raw,
     iter_records,
@@ -17,6 +18,7 @@ from .reader import (
     read_parts,
     read_topics,
     recording_parts,
+    scan,
 )
 from .recovery import main, recover
 from .schemas import (
@@ -46,7 +48,7 @@ from .writer import (
 __all__ = [
     'DEFINITION_SEPARATOR', 'McapRecorder', 'PRIMITIVE_TYPES', 'PROVENANCE_PACKAGES',
     'ROSBAG2_METADATA_NAME', 'RecordedMessage', 'RecordingError', 'StreamContents', 'TickAligner',
-    'collect_provenance', 'encoder', 'full_definition', 'header_stamp_ns', 'iter_messages',
-    'iter_raw', 'iter_records', 'main', 'message_class', 'normalize_type', 'qos_profiles_yaml',
-    'read_metadata', 'read_parts', 'read_topics', 'recording_parts', 'recover', 'serialize',
-    'share_dirs', 'split_type', 'type_hash', 'type_name_of']
+    'channel_records', 'collect_provenance', 'encoder', 'full_definition', 'header_stamp_ns',
+    'iter_messages', 'iter_raw', 'iter_records', 'main', 'message_class', 'normalize_type',
+    'qos_profiles_yaml', 'read_metadata', 'read_parts', 'read_topics', 'recording_parts',
+    'recover', 'scan', 'serialize', 'share_dirs', 'split_type', 'type_hash', 'type_name_of']

@@ -7,9 +7,9 @@ schemas in the file; :func:`read_topics` groups either by topic.
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Dict, Iterable, Iterator, List, Optional
+from typing import Any, Dict, Iterable, Iterator, List, Optional, Tuple
 
 from mcap.records import Attachment, Channel, Footer, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
@@ -36,12 +36,12 @@ class RecordedMessage:
 @dataclass
 class StreamContents:
     """What a streaming pass over a (possibly truncated) file found."""
-    schemas: Dict[int, Schema]
-    channels: Dict[int, Channel]
-    metadata: List[Metadata]
-    attachments: List[Attachment]
-    truncated: bool          # the file ended inside a record or without its footer
-    error: str               # what ended the pass early ('' if the footer was reached)
+    schemas: Dict[int, Schema] = field(default_factory=dict)
+    channels: Dict[int, Channel] = field(default_factory=dict)
+    metadata: List[Metadata] = field(default_factory=list)
+    attachments: List[Attachment] = field(default_factory=list)
+    truncated: bool = False  # the file ended inside a record or without its footer
+    error: str = ''          # what ended the pass early ('' if the footer was reached)
 
 
 def iter_records(path: os.PathLike | str, contents: Optional[StreamContents] = None
@@ -52,7 +52,7 @@ def iter_records(path: os.PathLike | str, contents: Optional[StreamContents] = N
     given). A file cut inside a chunk yields everything up to the last complete chunk; the
     cut is reported in ``contents.truncated`` and ``contents.error``, not raised.
     """
-    contents = contents if contents is not None else StreamContents({}, {}, [], [], False, '')
+    contents = contents if contents is not None else StreamContents()
     footer = False
     with open(path, 'rb') as f:
         try:
@@ -80,12 +80,27 @@ def iter_records(path: os.PathLike | str, contents: Optional[StreamContents] = N
         contents.error = contents.error or 'no footer'
 
 
-def read_metadata(path: os.PathLike | str) -> Dict[str, Dict[str, str]]:
-    """All MCAP metadata records of a file, name → dict (streaming; works on cut files)."""
-    contents = StreamContents({}, {}, [], [], False, '')
+def scan(path: os.PathLike | str) -> StreamContents:
+    """One streaming pass over a file: what it holds besides the messages."""
+    contents = StreamContents()
     for _ in iter_records(path, contents):
         pass
-    return {m.name: dict(m.metadata) for m in contents.metadata}
+    return contents
+
+
+def channel_records(path: os.PathLike | str, topics: Optional[Iterable[str]],
+                    contents: StreamContents) -> Iterator[Tuple[Message, Channel]]:
+    """``(message, its channel)`` in file order, of the ``topics`` (None: all)."""
+    wanted = set(topics) if topics is not None else None
+    for rec in iter_records(path, contents):
+        ch = contents.channels.get(rec.channel_id)
+        if ch is not None and (wanted is None or ch.topic in wanted):
+            yield rec, ch
+
+
+def read_metadata(path: os.PathLike | str) -> Dict[str, Dict[str, str]]:
+    """All MCAP metadata records of a file, name → dict (streaming; works on cut files)."""
+    return {m.name: dict(m.metadata) for m in scan(path).metadata}
 
 
 def iter_messages(path: os.PathLike | str, topics: Optional[Iterable[str]] = None,
@@ -98,18 +113,13 @@ def iter_messages(path: os.PathLike | str, topics: Optional[Iterable[str]] = Non
     as its type (a foreign process's garbage, recorded as received), which is then skipped;
     None: such a message raises.
     """
-    wanted = set(topics) if topics is not None else None
-    contents = StreamContents({}, {}, [], [], False, '')
+    contents = StreamContents()
     factory = DecoderFactory()
     decoders: Dict[int, Any] = {}
-    for rec in iter_records(path, contents):
-        ch = contents.channels.get(rec.channel_id)
-        if ch is None or (wanted is not None and ch.topic not in wanted):
-            continue
+    for rec, ch in channel_records(path, topics, contents):
         dec = decoders.get(ch.id)
         if dec is None:
-            schema = contents.schemas.get(ch.schema_id)
-            dec = factory.decoder_for(ch.message_encoding, schema)
+            dec = factory.decoder_for(ch.message_encoding, contents.schemas.get(ch.schema_id))
             if dec is None:
                 raise RecordingError(f'no decoder for channel {ch.topic!r} '
                                      f'({ch.message_encoding})')
@@ -129,12 +139,8 @@ def iter_raw(path: os.PathLike | str, topics: Optional[Iterable[str]] = None
              ) -> Iterator[RecordedMessage]:
     """Like :func:`iter_messages`, but ``msg`` is the message's CDR bytes, undecoded (fast:
     parse what is needed with :mod:`aiauv_description.messages.wire`)."""
-    wanted = set(topics) if topics is not None else None
-    contents = StreamContents({}, {}, [], [], False, '')
-    for rec in iter_records(path, contents):
-        ch = contents.channels.get(rec.channel_id)
-        if ch is None or (wanted is not None and ch.topic not in wanted):
-            continue
+    contents = StreamContents()
+    for rec, ch in channel_records(path, topics, contents):
         schema = contents.schemas.get(ch.schema_id)
         yield RecordedMessage(ch.topic, schema.name if schema else '', rec.log_time,
                               rec.publish_time, rec.data)

@@ -48,7 +48,7 @@ def recover(in_path: os.PathLike | str, out_path: Optional[os.PathLike | str] = 
         in_path.stem + '.recovered.mcap')
     tmp = out_path.with_name(out_path.name + '.tmp')
     comp = COMPRESSION[compression]
-    contents = StreamContents({}, {}, [], [], False, '')
+    contents = StreamContents()
     schema_map: Dict[int, int] = {}
     channel_map: Dict[int, int] = {}
     n = 0

@@ -45,15 +45,10 @@ def ordered_messages(path: str, topics: Optional[Sequence[str]] = None,
                      contents: Optional[recording.StreamContents] = None
                      ) -> Iterator[Tuple[int, str, bytes]]:
     """``(log_time_ns, topic, cdr_bytes)`` in log-time order (stable within a time)."""
-    contents = contents if contents is not None else recording.StreamContents(
-        {}, {}, [], [], False, '')
-    wanted = set(topics) if topics else None
+    contents = contents if contents is not None else recording.StreamContents()
     heap: List[Tuple[int, int, str, bytes]] = []
     seq = 0
-    for rec in recording.iter_records(path, contents):
-        ch = contents.channels.get(rec.channel_id)
-        if ch is None or (wanted is not None and ch.topic not in wanted):
-            continue
+    for rec, ch in recording.channel_records(path, topics or None, contents):
         heapq.heappush(heap, (rec.log_time, seq, ch.topic, rec.data))
         seq += 1
         while heap and heap[0][0] < rec.log_time - REORDER_WINDOW_NS:
@@ -66,9 +61,7 @@ def ordered_messages(path: str, topics: Optional[Sequence[str]] = None,
 
 def channel_types(path: str) -> Dict[str, str]:
     """Topic → ``pkg/msg/Type`` of every channel of a file (streaming pass)."""
-    contents = recording.StreamContents({}, {}, [], [], False, '')
-    for _ in recording.iter_records(path, contents):
-        pass
+    contents = recording.scan(path)
     return {ch.topic: contents.schemas[ch.schema_id].name
             for ch in contents.channels.values() if ch.schema_id in contents.schemas}
 

@@ -74,15 +74,9 @@ def share_dirs() -> List[Path]:
     """Directories that may hold ``<pkg>/msg/<Type>.msg``: ``sys.prefix/share`` and the
     ``share`` dir of every ``AMENT_PREFIX_PATH`` entry (the pip-installed ROS wheels put them
     in the venv's share, a sourced ROS install in its prefixes)."""
-    candidates = [Path(sys.prefix) / 'share']
-    for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
-        if prefix:
-            candidates.append(Path(prefix) / 'share')
-    seen: List[Path] = []
-    for c in candidates:
-        if c.is_dir() and c not in seen:
-            seen.append(c)
-    return seen
+    prefixes = os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep)
+    candidates = [Path(sys.prefix) / 'share'] + [Path(p) / 'share' for p in prefixes if p]
+    return list(dict.fromkeys(c for c in candidates if c.is_dir()))   # in order, once each
 
 
 def _interface_file(type_name: str, suffix: str) -> Optional[Path]:
@@ -125,10 +119,9 @@ HAND_DEFINITIONS: Dict[str, Tuple[str, List[str]]] = {
 
 def _hand_definition(name: str) -> str:
     text, deps = HAND_DEFINITIONS[name]
-    out = text
-    for dep in deps:   # each dependency's own full definition carries its nested types
-        out += '\n' + DEFINITION_SEPARATOR + '\n' + f'MSG: {dep}\n' + full_definition(dep)
-    return out
+    # each dependency's own full definition carries its nested types
+    return text + ''.join('\n' + DEFINITION_SEPARATOR + '\n' + f'MSG: {dep}\n'
+                          + full_definition(dep) for dep in deps)
 
 
 def full_definition(type_name: str) -> str:
@@ -175,10 +168,7 @@ def type_hash(type_name: str) -> Optional[str]:
     except (OSError, ValueError):
         return None
     want = normalize_type(type_name)
-    for h in hashes:
-        if h.get('type_name') == want:
-            return h.get('hash_string')
-    return None
+    return next((h.get('hash_string') for h in hashes if h.get('type_name') == want), None)
 
 
 def qos_profiles_yaml(mode: str = 'lockstep', depth: Optional[int] = None,

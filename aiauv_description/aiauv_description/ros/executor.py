@@ -366,10 +366,7 @@ class LeanExecutor(Executor):
                 [w for w in self._waitables if w.is_ready(ws)] if poll_events else ())
 
     def _run_timers(self, ready) -> None:
-        for ptr in ready:
-            tmr = self._by_ptr['timer'].get(ptr)
-            if tmr is None:
-                continue
+        for tmr in filter(None, map(self._by_ptr['timer'].get, ready)):   # None: not ours
             try:
                 with tmr.handle:
                     if not tmr.handle.is_timer_ready():
@@ -404,10 +401,7 @@ class LeanExecutor(Executor):
                     break
 
     def _run_services(self, ready) -> None:
-        for ptr in ready:
-            srv = self._by_ptr['service'].get(ptr)
-            if srv is None:
-                continue
+        for srv in filter(None, map(self._by_ptr['service'].get, ready)):
             try:
                 with srv.handle:
                     request, header = srv.handle.service_take_request(srv.srv_type.Request)
@@ -418,10 +412,7 @@ class LeanExecutor(Executor):
                 srv.send_response(response, header)
 
     def _run_clients(self, ready) -> None:
-        for ptr in ready:
-            cli = self._by_ptr['client'].get(ptr)
-            if cli is None:
-                continue
+        for cli in filter(None, map(self._by_ptr['client'].get, ready)):
             try:
                 with cli.handle:
                     header, response = cli.handle.take_response(cli.srv_type.Response)

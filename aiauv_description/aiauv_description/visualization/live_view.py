@@ -45,12 +45,10 @@ def served_catalogue(namespace: str = '/aiauv') -> Dict[str, str]:
     ``/clock``, ``/diagnostics`` and the two visualization topics."""
     # lazy: ROS message types only for the catalogue
     from aiauv_description.messages import objects as M
-    out = {_absolute(namespace, rel): M.type_name(cls) for rel, cls in M.TOPICS.values()}
-    for name, cls in (M.CLOCK_TOPIC, M.DIAGNOSTICS_TOPIC):
-        out[name] = M.type_name(cls)
-    for rel, type_name in (VISUALIZATION_TOPIC, ROBOT_DESCRIPTION_TOPIC):
-        out[_absolute(namespace, rel)] = type_name
-    return out
+    typed = [(rel, M.type_name(cls)) for rel, cls in
+             (*M.TOPICS.values(), M.CLOCK_TOPIC, M.DIAGNOSTICS_TOPIC)]
+    return {_absolute(namespace, rel): type_name for rel, type_name in
+            (*typed, VISUALIZATION_TOPIC, ROBOT_DESCRIPTION_TOPIC)}
 
 
 def served_topics(graph: Iterable[Tuple[str, Sequence[str]]],
@@ -58,12 +56,7 @@ def served_topics(graph: Iterable[Tuple[str, Sequence[str]]],
     """The topics of ``catalogue`` present in ``graph`` (``(name, [types])`` as rclpy's
     ``get_topic_names_and_types`` gives them) with the catalogue's type; a topic announced with
     another type is not served (its bytes would not match the schema)."""
-    out: Dict[str, str] = {}
-    for name, types in graph:
-        want = catalogue.get(name)
-        if want is not None and want in types:
-            out[name] = want
-    return out
+    return {name: catalogue[name] for name, types in graph if catalogue.get(name) in types}
 
 
 def layout_topics(layout: dict) -> List[str]:
