@@ -154,13 +154,12 @@ def build_model(spec: Optional[VehicleSpec] = None) -> AiauvModel:
             jid = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), 'root_joint')
         else:
             jt = spec.joints[i - 1]
-            parent = link_joint_ids[jt.parent]
-            placement = pin.SE3(np.eye(3), jt.placement)
-            jid = model.addJoint(parent, _JOINT_MODELS[jt.axis](), placement, jt.name,
+            jid = model.addJoint(link_joint_ids[jt.parent], _JOINT_MODELS[jt.axis](),
+                                 pin.SE3(np.eye(3), jt.placement), jt.name,
                                  max_effort=np.array([1e3]), max_velocity=np.array([10.0]),
                                  min_config=np.array([jt.lower]), max_config=np.array([jt.upper]))
-        inertia = pin.Inertia(lk.mass, lk.cg, lk.inertia_cg)
-        model.appendBodyToJoint(jid, inertia, pin.SE3.Identity())
+        model.appendBodyToJoint(jid, pin.Inertia(lk.mass, lk.cg, lk.inertia_cg),
+                                pin.SE3.Identity())
         fid = model.addFrame(pin.Frame('base_link' if i == 0 else lk.name, jid, 0,
                                        pin.SE3.Identity(), pin.FrameType.BODY))
         link_joint_ids.append(jid)
@@ -168,11 +167,9 @@ def build_model(spec: Optional[VehicleSpec] = None) -> AiauvModel:
 
     thruster_frame_ids = []
     for th in spec.thrusters:
-        jid = link_joint_ids[th.link]
-        R = rotation_with_x(th.direction)
-        fid = model.addFrame(pin.Frame(th.name, jid, 0, pin.SE3(R, th.position),
-                                       pin.FrameType.OP_FRAME))
-        thruster_frame_ids.append(fid)
+        placement = pin.SE3(rotation_with_x(th.direction), th.position)
+        thruster_frame_ids.append(model.addFrame(pin.Frame(
+            th.name, link_joint_ids[th.link], 0, placement, pin.FrameType.OP_FRAME)))
 
     added_local = []
     for lk in spec.links:

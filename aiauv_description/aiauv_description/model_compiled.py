@@ -51,10 +51,9 @@ class MassGeometry:
 
     def key_parts(self) -> List[object]:
         """What the cache key hashes (everything folded into the C code)."""
-        parts: List[object] = [self.parent, self.axis]
-        for pl in self.placement[1:]:
-            parts += [pl[0], pl[1]]
-        return parts + list(self.inertia)
+        # each joint's (rotation, translation); the base has no placement
+        return [self.parent, self.axis, *(a for pl in self.placement[1:] for a in pl),
+                *self.inertia]
 
 
 def mass_geometry(am) -> MassGeometry:

@@ -28,10 +28,9 @@ def vehicle_to_urdf(spec: VehicleSpec) -> str:
     """URDF XML of the vehicle: one link per Table I link, revolute joints, thruster frames."""
     out = ['<?xml version="1.0"?>', f'<robot name="{escape(spec.name)}">',
            '  <material name="hull"><color rgba="0.9 0.75 0.1 1"/></material>']
-    for i, lk in enumerate(spec.links):
-        name = 'base_link' if i == 0 else lk.name
+    names = ['base_link'] + [lk.name for lk in spec.links[1:]]
+    for name, lk in zip(names, spec.links):
         I = lk.inertia_cg
-        centre = lk.centre
         out += [
             f'  <link name="{name}">',
             '    <inertial>',
@@ -42,36 +41,33 @@ def vehicle_to_urdf(spec: VehicleSpec) -> str:
             '    </inertial>',
             '    <visual>',
             # URDF cylinders lie along z: rotate by +90 deg about y to lie along the link's x.
-            f'      <origin xyz="{_v(centre)}" rpy="0 1.5707963 0"/>',
+            f'      <origin xyz="{_v(lk.centre)}" rpy="0 1.5707963 0"/>',
             (f'      <geometry><cylinder radius="{lk.radius:.12g}" '
              f'length="{lk.length:.12g}"/></geometry>'),
             '      <material name="hull"/>',
             '    </visual>',
             '    <collision>',
-            f'      <origin xyz="{_v(centre)}" rpy="0 1.5707963 0"/>',
+            f'      <origin xyz="{_v(lk.centre)}" rpy="0 1.5707963 0"/>',
             (f'      <geometry><cylinder radius="{lk.radius:.12g}" '
              f'length="{lk.length:.12g}"/></geometry>'),
             '    </collision>',
             '  </link>']
     for jt in spec.joints:
-        parent = 'base_link' if jt.parent == 0 else spec.links[jt.parent].name
-        child = spec.links[jt.child].name
         out += [
             f'  <joint name="{jt.name}" type="revolute">',
-            f'    <parent link="{parent}"/>',
-            f'    <child link="{child}"/>',
+            f'    <parent link="{names[jt.parent]}"/>',
+            f'    <child link="{names[jt.child]}"/>',
             f'    <origin xyz="{_v(jt.placement)}" rpy="0 0 0"/>',
             f'    <axis xyz="{_AXIS_XYZ[jt.axis]}"/>',
             (f'    <limit lower="{jt.lower:.12g}" upper="{jt.upper:.12g}" '
              'effort="1000" velocity="10"/>'),
             '  </joint>']
     for th in spec.thrusters:
-        parent = 'base_link' if th.link == 0 else spec.links[th.link].name
         rpy = rot_to_euler(rotation_with_x(th.direction))
         out += [
             f'  <link name="{th.name}"/>',
             f'  <joint name="{th.name}_mount" type="fixed">',
-            f'    <parent link="{parent}"/>',
+            f'    <parent link="{names[th.link]}"/>',
             f'    <child link="{th.name}"/>',
             f'    <origin xyz="{_v(th.position)}" rpy="{_v(rpy)}"/>',
             '  </joint>']

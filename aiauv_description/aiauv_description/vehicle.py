@@ -182,10 +182,9 @@ def _strings(d, key, where, n=None, allowed=None) -> List[str]:
         raise VehicleFileError(f"{where}.{key}: expected a list of strings, got {raw!r}")
     if n is not None and len(raw) != n:
         raise VehicleFileError(f"{where}.{key}: expected {n} values, got {len(raw)}")
-    if allowed is not None:
-        for s in raw:
-            if s not in allowed:
-                raise VehicleFileError(f"{where}.{key}: {s!r} is not one of {sorted(allowed)}")
+    bad = [s for s in raw if s not in allowed] if allowed is not None else []
+    if bad:
+        raise VehicleFileError(f"{where}.{key}: {bad[0]!r} is not one of {sorted(allowed)}")
     return list(raw)
 
 

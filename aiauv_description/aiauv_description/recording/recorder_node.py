@@ -314,11 +314,9 @@ def _stamp(data: bytes, markers: bool = False) -> Optional[int]:
     negative (no log time then)."""
     try:
         ns = wire_markers.marker_array_stamp_ns(data) if markers else wire.stamp_ns(data)
-        if ns is None:
-            return None
     except InvalidMessage:
         return None
-    return ns if ns >= 0 else None
+    return ns if ns is not None and ns >= 0 else None
 
 
 def _spin(executor, node: RecorderNode, stop: dict, profiler) -> None:
@@ -371,10 +369,8 @@ def main(args: Optional[List[str]] = None) -> int:
     node: Optional[RecorderNode] = None
     code = 0
     executor = make_executor()
-    profiler = None
+    profiler = cProfile.Profile(time.process_time) if os.environ.get(PROFILE_ENV) else None
     cpu0 = time.process_time()
-    if os.environ.get(PROFILE_ENV):
-        profiler = cProfile.Profile(time.process_time)
     try:
         node = RecorderNode()
         executor.add_node(node)

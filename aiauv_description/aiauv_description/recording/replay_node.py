@@ -71,9 +71,7 @@ class Replayer(Node):
 
     def __init__(self, path: str, rate: float, types: Dict[str, str], qos_mode: str):
         super().__init__('replayer')
-        self.path = path
-        self.rate = rate
-        self.types = types
+        self.path, self.rate, self.types = path, rate, types
         self.topics = list(types)
         qos = contract_qos(qos_mode)
         self.pubs = {t: self.create_publisher(recording.message_class(ty), t, qos)

@@ -239,10 +239,8 @@ class McapRecorder:
         elif self._topic_types[topic] != type_name:
             raise RecordingError(f'topic {topic!r} is {self._topic_types[topic]}, '
                                  f'got a {type_name}')
-        if publish_time_ns is None:
+        if publish_time_ns is None:   # still None without a header: write_raw takes log_time_ns
             publish_time_ns = header_stamp_ns(msg)
-            if publish_time_ns is None:
-                publish_time_ns = log_time_ns
         self.write_raw(topic, serialize(msg), log_time_ns, publish_time_ns)
 
     def flush(self, force: bool = False) -> bool:
@@ -295,13 +293,11 @@ class McapRecorder:
         """rosbag2's bag information (version 9) for the ``rosbag2`` metadata record."""
         t0 = self._t_first or 0
         t1 = self._t_last or 0
-        topics = []
-        for topic, type_name in self._topic_types.items():
-            topics.append({'topic_metadata': {
-                'name': topic, 'type': type_name, 'serialization_format': 'cdr',
-                'offered_qos_profiles': yaml.safe_load(self._qos_yaml),
-                'type_description_hash': type_hash(type_name) or ''},
-                'message_count': self.counts[topic]})
+        topics = [{'topic_metadata': {
+            'name': topic, 'type': type_name, 'serialization_format': 'cdr',
+            'offered_qos_profiles': yaml.safe_load(self._qos_yaml),
+            'type_description_hash': type_hash(type_name) or ''},
+            'message_count': self.counts[topic]} for topic, type_name in self._topic_types.items()]
         info = {
             'version': 9, 'storage_identifier': 'mcap',
             'duration': {'nanoseconds': t1 - t0},

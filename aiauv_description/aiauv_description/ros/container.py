@@ -93,24 +93,17 @@ def load_spec(path: str) -> List[Dict[str, Any]]:
     return nodes
 
 
-def _exit_code(exc: BaseException) -> int:
-    if isinstance(exc, ParameterError):
-        return 2
-    if isinstance(exc, SystemExit):
-        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
-    return 1
-
-
 def _failed(name: str, exc: BaseException) -> NodeFailed:
-    """Print what a failing node raised (the traceback, unless it ended on purpose)."""
-    code = _exit_code(exc)
+    """Print what a failing node raised (the traceback, unless it ended on purpose); the exit
+    code its own process would have had."""
     if isinstance(exc, ParameterError):
-        text = f'error: {exc}'
+        code, text = 2, f'error: {exc}'
     elif isinstance(exc, SystemExit):
+        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
         text = '' if exc.code in (None, 0) or isinstance(exc.code, int) else f'error: {exc.code}'
     else:
         traceback.print_exception(exc, file=sys.stderr)
-        text = f'{type(exc).__name__}: {exc}'
+        code, text = 1, f'{type(exc).__name__}: {exc}'
     return NodeFailed(name, code, text)
 
 
@@ -157,10 +150,7 @@ class Container:
             self.executor.add_node(node)
 
     def _name_of(self, node) -> str:
-        for name, n in self.nodes.items():
-            if n is node:
-                return name
-        return '?'
+        return next((name for name, n in self.nodes.items() if n is node), '?')
 
     def _batch_period(self) -> float:
         """Only nodes off the critical path (each with a ``batch_period``, e.g. a recorder and

@@ -78,10 +78,9 @@ class Diagnostics:
         self._next = 0.0
         self._hardware_id = hardware_id
         self._ready_spec = ready_spec()
-        self._ready_timer = None
-        if self._ready_spec is not None:   # until the first tick, every 0.25 s of wall time
-            self._ready_timer = node.create_timer(
-                0.25, self._report_ready, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        # until the first tick, every 0.25 s of wall time
+        self._ready_timer = None if self._ready_spec is None else node.create_timer(
+            0.25, self._report_ready, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def unmatched(self) -> List[str]:
         """Endpoints of this node that have not yet matched the peers the run expects."""
@@ -169,10 +168,8 @@ class ReadyBarrier:
         spec = ready_spec()
         self._nodes: Dict[str, bool] = {n: False for n in (spec or {}).get('nodes', [])}
         self._handshake = spec is not None
-        self._sub = None
-        if self._handshake:
-            self._sub = node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC[0],
-                                                 self._on_report, _QOS)
+        self._sub = node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC[0],
+                                             self._on_report, _QOS) if self._handshake else None
         self._started = time.monotonic()
         self._ready_since: Optional[float] = None
         self._last_warn = -1e9

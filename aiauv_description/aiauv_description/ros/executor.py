@@ -202,9 +202,8 @@ class LeanExecutor(Executor):
         for w in self._waitables:
             count += w.get_num_entities()
         slow = self._event_period * 1e9
-        self._slow_timers = [t for t in self._timers if t.timer_period_ns >= slow]
         self._fast_handles = [t.handle for t in self._timers if t.timer_period_ns < slow]
-        self._slow_handles = [t.handle for t in self._slow_timers]
+        self._slow_handles = [t.handle for t in self._timers if t.timer_period_ns >= slow]
         batched = {id(n): float(getattr(n, 'batch_period', 0.0) or 0.0) for n in nodes} \
             if self._batch_nodes else {}
         periods = [p for p in batched.values() if p > 0.0]

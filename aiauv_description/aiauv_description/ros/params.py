@@ -187,16 +187,11 @@ def node_values(path: PathLike, fqn: str) -> Dict[str, Any]:
     ParameterError
         No section of the file matches the node (never a silent fall-back to defaults).
     """
-    values: Dict[str, Any] = {}
-    found = False
-    for name, params in read_sections(path):
-        if match_section(name, fqn):
-            found = True
-            values.update(params)
-    if not found:
+    matching = [params for name, params in read_sections(path) if match_section(name, fqn)]
+    if not matching:
         raise ParameterError(f"parameter file {path}: no section matches node {fqn!r} "
                              "(e.g. '/**/<node>:' or '/**:')")
-    return values
+    return {k: v for params in matching for k, v in params.items()}   # later sections win
 
 
 def check_sections(path: PathLike, fqns: Iterable[str]) -> None:
@@ -242,10 +237,8 @@ def check_file(path: PathLike, fqn: str, specs: Mapping[str, ParamSpec]) -> Dict
     check_known_sections(path, fqn)
     values = node_values(path, fqn)
     for name, params in read_sections(path):
-        if not match_section(name, fqn):
-            continue
         unknown = sorted(k for k in params if k not in specs and k not in ROS_BUILTIN)
-        if unknown:
+        if unknown and match_section(name, fqn):
             raise ParameterError(f"parameter file {path}: section {name!r}: unknown "
                                  f"parameter(s) {unknown} of node '{fqn}'; known: "
                                  f"{', '.join(sorted(specs))}")
@@ -295,8 +288,7 @@ def node_specs(path: PathLike, fqn: str,
         :data:`KINDS`, or :data:`DOUBLE_OR_ARRAY`.
     """
     kinds = dict(kinds or {})
-    text = Path(path).read_text(encoding='utf-8')
-    desc = _descriptions(text)
+    desc = _descriptions(Path(path).read_text(encoding='utf-8'))
     specs: Dict[str, ParamSpec] = {}
     for name, value in node_values(path, fqn).items():
         kind = kinds.pop(name, None) or _kind_of(value)
