@@ -6,7 +6,6 @@ their formulas are documented in the YAML header and in :func:`load_vehicle`.
 """
 from __future__ import annotations
 
-import copy
 import os
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -138,10 +137,8 @@ class VehicleSpec:
         links = [replace(lk, added_mass=lk.added_mass * added_mass,
                          drag_linear=lk.drag_linear * drag,
                          drag_quadratic=lk.drag_quadratic * drag) for lk in self.links]
-        out = copy.copy(self)
-        out.links = links
-        out.source = f'{self.source} (added mass x{added_mass}, drag x{drag})'
-        return out
+        return replace(self, links=links,
+                       source=f'{self.source} (added mass x{added_mass}, drag x{drag})')
 
 
 def _get(d: Dict[str, Any], key: str, where: str) -> Any:

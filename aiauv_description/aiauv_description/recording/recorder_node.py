@@ -90,9 +90,7 @@ EVENT_TOPICS_RELATIVE = tuple(t.name for t in TABLE
 def contract_topics(namespace: str = '/aiauv') -> Dict[str, str]:
     """Fully qualified topic → ``pkg/msg/Type`` of every contract topic."""
     ns = '/' + namespace.strip('/') if namespace.strip('/') else ''
-    topics = dict(GLOBAL_TOPICS)
-    topics.update({f'{ns}/{rel}': t for rel, t in NAMESPACED_TOPICS.items()})
-    return topics
+    return {**GLOBAL_TOPICS, **{f'{ns}/{rel}': t for rel, t in NAMESPACED_TOPICS.items()}}
 
 
 def resolve_topics(entries: List[str], namespace: str) -> Dict[str, str]:

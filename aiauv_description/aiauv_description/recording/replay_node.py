@@ -47,15 +47,12 @@ def ordered_messages(path: str, topics: Optional[Sequence[str]] = None,
     """``(log_time_ns, topic, cdr_bytes)`` in log-time order (stable within a time)."""
     contents = contents if contents is not None else recording.StreamContents()
     heap: List[Tuple[int, int, str, bytes]] = []
-    seq = 0
-    for rec, ch in recording.channel_records(path, topics or None, contents):
+    for seq, (rec, ch) in enumerate(recording.channel_records(path, topics or None, contents)):
         heapq.heappush(heap, (rec.log_time, seq, ch.topic, rec.data))
-        seq += 1
         while heap and heap[0][0] < rec.log_time - REORDER_WINDOW_NS:
             t, _, topic, data = heapq.heappop(heap)
             yield t, topic, data
-    while heap:
-        t, _, topic, data = heapq.heappop(heap)
+    for t, _, topic, data in sorted(heap):   # the rest, in the order the heap pops it
         yield t, topic, data
 
 

@@ -94,19 +94,10 @@ def _msg_dependencies(text: str, package: str) -> List[str]:
     Unqualified names are in the message's own package (``Pose`` in geometry_msgs). This
     mirrors rosbag2's dependency scan, which keeps them in a sorted set.
     """
-    deps = set()
-    for line in text.splitlines():
-        line = line.split('#', 1)[0].strip()
-        if not line:
-            continue
-        field_type = line.split()[0]
-        if '=' in field_type or '<' in field_type:  # bounded string "string<=5" / malformed
-            continue
-        base = field_type.split('[', 1)[0]
-        if base in PRIMITIVE_TYPES:
-            continue
-        deps.add(base if '/' in base else f'{package}/{base}')
-    return sorted(deps)
+    fields = (line.split('#', 1)[0].split() for line in text.splitlines())
+    bases = {words[0].split('[', 1)[0] for words in fields
+             if words and '=' not in words[0] and '<' not in words[0]}  # "string<=5": bounded
+    return sorted({b if '/' in b else f'{package}/{b}' for b in bases - PRIMITIVE_TYPES})
 
 
 #: Types whose ``.msg`` is not installed (not on PyPI), by hand: their own text, over

@@ -107,10 +107,8 @@ def bad_messages(key: str, spec, t: float, rng: np.random.Generator) -> List[Tup
 
 def flood_topics(namespace: str = NS) -> Dict[str, Tuple[str, type]]:
     """key -> (fully qualified topic, message type) of every topic the flood publishes on."""
-    out = {k: (f'{namespace}/{name}', typ) for k, (name, typ) in TOPICS.items()}
-    out['clock'] = CLOCK_TOPIC
-    out['diagnostics'] = DIAGNOSTICS_TOPIC
-    return out
+    return {**{k: (f'{namespace}/{name}', typ) for k, (name, typ) in TOPICS.items()},
+            'clock': CLOCK_TOPIC, 'diagnostics': DIAGNOSTICS_TOPIC}
 
 
 class Flood:

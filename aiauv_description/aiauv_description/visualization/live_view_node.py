@@ -119,8 +119,8 @@ class LiveViewNode(Node):
             if topic not in self.subs:
                 qos = (LATCHED_QOS if topic in live_view.LATCHED_TOPICS else
                        _DRAINED_QOS if topic in _DRAINED else _SAMPLE_QOS)
-                cls = message_class(self.bridge.types[topic])
-                self.subs[topic] = self.create_subscription(cls, topic, _ignore, qos, raw=True)
+                self.subs[topic] = self.create_subscription(
+                    message_class(self.bridge.types[topic]), topic, _ignore, qos, raw=True)
         for topic in list(self.subs):
             if topic not in wanted:
                 since = self.unwanted_since.setdefault(topic, now)
