@@ -6,7 +6,6 @@ their formulas are documented in the YAML header and in :func:`load_vehicle`.
 """
 from __future__ import annotations
 
-import copy
 import os
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -75,11 +74,6 @@ class Joint:
     child: int               # index of the child link
     placement: np.ndarray    # [m] joint origin in the parent link frame
 
-    @property
-    def axis_vector(self) -> np.ndarray:
-        return _AXES[self.axis].copy()
-
-
 @dataclass
 class Thruster:
     """Thruster fixed to a link; thrust ``f`` [N] acts along ``direction`` at ``position``."""
@@ -138,19 +132,13 @@ class VehicleSpec:
     def total_mass(self) -> float:
         return float(sum(lk.mass for lk in self.links))
 
-    @property
-    def total_volume(self) -> float:
-        return float(sum(lk.volume for lk in self.links))
-
     def scaled(self, added_mass: float = 1.0, drag: float = 1.0) -> 'VehicleSpec':
         """A copy with added mass and drag scaled (a "true" plant that differs from the nominal)."""
         links = [replace(lk, added_mass=lk.added_mass * added_mass,
                          drag_linear=lk.drag_linear * drag,
                          drag_quadratic=lk.drag_quadratic * drag) for lk in self.links]
-        out = copy.copy(self)
-        out.links = links
-        out.source = f'{self.source} (added mass x{added_mass}, drag x{drag})'
-        return out
+        return replace(self, links=links,
+                       source=f'{self.source} (added mass x{added_mass}, drag x{drag})')
 
 
 def _get(d: Dict[str, Any], key: str, where: str) -> Any:
@@ -191,10 +179,9 @@ def _strings(d, key, where, n=None, allowed=None) -> List[str]:
         raise VehicleFileError(f"{where}.{key}: expected a list of strings, got {raw!r}")
     if n is not None and len(raw) != n:
         raise VehicleFileError(f"{where}.{key}: expected {n} values, got {len(raw)}")
-    if allowed is not None:
-        for s in raw:
-            if s not in allowed:
-                raise VehicleFileError(f"{where}.{key}: {s!r} is not one of {sorted(allowed)}")
+    bad = [s for s in raw if s not in allowed] if allowed is not None else []
+    if bad:
+        raise VehicleFileError(f"{where}.{key}: {bad[0]!r} is not one of {sorted(allowed)}")
     return list(raw)
 
 
@@ -311,11 +298,9 @@ def _vehicle_spec(v: Dict[str, Any], path: Any) -> VehicleSpec:
     cg_below = _floats(L, 'cg_below_cb', f'{W}.links', n)
 
     H = _get(v, 'hydrodynamics', W)
-    Ca = _float(H, 'added_mass_lateral_coefficient', f'{W}.hydrodynamics', positive=False)
-    k_ax = _float(H, 'added_mass_axial_ratio', f'{W}.hydrodynamics', positive=False)
-    Cd = _float(H, 'drag_cross_flow_coefficient', f'{W}.hydrodynamics', positive=False)
-    Cf = _float(H, 'drag_axial_coefficient', f'{W}.hydrodynamics', positive=False)
-    u_lin = _float(H, 'linear_drag_speed', f'{W}.hydrodynamics', positive=False)
+    coeffs = {k: _float(H, k, f'{W}.hydrodynamics', positive=False)
+              for k in _KEYS['vehicle.hydrodynamics']}
+    Ca, k_ax, Cd, Cf, u_lin = coeffs.values()
 
     links: List[Link] = []
     for i in range(n):
@@ -359,9 +344,7 @@ def _vehicle_spec(v: Dict[str, Any], path: Any) -> VehicleSpec:
     m_thr = len(tn)
     tl = _floats(T, 'link', f'{W}.thrusters', m_thr)
     td = _strings(T, 'direction', f'{W}.thrusters', m_thr, allowed=set(_AXES))
-    px = _floats(T, 'position_x', f'{W}.thrusters', m_thr)
-    py = _floats(T, 'position_y', f'{W}.thrusters', m_thr)
-    pz = _floats(T, 'position_z', f'{W}.thrusters', m_thr)
+    px, py, pz = (_floats(T, f'position_{c}', f'{W}.thrusters', m_thr) for c in 'xyz')
     fmax = _float(T, 'max_thrust', f'{W}.thrusters')
     thrusters = []
     for j in range(m_thr):
@@ -377,9 +360,6 @@ def _vehicle_spec(v: Dict[str, Any], path: Any) -> VehicleSpec:
         thrusters.append(Thruster(name=tn[j], link=li, direction=_AXES[td[j]].copy(),
                                   position=pos, max_thrust=fmax))
 
-    coeffs = dict(added_mass_lateral_coefficient=Ca, added_mass_axial_ratio=k_ax,
-                  drag_cross_flow_coefficient=Cd, drag_axial_coefficient=Cf,
-                  linear_drag_speed=u_lin)
     return VehicleSpec(name=str(v.get('name', 'vehicle')), rho=rho, gravity=grav, links=links,
                        joints=joints, thrusters=thrusters, coefficients=coeffs,
                        source=str(path) if path is not None else '<data>')

@@ -45,7 +45,6 @@ class InvalidMessage(ValueError):
 ENCAP = b'\x00\x01\x00\x00'
 U32 = struct.Struct('<I')
 TIME = struct.Struct('<iI')
-_D3 = struct.Struct('<3d')
 D6 = struct.Struct('<6d')
 D7 = struct.Struct('<7d')
 _ZEROS = bytes(8)
@@ -368,19 +367,6 @@ def odometry_to_arrays(b):
             _arr(tw[0:3], 'odometry linear twist'), _arr(tw[3:6], 'odometry angular twist'))
 
 
-def odometry_covariances(b) -> Tuple[np.ndarray, np.ndarray]:
-    """The pose and twist covariances (6x6 each) of an Odometry."""
-    _ns, _frame, o = header(b)
-    try:
-        _child, o = get_string(b, o)
-        o = align(o, 8)
-        cp = np.frombuffer(b, dtype='<f8', count=36, offset=o + 7 * 8)
-        ct = np.frombuffer(b, dtype='<f8', count=36, offset=o + 7 * 8 + 36 * 8 + 6 * 8)
-    except (ValueError, UnicodeDecodeError, IndexError, struct.error) as exc:
-        raise malformed('odometry', exc) from exc
-    return cp.reshape(6, 6).copy(), ct.reshape(6, 6).copy()
-
-
 def pose_stamped_to_arrays(b):
     """``(t, position, quat_xyzw)``; raises InvalidMessage."""
     ns, _frame, o = header(b)
@@ -510,18 +496,15 @@ def base_reference_to_arrays(b):
         o = align(o + 8, 8)
         pq = D7.unpack_from(b, o)
         o += 56
-        (n_v,) = U32.unpack_from(b, o)
-        if n_v != 1:
-            raise InvalidMessage('reference: expected one velocity and one acceleration')
-        o = align(o + 4, 8)
-        v = D6.unpack_from(b, o)
-        o += 48
-        (n_a,) = U32.unpack_from(b, o)
-        if n_a != 1:
-            raise InvalidMessage('reference: expected one velocity and one acceleration')
-        o = align(o + 4, 8)
-        a = D6.unpack_from(b, o)
-        if align(o + 48, 4) + 8 > len(b):  # time_from_start
+        twists = []
+        for _ in range(2):      # velocities, accelerations: one Twist each
+            if U32.unpack_from(b, o)[0] != 1:
+                raise InvalidMessage('reference: expected one velocity and one acceleration')
+            o = align(o + 4, 8)
+            twists.append(D6.unpack_from(b, o))
+            o += 48
+        v, a = twists
+        if align(o, 4) + 8 > len(b):  # time_from_start
             raise InvalidMessage('reference: truncated')
     except (struct.error, UnicodeDecodeError, IndexError) as exc:
         raise malformed('reference', exc) from exc

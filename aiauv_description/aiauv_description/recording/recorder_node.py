@@ -90,9 +90,7 @@ EVENT_TOPICS_RELATIVE = tuple(t.name for t in TABLE
 def contract_topics(namespace: str = '/aiauv') -> Dict[str, str]:
     """Fully qualified topic → ``pkg/msg/Type`` of every contract topic."""
     ns = '/' + namespace.strip('/') if namespace.strip('/') else ''
-    topics = dict(GLOBAL_TOPICS)
-    topics.update({f'{ns}/{rel}': t for rel, t in NAMESPACED_TOPICS.items()})
-    return topics
+    return {**GLOBAL_TOPICS, **{f'{ns}/{rel}': t for rel, t in NAMESPACED_TOPICS.items()}}
 
 
 def resolve_topics(entries: List[str], namespace: str) -> Dict[str, str]:
@@ -183,15 +181,13 @@ class RecorderNode(Node):
         self._seq = SequenceGaps()
         self._clock_seen = False
         self._t0 = time.monotonic()
-        self._subs = []
         for topic, type_name in self.topic_types.items():
             latched = topic == DESCRIPTION_TOPIC
             self.rec.add_topic(topic, type_name, LATCHED_QOS_YAML if latched else None)
-            cls = recording.message_class(type_name)
-            events = self._event_callbacks(topic)
-            self._subs.append(self.create_subscription(
-                cls, topic, self._callback_for(topic), LATCHED_QOS if latched else qos,
-                raw=True, event_callbacks=events))
+            self.create_subscription(
+                recording.message_class(type_name), topic, self._callback_for(topic),
+                LATCHED_QOS if latched else qos, raw=True,
+                event_callbacks=self._event_callbacks(topic))
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._timer = self.create_timer(0.2, self._on_timer, clock=steady)
         self.get_logger().info(f'recording {len(self.topic_types)} topics to {output} '
@@ -316,11 +312,9 @@ def _stamp(data: bytes, markers: bool = False) -> Optional[int]:
     negative (no log time then)."""
     try:
         ns = wire_markers.marker_array_stamp_ns(data) if markers else wire.stamp_ns(data)
-        if ns is None:
-            return None
     except InvalidMessage:
         return None
-    return ns if ns >= 0 else None
+    return ns if ns is not None and ns >= 0 else None
 
 
 def _spin(executor, node: RecorderNode, stop: dict, profiler) -> None:
@@ -373,10 +367,8 @@ def main(args: Optional[List[str]] = None) -> int:
     node: Optional[RecorderNode] = None
     code = 0
     executor = make_executor()
-    profiler = None
+    profiler = cProfile.Profile(time.process_time) if os.environ.get(PROFILE_ENV) else None
     cpu0 = time.process_time()
-    if os.environ.get(PROFILE_ENV):
-        profiler = cProfile.Profile(time.process_time)
     try:
         node = RecorderNode()
         executor.add_node(node)

@@ -44,7 +44,7 @@ import inspect
 import math
 import time
 from importlib import metadata
-from typing import Any, Dict, List, Optional, Tuple
+from typing import Any, Dict, Optional, Tuple
 
 from rclpy.client import Client
 from rclpy.exceptions import InvalidHandle
@@ -163,16 +163,8 @@ class LeanExecutor(Executor):
         self._next_batch = 0.0
         self._event_period = float(event_period)
         self._next_event_poll = 0.0
-        self._dirty = True
+        self._dirty = True      # the entity lists are built by _rebuild before the first wait
         self._ws = None
-        self._subs: List[Subscription] = []
-        self._timers: list = []
-        self._services: list = []
-        self._clients: list = []
-        self._guards: list = []
-        self._waitables: list = []
-        self._node_guards: list = []
-        self._by_ptr: Dict[str, Dict[int, Any]] = {}
         self._owner: Dict[int, Any] = {}   # id(entity) -> its node (a container hosts several)
         self._current: Any = None          # the entity whose callback runs
         #: The node whose callback raised out of the last :meth:`spin_once` (None: no callback
@@ -210,9 +202,8 @@ class LeanExecutor(Executor):
         for w in self._waitables:
             count += w.get_num_entities()
         slow = self._event_period * 1e9
-        self._slow_timers = [t for t in self._timers if t.timer_period_ns >= slow]
         self._fast_handles = [t.handle for t in self._timers if t.timer_period_ns < slow]
-        self._slow_handles = [t.handle for t in self._slow_timers]
+        self._slow_handles = [t.handle for t in self._timers if t.timer_period_ns >= slow]
         batched = {id(n): float(getattr(n, 'batch_period', 0.0) or 0.0) for n in nodes} \
             if self._batch_nodes else {}
         periods = [p for p in batched.values() if p > 0.0]
@@ -238,7 +229,6 @@ class LeanExecutor(Executor):
         self._owner = {id(e): n for n in nodes for e in (
             n, *n.subscriptions, *n.timers, *n.services, *n.clients, *n.guards, *n.waitables)}
         self._by_ptr = {
-            'subscription': {s.handle.pointer: s for s in self._subs},
             'timer': {t.handle.pointer: t for t in self._timers},
             'service': {s.handle.pointer: s for s in self._services},
             'client': {c.handle.pointer: c for c in self._clients},
@@ -375,10 +365,7 @@ class LeanExecutor(Executor):
                 [w for w in self._waitables if w.is_ready(ws)] if poll_events else ())
 
     def _run_timers(self, ready) -> None:
-        for ptr in ready:
-            tmr = self._by_ptr['timer'].get(ptr)
-            if tmr is None:
-                continue
+        for tmr in filter(None, map(self._by_ptr['timer'].get, ready)):   # None: not ours
             try:
                 with tmr.handle:
                     if not tmr.handle.is_timer_ready():
@@ -413,10 +400,7 @@ class LeanExecutor(Executor):
                     break
 
     def _run_services(self, ready) -> None:
-        for ptr in ready:
-            srv = self._by_ptr['service'].get(ptr)
-            if srv is None:
-                continue
+        for srv in filter(None, map(self._by_ptr['service'].get, ready)):
             try:
                 with srv.handle:
                     request, header = srv.handle.service_take_request(srv.srv_type.Request)
@@ -427,10 +411,7 @@ class LeanExecutor(Executor):
                 srv.send_response(response, header)
 
     def _run_clients(self, ready) -> None:
-        for ptr in ready:
-            cli = self._by_ptr['client'].get(ptr)
-            if cli is None:
-                continue
+        for cli in filter(None, map(self._by_ptr['client'].get, ready)):
             try:
                 with cli.handle:
                     header, response = cli.handle.take_response(cli.srv_type.Response)

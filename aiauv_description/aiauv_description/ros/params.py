@@ -56,14 +56,9 @@ class ParameterError(ValueError):
 
 def _kind_of(value: Any) -> Optional[str]:
     """ROS 2 type of a YAML value (``None`` for an empty list: its element type is unknown)."""
-    if isinstance(value, bool):
-        return 'bool'
-    if isinstance(value, int):
-        return 'integer'
-    if isinstance(value, float):
-        return 'double'
-    if isinstance(value, str):
-        return 'string'
+    for typ, kind in ((bool, 'bool'), (int, 'integer'), (float, 'double'), (str, 'string')):
+        if isinstance(value, typ):      # bool first: a bool is an int too
+            return kind
     if isinstance(value, (list, tuple)):
         if not value:
             return None
@@ -75,24 +70,27 @@ def _kind_of(value: Any) -> Optional[str]:
     raise ParameterError(f'unsupported parameter value {value!r} (scalars or flat lists only)')
 
 
+def _number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+#: Scalar kind -> (accepts a value, converts it, what the error says is expected).
+_SCALARS = {
+    'bool': (lambda v: isinstance(v, bool), bool, 'true/false'),
+    'integer': (lambda v: isinstance(v, int) and not isinstance(v, bool), int, 'an integer'),
+    # an integer where a double is meant: 30 for 30.0
+    'double': (lambda v: _number(v) and not math.isnan(v), float, 'a number'),
+    'string': (lambda v: isinstance(v, str), str, 'a string'),
+}
+
+
 def _scalar(kind: str, value: Any, name: str) -> Any:
-    if kind == 'bool':
-        if isinstance(value, bool):
-            return value
-    elif kind == 'integer':
-        if isinstance(value, int) and not isinstance(value, bool):
-            return int(value)
-    elif kind == 'double':
-        if isinstance(value, str) and value.strip().lower() in ('inf', '.inf', '+inf', '+.inf'):
-            return math.inf
-        if isinstance(value, (int, float)) and not isinstance(value, bool) \
-                and not math.isnan(value):
-            return float(value)     # an integer where a double is meant: 30 for 30.0
-    elif kind == 'string':
-        if isinstance(value, str):
-            return value
-    want = {'bool': 'true/false', 'integer': 'an integer', 'double': 'a number',
-            'string': 'a string'}[kind]
+    if kind == 'double' and isinstance(value, str) \
+            and value.strip().lower() in ('inf', '.inf', '+inf', '+.inf'):
+        return math.inf
+    ok, convert, want = _SCALARS[kind]
+    if ok(value):
+        return convert(value)
     raise ParameterError(f"parameter '{name}': expected {want}, got {value!r}")
 
 
@@ -116,7 +114,7 @@ class ParamSpec:
         if self.kind.endswith('_array'):
             if value is None:      # rcl reads a file's `[]` as a parameter without a value
                 return []
-            if self.scalar_ok and isinstance(value, (int, float)) and not isinstance(value, bool):
+            if self.scalar_ok and _number(value):
                 value = [value]
             if not isinstance(value, (list, tuple)) and not hasattr(value, 'tolist'):
                 raise ParameterError(f"parameter '{self.name}': expected a list, got {value!r}")
@@ -189,16 +187,11 @@ def node_values(path: PathLike, fqn: str) -> Dict[str, Any]:
     ParameterError
         No section of the file matches the node (never a silent fall-back to defaults).
     """
-    values: Dict[str, Any] = {}
-    found = False
-    for name, params in read_sections(path):
-        if match_section(name, fqn):
-            found = True
-            values.update(params)
-    if not found:
+    matching = [params for name, params in read_sections(path) if match_section(name, fqn)]
+    if not matching:
         raise ParameterError(f"parameter file {path}: no section matches node {fqn!r} "
                              "(e.g. '/**/<node>:' or '/**:')")
-    return values
+    return {k: v for params in matching for k, v in params.items()}   # later sections win
 
 
 def check_sections(path: PathLike, fqns: Iterable[str]) -> None:
@@ -244,10 +237,8 @@ def check_file(path: PathLike, fqn: str, specs: Mapping[str, ParamSpec]) -> Dict
     check_known_sections(path, fqn)
     values = node_values(path, fqn)
     for name, params in read_sections(path):
-        if not match_section(name, fqn):
-            continue
         unknown = sorted(k for k in params if k not in specs and k not in ROS_BUILTIN)
-        if unknown:
+        if unknown and match_section(name, fqn):
             raise ParameterError(f"parameter file {path}: section {name!r}: unknown "
                                  f"parameter(s) {unknown} of node '{fqn}'; known: "
                                  f"{', '.join(sorted(specs))}")
@@ -297,8 +288,7 @@ def node_specs(path: PathLike, fqn: str,
         :data:`KINDS`, or :data:`DOUBLE_OR_ARRAY`.
     """
     kinds = dict(kinds or {})
-    text = Path(path).read_text(encoding='utf-8')
-    desc = _descriptions(text)
+    desc = _descriptions(Path(path).read_text(encoding='utf-8'))
     specs: Dict[str, ParamSpec] = {}
     for name, value in node_values(path, fqn).items():
         kind = kinds.pop(name, None) or _kind_of(value)
