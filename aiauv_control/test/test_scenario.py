@@ -268,3 +268,28 @@ def test_resolved_scenario_is_complete_and_reproduces_the_case(tmp_path, path):
     for ti in t:
         ra, rb = a.sample(ti), b.sample(ti)
         assert np.array_equal(ra.position, rb.position) and np.array_equal(ra.q_d, rb.q_d)
+
+
+def test_a_law_without_a_scenario_file_runs_every_shape(tmp_path, monkeypatch):
+    """A case is a shape and a law: a law of the registry with no ``<shape>_<law>.yaml`` gets
+    the shape's base, its default estimator and its own gains (here none: its file's)."""
+    from aiauv_control import laws
+    from aiauv_control.law_io import Law
+    f = tmp_path / 'hold.yaml'
+    f.write_text('/**/gsta_controller:\n  ros__parameters:\n    # [N/m] a test gain\n'
+                 '    kp: 3.0\n')
+
+    class Hold(Law):
+        name, description, reads, params_file = 'hold', 'test law', ('estimate',), str(f)
+        default_estimator = 'ekf'
+    monkeypatch.setitem(laws.registry(), 'hold', Hold)
+    for shape in ('c_shape', 'c_shape_moving_head', 'i_shape'):
+        s = case(shape, 'hold')
+        assert (s.name, s.shape, s.law, s.estimator, s.gains_file) == \
+            (f'{shape}_hold', shape, 'hold', 'ekf', None)
+        assert s.controller_params().law_params == {'kp': 3.0}
+        # the shape's reference, as the law-A case of the shape has it
+        ref = case(shape, 'gsta').reference
+        assert np.array_equal(s.reference.initial_pose, ref.initial_pose)
+    with pytest.raises(ScenarioError, match="law 'gsta_hosmo' reads hosmo.*'ekf'"):
+        case('i_shape', 'gsta_hosmo', 'ekf')
