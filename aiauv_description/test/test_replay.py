@@ -3,7 +3,6 @@ caller's ROS domain (these tests set their own, never the machine's domain 0 tra
 import os
 import subprocess
 import threading
-import time
 from pathlib import Path
 
 import numpy as np
@@ -48,7 +47,9 @@ def _recording(path, with_clock=True):
 
 
 class _Sink:
-    """Raw subscriber on /clock and the odometry; arrival wall times and bytes."""
+    """Raw subscriber on /clock and the odometry: bytes, and when the replay published each
+    (the sample's source timestamp, set by the replay's writer: the replay's timing, not when
+    this process's executor got around to the callback, which on a loaded machine bunches)."""
 
     def __init__(self, rclpy, name):
         from nav_msgs.msg import Odometry
@@ -61,8 +62,9 @@ class _Sink:
         q = contract_qos('lockstep')
         for topic, cls in (('/clock', Clock), ('/aiauv/ground_truth/odom', Odometry)):
             self.node.create_subscription(
-                cls, topic, lambda d, t=topic: self.got[t].append((time.monotonic(), d)), q,
-                raw=True)
+                cls, topic,
+                lambda d, info, t=topic: self.got[t].append((info['source_timestamp'] * 1e-9, d)),
+                q, raw=True)
         self.ex = SingleThreadedExecutor()
         self.ex.add_node(self.node)
         self._stop = False
@@ -120,8 +122,8 @@ def test_replay_same_bytes_clock_and_rate_scaling(ros, tmp_path):
         # same messages, byte for byte, in order (recorded file order: clock, odom, ...)
         assert [d for _, d in odom] == recorded[1::2]
         assert [d for _, d in clock] == recorded[0::2]
-        # wall-clock arrival times: the replay's timing is what is tested. Tolerances: the
-        # span of the 40 arrivals within 25 % + 30 ms of (N-1) DT / rate (scheduling on a loaded
+        # wall-clock publication times: the replay's timing is what is tested. Tolerances: the
+        # span of the 40 messages within 25 % + 30 ms of (N-1) DT / rate (scheduling on a loaded
         # 2-core machine delays single messages, not the whole span), the median step within
         # 50 % + 2 ms of DT / rate
         span, steps = _span_and_steps(odom)
