@@ -16,6 +16,8 @@ from aiauv_description.ros.testing import (
     NodeProcess,
     diagnostics_counters,
     node_env,
+    ready_env,
+    recorded,
 )
 
 pytestmark = pytest.mark.ros
@@ -114,3 +116,38 @@ def test_diagnostics_counters_are_the_last_integer_status_of_the_node():
     assert diagnostics_counters(msgs, '/aiauv/hosmo') == {'rejected': 5}
     assert diagnostics_counters(msgs, 'ekf') is None          # fully qualified names only
     assert diagnostics_counters([], '/aiauv/ekf') is None
+
+
+def test_ready_env_is_the_launchers_handshake_for_one_node():
+    """Contract keys, (topic, type) pairs and names, made absolute in the contract namespace;
+    one peer on each (the test), in the JSON the nodes read (ros.diagnostics.ready_spec)."""
+    import json
+
+    from aiauv_description.ros import messages as M
+    from aiauv_description.ros.diagnostics import READY_ENV
+    env = ready_env(['estimate', M.CLOCK_TOPIC], ['mocap', 'setpoint', '/diagnostics'])
+    assert list(env) == [READY_ENV]
+    assert json.loads(env[READY_ENV]) == {
+        'subscribers': {'/aiauv/estimate/odom': 1, '/clock': 1},
+        'publishers': {'/aiauv/mocap/pose': 1, '/aiauv/setpoint': 1, '/diagnostics': 1}}
+    assert json.loads(ready_env()[READY_ENV]) == {'subscribers': {}, 'publishers': {}}
+
+
+def test_recorded_counts_a_topic_in_a_file_being_written_and_none_before_it(tmp_path):
+    from nav_msgs.msg import Odometry
+    from rosgraph_msgs.msg import Clock
+
+    from aiauv_description.recording import McapRecorder
+    path = tmp_path / 'run.mcap'
+    assert recorded(path, '/clock') == 0                           # no file yet
+    r = McapRecorder(path, flush_period_s=3600.0)                 # chunks closed by hand
+    try:
+        for k in range(5):
+            r.write_msg('/clock', Clock(), k)
+            r.write_msg('/aiauv/ground_truth/odom', Odometry(), k)
+        assert r.flush(force=True)                                 # a complete chunk
+        r.write_msg('/clock', Clock(), 5)                          # in the open chunk
+        assert recorded(path, '/clock') == 5 and recorded(path, '/aiauv/ground_truth/odom') == 5
+    finally:
+        r.close()
+    assert recorded(path, '/clock') == 6                           # closed: all of it

@@ -419,13 +419,15 @@ class PeerNode:
         """Spin until both sides of every match between this peer and ``node`` hold.
 
         ``node`` (fully qualified, e.g. ``'/aiauv/ground_truth_relay'``) must run with
-        :func:`ready_env`. Waited for: every publisher of this peer has a subscriber, every
-        subscription a matched publisher (this process's side), and a ready report of the node
-        (its side) has arrived on a ``/diagnostics`` subscription of this peer (one is made,
-        key :data:`~aiauv_description.ros.messages.DIAGNOSTICS_TOPIC`, if there is none; its
-        arrival also shows that the node's ``/diagnostics`` reaches that subscription).
-        The graph alone (:meth:`wait_matched`) lists a node's endpoint before the node has
-        matched this peer's, under load by seconds, and what it publishes meanwhile is lost.
+        :func:`ready_env`. Waited for: every publisher of this peer (made with :meth:`publisher`
+        or on :attr:`node` directly; rclpy's ``/parameter_events`` aside) has a subscriber,
+        every subscription a matched publisher (this process's side), and a ready report of
+        the node (its side) has arrived on a ``/diagnostics`` subscription made with
+        :meth:`subscribe` (one is made, key
+        :data:`~aiauv_description.ros.messages.DIAGNOSTICS_TOPIC`, if this peer has none; the
+        report's arrival also shows that the node's ``/diagnostics`` reaches it). The graph
+        alone (:meth:`wait_matched`) lists a node's endpoint before the node has matched this
+        peer's, under load by seconds, and what it publishes meanwhile is lost.
 
         Returns False if ``timeout`` s pass first or ``proc`` exits (then read its output).
         """
@@ -442,7 +444,8 @@ class PeerNode:
         def ready() -> bool:
             if not proc.alive():
                 return True
-            return (all(p.get_subscription_count() > 0 for p in self.pubs.values()) and
+            return (all(p.get_subscription_count() > 0 for p in self.node.publishers
+                        if p.topic_name != '/parameter_events') and
                     all(s.get_publisher_count() > 0 for s in self.node.subscriptions) and
                     reported())
         return self.spin_until(ready, timeout) and proc.alive()
