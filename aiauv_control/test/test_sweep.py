@@ -71,6 +71,11 @@ def scheduler(tmp_path_factory):
         with Client(addr, timeout=30) as c:
             c.wait_for_workers(2, timeout=60)
         yield addr
+        # a sample whose client is gone (a killed sweep, a killed worker's retry) may still
+        # run in a worker, which its nanny then waits for on SIGTERM: restart the workers
+        # first (that kills them)
+        with Client(addr, timeout=30) as c:
+            c.restart(timeout=60)
     finally:
         for p in reversed(procs):
             p.terminate()
