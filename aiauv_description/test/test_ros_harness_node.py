@@ -9,6 +9,8 @@ import time
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
+from aiauv_description.messages import objects as M
+from aiauv_description.ros.diagnostics import READY_ENV
 from aiauv_description.ros.testing import (
     NS,
     PACKAGES,
@@ -121,10 +123,6 @@ def test_diagnostics_counters_are_the_last_integer_status_of_the_node():
 def test_ready_env_is_the_launchers_handshake_for_one_node():
     """Contract keys, (topic, type) pairs and names, made absolute in the contract namespace;
     one peer on each (the test), in the JSON the nodes read (ros.diagnostics.ready_spec)."""
-    import json
-
-    from aiauv_description.ros import messages as M
-    from aiauv_description.ros.diagnostics import READY_ENV
     env = ready_env(['estimate', M.CLOCK_TOPIC], ['mocap', 'setpoint', '/diagnostics'])
     assert list(env) == [READY_ENV]
     assert json.loads(env[READY_ENV]) == {
