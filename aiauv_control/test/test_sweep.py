@@ -71,19 +71,17 @@ def scheduler(tmp_path_factory):
         with Client(addr, timeout=30) as c:
             c.wait_for_workers(2, timeout=60)
         yield addr
-        # a sample whose client is gone (a killed sweep, a killed worker's retry) may still
-        # run in a worker, which its nanny then waits for on SIGTERM: restart the workers
-        # first (that kills them)
-        with Client(addr, timeout=30) as c:
-            c.restart(timeout=60)
     finally:
-        for p in reversed(procs):
-            p.terminate()
-        for p in procs:
-            try:
-                p.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                p.kill()
+        # the workers first, then the scheduler: a worker whose scheduler is already gone
+        # spends about 8 s trying to reach it before it exits
+        for group in (procs[1:], procs[:1]):
+            for p in group:
+                p.terminate()
+            for p in group:
+                try:
+                    p.wait(timeout=10)
+                except subprocess.TimeoutExpired:
+                    p.kill()
 
 
 def test_lhs_strata_and_random_draws_stand_alone(tmp_path):
@@ -185,11 +183,6 @@ def test_interrupted_sweep_resumes_every_sample_once(tmp_path, scheduler):
     ids = [r['id'] for r in rows]
     assert sorted(ids) == sorted(t['id'] for t in tasks(load_spec(f)))   # each exactly once
     assert res.read_text().splitlines()[:len(first)] == first            # kept, not rerun
-    # the killed sweep's sample still runs in a worker (a task cannot be stopped): restart
-    # the workers, so that the next tests (and the cluster's shutdown) do not wait for it
-    from dask.distributed import Client
-    with Client(scheduler, timeout=30) as c:
-        c.restart(timeout=60)
 
 
 @pytest.mark.slow
