@@ -201,10 +201,14 @@ def test_killed_worker_sample_is_retried(tmp_path, scheduler):
             busy = {w: ks for w, ks in c.processing().items() if ks}
             if busy:
                 w, keys = next(iter(busy.items()))
-                time.sleep(0.5)                       # into the sample's run
-                pid = c.run(os.getpid, workers=[w])[w]
-                os.kill(pid, signal.SIGKILL)
-                killed = (pid, keys[0])
+                # into the sample's run: killed once the worker executes it (a task assigned
+                # to a worker has not necessarily started; a fixed 0.5 s could also miss a
+                # sample of about a second, which then finished on the worker killed after it)
+                running, pid = c.run(lambda dask_worker: (dask_worker.state.executing_count,
+                                                          os.getpid()), workers=[w])[w]
+                if running:
+                    os.kill(pid, signal.SIGKILL)
+                    killed = (pid, keys[0])
             time.sleep(0.05)
     th.join(timeout=120)
     assert killed is not None and result.get('rc') == 0
