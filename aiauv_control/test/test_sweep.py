@@ -72,19 +72,17 @@ def scheduler(tmp_path_factory):
         with Client(addr, timeout=30) as c:
             c.wait_for_workers(2, timeout=60)
         yield addr
-        # a sample whose client is gone (a killed sweep, a killed worker's retry) may still
-        # run in a worker, which its nanny then waits for on SIGTERM: restart the workers
-        # first (that kills them)
-        with Client(addr, timeout=30) as c:
-            c.restart(timeout=60)
     finally:
-        for p in reversed(procs):
-            p.terminate()
-        for p in procs:
-            try:
-                p.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                p.kill()
+        # the workers first, then the scheduler: a worker whose scheduler is already gone
+        # spends about 8 s trying to reach it before it exits
+        for group in (procs[1:], procs[:1]):
+            for p in group:
+                p.terminate()
+            for p in group:
+                try:
+                    p.wait(timeout=10)
+                except subprocess.TimeoutExpired:
+                    p.kill()
 
 
 def test_lhs_strata_and_random_draws_stand_alone(tmp_path):
@@ -186,11 +184,6 @@ def test_interrupted_sweep_resumes_every_sample_once(tmp_path, scheduler):
     ids = [r['id'] for r in rows]
     assert sorted(ids) == sorted(t['id'] for t in tasks(load_spec(f)))   # each exactly once
     assert res.read_text().splitlines()[:len(first)] == first            # kept, not rerun
-    # the killed sweep's sample still runs in a worker (a task cannot be stopped): restart
-    # the workers, so that the next tests (and the cluster's shutdown) do not wait for it
-    from dask.distributed import Client
-    with Client(scheduler, timeout=30) as c:
-        c.restart(timeout=60)
 
 
 @pytest.mark.slow
@@ -209,10 +202,14 @@ def test_killed_worker_sample_is_retried(tmp_path, scheduler):
             busy = {w: ks for w, ks in c.processing().items() if ks}
             if busy:
                 w, keys = next(iter(busy.items()))
-                time.sleep(0.5)                       # into the sample's run
-                pid = c.run(os.getpid, workers=[w])[w]
-                os.kill(pid, signal.SIGKILL)
-                killed = (pid, keys[0])
+                # into the sample's run: killed once the worker executes it (a task assigned
+                # to a worker has not necessarily started; a fixed 0.5 s could also miss a
+                # sample of about a second, which then finished on the worker killed after it)
+                running, pid = c.run(lambda dask_worker: (dask_worker.state.executing_count,
+                                                          os.getpid()), workers=[w])[w]
+                if running:
+                    os.kill(pid, signal.SIGKILL)
+                    killed = (pid, keys[0])
             time.sleep(0.05)
     th.join(timeout=120)
     assert killed is not None and result.get('rc') == 0
