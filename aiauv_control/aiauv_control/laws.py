@@ -29,10 +29,10 @@ No rclpy here.
 """
 from __future__ import annotations
 
-from importlib.metadata import entry_points
 from pathlib import Path
 from typing import Dict, Tuple, Type
 
+from aiauv_description.plugins import RegistryError, load_registry
 from aiauv_description.vehicle import package_config
 from aiauv_observers.estimators import estimator_class, estimator_names
 
@@ -49,9 +49,6 @@ __all__ = ['COMMON_INPUTS', 'ControlOutput', 'GstaLawBase', 'Law', 'LawInputs', 
 ENTRY_POINT_GROUP = 'aiauv.laws'
 
 
-class RegistryError(ValueError):
-    """An unknown name, or a pair the registry refuses; the message names them."""
-
 
 # --------------------------------------------------------------------------------------------
 # the registry
@@ -62,17 +59,7 @@ _REGISTRY: Dict[str, Type[Law]] = {}
 def registry() -> Dict[str, Type[Law]]:
     """Law name -> class: the shipped laws, then those of the ``aiauv.laws`` entry points."""
     if not _REGISTRY:
-        laws: Dict[str, Type[Law]] = {c.name: c for c in (GstaLaw, GstaHosmoLaw)}
-        for ep in entry_points(group=ENTRY_POINT_GROUP):
-            if ep.name in laws:
-                raise RegistryError(f'entry point {ep.value!r} of group {ENTRY_POINT_GROUP}: '
-                                    f'law {ep.name!r} exists already')
-            cls = ep.load()
-            if not (isinstance(cls, type) and issubclass(cls, Law)) or cls.name != ep.name:
-                raise RegistryError(f'entry point {ep.name} = {ep.value}: not a Law subclass '
-                                    f'named {ep.name!r}')
-            laws[ep.name] = cls
-        _REGISTRY.update(laws)
+        _REGISTRY.update(load_registry(ENTRY_POINT_GROUP, (GstaLaw, GstaHosmoLaw), Law, 'law'))
     return _REGISTRY
 
 

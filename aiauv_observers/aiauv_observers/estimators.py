@@ -21,8 +21,9 @@ installed package (``name = package.module:Class``). No rclpy here.
 """
 from __future__ import annotations
 
-from importlib.metadata import entry_points
 from typing import Dict, Tuple, Type
+
+from aiauv_description.plugins import RegistryError, load_registry
 
 from .cores import EkfEstimator, GroundTruthEstimator, HosmoEstimatorEntry
 from .estimator_io import (
@@ -43,9 +44,6 @@ __all__ = ['Estimator', 'EstimatorInputs', 'EstimatorOutput', 'RegistryError', '
 ENTRY_POINT_GROUP = 'aiauv.estimators'
 
 
-class RegistryError(ValueError):
-    """An unknown estimator name; the message names the known ones."""
-
 
 _REGISTRY: Dict[str, Type[Estimator]] = {}
 
@@ -53,19 +51,8 @@ _REGISTRY: Dict[str, Type[Estimator]] = {}
 def registry() -> Dict[str, Type[Estimator]]:
     """Estimator name -> class: the shipped ones, then the ``aiauv.estimators`` entry points."""
     if not _REGISTRY:
-        est: Dict[str, Type[Estimator]] = {
-            c.name: c for c in (GroundTruthEstimator, EkfEstimator, HosmoEstimatorEntry)}
-        for ep in entry_points(group=ENTRY_POINT_GROUP):
-            if ep.name in est:
-                raise RegistryError(f'entry point {ep.value!r} of group {ENTRY_POINT_GROUP}: '
-                                    f'estimator {ep.name!r} exists already')
-            cls = ep.load()
-            if not (isinstance(cls, type) and issubclass(cls, Estimator)) \
-                    or cls.name != ep.name:
-                raise RegistryError(f'entry point {ep.name} = {ep.value}: not an Estimator '
-                                    f'subclass named {ep.name!r}')
-            est[ep.name] = cls
-        _REGISTRY.update(est)
+        _REGISTRY.update(load_registry(ENTRY_POINT_GROUP, (
+            GroundTruthEstimator, EkfEstimator, HosmoEstimatorEntry), Estimator, 'estimator'))
     return _REGISTRY
 
 

@@ -1,7 +1,7 @@
 # Qualisys-like underwater motion capture (aiauv_sim mocap node and aiauv_sim.mocap core).
 # ROS 2 parameter file: the node reads it with --params-file, the one-process run reads the same
 # section with aiauv_sim.mocap.load_mocap_params(path, overrides). Units SI.
-# Facts (paper Sec. VI-A; shared/reference/README.md): six underwater Qualisys cameras in the
+# Facts (paper Sec. VI-A): six underwater Qualisys cameras in the
 # NTNU MC-lab tank (40 m long, 1.5 m deep, 6.45 m wide), working area 10 m x 1.35 m x 5.45 m
 # (length x height x width); Qualisys runs at 100-200 Hz with about one frame (5-7 ms) of
 # latency and sub-millimetre to millimetre noise; markers are lost outside the volume or out of

@@ -12,7 +12,7 @@ one-process run, which records nothing it could lose. A group of cases is regist
 :data:`GROUPS` under its command-line flag (``--thrusters`` here; another group adds its own
 builder with :func:`register`), and :func:`table` prints whatever rows the groups gave.
 
-Thruster group (issue 12, part 2): the C-shape (``scenarios/c_shape_<law>.yaml``), law A
+Thruster group: the C-shape (``scenarios/c_shape_<law>.yaml``), law A
 (``gsta``, ground-truth velocities) and law B (``gsta_hosmo``), one-process runs, each of the
 seven thrusters stuck at zero in turn at ``--fault-time`` (150 s), then pairs; the errors are
 taken from ``--error-from`` (170 s: 20 s after the failure) to the end (``--duration``, 450 s:
@@ -160,7 +160,7 @@ def runtime_row(fault: str, law: str, name: str, out: str) -> Row:
 
 
 def runtime_cases(ns: argparse.Namespace) -> List[FaultCase]:
-    """The runtime group (issue 12, parts 3-4): mocap dropout, outliers and sign flips (one
+    """The runtime group: mocap dropout, outliers and sign flips (one
     process), nodes killed and restarted, the recorder killed and the bad-input flood (real-time
     pipelines, run one at a time); the Sec. VI lab case, law A with the EKF, 30 s."""
 

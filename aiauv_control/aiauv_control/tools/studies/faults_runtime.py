@@ -1,4 +1,4 @@
-"""Runtime fault cases (issue 12, the fault matrix's runtime rows): mocap dropout, outliers and
+"""Runtime fault cases (the fault matrix's runtime rows): mocap dropout, outliers and
 sign flips, a node killed and restarted, the recorder killed, the bad-input flood.
 
 Each case returns one row ``{fault, survived, lost, error_after, how}``:
