@@ -2,13 +2,14 @@
 station keeping and through the first manoeuvre.
 
 The paper's Figs. 4/5 (b, d, f) show law B's thrust well under the 50 N limit after the
-transient and without chatter. The property that failed before the departure from Table II:
-with the paper's HOSMO gains at L = 0.1 the observer and the controller, which cancels the
-observer's ``x3_hat + z2`` (Eq. 34), form a limit cycle through the compliant joint servos the
-``rigid`` model leaves out, and the commanded thrusts swing between the +-50 N limits for the
-whole run while the base still tracks to a millimetre. The shipped law-B scenarios use Levant's
-homogeneous gains with L = 0.01 (gains/*.yaml say why); the paper's configuration is shipped
-as ``table2_*_gsta_hosmo.yaml`` and fails the property (last test).
+transient and without chatter. The property that fails with Table II as printed: with the
+paper's HOSMO gains at L = 0.1 the observer and the controller, which cancels the observer's
+``x3_hat + z2`` (Eq. 34), chatter: at the tick rate with the position-controlled joints (the
+plant's default), as a 1.5-3 Hz limit cycle between the +-50 N limits with the torque-PD servo,
+while the base still tracks to a millimetre. The shipped law-B scenarios keep the printed gain
+set with L = 3e-4 (the choice of ``scripts/study_law_b.sh --review``; gains/*.yaml say why);
+the paper's configuration is shipped as ``table2_*_gsta_hosmo.yaml`` and fails the property
+(last test).
 
 Each shipped default law-B case (C-shape, C-shape with moving head, I-shape; ideal thrusters,
 exact mocap) runs once for ``DURATION_S`` = 160 s, which covers 80 s of station keeping after
@@ -17,19 +18,20 @@ moving head's law B also z -0.3 m, and its head steps every 50 s from 50 s on) a
 it, in which the filtered reference (third order, 5 s time constants) completes the step and
 settles. Every bound is taken over the whole window [20 s, 160 s]:
 
-* thrust RMS < 10 N: twice law A's peak (<= 5 N, the same scenarios), well under the
-  chattering 34-43 N of the Table II scenarios; measured 1.0-1.2 N.
+* thrust RMS < 10 N: twice law A's peak (<= 5 N, the same scenarios), well under the 34-43 N
+  of Table II's limit cycle with the torque-PD servo (with the position servo Table II fails
+  the swing bound instead, at 6 N RMS); measured 0.75-1.17 N (2026-12-24).
 * full swings through a +-5 N band (10 % of the limit) < 0.5 per thruster per second, i.e.
   < 70 in the 140 s. A smooth thrust follows the reference filter's acceleration profile: a
   thruster's force rises, reverses once when the acceleration changes sign and returns, so a
   manoeuvre costs it a few crossings at most, and none if its force stays under 5 N (measured:
-  peaks 4.0-5.3 N, 0 crossings on every thruster of the three shapes). The limit cycle swings
-  through the band 3-15 times per second (420-2100 in the window). What stays inside the
-  band: the GSTA's own two-tick dither of explicit Euler at h = 0.01 s (about +-1.5 N) and the
-  slow yaw-thruster ripple that the reduced HOSMO gains leave.
+  peaks 4.0-5.3 N, 0 crossings on every thruster of the three shapes). Table II's chatter
+  swings through the band 57-100 times per second on four thrusters (the torque-PD servo's
+  limit cycle 3-15 times). What stays inside the band: the GSTA's own two-tick dither of
+  explicit Euler at h = 0.01 s (about +-1.5 N).
 * tracking still at millimetres / tenths of a degree (RMS < 5 mm, < 0.5 deg, manoeuvre
   included) on the actuated DOF (the I-shape's roll is not: T(q) has rank 5): the departure
-  must not buy smoothness with tracking; measured <= 1 mm, <= 0.1 deg.
+  must not buy smoothness with tracking; measured <= 0.015 mm, <= 0.005 deg.
 """
 from dataclasses import dataclass
 from pathlib import Path
@@ -148,9 +150,13 @@ def test_law_b_tracks_through_the_manoeuvre(law_b):
 
 @pytest.mark.slow
 def test_table2_c_shape_does_not_meet_the_property(runs):
-    """The documented finding: Table II's HOSMO (printed gains, L = 0.1) chatters here. Both
-    thrust criteria fail by a wide margin (measured: RMS 36 N, 3.4-6.2 swings per thruster and
-    second, 29 % of the thruster samples at the 50 N limit), while the base tracks to ~1 mm."""
+    """The documented finding: Table II's HOSMO (printed gains, L = 0.1) chatters here. With
+    the position-controlled joints (the plant's default) the thrust stays off the 50 N limit
+    (RMS about 6 N) but alternates tick by tick: four of the seven thrusters swing through
+    +-5 N at up to every tick (57-100 per second against the bound's 0.5; the other three stay
+    inside the band), while the base tracks to ~0.1 mm. (With the
+    torque-PD servo it is a 1.5-3 Hz limit cycle at the limits instead: RMS 36 N, study_law_b.sh
+    --review, block servo.)"""
     m = runs['table2'].result()
-    assert m.rms_n > 2 * RMS_MAX_N, f'thrust RMS {m.rms_n:.1f} N'
-    assert m.swings_per_s.min() > 2 * CROSSINGS_MAX_PER_S, f'swings per s {m.swings_per_s}'
+    assert not (m.rms_n < RMS_MAX_N and m.swings_per_s.max() < CROSSINGS_MAX_PER_S)
+    assert (m.swings_per_s > 20 * CROSSINGS_MAX_PER_S).sum() >= 3, f'swings per s {m.swings_per_s}'

@@ -76,9 +76,10 @@ def test_six_cases_no_worse_than_law_b_and_thrust_below_the_limit(cases):
         assert c['no_worse'] and all(c['no_worse'].values()), (c['shape'], c['no_worse'])
         assert c['thrust_ok'] and not c['new']['flags'].get('euler_singular')
         assert study.peaks(c['new']['summary'])[1] < study.THRUST_LIMIT_N
-    # the verdict can fail: a law twice as bad as law B on a moving DOF is "worse"
-    b = cases[0]['law_b']['summary']['position_error_m']['y']['rms']
-    assert b > study.POS_FLOOR_M and not study.no_worse(2.5 * b, b, 'y')
+    # the verdict can fail: a law 2.5x as bad as law B on a DOF above the floor is "worse"
+    # (law B's own y error may sit below the 0.1 mm floor: 0.008 mm in the C-shape)
+    b = max(cases[0]['law_b']['summary']['position_error_m']['y']['rms'], 2 * study.POS_FLOOR_M)
+    assert not study.no_worse(2.5 * b, b, 'y') and study.no_worse(b, b, 'y')
 
 
 @pytest.mark.slow

@@ -36,7 +36,7 @@ TABLE_II_HOSMO = {'gains': 'paper', 'L': [0.1]}
 #: The documented departure from Table II of the shipped law-B cases: Levant's homogeneous
 #: gains with L = 0.01 (gains/c_shape.yaml, gains/i_shape_gsta_hosmo.yaml give the reason; the
 #: thrust property it restores is test_law_b_thrust.py).
-HOSMO_DEPARTURE = {'gains': 'homogeneous', 'L': [0.01]}
+HOSMO_DEPARTURE = {'gains': 'paper', 'L': [0.0003]}    # the printed set, L from the study
 
 
 @pytest.mark.parametrize('pair', sorted(TABLE_II_GSTA))

@@ -140,10 +140,20 @@ def test_actual_disturbance_and_its_estimate_error():
 
 
 def test_pitch_follow_and_head_locked_windows():
-    t = np.arange(0.0, 400.0, 0.01)
-    e = np.where((t >= 300) & (t < 305), 1.0, 0.01)
-    w = R.pitch_follow(t, e, [300.0], 400.0)
+    # the reference ramps 0 -> -10 deg over 300-330 s (done, within 10 %, at 327 s); the error
+    # is 1 deg while it moves and 5 s after, 0.01 deg from then on
+    t = np.arange(0.0, 450.0, 0.01)
+    ref = -10.0 * np.clip((t - 300.0) / 30.0, 0.0, 1.0)
+    e = np.where((t >= 300) & (t < 332), 1.0, 0.01)
+    w = R.pitch_follow(t, e, ref, [300.0], 450.0)
+    assert w[0]['t_done'] == pytest.approx(327.0, abs=0.02)
     assert w[0]['early_deg'] == pytest.approx(1.0) and w[0]['late_deg'] == pytest.approx(0.01)
+    # a slow follower: still 1 deg late -> the ratio is 1 (judged 'no' in claims)
+    w = R.pitch_follow(t, np.where(t >= 300, 1.0, 0.0), ref, [300.0], 450.0)
+    assert w[0]['late_deg'] == pytest.approx(w[0]['early_deg'])
+    # a change that does not move pitch, and an interval too short for the late window
+    assert R.pitch_follow(t, e, 0 * ref, [300.0], 450.0) == []
+    assert R.pitch_follow(t, e, ref, [300.0], 340.0) == []
     bump = np.zeros(t.size)
     for s in (50, 100, 150, 200):
         bump[(t >= s) & (t < s + 10)] = 1.0

@@ -229,7 +229,7 @@ def test_L_is_one_number_or_a_list(tmp_path):
     # The scenarios' Table II gain files load (the I-shape law A file has no hosmo section).
     for name in ('c_shape.yaml', 'i_shape_gsta_hosmo.yaml'):
         f = package_config('aiauv_control', 'gains/' + name)
-        assert P.load(HOSMO_FILE, '/hosmo', files=[f], kinds=PARAM_KINDS)['L'] == [0.01]
+        assert P.load(HOSMO_FILE, '/hosmo', files=[f], kinds=PARAM_KINDS)['L'] == [0.0003]
 
 
 def test_rigid_joint_model_moves_only_the_base_with_its_own_inertia():

@@ -11,6 +11,8 @@ VEHICLES = ['eelume.yaml', 'small_5link.yaml']
 
 
 def _plant(vehicle='eelume.yaml', **over):
+    # the torque-level servo's laws (the position reading: test_plant_joint_model.py)
+    over.setdefault('joint_model', 'torque_pd')
     return Plant(load_vehicle(package_config('aiauv_description', vehicle)),
                  load_plant_params(overrides=over))
 

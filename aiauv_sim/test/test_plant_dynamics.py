@@ -15,6 +15,9 @@ VEHICLES = ['eelume.yaml', 'small_5link.yaml']
 
 
 def _plant(vehicle, **over):
+    # the torque-level plant: Eq. (1) with the joint torques given, as Pinocchio's ABA and
+    # CRBA take it (the position reading's hybrid ABA: test_plant_joint_model.py)
+    over.setdefault('joint_model', 'torque_pd')
     spec = load_vehicle(package_config('aiauv_description', vehicle))
     return Plant(spec, load_plant_params(overrides=over))
 

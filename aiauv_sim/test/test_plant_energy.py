@@ -16,7 +16,8 @@ VEHICLES = ['eelume.yaml', 'small_5link.yaml']
 def _energy_run(vehicle, dt, duration, drag, seed=1):
     spec = load_vehicle(package_config('aiauv_description', vehicle))
     pl = Plant(spec, load_plant_params(overrides={
-        'dt': dt, 'batch_steps': 1, 'enable_drag': drag, 'enable_joint_servos': False}))
+        'dt': dt, 'batch_steps': 1, 'enable_drag': drag, 'enable_joint_servos': False,
+        'joint_model': 'torque_pd'}))
     assert pl.compiled is not None
     rng = np.random.default_rng(seed)
     quat = rng.normal(size=4)

@@ -235,7 +235,8 @@ def test_reported_torque_drives_the_torque_plant_along_the_same_motion(vehicle):
     ``zeta_dot``.
     """
     pos = _plant(vehicle, **POS)
-    trq = _plant(vehicle, joint_kp=1.0, joint_kd=0.0, joint_torque_limit=1e12)
+    trq = _plant(vehicle, joint_model='torque_pd', joint_kp=1.0, joint_kd=0.0,
+                 joint_torque_limit=1e12)
     rng = np.random.default_rng(13)
     for trial in range(8):
         q, v = _random_state(pos, rng, depth=-3.0 if trial < 4 else 0.0, spread=0.2)
@@ -257,7 +258,7 @@ def test_torque_p_reading_joint_kd_zero_runs_and_reports_p_torque():
     the reported torque is ``K_p (q_d - q)``."""
     ys = {}
     for kd in (0.0, 50.0):
-        pl = _plant(joint_kd=kd)
+        pl = _plant(joint_model='torque_pd', joint_kd=kd)
         pl.reset([0.0, 0.0, -3.0], [0.0, 0.0, 0.0, 1.0], np.zeros(pl.nj))
         j = max(k for k, jt in enumerate(pl.spec.joints) if jt.axis == 'z')
         qd = np.zeros(pl.nj)
@@ -286,8 +287,8 @@ def test_joint_model_parameters_are_checked_and_key_the_library():
         with pytest.raises(ParameterError, match=next(iter(k for k in bad if k != 'joint_model'),
                                                       'joint_model')):
             load_plant_params(overrides=bad)
-    a, b = _plant(), _plant(**POS)
-    assert a.params.joint_model == 'torque_pd'       # the default is today's servo
+    assert _plant().params.joint_model == 'position'   # the default: the study's choice
+    a, b = _plant(joint_model='torque_pd'), _plant(**POS)
     assert a.compiled.lib_path != b.compiled.lib_path
     with pytest.raises(AttributeError):                # a torque library has no effort function
         a.compiled.joint_effort(a.q_pin, a.v, np.zeros(a.m), np.zeros(a.nj), np.zeros(a.nj))

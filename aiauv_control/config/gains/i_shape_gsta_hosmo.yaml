@@ -12,16 +12,17 @@
 /**/hosmo:
   ros__parameters:
     # HOSMO gain set and constant L of Eq. (28). Paper (Table II, simulation): the printed
-    # gains 6 L^(1/3), 11 L^(1/2), 6 L with L = 0.1. Changed to Levant's homogeneous gains
-    # 2 L^(1/3), 2.12 L^(2/3), 1.1 L with L = 0.01 (Table II's experimental value) because
-    # with the paper's pair the observer and law B, which cancels x3_hat + z2 (Eq. 34), form a
-    # ~3 Hz limit cycle through the compliant joint servos (500 N m/rad) that the 'rigid' model
-    # J_b M_bb^-1 omits: thrust swung between +-50 N all run (RMS 36 N) with ideal thrusters.
-    # Not a discretisation effect (10 substeps or 'taylor': thrust RMS within 1 %, study_law_b.sh
-    # --review, block observer_step), not saturation (without
-    # the 50 N limit it grows to 175 N). For a homogeneous observer the chattering that parasitic
-    # dynamics cause scales like L (Levant's accuracy law, the parasitic time constant in place
-    # of h); L = 0.01 still bounds the unmodelled |dF/dt| in these scenarios (x3_hat tracks,
-    # base RMS < 1 mm / 0.1 deg) and gives thrust RMS ~1 N (aiauv_control/test/test_law_b_thrust.py).
-    gains: homogeneous
-    L: [0.01]
+    # gains 6 L^(1/3), 11 L^(1/2), 6 L with L = 0.1. Kept: the printed gain set. Changed: L to
+    # 3e-4, the choice of scripts/study_law_b.sh --review (its rule: the fewest printed settings
+    # changed among settings with thrust RMS < 10 N and < 0.5 swings/s and every actuated DOF
+    # tracked no worse than law A, over Sec. V, a 0.1 m/s current and added mass and drag
+    # +-30 %, in the C- and the I-shape; then continued at 900 s on the three Table II cases:
+    # 0.72-1.45 N thrust RMS, no tick at the limit). At L = 0.1 the observer and law B, which
+    # cancels x3_hat + z2 (Eq. 34), chatter at the tick rate (6.4 N RMS, every thruster through
+    # +-5 N at every tick) with the position-controlled joints, and with the torque-PD servo form
+    # a 1.5-3 Hz limit cycle at the +-50 N limits. Not a discretisation effect (10 substeps or
+    # 'taylor': thrust RMS within 1 %, block observer_step). Below L ~ 1e-4 the observer stops
+    # explaining the disturbance (x3_hat against the plant's, block L); in the lab variant
+    # (noisy poses) law B still exceeds 0.5 swings/s at every L with this gain set.
+    gains: paper
+    L: [0.0003]

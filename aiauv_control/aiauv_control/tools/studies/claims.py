@@ -505,7 +505,7 @@ def claims_markdown(claims: Sequence[Dict[str, str]], sets: Sequence[ClaimSet] =
 #: (after the transient) in which any thruster is at the limit.
 SATURATED_DEFINITION = ('saturated fraction = share of control ticks after the transient with '
                         'any thruster at the limit')
-PITCH_FOLLOW_MAX = 0.2    # late pitch RMS <= 0.2 x its first seconds' RMS: theta is followed
+PITCH_FOLLOW_MAX = 0.2    # late pitch RMS <= 0.2 x its RMS while the reference moves: followed
 HEAD_RATIO_MIN = 2.0      # base error locked to the head's steps >= 2 x between them
 #: sigma's floor "as the discretisation predicts": non-zero at every h (above round-off) and
 #: falling with h at a log-log slope of at least 1 (the GSTA's sampled accuracy is O(h^2) in
@@ -515,8 +515,9 @@ SIGMA_SLOPE_MIN = 1.0
 
 REVIEW_TEXT = {
     'theta_follow': lambda L: (f'law {L}: theta is followed once the allocation has time '
-                               f'(pitch error RMS 20-100 s after each pitch change <= '
-                               f'{PITCH_FOLLOW_MAX:g}x its first 5 s)'),
+                               f'(pitch error RMS 20-100 s after the reference has made '
+                               f'90 % of each pitch move <= {PITCH_FOLLOW_MAX:g}x its RMS from '
+                               f'the change to 5 s after that)'),
     'head_step': lambda L: (f'law {L}: the moving head\'s oscillations are in step with the '
                             f"head (pitch or yaw RMS in the 10 s after the head's steps >= "
                             f'{HEAD_RATIO_MIN:g}x between them)'),
@@ -528,8 +529,9 @@ REVIEW_TEXT = {
 
 def judge_theta_follow(rows: Sequence[Dict[str, Any]], law: str) -> Dict[str, str]:
     """``rows``: runs with ``pitch_follow`` = [{t, early_deg, late_deg}, ...] (one per pitch
-    change); holds when every change's late RMS is at most :data:`PITCH_FOLLOW_MAX` x its
-    early RMS."""
+    change, ``law_b_review.pitch_follow``: early = while the reference moves, late = once the
+    allocation has had time); holds when every change's late RMS is at most
+    :data:`PITCH_FOLLOW_MAX` x its early RMS."""
     parts, ok, n = [], True, 0
     for r in rows:
         for w in r.get('pitch_follow') or []:
@@ -540,7 +542,7 @@ def judge_theta_follow(rows: Sequence[Dict[str, Any]], law: str) -> Dict[str, st
                          f"{w['late_deg']:.3g}° ({ratio:.2g}x)")
     if not n:
         return _claim('theta_follow', REVIEW_TEXT['theta_follow'](law), 'not judged',
-                      'no run reaches 20 s after a pitch change')
+                      'no run reaches 20 s after a pitch move is done')
     return _claim('theta_follow', REVIEW_TEXT['theta_follow'](law), _yes(ok), '; '.join(parts))
 
 

@@ -7,8 +7,15 @@ C- and the I-shape, in one-process runs of the scenarios' own cores
 (:class:`~aiauv_control.tools.run.closed_loop.ClosedLoop`):
 
 * the print: gains ``paper``, L = 0.1, joint servo PD kp 500 N m/rad, kd 50 N m s/rad (the
-  plant's, as today), joint model ``rigid``, control and observer period 0.01 s;
-* today's default: gains ``homogeneous``, L = 0.01, the rest as the print.
+  torque-level servo, ``joint_model: torque_pd``, the plant's default until 2026-12-24), joint
+  model ``rigid``, control and observer period 0.01 s;
+* the default of 2026-12-15 to 2026-12-24: gains ``homogeneous``, L = 0.01, the rest as the
+  print.
+
+Every servo of this study is a torque-level one (the plant's ``joint_model: torque_pd`` is
+set by every run, whatever the plant's default). Its successor, ``--review``
+(:mod:`~aiauv_control.tools.studies.law_b_review`), adds the position-controlled joints
+and chose today's default (the printed gain set with L = 3e-4, position-controlled joints).
 
 Factors: HOSMO gain set {paper, homogeneous}; L {0.1, 0.03, 0.01}; control + observer period
 {0.01, 0.002} s (the plant's integration step stays 0.002 s); joint servo {P (kd = 0), PD
@@ -17,7 +24,7 @@ torque, base_rows} in law B and the HOSMO together. ``--pairs`` adds every two-f
 from the print at 0.01 s (so that the choice sees every configuration with one or two printed
 settings changed); ``--full`` runs the whole factorial grid.
 Law A (``gsta``) once per shape, the same duration, for the tracking criterion. The default
-grid leaves out the 0.002 s run at today's default (already quiet; 0.002 s runs cost ~7x).
+grid leaves out the 0.002 s run at the 2026-12-15 default (already quiet; 0.002 s runs cost ~7x).
 
 Metrics after the scenario's transient (20 s), commanded thrust: RMS over every thruster and
 tick [N]; saturated fraction (ticks with any thruster at the limit); swings through +-5 N per
@@ -73,7 +80,7 @@ POS_FLOOR_MM = 0.1
 ATT_FLOOR_DEG = 0.02
 WINDOW_S = 20.0                  # [s] thrust RMS per window (onset and growth of a cycle)
 MIN_DURATION_S = 120.0           # [s] must include the reference change at 100 s
-#: Joint servos (kp [N m/rad], kd [N m s/rad]); the plant's default is 'PD'.
+#: Torque-level joint servos (kp [N m/rad], kd [N m s/rad]); 'PD' = plant.yaml's gains.
 SERVOS = {'P': (500.0, 0.0), 'PD': (500.0, 50.0), 'PD kp x10': (5000.0, 50.0),
           'PD kd x3.16': (500.0, 158.0), 'PD kp x10 kd x3.16': (5000.0, 158.0)}
 
@@ -104,7 +111,7 @@ class Config:
         """``load_scenario`` overrides: the top-level period reaches the controller, the HOSMO,
         the plant and the mocap; gains and L win over the gains file's hosmo section."""
         kp, kd = SERVOS[self.servo]
-        plant: Dict[str, Any] = {'joint_kp': kp, 'joint_kd': kd}
+        plant: Dict[str, Any] = {'joint_model': 'torque_pd', 'joint_kp': kp, 'joint_kd': kd}
         ov: Dict[str, Any] = {'plant': plant}
         if self.period != CONTRACT_PERIOD_S:
             plant['batch_steps'] = 1       # compiled batch = one control tick of dt steps

@@ -61,6 +61,7 @@ whose file is there with the same duration is read, not run). Exit 0 done, 2 bad
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import math
 import sys
@@ -121,9 +122,14 @@ SMOOTH_SHORT_S = 1.0
 #: where the ratio of two near-zero numbers means nothing (the rows the servo holds still).
 X3_ABS_FLOOR = 1e-3
 SIGMA_WINDOW = (60.0, 100.0)     # [s] the hold before the first reference change (at 100 s)
-PITCH_EARLY_S = 5.0              # [s] after a pitch change: "the first seconds"
-PITCH_LATE = (20.0, 100.0)       # [s] after a pitch change: once the allocation had time
-PITCH_FOLLOW_MAX = 0.2           # late RMS <= 0.2 x early RMS: theta is followed
+#: theta's windows are locked to the reference's own move, not to the change's time: the
+#: trajectory's filter spreads a setpoint change over tens of seconds, so "the first seconds"
+#: after the change see a reference that has hardly moved (the old 5 s window gave law A
+#: 0.0025 deg against 1.15 deg later: a small early error, not a good late one).
+PITCH_MOVE_DONE = 0.1            # the reference's move is done once within 10 % of its size
+PITCH_MIN_MOVE_DEG = 0.5         # [deg] a change that moves pitch less is not a pitch change
+PITCH_EARLY_S = 5.0              # [s] after the move is done: the transient still in the window
+PITCH_LATE = (20.0, 100.0)       # [s] after the move is done: "once the allocation has time"
 HEAD_WINDOW_S = 10.0             # [s] after a head step: the window locked to it
 HEAD_RATIO_MIN = 2.0             # locked RMS >= 2 x between RMS: "in step with the head"
 FLOOR_H = (0.01, 0.005, 0.0025)  # [s] control periods of the floor block
@@ -156,7 +162,10 @@ class Run:
 
     @property
     def id(self) -> str:
-        h = '' if self.hosmo is None else f'-{self.hosmo[0]}-L{self.hosmo[1]:g}'
+        # a shipped-gains run names the gains it resolves to, so that a run made before the
+        # shipped gains changed is never read back as one of today's
+        hs = self.hosmo or (shipped_hosmo(self.shape) if self.gains == 'default' else None)
+        h = '' if hs is None else f'-{hs[0]}-L{hs[1]:g}'
         return (f"{self.block}-{self.shape}-{self.gains or 'gsta'}{h}"
                 f"{'-deg' if self.degrees else ''}-{self.servo}-{self.env}-{self.thrusters}"
                 f"-h{self.period:g}-dt{self.plant_dt:g}-{self.duration:g}s"
@@ -166,12 +175,20 @@ class Run:
         """Printed settings changed (Table II: paper gains, L 0.1, radians, the servo read as
         the plant's torque PD); the period, environment and thrusters never count."""
         g, L = self.hosmo or (('paper', 0.1) if self.gains == 'table2'
-                              else ('homogeneous', 0.01))
+                              else shipped_hosmo(self.shape))
         out = [f'gains {g}'] if g != 'paper' else []
         out += [f'L {L:g}'] if L != 0.1 else []
         out += ['degrees'] if self.degrees else []
         out += [f'servo {self.servo}'] if self.servo != 'PD' else []
         return out
+
+
+@functools.lru_cache(maxsize=None)
+def shipped_hosmo(shape: str) -> Tuple[str, float]:
+    """(gain set, L) of the shipped law-B case of ``shape``, as its files resolve them."""
+    from aiauv_observers.hosmo import load_hosmo_params
+    hp = load_hosmo_params(overrides=case(shape, 'gsta_hosmo').node_parameters('hosmo'))
+    return hp.gains, float(hp.L[0])
 
 
 def degrees_scaling(c: float = DEG) -> Dict[str, Tuple[float, float, float]]:
@@ -324,18 +341,52 @@ def x3_explained(err: float, ref: float) -> bool:
     return err <= max(X3_REL_MAX * ref, X3_ABS_FLOOR)
 
 
-def pitch_follow(t: np.ndarray, e_pitch: np.ndarray, change_times: Sequence[float],
-                 end: float) -> List[Dict[str, float]]:
-    """For each change time: the pitch error RMS [deg] in its first :data:`PITCH_EARLY_S` and
-    in ``PITCH_LATE`` after it (cut at the next change and ``end``)."""
+def pitch_follow(t: np.ndarray, e_pitch: np.ndarray, pitch_d: np.ndarray,
+                 change_times: Sequence[float], end: float) -> List[Dict[str, float]]:
+    """The pitch error while the reference moves against once the allocation has had time.
+
+    For each pitch change at t_c (the interval cut at the next change and ``end``): the
+    reference's move Δ = θ_d(end of interval) − θ_d(t_c); t_done = the first time the reference
+    is within :data:`PITCH_MOVE_DONE` |Δ| of its end value. ``early`` = the pitch error RMS
+    [deg] from t_c to t_done + :data:`PITCH_EARLY_S` (the reference's move and its transient);
+    ``late`` = the RMS in t_done + :data:`PITCH_LATE`. A change moving θ_d by less than
+    :data:`PITCH_MIN_MOVE_DEG`, or an interval too short for the late window, gives no entry.
+
+    Parameters
+    ----------
+    t : (N,) array
+        Time [s].
+    e_pitch : (N,) array
+        Pitch error [deg] (of R_dᵀR).
+    pitch_d : (N,) array
+        The reference's pitch [deg], unwrapped.
+    change_times : sequence of float
+        The schedule's pitch changes [s].
+    end : float
+        The run's end [s].
+
+    Returns
+    -------
+    list of dict
+        ``{t, t_done, move_deg, early_deg, late_deg}`` per judged change.
+    """
     out = []
     ts = list(change_times) + [end]
     for tc, tn in zip(ts[:-1], ts[1:]):
-        early = (t >= tc) & (t < min(tc + PITCH_EARLY_S, tn))
-        late = (t >= tc + PITCH_LATE[0]) & (t < min(tc + PITCH_LATE[1], tn))
+        span = (t >= tc) & (t < tn)
+        if not span.any():
+            continue
+        ref = pitch_d[span]
+        move = float(ref[-1] - ref[0])
+        if abs(move) < PITCH_MIN_MOVE_DEG:
+            continue
+        done = np.abs(ref - ref[-1]) <= PITCH_MOVE_DONE * abs(move)
+        t_done = float(t[span][np.argmax(done)])
+        early = span & (t < t_done + PITCH_EARLY_S)
+        late = span & (t >= t_done + PITCH_LATE[0]) & (t < t_done + PITCH_LATE[1])
         if early.any() and late.any():
-            out.append({'t': float(tc), 'early_deg': _rms(e_pitch[early]),
-                        'late_deg': _rms(e_pitch[late])})
+            out.append({'t': float(tc), 't_done': t_done, 'move_deg': move,
+                        'early_deg': _rms(e_pitch[early]), 'late_deg': _rms(e_pitch[late])})
     return out
 
 
@@ -393,7 +444,8 @@ def measure(res: RunResult, probe: ProbedLoop, sc, max_thrust: float) -> Dict[st
         out['x3_rms'] = [_rms(x3[keep & np.isfinite(x3[:, i]), i]) for i in range(6)]
     changes = [c[0] for c in sc.reference.changes]
     pitch_changes = [c[0] for c in sc.reference.changes if 4 in c[1]]   # POSE_DOF 4 = pitch
-    out['pitch_follow'] = pitch_follow(t, e_a[:, 1], pitch_changes, float(t[-1]))
+    pitch_d = np.degrees(np.unwrap(rpy_from_quat(res.quat_d)[:, 1]))
+    out['pitch_follow'] = pitch_follow(t, e_a[:, 1], pitch_d, pitch_changes, float(t[-1]))
     head = getattr(sc.reference, 'moving_head', None)
     if head is not None:
         n_steps = int((t[-1] - head.start) // head.period) + 1
