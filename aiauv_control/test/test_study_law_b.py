@@ -210,10 +210,10 @@ def test_review_rule_and_bound():
                 'x3_rel_err': [x3] * 6, 'x3_err_ref': [[x3 * 0.1, 0.1]] * 6}
     res = {}
     for env in R.ENVS:
-        a = R.Run('L', 'c_shape', None, env=env)
+        a = R.Run('L', 'c_shape', None, servo='PD', env=env)
         res[a.id] = row(a, 0.1, 0.0)
         for L, n, x3 in ((0.1, 30.0, 0.1), (0.01, 1.0, 0.3), (1e-3, 0.5, 0.9)):
-            r = R.Run('L', 'c_shape', 'default', ('homogeneous', L), env=env)
+            r = R.Run('L', 'c_shape', 'default', ('homogeneous', L), servo='PD', env=env)
             res[r.id] = row(r, n, x3)
     for r in res.values():
         if r['law'] == 'gsta_hosmo':
@@ -225,7 +225,7 @@ def test_review_rule_and_bound():
     assert R._lowest_contiguous({'0.1': False, '0.01': True, '0.001': True, '1e-4': False,
                                  '1e-5': True}) == 0.001
     assert 'L lower bound' in R.rule_text(ch)
-    d = R.Run('L', 'c_shape', 'default', ('paper', 1e-3), True)     # Sec. V only: never chosen
+    d = R.Run('L', 'c_shape', 'default', ('paper', 1e-3), True, 'PD')   # Sec. V only: never chosen
     res[d.id] = row(d, 0.1, 0.0)
     R.judge(res[d.id], R._law_a(res, res[d.id]))
     assert R.choose(res)['all_envs']['setting'][:2] == ('homogeneous', 1e-3)

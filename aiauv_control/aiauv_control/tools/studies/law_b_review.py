@@ -11,15 +11,17 @@ confirmation):
 ``servo``
     law A, law B with Table II as printed (``table2_*`` scenarios) and law B with the shipped
     default, on the three shapes, with each reading of the joint servo: torque P
-    (``joint_kd: 0``), today's torque PD (500 N m/rad, 50 N m s/rad) and the position-controlled
-    module (``joint_model: position``, the plant's defaults ω = 4.47 rad/s, ζ = 0.56).
+    (``joint_kd: 0``), the torque PD (500 N m/rad, 50 N m s/rad; the plant's default until
+    2026-12-24) and the position-controlled module (``joint_model: position``, the plant's
+    default since, ω = 4.47 rad/s, ζ = 0.56). The blocks that do not vary the servo run on
+    :data:`SHIPPED_SERVO`.
 ``L``
     law B on the C- and the I-shape, L ∈ :data:`L_GRID` for the printed gain set
     (6 L^(1/3), 11 L^(1/2), 6 L) and the homogeneous set (Levant's 2 L^(1/3), 2.12 L^(2/3),
     1.1 L: already in ``aiauv_observers.hosmo.GAIN_SETS``), and the *degrees* variant of each
     (:func:`degrees_scaling`), under the Sec. V conditions and the robustness environments of
     :data:`ENVS` (the lab's noise, latency and thrusters; a 0.1 m/s current; added mass and
-    drag ×1.3 and ×0.7), with today's torque-PD servo and with the position servo.
+    drag ×1.3 and ×0.7), with the torque-PD servo and with the position servo.
 ``floor``
     σ's steady floor against the control period h ∈ {0.01, 0.005, 0.0025} s (controller and
     observer; the plant's RK4 step held at 0.0005 s so that only h changes) and against the
@@ -90,6 +92,8 @@ ATT_ROWS = slice(3, 6)           # roll, pitch, yaw rows of x1 (HOSMO) and of si
 SERVOS = {'P': {'joint_model': 'torque_pd', 'joint_kd': 0.0},
           'PD': {'joint_model': 'torque_pd'},
           'position': {'joint_model': 'position'}}
+#: The plant's default reading (plant.yaml): the blocks that do not vary the servo run on it.
+SHIPPED_SERVO = 'position'
 #: The lab's thruster chain (plant.yaml defaults for lag and rate limit; the lab case's delay)
 LAB_THRUSTERS = {'thruster_time_constant': 0.1, 'thruster_rate_limit': 1000.0,
                  'thruster_delay': 0.1}
@@ -146,7 +150,7 @@ class Run:
     gains: Optional[str] = 'default'     # law B: 'table2' (as printed) | 'default' (shipped)
     hosmo: Optional[Tuple[str, float]] = None   # (gain set, L) overriding the gains file
     degrees: bool = False                # the degrees hypothesis (attitude rows in degrees)
-    servo: str = 'PD'                    # key of SERVOS
+    servo: str = SHIPPED_SERVO           # key of SERVOS
     env: str = 'sec_v'                   # key of ENVS
     thrusters: str = 'ideal'             # 'ideal' | 'lab' (LAB_THRUSTERS)
     period: float = 0.01                 # [s] control + observer period h
@@ -751,14 +755,14 @@ def l_summary(results: Dict[str, Dict[str, Any]]) -> str:
 
 def claims_section(results: Dict[str, Dict[str, Any]]) -> Tuple[List[Dict[str, str]], str]:
     """The three time-series claims of Sec. V-D judged on this review's runs (longest runs
-    of the shipped cases: the ``claims`` block's 900 s rows if there, else the servo block's PD
-    rows, which are too short for the pitch changes)."""
+    of the shipped cases: the ``claims`` block's 900 s rows if there, else the servo block's
+    rows with the shipped servo, which are too short for the pitch changes)."""
     from aiauv_control.tools.studies import claims as C
     out = []
     fl = sigma_floor_slopes(results)
     for law, name in (('gsta', 'A'), ('gsta_hosmo', 'B')):
         base = [r for r in results.values() if r['law'] == law and not r.get('diverged')
-                and r['run']['servo'] == 'PD' and r['run']['env'] == 'sec_v'
+                and r['run']['servo'] == SHIPPED_SERVO and r['run']['env'] == 'sec_v'
                 and r['run']['thrusters'] == 'ideal' and r['run']['hosmo'] is None
                 and r['run']['gains'] in (None, 'default')
                 and r['run']['block'] in ('servo', 'claims')]
