@@ -231,6 +231,16 @@ def test_review_rule_and_bound():
     assert R.choose(res)['all_envs']['setting'][:2] == ('homogeneous', 1e-3)
     glance = R.l_summary(res)
     assert '| 30 tAX | 1 TAX | 0.5 TAx |' in glance and '| lab |' in glance
+    # the tank's variant forgives the lab's tracking, never its thrust
+    lab = R.Run('L', 'c_shape', 'default', ('homogeneous', 1e-3), servo='PD', env='lab')
+    res[lab.id]['rms'] = dict.fromkeys(R.DOFS, 1.0)               # worse than law A there
+    R.judge(res[lab.id], R._law_a(res, res[lab.id]))
+    ch = R.choose(res)
+    assert ch['all_envs']['setting'][:2] == ('homogeneous', 0.01)
+    assert ch['lab_thrust']['setting'][:2] == ('homogeneous', 1e-3)
+    res[lab.id]['thrust_ok'] = False
+    assert R.choose(res)['lab_thrust']['setting'][:2] == ('homogeneous', 0.01)
+    assert 'the lab the thrust property alone' in R.rule_text(ch)
 
 
 def test_robustness_report_percentiles_and_failure_rate(tmp_path):

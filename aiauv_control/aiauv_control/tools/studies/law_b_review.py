@@ -597,16 +597,17 @@ def choose(results: Dict[str, Dict[str, Any]]) -> Dict[str, Any]:
         if r['run']['block'] == 'L' and r['law'] == 'gsta_hosmo':
             by.setdefault(setting_key(r['run']), []).append(r)
 
-    def ok(rs):
-        return all(x.get('thrust_ok') and x.get('tracking_ok') for x in rs)
+    def ok(rs, thrust_only: Sequence[str]):
+        return all(x.get('thrust_ok') and (x['run']['env'] in thrust_only or
+                                           x.get('tracking_ok')) for x in rs)
 
-    def pick(envs: Optional[Sequence[str]]):
+    def pick(envs: Optional[Sequence[str]], thrust_only: Sequence[str] = ()):
         cands = []
         for k, rs in by.items():
             sel = [x for x in rs if envs is None or x['run']['env'] in envs]
             # run in every environment of the set (the degrees variants: Sec. V only)
             want = set(ENVS) if envs is None else set(envs)
-            if sel and ok(sel) and {x['run']['env'] for x in sel} == want:
+            if sel and ok(sel, thrust_only) and {x['run']['env'] for x in sel} == want:
                 run = Run(**{**sel[0]['run'], 'hosmo': tuple(sel[0]['run']['hosmo'])})
                 cands.append((len(run.changes()), max(x['thrust_rms_N'] for x in sel), k,
                               run.changes(), len(sel)))
@@ -632,8 +633,12 @@ def choose(results: Dict[str, Dict[str, Any]]) -> Dict[str, Any]:
                                                                for x in rob)
     lower = {k: min((float(L) for L, g in v.items() if g), default=None)
              for k, v in bound.items()}
+    # the tank's variant: the thrust property in every environment, the lab included, and
+    # tracking no worse than law A in every one but the lab (there law A reads the EKF and
+    # law B the HOSMO on the same noise: a comparison of estimators more than of laws)
     return {'all_envs': pick(None), 'no_lab': pick(tuple(e for e in ENVS if e != 'lab')),
-            'sec_v': pick(('sec_v',)), 'x3_ok_by_L': bound, 'L_lower_bound': lower,
+            'lab_thrust': pick(None, ('lab',)), 'sec_v': pick(('sec_v',)),
+            'x3_ok_by_L': bound, 'L_lower_bound': lower,
             'tracking_ok_by_L': track, 'L_lower_bound_tracking': {
                 k: _lowest_contiguous(v) for k, v in track.items()}}
 
@@ -791,8 +796,16 @@ def rule_text(ch: Dict[str, Any]) -> str:
                    f'in order, at most {CONFIRM_TRIES}): ') + (
             'none.' if c is None else
             f"{c[0]} L {c[1]:g}{' degrees' if c[2] else ''}, servo {c[3]}."), '']
+    if 'confirmed_lab' in ch:
+        c = ch['confirmed_lab']
+        lines += [('The tank\'s variant (thrust property in every environment, the lab '
+                   'included; tracking no worse than law A in every one but the lab), confirmed '
+                   'the same way: ') + (
+            'none.' if c is None else
+            f"{c[0]} L {c[1]:g}{' degrees' if c[2] else ''}, servo {c[3]}."), '']
     for k, what in (('all_envs', 'every environment'),
                     ('no_lab', 'every environment but the lab'),
+                    ('lab_thrust', 'every environment, in the lab the thrust property alone'),
                     ('sec_v', 'Sec. V conditions only')):
         c = ch.get(k)
         if c is None:
@@ -905,6 +918,8 @@ def main(argv: Optional[List[str]] = None) -> int:
     chosen = ch.get('all_envs') or ch.get('no_lab')
     if (ns.full or ns.confirm) and chosen:
         ch['confirmed'] = confirm(chosen['ranked'], results, ns.workers, out)
+    if (ns.full or ns.confirm) and ch.get('lab_thrust'):
+        ch['confirmed_lab'] = confirm(ch['lab_thrust']['ranked'], results, ns.workers, out)
     claims, ctext = claims_section(results)
     wall = time.monotonic() - wall0
     blocks = [b for b in BLOCKS if any(r['run']['block'] == b for r in results.values())]
