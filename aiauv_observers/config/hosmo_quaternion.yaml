@@ -17,12 +17,11 @@
     # [m/s^3 | rad/s^3] Lipschitz bound L on |dF/dt| scaling the gains of Eq. (28), one value
     # for all 6+(n-1) states or one per state (x, y, z, attitude x, y, z, joint_1..). The
     # attitude rows are the rotation vector of the error [rad], which equals the Euler-angle
-    # error to first order, so the HOSMO's L carries over: 0.01, the value the shipped law-B
-    # gain files use (config/gains/*.yaml, with the reason: Table II's experimental value).
-    L: [0.01]
+    # error to first order, so the HOSMO's L carries over: 3e-4, the value the shipped law-B
+    # gain files use (config/gains/*.yaml, with the reason: scripts/study_law_b.sh --review).
+    L: [0.0003]
     # 'paper' (6 L^1/3, 11 L^1/2, 6 L as printed) or 'homogeneous' (Levant's 2 L^1/3,
-    # 2.12 L^2/3, 1.1 L): homogeneous, as the shipped law-B gain files, for the same reason
-    # (with the paper's set law B's loop formed a ~3 Hz limit cycle through the servos).
-    gains: homogeneous
+    # 2.12 L^2/3, 1.1 L): the printed set, as the shipped law-B gain files.
+    gains: paper
     # [s] observer step h: the pipeline's control period (one observer step per tick).
     control_period: 0.01

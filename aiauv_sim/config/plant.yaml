@@ -72,6 +72,7 @@
     thruster_faults: []
 
     # ---- joints: Eelume's internal position servos (Sec. V-A, VI-A); the controller gives only q_d ----
+    # joint_kp, joint_kd and joint_torque_limit act with joint_model 'torque_pd' only (below).
     # Stiffness [N m/rad]: a geared joint module; 500 N m/rad keeps the shape under 50 N thrusts (a soft
     # 50 N m/rad servo let thrust bend the shape and change T(q)).
     joint_kp: 500.0

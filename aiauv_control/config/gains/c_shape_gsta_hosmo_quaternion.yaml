@@ -25,9 +25,9 @@
     beta: [24.0, 24.0, 24.0, 33.94, 33.94, 33.94, 24.0, 24.0, 24.0, 24.0, 24.0, 24.0, 24.0, 24.0]
 /**/hosmo_quaternion:
   ros__parameters:
-    # L and the gain set of Eq. (28): those of law B's HOSMO in
-    # c_shape.yaml (homogeneous, L = 0.01, with its reason there); the attitude
-    # rows are a rotation vector [rad], equal to the Euler-angle error to first order, so the
-    # same L bounds the same disturbance.
-    gains: homogeneous
-    L: [0.01]
+    # L and the gain set of Eq. (28): those of law B's HOSMO in c_shape.yaml (Table II's
+    # printed set, L = 3e-4, with its reason there); the attitude rows are a rotation vector
+    # [rad], equal to the Euler-angle error to first order, so the same L bounds the same
+    # disturbance.
+    gains: paper
+    L: [0.0003]

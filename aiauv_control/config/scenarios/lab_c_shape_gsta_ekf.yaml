@@ -26,6 +26,8 @@ scenario:
       orientation_noise_std: 0.0035
       outlier_probability: 0.002
     hosmo:
-      # Sec. VI-D: the experiments used L = 0.01 for the C-shapes (0.1 in simulation). Unused by
-      # law gsta; kept so that `--law gsta_hosmo --estimator hosmo` on this file is the lab case.
+      # Sec. VI-D: the experiments used L = 0.01 for the C-shapes (0.1 in simulation); with the
+      # printed gain set of gains/c_shape.yaml this is Table II's experimental HOSMO as printed.
+      # Unused by law gsta; kept so that `--law gsta_hosmo --estimator hosmo` on this file is
+      # the paper's lab case (it chatters here: docs/results.md, the suite's lab rows).
       L: [0.01]
