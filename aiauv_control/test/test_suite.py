@@ -199,3 +199,8 @@ def test_suite_runs_end_to_end_in_one_process(tmp_path, capsys):
     assert '## EKF outlier gate' in text
     claims = json.loads((tmp_path / 'claims.json').read_text())
     assert {c['set'] for c in claims} == {'defaults', 'table2'}
+    # --render writes the same summary from the saved rows, without a run
+    (tmp_path / 'summary.md').write_text('stale')
+    assert suite.main(['--render', str(tmp_path)]) == 0
+    assert (tmp_path / 'summary.md').read_text() == text
+    assert suite.main(['--render', str(tmp_path / 'absent')]) != 0

@@ -102,8 +102,9 @@ def table(rows: List[Dict[str, Any]]) -> str:
              '|---|---|---|---|---|---|---|---|---|---|---|']
     for r in rows:
         m = r['metrics']
-        cells = ['—' if v is None else f'{100 * v:.2f} cm' for v in (rms(r, d) for d in POS)] + \
-            ['—' if v is None else f'{v:.2f}°' for v in (rms(r, d) for d in ATT)]
+        # three significant digits: law B's errors are micrometres, law A's millimetres
+        cells = ['—' if v is None else f'{1000 * v:.3g} mm' for v in (rms(r, d) for d in POS)] + \
+            ['—' if v is None else f'{v:.3g}°' for v in (rms(r, d) for d in ATT)]
         peak = (m.get('thrust') or {}).get('peak_N')
         un = (m.get('unconstrained_thrust') or {}).get('peak_N')
         ae = m.get('allocation_error') or {}
@@ -172,7 +173,22 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument('--out', help='output directory (default runs/suite-<time>)')
     ap.add_argument('--one-process', action='store_true',
                     help='run the cores in one process (simulate.sh) instead of the pipeline')
+    ap.add_argument('--render', metavar='DIR',
+                    help="no runs: write DIR/summary.md again from DIR/summary.json (the "
+                         "tables and the claims of a finished suite, with today's code)")
     ns = ap.parse_args(argv)
+    if ns.render:
+        d = Path(ns.render)
+        try:
+            rows = json.loads((d / 'summary.json').read_text())
+        except (OSError, ValueError) as exc:
+            return fail('suite', f'cannot read {d / "summary.json"}: {exc}')
+        claims = check_claims(rows)
+        md = summary_markdown(rows, claims, [], [])
+        (d / 'summary.md').write_text(md)
+        (d / 'claims.json').write_text(json.dumps(claims, indent=2))
+        print(md)
+        return 0
     out = Path(ns.out) if ns.out else stamped_dir('suite')
     rows, failed, absent = [], [], []
     try:                                     # every case resolves before any run
