@@ -13,6 +13,12 @@ def test_theta_follow_holds_only_when_the_late_error_is_small():
     assert C.judge_theta_follow(good + bad, 'B')['holds'] == 'no'
     assert C.judge_theta_follow([{'shape': 'c_shape', 'pitch_follow': []}], 'B')['holds'] == \
         'not judged'
+    # never lost: a late error at the floor holds whatever the ratio; above it, it does not
+    tiny = [{'shape': 'i_shape', 'pitch_follow': [{'t': 300.0, 'early_deg': 0.001,
+                                                   'late_deg': 0.001}]}]
+    assert C.judge_theta_follow(tiny, 'B')['holds'] == 'yes'
+    tiny[0]['pitch_follow'][0].update(early_deg=0.05, late_deg=0.05)
+    assert C.judge_theta_follow(tiny, 'B')['holds'] == 'no'
 
 
 def test_head_step_needs_the_locked_windows_larger():

@@ -506,6 +506,9 @@ def claims_markdown(claims: Sequence[Dict[str, str]], sets: Sequence[ClaimSet] =
 SATURATED_DEFINITION = ('saturated fraction = share of control ticks after the transient with '
                         'any thruster at the limit')
 PITCH_FOLLOW_MAX = 0.2    # late pitch RMS <= 0.2 x its RMS while the reference moves: followed
+#: [deg] a late pitch RMS below this is followed whatever the ratio (a tenth of the lab mocap's
+#: 0.2 deg noise, the law-B study's floor: a law that never lost pitch has no transient to beat)
+PITCH_FOLLOW_FLOOR_DEG = 0.02
 HEAD_RATIO_MIN = 2.0      # base error locked to the head's steps >= 2 x between them
 #: sigma's floor "as the discretisation predicts": non-zero at every h (above round-off) and
 #: falling with h at a log-log slope of at least 1 (the GSTA's sampled accuracy is O(h^2) in
@@ -517,7 +520,8 @@ REVIEW_TEXT = {
     'theta_follow': lambda L: (f'law {L}: theta is followed once the allocation has time '
                                f'(pitch error RMS 20-100 s after the reference has made '
                                f'90 % of each pitch move <= {PITCH_FOLLOW_MAX:g}x its RMS from '
-                               f'the change to 5 s after that)'),
+                               f'the change to 5 s after that, or below '
+                               f'{PITCH_FOLLOW_FLOOR_DEG:g}°)'),
     'head_step': lambda L: (f'law {L}: the moving head\'s oscillations are in step with the '
                             f"head (pitch or yaw RMS in the 10 s after the head's steps >= "
                             f'{HEAD_RATIO_MIN:g}x between them)'),
@@ -537,7 +541,7 @@ def judge_theta_follow(rows: Sequence[Dict[str, Any]], law: str) -> Dict[str, st
         for w in r.get('pitch_follow') or []:
             n += 1
             ratio = w['late_deg'] / w['early_deg'] if w['early_deg'] > 0 else math.inf
-            ok &= ratio <= PITCH_FOLLOW_MAX
+            ok &= ratio <= PITCH_FOLLOW_MAX or w['late_deg'] <= PITCH_FOLLOW_FLOOR_DEG
             parts.append(f"{r['shape']} {w['t']:g} s: {w['early_deg']:.3g}° -> "
                          f"{w['late_deg']:.3g}° ({ratio:.2g}x)")
     if not n:
