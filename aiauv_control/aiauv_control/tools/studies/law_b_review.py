@@ -264,13 +264,17 @@ def scenario(run: Run):
 
 class ProbedLoop(ClosedLoop):
     """The closed loop that also keeps, per tick, the HOSMO's x̂3 and input term (base rows)
-    and the controller's σ (base rows); ``degrees`` rescales the HOSMO's attitude gains."""
+    and the controller's σ (base rows); ``degrees`` rescales the HOSMO's attitude gains.
+
+    ``u_in`` has one row per step k -> k+1 from the first estimate on, NaN where the observer
+    did not step (the lab's: no fresh pose that tick), so it stays aligned with the ticks."""
 
     def __init__(self, sc, degrees: bool = False):
         super().__init__(sc)
         self.x3_hat: List[np.ndarray] = []
         self.u_in: List[np.ndarray] = []
         self.sigma: List[np.ndarray] = []
+        self._stepped: Optional[np.ndarray] = None     # the input term of this tick's step
         obs = getattr(getattr(self.est, 'hosmo', None), 'obs', None)
         self.obs = obs
         if obs is not None:
@@ -281,13 +285,18 @@ class ProbedLoop(ClosedLoop):
             advance = obs.advance
 
             def probed_advance(input_term):      # the input term of each step k -> k+1
-                self.u_in.append(np.array(input_term[:6], float))
+                self._stepped = np.array(input_term[:6], float)
                 advance(input_term)
             obs.advance = probed_advance
 
     def _estimate(self, link, t_k, gt, meas, joints):
+        self._stepped = None
         out = super()._estimate(link, t_k, gt, meas, joints)
         if self.obs is not None:
+            if self._stepped is not None:
+                self.u_in.append(self._stepped)
+            elif self.x3_hat:                    # a tick without a step, after the first
+                self.u_in.append(np.full(6, np.nan))
             self.x3_hat.append(self.obs.x3_hat[:6].copy())
         return out
 
