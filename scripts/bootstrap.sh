@@ -30,9 +30,23 @@ export AIAUV_PYTHON_BIN="$_aiauv_venv/bin/python"
 # The packages run from the source tree (no install step needed for scripts and tests).
 _aiauv_pp="$AIAUV_ROOT/aiauv_description:$AIAUV_ROOT/aiauv_sim:$AIAUV_ROOT/aiauv_control:$AIAUV_ROOT/aiauv_observers:$AIAUV_ROOT/aiauv_allocation"
 export PYTHONPATH="$_aiauv_pp${PYTHONPATH:+:$PYTHONPATH}"
-# Isolate ROS traffic: localhost only; a domain of its own unless the caller chose one.
+# Isolate ROS traffic: localhost only; a domain of its own unless the caller chose one. What
+# the caller had is kept, for the tools that must use the user's own domain.
+AIAUV_CALLER_DOMAIN="${ROS_DOMAIN_ID:-0}"
+AIAUV_CALLER_RANGE_SET="${ROS_AUTOMATIC_DISCOVERY_RANGE+set}"
+AIAUV_CALLER_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE-}"
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( ($$ % 80) + 20 ))}"
+# aiauv_caller_ros: undo the isolation: the caller's ROS_DOMAIN_ID (0 when unset) and
+# discovery range (unset if it was), for replay, vehicle mode and the live view.
+aiauv_caller_ros() {
+  export ROS_DOMAIN_ID="$AIAUV_CALLER_DOMAIN"
+  if [ -n "$AIAUV_CALLER_RANGE_SET" ]; then
+    export ROS_AUTOMATIC_DISCOVERY_RANGE="$AIAUV_CALLER_RANGE"
+  else
+    unset ROS_AUTOMATIC_DISCOVERY_RANGE
+  fi
+}
 export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
 # Compiled CasADi code is cached here between runs.
 export AIAUV_CACHE="${AIAUV_CACHE:-$AIAUV_ROOT/.cache}"

@@ -8,17 +8,6 @@
 set -euo pipefail
 isolated=0
 for arg in "$@"; do [ "$arg" = --isolated ] && isolated=1; done
-# bootstrap isolates by default: remember what the caller had before it does
-caller_domain="${ROS_DOMAIN_ID:-0}"
-caller_range_set="${ROS_AUTOMATIC_DISCOVERY_RANGE+set}"
-caller_range="${ROS_AUTOMATIC_DISCOVERY_RANGE-}"
 source "$(dirname "$0")/bootstrap.sh"
-if [ "$isolated" = 0 ]; then
-  export ROS_DOMAIN_ID="$caller_domain"
-  if [ -n "$caller_range_set" ]; then
-    export ROS_AUTOMATIC_DISCOVERY_RANGE="$caller_range"
-  else
-    unset ROS_AUTOMATIC_DISCOVERY_RANGE
-  fi
-fi
+if [ "$isolated" = 0 ]; then aiauv_caller_ros; fi
 exec "$AIAUV_PYTHON_BIN" -m aiauv_description.recording.replay_node "$@"

@@ -14,17 +14,6 @@
 set -euo pipefail
 vehicle=0
 for arg in "$@"; do [ "$arg" = --vehicle ] && vehicle=1; done
-# bootstrap isolates by default: remember what the caller had before it does
-caller_domain="${ROS_DOMAIN_ID:-0}"
-caller_range_set="${ROS_AUTOMATIC_DISCOVERY_RANGE+set}"
-caller_range="${ROS_AUTOMATIC_DISCOVERY_RANGE-}"
 source "$(dirname "$0")/bootstrap.sh"
-if [ "$vehicle" = 1 ]; then
-  export ROS_DOMAIN_ID="$caller_domain"
-  if [ -n "$caller_range_set" ]; then
-    export ROS_AUTOMATIC_DISCOVERY_RANGE="$caller_range"
-  else
-    unset ROS_AUTOMATIC_DISCOVERY_RANGE
-  fi
-fi
+if [ "$vehicle" = 1 ]; then aiauv_caller_ros; fi
 exec "$AIAUV_PYTHON_BIN" -m aiauv_control.tools.run.pipeline "$@"

@@ -7,7 +7,6 @@
 # Then in Foxglove: Open connection -> Foxglove WebSocket -> ws://localhost:P, and import the
 # layout aiauv_description/config/foxglove_layout.json.
 set -euo pipefail
-caller_domain="${ROS_DOMAIN_ID:-0}"
 domain="" ; args=()
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -23,9 +22,11 @@ while [ $# -gt 0 ]; do
     *) echo "view.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
   esac
 done
-case "${domain:-$caller_domain}" in
+case "${domain:-${ROS_DOMAIN_ID:-0}}" in
   ''|*[!0-9]*) echo "view.sh: --domain must be a number, got '${domain}'" >&2; exit 2 ;;
 esac
 source "$(dirname "$0")/bootstrap.sh"
-export ROS_DOMAIN_ID="${domain:-$caller_domain}"
+# the user's own domain and discovery range, or the domain given
+aiauv_caller_ros
+if [ -n "$domain" ]; then export ROS_DOMAIN_ID="$domain"; fi
 exec "$AIAUV_PYTHON_BIN" -m aiauv_description.visualization.live_view_node --ros-args -r __ns:=/aiauv "${args[@]}"
