@@ -258,3 +258,11 @@ def test_robustness_report_percentiles_and_failure_rate(tmp_path):
     assert s['failure_rate'] == pytest.approx(0.05) and s['n'] == 100
     assert s['base error max'][0] == pytest.approx(48.0)          # over the 95 that finished
     assert '100 of 300 samples finished (partial)' in text and '10.00 samples per minute' in text
+    assert s['lost'] == 0 and '| 100 | 5 (5.0 %) | 0 |' in text
+    # lost: finished, but above 10 cm RMS or 5 deg RMS in an angle; a diverged one is failed
+    rows[3]['metrics']['attitude_error_deg']['yaw']['rms'] = 5.5
+    rows[4]['metrics']['base_error_rms_m'] = 0.2
+    rows[96]['metrics']['base_error_rms_m'] = 0.2                   # diverged: not counted
+    s = P.summary(rows)
+    assert s['lost'] == 2 and s['lost_by'] == {'yaw': 1, 'position': 1}
+    assert '| 2 (position 1, yaw 1) |' in P.table({'x': s})
