@@ -597,6 +597,32 @@ def setting_key(run: Dict[str, Any]) -> Tuple:
     return (run['hosmo'][0], run['hosmo'][1], run['degrees'], run['servo'])
 
 
+def _by_L(by: Dict[Tuple, List[Dict]]) -> Tuple[Dict[str, Any], ...]:
+    """Per (gain set, degrees, servo) run in several environments, per L: x̂3 explains the
+    disturbance outside the lab; the same in the lab; tracking no worse than law A in
+    :data:`ROBUST_ENVS`."""
+    bound: Dict[str, Any] = {}
+    lab_x3: Dict[str, Any] = {}
+    track: Dict[str, Any] = {}
+    for (gs, L, deg, servo), rs in by.items():
+        envs = {x['run']['env'] for x in rs}
+        if len(envs) < 2:
+            continue
+        key = f"{gs}{' degrees' if deg else ''}, servo {servo}"
+        # x̂3 against the plant's disturbance: outside the lab (its own line below: there the
+        # observer also differentiates the pose noise)
+        meas = [x for x in rs if x.get('x3_ok') is not None and x['run']['env'] != 'lab']
+        bound.setdefault(key, {})[f'{L:g}'] = bool(meas) and all(x['x3_ok'] for x in meas)
+        lab = [x for x in rs if x.get('x3_ok') is not None and x['run']['env'] == 'lab']
+        if lab:
+            lab_x3.setdefault(key, {})[f'{L:g}'] = all(x['x3_ok'] for x in lab)
+        # tracking no worse than law A in the model-error and current environments
+        rob = [x for x in rs if x['run']['env'] in ROBUST_ENVS]
+        track.setdefault(key, {})[f'{L:g}'] = bool(rob) and all(x.get('tracking_ok')
+                                                               for x in rob)
+    return bound, lab_x3, track
+
+
 def choose(results: Dict[str, Dict[str, Any]]) -> Dict[str, Any]:
     """The rule over the L block: settings meeting thrust and tracking in every shape and
     environment it ran in, fewest printed settings changed, then the worst thrust RMS.
@@ -626,20 +652,7 @@ def choose(results: Dict[str, Dict[str, Any]]) -> Dict[str, Any]:
         best = dict(zip(keys, min(cands)))
         best['ranked'] = [list(c[2]) for c in sorted(cands)]     # the rule's order
         return best
-    bound: Dict[str, Any] = {}
-    track: Dict[str, Any] = {}
-    for (gs, L, deg, servo), rs in by.items():
-        envs = {x['run']['env'] for x in rs}
-        if len(envs) < 2:
-            continue
-        key = f"{gs}{' degrees' if deg else ''}, servo {servo}"
-        # x̂3 where measured (the lab's observer skips ticks without a fresh pose: not there)
-        meas = [x for x in rs if x.get('x3_ok') is not None]
-        bound.setdefault(key, {})[f'{L:g}'] = bool(meas) and all(x['x3_ok'] for x in meas)
-        # tracking no worse than law A in the model-error and current environments
-        rob = [x for x in rs if x['run']['env'] in ROBUST_ENVS]
-        track.setdefault(key, {})[f'{L:g}'] = bool(rob) and all(x.get('tracking_ok')
-                                                               for x in rob)
+    bound, lab_x3, track = _by_L(by)
     lower = {k: min((float(L) for L, g in v.items() if g), default=None)
              for k, v in bound.items()}
     # the tank's variant: the thrust property in every environment, the lab included, and
@@ -647,7 +660,7 @@ def choose(results: Dict[str, Dict[str, Any]]) -> Dict[str, Any]:
     # law B the HOSMO on the same noise: a comparison of estimators more than of laws)
     return {'all_envs': pick(None), 'no_lab': pick(tuple(e for e in ENVS if e != 'lab')),
             'lab_thrust': pick(None, ('lab',)), 'sec_v': pick(('sec_v',)),
-            'x3_ok_by_L': bound, 'L_lower_bound': lower,
+            'x3_ok_by_L': bound, 'L_lower_bound': lower, 'x3_ok_lab_by_L': lab_x3,
             'tracking_ok_by_L': track, 'L_lower_bound_tracking': {
                 k: _lowest_contiguous(v) for k, v in track.items()}}
 
@@ -832,12 +845,18 @@ def rule_text(ch: Dict[str, Any]) -> str:
                         sorted(ch['tracking_ok_by_L'][k].items(), key=lambda x: -float(x[0])))
         lines.append(f'- {k}: {_f(v)} ({oks})')
     lines += ['', f'x̂3 explains the disturbance (relative error ≤ {X3_REL_MAX:g} or error ≤ '
-              f'{X3_ABS_FLOOR:g} on every actuated base row, in every environment where it was '
-              'measured: not the lab, whose observer skips ticks without a fresh pose):', '']
+              f'{X3_ABS_FLOOR:g} on every actuated base row, in every shape and environment '
+              'but the lab):', '']
     for k, v in sorted(ch['L_lower_bound'].items()):
         oks = ', '.join(f"{L}: {'ok' if g else 'no'}" for L, g in
                         sorted(ch['x3_ok_by_L'][k].items(), key=lambda x: -float(x[0])))
         lines.append(f'- {k}: smallest L {_f(v)} ({oks})')
+    if ch.get('x3_ok_lab_by_L'):
+        lines += ['', 'The same in the lab (the observer on noisy, late poses):', '']
+        for k, v in sorted(ch['x3_ok_lab_by_L'].items()):
+            oks = ', '.join(f"{L}: {'ok' if g else 'no'}" for L, g in
+                            sorted(v.items(), key=lambda x: -float(x[0])))
+            lines.append(f'- {k}: {oks}')
     return '\n'.join(lines)
 
 
