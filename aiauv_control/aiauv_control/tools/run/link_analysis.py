@@ -6,6 +6,7 @@ clock for all: both computers of ``two_hosts.sh`` are one machine) and this modu
 * :func:`latency`: pose → command, from the wall time of each pose's stamp (the plant's
   clock mapped onto the wall clock by :func:`wall_of`) to the arrival of the next thrust
   command on the vehicle;
+* :func:`one_way`: one way over the link, a message's arrival on both computers;
 * :func:`longest_gap`: the longest interval without a message (the lab side's gap while the
   link is down);
 * :func:`first_zero_thrust`: when the thrust went to zero after the cut;
@@ -96,6 +97,19 @@ def latency(pose_stamp: np.ndarray, pose_arrival: np.ndarray, cmd_arrival: np.nd
     w, c = wall_of(ps, state_stamp, state_arrival), ca[i]
     return {'total': percentiles(c - w), 'pose': percentiles(pa - w),
             'vehicle': percentiles(c - pa)}
+
+
+def one_way(sent_stamp: np.ndarray, sent_arrival: np.ndarray, recv_stamp: np.ndarray,
+            recv_arrival: np.ndarray, window: Optional[Tuple[float, float]] = None
+            ) -> Percentiles:
+    """One way over the link: the same messages (a topic's, matched by stamp) as they arrived
+    at a recorder beside their publisher and at one on the other computer (wall [s]);
+    ``window``: only those received in ``[start, end)``."""
+    here = dict(zip(np.asarray(sent_stamp, float).tolist(), np.asarray(sent_arrival, float)))
+    lo, hi = window if window is not None else (-np.inf, np.inf)
+    d = [a - here[s] for s, a in zip(np.asarray(recv_stamp, float).tolist(), recv_arrival)
+         if s in here and lo <= a < hi]
+    return percentiles(np.array(d))
 
 
 def longest_gap(times: np.ndarray, start: float, end: float) -> Tuple[float, float]:

@@ -334,6 +334,12 @@ def figures(out: Path, events: Dict[str, float], cfg: Dict[str, Any],
     window = (tick0 + 2.0 if tick0 else -np.inf, down if down else np.inf)
     res['latency_ms'] = {k: v.as_dict() for k, v in
                          LA.latency(ps, pa, ca, gs, ga, window).items()}
+    lab = read_topics(out / 'lab.mcap', raw=True) if (out / 'lab.mcap').exists() else {}
+    # one way over the link, both recorders' arrivals on the one wall clock of this machine
+    lab_gt, lab_pose = _times(lab.get(t_gt, [])), _times(lab.get(t_pose, []))
+    res['one_way_ms'] = {
+        'vehicle_to_lab': LA.one_way(gs, ga, *lab_gt, window).as_dict(),
+        'lab_to_vehicle': LA.one_way(*lab_pose, ps, pa, window).as_dict()}
     if up is not None:     # the backlog the link delivers when it returns included
         res['latency_after_cut_ms'] = {k: v.as_dict() for k, v in
                                        LA.latency(ps, pa, ca, gs, ga, (up, np.inf)).items()}
@@ -366,7 +372,6 @@ def figures(out: Path, events: Dict[str, float], cfg: Dict[str, Any],
     ae = np.linalg.norm(np.degrees(M.attitude_error_rpy(qr[ir], qg[ig])), axis=1)
     rec_t = LA.recovery_time(tw, pe, ae, up, cfg['position_tolerance'],
                              cfg['attitude_tolerance_deg'])
-    lab = read_topics(out / 'lab.mcap', raw=True)
     vehicle_topics = [t_gt, t_cmd, f'{ns}/joint_states', '/clock', f'{ns}/estimate/odom']
     lab_times = np.concatenate([_times(lab.get(t, []))[1] for t in vehicle_topics])
     g0, g1 = LA.longest_gap(lab_times, down - 1.0, up + 10.0)
@@ -401,6 +406,10 @@ def print_figures(fig: Dict[str, Any]) -> None:
               f"{c['tolerance']['position_m'] * 100:g} cm / {c['tolerance']['attitude_deg']:g} "
               f"deg {c['recovered_after_up_s']} s after the link returned; lab gap "
               f"{g['from_s']}..{g['to_s']} s ({g['seconds']} s)", flush=True)
+    ow = fig['one_way_ms']
+    print(f"{PROG}: one way p50/p99: vehicle -> lab {ow['vehicle_to_lab']['p50_ms']}/"
+          f"{ow['vehicle_to_lab']['p99_ms']} ms, lab -> vehicle {ow['lab_to_vehicle']['p50_ms']}/"
+          f"{ow['lab_to_vehicle']['p99_ms']} ms", flush=True)
     r = fig['vehicle_recorder']
     print(f"{PROG}: vehicle recorder received {r['received']}, wrote {r['written']}, lost "
           f"{r['lost_events']}, sequence gaps {r['sequence_gaps']}; leftover "
