@@ -64,7 +64,9 @@ def _crossed(out: Path, fig: dict) -> None:
     assert 0 < fig['latency_ms']['total']['p50_ms'] < 100
     assert fig['shm_segments'] == []          # UDP only: no shared-memory segment was made
     r = fig['vehicle_recorder']
-    assert r['received'] == r['written'] and r['sequence_gaps'] == 0 and r['lost_events'] == 0
+    assert r['received'] == r['written']                  # it wrote all it received
+    # the vehicle's own publishers: every message the plant counted is in the recording
+    assert r['lost_vs_published']['/aiauv/ground_truth/odom'] == 0
 
 
 def test_multicast_with_a_link_cut(tmp_path):
@@ -75,14 +77,19 @@ def test_multicast_with_a_link_cut(tmp_path):
     assert c['zero_thrust_within_pose_timeout'], c
     assert c['recovered_after_up_s'] is not None, c
     assert 2.5 <= c['lab_gap']['seconds'] < 6.0, c        # the lab heard nothing meanwhile
-    assert fig['vehicle_recorder']['lost_vs_published'] == {
-        t: 0 for t in fig['vehicle_recorder']['lost_vs_published']}
+    # across the link only the backlog burst as it returns may lose a few of the lab's
+    # poses (keep-last histories; docs/lab_guide.md, "Two computers")
+    lost = fig['vehicle_recorder']['lost_vs_published']['/aiauv/mocap/pose']
+    assert lost <= 0.02 * fig['recorded_vehicle']['/aiauv/mocap/pose']
 
 
 def test_static_peers(tmp_path):
     out = tmp_path / 'static'
     fig = _run(out, '--duration', '6', '--discovery', 'static')
     _crossed(out, fig)
+    r = fig['vehicle_recorder']       # no cut: nothing missing from any publisher
+    assert r['sequence_gaps'] == 0 and r['lost_events'] == 0
+    assert set(r['lost_vs_published'].values()) == {0}
 
 
 def test_fails_clearly_without_namespaces(tmp_path):

@@ -4,6 +4,13 @@
 two_hosts:
   # The lab case of hil.sh: C-shape, law A, EKF on the lab camera's poses, thruster delay.
   scenario: lab_c_shape_gsta_ekf.yaml
+  # The case's reference changes, replaced: the lab case holds its first setpoint until
+  # t = 100 s, where a link cut costs nothing (with zero thrust the vehicle at rest drifts
+  # about 3 mm in 8 s). One move at 20 s (0.5 m ahead, 15 deg to starboard) gives a cut
+  # something to lose: the reference moves on in the lab while the vehicle, without thrust,
+  # stays. [] = the case's own changes.
+  reference_changes:
+    - {t: 20.0, x: 0.5, yaw_deg: -15.0}
   # The nodes of the lab computer: the motion capture and the mission (the trajectory), as
   # in a tank where the camera PC sits on shore, and a recorder of their own. Every other node
   # of the run (the plant, i.e. the vehicle itself, the estimator, the controller, the

@@ -8,11 +8,13 @@ nodes talk RTPS over UDP across a real (virtual) link that can be cut:
   safety supervisor and a recorder (``run.mcap``).
 
 The case is the lab C-shape of ``hil.sh`` (``lab_c_shape_gsta_ekf.yaml``: law A, EKF, the lab
-camera, the thruster delay), in real time. Discovery (``--discovery``) by multicast (routed
-onto the veth alone), by a Fast DDS discovery server on the lab computer (``fastdds
-discovery``, every node a super client) or by static peers (``ROS_STATIC_PEERS``, no multicast
-route at all). Every node loads ``aiauv_description/config/fastdds/udp_only.xml``: UDPv4
-alone, no shared memory (the namespaces share ``/dev/shm``; here a private one is mounted).
+camera, the thruster delay), in real time, with one move of the reference at 20 s
+(``two_hosts.yaml``, ``reference_changes``: the case itself holds still until 100 s).
+Discovery (``--discovery``) by multicast (routed onto the veth alone), by a Fast DDS discovery
+server on the lab computer (``fastdds discovery``, every node a super client) or by static
+peers (``ROS_STATIC_PEERS``, no multicast route at all). Every node loads
+``aiauv_description/config/fastdds/udp_only.xml``: UDPv4 alone, no shared memory (the
+namespaces share ``/dev/shm``; here a private one is mounted).
 
 The whole run is one process tree in a user, network, PID and mount namespace of its own
 (``unshare -rnpm --fork``): this module re-executes itself there as PID 1. The vehicle's
@@ -273,6 +275,21 @@ class TwoHostsPipeline(Pipeline):
         return super()._show_progress(plant, seen)
 
 
+def first_log_time(log: Path) -> Optional[float]:
+    """The wall time [s, epoch] of a node's first ROS log line."""
+    try:
+        m = re.search(r'^\[[A-Z]+\] \[(\d+\.\d+)\]', log.read_text(errors='replace'), re.M)
+    except OSError:
+        return None
+    return float(m.group(1)) if m else None
+
+
+def plant_value(key: str) -> float:
+    """A plant parameter's default (its config YAML)."""
+    cfg = yaml.safe_load(package_config('aiauv_sim', 'plant.yaml').read_text())
+    return float(cfg['/**/plant']['ros__parameters'][key])
+
+
 def tick0_time(plant_log: Path) -> Optional[float]:
     """The wall time [s, epoch] of the plant's tick 0, from its log line's ROS time stamp."""
     try:
@@ -325,7 +342,13 @@ def figures(out: Path, events: Dict[str, float], cfg: Dict[str, Any],
     down, up = events.get('down'), events.get('up')
     poses = veh.get(t_pose, [])
     first_pose = min(m.log_time_ns for m in poses) * 1e-9 if poses else None
+    plant_up = first_log_time(out / 'logs' / 'plant.log')
+    settle = plant_value('ready_settle')
     res['discovery'] = {
+        # the plant starts last; from its first log line (its endpoints made) to every pair
+        # matched: the barrier passes ready_settle s after that (plant.yaml)
+        'plant_up_to_matched_s': round(tick0 - settle - plant_up, 3)
+        if tick0 and plant_up else None,
         'to_ready_barrier_s': round(tick0 - start, 3) if start and tick0 else None,
         'to_first_pose_on_vehicle_s': round(first_pose - start, 3)
         if start and first_pose else None}
@@ -393,7 +416,9 @@ def figures(out: Path, events: Dict[str, float], cfg: Dict[str, Any],
 
 def print_figures(fig: Dict[str, Any]) -> None:
     d, lat = fig['discovery'], fig['latency_ms']['total']
-    print(f"{PROG}: discovery {fig['mode']}: ready barrier after {d['to_ready_barrier_s']} s, "
+    print(f"{PROG}: discovery {fig['mode']}: every pair matched {d['plant_up_to_matched_s']} s "
+          f"after the plant (the last node) was up; ready barrier after "
+          f"{d['to_ready_barrier_s']} s, "
           f"first pose on the vehicle after {d['to_first_pose_on_vehicle_s']} s", flush=True)
     print(f"{PROG}: pose -> command latency p50 {lat['p50_ms']} ms, p99 {lat['p99_ms']} ms "
           f"({lat['n']} poses, {fig['layout']}; of which pose to the vehicle p50 "
@@ -445,7 +470,10 @@ def inside(ns: argparse.Namespace) -> int:
         # a /dev/shm of the run's own: nobody outside sees its segments, and the count at the
         # end says whether any node used shared memory at all (the profile forbids it)
         _run(['mount', '-t', 'tmpfs', '-o', 'size=64m', 'tmpfs', '/dev/shm'])
-        sc = load_scenario(shipped_dir() / cfg['scenario'], {'duration': ns.duration})
+        over: Dict[str, Any] = {'duration': ns.duration}
+        if cfg['reference_changes']:
+            over['reference'] = {'changes': cfg['reference_changes']}
+        sc = load_scenario(shipped_dir() / cfg['scenario'], over)
     except (RuntimeError, ScenarioError) as exc:
         return fail(PROG, str(exc), 1)
     net = Namespaces(cfg, multicast=ns.discovery == 'multicast')
