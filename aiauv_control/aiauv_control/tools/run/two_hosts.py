@@ -405,6 +405,10 @@ def figures(out: Path, events: Dict[str, float], cfg: Dict[str, Any],
         'pose_timeout_s': pose_timeout,
         'zero_thrust_within_pose_timeout': zero is not None and zero - down <= pose_timeout,
         'recovered_after_up_s': round(rec_t - up, 3) if rec_t is not None else None,
+        # the largest errors of the states the vehicle was in while the link was down, and
+        # from its return on [m], [deg]
+        'max_error_during': _max_errors(tw, pe, ae, down, up),
+        'max_error_after': _max_errors(tw, pe, ae, up, np.inf),
         'tolerance': {'position_m': cfg['position_tolerance'],
                       'attitude_deg': cfg['attitude_tolerance_deg']},
         'lab_gap': {'from_s': round(g0 - tick0, 3), 'to_s': round(g1 - tick0, 3),
@@ -412,6 +416,13 @@ def figures(out: Path, events: Dict[str, float], cfg: Dict[str, Any],
                     'note': 'interval with no vehicle-side message on lab.mcap, s after tick 0'},
         'recorded_lab': {k: len(v) for k, v in sorted(lab.items())}}
     return res
+
+
+def _max_errors(t: np.ndarray, pe: np.ndarray, ae: np.ndarray, lo: float, hi: float
+                ) -> Dict[str, Optional[float]]:
+    k = (t >= lo) & (t < hi)
+    return {'position_m': round(float(pe[k].max()), 4) if k.any() else None,
+            'attitude_deg': round(float(ae[k].max()), 3) if k.any() else None}
 
 
 def print_figures(fig: Dict[str, Any]) -> None:
