@@ -31,6 +31,7 @@ JOB = {
     'suite.sh': (["six cases", "sec. v-d judged"], []),
     'sweep.sh': (['monte carlo'], []),
     'test.sh': (['lint', 'tests', '--fast'], ['python -m pytest [options]']),
+    'two_hosts.sh': (['two computers over dds', '--cut'], []),
     'update_lock.sh': (['requirements.lock', 'pinned'], []),
     'view.sh': (['live foxglove view'], []),
 }

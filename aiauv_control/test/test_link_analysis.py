@@ -58,6 +58,7 @@ def test_first_zero_thrust_after_the_cut():
     f[a >= 5.3] = 0.0
     assert LA.first_zero_thrust(a, f, 5.0) == pytest.approx(5.3)
     assert LA.first_zero_thrust(a, np.ones((a.size, 7)), 5.0) is None
+    assert LA.first_zero_thrust(np.zeros(0), np.zeros((0, 0)), 5.0) is None
 
 
 def test_recovery_time_is_when_it_stays_within():

@@ -26,8 +26,6 @@
              <interfaceWhiteList><address>192.168.10.2</address></interfaceWhiteList>
              (this computer's address on that link). Left open here: the network namespaces
              of two_hosts.sh have the veth pair and loopback only. -->
-        <!-- [bytes] the default 64 KiB datagrams: every message of the contract fits one. -->
-        <maxMessageSize>65500</maxMessageSize>
       </transport_descriptor>
     </transport_descriptors>
     <participant profile_name="aiauv_udp_only" is_default_profile="true">

@@ -125,6 +125,8 @@ def first_zero_thrust(arrival: np.ndarray, thrust: np.ndarray, after: float,
     """The arrival [s] of the first command at or after ``after`` whose every thruster is zero
     (within ``tol`` [N]); None when there is none."""
     a = np.asarray(arrival, float)
+    if not a.size:
+        return None
     f = np.asarray(thrust, float).reshape(a.size, -1)
     hit = np.flatnonzero((a >= after) & np.all(np.abs(f) <= tol, axis=1))
     return float(a[hit[np.argmin(a[hit])]]) if hit.size else None

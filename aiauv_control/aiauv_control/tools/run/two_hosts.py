@@ -336,7 +336,7 @@ def figures(out: Path, events: Dict[str, float], cfg: Dict[str, Any],
                            f'{ns}/mocap/pose')
     veh = read_topics(out / 'run.mcap', raw=True)
     gs, ga = _times(veh.get(t_gt, []))
-    cs, ca = _times(veh.get(t_cmd, []))
+    _, ca = _times(veh.get(t_cmd, []))
     res: Dict[str, Any] = {'recorded_vehicle': {k: len(v) for k, v in sorted(veh.items())}}
     start, tick0 = events.get('start'), events.get('tick0')
     down, up = events.get('down'), events.get('up')
@@ -383,8 +383,7 @@ def figures(out: Path, events: Dict[str, float], cfg: Dict[str, Any],
                                                  'watchdog_zero')}
     if down is None or up is None:
         return res
-    _, _, f = series.joint_state(veh.get(t_cmd, []), 'effort')
-    zero = LA.first_zero_thrust(ca[:len(f)], f, down) if f.size else None
+    zero = LA.first_zero_thrust(*_thrust(veh.get(t_cmd, [])), down)
     tg, pg, qg = series.odom(veh.get(t_gt, []))
     tr, pr, qr = series.reference(veh.get(f'{ns}/reference', []))
     _, ig, ir = series.align(tg, tr)
@@ -416,6 +415,21 @@ def figures(out: Path, events: Dict[str, float], cfg: Dict[str, Any],
                     'note': 'interval with no vehicle-side message on lab.mcap, s after tick 0'},
         'recorded_lab': {k: len(v) for k, v in sorted(lab.items())}}
     return res
+
+
+def _thrust(msgs) -> Tuple[np.ndarray, np.ndarray]:
+    """(arrival [s, epoch], thrust per thruster [N]) of the thrust commands that parse."""
+    from aiauv_description.messages import fields
+    rows = []
+    for m in msgs:
+        try:
+            rows.append((m.log_time_ns * 1e-9, fields.joint_state_fields(m.msg)[4]))
+        except Exception:  # noqa: BLE001 - a malformed command: not one the plant took either
+            continue
+    n = max((len(r[1]) for r in rows), default=0)
+    rows = [r for r in rows if len(r[1]) == n]
+    return (np.array([r[0] for r in rows], float),
+            np.array([r[1] for r in rows], float).reshape(len(rows), n))
 
 
 def _max_errors(t: np.ndarray, pe: np.ndarray, ae: np.ndarray, lo: float, hi: float
@@ -454,7 +468,7 @@ def print_figures(fig: Dict[str, Any]) -> None:
 
 # --- the two processes: outside and inside the namespaces --------------------------------------
 
-def leftovers(cfg: Dict[str, Any]) -> Dict[str, List[str]]:
+def leftovers() -> Dict[str, List[str]]:
     """What is left in this PID and network namespace (PID 1's view): processes other than
     this one (zombies aside: this process reaps them on exit) and links other than lo."""
     procs = []
@@ -498,7 +512,7 @@ def inside(ns: argparse.Namespace) -> int:
         print(f'{PROG}: {exc}', file=sys.stderr, flush=True)
     finally:
         net.down()
-    left = leftovers(cfg)
+    left = leftovers()
     fig: Dict[str, Any] = {'date': datetime.datetime.now(datetime.timezone.utc).isoformat(
         timespec='seconds'), 'mode': ns.discovery, 'scenario': cfg['scenario'],
         'layout': 'one namespace' if ns.one_namespace else 'two namespaces',
@@ -571,12 +585,21 @@ def outside(argv: List[str], ns: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog='two_hosts.sh', description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(
+        prog='two_hosts.sh',
+        description='The real-time pipeline split across two computers over DDS: two network '
+        'namespaces of this machine (lab: mocap, trajectory, recorder; vehicle: plant, EKF, '
+        'controller, allocation, supervisor, recorder) joined by a veth pair, UDP only. '
+        'Prints and writes DIR/two_hosts.json: pose -> command latency, discovery time, and '
+        "a link cut's zero thrust, recovery and gap (docs/lab_guide.md, \"Two computers\").")
     ap.add_argument('--duration', type=float, default=40.0,
                     help='real (and simulated) time [s] (default 40)')
     ap.add_argument('--cut', metavar='T0:SECONDS',
                     help='take the link down T0 wall seconds after the first tick, for SECONDS')
-    ap.add_argument('--discovery', choices=DISCOVERY, default='multicast')
+    ap.add_argument('--discovery', choices=DISCOVERY, default='multicast',
+                    help='multicast (routed onto the veth alone; default), a Fast DDS discovery '
+                         'server on the lab computer, or static peers (ROS_STATIC_PEERS, no '
+                         'multicast route)')
     ap.add_argument('--one-namespace', action='store_true',
                     help='every node on the lab computer: the latency baseline of one computer')
     ap.add_argument('--report', action='store_true',
