@@ -532,8 +532,9 @@ def inside(ns: argparse.Namespace) -> int:
     if 'discovery' in fig:
         print_figures(fig)
     print(f'{PROG}: figures {out / "two_hosts.json"}', flush=True)
-    if code == 0 and (left['processes'] or left['links']):
-        code = 1
+    if left['processes'] or left['links']:     # the kernel ends them with PID 1, but say so
+        print(f'{PROG}: left behind after the stop: {left}', file=sys.stderr, flush=True)
+        code = code or 1
     c = fig.get('cut')
     if code == 0 and c is not None and c.get('recovered_after_up_s') is None:
         print(f'{PROG}: the base did not come back within tolerance after the cut', flush=True)
