@@ -26,6 +26,11 @@
              <interfaceWhiteList><address>192.168.10.2</address></interfaceWhiteList>
              (this computer's address on that link). Left open here: the network namespaces
              of two_hosts.sh have the veth pair and loopback only. -->
+        <!-- Static peers (ROS_STATIC_PEERS, an address without a port) are tried at the
+             discovery ports of participant indices 0 .. maxInitialPeersRange - 1 on that address.
+             The default, 4, reaches only the first four processes of the other computer, and
+             the vehicle computer runs six or more (one a node process). 32 covers any run here. -->
+        <maxInitialPeersRange>32</maxInitialPeersRange>
       </transport_descriptor>
     </transport_descriptors>
     <participant profile_name="aiauv_udp_only" is_default_profile="true">

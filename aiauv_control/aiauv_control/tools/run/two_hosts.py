@@ -116,7 +116,8 @@ class Namespaces:
         :func:`load_config`'s mapping (addresses, link names).
     multicast
         Route 224.0.0.0/4 onto the veth on both sides (multicast discovery); otherwise no
-        multicast route at all, so that discovery can only be unicast.
+        multicast route at all: the participants then join the discovery group on loopback
+        alone and hear no announcement from across the link, whose discovery is unicast.
     """
 
     def __init__(self, cfg: Dict[str, Any], multicast: bool):
