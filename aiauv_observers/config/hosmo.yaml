@@ -14,7 +14,8 @@
     # exits non-zero naming the topic (30 s: far above a tick's compute time on a busy machine).
     lockstep_timeout: 30.0
     # [m/s^3 | rad/s^3] Lipschitz bound L on |dF/dt| that scales the gains of Eq. (28) (see
-    # `gains`): Table II's 0.1 in simulation (0.01 in the experiments). One value for all
+    # `gains`): Table II's 0.1 in simulation (0.01 in the experiments); the shipped law-B
+    # gain files (aiauv_control/config/gains/) set 3e-4, with their reason. One value for all
     # 6+(n-1) states, or one per state (x, y, z, roll, pitch, yaw, joint_1..); a single
     # number without brackets (L: 0.01) is taken as [0.01].
     L: [0.1]
@@ -42,13 +43,15 @@
     # the measured torques (full M^-1, Schur coupling); 'base_rows' = the literal Eq. (34)
     # with only its base rows applied: the joints accelerate by law B's w_q, base rows
     # J_b M_bb^-1 (tau_b - M_bq w_q), joint rows zero (one-process runs only: w_q is on no
-    # topic, so the hosmo node refuses it). 'rigid', because Eelume's servos (500 N m/rad)
-    # hold the shape within a tick; 'torque' made the observer/controller loop oscillate in
-    # yaw (docs/departures.md).
+    # topic, so the hosmo node refuses it). 'rigid', because the joint modules hold the shape
+    # (the plant's position servo follows q_d whatever the load; the torque-PD servo's
+    # 500 N m/rad within a tick); 'torque' made the observer/controller loop oscillate in yaw
+    # on the torque-PD servo (docs/departures.md).
     joint_model: rigid
     # Compute the per-tick math (the input term J M^-1 tau, the measured Euler angles, zeta and
     # the estimate's quaternion) with the compiled kernels of hosmo_compiled.py (~4x faster)
     # instead of the numpy references. false: the numpy references' results; true: they differ
-    # by floating-point reordering (~1e-15 a tick), which the chattering law-B loop amplifies
-    # to about 1-5 % of the summary's tracking figures (docs/benchmarks.md).
+    # by floating-point reordering (~1e-15 a tick), which the closed loop can amplify: on the
+    # I-shape, round-off of that size moves law B's micrometre z error and its allocation
+    # error by up to 40 % (docs/results.md, the six cases' note 1).
     compiled_kernels: false

@@ -93,9 +93,10 @@
     # deliver (unlimited: joint_torque_limit does not act). The paper says "a P controller"
     # (Sec. V-A) without saying which; 'position' is the default because it is the only reading
     # under which Sec. V-D's "thruster forces used are below 50N" holds for both laws with
-    # Table II's gains (torque P: law A itself at the limit 90 % of the ticks; torque PD: law B
-    # 80-97 %), it is Sec. VI-A's "internal joint controllers" taking q_d, and law A is unchanged
-    # by it (scripts/study_law_b.sh --review, block servo; docs/departures.md, "Joint servos").
+    # Table II's gains (torque P: law A itself at the limit in 90 % of the C-shapes' ticks, 43 %
+    # of the I-shape's; torque PD: law B 80-97 %), it is Sec. VI-A's "internal joint controllers"
+    # taking q_d, and law A hardly changes with it (within 0.1 mm / 0.03 deg)
+    # (scripts/study_law_b.sh --review, block servo; docs/departures.md, "Joint servos").
     joint_model: position
     # [rad/s] omega of the position model. 4.47 = sqrt(20): the joint PD of the NTNU underwater snake
     # robot (Kelasidi et al., IEEE Robot. Autom. Mag., March 2016, Eq. (20): qddot* + k_d (qdot* -

@@ -29,5 +29,7 @@ scenario:
       # Sec. VI-D: the experiments used L = 0.01 for the C-shapes (0.1 in simulation); with the
       # printed gain set of gains/c_shape.yaml this is Table II's experimental HOSMO as printed.
       # Unused by law gsta; kept so that `--law gsta_hosmo --estimator hosmo` on this file is
-      # the paper's lab case (it chatters here: docs/results.md, the suite's lab rows).
+      # the paper's lab case (it chatters here: docs/results.md, the suite's lab rows). The gain
+      # set is named here too, so that it stays the printed one whatever the gains file says.
+      gains: paper
       L: [0.01]

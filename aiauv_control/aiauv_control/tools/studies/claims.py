@@ -85,6 +85,10 @@ ATT_TOL = 2.0         # [deg] attitude RMS after the transient
 #: deviation: a stationary Gaussian error exceeds 5 RMS in a 50 s window of 5000 ticks with
 #: probability < 0.3 %.
 PSI_FACTOR = 5.0
+#: [deg] attitude resolution of the claims: a tenth of the lab mocap's 0.2 deg noise, the
+#: law-B study's floor; a deviation smaller than this, or a difference between two RMS
+#: smaller than this, is not one (round-off alone moves law B's I-shape yaw by 1e-4 deg)
+ATT_RES_DEG = 0.02
 ZERO_WRENCH = 1e-9    # [N, N m] allocation error RMS at or below: zero (exact allocation)
 SMALL_SHARE = 0.1     # [-] allocation error "small": RMS at most 10 % of the desired wrench's
 THRUST_LIMIT_N = 50.0
@@ -195,11 +199,12 @@ TEXT = {
     'theta': lambda L: f'law {L}: theta (pitch) is the hardest attitude DOF in every shape',
     'psi100': lambda L: (f'law {L}: I-shape, transient yaw deviation after the first change '
                          f'(max |yaw error| in its window >= {PSI_FACTOR:g}x the steady yaw '
-                         'RMS)'),
+                         f'RMS and >= {ATT_RES_DEG:g}°)'),
     'psi600': lambda L: (f'law {L}: yaw deviation after the last change in every shape (max '
-                         f'|yaw error| in its window >= {PSI_FACTOR:g}x the steady yaw RMS)'),
+                         f'|yaw error| in its window >= {PSI_FACTOR:g}x the steady yaw RMS and '
+                         f'>= {ATT_RES_DEG:g}°)'),
     'head': lambda L: (f'law {L}: the moving head adds theta and psi oscillations (steady RMS '
-                       "of pitch and yaw above the C-shape's)"),
+                       f"of pitch and yaw above the C-shape's by more than {ATT_RES_DEG:g}°)"),
     'below50': lambda L: (f'law {L}: forces below {THRUST_LIMIT_N:g} N in every shape (no tick '
                           'at the limit; unconstrained T(q)^+ tau_d below the limit)'),
     'alloc': lambda L: (f'law {L}: Fig. 6, allocation error small but non-zero in every shape '
@@ -283,7 +288,7 @@ def _psi100(rows: Dict[str, Dict]) -> Tuple[str, ...]:
         cp, cs, _ = _window_ratio(c, 0)
         if cp is not None and cs is not None:
             measured += f'; c_shape for comparison: {_ratio_text(cp, cs)[1]}'
-    return (_yes(ratio >= PSI_FACTOR), measured)
+    return (_yes(ratio >= PSI_FACTOR and peak >= ATT_RES_DEG), measured)
 
 
 def _psi_last(rows: Dict[str, Dict]) -> Tuple[str, ...]:
@@ -297,7 +302,7 @@ def _psi_last(rows: Dict[str, Dict]) -> Tuple[str, ...]:
             parts.append(f'{shape}: n/a')
             continue
         ratio, txt = _ratio_text(peak, steady)
-        ok &= ratio >= PSI_FACTOR
+        ok &= ratio >= PSI_FACTOR and peak >= ATT_RES_DEG
         parts.append(f"{shape}: {txt} in {w['t_change']:g}–{w['t_stop']:g} s")
     return (_yes(ok), '; '.join(parts))
 
@@ -307,7 +312,7 @@ def _head(rows: Dict[str, Dict]) -> Tuple[str, ...]:
     v = {(k, d): rms(r, d, 'steady') for k, r in (('c', c), ('h', h)) for d in ('pitch', 'yaw')}
     if any(x is None for x in v.values()):
         return ('not judged', 'no steady samples')
-    ok = v[('h', 'pitch')] > v[('c', 'pitch')] and v[('h', 'yaw')] > v[('c', 'yaw')]
+    ok = all(v[('h', d)] > v[('c', d)] + ATT_RES_DEG for d in ('pitch', 'yaw'))
     return (_yes(ok),
                   f"pitch {v[('h', 'pitch')]:.3g}° vs {v[('c', 'pitch')]:.3g}°, yaw "
                   f"{v[('h', 'yaw')]:.3g}° vs {v[('c', 'yaw')]:.3g}° (moving head vs C-shape)")
@@ -508,7 +513,7 @@ SATURATED_DEFINITION = ('saturated fraction = share of control ticks after the t
 PITCH_FOLLOW_MAX = 0.2    # late pitch RMS <= 0.2 x its RMS while the reference moves: followed
 #: [deg] a late pitch RMS below this is followed whatever the ratio (a tenth of the lab mocap's
 #: 0.2 deg noise, the law-B study's floor: a law that never lost pitch has no transient to beat)
-PITCH_FOLLOW_FLOOR_DEG = 0.02
+PITCH_FOLLOW_FLOOR_DEG = ATT_RES_DEG
 HEAD_RATIO_MIN = 2.0      # base error locked to the head's steps >= 2 x between them
 #: sigma's floor "as the discretisation predicts": non-zero at every h (above round-off) and
 #: falling with h at a log-log slope of at least 1 (the GSTA's sampled accuracy is O(h^2) in
