@@ -28,8 +28,12 @@ pytestmark = pytest.mark.ros
 # previous-tick inputs (wrench to the HOSMO, allocation error to the controller). The fault
 # and the e-stop cases below (variant: a scenario of VARIANTS); the composed case: the HOSMO
 # chain (every kind of input) in the default grouping, every node in one container.
+# The baseline laws (pd, sta, adaptive_sta, ismc: law A's inputs, so its estimator pairs are
+# covered by law A's cases) run with ground truth only, 2 s each.
+BASELINE_LAWS = ('pd', 'sta', 'adaptive_sta', 'ismc')
 CASES = [(law, est, 3.0 if (law, est) == ('gsta', 'ground_truth') else 2.0, None, None)
-         for law in law_names() for est in estimator_names() if accepts(law, est)] + \
+         for law in law_names() for est in estimator_names() if accepts(law, est)
+         and (law not in BASELINE_LAWS or est == 'ground_truth')] + \
     [('gsta', 'ground_truth', 2.0, 'faults', None), ('gsta', 'ground_truth', 2.0, 'safety', None),
      ('gsta_hosmo', 'hosmo', 2.0, None, 'all')]
 

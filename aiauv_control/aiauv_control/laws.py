@@ -41,6 +41,9 @@ from .law_a import GstaLaw
 from .law_b import GstaHosmoLaw
 from .law_hosmo_quaternion import GstaHosmoQuaternionLaw
 from .law_io import COMMON_INPUTS, ControlOutput, GstaLawBase, Law, LawInputs
+from .law_ismc import IsmcLaw
+from .law_pd import PdLaw
+from .law_sta import AdaptiveStaLaw, StaLaw
 
 #: What a law's package needs (``from aiauv_control.laws import Law``).
 __all__ = ['COMMON_INPUTS', 'ControlOutput', 'GstaLawBase', 'Law', 'LawInputs', 'RegistryError',
@@ -61,7 +64,8 @@ _REGISTRY: Dict[str, Type[Law]] = {}
 def registry() -> Dict[str, Type[Law]]:
     """Law name -> class: the shipped laws, then those of the ``aiauv.laws`` entry points."""
     if not _REGISTRY:
-        shipped = (GstaLaw, GstaHosmoLaw, GstaHosmoQuaternionLaw)
+        shipped = (GstaLaw, GstaHosmoLaw, GstaHosmoQuaternionLaw, PdLaw, StaLaw,
+                   AdaptiveStaLaw, IsmcLaw)
         _REGISTRY.update(load_registry(ENTRY_POINT_GROUP, shipped, Law, 'law'))
     return _REGISTRY
 
