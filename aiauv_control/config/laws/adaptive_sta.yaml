@@ -23,8 +23,9 @@
     # position rows, quaternion part on the attitude rows]: a few times the sampling-limited
     # accuracy of the STA at 100 Hz; alpha decreases inside it, grows outside.
     mu: [0.005]
-    # epsilon of beta = 2 epsilon alpha + lambda + 4 epsilon^2 [sqrt(N per s) units, as the
-    # paper's]: 0.05 makes beta ~ 0.1 alpha, the STA's k2/k1 ratio of sta.yaml.
+    # epsilon of beta = 2 epsilon alpha + lambda + 4 epsilon^2 [-; the formula is taken with the
+    # numbers in N, s and sigma's units, as the paper's]: 0.05 makes beta ~ 0.1 alpha + lambda,
+    # the STA's (k2/2)/k1 = 0.1 of sta.yaml.
     epsilon: [0.05]
     # lambda of the same formula [N or N m per s]: a floor on beta.
     lambda: [0.5]
