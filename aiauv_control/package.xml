@@ -22,13 +22,14 @@
   <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>python3-websockets</exec_depend>
   <exec_depend>casadi-pip</exec_depend>
+  <!-- the baseline laws' inverse dynamics of the base (base_model.py) -->
+  <exec_depend>pinocchio</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <!-- No rosdep key: install from PyPI (pip install -r requirements.lock, see the
        README, "A stock ROS 2 Jazzy install"):
        dask: the sweeps (tools/sweep/)
        distributed: the sweeps (tools/sweep/) -->
   <test_depend>python3-pytest</test_depend>
-  <test_depend>pinocchio</test_depend>
   <test_depend>geometry_msgs</test_depend>
   <test_depend>nav_msgs</test_depend>
   <test_depend>rosgraph_msgs</test_depend>
