@@ -208,3 +208,25 @@ def test_straight_i_shape_roll_is_unreachable_and_gets_no_thrust():
     assert d['thruster_rank'] == {'min': 5, 'max': 5}
     assert d['unconstrained_thrust']['peak_N'] < 1e-9
     assert d['unreachable_wrench']['tx']['rms'] == pytest.approx(2.0)
+
+
+def test_chattering_total_variation_and_power_share_as_the_signals_predict():
+    """A smooth manoeuvre against chatter, on 100 Hz ticks over 60 s: the total variation of a
+    sine of amplitude A and frequency f is 4 A f per second; a tick-rate alternation of +-a
+    travels 2 a a tick; the power share above the corner splits a sum of the two by their
+    powers (A^2/2 against a^2)."""
+    t = np.arange(0.0, 60.0, 0.01)
+    slow = 4.0 * np.sin(2 * np.pi * 0.05 * t)                       # A = 4 N, 0.05 Hz
+    fast = 0.5 * (-1.0) ** np.arange(t.size)                        # +-0.5 N at 50 Hz
+    c = M.chattering(t, np.stack([slow, slow], axis=1))
+    assert c['total_variation_N_per_s'] == pytest.approx(4 * 4.0 * 0.05, rel=0.01)
+    assert c['hf_power_share'] < 1e-3
+    c = M.chattering(t, fast[:, None])
+    assert c['total_variation_N_per_s'] == pytest.approx(2 * 0.5 / 0.01, rel=0.01)
+    assert c['hf_power_share'] > 0.999
+    c = M.chattering(t, np.stack([slow + fast, slow], axis=1))
+    share = 0.5 ** 2 / (0.5 ** 2 + 2 * 4.0 ** 2 / 2)                # pooled over both thrusters
+    assert c['hf_power_share'] == pytest.approx(share, rel=0.02)
+    assert c['total_variation_max_N_per_s'] > 50 * c['total_variation_N_per_s'] / 51
+    assert M.chattering(t[:5], slow[:5, None])['hf_power_share'] is None
+    assert M.chattering(t, np.zeros((t.size, 2)))['hf_power_share'] is None

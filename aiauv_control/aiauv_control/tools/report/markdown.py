@@ -98,6 +98,13 @@ def _tracking_lines(tr: Dict[str, Any]) -> List[str]:
               ' % of the thruster samples, '
               f"{_fmt(100 * sat_t if sat_t is not None else None)} % of the ticks (any "
               'thruster).', '']
+        if th.get('total_variation_N_per_s') is not None:
+            hf = th.get('hf_power_share')
+            L += [f"Chattering after the transient: total variation "
+                  f"{_fmt(th['total_variation_N_per_s'])} N/s a thruster (worst "
+                  f"{_fmt(th['total_variation_max_N_per_s'])} N/s); "
+                  f"{_fmt(100 * hf if hf is not None else None)} % of the thrust power above "
+                  f"{th['corner_hz']:g} Hz.", '']
     un = tr.get('unconstrained_thrust')
     if un:
         rk = tr.get('thruster_rank') or {}

@@ -41,6 +41,11 @@ DEFAULT_THRUST_LIMIT_N = 50.0
 DEFAULT_WINDOW_S = 50.0
 #: The allocator's relative singular-value cut-off (allocator.yaml ``rank_rel_tol``).
 DEFAULT_RANK_REL_TOL = 0.02
+#: [Hz] the chattering measure's corner: thrust power above it counts as chatter. The
+#: manoeuvres' thrust lives below 0.1 Hz (the reference filter's 5 s time constants), the
+#: thrusters' 0.1 s lag cuts at 1.6 Hz, and the chatter seen here is above it (the torque-PD
+#: servo's 1.5-3 Hz limit cycle, the HOSMO's tick-rate alternation at 50 Hz).
+CHATTER_CORNER_HZ = 1.0
 
 
 def _array(name: str, value: Any, cols: Optional[int], n: Optional[int] = None) -> np.ndarray:
@@ -128,6 +133,58 @@ def band_crossings(f: Any, band: float) -> np.ndarray:
     return out
 
 
+def chattering(t: Any, f: Any, corner_hz: float = CHATTER_CORNER_HZ) -> Dict[str, Any]:
+    """Two chattering measures of thrust signals sampled at the ticks ``t``.
+
+    * total variation per second, TV = sum_k |f_k+1 - f_k| / (t_end - t_start) [N/s], per
+      thruster (the mean and the worst): the distance the command travels, which a smooth
+      manoeuvre keeps near 4 A f for an amplitude A at frequency f, while chatter makes it
+      grow with its frequency;
+    * the share of each thruster's power (mean removed) above ``corner_hz``, pooled over the
+      thrusters: the averaged-power view of chattering (cf. Pérez-Ventura and Fridman,
+      arXiv:1705.09711, 2017), 0 for a smooth manoeuvre, near 1 for a limit cycle or a
+      tick-rate alternation. It is relative: in station keeping, where the thrust is a few
+      hundredths of a newton, the GSTA's own two-tick dither makes it near 1 too, so it is
+      read beside the total variation and the RMS (measured, C-shape, 60 s: law A 0.19 N/s,
+      the shipped law B 174 N/s, Table II as printed 1047 N/s, all three near 1).
+
+    Parameters
+    ----------
+    t : (N,) array
+        Sample times [s], increasing; the spectrum uses their median step.
+    f : (N, m) array
+        Thrust [N].
+    corner_hz : float
+        The corner frequency [Hz].
+
+    Returns
+    -------
+    dict
+        ``total_variation_N_per_s`` (mean over thrusters), ``total_variation_max_N_per_s``,
+        ``hf_power_share`` (None when the signal has no AC power or fewer than 8 samples),
+        ``corner_hz``.
+    """
+    t = np.asarray(t, float)
+    out: Dict[str, Any] = {'corner_hz': float(corner_hz), 'total_variation_N_per_s': None,
+                           'total_variation_max_N_per_s': None, 'hf_power_share': None}
+    if t.shape[0] < 8 or not t[-1] > t[0]:
+        return out
+    f = np.asarray(f, float).reshape(t.shape[0], -1)
+    tv = np.abs(np.diff(f, axis=0)).sum(axis=0) / (t[-1] - t[0])
+    out['total_variation_N_per_s'] = float(tv.mean())
+    out['total_variation_max_N_per_s'] = float(tv.max())
+    ac = f - f.mean(axis=0)
+    n = t.shape[0]
+    power = np.abs(np.fft.rfft(ac, axis=0)) ** 2
+    # one-sided spectrum: every bin but DC and (n even) Nyquist stands for two (Parseval)
+    power[1:(n + 1) // 2] *= 2.0
+    freq = np.fft.rfftfreq(n, float(np.median(np.diff(t))))
+    total = float(power[1:].sum())                   # the DC bin is zero after the mean
+    if total > 0.0:
+        out['hf_power_share'] = float(power[freq > corner_hz].sum() / total)
+    return out
+
+
 def change_windows(change_times: Sequence[float], window_s: float = DEFAULT_WINDOW_S
                    ) -> List[Tuple[float, float]]:
     """``[(t_c, t_stop)]``: the window after each reference change, ``window_s`` long or up to
@@ -191,7 +248,8 @@ def tracking_metrics(t: Sequence[float], p_world: Any, q_xyzw: Any, p_d_world: A
         ``peak_after_transient_N``, ``per_thruster_peak_N``, ``rms_N`` (all thrusters, after
         the transient), ``saturated_fraction`` (share of thruster samples at the limit) and
         ``saturated_tick_fraction`` (share of ticks with any thruster at the limit), both over
-        the whole run) and ``allocation_error`` (per component ``{'rms', 'max'}``, N or N·m,
+        the whole run, and the chattering measures of :func:`chattering` after the transient)
+        and ``allocation_error`` (per component ``{'rms', 'max'}``, N or N·m,
         after the transient). Values are None where no sample is left.
 
     Raises
@@ -247,6 +305,8 @@ def tracking_metrics(t: Sequence[float], p_world: Any, q_xyzw: Any, p_d_world: A
             'saturated_fraction': float(np.mean(at_limit)) if absf.size else None,
             'saturated_tick_fraction': float(np.mean(at_limit.any(axis=1)))
             if absf.size else None,
+            # chattering after the transient (chattering(): total variation, power share)
+            **{k: v for k, v in chattering(tt[k], f[k]).items()},
         }
     if alloc_error is not None:
         ta = t if t_alloc is None else _array('t_alloc', t_alloc, None)

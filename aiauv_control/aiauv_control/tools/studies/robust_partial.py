@@ -36,6 +36,7 @@ MEASURES = (
                                                m['attitude_error_deg'].values())),
     ('thrust RMS', 'N', lambda m: m['thrust']['rms_N']),
     ('saturated ticks', '-', lambda m: m['thrust']['saturated_tick_fraction']),
+    ('thrust total variation', 'N/s', lambda m: m['thrust'].get('total_variation_N_per_s')),
 )
 
 

@@ -23,6 +23,7 @@ from typing import Any, Dict, List, Optional
 
 from aiauv_control.scenario import PAPER_CASES, ScenarioError, case, load_scenario, shipped_dir
 from aiauv_control.tools.common import fail, given, stamped_dir
+from aiauv_control.tools.report.metrics import CHATTER_CORNER_HZ
 from aiauv_control.tools.report.recording import make_report
 from aiauv_control.tools.run.pipeline import Pipeline, prepare_output
 from aiauv_control.tools.run.simulate import run_one
@@ -98,8 +99,10 @@ def table(rows: List[Dict[str, Any]]) -> str:
     """Per case: RMS after the transient per DOF, peak thrust, unconstrained peak, allocation
     error, EKF outlier share."""
     lines = [('| case | x | y | z | roll | pitch | yaw | peak thrust | unconstrained peak | '
-              'alloc. err. (RMS, max comp.) | EKF outliers rejected |'),
-             '|---|---|---|---|---|---|---|---|---|---|---|']
+              f'thrust TV [N/s] | power above {CHATTER_CORNER_HZ:g} Hz | '
+              'alloc. err. (RMS, max comp.) | '
+              'EKF outliers rejected |'),
+             '|---|---|---|---|---|---|---|---|---|---|---|---|---|']
     for r in rows:
         m = r['metrics']
         # three significant digits: law B's errors are micrometres, law A's millimetres
@@ -109,9 +112,13 @@ def table(rows: List[Dict[str, Any]]) -> str:
         un = (m.get('unconstrained_thrust') or {}).get('peak_N')
         ae = m.get('allocation_error') or {}
         al = max(((v or {}).get('rms') or 0.0) for v in ae.values()) if ae else float('nan')
+        tv = (m.get('thrust') or {}).get('total_variation_N_per_s')
+        hf = (m.get('thrust') or {}).get('hf_power_share')
         lines.append(f"| {r['name']} ({r['estimator']}) | " + ' | '.join(cells)
                      + f" | {'—' if peak is None else f'{peak:.1f} N'} | "
-                     + f"{'—' if un is None else f'{un:.1f} N'} | {al:.3g} | "
+                     + f"{'—' if un is None else f'{un:.1f} N'} | "
+                     + f"{'—' if tv is None else f'{tv:.3g}'} | "
+                     + f"{'—' if hf is None else f'{100 * hf:.2g} %'} | {al:.3g} | "
                      + f'{_outlier_cell(r)} |')
     return '\n'.join(lines)
 

@@ -490,7 +490,8 @@ def sample_metrics(res, summary: Dict[str, Any], transient_s: float) -> Dict[str
         'base_error_max_m': float(e.max()) if e.size else None,
         'base_error_rms_m': float(np.sqrt(np.mean(e ** 2))) if e.size else None,
         'thrust': {k: thr.get(k) for k in ('peak_N', 'rms_N', 'saturated_fraction',
-                                           'saturated_tick_fraction')},
+                                           'saturated_tick_fraction',
+                                           'total_variation_N_per_s', 'hf_power_share')},
         'allocation_error': summary.get('allocation_error'),
         'estimator_position_error_m': est,
     }
