@@ -59,9 +59,11 @@ def run_one(sc, out: Path, record: bool = True, quiet: bool = False,
 
 
 def table(rows: List[Dict[str, Any]]) -> str:
-    """Markdown table: per-DOF RMS (max) after the transient, peak thrust, allocation error."""
-    lines = ['| case | x | y | z | roll | pitch | yaw | peak thrust [N] | alloc. err. RMS |\n'
-             '|---|---|---|---|---|---|---|---|---|']
+    """Markdown table: per-DOF RMS (max) after the transient, peak and RMS thrust, its total
+    variation (metrics.chattering), allocation error."""
+    lines = ['| case | x | y | z | roll | pitch | yaw | peak thrust [N] | thrust RMS [N] | '
+             'thrust TV [N/s] | alloc. err. RMS |\n'
+             '|---|---|---|---|---|---|---|---|---|---|---|']
     for s in rows:
         pe, ae = s['position_error_m'], s['attitude_error_deg']
 
@@ -70,13 +72,18 @@ def table(rows: List[Dict[str, Any]]) -> str:
             if v.get('rms') is None:
                 return '—'
             return f"{v['rms']:.3g} ({v['max']:.2g}) {unit}"
-        thr = (s.get('thrust') or {}).get('peak_N')
+        th = s.get('thrust') or {}
+        thr = th.get('peak_N')
+
+        def num(v):
+            return '—' if v is None else f'{v:.3g}'
         al = s.get('allocation_error') or {}
         al_rms = max((v.get('rms') or 0.0) for v in al.values()) if al else float('nan')
         lines.append(f"| {s['shape']} / {s['law']} ({s['estimator']}) | "
                      + ' | '.join(cell(pe, k, 'm') for k in ('x', 'y', 'z')) + ' | '
                      + ' | '.join(cell(ae, k, '°') for k in ('roll', 'pitch', 'yaw'))
-                     + f" | {thr:.1f} | {al_rms:.3g} |")
+                     + f" | {thr:.1f} | {num(th.get('rms_N'))} | "
+                     + f"{num(th.get('total_variation_N_per_s'))} | {al_rms:.3g} |")
     return '\n'.join(lines)
 
 
