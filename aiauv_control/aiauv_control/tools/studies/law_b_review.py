@@ -135,7 +135,6 @@ PITCH_MIN_MOVE_DEG = 0.5         # [deg] a change that moves pitch less is not a
 PITCH_EARLY_S = 5.0              # [s] after the move is done: the transient still in the window
 PITCH_LATE = (20.0, 100.0)       # [s] after the move is done: "once the allocation has time"
 HEAD_WINDOW_S = 10.0             # [s] after a head step: the window locked to it
-HEAD_RATIO_MIN = 2.0             # locked RMS >= 2 x between RMS: "in step with the head"
 FLOOR_H = (0.01, 0.005, 0.0025)  # [s] control periods of the floor block
 FLOOR_DT = (0.002, 0.001, 0.0005)  # [s] plant RK4 steps of the floor block
 FINE_DT = 0.0005                 # [s] plant step while h varies
