@@ -59,10 +59,17 @@ from .law_a import error_quaternion
 from .law_io import BaseReference, Estimate, Law
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a x b`` of two 3-vectors (``np.cross`` costs ~10 us a call in its axis handling: it
+    was 70 % of a tick of the computed-torque laws)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
+
+
 def _force_cross(nu: np.ndarray, f: np.ndarray) -> np.ndarray:
     """``nu x* f`` for a twist ``[v; w]`` and a wrench ``[F; M]``: ``[w x F; w x M + v x F]``."""
     v, w = nu[0:3], nu[3:6]
-    return np.concatenate([np.cross(w, f[0:3]), np.cross(w, f[3:6]) + np.cross(v, f[0:3])])
+    return np.concatenate([_cross(w, f[0:3]), _cross(w, f[3:6]) + _cross(v, f[0:3])])
 
 
 class BaseInverseDynamics:
@@ -108,11 +115,11 @@ class BaseInverseDynamics:
             ez = R[2, :]                                           # world z in the link frame
             f = MA @ acc + _force_cross(nu, MA @ nu)               # added mass
             fg, fb = -weight * ez, buoy * ez                       # [N], link frame
-            v_c = nu[0:3] + np.cross(nu[3:6], c)                   # centre's velocity [m/s]
+            v_c = nu[0:3] + _cross(nu[3:6], c)                   # centre's velocity [m/s]
             nu_c = np.concatenate([v_c, nu[3:6]])
             fd = -(dl + dq * np.abs(nu_c)) * nu_c                  # drag at the centre
             ext = np.concatenate([fg + fb + fd[0:3],
-                                  np.cross(cg, fg) + np.cross(c, fb + fd[0:3]) + fd[3:6]])
+                                  _cross(cg, fg) + _cross(c, fb + fd[0:3]) + fd[3:6]])
             J = pin.getJointJacobian(model, data, jid, pin.ReferenceFrame.LOCAL)
             tau += J.T @ (f - ext)
         return tau
@@ -163,7 +170,7 @@ class PoseErrors:
 
     def e_a_dot(self) -> np.ndarray:
         """``d/dt 2 eps_tilde = (eta_tilde I + S(eps_tilde)) w_tilde`` [rad/s]."""
-        return self.eta * self.w_tilde + np.cross(self.eps, self.w_tilde)
+        return self.eta * self.w_tilde + _cross(self.eps, self.w_tilde)
 
 
 def pose_errors(est: Estimate, ref: BaseReference) -> PoseErrors:
@@ -182,7 +189,7 @@ def pose_errors(est: Estimate, ref: BaseReference) -> PoseErrors:
         e_p_dot=R @ est.v_body - Rd @ v_d,
         p_d_ddot=Rd @ (skew(w_d) @ v_d + vd_dot),
         eps=pt[0:3].copy(), eta=float(pt[3]), w_tilde=w_tilde, w_d_b=w_d_b,
-        w_d_b_dot=Rt.T @ wd_dot - np.cross(w_tilde, w_d_b), flipped=flipped)
+        w_d_b_dot=Rt.T @ wd_dot - _cross(w_tilde, w_d_b), flipped=flipped)
 
 
 def gain6(value, name: str) -> np.ndarray:

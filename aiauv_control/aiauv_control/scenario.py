@@ -11,7 +11,8 @@ overrides: the node's parameters, and in the gains file's sections).
 Layout (plain YAML, top key ``scenario``)::
 
     scenario:
-      extends: _base.yaml   # optional: a base file (this file's directory, else the shipped one)
+      extends: _base.yaml   # optional: a base file or a list of them (this file's directory,
+                            # else the shipped one)
       name, description, shape, law, estimator, duration [s], seed, control_period [s],
       vehicle_file ('' = eelume; the controller's and the HOSMO's model; the plant's nominal),
       gains_file (relative to this file's directory, else to aiauv_control/config/),
@@ -48,9 +49,11 @@ from the mocap's (``overrides.mocap`` over aiauv_sim's mocap.yaml); if both are 
 agree within :data:`EKF_NOISE_REL_TOL` (else :class:`ScenarioError`). A noise-free mocap (the
 Sec. V cases) leaves the EKF its own ekf.yaml values: its R must stay > 0.
 
-``extends`` (chains allowed, a cycle is an error naming the files): the file states what
-differs from its base; mappings merge key by key, anything else (a list, a value; ``null``
-resets an optional key) replaces the base's. The merged mapping, top keys in layout order, is
+``extends`` (a file or a list of files, merged in their order; chains allowed, a cycle is an
+error naming the files): the file states what differs from its bases; mappings merge key by key,
+anything else (a list, a value; ``null`` resets an optional key) replaces the base's, and a
+``null`` inside a mapping (``overrides: {plant: {thruster_delay: null}}``) removes the base's
+key, so that the node's own default applies again. The merged mapping, top keys in layout order, is
 validated as a whole, so a key no base knows is still named. Files named ``_*.yaml`` are
 bases, not runnable cases: :func:`load_scenario` refuses them, :func:`shipped_scenarios` skips
 them. The resolved scenario (``Scenario.raw``) has no ``extends``.
@@ -339,10 +342,21 @@ def _pose_values(d: Dict, where: str) -> Dict[int, float]:
 
 
 def _deep_merge(base: Dict, over: Dict) -> Dict:
+    """``over`` merged into ``base`` key by key; a ``null`` of ``over`` below the top level
+    removes the base's key (an override given back to the node's own default)."""
     out = copy.deepcopy(base)
     for k, v in over.items():
-        if isinstance(v, dict) and isinstance(out.get(k), dict):
-            out[k] = _deep_merge(out[k], v)
+        out[k] = _deep_merge_nested(out.get(k), v) if isinstance(v, dict) else copy.deepcopy(v)
+    return out
+
+
+def _deep_merge_nested(base: Any, over: Dict) -> Dict:
+    out = copy.deepcopy(base) if isinstance(base, dict) else {}
+    for k, v in over.items():
+        if v is None:
+            out.pop(k, None)
+        elif isinstance(v, dict):
+            out[k] = _deep_merge_nested(out.get(k), v)
         else:
             out[k] = copy.deepcopy(v)
     return out
@@ -377,23 +391,33 @@ def read_document(path: Path, key: str, error: Type[Exception], what: str, holde
 
 def _read_chain(path: Path, chain: Tuple[Path, ...] = ()
                 ) -> Tuple[Dict[str, Any], List[Tuple[Path, Dict[str, Any]]]]:
-    """The ``scenario`` mapping of ``path`` merged over its ``extends`` chain (base first), and
-    ``[(file, its own mapping), ...]`` of the chain, ``path`` first (to name an error's file)."""
+    """The ``scenario`` mapping of ``path`` merged over its ``extends`` chain (bases first, in
+    their order), and ``[(file, its own mapping), ...]`` of the chain, ``path`` first, then the
+    bases the later win over (to name an error's file)."""
     own = read_document(path, 'scenario', ScenarioError, 'scenario', 'a scenario file')
     s = dict(own)
-    base = s.pop('extends', None)
-    if base is None:
+    bases = s.pop('extends', None)
+    if bases is None:
         return s, [(path, own)]
-    if not isinstance(base, str) or not base:
-        raise ScenarioError(f'{path}: scenario.extends: expected a file name, got {base!r}')
-    found = [d / base for d in (path.parent, shipped_dir()) if (d / base).is_file()]
-    if not found:
-        raise ScenarioError(f'{path}: scenario.extends: file {base!r} not found')
+    if isinstance(bases, str):
+        bases = [bases]
+    if not isinstance(bases, list) or not bases or not all(
+            isinstance(b, str) and b for b in bases):
+        raise ScenarioError(f'{path}: scenario.extends: expected a file name or a list of '
+                            f'them, got {bases!r}')
     chain += (path.resolve(),)
-    if found[0].resolve() in chain:
-        files = ' -> '.join(f.name for f in chain + (found[0].resolve(),))
-        raise ScenarioError(f'{path}: scenario.extends: cycle {files}')
-    merged, files = _read_chain(found[0], chain)
+    merged: Dict[str, Any] = {}
+    files: List[Tuple[Path, Dict[str, Any]]] = []
+    for base in bases:
+        found = [d / base for d in (path.parent, shipped_dir()) if (d / base).is_file()]
+        if not found:
+            raise ScenarioError(f'{path}: scenario.extends: file {base!r} not found')
+        if found[0].resolve() in chain:
+            names = ' -> '.join(f.name for f in chain + (found[0].resolve(),))
+            raise ScenarioError(f'{path}: scenario.extends: cycle {names}')
+        m, f = _read_chain(found[0], chain)
+        merged = _deep_merge(merged, m)
+        files = f + files
     s = _deep_merge(merged, s)
     # layout order, so that a resolved file reads like a hand-written one
     return (dict(sorted(s.items(), key=lambda kv: _TOP.index(kv[0]) if kv[0] in _TOP else 99)),

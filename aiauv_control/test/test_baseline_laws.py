@@ -104,7 +104,9 @@ def test_pd_nominal_loop_decays_at_the_designed_rate():
     attitude (quaternion PD, linear only near zero) with 10 % of rate to spare."""
     spec = load_vehicle()
     dt = 0.002
-    law = PdLaw(_law_params('pd', ki=[0.0]), spec, dt)
+    # the design under test (not the shipped, tuned gains): omega_n 1 and 2 rad/s, zeta = 1
+    law = PdLaw(_law_params('pd', ki=[0.0], kp=[1.0, 1.0, 1.0, 4.0, 4.0, 4.0],
+                            kd=[2.0, 2.0, 2.0, 4.0, 4.0, 4.0]), spec, dt)
     w_p, w_a = math.sqrt(law.kp[0]), math.sqrt(law.kp[3])
     assert law.kd[0] == pytest.approx(2.0 * w_p) and law.kd[3] == pytest.approx(2.0 * w_a)
     e0 = np.array([0.2, 0.3, -0.1])
@@ -161,8 +163,11 @@ def test_sta_converges_in_finite_time_under_levants_condition():
 
 def test_sta_law_is_law_a_with_linear_terms_off():
     """``sta`` is the GSTA of law A with beta = 0 and its own k1, k2."""
-    law = StaLaw.from_params(_law_params('sta'), load_vehicle(), 0.01)
-    assert np.all(law.gsta.beta == 0.0) and np.all(law.gsta.k1 == 10.0)
+    p = _law_params('sta')
+    law = StaLaw.from_params(p, load_vehicle(), 0.01)
+    n = law.gsta.k1.shape[0]
+    assert np.all(law.gsta.beta == 0.0) and np.all(law.gsta.k1 > 0.0)
+    assert np.array_equal(law.gsta.k1, np.broadcast_to(np.asarray(p['k1'], float), (n,)))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -222,10 +227,11 @@ def test_adaptive_sta_law_publishes_its_gains():
     out = law.step(0.0, inputs)
     names, values, _, _ = law.diagnostics_message(out, [])
     assert f'alpha_{spec.nv - 1}' in names and 'beta_0' in names
-    assert values[names.index('alpha_0')] == 10.0
-    assert law.gsta.alpha[0] > 10.0                         # |sigma| = 0.1 > mu: alpha grew
+    a0 = float(np.asarray(_law_params('adaptive_sta')['alpha0'], float).ravel()[0])
+    assert values[names.index('alpha_0')] == a0
+    assert law.gsta.alpha[0] > a0                           # |sigma| = 0.1 > mu: alpha grew
     law.restore(saved)
-    assert np.all(law.gsta.alpha == 10.0)
+    assert np.all(law.gsta.alpha == a0)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -247,7 +253,10 @@ def test_ismc_has_no_reaching_phase_and_rejects_a_matched_disturbance():
 
     p0 = np.array([0.2, -0.1, -4.9])
     q0 = _quat_about([0.0, 0.3, 1.0], math.radians(8.0))
-    law = IsmcLaw(_law_params('ismc'), spec, dt)
+    # the design under test (not the shipped, tuned gains): rho above the disturbance
+    design = dict(kinematic_gain=[0.5, 0.5, 0.5, 1.0, 1.0, 1.0], kp=[2.0, 2.0, 2.0, 4.0, 4.0, 4.0],
+                  rho=[10.0, 10.0, 10.0, 5.0, 5.0, 5.0], boundary_thickness=0.05)
+    law = IsmcLaw(_law_params('ismc', **design), spec, dt)
     t, ep, ea, outs = _model_plant(law, spec, 20.0, dt, p0, q0, dist)
     s = np.array([o.diagnostics['s'] for o in outs])
     assert np.all(s[0] == 0.0)
@@ -264,7 +273,7 @@ def test_ismc_has_no_reaching_phase_and_rejects_a_matched_disturbance():
                                                                   np.zeros(nj)),
                                   JointMeasurement(0.0, C_SHAPE_Q, np.zeros(nj))))
     assert np.all(out.diagnostics['s'] == 0.0)
-    plain = IsmcLaw(_law_params('ismc', rho=[0.0]), spec, dt)
+    plain = IsmcLaw(_law_params('ismc', **{**design, 'rho': [0.0]}), spec, dt)
     _, ep0, _, _ = _model_plant(plain, spec, 20.0, dt, p0, q0, dist)
     assert np.linalg.norm(ep0[late], axis=1).max() > 10.0 * err_ismc   # ~0.1 m
 

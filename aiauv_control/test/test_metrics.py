@@ -159,6 +159,21 @@ def test_thrust_rms_and_saturated_ticks():
     assert m['rms_N'] == pytest.approx(np.sqrt(np.mean(f ** 2)))
 
 
+def test_thrust_energy_is_power_times_time_and_sees_only_after_the_transient():
+    """A thruster held at 3 N for the run's last T seconds and another at 4 N: the energy
+    int sum f^2 dt is (9 + 16) N^2 x T; thrust before the transient does not count."""
+    p_d, q_d = _ref()
+    f = np.zeros((N, 7))
+    f[:, 0], f[:, 1] = 3.0, 4.0
+    dt = float(T[1] - T[0])
+    m = M.tracking_metrics(T, p_d, q_d, p_d, q_d, thrust=f, transient_s=0.0)['thrust']
+    assert m['energy_N2s'] == pytest.approx(25.0 * N * dt)
+    f[: N // 2] *= 10.0                                         # the transient's thrust
+    t_half = float(T[N // 2] - T[0])
+    m2 = M.tracking_metrics(T, p_d, q_d, p_d, q_d, thrust=f, transient_s=t_half)['thrust']
+    assert m2['energy_N2s'] == pytest.approx(25.0 * (N - N // 2) * dt)
+
+
 def _configurations(n, seed=0, straight=False):
     """T(q) stacks: the straight I-shape, or C-shapes (Sec. V-B1) bent by up to 0.2 rad."""
     am = build_model()

@@ -18,6 +18,8 @@ from aiauv_control.tools.studies import suite
 from aiauv_description.model import build_model
 from aiauv_description.vehicle import load_vehicle
 from aiauv_observers.hosmo import load_hosmo_params
+from aiauv_sim.mocap import load_mocap_params
+from aiauv_sim.plant import load_plant_params
 
 #: Table II's GSTA rows per paper case, (k1, k2, beta) (as docs/departures.md reads it: the
 #: C-shapes use the same gains with both laws). Its L row and the printed HOSMO gains are NOT
@@ -225,6 +227,52 @@ def test_extends_cycle_is_an_error_naming_the_files(tmp_path):
     _write(tmp_path / 'd.yaml', {'extends': 'nope.yaml'})
     with pytest.raises(ScenarioError, match=r'd\.yaml: scenario\.extends: .*nope\.yaml'):
         load_scenario(tmp_path / 'd.yaml')
+
+
+def test_a_list_of_bases_merges_in_order_and_a_null_gives_the_default_back(tmp_path):
+    """`extends: [a, b]`: b's keys win over a's; a null inside a mapping removes the key, so
+    the node runs its own default (here the plant's thruster lag, which _sec_v.yaml sets to 0)."""
+    _write(tmp_path / '_mix.yaml', {'overrides': {'plant': {'thruster_time_constant': None,
+                                                            'thruster_delay': 0.05}}})
+    f = _write(tmp_path / 'case.yaml', {'extends': ['_i_shape.yaml', '_mix.yaml'],
+                                        'name': 'case'})
+    s = load_scenario(f)
+    sec_v = case('i_shape', 'gsta')
+    assert s.shape == 'i_shape' and s.reference.changes == sec_v.reference.changes
+    assert 'thruster_time_constant' not in s.overrides['plant']
+    assert s.overrides['plant']['thruster_delay'] == 0.05
+    assert sec_v.overrides['plant']['thruster_time_constant'] == 0.0
+    assert load_plant_params().thruster_time_constant > 0.0       # the default it gets back
+    _write(tmp_path / 'bad.yaml', {'extends': ['_i_shape.yaml', 7], 'name': 'bad'})
+    with pytest.raises(ScenarioError, match=r'bad\.yaml: scenario\.extends: expected a file'):
+        load_scenario(tmp_path / 'bad.yaml')
+
+
+LAB_CASES = ('lab_c_shape_gsta_ekf.yaml', 'lab_c_shape_moving_head_gsta_ekf.yaml',
+             'lab_i_shape_gsta_ekf.yaml')
+
+
+@pytest.mark.parametrize('name', LAB_CASES)
+def test_every_shapes_lab_case_is_its_sec_v_case_with_the_same_lab_imperfections(name):
+    """The lab case of a shape has that shape's reference and the C-shape lab case's plant,
+    mocap and EKF parameters (thruster lag, rate limit and delay, noise, latency, outliers,
+    working volume), none of the Sec. V idealisations."""
+    lab = load_scenario(shipped_dir() / name)
+    sec_v = case(lab.shape, 'gsta')
+    ref = load_scenario(shipped_dir() / LAB_CASES[0])
+    assert lab.estimator == 'ekf'
+    assert lab.reference.changes == sec_v.reference.changes
+    assert np.array_equal(lab.reference.initial_pose, sec_v.reference.initial_pose)
+    for node in ('plant', 'mocap', 'ekf'):
+        assert lab.overrides.get(node) == ref.overrides.get(node), node
+    plant = load_plant_params(overrides=lab.overrides['plant'])
+    ideal = load_plant_params(overrides=sec_v.overrides['plant'])
+    assert plant.thruster_time_constant > 0 == ideal.thruster_time_constant
+    assert plant.thruster_rate_limit < 1e6 < ideal.thruster_rate_limit
+    assert plant.thruster_delay == 0.1
+    mocap = load_mocap_params(overrides=lab.overrides['mocap'])
+    assert mocap.volume_enabled and mocap.position_noise_std == 0.001
+    assert not load_mocap_params(overrides=sec_v.overrides['mocap']).volume_enabled
 
 
 @pytest.mark.parametrize('child, key', [

@@ -133,6 +133,14 @@ def band_crossings(f: Any, band: float) -> np.ndarray:
     return out
 
 
+def _energy(t: Any, f: Any) -> Optional[float]:
+    """``int sum_i f_i^2 dt`` [N^2 s] of samples ``f`` (N, m) held over the ticks ``t``
+    (each sample for the median step: the zero-order hold of the control period)."""
+    if t.shape[0] < 2:
+        return None
+    return float(np.sum(f ** 2) * np.median(np.diff(t)))
+
+
 def chattering(t: Any, f: Any, corner_hz: float = CHATTER_CORNER_HZ) -> Dict[str, Any]:
     """Two chattering measures of thrust signals sampled at the ticks ``t``.
 
@@ -301,6 +309,9 @@ def tracking_metrics(t: Sequence[float], p_world: Any, q_xyzw: Any, p_d_world: A
             'per_thruster_peak_N': {nm: float(absf[:, i].max()) if f.shape[0] else None
                                     for i, nm in enumerate(names)},
             'rms_N': float(np.sqrt(np.mean(f[k] ** 2))) if f[k].size else None,
+            # thrust energy int sum_i f_i^2 dt [N^2 s] after the transient: the control effort
+            # of the comparisons (a proxy of the electrical energy, which grows with f^1.5-2)
+            'energy_N2s': _energy(tt[k], f[k]),
             # at the limit within 1e-6 relative: saturation, not rounding
             'saturated_fraction': float(np.mean(at_limit)) if absf.size else None,
             'saturated_tick_fraction': float(np.mean(at_limit.any(axis=1)))

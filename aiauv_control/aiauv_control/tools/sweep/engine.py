@@ -169,11 +169,53 @@ def _sample_row(fut, t: Dict[str, Any]) -> Optional[Dict[str, Any]]:
                     error=f'{type(exc).__name__}: {exc}', wall_time_s=None)
 
 
-def run_sweep(spec: Spec, out: Path, ns: argparse.Namespace) -> int:
-    """Run what is missing in ``out``; write the report. Returns the exit code."""
+def _collect(futures: Dict[Any, Dict[str, Any]], results: Path, rows: List[Dict[str, Any]],
+             lost: List[str], failed: int, bar, total: int) -> int:
+    """Append each finished future's row to ``results`` (and ``rows``) as it comes; a task the
+    cluster cancelled goes to ``lost``. Returns the failed count."""
     from dask.distributed import as_completed  # lazy: Dask only for a sweep
+    with results.open('a') as fh:
+        for fut in as_completed(futures):
+            t = futures.pop(fut)
+            row = _sample_row(fut, t)
+            if row is None:            # the cluster dropped it (scheduler lost): not the
+                lost.append(t['id'])   # sample's failure; left for the resume
+                continue
+            if row['status'] != 'ok':
+                failed += 1
+                row['scenario'] = t['scenario']
+            row['scenario_file'] = f"samples/{t['id']}.yaml"
+            _append(fh, row)
+            rows.append(row)
+            bar.set_postfix(done=len(rows), failed=failed, remaining=total - len(rows),
+                            refresh=False)
+            bar.update(1)
+    return failed
 
-    todo_all = tasks(spec)
+
+def execute(todo_all: List[Dict[str, Any]], out: Path, ns: argparse.Namespace, name: str,
+            key: str, client=None) -> Tuple[List[Dict[str, Any]], int]:
+    """Run the tasks of ``todo_all`` missing in ``out/results.jsonl`` on Dask.
+
+    Parameters
+    ----------
+    todo_all : list of dict
+        Tasks (:func:`.spec.tasks`' layout); each finished one is appended at once.
+    out : Path
+        The directory of ``results.jsonl`` and ``samples/``; rows of other ids are dropped.
+    ns : argparse.Namespace
+        ``scheduler``, ``workers``, ``no_progress`` (:func:`dask_client`).
+    name, key : str
+        The label of the progress line; the Dask key prefix (unique per task set).
+    client : dask.distributed.Client, optional
+        A client to use (not closed); else one of :func:`dask_client`, closed at the end.
+
+    Returns
+    -------
+    rows, code
+        Every row of the tasks (earlier and new); 0, 1 (the cluster cancelled some: rerun) or
+        130 (interrupted: rerun to resume).
+    """
     results = out / 'results.jsonl'
     rows, dropped = read_results(results, {t['id'] for t in todo_all})
     if dropped:
@@ -181,53 +223,52 @@ def run_sweep(spec: Spec, out: Path, ns: argparse.Namespace) -> int:
     have = {r['id'] for r in rows}
     _write_samples(out, todo_all)
     todo = [t for t in todo_all if t['id'] not in have]
-    print(f'sweep: {spec.name}: {len(todo_all)} samples ({len(spec.cases)} case(s) x '
-          f'{spec.per_case}), {len(have)} done, {len(todo)} to run -> {out}', flush=True)
+    print(f'sweep: {name}: {len(todo_all)} samples, {len(have)} done, {len(todo)} to run -> '
+          f'{out}', flush=True)
     failed = sum(r['status'] != 'ok' for r in rows)
-    if todo:
+    if not todo:
+        return rows, 0
+    own = client is None
+    if own:
         client, cluster = dask_client(ns)
-        t0 = time.monotonic()
-        lost: List[str] = []
-        try:
-            key = spec.digest()[:10]
-            futures = {client.submit(run_sample, t, key=f"sweep-{key}-{t['id']}", pure=False,
-                                     retries=spec.retries): t for t in todo}
-            bar = tqdm(total=len(todo_all), initial=len(have), unit='run', dynamic_ncols=True,
-                       disable=ns.no_progress, file=sys.stderr)
-            with results.open('a') as fh:
-                for fut in as_completed(futures):
-                    t = futures.pop(fut)
-                    row = _sample_row(fut, t)
-                    if row is None:            # the cluster dropped it (scheduler lost): not
-                        lost.append(t['id'])   # the sample's failure; left for the resume
-                        continue
-                    if row['status'] != 'ok':
-                        failed += 1
-                        row['scenario'] = t['scenario']
-                    row['scenario_file'] = f"samples/{t['id']}.yaml"
-                    _append(fh, row)
-                    rows.append(row)
-                    bar.set_postfix(done=len(rows), failed=failed,
-                                    remaining=len(todo_all) - len(rows), refresh=False)
-                    bar.update(1)
-            bar.close()
-        except KeyboardInterrupt:
-            print(f'\nsweep: interrupted; {len(rows)} of {len(todo_all)} in {results}; the '
-                  'same command resumes', file=sys.stderr)
-            return 130
-        finally:
+    t0 = time.monotonic()
+    lost: List[str] = []
+    try:
+        futures = {client.submit(run_sample, t, key=f"sweep-{key}-{t['id']}", pure=False,
+                                 retries=t['retries']): t for t in todo}
+        bar = tqdm(total=len(todo_all), initial=len(have), unit='run', dynamic_ncols=True,
+                   disable=ns.no_progress, file=sys.stderr)
+        failed = _collect(futures, results, rows, lost, failed, bar, len(todo_all))
+        bar.close()
+    except KeyboardInterrupt:
+        print(f'\nsweep: interrupted; {len(rows)} of {len(todo_all)} in {results}; the '
+              'same command resumes', file=sys.stderr)
+        return rows, 130
+    finally:
+        if own:
             client.close()
             if cluster is not None:
                 cluster.close()
-        wall = time.monotonic() - t0
-        print(f'sweep: {len(todo)} samples in {wall:.1f} s ({60 * len(todo) / wall:.2f} runs '
-              f'per minute), {failed} failed in all', flush=True)
-        if lost:
-            return fail('sweep', f'{len(lost)} sample(s) cancelled by the cluster, not run (first: '
-                        f'{lost[0]}); the same command runs them', 1)
+    wall = time.monotonic() - t0
+    print(f'sweep: {len(todo)} samples in {wall:.1f} s ({60 * len(todo) / wall:.2f} runs '
+          f'per minute), {failed} failed in all', flush=True)
+    if lost:
+        return rows, fail('sweep', f'{len(lost)} sample(s) cancelled by the cluster, not run '
+                          f'(first: {lost[0]}); the same command runs them', 1)
+    return rows, 0
+
+
+def run_sweep(spec: Spec, out: Path, ns: argparse.Namespace, client=None) -> int:
+    """Run what is missing in ``out``; write the report. Returns the exit code."""
+    todo_all = tasks(spec)
+    rows, code = execute(todo_all, out, ns, f'{spec.name} ({len(spec.cases)} case(s) x '
+                         f'{spec.per_case})', spec.digest()[:10], client)
+    if code:
+        return code
     recorded = _record_worst(spec, out, rows, ns.record_worst if ns.record_worst is not None
                              else spec.record_worst)
     md = write_report(spec, out, rows, recorded, ns.spec)
+    failed = sum(r['status'] != 'ok' for r in rows)
     print(f'sweep: {len(rows)} samples, {failed} failed -> {md}', flush=True)
     return 0
 

@@ -2,16 +2,17 @@
 
 Per case (shape, law, estimator): the 50th/90th/99th percentiles over the samples that ran to
 the end of each tracking error (per-DOF RMS and max after the transient), the base error's max
-norm, thrust (peak, RMS, saturated fraction) and the estimator's position error; the failure
-rate; the worst samples with the command that reruns each alone; plots of the error
-distributions per law, the error against each swept parameter and the saturated fraction.
+norm, thrust (peak, RMS, energy, saturated fraction, chattering) and the estimator's position
+error; the failure rate; the worst samples with the command that reruns each alone; plots of
+the error distributions per law, the error against each swept parameter and the saturated
+fraction.
 No Dask here.
 """
 from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Sequence
+from typing import Any, Callable, Dict, List, Optional, Sequence
 
 import numpy as np
 
@@ -27,7 +28,10 @@ METRICS: List[tuple] = (
     + [('base error max', 'mm', 1e3, ('base_error_max_m',)),
        ('thrust peak', 'N', 1.0, ('thrust', 'peak_N')),
        ('thrust RMS', 'N', 1.0, ('thrust', 'rms_N')),
+       ('thrust energy', 'N² s', 1.0, ('thrust', 'energy_N2s')),
        ('saturated fraction', '-', 1.0, ('thrust', 'saturated_fraction')),
+       ('thrust total variation', 'N/s', 1.0, ('thrust', 'total_variation_N_per_s')),
+       ('thrust power above 1 Hz', '-', 1.0, ('thrust', 'hf_power_share')),
        ('estimator position error RMS', 'mm', 1e3, ('estimator_position_error_m', 'rms'))])
 
 
@@ -174,12 +178,17 @@ def write_report(spec, out: Path, rows: Sequence[Dict[str, Any]], recorded: Sequ
     if recorded:
         lines += ['', 'Recorded (rerun after the sweep): ' + ', '.join(
             f"`recordings/{i}/run.mcap`" for i in recorded) + '.']
+    return write_with_plots(lines, out / 'sweep.md', lambda: _plots(spec, out, rows))
+
+
+def write_with_plots(lines: List[str], md: Path, draw: Callable[[], List[str]]) -> Path:
+    """Write ``lines`` and a ``## Plots`` section of the figures ``draw()`` makes (their paths
+    relative to ``md``) to ``md``; a plot that fails is said there, the tables are kept."""
     try:
-        files = _plots(spec, out, rows)
+        files = draw()
     except Exception as exc:      # the tables are the result; a plot failing must not lose them
         files = []
-        lines += ['', f'Plots failed: {type(exc).__name__}: {exc}']
-    lines += ['', '## Plots', ''] + [f'![{f}]({f})' for f in files]
-    md = out / 'sweep.md'
+        lines = lines + ['', f'Plots failed: {type(exc).__name__}: {exc}']
+    lines = lines + ['', '## Plots', ''] + [f'![{f}]({f})' for f in files]
     md.write_text('\n'.join(lines) + '\n')
     return md

@@ -64,6 +64,7 @@ from aiauv_control.scenario import (
     shipped_dir,
 )
 from aiauv_control.tools.common import given
+from aiauv_control.tools.report.metrics import rms_max
 from aiauv_control.tools.run.closed_loop import ClosedLoop, summarize
 from aiauv_control.tools.run.pipeline import load_for_law
 from aiauv_description.vehicle import package_config
@@ -259,7 +260,9 @@ def _case(entry: Any, spec_dir: Path, where: str, duration: Optional[float]) -> 
     if not isinstance(name, str) or not name.replace('_', '').replace('+', '').isalnum():
         raise SpecError(f'{where}.name: expected letters, digits, _ or +, got {name!r}')
     mapping = copy.deepcopy(sc.raw)
-    mapping['gains_file'] = _portable(sc.gains_file)
+    mapping.pop('gains_file', None)
+    if sc.gains_file is not None:       # none: the law has no gains per shape (the baselines)
+        mapping['gains_file'] = _portable(sc.gains_file)
     if sc.vehicle_file:
         mapping['vehicle_file'] = _portable(Path(sc.vehicle_file))
     mapping.update(law=sc.law, estimator=sc.estimator, duration=sc.duration)
@@ -451,7 +454,8 @@ def tasks(spec: Spec) -> List[Dict[str, Any]]:
                 out.append({'id': sid, 'case': case.name, 'index': i, 'shape': case.shape,
                             'law': case.law, 'estimator': case.estimator, 'params': vals,
                             'scenario': {'scenario': sc}, 'transient_s': case.transient_s,
-                            'divergence_threshold_m': spec.divergence_threshold_m})
+                            'divergence_threshold_m': spec.divergence_threshold_m,
+                            'retries': spec.retries})
     return out
 
 
@@ -475,7 +479,8 @@ def _finite(x: Any) -> bool:
 
 
 def sample_metrics(res, summary: Dict[str, Any], transient_s: float) -> Dict[str, Any]:
-    """The row's metrics: per-DOF RMS/max, the base error's max norm, thrust, allocation and
+    """The row's metrics: per-DOF RMS/max, the base error's norm and the attitude error's
+    angle (RMS, max), thrust (peak, RMS, energy, saturation, chattering), allocation and
     estimator (position) error, all after the transient."""
     keep = (res.t - res.t[0]) >= transient_s - 1e-9
     e = np.linalg.norm(res.position[keep] - res.position_d[keep], axis=1)
@@ -484,12 +489,17 @@ def sample_metrics(res, summary: Dict[str, Any], transient_s: float) -> Dict[str
     if np.isfinite(res.est_position[keep]).all() and keep.any():
         ee = np.linalg.norm(res.est_position[keep] - res.position[keep], axis=1)
         est = {'rms': float(np.sqrt(np.mean(ee ** 2))), 'max': float(ee.max())}
+    # the attitude error's angle 2 acos|<q, q_d>| [deg]: one number per tick, as the position
+    # error's norm (the per-angle RMS of the summary sit beside it)
+    dot = np.abs(np.sum(res.quat[keep] * res.quat_d[keep], axis=1))
+    ang = np.degrees(2.0 * np.arccos(np.clip(dot, 0.0, 1.0)))
     return {
         'position_error_m': summary['position_error_m'],
         'attitude_error_deg': summary['attitude_error_deg'],
         'base_error_max_m': float(e.max()) if e.size else None,
         'base_error_rms_m': float(np.sqrt(np.mean(e ** 2))) if e.size else None,
-        'thrust': {k: thr.get(k) for k in ('peak_N', 'rms_N', 'saturated_fraction',
+        'attitude_error_angle_deg': rms_max(ang),
+        'thrust': {k: thr.get(k) for k in ('peak_N', 'rms_N', 'energy_N2s', 'saturated_fraction',
                                            'saturated_tick_fraction',
                                            'total_variation_N_per_s', 'hf_power_share')},
         'allocation_error': summary.get('allocation_error'),
