@@ -98,6 +98,14 @@ def _args(law, estimator, duration, variant, files):
 SCENE_CASE = CASES[0]
 
 
+#: Names each baseline law's control/law_state must hold (docs/interfaces.md).
+DIAGNOSTICS = {
+    'pd': ('e_position_0', 'e_attitude_2', 'integral_5'),
+    'adaptive_sta': ('sigma_0', 'z_0', 'u_sta_0', 'alpha_0', 'beta_5'),
+    'ismc': ('s_0', 's_5', 'e_velocity_0', 'e_position_0', 'e_attitude_0'),
+}
+
+
 @pytest.fixture(scope='module')
 def runs(script_runs, tmp_path_factory):
     """Every case's two runs, started at once (two at a time, ``script_runs``)."""
@@ -152,6 +160,11 @@ def test_pipeline_equals_one_process(runs, script_runs, law, estimator, duration
                     assert math.isclose(x, y, rel_tol=1e-9, abs_tol=1e-9), \
                         f'{topic}[{k}]: {x!r} != {y!r}'
             compared += 1
+    # Each law's diagnostics are recorded, a message a tick, with what the contract names.
+    diag = a[f'/aiauv/control/{law_cls.diagnostics_topic}']
+    assert len(diag) == n_ticks + 1
+    names = set(diag[-1].msg.name)
+    assert {n for n in DIAGNOSTICS.get(law, ()) if n not in names} == set(), names
     # The run did something: the reference moves the vehicle's thrusters.
     f = np.array([m.msg.effort for m in a['/aiauv/thrusters/command']])
     assert np.abs(f).max() > 0.0
