@@ -308,9 +308,11 @@ def _interrupt(started: dict) -> None:
     for s in started.values():
         try:
             s.rc = s.proc.wait(timeout=15.0)
-        except subprocess.TimeoutExpired:
+        except subprocess.TimeoutExpired:      # where it hangs: its stacks (node.run's
+            s.proc.send_signal(signal.SIGUSR1)  # faulthandler) go to its output, then kill
+            time.sleep(1.0)
             s.proc.kill()
-            s.rc = 'hung after SIGINT'
+            s.rc = 'hung after SIGINT (stacks at SIGUSR1 in the output)'
 
 
 def _clean_up(started: dict, peers: dict) -> None:

@@ -35,8 +35,10 @@ from __future__ import annotations
 
 import array
 import cProfile
+import faulthandler
 import gc
 import os
+import signal
 import sys
 import threading
 import time
@@ -554,6 +556,11 @@ def run(node_factory: Callable[[], Node], args: Optional[list] = None) -> int:
     """
     global _ARGV
     _ARGV = list(args) if args is not None else None
+    # SIGUSR1 dumps every thread's Python stack to stderr from C, without the GIL: what a
+    # process that hangs (in DDS or anywhere) is doing, for whoever sends it (the tests do on a
+    # hang after SIGINT)
+    if hasattr(signal, 'SIGUSR1'):
+        faulthandler.register(signal.SIGUSR1, all_threads=True)
     rclpy.init(args=args)
     node = None
     code = 0
