@@ -340,6 +340,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     except SpecError as exc:
         return fail('compare', str(exc))
     ns.record_worst = 0
+    git = _git()                 # the code that ran (HEAD may move during a long study)
     client, cluster = dask_client(ns)
     t0 = time.monotonic()
     try:
@@ -355,7 +356,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     wall = time.monotonic() - t0
     rows_by_kind = {k: read_results(out / k / 'results.jsonl')[0] for k in kinds}
     n = sum(len(v) for v in rows_by_kind.values())
-    meta = {'date': datetime.date.today().isoformat(), 'git': _git(), 'runs': n, 'wall_s': wall,
+    meta = {'date': datetime.date.today().isoformat(), 'git': git, 'runs': n, 'wall_s': wall,
             'workers': ns.scheduler or f'{ns.workers or "all"} local workers',
             'samples': samples, 'threshold': specs[kinds[0]].divergence_threshold_m,
             'durations': ', '.join(f'{k} ' + (f'{d:g} s' if d else "the cases' own (900 s)")
