@@ -259,12 +259,15 @@ def test_every_shapes_lab_case_is_its_sec_v_case_with_the_same_lab_imperfections
     working volume), none of the Sec. V idealisations."""
     lab = load_scenario(shipped_dir() / name)
     sec_v = case(lab.shape, 'gsta')
-    ref = load_scenario(shipped_dir() / LAB_CASES[0])
+    mixin = yaml.safe_load((shipped_dir() / '_lab.yaml').read_text())['scenario']['overrides']
     assert lab.estimator == 'ekf'
     assert lab.reference.changes == sec_v.reference.changes
     assert np.array_equal(lab.reference.initial_pose, sec_v.reference.initial_pose)
-    for node in ('plant', 'mocap', 'ekf'):
-        assert lab.overrides.get(node) == ref.overrides.get(node), node
+    for node in ('plant', 'mocap'):     # the mixin's values, its nulls gone (node defaults)
+        want = {k: v for k, v in mixin[node].items() if v is not None}
+        assert lab.overrides[node] == want, node
+    assert lab.overrides['ekf'] == {k: mixin['mocap'][k] for k in ('position_noise_std',
+                                                                   'orientation_noise_std')}
     plant = load_plant_params(overrides=lab.overrides['plant'])
     ideal = load_plant_params(overrides=sec_v.overrides['plant'])
     assert plant.thruster_time_constant > 0 == ideal.thruster_time_constant

@@ -94,14 +94,18 @@ def test_cost_ranks_tracking_effort_and_chattering_and_refuses_a_lost_run(spec):
 def test_the_tuning_case_is_the_nominal_c_shape_and_nothing_held_out(spec):
     """Sec. V C-shape: exact pose, no thruster lag, measured velocities, no perturbation; not
     a lab, other shape or robustness case."""
-    sc = load_scenario(shipped_dir() / spec.scenario)
+    sc = load_scenario(spec.scenario_path)
+    nominal = load_scenario(shipped_dir() / 'c_shape_gsta.yaml')
     assert sc.shape == 'c_shape' and sc.estimator == 'ground_truth'
-    assert sc.raw['overrides']['mocap']['position_noise_std'] == 0.0
-    assert sc.raw['overrides']['plant']['thruster_time_constant'] == 0.0
-    assert not sc.raw.get('plant_perturbation')
-    held_out = {compare._scenario_file(k, s) for k in ('lab',) for s in compare.SHAPES} | {
-        compare._scenario_file('nominal', s) for s in compare.SHAPES if s != 'c_shape'}
-    assert spec.scenario not in held_out
+    assert sc.overrides == nominal.overrides                 # Sec. V: no lab imperfection
+    assert sc.reference.changes == nominal.reference.changes
+    assert np.array_equal(sc.reference.initial_pose, nominal.reference.initial_pose)
+    assert not sc.raw.get('plant_perturbation')              # no model error
+    assert sc.overrides['mocap']['position_noise_std'] == 0.0
+    assert sc.overrides['plant']['thruster_time_constant'] == 0.0
+    # only the start differs: 0.35 m and 11 deg off
+    off = np.linalg.norm(sc.initial_state.position - nominal.reference.initial_pose[:3])
+    assert 0.3 < off < 0.4 and sc.transient_s == 0.0
 
 
 @pytest.mark.parametrize('edit, key', [
@@ -128,14 +132,19 @@ def test_shipped_baseline_gains_are_a_point_of_the_box(spec):
     for law, space in spec.laws.items():
         doc = yaml.safe_load(law_params_file(law_class(law)).read_text())
         shipped = doc['/**/gsta_controller']['ros__parameters']
+        ratios = {}
         for key, centre in space.centre.items():
             vals = shipped[key] if len(shipped[key]) == len(centre) else shipped[key] * len(centre)
             for i, (v, c) in enumerate(zip(vals, centre)):
-                r = v / c
-                assert 1 / spec.spread - 1e-3 <= r <= spec.spread + 1e-3, (law, key, i, r)
                 named = [f for f, keys in space.factors.items() if i in keys.get(key, [])]
                 if not named:                    # a gain no factor scales stays the centre's
                     assert math.isclose(v, c, rel_tol=1e-3), (law, key, i)
+                    continue
+                ratios.setdefault(named[0], []).append(v / c)
+        assert set(ratios) == set(space.factors), law
+        for f, rs in ratios.items():             # one factor: one ratio, inside the box
+            assert np.allclose(rs, rs[0], rtol=1e-3), (law, f, rs)
+            assert 1 / spec.spread - 1e-3 <= rs[0] <= spec.spread + 1e-3, (law, f, rs[0])
 
 
 # --------------------------------------------------------------------------------------------
@@ -213,19 +222,26 @@ def test_tune_and_compare_run_end_to_end(tmp_path):
     assert '## sta: every run' in text and (out / 'tuning.png').stat().st_size > 0
     tuned = yaml.safe_load((out / 'tuned' / 'sta.yaml').read_text())
     gains = tuned['/**/gsta_controller']['ros__parameters']
-    sp = tune.load_tuning(f)
     rows = [r for d in ('round1', 'round2') for r in
-            map(json.loads, (out / d / "results.jsonl").read_text().splitlines())]
+            map(json.loads, (out / 'sta' / d / 'results.jsonl').read_text().splitlines())]
     assert len(rows) == 3 and all(r['status'] == 'ok' for r in rows)
-    scored = tune.scored(rows, sp, 0.0, 7)          # the tuning case skips no transient
-    best, centre = scored[0], next(r for r in scored if r['id'] == 'sta-r1-00')
-    assert best['cost']['J'] <= centre['cost']['J']
-    want = sp.laws['sta'].gains(best['params'])
-    assert all(np.allclose(gains[k], want[k], rtol=1e-3) for k in want)
+    tuned_text = (out / 'tuned' / 'sta.yaml').read_text()
+    run_id = next(r for r in rows if f"run {r['id']} " in tuned_text)    # the file names it
+    fac = run_id['params']                        # the gains: centre x factor, by hand
+    want_k1 = [10.0 * fac['position_k1']] * 3 + [10.0 * fac['attitude_k1']] * 3 + [10.0] * 8
+    want_k2 = [2.0 * fac['position_k2']] * 3 + [2.0 * fac['attitude_k2']] * 3 + [2.0] * 8
+    assert np.allclose(gains['k1'], want_k1, rtol=1e-3)
+    assert np.allclose(gains['k2'], want_k2, rtol=1e-3)
+    # the tuning refuses another spec in the same directory, unless --restart
+    s['tuning']['seed'] = 24
+    f2 = tmp_path / 'spec2.yaml'
+    f2.write_text(yaml.safe_dump(s))
+    assert tune.main(['--spec', str(f2), '--workers', '1', '--out', str(out),
+                      '--no-progress']) == 2
     # the same command again resumes: nothing runs twice
     assert tune.main(['--spec', str(f), '--workers', '1', '--out', str(out),
                       '--no-progress']) == 0
-    assert [len((out / d / 'results.jsonl').read_text().splitlines())
+    assert [len((out / 'sta' / d / 'results.jsonl').read_text().splitlines())
             for d in ('round1', 'round2')] == [2, 1]
     out = tmp_path / 'compare'
     assert compare.main(['--laws', 'pd,gsta', '--shapes', 'c_shape', '--cases',

@@ -30,7 +30,7 @@
     mu: [0.001313]
     # epsilon of beta = 2 epsilon alpha + lambda + 4 epsilon^2 [-; the formula is taken with the
     # numbers in N, s and sigma's units, as the paper's]: 0.05 makes beta ~ 0.1 alpha + lambda,
-    # the STA's (k2/2)/k1 = 0.1 of sta.yaml.
+    # the STA's (k2/2)/k1 = 0.1 of sta.yaml's start (fair.yaml).
     epsilon: [0.05]
     # lambda of the same formula [N or N m per s]: a floor on beta. Tuned 0.1315 [0.5].
     lambda: [0.1315]

@@ -17,7 +17,8 @@
     # attitude (over-damped) [4.0, zeta = 1].
     kd: [2.259, 2.259, 2.259, 3.75, 3.75, 3.75]
     # Integral gain [1/s^3]: removes the steady error the model mismatch leaves (emergence,
-    # joint servo reaction); small against kp kd (0.1 << 2: the third pole stays slow, ~0.05 s^-1).
+    # joint servo reaction); small against kp kd (0.1 << 3.3, 5.1: the third pole
+    # stays slow, ~ki/kp = 0.07 s^-1).
     ki: [0.1, 0.1, 0.1, 0.1, 0.1, 0.1]
     # Allocation-error component [N or N m] above which the integral is held (conditional
     # integration); law A's value: well above the QP's residual, below a newton of shortfall.

@@ -23,7 +23,7 @@ tuning:
   # Runs per round. Round 1: the centre (all factors 1), then a Latin hypercube of the rest over
   # the whole box. Round 2: a Latin hypercube in a box around round 1's best, `shrink` times
   # the box's width in log (so 0.25: factors within 4^(+-0.25) = x1.41 of the best). 12 + 8 = 20
-  # runs a law: with 4 factors, three points per dimension and a refinement.
+  # runs a law: 11 strata per factor in round 1, and a refinement.
   rounds: [12, 8]
   shrink: 0.25
   # The cost J (lower is better; a run that fails, diverges or is lost scores infinity), the sum
@@ -34,12 +34,18 @@ tuning:
   #   squared) / energy_N2
   # + mean total variation of the thrusts per second (the chattering measure) / variation_N_per_s
   # The scales make 1 cm, 1 deg, 1 N RMS thrust and 1 N/s of variation cost the same: each is
-  # a few times law A's nominal figure (3 mm, 0.1 deg, 0.4 N, 0.2 N/s), so no term vanishes.
+  # of the order of law A's nominal C-shape figure (5 mm, 0.5 deg, 0.7 N, 0.1 N/s at 900 s),
+  # so no term vanishes.
   cost:
     position_rms_m: 0.01
     attitude_rms_deg: 1.0
     energy_N2: 1.0
     variation_N_per_s: 1.0
+  # A run whose base leaves the reference by more than this [m] is stopped and failed (the sweeps'
+  # default): it cannot be the best, and a lost run costs no more time than it must.
+  divergence_threshold_m: 2.0
+  # Dask retries of a run whose worker died (a crash of the run itself is a result, not retried).
+  retries: 1
   # Per law: `centre`, the gains the search starts from (every key a run sets; the hand-tuned
   # values of the law's parameter file before this tuning, 2026-12-23), and `factors`, each a
   # name -> {key: [indices into the key's vector]} it scales. Every law has 4 factors.

@@ -255,9 +255,11 @@ def write(out: Path, rows_by_kind: Dict[str, List[Dict[str, Any]]], order: Seque
           shapes: Sequence[str], meta: Dict[str, Any]) -> Path:
     """``comparison.md`` and its plots; returns its path."""
     lines = ['# Comparison of the control laws', '',
-             f"{meta['date']}; git {meta['git']}; {meta['runs']} runs in {meta['wall_s']:.0f} s "
-             f"of wall time ({meta['workers']}). Durations: {meta['durations']}. Robust draws: "
-             f"{meta['samples']} per law and shape ({Path(ROBUST_SPEC).name}).", '',
+             f"{meta['date']}; git {meta['git']}; {meta['runs']} runs; {meta['wall_s']:.0f} s "
+             f"of wall time in the invocation that wrote this ({meta['workers']}). Durations: "
+             f"{meta['durations']}." + (f" Robust draws: {meta['samples']} per law and shape "
+                                        f"({Path(ROBUST_SPEC).name})." if meta['samples']
+                                        else ''), '',
              f'Failed: diverged (base error above the sweep\'s {meta["threshold"]:g} m) or '
              f'crashed. Lost: ran to the end above {100 * LOST_POS_M:g} cm RMS in position or '
              f'{LOST_ATT_DEG:g}° RMS in an attitude angle. Errors after each case\'s transient: '
@@ -290,10 +292,16 @@ def _list(value: Optional[str], known: Sequence[str], flag: str) -> List[str]:
     return items
 
 
+def _durations(spec) -> str:
+    """A kind's simulated time per run, as its spec resolved it."""
+    ds = sorted({c.mapping['duration'] for c in spec.cases})
+    return ' / '.join(f'{d:g}' for d in ds) + ' s'
+
+
 def _git() -> str:
     import subprocess
     try:
-        return subprocess.run(['git', 'rev-parse', '--short', 'HEAD'], capture_output=True,
+        return subprocess.run(['git', 'describe', '--always', '--dirty'], capture_output=True,
                               text=True, cwd=Path(__file__).parent, check=True).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
         return 'unknown'
@@ -322,7 +330,8 @@ def main(argv: Optional[List[str]] = None) -> int:
         kinds = _list(ns.cases, KINDS, '--cases')
     except ValueError as exc:
         return fail('compare', str(exc))
-    samples = ns.samples or (QUICK_SAMPLES if ns.quick else DEFAULT_SAMPLES)
+    samples = ns.samples if ns.samples is not None else (
+        QUICK_SAMPLES if ns.quick else DEFAULT_SAMPLES)
     if samples < 1 or (ns.duration is not None and ns.duration <= 0):
         return fail('compare', '--samples and --duration must be positive')
     dur = {k: ns.duration or (QUICK_DURATION_S if ns.quick else
@@ -358,9 +367,9 @@ def main(argv: Optional[List[str]] = None) -> int:
     n = sum(len(v) for v in rows_by_kind.values())
     meta = {'date': datetime.date.today().isoformat(), 'git': git, 'runs': n, 'wall_s': wall,
             'workers': ns.scheduler or f'{ns.workers or "all"} local workers',
-            'samples': samples, 'threshold': specs[kinds[0]].divergence_threshold_m,
-            'durations': ', '.join(f'{k} ' + (f'{d:g} s' if d else "the cases' own (900 s)")
-                                   for k, d in dur.items())}
+            'samples': samples if 'robust' in kinds else None,
+            'threshold': max(sp.divergence_threshold_m for sp in specs.values()),
+            'durations': ', '.join(f'{k} ' + _durations(specs[k]) for k in kinds)}
     (out / 'meta.json').write_text(json.dumps(meta, indent=1))
     md = write(out, rows_by_kind, rows, shapes, meta)
     print(f'compare: {n} runs in {wall:.0f} s -> {md}')

@@ -3,6 +3,8 @@
 Every law named in the tuning spec (``aiauv_control/config/tuning/fair.yaml``) gets the same
 procedure and budget on the same case:
 
+0. ``DIR/spec.json`` guards the directory: another spec there is refused (exit 2) unless
+   ``--restart``; each law's runs are in ``DIR/<law>/round<k>/results.jsonl``;
 1. each of its factors multiplies some of its gains' ``centre`` values; a run is a point of the
    log box ``[1/spread, spread]^d`` of factors;
 2. round 1 runs the centre (every factor 1) and a Latin hypercube of ``rounds[0] - 1`` points
@@ -14,7 +16,8 @@ Each run is a sample of :mod:`aiauv_control.tools.sweep.spec` (``run_sample``: t
 run, its divergence guard and its metrics), the gains in the scenario's
 ``overrides.gsta_controller``; rounds run on Dask through
 :func:`aiauv_control.tools.sweep.engine.execute` (resumable: each finished run is in
-``DIR/round<k>/results.jsonl`` at once). ``DIR/tuning.md`` lists every run with its cost terms,
+``DIR/<law>/round<k>/results.jsonl`` at once). A law none of whose runs tracks is not tuned
+(no file; exit 1). ``DIR/tuning.md`` lists every run with its cost terms,
 ``DIR/tuned/<law>.yaml`` is the best gains as a ROS 2 parameter file and
 ``DIR/tuning.png`` the cost of each run per law.
 
@@ -26,8 +29,10 @@ from __future__ import annotations
 import argparse
 import copy
 import datetime
+import hashlib
 import json
 import math
+import shutil
 import sys
 import time
 from dataclasses import dataclass
@@ -38,9 +43,16 @@ import numpy as np
 import yaml
 
 from aiauv_control.laws import law_names
-from aiauv_control.scenario import check_mapping, check_number, read_document, shipped_dir
+from aiauv_control.scenario import (
+    ScenarioError,
+    check_mapping,
+    check_number,
+    find_file,
+    load_scenario,
+    read_document,
+    shipped_dir,
+)
 from aiauv_control.tools.common import fail, pyplot, save_figure
-from aiauv_control.tools.run.pipeline import load_for_law
 from aiauv_control.tools.studies.robust_partial import lost_by
 from aiauv_control.tools.sweep.engine import dask_client, execute
 from aiauv_control.tools.sweep.spec import SpecError, _case
@@ -49,7 +61,7 @@ from aiauv_description.vehicle import load_vehicle, package_config
 #: The shipped tuning spec.
 DEFAULT_SPEC = 'tuning/fair.yaml'
 _TOP = ('name', 'description', 'scenario', 'duration', 'seed', 'spread', 'rounds', 'shrink',
-        'cost', 'laws')
+        'cost', 'divergence_threshold_m', 'retries', 'laws')
 COST_KEYS = ('position_rms_m', 'attitude_rms_deg', 'energy_N2', 'variation_N_per_s')
 
 
@@ -86,8 +98,15 @@ class TuningSpec:
     rounds: List[int]
     shrink: float
     cost: Dict[str, float]
+    divergence_threshold_m: float
+    retries: int
     laws: Dict[str, LawSpace]
     raw: Dict[str, Any]
+    scenario_path: Path
+
+    def digest(self) -> str:
+        """What a tuning directory's guard compares (the spec as loaded)."""
+        return hashlib.sha256(json.dumps(self.raw, sort_keys=True).encode()).hexdigest()
 
 
 def _space(law: str, v: Any, where: str) -> LawSpace:
@@ -142,6 +161,15 @@ def load_tuning(path: Any) -> TuningSpec:
         seed = s['seed']
         if not isinstance(seed, int) or seed < 0:
             raise TuningError(f'{W}.seed: expected an integer >= 0, got {seed!r}')
+        retries = s['retries']
+        if not isinstance(retries, int) or retries < 0:
+            raise TuningError(f'{W}.retries: expected an integer >= 0, got {retries!r}')
+        scen = find_file(s['scenario'], (path.resolve().parent, shipped_dir()),
+                         f'{W}.scenario', 'scenario file', TuningError)
+        try:
+            load_scenario(scen)
+        except ScenarioError as exc:
+            raise TuningError(f'{W}.scenario: {exc}') from exc
         return TuningSpec(
             name=str(s['name']), description=str(s['description']), scenario=str(s['scenario']),
             duration=check_number(s['duration'], f'{W}.duration', positive=True,
@@ -149,7 +177,12 @@ def load_tuning(path: Any) -> TuningSpec:
             seed=seed, spread=spread, rounds=list(rounds), shrink=shrink,
             cost={k: check_number(v, f'{W}.cost.{k}', positive=True, error=TuningError)
                   for k, v in cost.items()},
-            laws={law: _space(law, v, f'{W}.laws.{law}') for law, v in laws.items()}, raw=s)
+            divergence_threshold_m=check_number(s['divergence_threshold_m'],
+                                                f'{W}.divergence_threshold_m', positive=True,
+                                                error=TuningError),
+            retries=retries,
+            laws={law: _space(law, v, f'{W}.laws.{law}') for law, v in laws.items()}, raw=s,
+            scenario_path=scen)
     except TuningError as exc:
         raise TuningError(f'{path}: {exc}') from exc
 
@@ -208,12 +241,11 @@ def round_points(space: LawSpace, spec: TuningSpec, k: int, law_index: int,
 def round_tasks(spec: TuningSpec, k: int, points: Dict[str, List[Dict[str, float]]]
                 ) -> List[Dict[str, Any]]:
     """The sweep-engine tasks of round ``k``: one per law and point (id ``<law>-r<k>-<i>``)."""
-    scen_dir = shipped_dir()
     out = []
     for law, pts in points.items():
         try:
-            case = _case({'scenario': spec.scenario, 'law': law}, scen_dir, 'tuning.scenario',
-                         spec.duration)
+            case = _case({'scenario': str(spec.scenario_path), 'law': law},
+                         spec.scenario_path.parent, 'tuning.scenario', spec.duration)
         except SpecError as exc:
             raise TuningError(str(exc)) from exc
         for i, p in enumerate(pts):
@@ -224,7 +256,8 @@ def round_tasks(spec: TuningSpec, k: int, points: Dict[str, List[Dict[str, float
             out.append({'id': sid, 'case': f'tune_{law}', 'index': i, 'shape': case.shape,
                         'law': law, 'estimator': case.estimator, 'params': p,
                         'scenario': {'scenario': sc}, 'transient_s': case.transient_s,
-                        'divergence_threshold_m': 2.0, 'retries': 1})
+                        'divergence_threshold_m': spec.divergence_threshold_m,
+                        'retries': spec.retries})
     return out
 
 
@@ -251,6 +284,16 @@ def tuned_file(law: str, gains: Dict[str, List[float]], row: Dict[str, Any], spe
     return head + yaml.safe_dump(body, sort_keys=False, default_flow_style=None)
 
 
+def _status(r: Dict[str, Any]) -> str:
+    """``ok``, ``lost (<what>)``, ``non-finite`` or the failed run's error."""
+    if r['status'] != 'ok':
+        return (r.get('error') or 'failed').replace('|', '/')[:60]
+    if math.isfinite(r['cost']['J']):
+        return 'ok'
+    why = lost_by(r['metrics']) if r.get('metrics') else []
+    return f"lost ({', '.join(why)})" if why else 'non-finite'
+
+
 def _fmt(v: float) -> str:
     return '∞' if not math.isfinite(v) else f'{v:.3g}'
 
@@ -262,7 +305,7 @@ def report(spec: TuningSpec, rows_by_law: Dict[str, List[Dict[str, Any]]], wall_
              f'run; rounds {spec.rounds[0]} + {spec.rounds[1]} runs a law; factors in '
              f'[1/{spec.spread:g}, {spec.spread:g}], round 2 within '
              f'x{spec.spread ** spec.shrink:.3g} of round 1\'s best; {wall_s:.0f} s of wall '
-             'time.', '',
+             'time in the invocation that wrote this (a resumed tuning: its last part).', '',
              'J = position RMS / {position_rms_m:g} m + attitude RMS / {attitude_rms_deg:g}° + '
              'thrust energy per thruster and second / {energy_N2:g} N² + total variation / '
              '{variation_N_per_s:g} N/s (∞: failed, diverged or lost).'.format(**spec.cost), '',
@@ -272,6 +315,9 @@ def report(spec: TuningSpec, rows_by_law: Dict[str, List[Dict[str, Any]]], wall_
     for law, rows in rows_by_law.items():
         b = rows[0]
         c = b['cost']
+        if not math.isfinite(c['J']):
+            lines.append(f'| {law} | not tuned: no run tracked | ∞ | | | | | |')
+            continue
         fac = ', '.join(f'{k} {v:.3g}' for k, v in b['params'].items())
         lines.append(f"| {law} | {b['id']} | {_fmt(c['J'])} | {_fmt(c['position'])} | "
                      f"{_fmt(c['attitude'])} | {_fmt(c['energy'])} | {_fmt(c['variation'])} | "
@@ -284,8 +330,7 @@ def report(spec: TuningSpec, rows_by_law: Dict[str, List[Dict[str, Any]]], wall_
                   '|---|' + '---|' * (6 + len(names))]
         for r in rows:
             c = r['cost']
-            st = r['status'] if r['status'] == 'ok' and math.isfinite(c['J']) else (
-                'lost' if r['status'] == 'ok' else (r.get('error') or 'failed')[:60])
+            st = _status(r)
             lines.append(f"| {r['id']} | {_fmt(c['J'])} | {_fmt(c['position'])} | "
                          f"{_fmt(c['attitude'])} | {_fmt(c['energy'])} | "
                          f"{_fmt(c['variation'])} | " +
@@ -322,6 +367,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument('--workers', type=int, help='LocalCluster worker processes (default: cores)')
     ap.add_argument('--scheduler', help='tcp://HOST:PORT of a running Dask scheduler')
     ap.add_argument('--out', default='runs/tune', help='output directory (resumed if there)')
+    ap.add_argument('--restart', action='store_true', help='start DIR over (another spec)')
     ap.add_argument('--no-progress', action='store_true', help='no progress bar')
     ns = ap.parse_args(argv)
     try:
@@ -333,57 +379,80 @@ def main(argv: Optional[List[str]] = None) -> int:
     if bad:
         return fail('tune', f'--laws: {bad[0]!r} is not a law of the spec ({", ".join(spec.laws)})')
     out = Path(ns.out)
+    guard = out / 'spec.json'
+    if guard.exists() and not ns.restart:
+        try:
+            old = json.loads(guard.read_text()).get('sha256')
+        except ValueError:
+            old = None
+        if old != spec.digest():
+            return fail('tune', f'{out}: holds another tuning (its spec.json differs); pass '
+                        '--restart to start over, or another --out')
+    if ns.restart:
+        for d in [out / law for law in spec.laws] + [out / 'tuned']:
+            shutil.rmtree(d, ignore_errors=True)
     out.mkdir(parents=True, exist_ok=True)
-    (out / 'spec.json').write_text(json.dumps(spec.raw, indent=1))
+    guard.write_text(json.dumps({'sha256': spec.digest(), 'spec': spec.raw}, indent=1))
     return run(spec, laws, out, ns)
 
 
+def _best(rows: List[Dict[str, Any]]) -> Optional[Dict[str, Any]]:
+    """The lowest finite J of ``rows`` (scored, sorted), or None."""
+    return rows[0] if rows and math.isfinite(rows[0]['cost']['J']) else None
+
+
 def run(spec: TuningSpec, laws: List[str], out: Path, ns: argparse.Namespace) -> int:
-    """Both rounds for ``laws`` into ``out``; the report, the plot and the tuned files."""
+    """Both rounds for ``laws`` into ``out/<law>/round<k>/``; the report, the plot and the
+    tuned files. Returns 1 if a law has no run that tracked (nothing is tuned for it)."""
     idx = {law: list(spec.laws).index(law) for law in laws}
-    sc = load_for_law(shipped_dir() / spec.scenario, {})
+    sc = load_scenario(spec.scenario_path)
     m = len(load_vehicle(sc.vehicle_file or None).thrusters)
     client, cluster = dask_client(ns)
     t0 = time.monotonic()
     rows_by_law: Dict[str, List[Dict[str, Any]]] = {law: [] for law in laws}
     try:
-        best: Dict[str, Dict[str, float]] = {}
-        for k in range(2):
-            pts = {law: round_points(spec.laws[law], spec, k, idx[law], best.get(law))
-                   for law in laws}
-            tasks = round_tasks(spec, k, pts)
-            d = out / f'round{k + 1}'
-            d.mkdir(exist_ok=True)
-            rows, code = execute(tasks, d, ns, f'tuning {spec.name} round {k + 1}',
-                                 f'tune-{spec.name}-{k}', client)
-            if code:
-                return code
-            for law in laws:
-                rows_by_law[law] = scored(rows_by_law[law] + [r for r in rows if r['law'] == law],
-                                          spec, sc.transient_s, m)
-                best[law] = rows_by_law[law][0]['params']
+        for law in laws:
+            best = None
+            for k in range(2):
+                if k == 1 and best is None:
+                    print(f'tune: {law}: no run of round 1 tracked; round 2 searches around '
+                          'the centre', file=sys.stderr)
+                pts = {law: round_points(spec.laws[law], spec, k, idx[law],
+                                         best['params'] if best else None)}
+                d = out / law / f'round{k + 1}'
+                d.mkdir(parents=True, exist_ok=True)
+                rows, code = execute(round_tasks(spec, k, pts), d, ns,
+                                     f'tuning {spec.name} {law} round {k + 1}',
+                                     f'tune-{spec.digest()[:8]}-{law}-{k}', client)
+                if code:
+                    return code
+                rows_by_law[law] = scored(rows_by_law[law] + rows, spec, sc.transient_s, m)
+                best = _best(rows_by_law[law])
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
     wall = time.monotonic() - t0
     (out / 'tuned').mkdir(exist_ok=True)
+    untuned = []
     for law in laws:
-        b = rows_by_law[law][0]
-        if not math.isfinite(b['cost']['J']):
-            print(f'tune: {law}: no run of the budget tracked (every J is infinite)',
+        b = _best(rows_by_law[law])
+        f = out / 'tuned' / f'{law}.yaml'
+        f.unlink(missing_ok=True)                   # never a stale file of an earlier spec
+        if b is None:
+            untuned.append(law)
+            print(f'tune: {law}: not tuned: no run of the budget tracked (every J infinite)',
                   file=sys.stderr)
             continue
-        (out / 'tuned' / f'{law}.yaml').write_text(
-            tuned_file(law, spec.laws[law].gains(b['params']), b, spec))
+        f.write_text(tuned_file(law, spec.laws[law].gains(b['params']), b, spec))
         centre = next(r for r in rows_by_law[law] if r['id'] == f'{law}-r1-00')
         print(f"tune: {law}: best {b['id']}, J = {b['cost']['J']:.4g} (the centre's: "
               f"{centre['cost']['J']:.4g})")
     (out / 'tuning.md').write_text(report(spec, rows_by_law, wall))
     plot(rows_by_law, out / 'tuning.png')
-    print(f'tune: {sum(len(v) for v in rows_by_law.values())} runs in {wall:.0f} s -> '
-          f'{out / "tuning.md"}')
-    return 0
+    print(f'tune: {sum(len(v) for v in rows_by_law.values())} runs, {wall:.0f} s of wall time '
+          f'in this invocation -> {out / "tuning.md"}')
+    return 1 if untuned else 0
 
 
 if __name__ == '__main__':

@@ -219,7 +219,8 @@ def execute(todo_all: List[Dict[str, Any]], out: Path, ns: argparse.Namespace, n
     results = out / 'results.jsonl'
     rows, dropped = read_results(results, {t['id'] for t in todo_all})
     if dropped:
-        print(f'sweep: dropped {dropped} unreadable line(s) of {results} (rerun)', flush=True)
+        print(f'sweep: dropped {dropped} line(s) of {results}: unreadable, repeated or of '
+              'another task set (rerun)', flush=True)
     have = {r['id'] for r in rows}
     _write_samples(out, todo_all)
     todo = [t for t in todo_all if t['id'] not in have]
