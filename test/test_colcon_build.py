@@ -31,7 +31,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from aiauv_description.messages import objects as M
+from aiauv_description.ros import message_objects as M
 from aiauv_description.vehicle import load_vehicle
 from aiauv_sim.cameras.natnet_server import NatNetServer
 from aiauv_sim.cameras.qtm_server import QtmServer

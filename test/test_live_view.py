@@ -191,7 +191,7 @@ def test_view_node_reads_a_topic_only_while_a_client_wants_it():
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
     from std_msgs.msg import String  # lazy: ROS only in the pipeline test
 
-    from aiauv_description.messages import objects as M  # lazy: ROS only in the pipeline test
+    from aiauv_description.ros import message_objects as M  # lazy: ROS only in the pipeline test
 
     # lazy: ROS only in the pipeline test
     from aiauv_description.ros.testing import NodeProcess, PeerNode

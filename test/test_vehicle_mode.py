@@ -23,8 +23,8 @@ from std_srvs.srv import SetBool
 from aiauv_control.scenario import case
 from aiauv_control.tools.run.hil import free_port
 from aiauv_control.tools.run.vehicle import write_mocap_params
-from aiauv_description.messages import objects as m
 from aiauv_description.recording import iter_messages
+from aiauv_description.ros import message_objects as m
 from aiauv_description.ros.node import contract_qos
 from aiauv_description.ros.testing import PeerNode
 from aiauv_description.rotations import quat_to_rot

@@ -18,7 +18,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Bool
 from std_srvs.srv import SetBool, Trigger
 
-from aiauv_description.messages import objects as m
+from aiauv_description.ros import message_objects as m
 from aiauv_description.ros.node import contract_qos
 from aiauv_description.ros.testing import NodeProcess, PeerNode, diagnostics_counters, ready_env
 from aiauv_description.vehicle import load_vehicle

@@ -9,7 +9,7 @@ from std_msgs.msg import Bool
 
 from aiauv_control.controller import Controller, load_controller_params
 from aiauv_control.law_io import BaseReference, Estimate, JointMeasurement, JointReference
-from aiauv_description.messages import objects as m
+from aiauv_description.ros import message_objects as m
 from aiauv_description.ros.testing import NodeProcess, PeerNode, ready_env
 from aiauv_description.rotations import euler_to_quat
 from aiauv_description.vehicle import load_vehicle

@@ -15,7 +15,7 @@ import yaml
 from std_msgs.msg import Bool
 
 from aiauv_control.scenario import case, load_scenario, shipped_dir
-from aiauv_description.messages import objects as m
+from aiauv_description.ros import message_objects as m
 from aiauv_description.ros.node import contract_qos
 from aiauv_description.ros.testing import (
     NodeProcess,

@@ -9,7 +9,7 @@ import time
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
-from aiauv_description.messages import objects as M
+from aiauv_description.ros import message_objects as M
 from aiauv_description.ros.diagnostics import READY_ENV
 from aiauv_description.ros.testing import (
     NS,

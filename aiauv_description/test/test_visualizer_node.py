@@ -9,7 +9,7 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from aiauv_description.messages import objects as M
+from aiauv_description.ros import message_objects as M
 from aiauv_description.ros.node import LATCHED_QOS
 from aiauv_description.ros.testing import (
     NodeProcess,

@@ -39,8 +39,8 @@ from trajectory_msgs.msg import (
 
 from aiauv_description import recording as R
 from aiauv_description.messages import fields as WF
-from aiauv_description.messages import objects as M
 from aiauv_description.messages import wire as W
+from aiauv_description.ros import message_objects as M
 
 JOINTS = [f'joint_{i}' for i in range(1, 9)]
 THRUSTERS = [f'thruster_{i}' for i in range(1, 8)]

@@ -13,8 +13,8 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from aiauv_description.messages import objects as m
 from aiauv_description.model import build_model
+from aiauv_description.ros import message_objects as m
 from aiauv_description.ros.node import contract_qos
 from aiauv_description.ros.testing import (
     NodeProcess,

@@ -11,7 +11,7 @@ import time
 import numpy as np
 import pytest
 
-from aiauv_description.messages import objects as m
+from aiauv_description.ros import message_objects as m
 from aiauv_description.ros.node import contract_qos
 from aiauv_description.ros.testing import NodeProcess, PeerNode, diagnostics_counters
 from aiauv_description.vehicle import load_vehicle

@@ -1,15 +1,13 @@
-"""The topics' message classes (from the topic table), frames, stamps, and message objects.
+"""The topics' message classes (from the topic table), frames and stamps. No rclpy here.
 
 The conversions themselves live in one place, :mod:`aiauv_description.messages.wire` (CDR bytes ↔
-numpy), used by the nodes and the one-process run alike. The object forms here (``odometry``,
-``odometry_to_arrays``, ...) take and give rclpy message objects, for tests and for callbacks
-that receive objects: each is wire's function behind rclpy's (de)serialization, with the same
-arguments, return values and :class:`InvalidMessage` rejections. They import rclpy when called;
-the rest of this module does not need it.
+numpy), used by the nodes and the one-process run alike. Their object forms (``odometry``,
+``odometry_to_arrays``, ...: rclpy message objects, through rclpy's serialization) are ROS
+plumbing: :mod:`aiauv_description.ros.message_objects`.
 """
 from __future__ import annotations
 
-from typing import Any, Callable, Dict, Tuple
+from typing import Dict, Tuple
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
@@ -21,17 +19,12 @@ from std_msgs.msg import Bool, String
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
 
-from aiauv_description.messages import wire
 from aiauv_description.messages.topics import BY_KEY, TABLE
 from aiauv_description.messages.wire import BASE_FRAME, WORLD_FRAME, InvalidMessage
 
 __all__ = ['BASE_FRAME', 'WORLD_FRAME', 'InvalidMessage', 'TOPICS', 'CLOCK_TOPIC',
            'DIAGNOSTICS_TOPIC', 'ROBOT_DESCRIPTION_TOPIC', 'type_name', 'to_stamp',
-           'from_stamp', 'stamp_ns', 'clock',
-           'odometry', 'pose_stamped', 'joint_state', 'wrench_stamped', 'base_reference',
-           'joint_trajectory', 'odometry_to_arrays', 'pose_stamped_to_arrays',
-           'joint_state_to_arrays', 'wrench_to_array', 'base_reference_to_arrays',
-           'joint_trajectory_to_arrays']
+           'from_stamp', 'stamp_ns']
 
 #: Message classes of the topic table's types.
 _CLASSES = {f'{c.__module__.split(".")[0]}/msg/{c.__name__}': c for c in (
@@ -68,42 +61,3 @@ def from_stamp(stamp: Time) -> float:
 def stamp_ns(stamp: Time) -> int:
     """``builtin_interfaces/Time`` → integer nanoseconds (exact)."""
     return stamp.sec * 1_000_000_000 + stamp.nanosec
-
-
-# --- object forms of wire's builders and parsers ----------------------------------------------
-def _builder(name: str, cls: type) -> Callable[..., Any]:
-    def build(*args: Any, **kwargs: Any) -> Any:
-        # lazy: rclpy only to convert a message object
-        from rclpy.serialization import deserialize_message
-        return deserialize_message(getattr(wire, name)(*args, **kwargs), cls)
-    build.__name__ = build.__qualname__ = name
-    build.__doc__ = (f'``{type_name(cls)}`` object of '
-                     f':func:`aiauv_description.messages.wire.{name}` (same arguments).')
-    return build
-
-
-def _parser(name: str) -> Callable[..., Any]:
-    def parse(msg: Any, *args: Any, **kwargs: Any) -> Any:
-        # lazy: rclpy only to convert a message object
-        from rclpy.serialization import serialize_message
-        return getattr(wire, name)(serialize_message(msg), *args, **kwargs)
-    parse.__name__ = parse.__qualname__ = name
-    parse.__doc__ = (f':func:`aiauv_description.messages.wire.{name}` of a message object (same '
-                     f'further arguments, results and InvalidMessage).')
-    return parse
-
-
-clock = _builder('clock', Clock)
-odometry = _builder('odometry', Odometry)
-pose_stamped = _builder('pose_stamped', PoseStamped)
-joint_state = _builder('joint_state', JointState)
-wrench_stamped = _builder('wrench_stamped', WrenchStamped)
-base_reference = _builder('base_reference', MultiDOFJointTrajectory)
-joint_trajectory = _builder('joint_trajectory', JointTrajectory)
-
-odometry_to_arrays = _parser('odometry_to_arrays')
-pose_stamped_to_arrays = _parser('pose_stamped_to_arrays')
-joint_state_to_arrays = _parser('joint_state_to_arrays')
-wrench_to_array = _parser('wrench_to_array')
-base_reference_to_arrays = _parser('base_reference_to_arrays')
-joint_trajectory_to_arrays = _parser('joint_trajectory_to_arrays')

@@ -36,7 +36,13 @@ import yaml
 from aiauv_control.scenario import read_document, shipped_dir
 from aiauv_control.tools.common import fail, pyplot, save_figure
 from aiauv_control.tools.studies.robust_partial import LOST_ATT_DEG, LOST_POS_M, lost_by
-from aiauv_control.tools.sweep.engine import dask_client, prepare_dir, read_results, run_sweep
+from aiauv_control.tools.sweep.engine import (
+    add_cluster_options,
+    cluster,
+    prepare_dir,
+    read_results,
+    run_sweep,
+)
 from aiauv_control.tools.sweep.report import write_with_plots
 from aiauv_control.tools.sweep.spec import SpecError, load_spec
 from aiauv_description.vehicle import package_config
@@ -318,11 +324,8 @@ def main(argv: Optional[List[str]] = None) -> int:
                     f'the cases\' own, robust {ROBUST_DURATION_S:g} s; --quick '
                     f'{QUICK_DURATION_S:g} s)')
     ap.add_argument('--quick', action='store_true', help='short runs, few draws (<= 15 min)')
-    ap.add_argument('--workers', type=int, help='LocalCluster worker processes (default: cores)')
-    ap.add_argument('--scheduler', help='tcp://HOST:PORT of a running Dask scheduler')
-    ap.add_argument('--out', default='runs/compare', help='output directory (resumed if there)')
-    ap.add_argument('--restart', action='store_true', help='start DIR over')
-    ap.add_argument('--no-progress', action='store_true', help='no progress bar')
+    add_cluster_options(ap, 'output directory (default runs/compare; resumed if there)',
+                        'start DIR over')
     ns = ap.parse_args(argv)
     try:
         rows = _list(ns.laws, tuple(ROWS), '--laws')
@@ -336,7 +339,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         return fail('compare', '--samples and --duration must be positive')
     dur = {k: ns.duration or (QUICK_DURATION_S if ns.quick else
                               (ROBUST_DURATION_S if k == 'robust' else None)) for k in kinds}
-    out = Path(ns.out)
+    out = Path(ns.out or 'runs/compare')
     specs = {}
     try:
         for kind in kinds:
@@ -350,18 +353,13 @@ def main(argv: Optional[List[str]] = None) -> int:
         return fail('compare', str(exc))
     ns.record_worst = 0
     git = _git()                 # the code that ran (HEAD may move during a long study)
-    client, cluster = dask_client(ns)
     t0 = time.monotonic()
-    try:
+    with cluster(ns) as client:
         for kind in kinds:
             ns.spec = str(out / kind / 'spec.yaml')
             code = run_sweep(specs[kind], out / kind, ns, client)
             if code:
                 return code
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
     wall = time.monotonic() - t0
     rows_by_kind = {k: read_results(out / k / 'results.jsonl')[0] for k in kinds}
     n = sum(len(v) for v in rows_by_kind.values())

@@ -54,7 +54,7 @@ from aiauv_control.scenario import (
 )
 from aiauv_control.tools.common import fail, pyplot, save_figure
 from aiauv_control.tools.studies.robust_partial import lost_by
-from aiauv_control.tools.sweep.engine import dask_client, execute
+from aiauv_control.tools.sweep.engine import add_cluster_options, cluster, execute
 from aiauv_control.tools.sweep.spec import SpecError, _case
 from aiauv_description.vehicle import load_vehicle, package_config
 
@@ -364,11 +364,8 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap = argparse.ArgumentParser(prog='tune.sh', description=__doc__.splitlines()[0])
     ap.add_argument('--spec', default=None, help=f'tuning spec (default {DEFAULT_SPEC})')
     ap.add_argument('--laws', help='comma-separated laws of the spec (default: all of them)')
-    ap.add_argument('--workers', type=int, help='LocalCluster worker processes (default: cores)')
-    ap.add_argument('--scheduler', help='tcp://HOST:PORT of a running Dask scheduler')
-    ap.add_argument('--out', default='runs/tune', help='output directory (resumed if there)')
-    ap.add_argument('--restart', action='store_true', help='start DIR over (another spec)')
-    ap.add_argument('--no-progress', action='store_true', help='no progress bar')
+    add_cluster_options(ap, 'output directory (default runs/tune; resumed if there)',
+                        'start DIR over (another spec)')
     ns = ap.parse_args(argv)
     try:
         spec = load_tuning(ns.spec or package_config('aiauv_control', DEFAULT_SPEC))
@@ -378,7 +375,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     bad = [x for x in laws if x not in spec.laws]
     if bad:
         return fail('tune', f'--laws: {bad[0]!r} is not a law of the spec ({", ".join(spec.laws)})')
-    out = Path(ns.out)
+    out = Path(ns.out or 'runs/tune')
     guard = out / 'spec.json'
     if guard.exists() and not ns.restart:
         try:
@@ -407,10 +404,9 @@ def run(spec: TuningSpec, laws: List[str], out: Path, ns: argparse.Namespace) ->
     idx = {law: list(spec.laws).index(law) for law in laws}
     sc = load_scenario(spec.scenario_path)
     m = len(load_vehicle(sc.vehicle_file or None).thrusters)
-    client, cluster = dask_client(ns)
     t0 = time.monotonic()
     rows_by_law: Dict[str, List[Dict[str, Any]]] = {law: [] for law in laws}
-    try:
+    with cluster(ns) as client:
         for law in laws:
             best = None
             for k in range(2):
@@ -428,10 +424,6 @@ def run(spec: TuningSpec, laws: List[str], out: Path, ns: argparse.Namespace) ->
                     return code
                 rows_by_law[law] = scored(rows_by_law[law] + rows, spec, sc.transient_s, m)
                 best = _best(rows_by_law[law])
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
     wall = time.monotonic() - t0
     (out / 'tuned').mkdir(exist_ok=True)
     untuned = []

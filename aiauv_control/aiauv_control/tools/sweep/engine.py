@@ -28,6 +28,7 @@ resume).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import logging
 import os
@@ -36,7 +37,7 @@ import sys
 import time
 from concurrent.futures import CancelledError
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Tuple
+from typing import Any, Dict, Iterator, List, Optional, Tuple
 
 import yaml
 from tqdm import tqdm
@@ -120,6 +121,39 @@ def prepare_dir(out: Path, spec: Spec, restart: bool) -> None:
     tmp = guard.with_suffix('.json.tmp')       # atomic: a killed sweep leaves no half guard
     tmp.write_text(json.dumps({'sha256': spec.digest(), 'spec': spec.raw}, indent=1))
     os.replace(tmp, guard)
+
+
+def _workers(v: str) -> int:
+    n = int(v)
+    if n < 1:
+        raise argparse.ArgumentTypeError('must be >= 1')
+    return n
+
+
+def add_cluster_options(ap: argparse.ArgumentParser, out_help: str, restart_help: str) -> None:
+    """The options every command on the engine takes: ``--workers``, ``--scheduler``, ``--out``,
+    ``--restart`` and ``--no-progress`` (what :func:`dask_client` and :func:`execute` read)."""
+    ap.add_argument('--workers', type=_workers,
+                    help='LocalCluster worker processes (default: cores)')
+    ap.add_argument('--scheduler', help='tcp://HOST:PORT of a running Dask scheduler')
+    ap.add_argument('--out', help=out_help)
+    ap.add_argument('--restart', action='store_true', help=restart_help)
+    ap.add_argument('--no-progress', action='store_true', help='no progress bar')
+
+
+@contextlib.contextmanager
+def cluster(ns: argparse.Namespace, client=None) -> Iterator[Any]:
+    """``client``, or one of :func:`dask_client` closed (with its LocalCluster) on exit."""
+    if client is not None:
+        yield client
+        return
+    client, local = dask_client(ns)
+    try:
+        yield client
+    finally:
+        client.close()
+        if local is not None:
+            local.close()
 
 
 def dask_client(ns: argparse.Namespace):
@@ -229,27 +263,20 @@ def execute(todo_all: List[Dict[str, Any]], out: Path, ns: argparse.Namespace, n
     failed = sum(r['status'] != 'ok' for r in rows)
     if not todo:
         return rows, 0
-    own = client is None
-    if own:
-        client, cluster = dask_client(ns)
     t0 = time.monotonic()
     lost: List[str] = []
-    try:
-        futures = {client.submit(run_sample, t, key=f"sweep-{key}-{t['id']}", pure=False,
-                                 retries=t['retries']): t for t in todo}
-        bar = tqdm(total=len(todo_all), initial=len(have), unit='run', dynamic_ncols=True,
-                   disable=ns.no_progress, file=sys.stderr)
-        failed = _collect(futures, results, rows, lost, failed, bar, len(todo_all))
-        bar.close()
-    except KeyboardInterrupt:
-        print(f'\nsweep: interrupted; {len(rows)} of {len(todo_all)} in {results}; the '
-              'same command resumes', file=sys.stderr)
-        return rows, 130
-    finally:
-        if own:
-            client.close()
-            if cluster is not None:
-                cluster.close()
+    with cluster(ns, client) as client:
+        try:
+            futures = {client.submit(run_sample, t, key=f"sweep-{key}-{t['id']}", pure=False,
+                                     retries=t['retries']): t for t in todo}
+            bar = tqdm(total=len(todo_all), initial=len(have), unit='run', dynamic_ncols=True,
+                       disable=ns.no_progress, file=sys.stderr)
+            failed = _collect(futures, results, rows, lost, failed, bar, len(todo_all))
+            bar.close()
+        except KeyboardInterrupt:
+            print(f'\nsweep: interrupted; {len(rows)} of {len(todo_all)} in {results}; the '
+                  'same command resumes', file=sys.stderr)
+            return rows, 130
     wall = time.monotonic() - t0
     print(f'sweep: {len(todo)} samples in {wall:.1f} s ({60 * len(todo) / wall:.2f} runs '
           f'per minute), {failed} failed in all', flush=True)
@@ -279,15 +306,10 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument('spec', help='sweep spec YAML (aiauv_control/config/sweeps/)')
     ap.add_argument('--samples', type=int, help="draws per case (overrides the spec's)")
     ap.add_argument('--duration', type=float, help="simulated time per sample [s]")
-    ap.add_argument('--workers', type=int, help='LocalCluster worker processes (default: cores)')
-    ap.add_argument('--scheduler', help='tcp://HOST:PORT of a running Dask scheduler')
-    ap.add_argument('--out', help='output directory (default runs/sweep-<spec stem>)')
-    ap.add_argument('--restart', action='store_true', help='start DIR over (another spec)')
+    add_cluster_options(ap, 'output directory (default runs/sweep-<spec stem>)',
+                        'start DIR over (another spec)')
     ap.add_argument('--record-worst', type=int, help="record the k worst (spec's record_worst)")
-    ap.add_argument('--no-progress', action='store_true', help='no progress bar')
     ns = ap.parse_args(argv)
-    if ns.workers is not None and ns.workers < 1:
-        return fail('sweep', '--workers: must be >= 1')
     if ns.record_worst is not None and ns.record_worst < 0:
         return fail('sweep', '--record-worst: must be >= 0')
     try:
